@@ -1,0 +1,158 @@
+"""The ``avubench`` command line.
+
+Every command takes an optional bench file (the shipped default otherwise) and any number
+of ``--set section.key=value`` overrides, and prints a readable table or, with ``--json``,
+JSON. Bad input ends with a one-line ``avubench: error: …`` and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from bench import analysis
+from bench.config import BenchConfig, BenchError, load_bench
+from bench.tables import print_kv, print_rows
+
+__all__ = ["main"]
+
+
+def _common(p: argparse.ArgumentParser, with_json: bool = True) -> None:
+    p.add_argument(
+        "bench",
+        nargs="?",
+        default=None,
+        metavar="BENCH",
+        help="bench TOML file (default: the shipped bench)",
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override a bench key (repeatable), e.g. --set camera.focal_length_mm=60",
+    )
+    if with_json:
+        p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="avubench",
+        description="Optical test-bench simulator for the autocollimation calibration of a ПО АВУ on a ТГС.",
+    )
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    bench = sub.add_parser("bench", help="inspect a bench file")
+    bench_sub = bench.add_subparsers(dest="bench_command", required=True, metavar="ACTION")
+    show = bench_sub.add_parser("show", help="print the resolved bench")
+    _common(show)
+    show.add_argument("--toml", action="store_true", help="print the resolved bench as a TOML file")
+
+    p = sub.add_parser(
+        "predict",
+        help="design attitude, gimbal angles and the predicted spot with its truth record",
+    )
+    _common(p)
+
+    s = sub.add_parser(
+        "solve", help="φ_PZS, ψ_PZS, α and γ from a measured spot and the bench's gimbal readings"
+    )
+    _common(s)
+    s.add_argument(
+        "--spot",
+        nargs=2,
+        type=float,
+        required=True,
+        metavar=("X_PX", "Y_PX"),
+        help="spot position: column, row (integer at pixel centres)",
+    )
+    s.add_argument("--solver", choices=("paper", "exact", "both"), default="both")
+    s.add_argument(
+        "--beta-f-arcsec",
+        type=float,
+        default=0.0,
+        help="β_f assumed by the exact solver (default 0)",
+    )
+
+    d = sub.add_parser("demo", help="the main job on a bench: the analytic chain end to end")
+    _common(d)
+    return ap
+
+
+def _dump(obj: Any) -> None:
+    print(json.dumps(obj, indent=2, ensure_ascii=False))
+
+
+def _cmd_bench_show(bench: BenchConfig, args: argparse.Namespace) -> None:
+    if args.toml:
+        sys.stdout.write(bench.to_toml())
+        return
+    if args.json:
+        _dump(bench.to_dict())
+        return
+    specs = bench.specs()
+    rows = [
+        (f"{name}.{key}", value, specs[name][key].unit, specs[name][key].doc)
+        for name, table in bench.to_dict().items()
+        for key, value in table.items()
+    ]
+    print_rows(f"bench: {bench.origin}", ("key", "value", "unit", "meaning"), rows)
+
+
+def _cmd_predict(bench: BenchConfig, args: argparse.Namespace) -> None:
+    rep = analysis.predict(bench)
+    if args.json:
+        _dump(rep)
+        return
+    print_kv("design autocollimation attitude", rep["design_attitude"])
+    print_kv("gimbal angles used", {**rep["gimbal"], **rep["gimbal_offset_from_design_arcsec"]})
+    print_kv("paper solver's method error at this state", rep["paper_method_error_arcsec"])
+    print_kv("truth record", rep["truth"])
+
+
+def _cmd_solve(bench: BenchConfig, args: argparse.Namespace) -> None:
+    solvers = ("paper", "exact") if args.solver == "both" else (args.solver,)
+    rep = analysis.solve_spot(bench, tuple(args.spot), solvers, args.beta_f_arcsec)
+    if args.json:
+        _dump(rep)
+        return
+    print_kv("input", {"spot_x_px": rep["spot_x_px"], "spot_y_px": rep["spot_y_px"], **rep["gimbal"]})
+    keys = list(next(iter(rep["solutions"].values())))
+    rows = [(k, *(rep["solutions"][name][k] for name in solvers)) for k in keys]
+    print_rows("solution (errors against the bench's truth)", ("quantity", *solvers), rows)
+
+
+def _cmd_demo(bench: BenchConfig, args: argparse.Namespace) -> None:
+    from bench.demo import run_demo
+
+    run_demo(bench, as_json=args.json)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit code (0 ok, 2 bad input)."""
+    args = _parser().parse_args(argv)
+    try:
+        bench = load_bench(args.bench, args.overrides)
+        if args.command == "bench":
+            _cmd_bench_show(bench, args)
+        else:
+            {"predict": _cmd_predict, "solve": _cmd_solve, "demo": _cmd_demo}[args.command](bench, args)
+    except (BenchError, ValueError) as e:
+        if os.environ.get("AVUBENCH_DEBUG"):
+            raise
+        print(f"avubench: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("avubench: interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

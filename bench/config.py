@@ -1,0 +1,359 @@
+"""The bench file: TOML holding every instrument and geometry parameter, validated at the boundary.
+
+A bench is the shipped ``default.toml`` overlaid by the user's file, then by
+``--set section.key=value`` overrides, in that order. Every key carries its unit in its
+name (``focal_length_mm``); every value is checked for type and range, and a bad one raises
+:class:`BenchError` with a one-line message naming the key and what is allowed.
+The resolved bench converts to the internal SI objects of :mod:`optics` (radians, metres).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, get_type_hints
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+from optics.camera import Camera
+from optics.geometry import Geometry, GimbalAngles, design_attitude
+from optics.units import ARCSEC, DEG, MM, NM, UM
+
+__all__ = [
+    "DEFAULT_BENCH",
+    "BenchConfig",
+    "BenchError",
+    "load_bench",
+    "parse_override",
+]
+
+DEFAULT_BENCH = Path(__file__).with_name("default.toml")
+
+
+class BenchError(ValueError):
+    """A bench file, key or value that cannot be used; its message is one line."""
+
+
+@dataclass(frozen=True)
+class Spec:
+    """What a key allows: its unit, meaning, range (open or closed ends) or choices."""
+
+    unit: str
+    doc: str
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    choices: tuple[str, ...] = ()
+
+    def allowed(self) -> str:
+        """The allowed values, in words."""
+        if self.choices:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        lo = "" if self.lo is None else f"{self.lo:g} {'<' if self.lo_open else '≤'} "
+        hi = "" if self.hi is None else f" {'<' if self.hi_open else '≤'} {self.hi:g}"
+        unit = f" {self.unit}" if self.unit not in ("", "1") else ""
+        return f"{lo}value{hi}{unit}"
+
+
+def _p(unit: str, doc: str, lo: float | None = None, hi: float | None = None, **kw: Any) -> Any:
+    return field(metadata={"spec": Spec(unit, doc, lo, hi, **kw)})
+
+
+ANGLE_DEG = {"lo": -360.0, "hi": 360.0}
+SMALL_ARCSEC = {"lo": -36000.0, "hi": 36000.0}  # ±10°: the small deviations of this method
+
+
+@dataclass(frozen=True)
+class Mounting:
+    """The ПО on the ГСП: nominal mounting (C_NOM) and the actual deviation (C_FAK, truth)."""
+
+    nominal_A_deg: float = _p("deg", "nominal mounting angle A", **ANGLE_DEG)
+    nominal_h_deg: float = _p("deg", "nominal mounting angle h", -90.0, 90.0)
+    nominal_beta_deg: float = _p("deg", "nominal mounting angle β", **ANGLE_DEG)
+    alpha_arcsec: float = _p("arcsec", "actual deviation α (truth)", **SMALL_ARCSEC)
+    gamma_arcsec: float = _p("arcsec", "actual deviation γ (truth)", **SMALL_ARCSEC)
+    beta_f_arcsec: float = _p("arcsec", "actual roll deviation β_f (truth)", **SMALL_ARCSEC)
+
+
+@dataclass(frozen=True)
+class Mirror:
+    """The mirror КЭ on the outer gimbal axis."""
+
+    ke_A_arcsec: float = _p("arcsec", "passport angle A_KE of the mirror normal", **SMALL_ARCSEC)
+    ke_h_arcsec: float = _p("arcsec", "passport angle h_KE of the mirror normal", **SMALL_ARCSEC)
+    diameter_mm: float = _p("mm", "clear aperture diameter", 0.0, 1000.0, lo_open=True)
+    distance_mm: float = _p("mm", "distance from the ПО entrance pupil", 0.0, 1e5, lo_open=True)
+
+
+@dataclass(frozen=True)
+class Gimbal:
+    """The gimbal suspension: ring-bore errors and the angle-sensor readings used."""
+
+    rho_psi_arcsec: float = _p("arcsec", "intermediate-ring bore non-perpendicularity ρψ", -600, 600)
+    rho_theta_arcsec: float = _p("arcsec", "outer-ring bore non-perpendicularity ρθ", -600, 600)
+    attitude: str = _p(
+        "", "which readings: design attitude + offsets, or absolute", choices=("design", "absolute")
+    )
+    offset_phi_arcsec: float = _p("arcsec", "φ offset from the design attitude", **SMALL_ARCSEC)
+    offset_psi_arcsec: float = _p("arcsec", "ψ offset from the design attitude", **SMALL_ARCSEC)
+    offset_theta_arcsec: float = _p("arcsec", "θ offset from the design attitude", **SMALL_ARCSEC)
+    phi_deg: float = _p("deg", "φ reading (attitude = 'absolute')", **ANGLE_DEG)
+    psi_deg: float = _p("deg", "ψ reading (attitude = 'absolute')", **ANGLE_DEG)
+    theta_deg: float = _p("deg", "θ reading (attitude = 'absolute')", **ANGLE_DEG)
+
+
+@dataclass(frozen=True)
+class CameraSection:
+    """Objective and CCD of the ПО."""
+
+    focal_length_mm: float = _p("mm", "objective focal length f", 0.0, 1e4, lo_open=True)
+    entrance_pupil_mm: float = _p("mm", "entrance-pupil diameter", 0.0, 1e3, lo_open=True)
+    pixel_pitch_um: float = _p("um", "pixel pitch (square pixels)", 0.0, 1e3, lo_open=True)
+    width_px: int = _p("px", "CCD columns W", 2, 65536)
+    height_px: int = _p("px", "CCD rows H", 2, 65536)
+    principal_offset_x_px: float = _p("px", "principal point minus (W-1)/2", -1e5, 1e5)
+    principal_offset_y_px: float = _p("px", "principal point minus (H-1)/2", -1e5, 1e5)
+    distortion_k1: float = _p("1", "OpenCV radial k1, dimensionless", -10.0, 10.0)
+    distortion_k2: float = _p("1", "OpenCV radial k2, dimensionless", -10.0, 10.0)
+    distortion_p1: float = _p("1", "OpenCV tangential p1, dimensionless", -1.0, 1.0)
+    distortion_p2: float = _p("1", "OpenCV tangential p2, dimensionless", -1.0, 1.0)
+    distortion_k3: float = _p("1", "OpenCV radial k3, dimensionless", -10.0, 10.0)
+
+
+@dataclass(frozen=True)
+class Source:
+    """The built-in source: a reticle in the plane conjugate to the CCD."""
+
+    reticle_x_um: float = _p("um", "reticle centre X in the conjugate plane (PZS axes)", -1e5, 1e5)
+    reticle_y_um: float = _p("um", "reticle centre Y in the conjugate plane (PZS axes)", -1e5, 1e5)
+    reticle_diameter_um: float = _p("um", "pinhole diameter", 0.0, 1e4, lo_open=True)
+    wavelength_nm: float = _p("nm", "source wavelength", 200.0, 2000.0)
+
+
+SECTIONS: dict[str, type] = {
+    "mounting": Mounting,
+    "mirror": Mirror,
+    "gimbal": Gimbal,
+    "camera": CameraSection,
+    "source": Source,
+}
+
+
+def _check_value(key: str, typ: type, spec: Spec, value: Any) -> Any:
+    """``value`` coerced to ``typ`` and range-checked, or a :class:`BenchError` naming ``key``."""
+    if typ is str:
+        if not isinstance(value, str) or (spec.choices and value not in spec.choices):
+            raise BenchError(f"{key} = {value!r} is not allowed; allowed: {spec.allowed()}")
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise BenchError(
+            f"{key} = {value!r} must be {'an integer' if typ is int else 'a number'}; "
+            f"allowed: {spec.allowed()}"
+        )
+    if typ is int:
+        if isinstance(value, float) and not value.is_integer():
+            raise BenchError(f"{key} = {value!r} must be an integer; allowed: {spec.allowed()}")
+        value = int(value)
+    else:
+        value = float(value)
+        if not math.isfinite(value):
+            raise BenchError(f"{key} = {value!r} must be finite; allowed: {spec.allowed()}")
+    bad_lo = spec.lo is not None and (value <= spec.lo if spec.lo_open else value < spec.lo)
+    bad_hi = spec.hi is not None and (value >= spec.hi if spec.hi_open else value > spec.hi)
+    if bad_lo or bad_hi:
+        raise BenchError(f"{key} = {value!r} is out of range; allowed: {spec.allowed()}")
+    return value
+
+
+def _build_section(name: str, cls: type, table: dict[str, Any]) -> Any:
+    hints = get_type_hints(cls)
+    values = {}
+    for f in dataclasses.fields(cls):
+        spec = f.metadata["spec"]
+        if f.name not in table:
+            raise BenchError(f"missing key '{name}.{f.name}' ({spec.doc})")
+        values[f.name] = _check_value(f"{name}.{f.name}", hints[f.name], spec, table[f.name])
+    return cls(**values)
+
+
+def _overlay(data: dict[str, dict[str, Any]], updates: dict[str, Any], where: str) -> None:
+    """Write ``updates`` (section → key → value) into ``data``, refusing unknown names."""
+    for name, table in updates.items():
+        if name not in data:
+            raise BenchError(f"{where}: unknown section [{name}]; sections: {', '.join(data)}")
+        if not isinstance(table, dict):
+            raise BenchError(f"{where}: [{name}] must be a table of keys; got {table!r}")
+        for key, value in table.items():
+            if key not in data[name]:
+                raise BenchError(
+                    f"{where}: unknown key '{name}.{key}'; keys of [{name}]: {', '.join(data[name])}"
+                )
+            data[name][key] = value
+
+
+def parse_override(text: str) -> tuple[str, str, Any]:
+    """``section.key=value`` → (section, key, value); the value is read as TOML, else as a string."""
+    if "=" not in text:
+        raise BenchError(f"--set {text!r}: expected section.key=value")
+    dotted, raw = (s.strip() for s in text.split("=", 1))
+    parts = dotted.split(".")
+    if len(parts) != 2 or not all(parts):
+        raise BenchError(f"--set {text!r}: the key must be section.key, e.g. camera.focal_length_mm")
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return parts[0], parts[1], value
+
+
+def _read_toml(path: Path) -> dict[str, Any]:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as e:
+        raise BenchError(f"cannot read bench file '{path}': {e.strerror or e}") from None
+    except UnicodeDecodeError:
+        raise BenchError(f"bench file '{path}' is not UTF-8 text") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise BenchError(f"bench file '{path}' is not valid TOML: {e}") from None
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """A resolved, validated bench, in the user units of its keys."""
+
+    mounting: Mounting
+    mirror: Mirror
+    gimbal: Gimbal
+    camera: CameraSection
+    source: Source
+    origin: str = "default"
+
+    # --- serialisation ---------------------------------------------------------------
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        """Section → key → value, in the keys' units (a valid bench file's content)."""
+        return {name: dataclasses.asdict(getattr(self, name)) for name in SECTIONS}
+
+    def to_toml(self) -> str:
+        """The resolved bench as a TOML file that :func:`load_bench` reads back unchanged."""
+        lines = [f"# avubench resolved bench (from {self.origin})"]
+        for name, table in self.to_dict().items():
+            lines.append(f"\n[{name}]")
+            for key, value in table.items():
+                lines.append(f"{key} = {_toml_value(value)}")
+        return "\n".join(lines) + "\n"
+
+    @staticmethod
+    def specs() -> dict[str, dict[str, Spec]]:
+        """Section → key → :class:`Spec` (unit, meaning, allowed range)."""
+        return {
+            name: {f.name: f.metadata["spec"] for f in dataclasses.fields(cls)}
+            for name, cls in SECTIONS.items()
+        }
+
+    # --- internal SI objects -----------------------------------------------------------
+    def geometry(self) -> Geometry:
+        """The angles of the chain, rad (truth included)."""
+        m, k, g = self.mounting, self.mirror, self.gimbal
+        return Geometry(
+            nominal_A=m.nominal_A_deg * DEG,
+            nominal_h=m.nominal_h_deg * DEG,
+            nominal_beta=m.nominal_beta_deg * DEG,
+            alpha=m.alpha_arcsec * ARCSEC,
+            gamma=m.gamma_arcsec * ARCSEC,
+            beta_f=m.beta_f_arcsec * ARCSEC,
+            ke_A=k.ke_A_arcsec * ARCSEC,
+            ke_h=k.ke_h_arcsec * ARCSEC,
+            rho_psi=g.rho_psi_arcsec * ARCSEC,
+            rho_theta=g.rho_theta_arcsec * ARCSEC,
+        )
+
+    def design_gimbal(self) -> GimbalAngles:
+        """The design autocollimation attitude of this bench, rad."""
+        return design_attitude(self.geometry())
+
+    def gimbal_angles(self) -> GimbalAngles:
+        """The angle-sensor readings this bench uses, rad (design + offsets, or absolute)."""
+        g = self.gimbal
+        if g.attitude == "absolute":
+            return GimbalAngles(g.phi_deg * DEG, g.psi_deg * DEG, g.theta_deg * DEG)
+        return self.design_gimbal().offset(
+            g.offset_phi_arcsec * ARCSEC,
+            g.offset_psi_arcsec * ARCSEC,
+            g.offset_theta_arcsec * ARCSEC,
+        )
+
+    def camera_model(self) -> Camera:
+        """The camera geometry in SI units."""
+        c = self.camera
+        return Camera(
+            focal_length_m=c.focal_length_mm * MM,
+            pixel_pitch_m=c.pixel_pitch_um * UM,
+            width_px=c.width_px,
+            height_px=c.height_px,
+            cx_px=(c.width_px - 1) / 2.0 + c.principal_offset_x_px,
+            cy_px=(c.height_px - 1) / 2.0 + c.principal_offset_y_px,
+            distortion=(
+                c.distortion_k1,
+                c.distortion_k2,
+                c.distortion_p1,
+                c.distortion_p2,
+                c.distortion_k3,
+            ),
+        )
+
+    def reticle_m(self) -> tuple[float, float]:
+        """Reticle centre in the plane conjugate to the CCD, metres (PZS axes)."""
+        return (self.source.reticle_x_um * UM, self.source.reticle_y_um * UM)
+
+    @property
+    def wavelength_m(self) -> float:
+        """Source wavelength, metres."""
+        return self.source.wavelength_nm * NM
+
+    def with_overrides(self, overrides: list[str]) -> BenchConfig:
+        """A new bench with ``section.key=value`` overrides applied and validated."""
+        data = self.to_dict()
+        for text in overrides:
+            section, key, value = parse_override(text)
+            _overlay(data, {section: {key: value}}, f"--set {text}")
+        return _from_dict(data, self.origin)
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def _from_dict(data: dict[str, dict[str, Any]], origin: str) -> BenchConfig:
+    sections = {name: _build_section(name, cls, data[name]) for name, cls in SECTIONS.items()}
+    return BenchConfig(**sections, origin=origin)
+
+
+def load_bench(path: str | Path | None = None, overrides: list[str] | None = None) -> BenchConfig:
+    """The shipped default, overlaid by the file at ``path`` (if any), then by ``overrides``.
+
+    A user file may hold any subset of the keys; the rest keep their default values.
+    Raises :class:`BenchError` (one line, naming the key) on any bad input.
+    """
+    data = _read_toml(DEFAULT_BENCH)
+    origin = "default"
+    if path is not None:
+        origin = str(path)
+        _overlay(data, _read_toml(Path(path)), origin)
+    try:
+        bench = _from_dict(data, origin)
+    except BenchError as e:
+        raise BenchError(f"{origin}: {e}") from None
+    return bench.with_overrides(list(overrides or []))

@@ -1,0 +1,70 @@
+"""The truth record: the exact state behind every simulated output, as a flat JSON object.
+
+Every later output (EXR header, JSON sidecar, dataset manifest row) carries it. Keys carry
+their units; angles of the bench are in the bench file's units; pixel positions follow
+METHOD.md §7 (column, row; integer at pixel centres).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from bench.config import BenchConfig
+from optics.forward import SpotPrediction, predict_spot
+from optics.geometry import GimbalAngles
+from optics.units import to_arcsec, to_deg
+
+__all__ = ["TRUTH_SCHEMA", "truth_record"]
+
+#: Version tag of the record's layout.
+TRUTH_SCHEMA = "avubench.truth/1"
+
+
+def truth_record(
+    bench: BenchConfig, gimbal: GimbalAngles | None = None, spot: SpotPrediction | None = None
+) -> dict[str, Any]:
+    """The truth record for ``bench`` at gimbal angles ``gimbal`` (rad; default: the bench's own).
+
+    ``spot`` is the analytic prediction at that state; it is computed when not given.
+    """
+    g = bench.gimbal_angles() if gimbal is None else gimbal
+    cam = bench.camera_model()
+    if spot is None:
+        spot = predict_spot(bench.geometry(), g, cam, bench.reticle_m())
+    m, k, gs, c, s = bench.mounting, bench.mirror, bench.gimbal, bench.camera, bench.source
+    cx, cy = cam.c_px
+    return {
+        "schema": TRUTH_SCHEMA,
+        "alpha_arcsec": m.alpha_arcsec,
+        "gamma_arcsec": m.gamma_arcsec,
+        "beta_f_arcsec": m.beta_f_arcsec,
+        "nominal_A_deg": m.nominal_A_deg,
+        "nominal_h_deg": m.nominal_h_deg,
+        "nominal_beta_deg": m.nominal_beta_deg,
+        "ke_A_arcsec": k.ke_A_arcsec,
+        "ke_h_arcsec": k.ke_h_arcsec,
+        "ke_diameter_mm": k.diameter_mm,
+        "ke_distance_mm": k.distance_mm,
+        "rho_psi_arcsec": gs.rho_psi_arcsec,
+        "rho_theta_arcsec": gs.rho_theta_arcsec,
+        "gimbal_phi_deg": to_deg(g.phi),
+        "gimbal_psi_deg": to_deg(g.psi),
+        "gimbal_theta_deg": to_deg(g.theta),
+        "focal_length_mm": c.focal_length_mm,
+        "entrance_pupil_mm": c.entrance_pupil_mm,
+        "pixel_pitch_um": c.pixel_pitch_um,
+        "width_px": c.width_px,
+        "height_px": c.height_px,
+        "cx_px": cx,
+        "cy_px": cy,
+        "distortion_k1_k2_p1_p2_k3": list(cam.distortion),
+        "reticle_x_um": s.reticle_x_um,
+        "reticle_y_um": s.reticle_y_um,
+        "reticle_diameter_um": s.reticle_diameter_um,
+        "wavelength_nm": s.wavelength_nm,
+        "phi_pzs_arcsec": to_arcsec(spot.phi_pzs),
+        "psi_pzs_arcsec": to_arcsec(spot.psi_pzs),
+        "spot_x_px": spot.spot_px[0],
+        "spot_y_px": spot.spot_px[1],
+        "spot_in_frame": cam.in_frame(spot.spot_px),
+    }

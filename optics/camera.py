@@ -1,0 +1,139 @@
+"""CCD camera geometry: the one place that converts pixels ↔ CCD metres ↔ directions.
+
+Pixel convention (METHOD.md §7): an image is ``img[row, col]``; a pixel position is
+``(x_px, y_px) = (column, row)`` with integer values at pixel centres. Columns grow along
+``+X_PZS``, rows along ``+Y_PZS``. The CCD (PZS-frame) point of a pixel position is
+``(x, y) = ((x_px − c_x)·p, (y_px − c_y)·p)`` in metres, for pitch ``p`` and principal point
+``(c_x, c_y)``, by default the array centre ``((W−1)/2, (H−1)/2)``.
+
+The objective images a distant object seen along the unit direction ``u`` (actual PO
+frame) at ``(x, y) = −f·(u_x/u_z, u_y/u_z)``: the image is real and inverted. Lens
+distortion, when set, follows OpenCV's model, whose camera frame is therefore
+``(−X_PO, −Y_PO, Z_PO)``; with zero coefficients the closed form above is used directly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = ["Camera"]
+
+Array = NDArray[np.float64]
+
+#: Undistortion iterations stop at this change of normalised coordinates (≈1e-11 px).
+_UNDISTORT_CRITERIA = (3, 200, 1e-16)  # cv2.TERM_CRITERIA_COUNT | EPS, max count, eps
+
+
+@dataclass(frozen=True)
+class Camera:
+    """An ideal (optionally distorted) objective on a CCD.
+
+    focal_length_m
+        focal length f of the objective, metres.
+    pixel_pitch_m
+        pixel pitch p, metres (square pixels).
+    width_px, height_px
+        resolution W × H.
+    cx_px, cy_px
+        principal point in pixel positions (column, row); ``None`` means the array centre.
+    distortion
+        OpenCV coefficients ``(k1, k2, p1, p2, k3)``, dimensionless; all zero = none.
+    """
+
+    focal_length_m: float
+    pixel_pitch_m: float
+    width_px: int
+    height_px: int
+    cx_px: float | None = None
+    cy_px: float | None = None
+    distortion: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
+
+    @property
+    def c_px(self) -> tuple[float, float]:
+        """Principal point ``(c_x, c_y)`` in pixel positions, defaults resolved."""
+        cx = (self.width_px - 1) / 2.0 if self.cx_px is None else float(self.cx_px)
+        cy = (self.height_px - 1) / 2.0 if self.cy_px is None else float(self.cy_px)
+        return cx, cy
+
+    @property
+    def focal_px(self) -> float:
+        """Focal length in pixels, ``f / p``."""
+        return self.focal_length_m / self.pixel_pitch_m
+
+    @property
+    def has_distortion(self) -> bool:
+        """True when any distortion coefficient is non-zero."""
+        return any(k != 0.0 for k in self.distortion)
+
+    def camera_matrix(self) -> Array:
+        """OpenCV camera matrix ``[[f/p, 0, c_x], [0, f/p, c_y], [0, 0, 1]]``."""
+        cx, cy = self.c_px
+        return np.array([[self.focal_px, 0.0, cx], [0.0, self.focal_px, cy], [0.0, 0.0, 1.0]])
+
+    # --- pixels ↔ CCD metres (linear, METHOD.md §7) ---------------------------------------
+
+    def pixel_to_ccd(self, xy_px: ArrayLike) -> Array:
+        """Pixel positions ``(…, 2)`` (column, row) → PZS-frame CCD points ``(…, 2)``, metres."""
+        xy = np.asarray(xy_px, dtype=float)
+        return (xy - np.array(self.c_px)) * self.pixel_pitch_m
+
+    def ccd_to_pixel(self, xy_m: ArrayLike) -> Array:
+        """PZS-frame CCD points ``(…, 2)``, metres → pixel positions ``(…, 2)`` (column, row)."""
+        xy = np.asarray(xy_m, dtype=float)
+        return xy / self.pixel_pitch_m + np.array(self.c_px)
+
+    # --- directions ↔ pixels -----------------------------------------------------------
+
+    def direction_to_pixel(self, u_PO: ArrayLike) -> Array:
+        """Directions ``(…, 3)`` of distant objects, actual PO frame → image pixel positions ``(…, 2)``.
+
+        ``x_px = c_x − (f/p)·u_x/u_z``, ``y_px = c_y − (f/p)·u_y/u_z``, distortion applied
+        in OpenCV's camera frame ``(−X_PO, −Y_PO, Z_PO)`` when set. Needs ``u_z > 0``.
+        """
+        u = np.asarray(u_PO, dtype=float)
+        if np.any(u[..., 2] <= 0.0):
+            raise ValueError("direction_to_pixel: direction points away from the objective (u_z ≤ 0)")
+        if not self.has_distortion:
+            xn = -u[..., :2] / u[..., 2:3]
+            return xn * self.focal_px + np.array(self.c_px)
+        import cv2
+
+        obj = np.stack([-u[..., 0], -u[..., 1], u[..., 2]], axis=-1).reshape(-1, 1, 3)
+        zero = np.zeros(3)
+        px, _ = cv2.projectPoints(
+            obj, zero, zero, self.camera_matrix(), np.asarray(self.distortion, dtype=float)
+        )
+        return px.reshape(u.shape[:-1] + (2,))
+
+    def pixel_to_direction(self, xy_px: ArrayLike) -> Array:
+        """Image pixel positions ``(…, 2)`` → unit directions ``(…, 3)`` in the actual PO frame.
+
+        The inverse of :meth:`direction_to_pixel`: ``u ∝ (−x, −y, f)`` for the undistorted
+        CCD point ``(x, y)``; with distortion, OpenCV's iterative undistortion is run to
+        convergence (≈1e-11 px), not its default five iterations.
+        """
+        xy = np.asarray(xy_px, dtype=float)
+        if not self.has_distortion:
+            xn = (xy - np.array(self.c_px)) / self.focal_px
+        else:
+            import cv2
+
+            xn = cv2.undistortPoints(
+                xy.reshape(-1, 1, 2),
+                self.camera_matrix(),
+                np.asarray(self.distortion, dtype=float),
+                criteria=_UNDISTORT_CRITERIA,
+            ).reshape(xy.shape)
+        v = np.concatenate([-xn, np.ones(xn.shape[:-1] + (1,))], axis=-1)
+        return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+    def in_frame(self, xy_px: ArrayLike, margin_px: float = 0.0) -> bool:
+        """True when the pixel position lies on the sensor, at least ``margin_px`` from its edge."""
+        x, y = np.asarray(xy_px, dtype=float)
+        lo = -0.5 + margin_px
+        return bool(
+            lo <= x <= self.width_px - 0.5 - margin_px and lo <= y <= self.height_px - 0.5 - margin_px
+        )

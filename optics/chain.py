@@ -1,0 +1,135 @@
+"""The seed's C-matrix chain (METHOD.md §4–§5).
+
+Names follow the seed; each maps between the frames of METHOD.md §3:
+
+====================  ==========================  ===========================================
+name                  maps                        formula
+====================  ==========================  ===========================================
+``C_TGS``             O → GSP                     ``Cy(φ)·C_ρψ·Cx(ψ)·C_ρθ·Cz(θ)``
+``C_rho_psi``         —                           ``Cz(ρψ)`` (the seed's first-order form)
+``C_rho_theta``       —                           ``Cy(ρθ)`` (the seed's first-order form)
+``C_KE``              O → KE                      ``Cx(h_KE)·Cy(A_KE)``
+``C_NOM``             GSP → PO nominal            ``Cy(π/2 − A)·Cx(h)·Cz(β)``
+``C_FAK``             PO nominal → PO actual      ``Cy(α)·Cx(γ)·Cz(β_f)``
+``C_PZS``             PO actual → normal-aligned  ``Cx(ψ_PZS)·Cy(φ_PZS)``
+====================  ==========================  ===========================================
+
+All angles in radians; matrices are passive (``v_B = C_B_A @ v_A``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from optics.rotations import Cx, Cy, Cz, Matrix
+
+__all__ = [
+    "C_FAK",
+    "C_KE",
+    "C_NOM",
+    "C_PZS",
+    "C_TGS",
+    "C_rho_psi",
+    "C_rho_theta",
+    "fak_angles",
+    "mirror_normal_O",
+    "pzs_angles",
+    "pzs_normal",
+]
+
+
+def C_rho_psi(rho_psi: float) -> Matrix:
+    """Non-perpendicularity of the intermediate ring's bore, ``Cz(ρψ)`` (ρψ in rad).
+
+    The seed writes the first-order form ``[[1, ρψ, 0], [−ρψ, 1, 0], [0, 0, 1]]``;
+    the orthonormal rotation it approximates is used (METHOD.md §4).
+    """
+    return Cz(rho_psi)
+
+
+def C_rho_theta(rho_theta: float) -> Matrix:
+    """Non-perpendicularity of the outer ring's bore, ``Cy(ρθ)`` (ρθ in rad).
+
+    The seed writes ``[[1, 0, −ρθ], [0, 1, 0], [ρθ, 0, 1]]`` to first order (METHOD.md §4).
+    """
+    return Cy(rho_theta)
+
+
+def C_TGS(phi: float, psi: float, theta: float, rho_psi: float = 0.0, rho_theta: float = 0.0) -> Matrix:
+    """O → GSP from the angle-sensor readings φ, ψ, θ (rad) and the bore errors ρψ, ρθ (rad).
+
+    ``C_TGS = Cy(φ) · Cz(ρψ) · Cx(ψ) · Cy(ρθ) · Cz(θ)`` (METHOD.md §4).
+    """
+    return Cy(phi) @ C_rho_psi(rho_psi) @ Cx(psi) @ C_rho_theta(rho_theta) @ Cz(theta)
+
+
+def C_KE(ke_A: float, ke_h: float) -> Matrix:
+    """O → KE from the mirror's passport angles A_KE, h_KE (rad): ``Cx(h_KE)·Cy(A_KE)``."""
+    return Cx(ke_h) @ Cy(ke_A)
+
+
+def mirror_normal_O(ke_A: float, ke_h: float) -> Matrix:
+    """The mirror normal in frame O (unit vector): the third row of ``C_KE`` (METHOD.md §4)."""
+    return C_KE(ke_A, ke_h)[2].copy()
+
+
+def C_NOM(A: float, h: float, beta: float) -> Matrix:
+    """GSP → PO nominal from the nominal mounting angles A, h, β (rad).
+
+    ``C_NOM = Cy(π/2 − A) · Cx(h) · Cz(β)``; the first factor is the only proper rotation
+    matching the seed's damaged print (METHOD.md §4).
+    """
+    return Cy(math.pi / 2.0 - A) @ Cx(h) @ Cz(beta)
+
+
+def C_FAK(alpha: float, gamma: float, beta_f: float = 0.0) -> Matrix:
+    """PO nominal → PO actual from the actual mounting angles α, γ, β_f (rad).
+
+    ``C_FAK = Cy(α) · Cx(γ) · Cz(β_f)`` (METHOD.md §4).
+    """
+    return Cy(alpha) @ Cx(gamma) @ Cz(beta_f)
+
+
+def fak_angles(C: Matrix) -> tuple[float, float]:
+    """α, γ (rad) from a C_FAK matrix: ``α = atan2(−C13, C33)``, ``γ = asin(C23)`` (METHOD.md §5).
+
+    Exact for ``C = Cy(α)·Cx(γ)·Cz(β_f)`` with any β_f; β is not determined.
+    """
+    C = np.asarray(C, dtype=float)
+    alpha = math.atan2(-C[0, 2], C[2, 2])
+    gamma = math.asin(max(-1.0, min(1.0, float(C[1, 2]))))
+    return alpha, gamma
+
+
+def C_PZS(phi_pzs: float, psi_pzs: float) -> Matrix:
+    """PO actual → normal-aligned frame: ``Cx(ψ_PZS) · Cy(φ_PZS)`` (angles in rad, METHOD.md §4).
+
+    Its third row is the mirror normal in the actual PO frame (:func:`pzs_normal`).
+    """
+    return Cx(psi_pzs) @ Cy(phi_pzs)
+
+
+def pzs_normal(phi_pzs: float, psi_pzs: float) -> Matrix:
+    """Unit mirror normal in the actual PO frame for φ_PZS, ψ_PZS (rad).
+
+    ``n = (sin φ_PZS cos ψ_PZS, −sin ψ_PZS, cos φ_PZS cos ψ_PZS)`` (METHOD.md §4).
+    """
+    return np.array(
+        [
+            math.sin(phi_pzs) * math.cos(psi_pzs),
+            -math.sin(psi_pzs),
+            math.cos(phi_pzs) * math.cos(psi_pzs),
+        ]
+    )
+
+
+def pzs_angles(n_PO: Matrix) -> tuple[float, float]:
+    """φ_PZS, ψ_PZS (rad) of a mirror normal given in the actual PO frame (inverse of :func:`pzs_normal`).
+
+    ``φ_PZS = atan2(n_x, n_z)`` in the X_PO Z_PO plane, ``ψ_PZS = asin(−n_y)``.
+    """
+    n = np.asarray(n_PO, dtype=float)
+    n = n / np.linalg.norm(n)
+    return math.atan2(n[0], n[2]), math.asin(max(-1.0, min(1.0, -float(n[1]))))

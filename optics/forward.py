@@ -1,0 +1,96 @@
+"""The analytic autocollimation model: bench state → returned spot, and back (METHOD.md §7).
+
+Vectors are in the actual PO frame unless said otherwise; CCD points in the PZS frame,
+metres; pixel positions ``(x_px, y_px)`` = (column, row), integer at pixel centres.
+
+Forward: the built-in source at the reticle point ``r = (r_x, r_y)`` (plane conjugate to the
+CCD) emits the collimated beam ``s = normalize(−r_x, −r_y, f)``; the mirror of unit normal
+``n`` returns it, and its image is seen from ``u = 2 (n·s) n − s``; the objective images it at
+the CCD point ``−f·(u_x/u_z, u_y/u_z)``. Inverse: ``n = normalize(u + s)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from optics.camera import Camera
+from optics.chain import pzs_angles
+from optics.geometry import Geometry, GimbalAngles
+from optics.rotations import Matrix
+
+__all__ = [
+    "SpotPrediction",
+    "normal_from_return",
+    "normal_from_spot",
+    "predict_spot",
+    "reflect",
+    "source_direction",
+]
+
+
+def source_direction(camera: Camera, reticle_m: tuple[float, float]) -> Matrix:
+    """Unit direction of the collimated beam leaving the PO, actual PO frame.
+
+    ``reticle_m`` is the reticle point ``(r_x, r_y)`` in metres, in the plane conjugate to the
+    CCD (PZS axes). The beam leaves along ``normalize(−r_x, −r_y, f)`` (METHOD.md §7), through
+    the same objective, so lens distortion, when set, bends it as it bends the return.
+    """
+    xy_px = camera.ccd_to_pixel(np.asarray(reticle_m, dtype=float))
+    return camera.pixel_to_direction(xy_px)
+
+
+def reflect(n: Matrix, s: Matrix) -> Matrix:
+    """Apparent direction ``u = 2 (n·s) n − s`` of the source's image in a mirror of unit normal ``n``."""
+    n = np.asarray(n, dtype=float)
+    s = np.asarray(s, dtype=float)
+    return 2.0 * np.dot(n, s) * n - s
+
+
+def normal_from_return(u: Matrix, s: Matrix) -> Matrix:
+    """Unit mirror normal ``n = normalize(u + s)`` from the returned and emitted directions."""
+    v = np.asarray(u, dtype=float) + np.asarray(s, dtype=float)
+    return v / np.linalg.norm(v)
+
+
+@dataclass(frozen=True)
+class SpotPrediction:
+    """The analytic autocollimation spot.
+
+    n_PO, s_PO, u_PO
+        mirror normal, emitted and returned directions, unit vectors, actual PO frame.
+    spot_px
+        spot pixel position ``(x_px, y_px)`` (column, row).
+    phi_pzs, psi_pzs
+        the angles of the normal, rad (METHOD.md §4).
+    """
+
+    n_PO: Matrix
+    s_PO: Matrix
+    u_PO: Matrix
+    spot_px: tuple[float, float]
+    phi_pzs: float
+    psi_pzs: float
+
+
+def predict_spot(
+    geom: Geometry, gimbal: GimbalAngles, camera: Camera, reticle_m: tuple[float, float]
+) -> SpotPrediction:
+    """Where the returned image of the source lands, for the true geometry and gimbal angles (rad).
+
+    The normal is ``n_PO = C_FAK · C_NOM · C_TGS · n_O`` (METHOD.md §6); ``reticle_m`` is the
+    reticle point in metres (PZS axes).
+    """
+    n = geom.mirror_normal_PO(gimbal)
+    s = source_direction(camera, reticle_m)
+    u = reflect(n, s)
+    xy = camera.direction_to_pixel(u)
+    phi, psi = pzs_angles(n)
+    return SpotPrediction(n, s, u, (float(xy[0]), float(xy[1])), phi, psi)
+
+
+def normal_from_spot(camera: Camera, spot_px: tuple[float, float], reticle_m: tuple[float, float]) -> Matrix:
+    """Unit mirror normal in the actual PO frame from a measured spot pixel position (column, row)."""
+    u = camera.pixel_to_direction(np.asarray(spot_px, dtype=float))
+    return normal_from_return(u, source_direction(camera, reticle_m))

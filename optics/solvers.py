@@ -1,0 +1,99 @@
+"""α, γ from the measured mirror normal: the seed's solver and an exact one (METHOD.md §5–§6).
+
+Both take the *known* instrument: the nominal mounting (A, h, β), the mirror passport
+angles and the bore errors of a :class:`~optics.geometry.Geometry`, plus the gimbal
+readings. They never read the geometry's α, γ, β_f (the unknown truth). Angles in rad;
+the normal is a unit vector in the actual PO frame.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from optics.chain import C_PZS, fak_angles, pzs_angles
+from optics.geometry import Geometry, GimbalAngles
+from optics.rotations import Cy, Cz, Matrix
+
+__all__ = ["SOLVERS", "Solution", "method_error", "solve", "solve_exact", "solve_paper"]
+
+SolverName = Literal["paper", "exact"]
+SOLVERS: tuple[SolverName, ...] = ("paper", "exact")
+
+
+@dataclass(frozen=True)
+class Solution:
+    """A solved mounting: α, γ and the normal's φ_PZS, ψ_PZS, all in rad."""
+
+    solver: str
+    alpha: float
+    gamma: float
+    phi_pzs: float
+    psi_pzs: float
+
+
+def _wrap(a: float) -> float:
+    """Angle wrapped to (−π, π]."""
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+def solve_paper(known: Geometry, gimbal: GimbalAngles, n_PO: Matrix) -> Solution:
+    """The seed's eq. (6): ``C_FAK = C_PZSᵀ · C_KE · C_TGSᵀ · C_NOMᵀ``, then α, γ from its elements.
+
+    Exact at the design autocollimation attitude; away from it, it carries a second-order
+    method error (METHOD.md §6, :func:`method_error`).
+    """
+    phi, psi = pzs_angles(n_PO)
+    C = C_PZS(phi, psi).T @ known.C_KE() @ known.C_TGS(gimbal).T @ known.C_NOM().T
+    alpha, gamma = fak_angles(C)
+    return Solution("paper", alpha, gamma, phi, psi)
+
+
+def solve_exact(known: Geometry, gimbal: GimbalAngles, n_PO: Matrix, beta_f: float = 0.0) -> Solution:
+    """Solve ``n_PO = Cy(α)·Cx(γ)·Cz(β_f) · C_NOM · C_TGS · n_O`` for α, γ (METHOD.md §6).
+
+    Closed form. With ``m = Cz(β_f)·C_NOM·C_TGS·n_O``, the X row of ``Cx(γ)·m = Cy(α)ᵀ·n``
+    gives ``R cos(α − δ) = m_x`` (``R, δ`` the polar form of ``(n_x, n_z)``); of its two roots
+    the one nearer zero is taken. The (Y, Z) rows then give γ as an angle difference.
+    β_f (rad) is assumed, 0 unless known. No method error at any attitude.
+    """
+    n = np.asarray(n_PO, dtype=float)
+    n = n / np.linalg.norm(n)
+    m = Cz(beta_f) @ known.C_NOM() @ known.C_TGS(gimbal) @ known.mirror_normal_O()
+    R = math.hypot(n[0], n[2])
+    delta = math.atan2(n[2], n[0])
+    c = max(-1.0, min(1.0, m[0] / R))
+    roots = (_wrap(delta + math.acos(c)), _wrap(delta - math.acos(c)))
+    alpha = min(roots, key=abs)
+    w = Cy(alpha).T @ n
+    gamma = _wrap(math.atan2(m[2], m[1]) - math.atan2(w[2], w[1]))
+    phi, psi = pzs_angles(n)
+    return Solution("exact", alpha, gamma, phi, psi)
+
+
+def solve(
+    solver: SolverName,
+    known: Geometry,
+    gimbal: GimbalAngles,
+    n_PO: Matrix,
+    beta_f: float = 0.0,
+) -> Solution:
+    """Dispatch to :func:`solve_paper` or :func:`solve_exact` by name."""
+    if solver == "paper":
+        return solve_paper(known, gimbal, n_PO)
+    if solver == "exact":
+        return solve_exact(known, gimbal, n_PO, beta_f)
+    raise ValueError(f"solver must be one of {', '.join(SOLVERS)}; got {solver!r}")
+
+
+def method_error(geom: Geometry, gimbal: GimbalAngles) -> tuple[float, float]:
+    """The paper solver's method error (Δα, Δγ), rad, for the noise-free normal of this state.
+
+    The normal is the true one, ``C_FAK·C_NOM·C_TGS·n_O``; the error is the paper solution
+    minus the geometry's true α, γ.
+    """
+    sol = solve_paper(geom, gimbal, geom.mirror_normal_PO(gimbal))
+    return sol.alpha - geom.alpha, sol.gamma - geom.gamma
