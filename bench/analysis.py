@@ -6,16 +6,17 @@ prints it as a table or as JSON.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from bench.config import BenchConfig
 from bench.truth import truth_record
 from optics.forward import normal_from_spot, predict_spot
-from optics.geometry import GimbalAngles
+from optics.geometry import GimbalAngles, design_attitude
 from optics.solvers import SOLVERS, method_error, solve
-from optics.units import ARCSEC, to_arcsec, to_deg
+from optics.units import ARCSEC, DEG, to_arcsec, to_deg
 
-__all__ = ["gimbal_deg", "predict", "solve_spot"]
+__all__ = ["STUDY_OFFSETS_ARCSEC", "gimbal_deg", "method_error_study", "predict", "solve_spot"]
 
 
 def gimbal_deg(g: GimbalAngles) -> dict[str, float]:
@@ -58,6 +59,8 @@ def solve_spot(
     The readings default to the bench's own. The exact solver assumes β_f =
     ``beta_f_arcsec``. Errors are against the bench's truth.
     """
+    if not all(math.isfinite(v) for v in spot_px):
+        raise ValueError(f"spot position must be finite numbers; got {tuple(spot_px)}")
     geom = bench.geometry()
     g = bench.gimbal_angles() if gimbal is None else gimbal
     n = normal_from_spot(bench.camera_model(), spot_px, bench.reticle_m())
@@ -81,3 +84,56 @@ def solve_spot(
             "gamma_error_arcsec": gamma - bench.mounting.gamma_arcsec,
         }
     return out
+
+
+#: Gimbal offsets from the design attitude (φ, ψ, θ), arcsec, of the method-error study.
+STUDY_OFFSETS_ARCSEC: dict[str, tuple[float, float, float]] = {
+    "design": (0.0, 0.0, 0.0),
+    "300″ on φ, ψ, θ": (300.0, 300.0, 300.0),
+    "1000″ on φ, ψ, θ": (1000.0, 1000.0, 1000.0),
+    "300″ on φ": (300.0, 0.0, 0.0),
+    "300″ on ψ": (0.0, 300.0, 0.0),
+    "300″ on θ": (0.0, 0.0, 300.0),
+}
+
+
+def method_error_study(bench: BenchConfig, draws: int = 200, seed: int = 20261213) -> dict[str, Any]:
+    """The paper solver's method error over random nominal geometries (METHOD.md §6).
+
+    Draws ``draws`` nominal mountings A ∈ [0°, 90°], h ∈ [−60°, 60°], β ∈ [−180°, 180°] from
+    ``numpy.random.default_rng(seed)``; every other angle is the bench's. For each offset of
+    :data:`STUDY_OFFSETS_ARCSEC` it reports quantiles of ``max(|Δα|, |Δγ|)``, arcsec, and the
+    per-geometry errors themselves.
+    """
+    import dataclasses
+
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    base = bench.geometry()
+    geoms = [
+        dataclasses.replace(
+            base,
+            nominal_A=float(rng.uniform(0.0, 90.0)) * DEG,
+            nominal_h=float(rng.uniform(-60.0, 60.0)) * DEG,
+            nominal_beta=float(rng.uniform(-180.0, 180.0)) * DEG,
+        )
+        for _ in range(draws)
+    ]
+    designs = [design_attitude(g) for g in geoms]
+    cases: dict[str, Any] = {}
+    for label, off in STUDY_OFFSETS_ARCSEC.items():
+        d = [o * ARCSEC for o in off]
+        errs = np.array(
+            [
+                max(abs(to_arcsec(e)) for e in method_error(g, g0.offset(*d)))
+                for g, g0 in zip(geoms, designs, strict=True)
+            ]
+        )
+        q = np.percentile(errs, [0, 25, 50, 75, 100])
+        cases[label] = {
+            "offset_arcsec": list(off),
+            **{k: float(v) for k, v in zip(("min", "q25", "median", "q75", "max"), q, strict=True)},
+            "errors_arcsec": errs.tolist(),
+        }
+    return {"draws": draws, "seed": seed, "cases": cases}

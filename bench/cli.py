@@ -16,6 +16,7 @@ from typing import Any
 
 from bench import analysis
 from bench.config import BenchConfig, BenchError, load_bench
+from bench.machine import machine_description
 from bench.tables import print_kv, print_rows
 
 __all__ = ["main"]
@@ -80,6 +81,15 @@ def _parser() -> argparse.ArgumentParser:
         help="β_f assumed by the exact solver (default 0)",
     )
 
+    me = sub.add_parser(
+        "method-error", help="the paper solver's method error over random nominal geometries (METHOD.md §6)"
+    )
+    _common(me)
+    me.add_argument(
+        "--draws", type=int, default=200, help="number of random nominal geometries (default 200)"
+    )
+    me.add_argument("--seed", type=int, default=20261213, help="seed of the draws")
+
     d = sub.add_parser("demo", help="the main job on a bench: the analytic chain end to end")
     _common(d)
     return ap
@@ -128,6 +138,25 @@ def _cmd_solve(bench: BenchConfig, args: argparse.Namespace) -> None:
     print_rows("solution (errors against the bench's truth)", ("quantity", *solvers), rows)
 
 
+def _cmd_method_error(bench: BenchConfig, args: argparse.Namespace) -> None:
+    if args.draws < 1:
+        raise ValueError(f"--draws must be at least 1; got {args.draws}")
+    rep = analysis.method_error_study(bench, args.draws, args.seed)
+    if args.json:
+        _dump(rep)
+        return
+    cols = ("min", "q25", "median", "q75", "max")
+    rows = [(label, *(c[k] for k in cols)) for label, c in rep["cases"].items()]
+    print_rows(
+        f"paper solver's method error max(|Δα|, |Δγ|), arcsec, over {rep['draws']} nominal geometries"
+        f" (seed {rep['seed']}; A ∈ [0°, 90°], h ∈ [−60°, 60°], β ∈ [−180°, 180°];"
+        " other angles from the bench)",
+        ("offset from design", *cols),
+        rows,
+    )
+    print(f"machine: {machine_description()}")
+
+
 def _cmd_demo(bench: BenchConfig, args: argparse.Namespace) -> None:
     from bench.demo import run_demo
 
@@ -142,7 +171,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "bench":
             _cmd_bench_show(bench, args)
         else:
-            {"predict": _cmd_predict, "solve": _cmd_solve, "demo": _cmd_demo}[args.command](bench, args)
+            {
+                "predict": _cmd_predict,
+                "solve": _cmd_solve,
+                "method-error": _cmd_method_error,
+                "demo": _cmd_demo,
+            }[args.command](bench, args)
     except (BenchError, ValueError) as e:
         if os.environ.get("AVUBENCH_DEBUG"):
             raise

@@ -8,11 +8,11 @@ solved back from each spot by both solvers, and a check that the Mitsuba rendere
 from __future__ import annotations
 
 import json
-import platform
 from typing import Any
 
 from bench.analysis import gimbal_deg, solve_spot
 from bench.config import BenchConfig
+from bench.machine import machine_description
 from bench.tables import print_kv, print_rows
 from optics.forward import predict_spot
 from optics.units import ARCSEC
@@ -51,7 +51,7 @@ def demo_report(bench: BenchConfig, render: bool = True) -> dict[str, Any]:
         report["renderer"] = {
             "variant": variant,
             "check_seconds": seconds,
-            "machine": platform.platform(),
+            "machine": machine_description(),
         }
     return report
 

@@ -7,15 +7,20 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from bench.analysis import method_error_study
+from bench.config import load_bench
 from optics.camera import Camera
 from optics.forward import normal_from_spot, predict_spot
 from optics.geometry import Geometry, design_attitude
-from optics.solvers import method_error, solve, solve_exact, solve_paper
+from optics.solvers import solve, solve_exact, solve_paper
 from optics.units import arcsec, deg, to_arcsec
 from tests.strategies import geometries, offsets, reticles
 
 CAM = Camera(0.05, 13e-6, 1024, 1024)
 DIST = Camera(0.05, 13e-6, 1024, 1024, distortion=(-0.08, 0.02, 1e-3, -5e-4, 0.004))
+
+
+GEOM = Geometry(deg(40), deg(55), deg(5), arcsec(60), arcsec(-40))
 
 
 def _err_arcsec(sol, geom):
@@ -61,39 +66,29 @@ def test_solvers_ignore_the_truth_they_are_given(geom, off):
 # the seed's formula is exact; 300″ off on all axes costs 0.2–0.7″, 1000″ off 2–8″,
 # growing with the square of the offset; ψ or θ alone ≈ exact; φ alone up to ≈ 0.1″.
 # METHOD.md does not say how its geometries were drawn, so its ranges are compared with the
-# quartiles of 200 seeded draws of A ∈ [0°, 90°], h ∈ [−60°, 60°], β ∈ [−180°, 180°].
-_rng = np.random.default_rng(20261213)
-DRAWS = [
-    Geometry(
-        deg(_rng.uniform(0, 90)),
-        deg(_rng.uniform(-60, 60)),
-        deg(_rng.uniform(-180, 180)),
-        alpha=arcsec(60),
-        gamma=arcsec(-40),
-    )
-    for _ in range(200)
-]
+# quartiles of the 200 seeded draws of `avubench method-error` (no mirror or bore errors).
+@pytest.fixture(scope="module")
+def study():
+    zero = [
+        "mirror.ke_A_arcsec=0",
+        "mirror.ke_h_arcsec=0",
+        "gimbal.rho_psi_arcsec=0",
+        "gimbal.rho_theta_arcsec=0",
+    ]
+    bench = load_bench(overrides=["mounting.alpha_arcsec=60", "mounting.gamma_arcsec=-40", *zero])
+    cases = method_error_study(bench, draws=200)["cases"]
+    return {k: np.array(v["errors_arcsec"]) for k, v in cases.items()}
 
 
-def _me(geom, d_phi, d_psi, d_theta):
-    g = design_attitude(geom).offset(arcsec(d_phi), arcsec(d_psi), arcsec(d_theta))
-    return max(abs(to_arcsec(e)) for e in method_error(geom, g))
+def test_method_error_zero_at_design(study):
+    assert study["design"].max() < 1e-9
 
 
-def _per_draw(*offset):
-    return np.array([_me(g, *offset) for g in DRAWS])
-
-
-def test_method_error_zero_at_design():
-    assert _per_draw(0, 0, 0).max() < 1e-9
-
-
-def test_method_error_at_300_and_1000_arcsec_matches_method_md():
-    e300, e1000 = _per_draw(300, 300, 300), _per_draw(1000, 1000, 1000)
-    q300, q1000 = np.percentile(e300, [25, 75]), np.percentile(e1000, [25, 75])
+def test_method_error_at_300_and_1000_arcsec_matches_method_md(study):
+    e300, e1000 = study["300″ on φ, ψ, θ"], study["1000″ on φ, ψ, θ"]
     # The interquartile ranges sit on METHOD.md's 0.2–0.7″ and 2–8″, within 0.1″ and 1″.
-    assert np.allclose(q300, [0.2, 0.7], atol=0.1)
-    assert np.allclose(q1000, [2.0, 8.0], atol=1.0)
+    assert np.allclose(np.percentile(e300, [25, 75]), [0.2, 0.7], atol=0.1)
+    assert np.allclose(np.percentile(e1000, [25, 75]), [2.0, 8.0], atol=1.0)
     # Second order: the ratio is (1000/300)² = 11.1; its median within 1 %, and within 5 %
     # wherever the error is not near a zero of its second-order term (≥ 0.05″ at 300″).
     ratio = e1000 / e300
@@ -101,10 +96,10 @@ def test_method_error_at_300_and_1000_arcsec_matches_method_md():
     assert np.allclose(ratio[e300 >= 0.05], (1000 / 300) ** 2, rtol=0.05)
 
 
-def test_method_error_per_axis():
-    assert _per_draw(0, 0, 300).max() < 1e-9  # θ alone: exact
-    assert _per_draw(0, 300, 0).max() < 1e-3  # ψ alone: below 0.001″ (third order)
-    phi = _per_draw(300, 0, 0)
+def test_method_error_per_axis(study):
+    assert study["300″ on θ"].max() < 1e-9  # θ alone: exact
+    assert study["300″ on ψ"].max() < 1e-3  # ψ alone: below 0.001″ (third order)
+    phi = study["300″ on φ"]
     assert 0.05 < np.median(phi) < 0.2 and phi.max() < 0.3  # φ alone: ≈ 0.1″
 
 
@@ -117,7 +112,7 @@ def test_exact_solver_removes_the_method_error(geom, off):
 
 def test_unknown_solver_is_refused():
     with pytest.raises(ValueError, match="solver must be one of paper, exact"):
-        solve("magic", DRAWS[0], design_attitude(DRAWS[0]), np.array([0, 0, 1.0]))  # type: ignore[arg-type]
+        solve("magic", GEOM, design_attitude(GEOM), np.array([0, 0, 1.0]))  # type: ignore[arg-type]
 
 
 @given(st.floats(arcsec(-600), arcsec(600)))

@@ -1,0 +1,128 @@
+"""The ``avubench`` command line: tables, JSON, the truth record and one-line errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from bench.cli import main
+from bench.config import load_bench
+from optics.forward import predict_spot
+
+TRUTH_FIELDS = [
+    *("alpha_arcsec", "gamma_arcsec", "beta_f_arcsec", "nominal_A_deg", "nominal_h_deg"),
+    *("nominal_beta_deg", "ke_A_arcsec", "ke_h_arcsec", "rho_psi_arcsec", "rho_theta_arcsec"),
+    *("gimbal_phi_deg", "gimbal_psi_deg", "gimbal_theta_deg", "focal_length_mm", "pixel_pitch_um"),
+    *("width_px", "height_px", "cx_px", "cy_px", "reticle_x_um", "reticle_y_um", "spot_x_px", "spot_y_px"),
+]
+
+
+def _json(capsys, *argv):
+    assert main(list(argv)) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_predict_json_carries_the_truth_record(capsys):
+    rep = _json(capsys, "predict", "--json", "--set", "gimbal.offset_theta_arcsec=120")
+    truth = rep["truth"]
+    assert set(TRUTH_FIELDS) <= set(truth)
+    b = load_bench(overrides=["gimbal.offset_theta_arcsec=120"])
+    spot = predict_spot(b.geometry(), b.gimbal_angles(), b.camera_model(), b.reticle_m()).spot_px
+    assert (truth["spot_x_px"], truth["spot_y_px"]) == pytest.approx(spot, abs=1e-12)
+    assert truth["alpha_arcsec"] == 60.0 and truth["cx_px"] == 511.5
+    assert rep["gimbal_offset_from_design_arcsec"]["theta_arcsec"] == pytest.approx(120, abs=1e-9)
+
+
+@pytest.mark.parametrize("offset", ["0", "300"])
+def test_solve_recovers_the_truth_from_the_predicted_spot(capsys, offset):
+    sets = ["--set", f"gimbal.offset_phi_arcsec={offset}", "--set", f"gimbal.offset_psi_arcsec={offset}"]
+    truth = _json(capsys, "predict", "--json", *sets)["truth"]
+    rep = _json(capsys, "solve", "--json", "--spot", str(truth["spot_x_px"]), str(truth["spot_y_px"]), *sets)
+    exact = rep["solutions"]["exact"]
+    # repr() of the spot keeps 17 digits: the chain closes to float64 round-off.
+    assert abs(exact["alpha_error_arcsec"]) < 1e-6 and abs(exact["gamma_error_arcsec"]) < 1e-6
+    paper = rep["solutions"]["paper"]
+    if offset == "0":
+        assert abs(paper["alpha_error_arcsec"]) < 1e-6 and abs(paper["gamma_error_arcsec"]) < 1e-6
+    else:  # the paper solver's method error shows off the design attitude
+        assert max(abs(paper["alpha_error_arcsec"]), abs(paper["gamma_error_arcsec"])) > 1e-3
+
+
+def test_solve_single_solver_and_table(capsys):
+    rep = _json(capsys, "solve", "--json", "--spot", "510", "515", "--solver", "paper")
+    assert list(rep["solutions"]) == ["paper"]
+    assert main(["solve", "--spot", "510", "515"]) == 0
+    out = capsys.readouterr().out
+    assert "alpha_arcsec" in out and "paper" in out and "exact" in out
+
+
+def test_bench_show_forms(capsys, tmp_path):
+    data = _json(capsys, "bench", "show", "--json", "--set", "source.wavelength_nm=532")
+    assert data["source"]["wavelength_nm"] == 532.0
+    assert main(["bench", "show", "--toml"]) == 0
+    path = tmp_path / "r.toml"
+    path.write_text(capsys.readouterr().out)
+    assert load_bench(path).to_dict() == load_bench().to_dict()
+    assert main(["bench", "show"]) == 0
+    out = capsys.readouterr().out
+    assert "camera.focal_length_mm" in out and "arcsec" in out
+
+
+def test_predict_table_is_readable(capsys):
+    assert main(["predict"]) == 0
+    out = capsys.readouterr().out
+    for word in ("design autocollimation attitude", "truth record", "spot_x_px", "method error"):
+        assert word in out
+
+
+def test_demo_json(capsys):
+    rep = _json(capsys, "demo", "--json")
+    cases = {c["case"]: c["solutions"] for c in rep["cases"]}
+    off = cases["design + 1000″ on φ, ψ, θ"]
+    assert abs(off["paper"]["alpha_error_arcsec"]) > 0.1
+    assert abs(off["exact"]["alpha_error_arcsec"]) < 1e-6
+    assert rep["renderer"]["variant"] in ("llvm_ad_rgb", "cuda_ad_rgb", "scalar_rgb")
+
+
+BAD = [
+    (["predict", "--set", "camera.pixel_pitch_um=-1"], "camera.pixel_pitch_um = -1.0 is out of range"),
+    (["predict", "--set", "camera.pixel=1"], "unknown key 'camera.pixel'"),
+    (["predict", "/nonexistent/bench.toml"], "cannot read bench file '/nonexistent/bench.toml'"),
+    (["solve", "--spot", "nan", "3"], "spot position must be finite numbers"),
+]
+
+
+@pytest.mark.parametrize(("argv", "message"), BAD)
+def test_bad_input_is_one_line_and_exit_2(capsys, argv, message):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("avubench: error: ") and message in err
+
+
+def test_the_console_script_runs_and_fails_cleanly(tmp_path):
+    exe = Path(sys.executable).with_name("avubench")
+    assert exe.exists(), "the package is not installed with its console script"
+    ok = subprocess.run([exe, "predict", "--json"], capture_output=True, text=True, timeout=120)
+    assert ok.returncode == 0 and json.loads(ok.stdout)["truth"]["width_px"] == 1024
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[mirror]\ndiameter_mm = 0\n")
+    r = subprocess.run([exe, "predict", str(bad)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and r.stdout == ""
+    assert (
+        r.stderr
+        == f"avubench: error: {bad}: mirror.diameter_mm = 0.0 is out of range; allowed: 0 < value ≤ 1000 mm\n"
+    )
+    r = subprocess.run([exe, "solve"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "--spot" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_method_error_study_command(capsys):
+    rep = _json(capsys, "method-error", "--json", "--draws", "20", "--seed", "7")
+    assert rep["draws"] == 20 and len(rep["cases"]["300″ on φ"]["errors_arcsec"]) == 20
+    assert rep["cases"]["design"]["max"] < 1e-9 < rep["cases"]["1000″ on φ, ψ, θ"]["min"]
+    assert main(["method-error", "--draws", "0"]) == 2
+    assert "--draws must be at least 1" in capsys.readouterr().err

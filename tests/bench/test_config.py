@@ -1,0 +1,141 @@
+"""The bench file: defaults, units in key names, round trip, overrides and validation."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from bench.config import DEFAULT_BENCH, BenchConfig, BenchError, load_bench
+
+UNIT_SUFFIXES = ("_deg", "_arcsec", "_mm", "_um", "_nm", "_px")
+
+
+def test_default_bench_loads_and_resolves():
+    b = load_bench()
+    assert b.origin == "default"
+    cam = b.camera_model()
+    assert cam.c_px == ((cam.width_px - 1) / 2, (cam.height_px - 1) / 2)
+    assert b.gimbal.attitude == "design"
+    assert b.gimbal_angles() == b.design_gimbal()
+
+
+def test_every_key_carries_its_unit():
+    for section, specs in BenchConfig.specs().items():
+        for key, spec in specs.items():
+            if spec.choices:  # a word, not a quantity
+                assert spec.unit == "", f"{section}.{key}"
+            elif spec.unit == "1":  # dimensionless coefficients, said so in their meaning
+                assert "dimensionless" in spec.doc, f"{section}.{key}"
+            else:
+                assert key.endswith(UNIT_SUFFIXES), f"{section}.{key}"
+                assert key.endswith("_" + spec.unit), f"{section}.{key}: unit {spec.unit}"
+
+
+def test_resolved_toml_round_trips(tmp_path):
+    b = load_bench(overrides=["camera.focal_length_mm=60", "gimbal.offset_phi_arcsec=300"])
+    path = tmp_path / "resolved.toml"
+    path.write_text(b.to_toml())
+    assert load_bench(path).to_dict() == b.to_dict()
+
+
+def test_a_partial_file_overlays_the_default(tmp_path):
+    path = tmp_path / "mine.toml"
+    path.write_text("[camera]\nfocal_length_mm = 80.0\n[mounting]\nalpha_arcsec = -12\n")
+    b = load_bench(path)
+    assert b.camera.focal_length_mm == 80.0
+    assert b.mounting.alpha_arcsec == -12.0 and isinstance(b.mounting.alpha_arcsec, float)
+    assert b.camera.pixel_pitch_um == load_bench().camera.pixel_pitch_um
+    assert b.origin == str(path)
+
+
+def test_overrides_parse_toml_values_and_words():
+    b = load_bench(overrides=["gimbal.attitude=absolute", "gimbal.phi_deg=12.5", "camera.width_px=640"])
+    assert b.gimbal.attitude == "absolute" and b.gimbal.phi_deg == 12.5 and b.camera.width_px == 640
+    assert b.gimbal_angles().phi == pytest.approx(0.2181661564992912)
+    assert b.camera_model().c_px[0] == 319.5
+
+
+def test_absolute_and_offset_attitudes():
+    base = load_bench()
+    off = load_bench(overrides=["gimbal.offset_psi_arcsec=3600"])
+    d = off.gimbal_angles().psi - base.gimbal_angles().psi
+    assert d == pytest.approx(3600 / 206264.80624709636, rel=1e-12)
+
+
+BAD_OVERRIDES = [
+    (
+        "camera.focal_length_mm=-5",
+        r"camera\.focal_length_mm = -5\.0 is out of range; allowed: 0 < value ≤ 10000 mm",
+    ),
+    ("camera.focal_length_mm=0", r"camera\.focal_length_mm = 0\.0 is out of range"),
+    ("camera.width_px=1.5", r"camera\.width_px = 1\.5 must be an integer; allowed: 2 ≤ value ≤ 65536 px"),
+    ("camera.width_px=abc", r"camera\.width_px = 'abc' must be an integer"),
+    ("camera.width_px=1", r"camera\.width_px = 1 is out of range"),
+    ("mounting.alpha_arcsec=true", r"mounting\.alpha_arcsec = True must be a number"),
+    ("mounting.alpha_arcsec=nan", r"mounting\.alpha_arcsec = nan must be finite"),
+    (
+        "mounting.nominal_h_deg=91",
+        r"mounting\.nominal_h_deg = 91\.0 is out of range; allowed: -90 ≤ value ≤ 90 deg",
+    ),
+    (
+        "gimbal.attitude=sideways",
+        r"gimbal\.attitude = 'sideways' is not allowed; allowed: one of 'design', 'absolute'",
+    ),
+    ("camera.focal_mm=50", r"unknown key 'camera\.focal_mm'; keys of \[camera\]: focal_length_mm, "),
+    (
+        "lens.focal_length_mm=50",
+        r"unknown section \[lens\]; sections: mounting, mirror, gimbal, camera, source",
+    ),
+    ("camera.focal_length_mm", r"expected section\.key=value"),
+    ("focal_length_mm=50", r"the key must be section\.key"),
+]
+
+
+@pytest.mark.parametrize(("override", "message"), BAD_OVERRIDES)
+def test_bad_overrides_give_one_line_naming_the_key(override, message):
+    with pytest.raises(BenchError, match=message) as info:
+        load_bench(overrides=[override])
+    assert "\n" not in str(info.value)
+
+
+BAD_FILES = [
+    ("[camera]\nfocal_length_mm = -1\n", r"camera\.focal_length_mm = -1\.0 is out of range"),
+    ("[camera]\nfocal_length_mm = '50'\n", r"camera\.focal_length_mm = '50' must be a number"),
+    ("[camera]\nfocal = 50\n", r"unknown key 'camera\.focal'"),
+    ("[optics]\nf = 1\n", r"unknown section \[optics\]"),
+    ("camera = 5\n", r"\[camera\] must be a table of keys"),
+    ("[camera\nfocal_length_mm = 50\n", r"is not valid TOML"),
+    (
+        "[source]\nwavelength_nm = 10\n",
+        r"source\.wavelength_nm = 10\.0 is out of range; allowed: 200 ≤ value ≤ 2000 nm",
+    ),
+]
+
+
+@pytest.mark.parametrize(("text", "message"), BAD_FILES)
+def test_bad_files_give_one_line_naming_the_key(tmp_path, text, message):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(BenchError, match=message) as info:
+        load_bench(path)
+    assert "\n" not in str(info.value)
+    assert str(path) in str(info.value)
+
+
+def test_missing_and_binary_files(tmp_path):
+    with pytest.raises(BenchError, match=r"cannot read bench file '.*nope\.toml': No such file"):
+        load_bench(tmp_path / "nope.toml")
+    binary = tmp_path / "bin.toml"
+    binary.write_bytes(b"\xff\xfe\x00\x81")
+    with pytest.raises(BenchError, match="is not UTF-8 text"):
+        load_bench(binary)
+
+
+def test_the_shipped_default_is_complete():
+    # Every schema key is in default.toml, so no user file can leave one undefined.
+    text = DEFAULT_BENCH.read_text()
+    for section, specs in BenchConfig.specs().items():
+        assert f"[{section}]" in text
+        for key in specs:
+            assert re.search(rf"^{key} = ", text, re.M), f"{section}.{key}"
