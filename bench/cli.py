@@ -16,6 +16,7 @@ from typing import Any
 
 from bench import analysis
 from bench.config import BenchConfig, BenchError, load_bench
+from bench.files import OutputError
 from bench.machine import machine_description
 from bench.tables import print_kv, print_rows
 
@@ -90,6 +91,15 @@ def _parser() -> argparse.ArgumentParser:
     )
     me.add_argument("--seed", type=int, default=20261213, help="seed of the draws")
 
+    r = sub.add_parser(
+        "render", help="render the CCD irradiance with Mitsuba 3: EXR, JSON sidecar, PNG preview"
+    )
+    _common(r)
+    r.add_argument("--out", required=True, metavar="DIR", help="output folder (created if needed)")
+    r.add_argument("--full", action="store_true", help="render the full frame, not the ROI around the spot")
+    r.add_argument("--spp", type=int, default=None, help="samples per pixel (default: render.spp)")
+    r.add_argument("--seed", type=int, default=None, help="sampler seed (default: render.seed)")
+
     d = sub.add_parser("demo", help="the main job on a bench: the analytic chain end to end")
     _common(d)
     return ap
@@ -157,6 +167,39 @@ def _cmd_method_error(bench: BenchConfig, args: argparse.Namespace) -> None:
     print(f"machine: {machine_description()}")
 
 
+def _cmd_render(bench: BenchConfig, args: argparse.Namespace) -> None:
+    from bench.render_job import render_to_files
+
+    if args.spp is not None and args.spp < 1:
+        raise ValueError(f"--spp must be at least 1; got {args.spp}")
+    extra = ['render.roi="full"'] if args.full else []
+    extra += [f"render.spp={args.spp}"] if args.spp is not None else []
+    extra += [f"render.seed={args.seed}"] if args.seed is not None else []
+    rec = render_to_files(bench.with_overrides(extra), args.out)
+    if args.json:
+        _dump(rec)
+        return
+    rend, truth = rec["render"], rec["truth"]
+    print_kv(
+        f"rendered into {args.out}",
+        {
+            **{k: v for k, v in rec["files"].items()},
+            "variant": rend["mitsuba_variant"],
+            "seconds": rend["render_seconds"],
+            "spp": rend["spp"],
+            "roi (x0, y0, w, h) px": [
+                rend["roi_x0_px"],
+                rend["roi_y0_px"],
+                rend["roi_width_px"],
+                rend["roi_height_px"],
+            ],
+            "analytic spot (x, y) px": [truth["spot_x_px"], truth["spot_y_px"]],
+            "rendered centroid (x, y) px": [rend["centroid_x_px"], rend["centroid_y_px"]],
+            "flux, W": rend["flux_W"],
+        },
+    )
+
+
 def _cmd_demo(bench: BenchConfig, args: argparse.Namespace) -> None:
     from bench.demo import run_demo
 
@@ -175,9 +218,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "predict": _cmd_predict,
                 "solve": _cmd_solve,
                 "method-error": _cmd_method_error,
+                "render": _cmd_render,
                 "demo": _cmd_demo,
             }[args.command](bench, args)
-    except (BenchError, ValueError) as e:
+    except (BenchError, OutputError, ValueError) as e:
         if os.environ.get("AVUBENCH_DEBUG"):
             raise
         print(f"avubench: error: {e}", file=sys.stderr)

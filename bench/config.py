@@ -56,6 +56,8 @@ class Spec:
         """The allowed values, in words."""
         if self.choices:
             return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.unit == "bool":
+            return "true or false"
         lo = "" if self.lo is None else f"{self.lo:g} {'<' if self.lo_open else '≤'} "
         hi = "" if self.hi is None else f" {'<' if self.hi_open else '≤'} {self.hi:g}"
         unit = f" {self.unit}" if self.unit not in ("", "1") else ""
@@ -88,8 +90,35 @@ class Mirror:
 
     ke_A_arcsec: float = _p("arcsec", "passport angle A_KE of the mirror normal", **SMALL_ARCSEC)
     ke_h_arcsec: float = _p("arcsec", "passport angle h_KE of the mirror normal", **SMALL_ARCSEC)
-    diameter_mm: float = _p("mm", "clear aperture diameter", 0.0, 1000.0, lo_open=True)
-    distance_mm: float = _p("mm", "distance from the ПО entrance pupil", 0.0, 1e5, lo_open=True)
+    shape: str = _p(
+        "",
+        "clear-aperture shape: a disk of diameter_mm, or a square of side diameter_mm",
+        choices=("disk", "square"),
+    )
+    diameter_mm: float = _p("mm", "clear aperture diameter (side, for a square)", 0.0, 1000.0, lo_open=True)
+    distance_mm: float = _p(
+        "mm", "distance of the mirror centre along the outer axis Z_o", 0.0, 1e5, lo_open=True
+    )
+    offset_x_mm: float = _p("mm", "mirror centre offset along X_o from the outer axis", -1e4, 1e4)
+    offset_y_mm: float = _p("mm", "mirror centre offset along Y_o from the outer axis", -1e4, 1e4)
+    material: str = _p("", "reflective coating (effects.reflectance)", choices=("Al", "Ag", "Au", "Cu", "Cr"))
+    glass_thickness_mm: float = _p(
+        "mm", "second-surface mirror: glass thickness at the centre", 0.0, 100.0, lo_open=True
+    )
+    glass_ior: float = _p(
+        "1", "second-surface mirror: glass refractive index, dimensionless", 1.0, 4.0, lo_open=True
+    )
+    wedge_arcsec: float = _p(
+        "arcsec", "second-surface mirror: wedge between front and back faces", 0.0, 36000.0
+    )
+    wedge_azimuth_deg: float = _p(
+        "deg", "second-surface mirror: direction of the wedge's thick end", **ANGLE_DEG
+    )
+    figure_power_nm: float = _p("nm", "surface-figure error: power (sag at the aperture edge)", -1e5, 1e5)
+    figure_astig_nm: float = _p(
+        "nm", "surface-figure error: astigmatism (sag amplitude at the edge)", -1e5, 1e5
+    )
+    figure_astig_azimuth_deg: float = _p("deg", "surface-figure error: astigmatism axis azimuth", **ANGLE_DEG)
 
 
 @dataclass(frozen=True)
@@ -118,6 +147,9 @@ class CameraSection:
     pixel_pitch_um: float = _p("um", "pixel pitch (square pixels)", 0.0, 1e3, lo_open=True)
     width_px: int = _p("px", "CCD columns W", 2, 65536)
     height_px: int = _p("px", "CCD rows H", 2, 65536)
+    defocus_um: float = _p(
+        "um", "CCD defocus: CCD distance from the lens minus f (effects.defocus)", -1e4, 1e4
+    )
     principal_offset_x_px: float = _p("px", "principal point minus (W-1)/2", -1e5, 1e5)
     principal_offset_y_px: float = _p("px", "principal point minus (H-1)/2", -1e5, 1e5)
     distortion_k1: float = _p("1", "OpenCV radial k1, dimensionless", -10.0, 10.0)
@@ -133,8 +165,49 @@ class Source:
 
     reticle_x_um: float = _p("um", "reticle centre X in the conjugate plane (PZS axes)", -1e5, 1e5)
     reticle_y_um: float = _p("um", "reticle centre Y in the conjugate plane (PZS axes)", -1e5, 1e5)
+    reticle_shape: str = _p(
+        "",
+        "the lit reticle: a pinhole, a cross-hair, or a Gaussian diffuser spot",
+        choices=("pinhole", "crosshair", "gaussian"),
+    )
     reticle_diameter_um: float = _p("um", "pinhole diameter", 0.0, 1e4, lo_open=True)
+    crosshair_length_um: float = _p("um", "cross-hair: length of each bar", 0.0, 1e5, lo_open=True)
+    crosshair_width_um: float = _p("um", "cross-hair: width of each bar", 0.0, 1e4, lo_open=True)
+    reticle_sigma_um: float = _p(
+        "um", "Gaussian spot: standard deviation of its profile", 0.0, 1e4, lo_open=True
+    )
     wavelength_nm: float = _p("nm", "source wavelength", 200.0, 2000.0)
+    power_nw: float = _p("nW", "beam power leaving the entrance pupil", 0.0, 1e9, lo_open=True)
+
+
+@dataclass(frozen=True)
+class Effects:
+    """Optical effects of the render, each on or off (parameters in their sections)."""
+
+    defocus: bool = _p("bool", "CCD defocus by camera.defocus_um")
+    vignetting: bool = _p("bool", "beam clipped by the mirror aperture and by the entrance pupil on return")
+    reflectance: bool = _p("bool", "mirror reflectance of mirror.material (off: a perfect mirror)")
+    second_surface: bool = _p("bool", "glass second-surface mirror with wedge and front-surface ghost")
+    figure_error: bool = _p("bool", "mirror surface-figure error: mirror.figure_power_nm, figure_astig_nm")
+    stray_light: bool = _p("bool", "stray light scattered by the housing around the entrance pupil")
+
+
+@dataclass(frozen=True)
+class Render:
+    """How frames are rendered."""
+
+    spp: int = _p("1", "samples per pixel, dimensionless (orthogonal: rounded up to a prime²)", 1, 1 << 20)
+    sampler: str = _p(
+        "", "Mitsuba sampler", choices=("orthogonal", "multijitter", "ldsampler", "stratified", "independent")
+    )
+    roi: str = _p(
+        "", "render a region around the predicted spot, or the full frame", choices=("auto", "full")
+    )
+    roi_margin_px: int = _p("px", "ROI margin beyond the spot's geometric extent", 0, 4096)
+    seed: int = _p("1", "seed of the frame's sampler, dimensionless", 0, (1 << 31) - 1)
+    max_bounces: int = _p("1", "longest light path, in surface interactions, dimensionless", 1, 64)
+    spectral: bool = _p("bool", "use a spectral variant, monochromatic at source.wavelength_nm")
+    housing_reflectance: float = _p("1", "diffuse reflectance of the housing face, dimensionless", 0.0, 1.0)
 
 
 SECTIONS: dict[str, type] = {
@@ -143,6 +216,8 @@ SECTIONS: dict[str, type] = {
     "gimbal": Gimbal,
     "camera": CameraSection,
     "source": Source,
+    "effects": Effects,
+    "render": Render,
 }
 
 
@@ -151,6 +226,10 @@ def _check_value(key: str, typ: type, spec: Spec, value: Any) -> Any:
     if typ is str:
         if not isinstance(value, str) or (spec.choices and value not in spec.choices):
             raise BenchError(f"{key} = {value!r} is not allowed; allowed: {spec.allowed()}")
+        return value
+    if typ is bool:
+        if not isinstance(value, bool):
+            raise BenchError(f"{key} = {value!r} must be true or false")
         return value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise BenchError(
@@ -235,6 +314,8 @@ class BenchConfig:
     gimbal: Gimbal
     camera: CameraSection
     source: Source
+    effects: Effects
+    render: Render
     origin: str = "default"
 
     # --- serialisation ---------------------------------------------------------------
@@ -308,6 +389,7 @@ class BenchConfig:
                 c.distortion_p2,
                 c.distortion_k3,
             ),
+            defocus_m=c.defocus_um * UM if self.effects.defocus else 0.0,
         )
 
     def reticle_m(self) -> tuple[float, float]:
@@ -329,6 +411,8 @@ class BenchConfig:
 
 
 def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
     if isinstance(value, str):
         return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(value, float):

@@ -7,14 +7,19 @@ Pixel convention (METHOD.md §7): an image is ``img[row, col]``; a pixel positio
 ``(c_x, c_y)``, by default the array centre ``((W−1)/2, (H−1)/2)``.
 
 The objective images a distant object seen along the unit direction ``u`` (actual PO
-frame) at ``(x, y) = −f·(u_x/u_z, u_y/u_z)``: the image is real and inverted. Lens
+frame) at ``(x, y) = −f·(u_x/u_z, u_y/u_z)``: the image is real and inverted. With the CCD
+defocused by δ (behind the focal plane for δ > 0) the blur disk of an ideal thin lens is
+centred on its chief ray, at ``−(f + δ)·(u_x/u_z, u_y/u_z)``: the plate scale is the image
+distance ``f + δ``, and ``f`` below means it. Lens
 distortion, when set, follows OpenCV's model, whose camera frame is therefore
 ``(−X_PO, −Y_PO, Z_PO)``; with zero coefficients the closed form above is used directly.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -41,6 +46,8 @@ class Camera:
         principal point in pixel positions (column, row); ``None`` means the array centre.
     distortion
         OpenCV coefficients ``(k1, k2, p1, p2, k3)``, dimensionless; all zero = none.
+    defocus_m
+        CCD defocus δ, metres: its distance from the lens minus f.
     """
 
     focal_length_m: float
@@ -50,6 +57,7 @@ class Camera:
     cx_px: float | None = None
     cy_px: float | None = None
     distortion: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
+    defocus_m: float = 0.0
 
     @property
     def c_px(self) -> tuple[float, float]:
@@ -59,9 +67,18 @@ class Camera:
         return cx, cy
 
     @property
+    def image_distance_m(self) -> float:
+        """Lens-to-CCD distance ``f + δ``, metres: the plate scale."""
+        return self.focal_length_m + self.defocus_m
+
+    @property
     def focal_px(self) -> float:
-        """Focal length in pixels, ``f / p``."""
-        return self.focal_length_m / self.pixel_pitch_m
+        """Plate scale in pixels, ``(f + δ) / p``."""
+        return self.image_distance_m / self.pixel_pitch_m
+
+    def at_focus(self) -> Camera:
+        """This camera with its CCD in the focal plane (δ = 0): the reticle's conjugate plane."""
+        return dataclasses.replace(self, defocus_m=0.0)
 
     @property
     def has_distortion(self) -> bool:
@@ -77,8 +94,13 @@ class Camera:
 
     def pixel_to_ccd(self, xy_px: ArrayLike) -> Array:
         """Pixel positions ``(…, 2)`` (column, row) → PZS-frame CCD points ``(…, 2)``, metres."""
-        xy = np.asarray(xy_px, dtype=float)
-        return (xy - np.array(self.c_px)) * self.pixel_pitch_m
+        x, y = self.pixel_to_ccd_xy(*np.moveaxis(np.asarray(xy_px, dtype=float), -1, 0))
+        return np.stack([x, y], axis=-1)
+
+    def pixel_to_ccd_xy(self, x_px: Any, y_px: Any) -> tuple[Any, Any]:
+        """``pixel_to_ccd`` for separate coordinate arrays of any array type (numpy, drjit), metres."""
+        cx, cy = self.c_px
+        return (x_px - cx) * self.pixel_pitch_m, (y_px - cy) * self.pixel_pitch_m
 
     def ccd_to_pixel(self, xy_m: ArrayLike) -> Array:
         """PZS-frame CCD points ``(…, 2)``, metres → pixel positions ``(…, 2)`` (column, row)."""

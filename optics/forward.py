@@ -34,11 +34,12 @@ def source_direction(camera: Camera, reticle_m: tuple[float, float]) -> Matrix:
     """Unit direction of the collimated beam leaving the PO, actual PO frame.
 
     ``reticle_m`` is the reticle point ``(r_x, r_y)`` in metres, in the plane conjugate to the
-    CCD (PZS axes). The beam leaves along ``normalize(−r_x, −r_y, f)`` (METHOD.md §7), through
-    the same objective, so lens distortion, when set, bends it as it bends the return.
+    CCD (PZS axes), which lies in the focal plane whatever the CCD's defocus. The beam leaves
+    along ``normalize(−r_x, −r_y, f)`` (METHOD.md §7), through the same objective, so lens
+    distortion, when set, bends it as it bends the return.
     """
-    xy_px = camera.ccd_to_pixel(np.asarray(reticle_m, dtype=float))
-    return camera.pixel_to_direction(xy_px)
+    focal = camera.at_focus()
+    return focal.pixel_to_direction(focal.ccd_to_pixel(np.asarray(reticle_m, dtype=float)))
 
 
 def reflect(n: Matrix, s: Matrix) -> Matrix:
@@ -75,14 +76,23 @@ class SpotPrediction:
 
 
 def predict_spot(
-    geom: Geometry, gimbal: GimbalAngles, camera: Camera, reticle_m: tuple[float, float]
+    geom: Geometry,
+    gimbal: GimbalAngles,
+    camera: Camera,
+    reticle_m: tuple[float, float],
+    normal_O: Matrix | None = None,
 ) -> SpotPrediction:
     """Where the returned image of the source lands, for the true geometry and gimbal angles (rad).
 
-    The normal is ``n_PO = C_FAK · C_NOM · C_TGS · n_O`` (METHOD.md §6); ``reticle_m`` is the
-    reticle point in metres (PZS axes).
+    The normal is ``n_PO = C_FAK · C_NOM · C_TGS · n_O`` (METHOD.md §6), with ``n_O`` the
+    passport normal unless ``normal_O`` (a unit vector in frame O, either sign) is given, as for
+    a ghost off another face. ``reticle_m`` is the reticle point in metres (PZS axes).
     """
-    n = geom.mirror_normal_PO(gimbal)
+    if normal_O is None:
+        n = geom.mirror_normal_PO(gimbal)
+    else:
+        n = geom.C_PO_O(gimbal) @ np.asarray(normal_O, dtype=float)
+        n = n if n[2] >= 0 else -n
     s = source_direction(camera, reticle_m)
     u = reflect(n, s)
     xy = camera.direction_to_pixel(u)

@@ -8,7 +8,7 @@ import pytest
 
 from bench.config import DEFAULT_BENCH, BenchConfig, BenchError, load_bench
 
-UNIT_SUFFIXES = ("_deg", "_arcsec", "_mm", "_um", "_nm", "_px")
+UNIT_SUFFIXES = ("_deg", "_arcsec", "_mm", "_um", "_nm", "_nw", "_px")
 
 
 def test_default_bench_loads_and_resolves():
@@ -25,11 +25,13 @@ def test_every_key_carries_its_unit():
         for key, spec in specs.items():
             if spec.choices:  # a word, not a quantity
                 assert spec.unit == "", f"{section}.{key}"
-            elif spec.unit == "1":  # dimensionless coefficients, said so in their meaning
+            elif spec.unit == "1":  # dimensionless numbers, said so in their meaning
                 assert "dimensionless" in spec.doc, f"{section}.{key}"
+            elif spec.unit == "bool":  # an on/off switch
+                assert section == "effects" or spec.allowed() == "true or false", f"{section}.{key}"
             else:
                 assert key.endswith(UNIT_SUFFIXES), f"{section}.{key}"
-                assert key.endswith("_" + spec.unit), f"{section}.{key}: unit {spec.unit}"
+                assert key.endswith("_" + spec.unit.lower()), f"{section}.{key}: unit {spec.unit}"
 
 
 def test_resolved_toml_round_trips(tmp_path):

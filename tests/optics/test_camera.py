@@ -75,3 +75,14 @@ def test_direction_behind_the_objective_is_refused():
 def test_in_frame_edges():
     assert CAM.in_frame((-0.5, -0.5)) and CAM.in_frame((1023.5, 767.5))
     assert not CAM.in_frame((1023.6, 0.0)) and not CAM.in_frame((0.0, -0.6))
+
+
+def test_defocus_scales_the_image_by_the_image_distance():
+    import dataclasses
+
+    out = dataclasses.replace(CAM, defocus_m=50e-6)
+    u = np.array([0.01, -0.02, 1.0])
+    d0 = CAM.direction_to_pixel(u) - CAM.c_px
+    d1 = out.direction_to_pixel(u) - out.c_px
+    assert_allclose(d1, d0 * (0.05 + 50e-6) / 0.05, rtol=1e-12)
+    assert out.at_focus() == CAM

@@ -63,3 +63,10 @@ def test_spot_inverts_to_the_true_normal(geom, off, ret):
     # 1e-12 rad: round-off through a pixel position of ~500 with 1e-13 relative precision.
     assert_allclose(n, geom.mirror_normal_PO(g), rtol=0, atol=1e-12)
     assert_allclose(normal_from_return(pred.u_PO, pred.s_PO), pred.n_PO, rtol=0, atol=1e-15)
+
+
+def test_the_reticle_stays_in_the_focal_plane_when_the_ccd_is_defocused():
+    import dataclasses
+
+    out = dataclasses.replace(CAM, defocus_m=-40e-6)
+    assert_allclose(source_direction(out, (1e-4, 2e-4)), source_direction(CAM, (1e-4, 2e-4)), atol=0)

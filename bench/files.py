@@ -1,0 +1,108 @@
+"""Output files: float EXR with metadata, PNG previews, JSON sidecars, all written atomically.
+
+Every file is written to a temporary name in its folder and moved into place, so an
+interrupted run leaves either the whole file or none. A folder that cannot be written, or a
+full disk, raises :class:`OutputError` with a one-line message.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import tempfile
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["OutputError", "atomic_path", "ensure_dir", "read_exr", "write_exr", "write_json", "write_png"]
+
+
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+
+
+class OutputError(OSError):
+    """An output that cannot be written; its message is one line."""
+
+
+def ensure_dir(path: str | Path) -> Path:
+    """Create ``path`` (and parents) if needed; :class:`OutputError` if it cannot be a writable folder."""
+    p = Path(path)
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise OutputError(f"cannot create output folder '{p}': {e.strerror or e}") from None
+    if not os.access(p, os.W_OK):
+        raise OutputError(f"output folder '{p}' is not writable")
+    return p
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """A temporary path beside ``path``; on success it replaces ``path``, on failure it is removed."""
+    target = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix, dir=target.parent)
+    os.close(fd)
+    os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; a finished file gets the usual mode
+    try:
+        yield Path(tmp)
+        os.replace(tmp, target)
+    except OSError as e:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise OutputError(f"cannot write '{target}': {e.strerror or e}") from None
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def _write(path: str | Path, writer: Callable[[Path], None]) -> Path:
+    with atomic_path(path) as tmp:
+        writer(tmp)
+    return Path(path)
+
+
+def write_json(path: str | Path, obj: Any) -> Path:
+    """``obj`` as indented UTF-8 JSON."""
+    text = json.dumps(obj, indent=2, ensure_ascii=False) + "\n"
+    return _write(path, lambda p: p.write_text(text, encoding="utf-8"))
+
+
+def write_exr(path: str | Path, image: NDArray[Any], attributes: dict[str, str], channel: str = "Y") -> Path:
+    """A single-channel float32 EXR (ZIP-compressed) with string ``attributes`` in its header."""
+    import OpenEXR
+
+    img = np.ascontiguousarray(image, dtype=np.float32)
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage, **attributes}
+
+    def writer(p: Path) -> None:
+        with OpenEXR.File(header, {channel: img}) as f:
+            f.write(str(p))
+
+    return _write(path, writer)
+
+
+def read_exr(path: str | Path, channel: str = "Y") -> tuple[NDArray[np.float32], dict[str, Any]]:
+    """``(image, header)`` of an EXR written by :func:`write_exr`."""
+    import OpenEXR
+
+    with OpenEXR.File(str(path)) as f:
+        header = dict(f.header())
+        pixels = np.array(f.channels()[channel].pixels, dtype=np.float32)
+    return pixels, header
+
+
+def write_png(path: str | Path, image: NDArray[Any]) -> Path:
+    """An 8- or 16-bit grey or BGR PNG (OpenCV)."""
+    import cv2
+
+    def writer(p: Path) -> None:
+        if not cv2.imwrite(str(p), image):
+            raise OSError(f"OpenCV could not encode '{p.name}'")
+
+    return _write(path, writer)

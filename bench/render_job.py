@@ -1,0 +1,84 @@
+"""Render frames of a bench to files: irradiance EXR, JSON sidecar, PNG preview.
+
+Per frame ``<stem>``:
+
+- ``<stem>.exr``: float32 CCD irradiance in W m⁻² (channel ``Y``), ``img[row, col]``, the
+  whole frame (zeros outside the rendered ROI). Its header carries ``units``, the truth
+  record (``avubench_truth``, JSON), how it was rendered (``avubench_render``, JSON) and the
+  resolved bench (``avubench_bench``, TOML).
+- ``<stem>.json``: the same truth and render records, and the file names.
+- ``<stem>.png``: the ROI magnified, analytic spots marked (:mod:`bench.preview`).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from bench.config import BenchConfig
+from bench.files import ensure_dir, write_exr, write_json, write_png
+from bench.preview import preview_image
+from bench.truth import truth_record
+from optics.geometry import GimbalAngles
+from scenes.render import IRRADIANCE_UNIT, RenderedFrame, render_frame
+
+__all__ = ["frame_summary", "render_to_files", "write_frame"]
+
+
+def frame_summary(frame: RenderedFrame, pixel_pitch_um: float) -> dict[str, Any]:
+    """Total flux and the centre of mass of the rendered ROI, beside the analytic spot."""
+    roi = frame.roi
+    img = frame.irradiance[roi.slices()].astype(np.float64)
+    total = float(img.sum())
+    rows, cols = np.mgrid[0 : roi.height, 0 : roi.width]
+    com = (
+        (float((img * cols).sum() / total) + roi.x0, float((img * rows).sum() / total) + roi.y0)
+        if total > 0
+        else (float("nan"), float("nan"))
+    )
+    return {
+        "flux_W": total * (pixel_pitch_um * 1e-6) ** 2,
+        "peak_irradiance_W_m2": float(img.max()),
+        "centroid_x_px": com[0],
+        "centroid_y_px": com[1],
+    }
+
+
+def write_frame(
+    out_dir: Path, stem: str, bench: BenchConfig, frame: RenderedFrame, truth: dict[str, Any]
+) -> dict:
+    """Write one rendered frame's files; returns its JSON record."""
+    render = {**frame.metadata(), **frame_summary(frame, bench.camera.pixel_pitch_um)}
+    files = {"irradiance_exr": f"{stem}.exr", "record_json": f"{stem}.json", "preview_png": f"{stem}.png"}
+    attrs = {
+        "units": IRRADIANCE_UNIT,
+        "avubench_truth": json.dumps(truth),
+        "avubench_render": json.dumps(render),
+        "avubench_bench": bench.to_toml(),
+    }
+    write_exr(out_dir / files["irradiance_exr"], frame.irradiance, attrs)
+    roi = frame.roi
+    write_png(
+        out_dir / files["preview_png"],
+        preview_image(frame.irradiance, (roi.x0, roi.y0, roi.width, roi.height), frame.spots),
+    )
+    record = {"truth": truth, "render": render, "files": files}
+    write_json(out_dir / files["record_json"], record)
+    return record
+
+
+def render_to_files(
+    bench: BenchConfig,
+    out_dir: str | Path,
+    stem: str = "frame_0000",
+    gimbal: GimbalAngles | None = None,
+    **render_args: Any,
+) -> dict[str, Any]:
+    """Render ``bench`` at ``gimbal`` (rad; default its own) and write the frame's files to ``out_dir``."""
+    out = ensure_dir(out_dir)
+    g = bench.gimbal_angles() if gimbal is None else gimbal
+    frame = render_frame(bench, g, **render_args)
+    return write_frame(out, stem, bench, frame, truth_record(bench, g))

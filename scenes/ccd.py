@@ -1,0 +1,75 @@
+"""The objective and the CCD: reverse rays from CCD pixels through an ideal thin lens.
+
+This is the render's camera; Mitsuba's own sensors are not used. Their films map pixels by
+their own convention (with ``look_at(up=+Y)`` along +Z, columns grow towards the camera's −X
+and rows towards −Y), ``thinlens`` has no principal-point offset, and a crop window with
+``perspective``'s offset renders misaligned (mitsuba3 #236). Here the pixel → CCD point
+mapping is :meth:`optics.camera.Camera.pixel_to_ccd_xy`, the project's one place for it, so
+the render follows METHOD.md §7 by construction; ``tests/scenes`` pins its sign.
+
+The lens and its radiometry are :mod:`optics.thinlens` (the same functions give the
+analytic reference images): lens samples are uniform on the entrance pupil, pixel samples
+uniform on the pixel, so a pixel's mean irradiance is the mean of ``weight · L`` over its
+samples, in W m⁻².
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from optics.camera import Camera
+from optics.thinlens import irradiance_weight, object_slope
+
+__all__ = ["ROI", "ThinLensCCD"]
+
+
+@dataclass(frozen=True)
+class ROI:
+    """A block of pixels: columns ``x0 … x0 + width − 1``, rows ``y0 … y0 + height − 1``."""
+
+    x0: int
+    y0: int
+    width: int
+    height: int
+
+    @property
+    def size(self) -> int:
+        """Number of pixels."""
+        return self.width * self.height
+
+    def slices(self) -> tuple[slice, slice]:
+        """``(rows, cols)`` slices of a full frame, for ``img[rows, cols]``."""
+        return slice(self.y0, self.y0 + self.height), slice(self.x0, self.x0 + self.width)
+
+
+@dataclass(frozen=True)
+class ThinLensCCD:
+    """The CCD behind an ideal thin lens of entrance-pupil radius ``pupil_radius_m``."""
+
+    camera: Camera
+    pupil_radius_m: float
+
+    def reverse_rays(
+        self, mi: Any, dr: Any, sampler: Any, roi: ROI, first_pixel: int, n_pixels: int, spp: int
+    ) -> tuple[Any, Any, Any, Any]:
+        """Rays for ``spp`` samples of each of the pixels ``first_pixel … + n_pixels − 1`` of ``roi``.
+
+        Pixels are numbered row-major within ``roi``; ``sampler`` is seeded for a wavefront of
+        ``n_pixels · spp``. Returns ``(pixel, o_PO, d_PO, weight)``: each sample's pixel index
+        in ``roi``, ray origin on the lens and unit direction (actual PO frame, metres), and
+        irradiance weight (dimensionless solid-angle factor, see the module docstring).
+        """
+        idx = dr.arange(mi.UInt32, n_pixels * spp) // spp + dr.opaque(mi.UInt32, first_pixel)
+        col, row = idx % roi.width, idx // roi.width
+        pos = sampler.next_2d()
+        # Pixel i covers [i − ½, i + ½) in METHOD.md's convention (integer at the centre).
+        x_px = mi.Float(col) + dr.opaque(mi.Float, roi.x0 - 0.5) + pos.x
+        y_px = mi.Float(row) + dr.opaque(mi.Float, roi.y0 - 0.5) + pos.y
+        px, py = self.camera.pixel_to_ccd_xy(x_px, y_px)
+        R = self.pupil_radius_m
+        a = mi.warp.square_to_uniform_disk_concentric(sampler.next_2d()) * R
+        zi, f = self.camera.image_distance_m, self.camera.focal_length_m
+        tx, ty = object_slope(px, py, a.x, a.y, f, zi)
+        d = dr.normalize(mi.Vector3f(tx, ty, 1.0))
+        return idx, mi.Vector3f(a.x, a.y, 0.0), d, irradiance_weight(px, py, a.x, a.y, zi, R)

@@ -1,0 +1,194 @@
+"""Render one frame: the CCD irradiance of the returned source image, with Mitsuba 3.
+
+:func:`render_frame` builds the scene of a bench state in frame O (:mod:`scenes.layout`,
+:mod:`scenes.mirror`), traces ``spp`` reverse rays per pixel from the CCD through the thin
+lens (:mod:`scenes.ccd`) to the source at infinity (:mod:`scenes.source`,
+:mod:`scenes.tracer`), and bins them per pixel: a box filter, each pixel the mean irradiance
+over its own area, in W m⁻². Pixel positions follow METHOD.md §7.
+
+By default only a region of interest around the analytic spot (and the ghost, when there is
+one) is traced; outside it the returned beam cannot land, and the frame holds zeros. With
+``full`` every pixel is traced. The sampler is one of Mitsuba's (``render.sampler``), told
+how many samples of each pixel a wavefront holds, and seeded per frame. The default,
+``orthogonal``, stratifies every pair of the four dimensions a sample spends (position in
+the pixel, point on the lens): with the CCD defocused, whether a ray sees the source depends
+on both.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from bench.config import BenchConfig
+from optics.forward import predict_spot
+from optics.geometry import GimbalAngles
+from scenes.ccd import ROI, ThinLensCCD
+from scenes.layout import Layout, layout
+from scenes.mirror import mirror_shapes
+from scenes.source import CollimatedSource
+from scenes.tracer import trace
+from scenes.variant import import_mitsuba
+
+__all__ = ["IRRADIANCE_UNIT", "RenderedFrame", "auto_roi", "predicted_spots", "render_frame"]
+
+#: Physical unit of the rendered image.
+IRRADIANCE_UNIT = "W/m^2"
+#: Samples per drjit launch, to bound memory on full frames.
+_BATCH_SAMPLES = 1 << 22
+
+
+@dataclass(frozen=True)
+class RenderedFrame:
+    """A rendered frame.
+
+    irradiance
+        ``(height, width)`` float32 CCD irradiance, W m⁻², ``img[row, col]``.
+    roi
+        the pixels that were traced (the whole frame with ``full``).
+    spots
+        analytic spot positions ``(x_px, y_px)`` by name: ``"main"``, and ``"ghost"`` for a
+        second-surface mirror.
+    """
+
+    irradiance: np.ndarray
+    roi: ROI
+    spp: int
+    seed: int
+    variant: str
+    seconds: float
+    spots: dict[str, tuple[float, float]] = field(default_factory=dict)
+
+    def metadata(self) -> dict[str, Any]:
+        """How the frame was rendered, as JSON-ready fields."""
+        return {
+            "irradiance_unit": IRRADIANCE_UNIT,
+            "roi_x0_px": self.roi.x0,
+            "roi_y0_px": self.roi.y0,
+            "roi_width_px": self.roi.width,
+            "roi_height_px": self.roi.height,
+            "spp": self.spp,
+            "seed": self.seed,
+            "mitsuba_variant": self.variant,
+            "render_seconds": self.seconds,
+            **{f"{k}_spot_x_px": v[0] for k, v in self.spots.items()},
+            **{f"{k}_spot_y_px": v[1] for k, v in self.spots.items()},
+        }
+
+
+def predicted_spots(bench: BenchConfig, lay: Layout, gimbal: GimbalAngles) -> dict[str, tuple[float, float]]:
+    """Analytic spot positions (column, row): the main return, and the front-face ghost."""
+    geom, cam, ret = bench.geometry(), bench.camera_model(), bench.reticle_m()
+    spots = {"main": predict_spot(geom, gimbal, cam, ret).spot_px}
+    if lay.front is not None:
+        spots["ghost"] = predict_spot(geom, gimbal, cam, ret, normal_O=lay.front.normal_O).spot_px
+    return spots
+
+
+def spot_radius_px(bench: BenchConfig, lay: Layout, source: CollimatedSource) -> float:
+    """Radius (px) of a circle about each analytic spot that holds all of its light.
+
+    The reticle's image (scaled by ``(f + δ)/f``), plus the defocus blur ``R·|δ|/f``, plus the
+    figure error's blur over the beam, plus one pixel for the image's projective distortion.
+    """
+    cam = bench.camera_model()
+    f, zi, p = cam.focal_length_m, cam.image_distance_m, cam.pixel_pitch_m
+    r = source.reticle.half_extent_m * zi / f + lay.pupil_radius_m * abs(cam.defocus_m) / f
+    if lay.figure is not None:
+        fig = lay.figure
+        slope = 2.0 * (abs(fig.power_m) + abs(fig.astig_m)) * lay.pupil_radius_m / fig.radius_m**2
+        r += 2.0 * slope * zi
+    return r / p + 1.0
+
+
+def auto_roi(bench: BenchConfig, spots: dict[str, tuple[float, float]], radius_px: float) -> ROI:
+    """The pixel block that holds every spot's light plus ``render.roi_margin_px``, within the frame."""
+    c = bench.camera
+    reach = radius_px + bench.render.roi_margin_px
+    xs = [v[0] for v in spots.values()]
+    ys = [v[1] for v in spots.values()]
+    x0 = max(0, math.floor(min(xs) - reach))
+    y0 = max(0, math.floor(min(ys) - reach))
+    x1 = min(c.width_px - 1, math.ceil(max(xs) + reach))
+    y1 = min(c.height_px - 1, math.ceil(max(ys) + reach))
+    if x1 < x0 or y1 < y0:
+        raise ValueError(
+            f"the spot at ({xs[0]:.1f}, {ys[0]:.1f}) px is off the {c.width_px}×{c.height_px} CCD; "
+            "render the full frame (--full) to see an empty one"
+        )
+    return ROI(x0, y0, x1 - x0 + 1, y1 - y0 + 1)
+
+
+def _next_prime(n: int) -> int:
+    def prime(k: int) -> bool:
+        return k >= 2 and all(k % d for d in range(2, math.isqrt(k) + 1))
+
+    while not prime(n):
+        n += 1
+    return n
+
+
+def sampler_spp(sampler: str, spp: int) -> int:
+    """The sample count a sampler will use for a request of ``spp``.
+
+    ``orthogonal`` (Mitsuba's orthogonal-array sampler, stratified in every pair of
+    dimensions) needs the square of a prime: the next one up is taken.
+    """
+    if sampler == "orthogonal":
+        return _next_prime(math.isqrt(spp - 1) + 1) ** 2
+    return spp
+
+
+def render_frame(
+    bench: BenchConfig,
+    gimbal: GimbalAngles | None = None,
+    *,
+    seed: int | None = None,
+    spp: int | None = None,
+    full: bool | None = None,
+    variant: str | None = None,
+) -> RenderedFrame:
+    """Render the CCD irradiance of ``bench`` at gimbal readings ``gimbal`` (rad; default the bench's).
+
+    ``seed``, ``spp`` and ``full`` default to the bench's ``[render]`` section.
+    """
+    t0 = time.perf_counter()
+    r = bench.render
+    seed = r.seed if seed is None else seed
+    spp = r.spp if spp is None else spp
+    full = (r.roi == "full") if full is None else full
+    g = bench.gimbal_angles() if gimbal is None else gimbal
+    mi = import_mitsuba(variant, spectral=r.spectral)
+    import drjit as dr
+
+    lay = layout(bench, g)
+    source = CollimatedSource.from_bench(bench)
+    spots = predicted_spots(bench, lay, g)
+    c = bench.camera
+    roi = (
+        ROI(0, 0, c.width_px, c.height_px)
+        if full
+        else auto_roi(bench, spots, spot_radius_px(bench, lay, source))
+    )
+    scene = mi.load_dict({"type": "scene", **mirror_shapes(mi, bench, lay, spectral=mi.is_spectral)})
+    ccd = ThinLensCCD(bench.camera_model(), lay.pupil_radius_m)
+    sampler = mi.load_dict({"type": r.sampler, "sample_count": sampler_spp(r.sampler, spp)})
+    spp = sampler.sample_count()
+    image = np.zeros(roi.size, dtype=np.float64)
+    per_batch = max(1, _BATCH_SAMPLES // spp)
+    for batch, first in enumerate(range(0, roi.size, per_batch)):
+        n_pix = min(per_batch, roi.size - first)
+        sampler.set_samples_per_wavefront(spp)
+        sampler.seed(seed * 65537 + batch, n_pix * spp)
+        pix, o, d, weight = ccd.reverse_rays(mi, dr, sampler, roi, first, n_pix, spp)
+        L = trace(mi, dr, scene, lay, source, o, d, sampler, r.max_bounces, bench.source.wavelength_nm)
+        acc = dr.zeros(mi.Float, roi.size)
+        dr.scatter_reduce(dr.ReduceOp.Add, acc, L * weight, pix)
+        image += np.asarray(acc, dtype=np.float64)
+    frame = np.zeros((c.height_px, c.width_px), dtype=np.float32)
+    frame[roi.slices()] = (image / spp).reshape(roi.height, roi.width)
+    return RenderedFrame(frame, roi, spp, seed, mi.variant(), time.perf_counter() - t0, spots)
