@@ -1,7 +1,7 @@
 """PNG previews of a rendered frame: the ROI magnified, with the analytic spots marked.
 
 A person looks at these, so they are stretched (square root of the irradiance over its peak)
-and marked: a green cross at the analytic main spot, a magenta one at the ghost.
+and marked: a green cross at the analytic main spot, magenta and blue ones at the ghosts.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 __all__ = ["preview_image"]
 
-_COLOURS = {"main": (80, 220, 80), "ghost": (220, 80, 220)}  # BGR
+_COLOURS = {"main": (80, 220, 80), "ghost": (220, 80, 220), "ghost2": (220, 160, 60)}  # BGR
 
 
 def preview_image(

@@ -17,6 +17,7 @@ axis, towards the mirror. Lengths in metres; directions are unit vectors in O.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,7 +58,7 @@ class Figure:
     def slope(self, x: Vec, y: Vec) -> tuple[Vec, Vec]:
         """``(∂z/∂x, ∂z/∂y)`` at face coordinates ``x, y`` (m); works on numpy or drjit arrays."""
         r2 = self.radius_m * self.radius_m
-        c, s = np.cos(2 * self.astig_azimuth_rad), np.sin(2 * self.astig_azimuth_rad)
+        c, s = math.cos(2 * self.astig_azimuth_rad), math.sin(2 * self.astig_azimuth_rad)
         # astig: A·((x² − y²)·cos 2φa + 2xy·sin 2φa) / R²
         gx = (2 * self.power_m * x + 2 * self.astig_m * (x * c + y * s)) / r2
         gy = (2 * self.power_m * y + 2 * self.astig_m * (x * s - y * c)) / r2
@@ -83,6 +84,26 @@ class Layout:
         """A direction in O expressed in the actual PO frame."""
         return self.C_PO_O @ v_O
 
+    def return_normals_O(self, s_O: Vec) -> dict[str, Vec]:
+        """Effective mirror normals (unit, frame O) of each return of a beam leaving along ``s_O``.
+
+        ``"main"`` is the coated face's return (the passport normal, for a first-surface mirror);
+        a second-surface mirror adds ``"ghost"`` (the front face's reflection) and ``"ghost2"``
+        (one more round trip inside the glass). The effective normal ``normalize(s − v)`` of a
+        return travelling along ``v`` is the flat mirror that would send it back the same way,
+        so :func:`optics.forward.predict_spot` places its spot.
+        """
+        s_O = _unit(np.asarray(s_O, dtype=float))
+        if self.front is None:
+            return {"main": self.passport_normal_O.copy()}
+        nf, nb, ng = self.front.normal_O, self.reflector.normal_O, self.glass_ior
+        inside = _refract(s_O, nf, 1.0, ng)
+        paths = {"ghost": _reflect(s_O, nf)}
+        v = _reflect(inside, nb)
+        paths["main"] = _refract(v, -nf, ng, 1.0)
+        paths["ghost2"] = _refract(_reflect(_reflect(v, -nf), nb), -nf, ng, 1.0)
+        return {k: _unit(s_O - v) for k, v in paths.items()}
+
 
 def _unit(v: Vec) -> Vec:
     return v / np.linalg.norm(v)
@@ -100,6 +121,20 @@ def refract_out(inside: Vec, normal: Vec, ior: float) -> Vec:
     if sin2 >= 1.0:
         raise ValueError("total internal reflection at the front face of the second-surface mirror")
     return tangential + np.sqrt(1.0 - sin2) * normal
+
+
+def _reflect(v: Vec, n: Vec) -> Vec:
+    return v - 2.0 * np.dot(v, n) * n
+
+
+def _refract(v: Vec, n: Vec, n1: float, n2: float) -> Vec:
+    """Unit direction ``v`` refracted from index ``n1`` into ``n2`` at a face whose normal ``n`` faces it."""
+    cos_i = -float(np.dot(v, n))
+    eta = n1 / n2
+    k = 1.0 - eta * eta * (1.0 - cos_i * cos_i)
+    if k < 0.0:
+        raise ValueError("total internal reflection in the second-surface mirror")
+    return eta * v + (eta * cos_i - np.sqrt(k)) * n
 
 
 def _face(centre: Vec, normal: Vec, C_KE: Vec) -> MirrorFace:

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from bench.config import BenchConfig
-from optics.forward import predict_spot
+from optics.forward import predict_spot, source_direction
 from optics.geometry import GimbalAngles
 from scenes.ccd import ROI, ThinLensCCD
 from scenes.layout import Layout, layout
@@ -51,8 +51,8 @@ class RenderedFrame:
     roi
         the pixels that were traced (the whole frame with ``full``).
     spots
-        analytic spot positions ``(x_px, y_px)`` by name: ``"main"``, and ``"ghost"`` for a
-        second-surface mirror.
+        analytic spot positions ``(x_px, y_px)`` by name: ``"main"``, and ``"ghost"``,
+        ``"ghost2"`` for a second-surface mirror.
     """
 
     irradiance: np.ndarray
@@ -81,11 +81,14 @@ class RenderedFrame:
 
 
 def predicted_spots(bench: BenchConfig, lay: Layout, gimbal: GimbalAngles) -> dict[str, tuple[float, float]]:
-    """Analytic spot positions (column, row): the main return, and the front-face ghost."""
+    """Analytic spot positions (column, row) of every return (:meth:`Layout.return_normals_O`)."""
     geom, cam, ret = bench.geometry(), bench.camera_model(), bench.reticle_m()
     spots = {"main": predict_spot(geom, gimbal, cam, ret).spot_px}
     if lay.front is not None:
-        spots["ghost"] = predict_spot(geom, gimbal, cam, ret, normal_O=lay.front.normal_O).spot_px
+        s_O = lay.C_PO_O.T @ source_direction(cam, ret)
+        for name, n_O in lay.return_normals_O(s_O).items():
+            if name != "main":
+                spots[name] = predict_spot(geom, gimbal, cam, ret, normal_O=n_O).spot_px
     return spots
 
 

@@ -69,9 +69,9 @@ def trace(
             on = active & (si.shape == reflector_ptr)
             face = lay.reflector
             rel = mi.Vector3f(si.p) - mi.Vector3f(*(float(v) for v in face.centre_O))
-            ex, ey = mi.Vector3f(*face.x_O), mi.Vector3f(*face.y_O)
+            ex, ey = mi.Vector3f(*map(float, face.x_O)), mi.Vector3f(*map(float, face.y_O))
             gx, gy = lay.figure.slope(dr.dot(rel, ex), dr.dot(rel, ey))
-            n = dr.normalize(mi.Vector3f(*face.normal_O) - gx * ex - gy * ey)
+            n = dr.normalize(mi.Vector3f(*map(float, face.normal_O)) - gx * ex - gy * ey)
             si.sh_frame = mi.Frame3f(dr.select(on, n, si.sh_frame.n))
             si.wi = si.to_local(-ray.d)
         bsdf = si.bsdf(ray)

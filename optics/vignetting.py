@@ -1,0 +1,74 @@
+"""The fraction of the collimated beam that comes back into the pupil: the geometric overlap.
+
+The beam leaves the entrance pupil (a disk of radius R about ``pupil_O``, in the lens plane
+whose normal is ``axis_O``) along ``s_O``, travels to the flat mirror (centre ``mirror_O``,
+unit normal ``normal_O``, in-plane axes ``mirror_x_O``, ``mirror_y_O``; a disk of radius, or a
+square of half-side, ``half_size_m``), reflects, and returns to the lens plane. Light survives
+where the pupil point, its mirror point and its return point all lie inside their apertures.
+
+The beam is not uniform across the pupil: the reticle point ``r`` (in the focal plane, f
+behind the lens) of uniform radiance lights the pupil point ``a`` with irradiance
+``∝ cos⁴θ = f⁴ / (|a − r|² + f²)²``, an 11 % fall from centre to edge at f/2; the fraction is
+of that power. Frame O, metres, unit vectors; evaluated on a regular grid over the pupil.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["returned_fraction"]
+
+Vec = NDArray[np.float64]
+
+
+def returned_fraction(
+    pupil_O: Vec,
+    axis_O: Vec,
+    pupil_x_O: Vec,
+    pupil_radius_m: float,
+    s_O: Vec,
+    mirror_O: Vec,
+    normal_O: Vec,
+    mirror_x_O: Vec,
+    mirror_y_O: Vec,
+    half_size_m: float,
+    shape: str = "disk",
+    focal_length_m: float | None = None,
+    reticle_m: tuple[float, float] = (0.0, 0.0),
+    n_grid: int = 1201,
+) -> float:
+    """Fraction (0–1) of the beam's power that re-enters the pupil (see the module docstring).
+
+    ``focal_length_m`` and ``reticle_m`` (pupil axes, metres) set the cos⁴ profile of the beam;
+    without a focal length the beam is taken as uniform.
+    """
+    axis = axis_O / np.linalg.norm(axis_O)
+    ex = pupil_x_O - np.dot(pupil_x_O, axis) * axis
+    ex /= np.linalg.norm(ex)
+    ey = np.cross(axis, ex)
+    u = np.linspace(-1.0, 1.0, n_grid) * pupil_radius_m
+    gx, gy = np.meshgrid(u, u)
+    inside = gx * gx + gy * gy <= pupil_radius_m**2
+    pts = pupil_O + gx[inside][:, None] * ex + gy[inside][:, None] * ey
+    n = normal_O / np.linalg.norm(normal_O)
+    t = np.dot(mirror_O - pts, n) / np.dot(s_O, n)
+    hit = pts + t[:, None] * s_O
+    rel = hit - mirror_O
+    mx, my = rel @ mirror_x_O, rel @ mirror_y_O
+    on_mirror = (
+        (mx * mx + my * my <= half_size_m**2)
+        if shape == "disk"
+        else ((np.abs(mx) <= half_size_m) & (np.abs(my) <= half_size_m))
+    )
+    back = s_O - 2.0 * np.dot(s_O, n) * n
+    t2 = np.dot(pupil_O - hit, axis) / np.dot(back, axis)
+    ret = hit + t2[:, None] * back - pupil_O
+    rx, ry = ret @ ex, ret @ ey
+    in_pupil = rx * rx + ry * ry <= pupil_radius_m**2
+    if focal_length_m is None:
+        weight = np.ones(len(pts))
+    else:
+        ax, ay = gx[inside] - reticle_m[0], gy[inside] - reticle_m[1]
+        weight = focal_length_m**4 / (ax * ax + ay * ay + focal_length_m**2) ** 2
+    return float(weight[on_mirror & in_pupil].sum() / weight.sum())

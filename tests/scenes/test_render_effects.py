@@ -1,0 +1,160 @@
+"""Each optical effect of the render against its physics: vignetting, ghost, reflectance, figure.
+
+Expected values come from independent calculations: the geometric overlap of the beam with
+the mirror and the pupil (:func:`optics.vignetting.returned_fraction`), Fresnel's equations at
+normal incidence, the analytic spot image of the ghost's effective normal, and the focal
+shift of a curved mirror.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from optics.forward import source_direction
+from optics.spot_image import spot_image
+from optics.vignetting import returned_fraction
+from scenes.layout import layout
+from scenes.materials import conductor_ior, normal_reflectance
+from scenes.render import render_frame
+from scenes.source import CollimatedSource
+from tests.scenes.conftest import centroid, small_bench
+
+PERFECT = "effects.reflectance=false"
+
+
+def _flux(bench, **kw) -> float:
+    return float(render_frame(bench, **kw).irradiance.astype(np.float64).sum())
+
+
+def _geometric_fraction(bench) -> float:
+    lay, cam = layout(bench), bench.camera_model()
+    C, face = lay.C_PO_O, lay.reflector
+    s_O = C.T @ source_direction(cam, bench.reticle_m())
+    return returned_fraction(
+        lay.pupil_O, C[2], C[0], lay.pupil_radius_m, s_O, face.centre_O, face.normal_O, face.x_O,
+        face.y_O, lay.mirror_half_size_m, lay.mirror_shape, cam.focal_length_m, bench.reticle_m(),
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "clip",
+    [
+        ("mirror.offset_x_mm=25",),  # a disk mirror beside the beam
+        ("mirror.diameter_mm=20",),  # a mirror smaller than the 25 mm beam
+        ('mirror.shape="square"', "mirror.diameter_mm=20", "mirror.offset_y_mm=8"),
+        ("gimbal.offset_phi_arcsec=3000",),  # a large tilt: the return shears off the pupil
+    ],
+    ids=["offset", "small", "square", "tilt"],
+)
+def test_vignetting_matches_the_geometric_overlap(clip):
+    unclipped = _flux(small_bench(PERFECT, "effects.vignetting=false"))
+    bench = small_bench(PERFECT, *clip)
+    fraction = _geometric_fraction(bench)
+    assert 0.15 < fraction < 0.9  # the case really clips
+    assert _flux(bench) / unclipped == pytest.approx(fraction, rel=0.02)
+
+
+def test_the_unclipped_beam_keeps_all_its_power():
+    # Flux conservation: a perfect mirror returns the source power, less the pupil shear.
+    bench = small_bench(PERFECT)
+    flux_W = _flux(bench) * (13e-6) ** 2
+    assert flux_W == pytest.approx(10e-9 * _geometric_fraction(bench), rel=0.002)
+
+
+@pytest.mark.parametrize("material", ["Al", "Ag", "Au", "Cu", "Cr"])
+def test_reflectance_by_material(material):
+    perfect = _flux(small_bench(PERFECT))
+    coated = _flux(small_bench(f'mirror.material="{material}"'))
+    n, k = conductor_ior(material, 650.0)
+    assert coated / perfect == pytest.approx(normal_reflectance(n, k), rel=2e-4)
+
+
+def test_spectral_variant_agrees_with_rgb():
+    rgb = _flux(small_bench())
+    spectral = _flux(small_bench("render.spectral=true"))
+    # Mitsuba's spectral table at 650 nm against our interpolation of the same table: 0.1 %.
+    assert spectral / rgb == pytest.approx(1.0, rel=1e-3)
+
+
+def test_second_surface_ghosts_land_where_the_wedge_puts_them():
+    bench = small_bench(
+        "effects.second_surface=true",
+        "mirror.wedge_arcsec=600",
+        "mirror.wedge_azimuth_deg=30",
+        "effects.vignetting=false",
+        "camera.defocus_um=0",
+        'source.reticle_shape="gaussian"',
+    )
+    frame = render_frame(bench, spp=16129)
+    img = frame.irradiance.astype(np.float64)
+    lay, src = layout(bench), CollimatedSource.from_bench(bench)
+    s_O = lay.C_PO_O.T @ source_direction(bench.camera_model(), bench.reticle_m())
+    normals = lay.return_normals_O(s_O)
+    fluxes = {}
+    for name, (x, y) in frame.spots.items():
+        x0, y0, r = round(x) - 5, round(y) - 5, 5
+        got = centroid(img[y0 : y0 + 2 * r + 1, x0 : x0 + 2 * r + 1], x0, y0)
+        ref = spot_image(
+            bench.camera_model(), lay.pupil_radius_m, lay.C_PO_O @ normals[name], src.reticle, 1.0,
+            (x0, y0, 2 * r + 1, 2 * r + 1),
+        )  # fmt: skip
+        want = centroid(ref, x0, y0)
+        # The ghosts get a few % of the samples, so their render noise is the larger.
+        tol = 0.003 if name == "main" else 0.015
+        assert np.hypot(got[0] - want[0], got[1] - want[1]) <= tol, name
+        fluxes[name] = got[2]
+    # The ghost sits 2·n·w from the main spot (METHOD-free check of the wedge's size).
+    gap = np.hypot(*np.subtract(frame.spots["ghost"], frame.spots["main"]))
+    assert gap == pytest.approx(2 * 1.5145 * 600 / 53.6273, rel=0.01)
+    n, k = conductor_ior("Al", 650.0)
+    r_front = ((1.5145 - 1) / (1.5145 + 1)) ** 2
+    r_back = normal_reflectance(n / 1.5145, k / 1.5145)
+    main = (1 - r_front) ** 2 * r_back
+    assert fluxes["ghost"] / fluxes["main"] == pytest.approx(r_front / main, rel=0.02)
+    assert fluxes["ghost2"] / fluxes["main"] == pytest.approx(r_back * r_front, rel=0.02)
+
+
+def _second_moments(img):
+    img = np.asarray(img, dtype=np.float64)
+    x, y, total = centroid(img)
+    rows, cols = np.mgrid[0 : img.shape[0], 0 : img.shape[1]]
+    dx, dy = cols - x, rows - y
+    return (
+        np.array(
+            [[(img * dx * dx).sum(), (img * dx * dy).sum()], [(img * dx * dy).sum(), (img * dy * dy).sum()]]
+        )
+        / total
+    )
+
+
+def _focal_shift_um(sag_nm: float, radius_m: float = 0.02, distance_m: float = 0.25) -> float:
+    """Sag s at the edge of a mirror of radius a: curvature 2s/a², a return of vergence
+    V = 4s/a² at the mirror and V/(1 − L·V) at the objective, L away, which focuses it
+    f²·V/(1 − L·V) nearer: the CCD then sits that far behind focus."""
+    V = 4 * sag_nm * 1e-9 / radius_m**2
+    return 0.05**2 * V / (1 - distance_m * V) * 1e6
+
+
+def _moments(*overrides: str) -> np.ndarray:
+    frame = render_frame(small_bench("effects.vignetting=false", "render.roi_margin_px=4", *overrides))
+    return _second_moments(frame.irradiance)
+
+
+def test_figure_power_acts_as_the_focal_shift_of_a_curved_mirror():
+    P_nm = 5000.0
+    curved = _moments("camera.defocus_um=0", "effects.figure_error=true", f"mirror.figure_power_nm={P_nm}",
+                      "mirror.figure_astig_nm=0")  # fmt: skip
+    flat = _moments(f"camera.defocus_um={_focal_shift_um(P_nm)}")
+    assert np.trace(curved) == pytest.approx(np.trace(flat), rel=0.02)
+    # ... while the flat mirror at focus gives a much smaller spot.
+    assert np.trace(_moments("camera.defocus_um=0")) < 0.5 * np.trace(curved)
+
+
+def test_figure_astigmatism_elongates_the_spot():
+    # With the CCD on one line focus, the spot is a line across the other.
+    A_nm = 3000.0
+    m = _moments(f"camera.defocus_um={_focal_shift_um(A_nm)}", "effects.figure_error=true",
+                 "mirror.figure_power_nm=0", f"mirror.figure_astig_nm={A_nm}")  # fmt: skip
+    lo, hi = np.linalg.eigvalsh(m)
+    assert hi > 3.0 * lo

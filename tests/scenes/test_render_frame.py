@@ -1,0 +1,58 @@
+"""Frames: seeds, ROI against full frame, units and metadata."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scenes.render import render_frame, sampler_spp
+from tests.scenes.conftest import small_bench
+
+
+def test_same_seed_same_bytes_other_seed_other_noise():
+    bench = small_bench()
+    a, b = render_frame(bench, seed=11), render_frame(bench, seed=11)
+    c = render_frame(bench, seed=12)
+    assert a.irradiance.tobytes() == b.irradiance.tobytes()
+    assert not np.array_equal(a.irradiance, c.irradiance)
+    assert a.seed == 11 and c.seed == 12
+
+
+def test_roi_frame_matches_the_full_frame():
+    bench = small_bench("camera.width_px=48", "camera.height_px=40")
+    roi, full = render_frame(bench, spp=400), render_frame(bench, spp=400, full=True)
+    assert (full.roi.width, full.roi.height) == (48, 40)
+    r = roi.roi
+    assert r.width < 48 and r.height < 40
+    # Nothing falls outside the ROI, and inside it both estimate the same irradiance.
+    outside = full.irradiance.copy()
+    outside[r.slices()] = 0
+    assert outside.max() == 0.0
+    a, b = roi.irradiance[r.slices()].sum(), full.irradiance[r.slices()].sum()
+    assert a == pytest.approx(b, rel=0.01)
+
+
+def test_irradiance_scale_is_the_beam_power_over_the_spot():
+    # On axis at focus, a perfect mirror, no clipping: the pinhole's image holds the source's
+    # 10 nW spread over π(30 µm)², i.e. E = P / A inside the disk (which covers whole pixels).
+    bench = small_bench("camera.defocus_um=0", "effects.reflectance=false", "effects.vignetting=false",
+                        "mounting.alpha_arcsec=0", "mounting.gamma_arcsec=0",
+                        "source.reticle_diameter_um=60")  # fmt: skip
+    frame = render_frame(bench)
+    E = 10e-9 / (np.pi * (30e-6) ** 2)
+    assert frame.irradiance.max() == pytest.approx(E, rel=0.01)
+    assert frame.irradiance.sum() * (13e-6) ** 2 == pytest.approx(10e-9, rel=2e-3)
+    assert frame.irradiance.dtype == np.float32
+    assert frame.metadata()["irradiance_unit"] == "W/m^2"
+
+
+def test_orthogonal_sampler_takes_prime_squares():
+    assert sampler_spp("orthogonal", 4489) == 4489 == 67**2
+    assert sampler_spp("orthogonal", 1000) == 37**2
+    assert sampler_spp("independent", 1000) == 1000
+
+
+def test_a_spot_off_the_ccd_is_a_clear_error():
+    bench = small_bench("gimbal.offset_phi_arcsec=20000")
+    with pytest.raises(ValueError, match=r"is off the 160×160 CCD; render the full frame"):
+        render_frame(bench)
