@@ -66,10 +66,19 @@ class ThinLensCCD:
         # Pixel i covers [i − ½, i + ½) in METHOD.md's convention (integer at the centre).
         x_px = mi.Float(col) + dr.opaque(mi.Float, roi.x0 - 0.5) + pos.x
         y_px = mi.Float(row) + dr.opaque(mi.Float, roi.y0 - 0.5) + pos.y
+        o, d, weight = self.ray_through(mi, dr, x_px, y_px, sampler.next_2d())
+        return idx, o, d, weight
+
+    def ray_through(self, mi: Any, dr: Any, x_px: Any, y_px: Any, lens_sample: Any) -> tuple[Any, Any, Any]:
+        """The reverse ray from pixel position ``(x_px, y_px)`` through the lens point of ``lens_sample``.
+
+        ``lens_sample`` is a point of the unit square, mapped uniformly onto the pupil. Returns
+        ``(o_PO, d_PO, weight)`` as :meth:`reverse_rays` does; scalars or drjit arrays alike.
+        """
         px, py = self.camera.pixel_to_ccd_xy(x_px, y_px)
         R = self.pupil_radius_m
-        a = mi.warp.square_to_uniform_disk_concentric(sampler.next_2d()) * R
+        a = mi.warp.square_to_uniform_disk_concentric(lens_sample) * R
         zi, f = self.camera.image_distance_m, self.camera.focal_length_m
         tx, ty = object_slope(px, py, a.x, a.y, f, zi)
         d = dr.normalize(mi.Vector3f(tx, ty, 1.0))
-        return idx, mi.Vector3f(a.x, a.y, 0.0), d, irradiance_weight(px, py, a.x, a.y, zi, R)
+        return mi.Vector3f(a.x, a.y, 0.0), d, irradiance_weight(px, py, a.x, a.y, zi, R)

@@ -146,6 +146,37 @@ def sampler_spp(sampler: str, spp: int) -> int:
     return spp
 
 
+def _trace_wavefronts(mi, dr, scene, lay, source, ccd, sampler, roi, spp, seed, bounces, wl) -> np.ndarray:  # noqa: ANN001
+    """Sum of ``L · weight`` over each pixel's samples, traced in drjit wavefronts of ≤ 2²² samples."""
+    image = np.zeros(roi.size, dtype=np.float64)
+    per_batch = max(1, _BATCH_SAMPLES // spp)
+    for batch, first in enumerate(range(0, roi.size, per_batch)):
+        n_pix = min(per_batch, roi.size - first)
+        sampler.set_samples_per_wavefront(spp)
+        sampler.seed(seed * 65537 + batch, n_pix * spp)
+        _, o, d, weight = ccd.reverse_rays(mi, dr, sampler, roi, first, n_pix, spp)
+        L = trace(mi, dr, scene, lay, source, o, d, sampler, bounces, wl)
+        # Samples are pixel-major, spp to a pixel: summing them in numpy, in a fixed order,
+        # keeps frames bit-identical (threaded atomic adds would not).
+        values = np.asarray(L * weight, dtype=np.float64).reshape(n_pix, spp)
+        image[first : first + n_pix] = values.sum(axis=1)
+    return image
+
+
+def _trace_scalar(mi, dr, scene, lay, source, ccd, sampler, roi, spp, seed, bounces, wl) -> np.ndarray:  # noqa: ANN001
+    """The same sum, one sample at a time: the ``scalar_*`` fallback (slow, but the same physics)."""
+    image = np.zeros(roi.size, dtype=np.float64)
+    for i in range(roi.size):
+        sampler.seed(seed * 65537 + i)
+        x0, y0 = roi.x0 + i % roi.width - 0.5, roi.y0 + i // roi.width - 0.5
+        for _ in range(spp):
+            pos = sampler.next_2d()
+            o, d, weight = ccd.ray_through(mi, dr, x0 + pos.x, y0 + pos.y, sampler.next_2d())
+            image[i] += float(trace(mi, dr, scene, lay, source, o, d, sampler, bounces, wl)) * float(weight)
+            sampler.advance()
+    return image
+
+
 def render_frame(
     bench: BenchConfig,
     gimbal: GimbalAngles | None = None,
@@ -181,17 +212,21 @@ def render_frame(
     ccd = ThinLensCCD(bench.camera_model(), lay.pupil_radius_m)
     sampler = mi.load_dict({"type": r.sampler, "sample_count": sampler_spp(r.sampler, spp)})
     spp = sampler.sample_count()
-    image = np.zeros(roi.size, dtype=np.float64)
-    per_batch = max(1, _BATCH_SAMPLES // spp)
-    for batch, first in enumerate(range(0, roi.size, per_batch)):
-        n_pix = min(per_batch, roi.size - first)
-        sampler.set_samples_per_wavefront(spp)
-        sampler.seed(seed * 65537 + batch, n_pix * spp)
-        pix, o, d, weight = ccd.reverse_rays(mi, dr, sampler, roi, first, n_pix, spp)
-        L = trace(mi, dr, scene, lay, source, o, d, sampler, r.max_bounces, bench.source.wavelength_nm)
-        acc = dr.zeros(mi.Float, roi.size)
-        dr.scatter_reduce(dr.ReduceOp.Add, acc, L * weight, pix)
-        image += np.asarray(acc, dtype=np.float64)
+    args = (
+        mi,
+        dr,
+        scene,
+        lay,
+        source,
+        ccd,
+        sampler,
+        roi,
+        spp,
+        seed,
+        r.max_bounces,
+        bench.source.wavelength_nm,
+    )
+    image = _trace_wavefronts(*args) if dr.is_jit_v(mi.Float) else _trace_scalar(*args)
     frame = np.zeros((c.height_px, c.width_px), dtype=np.float32)
     frame[roi.slices()] = (image / spp).reshape(roi.height, roi.width)
     return RenderedFrame(frame, roi, spp, seed, mi.variant(), time.perf_counter() - t0, spots)

@@ -53,25 +53,28 @@ def trace(
     ray = mi.Ray3f(pupil + CT @ o_PO, CT @ d_PO)
     if wavelength_nm is not None and mi.is_spectral:
         ray.wavelengths = type(ray.wavelengths)(wavelength_nm)
-    reflector = next(s for s in scene.shapes() if s.id() == "ke_reflector")
-    reflector_ptr = mi.ShapePtr(reflector)
     throughput = mi.Spectrum(1.0)
     radiance = mi.Float(0.0)
     active = mi.Bool(True)
     ctx = mi.BSDFContext()
+    scalar = not dr.is_jit_v(mi.Float)
     for _ in range(max_bounces + 1):
         si = scene.ray_intersect(ray, active)
-        escaped = active & ~si.is_valid()
+        escaped = dr.select(si.is_valid(), False, active)  # active and not hit (scalar-safe)
         L = source.radiance(dr, C @ (mi.Vector3f(ray.o) - mi.Vector3f(pupil)), C @ ray.d)
         radiance += dr.select(escaped, throughput[0] * L, 0.0)
         active &= si.is_valid()
+        if scalar and not active:  # a scalar miss has no BSDF to sample
+            break
         if lay.figure is not None:
-            on = active & (si.shape == reflector_ptr)
             face = lay.reflector
             rel = mi.Vector3f(si.p) - mi.Vector3f(*(float(v) for v in face.centre_O))
             ex, ey = mi.Vector3f(*map(float, face.x_O)), mi.Vector3f(*map(float, face.y_O))
+            nf = mi.Vector3f(*map(float, face.normal_O))
+            # The coated face is the hit in its plane (the glass front lies millimetres away).
+            on = active & (dr.abs(dr.dot(rel, nf)) < 1e-5)
             gx, gy = lay.figure.slope(dr.dot(rel, ex), dr.dot(rel, ey))
-            n = dr.normalize(mi.Vector3f(*map(float, face.normal_O)) - gx * ex - gy * ey)
+            n = dr.normalize(nf - gx * ex - gy * ey)
             si.sh_frame = mi.Frame3f(dr.select(on, n, si.sh_frame.n))
             si.wi = si.to_local(-ray.d)
         bsdf = si.bsdf(ray)

@@ -21,7 +21,7 @@ from types import ModuleType
 __all__ = ["bundled_llvm", "choose_variant", "configure_llvm", "import_mitsuba"]
 
 _ENV = "DRJIT_LIBLLVM_PATH"
-_chosen: str | None = None
+_auto: dict[bool, str] = {}  # the automatic choice, per spectral flag, made once
 
 
 def bundled_llvm() -> Path | None:
@@ -79,19 +79,25 @@ def choose_variant(requested: str | None = None, spectral: bool = False) -> str:
         return f"cuda_ad_{kind}"
     if llvm is not None and dr.has_backend(dr.JitBackend.LLVM):
         return f"llvm_ad_{kind}"
-    _warn(f"no usable libLLVM for drjit (install karellen-llvm-core); falling back to scalar_{kind}")
+    _warn(
+        f"no usable libLLVM for drjit (install karellen-llvm-core); falling back to scalar_{kind}, "
+        "which renders about a thousand times slower"
+    )
     return f"scalar_{kind}"
 
 
 def import_mitsuba(variant: str | None = None, spectral: bool = False) -> ModuleType:
-    """Mitsuba, with its variant set (see :func:`choose_variant`); the choice is made once."""
-    global _chosen
-    if _chosen is None or variant is not None:
-        _chosen = choose_variant(variant, spectral)
+    """Mitsuba, with ``variant`` set, or else the automatic choice (:func:`choose_variant`, made once)."""
+    if variant is not None:
+        name = choose_variant(variant)
+    else:
+        if spectral not in _auto:
+            _auto[spectral] = choose_variant(None, spectral)
+        name = _auto[spectral]
     import mitsuba as mi
 
-    if mi.variant() != _chosen:
-        mi.set_variant(_chosen)
+    if mi.variant() != name:
+        mi.set_variant(name)
     return mi
 
 

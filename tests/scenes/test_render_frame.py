@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from scenes.render import render_frame, sampler_spp
-from tests.scenes.conftest import small_bench
+from tests.scenes.conftest import centroid, small_bench
 
 
 def test_same_seed_same_bytes_other_seed_other_noise():
@@ -56,3 +56,15 @@ def test_a_spot_off_the_ccd_is_a_clear_error():
     bench = small_bench("gimbal.offset_phi_arcsec=20000")
     with pytest.raises(ValueError, match=r"is off the 160×160 CCD; render the full frame"):
         render_frame(bench)
+
+
+def test_the_scalar_fallback_renders_the_same_frame():
+    # The fallback variant traces one sample at a time: a small spot, few samples.
+    bench = small_bench(
+        'source.reticle_shape="gaussian"', "effects.vignetting=false", "render.roi_margin_px=0"
+    )
+    scalar = render_frame(bench, variant="scalar_rgb", spp=16, seed=3)
+    jit = render_frame(bench, spp=16, seed=3)
+    assert scalar.variant == "scalar_rgb" and jit.variant != "scalar_rgb"
+    (xs, ys, fs), (xj, yj, fj) = (centroid(f.irradiance) for f in (scalar, jit))
+    assert np.hypot(xs - xj, ys - yj) < 0.02 and fs == pytest.approx(fj, rel=0.02)
