@@ -100,8 +100,11 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--spp", type=int, default=None, help="samples per pixel (default: render.spp)")
     r.add_argument("--seed", type=int, default=None, help="sampler seed (default: render.seed)")
 
-    d = sub.add_parser("demo", help="the main job on a bench: the analytic chain end to end")
+    d = sub.add_parser("demo", help="the main job on a bench: render frames, measure the spot, solve α/γ")
     _common(d)
+    d.add_argument(
+        "--out", default="avubench-demo", metavar="DIR", help="output folder (default ./avubench-demo)"
+    )
     return ap
 
 
@@ -203,7 +206,7 @@ def _cmd_render(bench: BenchConfig, args: argparse.Namespace) -> None:
 def _cmd_demo(bench: BenchConfig, args: argparse.Namespace) -> None:
     from bench.demo import run_demo
 
-    run_demo(bench, as_json=args.json)
+    run_demo(bench, args.out, as_json=args.json)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,96 +1,110 @@
-"""``avubench demo``: the main job on a bench.
+"""``avubench demo``: the main job on a bench, end to end.
 
-For now the analytic chain end to end (METHOD.md §5–§7): the design autocollimation
-attitude, the predicted spot at the bench's attitude and at two attitudes off it, α/γ
-solved back from each spot by both solvers, and a check that the Mitsuba renderer runs.
+At the bench's attitude and at two attitudes off the design autocollimation attitude, it
+renders the CCD frame with Mitsuba 3 (files in ``--out``), measures the spot's centre of mass
+in the rendered frame, and solves α, γ from it with both solvers (METHOD.md §5–§7), beside the
+analytic spot and the truth. Off the design attitude the paper solver's method error shows;
+the exact solver removes it. What remains is the rendered spot's own error (the S-curve of a
+plain centre of mass and the render noise), which the image pipeline addresses.
 """
 
 from __future__ import annotations
 
 import json
+from pathlib import Path
 from typing import Any
 
 from bench.analysis import gimbal_deg, solve_spot
 from bench.config import BenchConfig
+from bench.files import ensure_dir
 from bench.machine import machine_description
+from bench.render_job import render_to_files
 from bench.tables import print_kv, print_rows
-from optics.forward import predict_spot
 from optics.units import ARCSEC
 
-__all__ = ["demo_report", "run_demo"]
+__all__ = ["DEMO_OFFSETS_ARCSEC", "demo_report", "run_demo"]
 
 #: Offsets from the design attitude, arcsec on φ, ψ and θ at once, that show the
 #: paper solver's method error (METHOD.md §6).
 DEMO_OFFSETS_ARCSEC = (300.0, 1000.0)
 
 
-def demo_report(bench: BenchConfig, render: bool = True) -> dict[str, Any]:
-    """The demo's results as a JSON-ready dict."""
-    geom, cam, ret = bench.geometry(), bench.camera_model(), bench.reticle_m()
+def demo_report(bench: BenchConfig, out_dir: str | Path) -> dict[str, Any]:
+    """Render the demo's frames into ``out_dir`` and return its results as a JSON-ready dict."""
+    out = ensure_dir(out_dir)
     design = bench.design_gimbal()
     attitudes = [("bench attitude", bench.gimbal_angles())] + [
         (f"design + {o:g}″ on φ, ψ, θ", design.offset(o * ARCSEC, o * ARCSEC, o * ARCSEC))
         for o in DEMO_OFFSETS_ARCSEC
     ]
     cases = []
-    for label, g in attitudes:
-        spot = predict_spot(geom, g, cam, ret).spot_px
-        sol = solve_spot(bench, spot, gimbal=g)
-        cases.append({"case": label, "gimbal": gimbal_deg(g), **sol})
-    report: dict[str, Any] = {
+    for k, (label, g) in enumerate(attitudes):
+        rec = render_to_files(bench, out, f"frame_{k:04d}", gimbal=g)
+        truth, rend = rec["truth"], rec["render"]
+        measured = (rend["centroid_x_px"], rend["centroid_y_px"])
+        cases.append(
+            {
+                "case": label,
+                "gimbal": gimbal_deg(g),
+                "files": rec["files"],
+                "analytic_spot_px": [truth["spot_x_px"], truth["spot_y_px"]],
+                "rendered_centroid_px": list(measured),
+                "render_seconds": rend["render_seconds"],
+                "mitsuba_variant": rend["mitsuba_variant"],
+                "from_analytic_spot": solve_spot(bench, (truth["spot_x_px"], truth["spot_y_px"]), gimbal=g),
+                "from_rendered_centroid": solve_spot(bench, measured, gimbal=g),
+            }
+        )
+    return {
         "bench": bench.origin,
+        "out_dir": str(out),
+        "machine": machine_description(),
         "design_attitude": gimbal_deg(design),
         "truth_alpha_arcsec": bench.mounting.alpha_arcsec,
         "truth_gamma_arcsec": bench.mounting.gamma_arcsec,
         "cases": cases,
     }
-    if render:
-        from scenes.variant import render_check
-
-        variant, seconds = render_check()
-        report["renderer"] = {
-            "variant": variant,
-            "check_seconds": seconds,
-            "machine": machine_description(),
-        }
-    return report
 
 
-def run_demo(bench: BenchConfig, as_json: bool = False) -> None:
-    """Print the demo as tables, or as JSON."""
-    rep = demo_report(bench)
+def run_demo(bench: BenchConfig, out_dir: str | Path, as_json: bool = False) -> None:
+    """Run the demo and print it as tables, or as JSON."""
+    rep = demo_report(bench, out_dir)
     if as_json:
         print(json.dumps(rep, indent=2, ensure_ascii=False))
         return
     print_kv(
-        f"avubench demo — analytic autocollimation chain on bench '{rep['bench']}'",
+        f"avubench demo — bench '{rep['bench']}', frames in {rep['out_dir']}",
         {
             "truth α, arcsec": rep["truth_alpha_arcsec"],
             "truth γ, arcsec": rep["truth_gamma_arcsec"],
             **{f"design {k}": v for k, v in rep["design_attitude"].items()},
         },
     )
-    rows = []
+    spots, errors = [], []
     for c in rep["cases"]:
-        p, e = c["solutions"]["paper"], c["solutions"]["exact"]
-        rows.append(
-            (
-                c["case"],
-                c["spot_x_px"],
-                c["spot_y_px"],
-                p["alpha_error_arcsec"],
-                p["gamma_error_arcsec"],
-                e["alpha_error_arcsec"],
-                e["gamma_error_arcsec"],
+        (ax, ay), (rx, ry) = c["analytic_spot_px"], c["rendered_centroid_px"]
+        spots.append((c["case"], c["files"]["irradiance_exr"], ax, ay, rx - ax, ry - ay, c["render_seconds"]))
+        for source in ("from_analytic_spot", "from_rendered_centroid"):
+            sol = c[source]["solutions"]
+            errors.append(
+                (
+                    c["case"],
+                    source.replace("from_", "").replace("_", " "),
+                    sol["paper"]["alpha_error_arcsec"],
+                    sol["paper"]["gamma_error_arcsec"],
+                    sol["exact"]["alpha_error_arcsec"],
+                    sol["exact"]["gamma_error_arcsec"],
+                )
             )
-        )
     print_rows(
-        "spot predicted, then α/γ solved back from it (errors against truth, arcsec)",
-        ("attitude", "spot x_px", "spot y_px", "paper Δα", "paper Δγ", "exact Δα", "exact Δγ"),
-        rows,
+        f"rendered frames (Mitsuba {rep['cases'][0]['mitsuba_variant']}):"
+        " centre of mass minus analytic spot, px",
+        ("attitude", "frame", "analytic x_px", "analytic y_px", "Δx", "Δy", "render s"),
+        spots,
     )
-    r = rep["renderer"]
-    print(
-        f"renderer: Mitsuba {r['variant']} ran its check frame in {r['check_seconds']:.2f} s"
-        f" on {r['machine']}"
+    print_rows(
+        "α/γ solved from the spot, errors against truth, arcsec",
+        ("attitude", "spot", "paper Δα", "paper Δγ", "exact Δα", "exact Δγ"),
+        errors,
     )
+    print(f"machine: {rep['machine']}")

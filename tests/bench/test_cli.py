@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from bench.cli import main
@@ -79,13 +80,18 @@ def test_predict_table_is_readable(capsys):
         assert word in out
 
 
-def test_demo_json(capsys):
-    rep = _json(capsys, "demo", "--json")
-    cases = {c["case"]: c["solutions"] for c in rep["cases"]}
+def test_demo_renders_measures_and_solves(capsys, tmp_path):
+    rep = _json(capsys, "demo", "--json", "--out", str(tmp_path), "--set", "render.spp=529")
+    cases = {c["case"]: c for c in rep["cases"]}
+    assert len(list(tmp_path.glob("frame_*.exr"))) == len(cases) == 3
     off = cases["design + 1000″ on φ, ψ, θ"]
-    assert abs(off["paper"]["alpha_error_arcsec"]) > 0.1
-    assert abs(off["exact"]["alpha_error_arcsec"]) < 1e-6
-    assert rep["renderer"]["variant"] in ("llvm_ad_rgb", "cuda_ad_rgb", "scalar_rgb")
+    analytic = off["from_analytic_spot"]["solutions"]
+    assert abs(analytic["paper"]["alpha_error_arcsec"]) > 0.1  # the method error shows ...
+    assert abs(analytic["exact"]["alpha_error_arcsec"]) < 1e-6  # ... and the exact solver removes it
+    at_bench = cases["bench attitude"]
+    # The rendered centre of mass sits within a few hundredths of a pixel of the analytic spot.
+    assert np.hypot(*np.subtract(at_bench["rendered_centroid_px"], at_bench["analytic_spot_px"])) < 0.03
+    assert at_bench["mitsuba_variant"] in ("llvm_ad_rgb", "cuda_ad_rgb", "scalar_rgb")
 
 
 BAD = [
