@@ -13,28 +13,18 @@ import pytest
 
 from optics.forward import source_direction
 from optics.spot_image import spot_image
-from optics.vignetting import returned_fraction
 from scenes.layout import layout
 from scenes.materials import conductor_ior, normal_reflectance
 from scenes.render import render_frame
 from scenes.source import CollimatedSource
-from tests.scenes.conftest import centroid, small_bench
+from scenes.validate import centroid, geometric_fraction
+from tests.scenes.conftest import small_bench
 
 PERFECT = "effects.reflectance=false"
 
 
 def _flux(bench, **kw) -> float:
     return float(render_frame(bench, **kw).irradiance.astype(np.float64).sum())
-
-
-def _geometric_fraction(bench) -> float:
-    lay, cam = layout(bench), bench.camera_model()
-    C, face = lay.C_PO_O, lay.reflector
-    s_O = C.T @ source_direction(cam, bench.reticle_m())
-    return returned_fraction(
-        lay.pupil_O, C[2], C[0], lay.pupil_radius_m, s_O, face.centre_O, face.normal_O, face.x_O,
-        face.y_O, lay.mirror_half_size_m, lay.mirror_shape, cam.focal_length_m, bench.reticle_m(),
-    )  # fmt: skip
 
 
 @pytest.mark.parametrize(
@@ -50,7 +40,7 @@ def _geometric_fraction(bench) -> float:
 def test_vignetting_matches_the_geometric_overlap(clip):
     unclipped = _flux(small_bench(PERFECT, "effects.vignetting=false"))
     bench = small_bench(PERFECT, *clip)
-    fraction = _geometric_fraction(bench)
+    fraction = geometric_fraction(bench)
     assert 0.15 < fraction < 0.9  # the case really clips
     assert _flux(bench) / unclipped == pytest.approx(fraction, rel=0.02)
 
@@ -59,7 +49,7 @@ def test_the_unclipped_beam_keeps_all_its_power():
     # Flux conservation: a perfect mirror returns the source power, less the pupil shear.
     bench = small_bench(PERFECT)
     flux_W = _flux(bench) * (13e-6) ** 2
-    assert flux_W == pytest.approx(10e-9 * _geometric_fraction(bench), rel=0.002)
+    assert flux_W == pytest.approx(10e-9 * geometric_fraction(bench), rel=0.002)
 
 
 @pytest.mark.parametrize("material", ["Al", "Ag", "Au", "Cu", "Cr"])

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from scenes.render import render_frame, sampler_spp
-from tests.scenes.conftest import centroid, small_bench
+from scenes.validate import centroid
+from tests.scenes.conftest import small_bench
 
 
 def test_same_seed_same_bytes_other_seed_other_noise():

@@ -1,74 +1,45 @@
 """The rendered spot sits where the analytic model puts it, across the field and in defocus.
 
-Like is compared with like: the render's centroid against the centroid, in the same window,
-of the analytic spot's pixel-integrated image (:func:`optics.spot_image.spot_image`), which
-carries the same S-curve bias of pixelation and the same pupil weighting of a defocused
-spot. The source is the Gaussian diffuser spot (σ = 10 µm = 0.77 px), for which that image is
-exact to far below the tolerance; vignetting is off, since the analytic model has none.
+Like is compared with like (:func:`scenes.validate.position_error`): the render's centroid
+against the centroid, in the same window, of the analytic spot's pixel-integrated image,
+which carries the same S-curve bias of pixelation and the same pupil weighting of a
+defocused spot. The grid's source is the Gaussian diffuser spot (σ = 10 µm = 0.77 px), for
+which that image is exact to far below the tolerance; vignetting is off, since the analytic
+model has none.
 """
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 import pytest
 
-from optics.spot_image import spot_image
 from optics.units import ARCSEC
-from scenes.layout import layout
 from scenes.render import render_frame
-from scenes.source import CollimatedSource
-from tests.scenes.conftest import centroid, small_bench
-
-OFFSETS_ARCSEC = (-1600.0, -800.0, 0.0, 800.0, 1600.0)  # spots up to ±60 px from the centre
-DEFOCUS_UM = (-30.0, 0.0, 30.0)
-
-
-def _case(defocus_um: float, d_phi: float, d_psi: float, shape: str = "gaussian", n_sub: int = 6):
-    bench = small_bench(
-        f'source.reticle_shape="{shape}"',
-        "effects.vignetting=false",
-        f"camera.defocus_um={defocus_um}",
-        f"gimbal.offset_phi_arcsec={d_phi}",
-        f"gimbal.offset_psi_arcsec={d_psi}",
-    )
-    frame = render_frame(bench)
-    roi = frame.roi
-    lay, src = layout(bench), CollimatedSource.from_bench(bench)
-    ref = spot_image(
-        bench.camera_model(),
-        lay.pupil_radius_m,
-        lay.C_PO_O @ lay.passport_normal_O,
-        src.reticle,
-        src.peak_radiance_W_m2_sr,
-        (roi.x0, roi.y0, roi.width, roi.height),
-        n_sub=n_sub,
-    )
-    got = centroid(frame.irradiance[roi.slices()], roi.x0, roi.y0)
-    want = centroid(ref, roi.x0, roi.y0)
-    return np.hypot(got[0] - want[0], got[1] - want[1]), frame
+from scenes.validate import POSITION_GRID, centroid, position_error, position_grid
+from tests.scenes.conftest import small_bench
 
 
 def test_position_over_the_field_at_three_defocus_values():
-    errors, spots = [], []
-    for defocus, (d_phi, d_psi) in itertools.product(DEFOCUS_UM, itertools.product(OFFSETS_ARCSEC, repeat=2)):
-        err, frame = _case(defocus, d_phi, d_psi)
-        errors.append(err)
-        spots.append(frame.spots["main"])
-    errors = np.array(errors)
-    spots = np.array(spots)
+    grid = position_grid(small_bench())
+    spots = np.array([c["spot_px"] for c in grid["cases"]])
+    assert len(grid["cases"]) == 75 and len(POSITION_GRID["defocus_um"]) == 3
     # The grid covers the field: spots reach within 25 px of every edge of the 160 px frame.
     assert spots.min() < 25 and spots.max() > 135
-    assert errors.max() <= 0.005, f"worst {errors.max():.4f} px"
-    assert np.sqrt(np.mean(errors**2)) <= 0.002, f"RMS {np.sqrt(np.mean(errors**2)):.4f} px"
+    assert grid["max_px"] <= 0.005, f"worst {grid['max_px']:.4f} px"
+    assert grid["rms_px"] <= 0.002, f"RMS {grid['rms_px']:.4f} px"
 
 
-@pytest.mark.parametrize("defocus_um", DEFOCUS_UM)
+@pytest.mark.parametrize("defocus_um", POSITION_GRID["defocus_um"])
 def test_position_of_the_default_pinhole(defocus_um):
     # A sharp-edged disk: its reference needs a finer quadrature in the pixel (32²; 16² is
     # still 0.005 px off at focus).
-    err, _ = _case(defocus_um, 800.0, -800.0, shape="pinhole", n_sub=32)
+    bench = small_bench(
+        "effects.vignetting=false",
+        f"camera.defocus_um={defocus_um}",
+        "gimbal.offset_phi_arcsec=800",
+        "gimbal.offset_psi_arcsec=-800",
+    )
+    err, _ = position_error(bench, n_sub=32)
     assert err <= 0.005
 
 

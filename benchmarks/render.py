@@ -1,0 +1,91 @@
+"""Render speed: seconds per frame, ROI against full frame, at equal centroid accuracy.
+
+Run: ``.venv/bin/python benchmarks/render.py [--frames K] [--size N] [--skip-full]``
+
+1. For the default bench on an N × N CCD (default 256: a full 1024² frame at the default
+   sample count takes about half an hour here), ROI frames at several sample counts: the
+   seconds per frame (after one warm-up frame, which compiles the kernels) and the render
+   noise of the spot's centre of mass, measured as the RMS spread over K seeds.
+2. One full frame at the default sample count, which traces every pixel with the same
+   samples per pixel, so its centroid is as accurate as the ROI frame's: the ratio of the two
+   times is the ROI's speed-up at equal accuracy.
+
+Target (issue "Render"): an ROI frame with render noise ≤ 0.002 px in ≤ 0.2 s on 2 cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from bench.config import load_bench
+from bench.machine import machine_description
+from scenes.render import render_frame, sampler_spp
+
+
+def centroid(frame) -> np.ndarray:
+    img = frame.irradiance[frame.roi.slices()].astype(np.float64)
+    rows, cols = np.mgrid[0 : img.shape[0], 0 : img.shape[1]]
+    t = img.sum()
+    return np.array([(img * cols).sum() / t + frame.roi.x0, (img * rows).sum() / t + frame.roi.y0])
+
+
+def roi_runs(bench, spp: int, frames: int) -> tuple[float, float]:
+    """(seconds per frame, RMS centroid spread in px) over ``frames`` seeds."""
+    render_frame(bench, spp=spp, seed=10_000)  # warm-up: compiles this sample count's kernels
+    c, t = [], []
+    for seed in range(frames):
+        t0 = time.perf_counter()
+        f = render_frame(bench, spp=spp, seed=seed + 1)
+        t.append(time.perf_counter() - t0)
+        c.append(centroid(f))
+    c = np.array(c)
+    spread = float(np.sqrt(((c - c.mean(axis=0)) ** 2).sum(axis=1).mean()))
+    return float(np.median(t)), spread
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--frames", type=int, default=20, help="seeds per sample count (default 20)")
+    ap.add_argument("--size", type=int, default=256, help="CCD of N × N pixels (default 256)")
+    ap.add_argument("--skip-full", action="store_true", help="skip the (slow) full frame")
+    args = ap.parse_args()
+    bench = load_bench(overrides=[f"camera.width_px={args.size}", f"camera.height_px={args.size}"])
+    c, r = bench.camera, bench.render
+    print(f"machine: {machine_description()}")
+    print(f"bench: default, {c.width_px}×{c.height_px} CCD, sampler {r.sampler}, default spp {r.spp}")
+    print()
+    print(f"{'spp':>7} {'s/frame':>9} {'centroid noise px':>18} {'ROI px':>8}")
+    results = {}
+    for spp in (529, 1369, 4489, 16129):
+        s, noise = roi_runs(bench, spp, args.frames)
+        roi = render_frame(bench, spp=spp).roi
+        results[spp] = (s, noise)
+        n = sampler_spp(r.sampler, spp)
+        print(f"{n:>7} {s:>9.4f} {noise:>18.5f} {roi.width}×{roi.height:<5}")
+    spp = r.spp
+    s_roi, noise = results[spp]
+    verdict = "met" if noise <= 0.002 and s_roi <= 0.2 else "NOT met"
+    print()
+    print(
+        f"target at the default spp {spp}: noise {noise:.5f} px (≤ 0.002), {s_roi:.3f} s (≤ 0.2): {verdict}"
+    )
+    if not args.skip_full:
+        t0 = time.perf_counter()
+        full = render_frame(bench, spp=spp, full=True, seed=1)
+        s_full = time.perf_counter() - t0
+        d = np.hypot(*(centroid(full) - centroid(render_frame(bench, spp=spp, seed=1))))
+        print(f"full frame at spp {spp}: {s_full:.2f} s, {full.roi.width}×{full.roi.height} px")
+        print(f"ROI speed-up at equal accuracy: {s_full / s_roi:.0f}×")
+        print(f"(same seed, full minus ROI centroid: {d:.2e} px)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,110 @@
+"""Renders against their analytic references: the checks behind the render's tests and figures.
+
+``tests/scenes`` asserts on these; ``benchmarks/render_validation.py`` prints them.
+
+- :func:`position_error`: the distance between the render's centre of mass and that of the
+  analytic spot's pixel-integrated image (:func:`optics.spot_image.spot_image`), in the same
+  window, so both carry the same S-curve bias and the difference is the render's own error.
+- :func:`geometric_fraction`: the share of the beam's power that the mirror and the pupil let
+  back (:func:`optics.vignetting.returned_fraction`), to hold a render's flux against.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from bench.config import BenchConfig
+from optics.forward import source_direction
+from optics.spot_image import spot_image
+from optics.vignetting import returned_fraction
+from scenes.layout import layout
+from scenes.render import RenderedFrame, render_frame
+from scenes.source import CollimatedSource
+
+__all__ = ["POSITION_GRID", "centroid", "geometric_fraction", "position_error", "position_grid"]
+
+#: The position check's grid: gimbal offsets (φ, ψ) in arcsec, and CCD defocus in µm.
+POSITION_GRID = {
+    "offsets_arcsec": (-1600.0, -800.0, 0.0, 800.0, 1600.0),
+    "defocus_um": (-30.0, 0.0, 30.0),
+}
+
+
+def centroid(img: NDArray[Any], x0: int = 0, y0: int = 0) -> tuple[float, float, float]:
+    """Centre of mass ``(x_px, y_px)`` of ``img`` whose ``[0, 0]`` is pixel ``(x0, y0)``, and its sum."""
+    img = np.asarray(img, dtype=np.float64)
+    rows, cols = np.mgrid[0 : img.shape[0], 0 : img.shape[1]]
+    total = float(img.sum())
+    return float((img * cols).sum() / total + x0), float((img * rows).sum() / total + y0), total
+
+
+def position_error(bench: BenchConfig, n_sub: int = 6) -> tuple[float, RenderedFrame]:
+    """``(error_px, frame)``: the render's centroid against the analytic spot image's, same window.
+
+    The bench should have ``effects.vignetting = false`` (the analytic image has no clipping)
+    and a first-surface mirror without figure error. ``n_sub``: quadrature points per pixel
+    side of the reference (6 for a Gaussian reticle, 32 for a sharp pinhole).
+    """
+    frame = render_frame(bench)
+    roi = frame.roi
+    lay, src = layout(bench), CollimatedSource.from_bench(bench)
+    ref = spot_image(
+        bench.camera_model(),
+        lay.pupil_radius_m,
+        lay.C_PO_O @ lay.passport_normal_O,
+        src.reticle,
+        src.peak_radiance_W_m2_sr,
+        (roi.x0, roi.y0, roi.width, roi.height),
+        n_sub=n_sub,
+    )
+    got = centroid(frame.irradiance[roi.slices()], roi.x0, roi.y0)
+    want = centroid(ref, roi.x0, roi.y0)
+    return float(np.hypot(got[0] - want[0], got[1] - want[1])), frame
+
+
+def position_grid(bench: BenchConfig) -> dict[str, Any]:
+    """:func:`position_error` over :data:`POSITION_GRID`, with a Gaussian reticle and no vignetting."""
+    rows = []
+    offs = POSITION_GRID["offsets_arcsec"]
+    for defocus, (d_phi, d_psi) in itertools.product(
+        POSITION_GRID["defocus_um"], itertools.product(offs, repeat=2)
+    ):
+        b = bench.with_overrides(
+            [
+                'source.reticle_shape="gaussian"',
+                "effects.vignetting=false",
+                f"camera.defocus_um={defocus}",
+                f"gimbal.offset_phi_arcsec={d_phi}",
+                f"gimbal.offset_psi_arcsec={d_psi}",
+            ]
+        )
+        err, frame = position_error(b)
+        rows.append({"defocus_um": defocus, "spot_px": frame.spots["main"], "error_px": err})
+    errors = np.array([r["error_px"] for r in rows])
+    return {"cases": rows, "max_px": float(errors.max()), "rms_px": float(np.sqrt(np.mean(errors**2)))}
+
+
+def geometric_fraction(bench: BenchConfig) -> float:
+    """Share of the beam's power that returns into the pupil, by the beam's geometric overlap."""
+    lay, cam = layout(bench), bench.camera_model()
+    C, face = lay.C_PO_O, lay.reflector
+    s_O = C.T @ source_direction(cam, bench.reticle_m())
+    return returned_fraction(
+        lay.pupil_O,
+        C[2],
+        C[0],
+        lay.pupil_radius_m,
+        s_O,
+        face.centre_O,
+        face.normal_O,
+        face.x_O,
+        face.y_O,
+        lay.mirror_half_size_m,
+        lay.mirror_shape,
+        cam.focal_length_m,
+        bench.reticle_m(),
+    )
