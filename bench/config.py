@@ -147,6 +147,12 @@ class CameraSection:
     pixel_pitch_um: float = _p("um", "pixel pitch (square pixels)", 0.0, 1e3, lo_open=True)
     width_px: int = _p("px", "CCD columns W", 2, 65536)
     height_px: int = _p("px", "CCD rows H", 2, 65536)
+    housing_diameter_mm: float = _p(
+        "mm", "outer diameter of the housing's front face around the pupil (effects.stray_light)", 0.0, 1e4
+    )
+    housing_reflectance: float = _p(
+        "1", "diffuse (Lambertian) reflectance of the housing's front face, dimensionless", 0.0, 1.0
+    )
     defocus_um: float = _p(
         "um", "CCD defocus: CCD distance from the lens minus f (effects.defocus)", -1e4, 1e4
     )
@@ -207,7 +213,6 @@ class Render:
     seed: int = _p("1", "seed of the frame's sampler, dimensionless", 0, (1 << 31) - 1)
     max_bounces: int = _p("1", "longest light path, in surface interactions, dimensionless", 1, 64)
     spectral: bool = _p("bool", "use a spectral variant, monochromatic at source.wavelength_nm")
-    housing_reflectance: float = _p("1", "diffuse reflectance of the housing face, dimensionless", 0.0, 1.0)
 
 
 SECTIONS: dict[str, type] = {

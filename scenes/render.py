@@ -17,6 +17,7 @@ on both.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -29,8 +30,9 @@ from optics.forward import predict_spot, source_direction
 from optics.geometry import GimbalAngles
 from scenes.ccd import ROI, ThinLensCCD
 from scenes.layout import Layout, layout
+from scenes.materials import conductor_ior, normal_reflectance
 from scenes.mirror import mirror_shapes
-from scenes.source import CollimatedSource
+from scenes.source import CollimatedSource, HousingGlow
 from scenes.tracer import trace
 from scenes.variant import import_mitsuba
 
@@ -126,6 +128,37 @@ def auto_roi(bench: BenchConfig, spots: dict[str, tuple[float, float]], radius_p
     return ROI(x0, y0, x1 - x0 + 1, y1 - y0 + 1)
 
 
+def housing_glow(bench: BenchConfig, lay: Layout) -> HousingGlow:
+    """The housing face lit by the returned beam (:class:`scenes.source.HousingGlow`), PO frame."""
+    C = lay.C_PO_O
+    face = lay.reflector
+    n = C @ face.normal_O
+    s = source_direction(bench.camera_model(), bench.reticle_m())
+    v = s - 2.0 * np.dot(s, n) * n
+    R = lay.pupil_radius_m
+    coating = 1.0
+    if bench.effects.reflectance:
+        coating = normal_reflectance(*conductor_ior(bench.mirror.material, bench.source.wavelength_nm))
+
+    def vec(a: np.ndarray) -> tuple[float, float, float]:
+        return (float(a[0]), float(a[1]), float(a[2]))
+
+    return HousingGlow(
+        outer_radius_m=bench.camera.housing_diameter_mm * 1e-3 / 2.0,
+        pupil_radius_m=R,
+        reflectance=bench.camera.housing_reflectance,
+        beam_irradiance_W_m2=bench.source.power_nw * 1e-9 / (math.pi * R * R) * coating,
+        s_PO=vec(s),
+        v_PO=vec(v),
+        mirror_centre_PO=vec(C @ (face.centre_O - lay.pupil_O)),
+        mirror_normal_PO=vec(n),
+        mirror_x_PO=vec(C @ face.x_O),
+        mirror_y_PO=vec(C @ face.y_O),
+        mirror_half_size_m=lay.mirror_half_size_m,
+        mirror_disk=lay.mirror_shape == "disk",
+    )
+
+
 def _next_prime(n: int) -> int:
     def prime(k: int) -> bool:
         return k >= 2 and all(k % d for d in range(2, math.isqrt(k) + 1))
@@ -201,6 +234,8 @@ def render_frame(
 
     lay = layout(bench, g)
     source = CollimatedSource.from_bench(bench)
+    if bench.effects.stray_light and bench.effects.vignetting:
+        source = dataclasses.replace(source, housing=housing_glow(bench, lay))
     spots = predicted_spots(bench, lay, g)
     c = bench.camera
     roi = (

@@ -8,6 +8,15 @@ where it physically is: light exists only where it left through the entrance pup
 returning ray is lit only if it crosses the lens plane inside the pupil (unless
 ``effects.vignetting`` is off).
 
+Stray light (``effects.stray_light``): where the returning beam misses the pupil it lands on
+the housing's front face, a Lambertian annulus in the lens plane out to
+``camera.housing_diameter_mm``. A reverse ray that crosses the lens plane there sees the
+housing's radiance ``ρ/π · E(h)``, with ``E(h)`` the irradiance of the returned beam at that
+point: next-event estimation through the (flat, first-surface) mirror, in closed form — from
+``h`` back along the main return to the mirror, then along the outgoing beam to the lens
+plane, which must lie in the pupil (:class:`HousingGlow`). The glow reaches the CCD through
+the mirror, far out of focus.
+
 Radiometry: the reticle's peak radiance ``L`` gives the beam power ``P = L · A · π sin²θ``
 leaving the pupil, with ``A = ∫ profile dA`` and ``sin²θ = R² / (R² + f²)`` (pupil radius R),
 so ``L = P / (A · π sin²θ)``, W m⁻² sr⁻¹.
@@ -23,7 +32,7 @@ from bench.config import BenchConfig
 from optics.reticle import Reticle
 from optics.units import MM, NM, UM
 
-__all__ = ["CollimatedSource", "reticle_of"]
+__all__ = ["CollimatedSource", "HousingGlow", "reticle_of"]
 
 
 def reticle_of(bench: BenchConfig) -> Reticle:
@@ -41,6 +50,53 @@ def reticle_of(bench: BenchConfig) -> Reticle:
 
 
 @dataclass(frozen=True)
+class HousingGlow:
+    """The housing face lit by the returned beam; PO frame, metres, lens centre at the origin.
+
+    ``s_PO``: the outgoing beam's direction (reticle centre), leaving a pupil of radius
+    ``pupil_radius_m``; ``v_PO``: the main return's
+    direction of travel; the mirror plane by its centre and unit normal, its clear aperture by
+    in-plane axes and half-size (disk radius or square half-side); ``beam_irradiance``:
+    W m⁻² of the returned beam (the beam's power over the pupil area, times the coating's
+    reflectance).
+    """
+
+    outer_radius_m: float
+    pupil_radius_m: float
+    reflectance: float
+    beam_irradiance_W_m2: float
+    s_PO: tuple[float, float, float]
+    v_PO: tuple[float, float, float]
+    mirror_centre_PO: tuple[float, float, float]
+    mirror_normal_PO: tuple[float, float, float]
+    mirror_x_PO: tuple[float, float, float]
+    mirror_y_PO: tuple[float, float, float]
+    mirror_half_size_m: float
+    mirror_disk: bool
+
+    def radiance(self, xp: Any, hx: Any, hy: Any) -> Any:
+        """Radiance (W m⁻² sr⁻¹) of the housing point ``(hx, hy, 0)`` (lens plane); 0 where unlit."""
+
+        def dot(a: tuple[Any, Any, Any], b: tuple[float, float, float]) -> Any:
+            return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+        c, n, v, s = self.mirror_centre_PO, self.mirror_normal_PO, self.v_PO, self.s_PO
+        # Back along the return to the mirror plane: m = h − t·v.
+        t = ((hx - c[0]) * n[0] + (hy - c[1]) * n[1] - c[2] * n[2]) / dot(v, n)
+        m = (hx - t * v[0], hy - t * v[1], -t * v[2])
+        rel = (m[0] - c[0], m[1] - c[1], m[2] - c[2])
+        mx, my = dot(rel, self.mirror_x_PO), dot(rel, self.mirror_y_PO)
+        h = self.mirror_half_size_m
+        on = (mx * mx + my * my <= h * h) if self.mirror_disk else ((xp.abs(mx) <= h) & (xp.abs(my) <= h))
+        # Back along the outgoing beam to the lens plane: a = m − u·s, a_z = 0.
+        u = m[2] / s[2]
+        ax, ay = m[0] - u * s[0], m[1] - u * s[1]
+        lit = on & (ax * ax + ay * ay <= self.pupil_radius_m**2)
+        cos_in = abs(v[2])
+        return xp.select(lit, self.reflectance / math.pi * self.beam_irradiance_W_m2 * cos_in, 0.0)
+
+
+@dataclass(frozen=True)
 class CollimatedSource:
     """The lit reticle at infinity behind a pupil of radius ``pupil_radius_m``; peak radiance W m⁻² sr⁻¹."""
 
@@ -48,6 +104,7 @@ class CollimatedSource:
     pupil_radius_m: float
     clip_at_pupil: bool
     peak_radiance_W_m2_sr: float
+    housing: HousingGlow | None = None
 
     @classmethod
     def from_bench(cls, bench: BenchConfig) -> CollimatedSource:
@@ -71,5 +128,10 @@ class CollimatedSource:
         if self.clip_at_pupil:
             t = -o_PO.z / xp.select(into, d_PO.z, -1.0)
             px, py = o_PO.x + t * d_PO.x, o_PO.y + t * d_PO.y
-            L = xp.select((t > 0.0) & (px * px + py * py <= self.pupil_radius_m**2), L, 0.0)
+            r2 = px * px + py * py
+            ahead = t > 0.0
+            L = xp.select(ahead & (r2 <= self.pupil_radius_m**2), L, 0.0)
+            if self.housing is not None:
+                on_face = ahead & (r2 > self.pupil_radius_m**2) & (r2 <= self.housing.outer_radius_m**2)
+                L += xp.select(on_face, self.housing.radiance(xp, px, py), 0.0)
         return L

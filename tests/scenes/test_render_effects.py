@@ -148,3 +148,19 @@ def test_figure_astigmatism_elongates_the_spot():
                  "mirror.figure_power_nm=0", f"mirror.figure_astig_nm={A_nm}")  # fmt: skip
     lo, hi = np.linalg.eigvalsh(m)
     assert hi > 3.0 * lo
+
+
+def test_housing_stray_light_matches_its_etendue():
+    # A large tilt shears 28 % of the return off the pupil onto a white housing face. The face
+    # glows with ρ/π·E; the pupil, seen from it through the mirror 2L away, takes the étendue
+    # πR²·πR²/(2L)² of the glowing area πR²·(1 − f): Φ = ρ·E·(1 − f)·πR²·R²/(4L²).
+    common = ["camera.width_px=400", "camera.height_px=400", PERFECT, "gimbal.offset_phi_arcsec=3000",
+              "camera.housing_reflectance=1.0", "camera.housing_diameter_mm=200"]  # fmt: skip
+    dark = render_frame(small_bench(*common), full=True, spp=49).irradiance.astype(np.float64)
+    glow = render_frame(small_bench(*common, "effects.stray_light=true"), full=True, spp=49)
+    stray = glow.irradiance.astype(np.float64) - dark
+    f = geometric_fraction(small_bench(*common))
+    R, L, P = 0.0125, 0.25, 10e-9
+    expected = P * (1 - f) * R**2 / (4 * L**2)
+    assert stray.sum() * (13e-6) ** 2 == pytest.approx(expected, rel=0.05)
+    assert np.count_nonzero(stray > 0) > 0.3 * stray.size  # a broad halo, far out of focus
