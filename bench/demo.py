@@ -39,7 +39,7 @@ def demo_report(bench: BenchConfig, out_dir: str | Path) -> dict[str, Any]:
     ]
     cases = []
     for k, (label, g) in enumerate(attitudes):
-        rec = render_to_files(bench, out, f"frame_{k:04d}", gimbal=g)
+        rec = render_to_files(bench, out, f"frame_{k:04d}", gimbal=g, seed=bench.render.seed + k)
         truth, rend = rec["truth"], rec["render"]
         measured = (rend["centroid_x_px"], rend["centroid_y_px"])
         cases.append(

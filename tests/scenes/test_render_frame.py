@@ -69,3 +69,20 @@ def test_the_scalar_fallback_renders_the_same_frame():
     assert scalar.variant == "scalar_rgb" and jit.variant != "scalar_rgb"
     (xs, ys, fs), (xj, yj, fj) = (centroid(f.irradiance) for f in (scalar, jit))
     assert np.hypot(xs - xj, ys - yj) < 0.02 and fs == pytest.approx(fj, rel=0.02)
+
+
+def test_crosshair_reticle_images_as_a_cross_at_the_analytic_spot():
+    from scenes.validate import position_error
+
+    bench = small_bench('source.reticle_shape="crosshair"', "effects.vignetting=false", "camera.defocus_um=0")
+    # Bars 0.77 px wide have sharp edges: the reference needs 48² points a pixel (16²: 0.02 px off).
+    err, frame = position_error(bench, n_sub=48)
+    assert err < 0.005
+    img = frame.irradiance.astype(np.float64)
+    x, y, total = centroid(img)
+    rows, cols = np.mgrid[0 : img.shape[0], 0 : img.shape[1]]
+    # A cross of 120 × 10 µm bars: long in both axes alike, and a hole in each quadrant.
+    sxx = (img * (cols - x) ** 2).sum() / total
+    syy = (img * (rows - y) ** 2).sum() / total
+    assert sxx == pytest.approx(syy, rel=0.05) and sxx > 2.0
+    assert img[round(y) + 3, round(x) + 3] == 0.0 and img[round(y), round(x) + 3] > 0.0
