@@ -6,8 +6,11 @@ prints it as a table or as JSON.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
+
+import numpy as np
 
 from bench.config import BenchConfig
 from bench.truth import truth_record
@@ -105,10 +108,6 @@ def method_error_study(bench: BenchConfig, draws: int = 200, seed: int = 2026121
     :data:`STUDY_OFFSETS_ARCSEC` it reports quantiles of ``max(|Δα|, |Δγ|)``, arcsec, and the
     per-geometry errors themselves.
     """
-    import dataclasses
-
-    import numpy as np
-
     rng = np.random.default_rng(seed)
     base = bench.geometry()
     geoms = [

@@ -80,10 +80,6 @@ class Layout:
     figure: Figure | None
     passport_normal_O: Vec
 
-    def to_PO(self, v_O: Vec) -> Vec:
-        """A direction in O expressed in the actual PO frame."""
-        return self.C_PO_O @ v_O
-
     def return_normals_O(self, s_O: Vec) -> dict[str, Vec]:
         """Effective mirror normals (unit, frame O) of each return of a beam leaving along ``s_O``.
 

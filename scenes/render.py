@@ -28,6 +28,7 @@ import numpy as np
 from bench.config import BenchConfig
 from optics.forward import predict_spot, source_direction
 from optics.geometry import GimbalAngles
+from optics.units import MM, NM
 from scenes.ccd import ROI, ThinLensCCD
 from scenes.layout import Layout, layout
 from scenes.materials import conductor_ior, normal_reflectance
@@ -144,10 +145,10 @@ def housing_glow(bench: BenchConfig, lay: Layout) -> HousingGlow:
         return (float(a[0]), float(a[1]), float(a[2]))
 
     return HousingGlow(
-        outer_radius_m=bench.camera.housing_diameter_mm * 1e-3 / 2.0,
+        outer_radius_m=bench.camera.housing_diameter_mm * MM / 2.0,
         pupil_radius_m=R,
         reflectance=bench.camera.housing_reflectance,
-        beam_irradiance_W_m2=bench.source.power_nw * 1e-9 / (math.pi * R * R) * coating,
+        beam_irradiance_W_m2=bench.source.power_nw * NM / (math.pi * R * R) * coating,
         s_PO=vec(s),
         v_PO=vec(v),
         mirror_centre_PO=vec(C @ (face.centre_O - lay.pupil_O)),
