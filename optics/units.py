@@ -9,6 +9,7 @@ __all__ = [
     "DEG",
     "MM",
     "NM",
+    "NW",
     "UM",
     "arcsec",
     "deg",
@@ -24,6 +25,8 @@ DEG = math.pi / 180.0
 MM = 1e-3
 UM = 1e-6
 NM = 1e-9
+#: One nanowatt, in watts.
+NW = 1e-9
 
 
 def arcsec(value: float) -> float:

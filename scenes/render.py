@@ -28,7 +28,7 @@ import numpy as np
 from bench.config import BenchConfig
 from optics.forward import predict_spot, source_direction
 from optics.geometry import GimbalAngles
-from optics.units import MM, NM
+from optics.units import MM, NW
 from scenes.ccd import ROI, ThinLensCCD
 from scenes.layout import Layout, layout
 from scenes.materials import conductor_ior, normal_reflectance
@@ -148,7 +148,7 @@ def housing_glow(bench: BenchConfig, lay: Layout) -> HousingGlow:
         outer_radius_m=bench.camera.housing_diameter_mm * MM / 2.0,
         pupil_radius_m=R,
         reflectance=bench.camera.housing_reflectance,
-        beam_irradiance_W_m2=bench.source.power_nw * NM / (math.pi * R * R) * coating,
+        beam_irradiance_W_m2=bench.source.power_nw * NW / (math.pi * R * R) * coating,
         s_PO=vec(s),
         v_PO=vec(v),
         mirror_centre_PO=vec(C @ (face.centre_O - lay.pupil_O)),

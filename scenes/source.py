@@ -30,7 +30,7 @@ from typing import Any
 
 from bench.config import BenchConfig
 from optics.reticle import Reticle
-from optics.units import MM, NM, UM
+from optics.units import MM, NW, UM
 
 __all__ = ["CollimatedSource", "HousingGlow", "reticle_of"]
 
@@ -112,7 +112,7 @@ class CollimatedSource:
         ret = reticle_of(bench)
         f, R = ret.focal_length_m, bench.camera.entrance_pupil_mm * MM / 2.0
         sin2 = R * R / (R * R + f * f)
-        L = bench.source.power_nw * NM / (ret.area_m2 * math.pi * sin2)
+        L = bench.source.power_nw * NW / (ret.area_m2 * math.pi * sin2)
         return cls(ret, R, bench.effects.vignetting, L)
 
     def radiance(self, xp: Any, o_PO: Any, d_PO: Any) -> Any:
