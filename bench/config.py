@@ -215,6 +215,56 @@ class Render:
     spectral: bool = _p("bool", "use a spectral variant, monochromatic at source.wavelength_nm")
 
 
+@dataclass(frozen=True)
+class Sensor:
+    """The CCD as a detector: photometry and the parameters of each model of [sensor_models]."""
+
+    supersample: int = _p("1", "diffraction: render pixels split k × k, dimensionless", 1, 16)
+    exposure_ms: float = _p("ms", "exposure (integration) time", 0.0, 1e6, lo_open=True)
+    quantum_efficiency: float = _p(
+        "1", "quantum efficiency at the source wavelength, dimensionless", 0.0, 1.0
+    )
+    photometry: str = _p(
+        "",
+        "signal from the source power, or the spot scaled to spot_electrons",
+        choices=("power", "electrons"),
+    )
+    spot_electrons_e: float = _p("e", "photo-electrons in the spot (photometry = 'electrons')", 0.0, 1e12)
+    dark_current_e_per_s: float = _p("e/s", "mean dark current per pixel", 0.0, 1e9)
+    dsnu_percent: float = _p("%", "dark signal non-uniformity: σ of the pixels' dark current", 0.0, 1000.0)
+    prnu_percent: float = _p("%", "photo-response non-uniformity: σ of the pixels' gain", 0.0, 100.0)
+    full_well_e: float = _p(
+        "e", "full-well capacity; the excess blooms along the column", 0.0, 1e9, lo_open=True
+    )
+    transfer_ms: float = _p("ms", "frame-transfer time: the image crosses the array lit", 0.0, 1e6)
+    read_noise_e: float = _p("e", "read noise, σ", 0.0, 1e6)
+    gain_e_per_dn: float = _p("e/DN", "conversion gain", 0.0, 1e6, lo_open=True)
+    offset_dn: float = _p("DN", "bias offset", 0.0, 1e9)
+    adc_bits: int = _p("bits", "ADC resolution", 1, 16)
+    hot_pixel_count: int = _p("1", "number of hot pixels, dimensionless", 0, 1 << 24)
+    hot_pixel_e_per_s: float = _p("e/s", "dark current of a hot pixel", 0.0, 1e12)
+    sensor_seed: int = _p(
+        "1", "seed of the fixed patterns (DSNU, PRNU, hot pixels), dimensionless", 0, (1 << 31) - 1
+    )
+
+
+@dataclass(frozen=True)
+class SensorModels:
+    """The detector's models, each on or off, in the order physics applies them."""
+
+    diffraction: bool = _p(
+        "bool", "Airy diffraction of the circular pupil (render supersampled, then binned)"
+    )
+    shot_noise: bool = _p("bool", "photon shot noise (Poisson)")
+    dark_current: bool = _p("bool", "dark current with its DSNU, and its shot noise")
+    prnu: bool = _p("bool", "photo-response non-uniformity")
+    full_well: bool = _p("bool", "full well, with blooming along columns")
+    smear: bool = _p("bool", "frame-transfer smear")
+    read_noise: bool = _p("bool", "read noise")
+    adc: bool = _p("bool", "gain, offset and ADC quantisation (off: DN = electrons)")
+    hot_pixels: bool = _p("bool", "hot pixels")
+
+
 SECTIONS: dict[str, type] = {
     "mounting": Mounting,
     "mirror": Mirror,
@@ -223,6 +273,8 @@ SECTIONS: dict[str, type] = {
     "source": Source,
     "effects": Effects,
     "render": Render,
+    "sensor": Sensor,
+    "sensor_models": SensorModels,
 }
 
 
@@ -321,6 +373,8 @@ class BenchConfig:
     source: Source
     effects: Effects
     render: Render
+    sensor: Sensor
+    sensor_models: SensorModels
     origin: str = "default"
 
     # --- serialisation ---------------------------------------------------------------

@@ -8,6 +8,8 @@ Per frame ``<stem>``:
   resolved bench (``avubench_bench``, TOML).
 - ``<stem>.json``: the same truth and render records, and the file names.
 - ``<stem>.png``: the ROI magnified, analytic spots marked (:mod:`bench.preview`).
+- ``<stem>_dn.png`` and ``<stem>_dn.exr``: the DN frame of the detector models
+  (:mod:`scenes.detector`), 16-bit PNG and float32 EXR (channel ``Y``, ``units = DN``).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from bench.files import ensure_dir, write_exr, write_json, write_png
 from bench.preview import preview_image
 from bench.truth import truth_record
 from optics.geometry import GimbalAngles
+from scenes.detector import detect_frame
 from scenes.render import IRRADIANCE_UNIT, RenderedFrame, render_frame
 
 __all__ = ["frame_summary", "render_to_files", "write_frame"]
@@ -49,23 +52,34 @@ def frame_summary(frame: RenderedFrame, pixel_pitch_um: float) -> dict[str, Any]
 
 def write_frame(
     out_dir: Path, stem: str, bench: BenchConfig, frame: RenderedFrame, truth: dict[str, Any]
-) -> dict:
-    """Write one rendered frame's files; returns its JSON record."""
+) -> dict[str, Any]:
+    """Write one rendered frame's files, and its DN frame; returns its JSON record."""
+    det = detect_frame(bench, frame.irradiance, frame.seed)
     render = {**frame.metadata(), **frame_summary(frame, bench.camera.pixel_pitch_um)}
-    files = {"irradiance_exr": f"{stem}.exr", "record_json": f"{stem}.json", "preview_png": f"{stem}.png"}
+    sensor = {**det.info, "saturated_px": int(det.saturated.sum()), "sensor_seed": bench.sensor.sensor_seed}
+    files = {
+        "irradiance_exr": f"{stem}.exr",
+        "record_json": f"{stem}.json",
+        "preview_png": f"{stem}.png",
+        "dn_png": f"{stem}_dn.png",
+        "dn_exr": f"{stem}_dn.exr",
+    }
     attrs = {
         "units": IRRADIANCE_UNIT,
         "avubench_truth": json.dumps(truth),
         "avubench_render": json.dumps(render),
+        "avubench_sensor": json.dumps(sensor),
         "avubench_bench": bench.to_toml(),
     }
     write_exr(out_dir / files["irradiance_exr"], frame.irradiance, attrs)
+    write_exr(out_dir / files["dn_exr"], det.dn.astype(np.float32), {**attrs, "units": "DN"})
+    write_png(out_dir / files["dn_png"], det.dn)
     roi = frame.roi
     write_png(
         out_dir / files["preview_png"],
         preview_image(frame.irradiance, (roi.x0, roi.y0, roi.width, roi.height), frame.spots),
     )
-    record = {"truth": truth, "render": render, "files": files}
+    record = {"truth": truth, "render": render, "sensor": sensor, "files": files}
     write_json(out_dir / files["record_json"], record)
     return record
 

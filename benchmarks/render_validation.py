@@ -23,7 +23,7 @@ from scenes.materials import conductor_ior, normal_reflectance
 from scenes.render import render_frame
 from scenes.validate import POSITION_GRID, geometric_fraction, position_error, position_grid
 
-SMALL = ["camera.width_px=160", "camera.height_px=160", "render.spp=4489"]
+SMALL = ["camera.width_px=160", "camera.height_px=160", "render.spp=4489", "sensor_models.diffraction=false"]
 
 
 def bench(*overrides: str):

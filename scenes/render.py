@@ -30,6 +30,7 @@ from optics.forward import predict_spot, source_direction
 from optics.geometry import GimbalAngles
 from optics.units import MM, NW
 from scenes.ccd import ROI, ThinLensCCD
+from scenes.diffraction import airy_kernel, bin_pixels, diffract
 from scenes.layout import Layout, layout
 from scenes.materials import conductor_ior, normal_reflectance
 from scenes.mirror import mirror_shapes
@@ -233,6 +234,7 @@ def render_frame(
     mi = import_mitsuba(variant, spectral=r.spectral)
     import drjit as dr
 
+    k = bench.sensor.supersample if bench.sensor_models.diffraction else 1
     lay = layout(bench, g)
     source = CollimatedSource.from_bench(bench)
     if bench.effects.stray_light and bench.effects.vignetting:
@@ -245,9 +247,23 @@ def render_frame(
         else auto_roi(bench, spots, spot_radius_px(bench, lay, source))
     )
     scene = mi.load_dict({"type": "scene", **mirror_shapes(mi, bench, lay, spectral=mi.is_spectral)})
-    ccd = ThinLensCCD(bench.camera_model(), lay.pupil_radius_m)
-    sampler = mi.load_dict({"type": r.sampler, "sample_count": sampler_spp(r.sampler, spp)})
-    spp = sampler.sample_count()
+    cam = bench.camera_model()
+    if k > 1:  # k × k finer pixels over the same area: fine pixel j = k·i … k·i + k − 1
+        cx, cy = cam.c_px
+        cam = dataclasses.replace(
+            cam,
+            pixel_pitch_m=cam.pixel_pitch_m / k,
+            width_px=cam.width_px * k,
+            height_px=cam.height_px * k,
+            cx_px=k * cx + (k - 1) / 2.0,
+            cy_px=k * cy + (k - 1) / 2.0,
+        )
+    fine = ROI(roi.x0 * k, roi.y0 * k, roi.width * k, roi.height * k)
+    sampler = mi.load_dict(
+        {"type": r.sampler, "sample_count": sampler_spp(r.sampler, max(1, spp // (k * k)))}
+    )
+    n = sampler.sample_count()
+    ccd = ThinLensCCD(cam, lay.pupil_radius_m)
     args = (
         mi,
         dr,
@@ -256,13 +272,20 @@ def render_frame(
         source,
         ccd,
         sampler,
-        roi,
-        spp,
+        fine,
+        n,
         seed,
         r.max_bounces,
         bench.source.wavelength_nm,
     )
     image = _trace_wavefronts(*args) if dr.is_jit_v(mi.Float) else _trace_scalar(*args)
+    image = (image / n).reshape(fine.height, fine.width)
+    if k > 1:
+        kernel = airy_kernel(
+            cam.pixel_pitch_m, bench.wavelength_m, 2 * lay.pupil_radius_m, cam.image_distance_m
+        )
+        image = bin_pixels(diffract(image, kernel), k)
     frame = np.zeros((c.height_px, c.width_px), dtype=np.float32)
-    frame[roi.slices()] = (image / spp).reshape(roi.height, roi.width)
+    frame[roi.slices()] = image
+    spp = n * k * k  # samples per CCD pixel
     return RenderedFrame(frame, roi, spp, seed, mi.variant(), time.perf_counter() - t0, spots)

@@ -83,7 +83,7 @@ def test_predict_table_is_readable(capsys):
 def test_demo_renders_measures_and_solves(capsys, tmp_path):
     rep = _json(capsys, "demo", "--json", "--out", str(tmp_path), "--set", "render.spp=529")
     cases = {c["case"]: c for c in rep["cases"]}
-    assert len(list(tmp_path.glob("frame_*.exr"))) == len(cases) == 3
+    assert len(list(tmp_path.glob("frame_????.exr"))) == len(cases) == 3
     off = cases["design + 1000″ on φ, ψ, θ"]
     analytic = off["from_analytic_spot"]["solutions"]
     assert abs(analytic["paper"]["alpha_error_arcsec"]) > 0.1  # the method error shows ...

@@ -8,7 +8,22 @@ import pytest
 
 from bench.config import DEFAULT_BENCH, BenchConfig, BenchError, load_bench
 
-UNIT_SUFFIXES = ("_deg", "_arcsec", "_mm", "_um", "_nm", "_nw", "_px")
+UNIT_SUFFIXES = (
+    "_deg",
+    "_arcsec",
+    "_mm",
+    "_um",
+    "_nm",
+    "_nw",
+    "_px",
+    "_ms",
+    "_e",
+    "_e_per_s",
+    "_percent",
+    "_e_per_dn",
+    "_dn",
+    "_bits",
+)
 
 
 def test_default_bench_loads_and_resolves():
@@ -31,7 +46,8 @@ def test_every_key_carries_its_unit():
                 assert section == "effects" or spec.allowed() == "true or false", f"{section}.{key}"
             else:
                 assert key.endswith(UNIT_SUFFIXES), f"{section}.{key}"
-                assert key.endswith("_" + spec.unit.lower()), f"{section}.{key}: unit {spec.unit}"
+                unit = spec.unit.lower().replace("/", "_per_").replace("%", "percent")
+                assert key.endswith("_" + unit), f"{section}.{key}: unit {spec.unit}"
 
 
 def test_resolved_toml_round_trips(tmp_path):

@@ -18,16 +18,26 @@ def test_render_writes_exr_json_png_with_the_truth(tmp_path, capsys):
     out = tmp_path / "frames"
     assert main(["render", *SMALL, "--out", str(out), "--spp", "400", "--json"]) == 0
     rec = json.loads(capsys.readouterr().out)
-    assert sorted(p.name for p in out.iterdir()) == ["frame_0000.exr", "frame_0000.json", "frame_0000.png"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "frame_0000.exr",
+        "frame_0000.json",
+        "frame_0000.png",
+        "frame_0000_dn.exr",
+        "frame_0000_dn.png",
+    ]
     img, header = read_exr(out / "frame_0000.exr")
     assert img.shape == (96, 96) and img.dtype == np.float32
     assert header["units"] == "W/m^2"
     truth = json.loads(header["avubench_truth"])
     assert truth == rec["truth"] == json.loads((out / "frame_0000.json").read_text())["truth"]
     render = json.loads(header["avubench_render"])
-    assert (
-        render["spp"] == 529
-    )  # 400 → 23², the next prime square and render["mitsuba_variant"] == rec["render"]["mitsuba_variant"]
+    # Diffraction renders 4 × 4 finer pixels: 400 / 16 = 25 = 5² samples each, 400 per CCD pixel.
+    assert render["spp"] == 400
+    assert render["mitsuba_variant"] == rec["render"]["mitsuba_variant"]
+    sensor = json.loads(header["avubench_sensor"])
+    assert sensor == rec["sensor"] and sensor["spot_mean_electrons_e"] > 1e5
+    dn, dn_header = read_exr(out / "frame_0000_dn.exr")
+    assert dn_header["units"] == "DN" and dn.max() > 1000 and np.all(dn == np.rint(dn))
     assert "[camera]" in header["avubench_bench"] and "width_px = 96" in header["avubench_bench"]
     # The rendered spot is where the truth says, to the pinhole's S-curve (< 0.02 px here).
     assert abs(render["centroid_x_px"] - truth["spot_x_px"]) < 0.02

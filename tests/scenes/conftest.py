@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from bench.config import load_bench
 
-#: A 160 × 160 CCD of the default's pitch and objective, and 67² samples per pixel (render
-#: noise ≈ 0.003 px): a small, quick frame keeps the suite fast.
-SMALL = ["camera.width_px=160", "camera.height_px=160", "render.spp=4489"]
+#: A 160 × 160 CCD of the default's pitch and objective, 67² samples per pixel (render noise
+#: ≈ 0.003 px), geometric optics only (no diffraction): a small, quick frame.
+SMALL = ["camera.width_px=160", "camera.height_px=160", "render.spp=4489", "sensor_models.diffraction=false"]
 
 
 def small_bench(*overrides: str):

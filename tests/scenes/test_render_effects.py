@@ -49,7 +49,7 @@ def test_the_unclipped_beam_keeps_all_its_power():
     # Flux conservation: a perfect mirror returns the source power, less the pupil shear.
     bench = small_bench(PERFECT)
     flux_W = _flux(bench) * (13e-6) ** 2
-    assert flux_W == pytest.approx(10e-9 * geometric_fraction(bench), rel=0.002)
+    assert flux_W == pytest.approx(bench.source.power_nw * 1e-9 * geometric_fraction(bench), rel=0.002)
 
 
 @pytest.mark.parametrize("material", ["Al", "Ag", "Au", "Cu", "Cr"])
@@ -160,7 +160,7 @@ def test_housing_stray_light_matches_its_etendue():
     glow = render_frame(small_bench(*common, "effects.stray_light=true"), full=True, spp=49)
     stray = glow.irradiance.astype(np.float64) - dark
     f = geometric_fraction(small_bench(*common))
-    R, L, P = 0.0125, 0.25, 10e-9
+    R, L, P = 0.0125, 0.25, small_bench().source.power_nw * 1e-9
     expected = P * (1 - f) * R**2 / (4 * L**2)
     assert stray.sum() * (13e-6) ** 2 == pytest.approx(expected, rel=0.05)
     assert np.count_nonzero(stray > 0) > 0.3 * stray.size  # a broad halo, far out of focus

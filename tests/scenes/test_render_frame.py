@@ -35,14 +35,15 @@ def test_roi_frame_matches_the_full_frame():
 
 def test_irradiance_scale_is_the_beam_power_over_the_spot():
     # On axis at focus, a perfect mirror, no clipping: the pinhole's image holds the source's
-    # 10 nW spread over π(30 µm)², i.e. E = P / A inside the disk (which covers whole pixels).
+    # power P spread over π(30 µm)², i.e. E = P / A inside the disk (which covers whole pixels).
     bench = small_bench("camera.defocus_um=0", "effects.reflectance=false", "effects.vignetting=false",
                         "mounting.alpha_arcsec=0", "mounting.gamma_arcsec=0",
                         "source.reticle_diameter_um=60")  # fmt: skip
     frame = render_frame(bench)
-    E = 10e-9 / (np.pi * (30e-6) ** 2)
+    P = bench.source.power_nw * 1e-9
+    E = P / (np.pi * (30e-6) ** 2)
     assert frame.irradiance.max() == pytest.approx(E, rel=0.01)
-    assert frame.irradiance.sum() * (13e-6) ** 2 == pytest.approx(10e-9, rel=2e-3)
+    assert frame.irradiance.sum() * (13e-6) ** 2 == pytest.approx(P, rel=2e-3)
     assert frame.irradiance.dtype == np.float32
     assert frame.metadata()["irradiance_unit"] == "W/m^2"
 

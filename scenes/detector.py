@@ -1,0 +1,162 @@
+"""The CCD as a detector: irradiance → photo-electrons → DN, model by model in physical order.
+
+Each model is a small function of the frame and its parameters, switched in
+``[sensor_models]`` and parameterised in ``[sensor]``; each draws from its own random stream:
+a temporal one seeded by the frame's seed (shot, dark and read noise) and a fixed-pattern one
+seeded by ``sensor.sensor_seed`` (DSNU, PRNU, hot pixels), so a sensor keeps its pattern over
+frames while its noise changes. Diffraction, the first model, acts on the supersampled render
+(:mod:`scenes.diffraction`). Frames are ``img[row, col]`` (METHOD.md §7); columns are read out
+along the rows' index, so charge blooms and smears along a column.
+
+1. photo-electrons: ``E · A_pix · t · QE · λ/(hc)``, or the whole frame scaled so that the
+   spot holds ``spot_electrons_e`` (``photometry = "electrons"``);
+2. photon shot noise: Poisson;
+3. dark current ``D`` e⁻/s with DSNU (a log-normal pattern of relative σ ``dsnu``), Poisson;
+4. PRNU: a Gaussian gain pattern of relative σ ``prnu``;
+5. full well: charge over the well spills, half each way, into the next pixels of its column
+   that have room (what runs past the array's end is lost);
+6. frame-transfer smear: while the image crosses the array in ``transfer`` time, each pixel
+   collects ``transfer/(H·t)`` of every pixel of its column;
+7. read noise: Gaussian, σ in e⁻;
+8. gain, offset and ADC: ``DN = round(e⁻/gain + offset)``, clipped to ``[0, 2^bits − 1]``;
+9. hot pixels: ``hot_pixel_count`` pixels with a dark current of ``hot_pixel_e_per_s``,
+   (applied with the dark current, listed last as the issue lists them).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from bench.config import BenchConfig
+
+__all__ = ["MODELS", "DetectorFrame", "detect_frame", "photo_electrons"]
+
+#: The models in the order they are applied; the index seeds each model's random streams.
+MODELS = (
+    "diffraction",
+    "shot_noise",
+    "dark_current",
+    "prnu",
+    "full_well",
+    "smear",
+    "read_noise",
+    "adc",
+    "hot_pixels",
+)
+
+_H, _C = 6.62607015e-34, 299792458.0  # Planck constant (J s), speed of light (m/s)
+
+
+@dataclass(frozen=True)
+class DetectorFrame:
+    """The detector's output: ``dn`` (uint16, ``img[row, col]``) and what it was made of.
+
+    ``mean_electrons``: the expected photo-electrons of each pixel before any noise;
+    ``electrons``: the charge read out (after noise, well and smear, before the ADC);
+    ``saturated``: pixels at the full well or at the ADC's top; ``hot``: the hot pixels.
+    """
+
+    dn: NDArray[np.uint16]
+    mean_electrons: NDArray[np.float64]
+    electrons: NDArray[np.float64]
+    saturated: NDArray[np.bool_]
+    hot: NDArray[np.bool_]
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+def _rng(seed: int, model: str, stream: int) -> np.random.Generator:
+    return np.random.default_rng([seed, MODELS.index(model), stream])
+
+
+def photo_electrons(bench: BenchConfig, irradiance_W_m2: NDArray[np.floating]) -> NDArray[np.float64]:
+    """Expected photo-electrons per pixel, ``E · A_pix · t · QE · λ/(hc)``, or scaled to the spot's."""
+    s = bench.sensor
+    E = np.asarray(irradiance_W_m2, dtype=np.float64)
+    if s.photometry == "electrons":
+        total = E.sum()
+        return E * (s.spot_electrons_e / total) if total > 0 else np.zeros_like(E)
+    pitch = bench.camera.pixel_pitch_um * 1e-6
+    photons_per_joule = bench.wavelength_m / (_H * _C)
+    return E * pitch * pitch * (s.exposure_ms * 1e-3) * s.quantum_efficiency * photons_per_joule
+
+
+def _spill(col: NDArray[np.float64], start: int, step: int, charge: float, well: float) -> None:
+    """Pour ``charge`` into ``col`` from ``start`` on in direction ``step``, filling each pixel to ``well``."""
+    i = start
+    while charge > 0.0 and 0 <= i < len(col):
+        room = well - col[i]
+        if room > 0.0:
+            take = min(room, charge)
+            col[i] += take
+            charge -= take
+        i += step
+    # Charge that runs past the array's end is lost (into the serial register's drain).
+
+
+def _bloom(e: NDArray[np.float64], well: float) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Clip each pixel at ``well``, its excess split between the pixels above and below in its column."""
+    e = e.copy()
+    rows, cols = np.nonzero(e > well)
+    for c in np.unique(cols):
+        col = e[:, c]
+        for r in rows[cols == c]:
+            excess = col[r] - well
+            if excess <= 0.0:
+                continue
+            col[r] = well
+            _spill(col, r - 1, -1, excess / 2.0, well)
+            _spill(col, r + 1, +1, excess / 2.0, well)
+    return e, e >= well
+
+
+def detect_frame(bench: BenchConfig, irradiance_W_m2: NDArray[np.floating], seed: int) -> DetectorFrame:
+    """The DN frame of ``irradiance_W_m2`` (W m⁻², ``img[row, col]``), frame seed ``seed``."""
+    s, on = bench.sensor, bench.sensor_models
+    t = s.exposure_ms * 1e-3
+    mean = photo_electrons(bench, irradiance_W_m2)
+    shape = mean.shape
+    if on.prnu:
+        gain = 1.0 + _rng(s.sensor_seed, "prnu", 0).normal(0.0, s.prnu_percent / 100.0, shape)
+        mean = mean * np.maximum(gain, 0.0)
+    e = _rng(seed, "shot_noise", 1).poisson(mean).astype(np.float64) if on.shot_noise else mean.copy()
+    hot = np.zeros(shape, dtype=bool)
+    dark_rate = np.zeros(shape)
+    if on.dark_current:
+        sigma = s.dsnu_percent / 100.0
+        mu = -0.5 * np.log1p(sigma**2)  # a log-normal of mean 1 and relative σ = dsnu
+        dark_rate = s.dark_current_e_per_s * _rng(s.sensor_seed, "dark_current", 0).lognormal(
+            mu, np.sqrt(np.log1p(sigma**2)), shape
+        )
+    if on.hot_pixels and s.hot_pixel_count > 0:
+        idx = _rng(s.sensor_seed, "hot_pixels", 0).choice(
+            mean.size, size=min(s.hot_pixel_count, mean.size), replace=False
+        )
+        hot.flat[idx] = True
+        dark_rate[hot] = s.hot_pixel_e_per_s
+    if on.dark_current or on.hot_pixels:
+        dark = dark_rate * t
+        e += _rng(seed, "dark_current", 1).poisson(dark) if on.shot_noise else dark
+    saturated = np.zeros(shape, dtype=bool)
+    if on.full_well:
+        e, saturated = _bloom(e, s.full_well_e)
+    if on.smear and s.transfer_ms > 0:
+        # Each pixel of a column passes under every other during the transfer.
+        e = e + e.sum(axis=0, keepdims=True) * (s.transfer_ms * 1e-3) / (shape[0] * t)
+    if on.read_noise:
+        e = e + _rng(seed, "read_noise", 1).normal(0.0, s.read_noise_e, shape)
+    top = (1 << s.adc_bits) - 1
+    if on.adc:
+        dn = np.clip(np.rint(e / s.gain_e_per_dn + s.offset_dn), 0, top)
+    else:
+        dn = np.clip(np.rint(e), 0, 65535)
+    saturated |= dn >= (top if on.adc else 65535)
+    info = {
+        "spot_mean_electrons_e": float(photo_electrons(bench, irradiance_W_m2).sum()),
+        "adc_top_dn": top if on.adc else 65535,
+        "models_on": [m for m in MODELS if getattr(on, m)],
+    }
+    return DetectorFrame(dn.astype(np.uint16), mean, e, saturated, hot, info)
