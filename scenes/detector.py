@@ -85,7 +85,7 @@ def photo_electrons(bench: BenchConfig, irradiance_W_m2: NDArray[np.floating]) -
 
 
 def _spill(col: NDArray[np.float64], start: int, step: int, charge: float, well: float) -> None:
-    """Pour ``charge`` into ``col`` from ``start`` on in direction ``step``, filling each pixel to ``well``."""
+    """Pour ``charge`` into ``col`` from ``start`` on, by ``step``, filling each pixel up to ``well``."""
     i = start
     while charge > 0.0 and 0 <= i < len(col):
         room = well - col[i]
