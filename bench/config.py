@@ -29,6 +29,7 @@ __all__ = [
     "DEFAULT_BENCH",
     "BenchConfig",
     "BenchError",
+    "bench_from_toml",
     "load_bench",
     "parse_override",
 ]
@@ -482,6 +483,19 @@ def _toml_value(value: Any) -> str:
 def _from_dict(data: dict[str, dict[str, Any]], origin: str) -> BenchConfig:
     sections = {name: _build_section(name, cls, data[name]) for name, cls in SECTIONS.items()}
     return BenchConfig(**sections, origin=origin)
+
+
+def bench_from_toml(text: str, origin: str) -> BenchConfig:
+    """A bench from TOML text (as written into a frame's metadata), overlaid on the default."""
+    data = _read_toml(DEFAULT_BENCH)
+    try:
+        _overlay(data, tomllib.loads(text), origin)
+    except tomllib.TOMLDecodeError as e:
+        raise BenchError(f"{origin}: the bench is not valid TOML: {e}") from None
+    try:
+        return _from_dict(data, origin)
+    except BenchError as e:
+        raise BenchError(f"{origin}: {e}") from None
 
 
 def load_bench(path: str | Path | None = None, overrides: list[str] | None = None) -> BenchConfig:

@@ -1,0 +1,40 @@
+"""The frame's background: a robust level and noise, from the frame itself.
+
+The level is the median of the frame, the noise its median absolute deviation scaled to a
+Gaussian σ (×1.4826), both after clipping pixels beyond 5σ three times, so a spot, its ghosts,
+hot pixels and smear barely move them. Units are those of the image (DN or counts).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["Background", "estimate_background"]
+
+
+@dataclass(frozen=True)
+class Background:
+    """Background ``level`` and pixel noise ``sigma``, in the image's units."""
+
+    level: float
+    sigma: float
+
+
+def estimate_background(img: NDArray[np.floating], clip: float = 5.0, rounds: int = 3) -> Background:
+    """Sigma-clipped median and MAD of ``img`` (finite pixels only)."""
+    v = np.asarray(img, dtype=np.float64).ravel()
+    v = v[np.isfinite(v)]
+    if v.size > 1_000_000:  # a regular subsample is as robust and ten times faster
+        v = v[:: v.size // 1_000_000 + 1]
+    level, sigma = float(np.median(v)), 0.0
+    for _ in range(rounds):
+        sigma = 1.4826 * float(np.median(np.abs(v - level)))
+        if sigma == 0.0:
+            break
+        keep = np.abs(v - level) <= clip * sigma
+        v = v[keep]
+        level = float(np.median(v))
+    return Background(level, sigma)

@@ -1,0 +1,227 @@
+"""Centroid methods on a spot's cutout: positions, uncertainties and flags.
+
+Every method takes a :class:`Cutout` — a block of the image in counts (photo-electrons when
+the gain is known), its position in the frame, the background level and the read noise — and
+returns a :class:`Centroid` in frame pixel positions (METHOD.md §7: column, row, integer at
+pixel centres). Uncertainties are 1σ, px, from the propagated pixel noise (shot noise of
+signal and background, plus read noise): moments by linear propagation, the fits from their
+Fisher information.
+
+- ``com``: centre of mass of the background-subtracted cutout;
+- ``tcom``: centre of mass of the pixels above ``background + k·σ``, weighted by their excess;
+- ``iwcog``: iteratively weighted centre of gravity, a Gaussian weight of the spot's own width
+  re-centred until it moves less than 1e-6 px;
+- ``gauss``: least-squares fit of the pixel-integrated Gaussian (:mod:`pipeline.psf`);
+- ``mle``: Poisson maximum-likelihood fit of the same model, read noise folded in by the
+  shifted-Poisson approximation (counts + r² ~ Poisson(μ + r²)); it reaches the Cramér–Rao
+  bound (:mod:`pipeline.crb`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import least_squares, minimize
+
+from pipeline.psf import gaussian_pixels, gaussian_pixels_grad
+
+__all__ = ["METHODS", "Centroid", "Cutout", "centroid"]
+
+
+@dataclass(frozen=True)
+class Cutout:
+    """A block ``data[row, col]`` (counts) whose ``[0, 0]`` is pixel ``(x0, y0)`` of the frame.
+
+    ``background``: counts per pixel under the spot; ``read_noise``: σ in counts.
+    """
+
+    data: NDArray[np.float64]
+    x0: int
+    y0: int
+    background: float
+    read_noise: float = 0.0
+
+    def grid(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Frame pixel positions ``(x, y)`` of every cutout pixel."""
+        rows, cols = np.mgrid[0 : self.data.shape[0], 0 : self.data.shape[1]]
+        return cols + float(self.x0), rows + float(self.y0)
+
+    def variance(self) -> NDArray[np.float64]:
+        """Per-pixel noise variance: the (non-negative) counts plus the read noise²."""
+        return np.maximum(self.data, 0.0) + self.read_noise**2
+
+
+@dataclass(frozen=True)
+class Centroid:
+    """A measured spot position ``(x, y)``, px, its 1σ uncertainties, and how it went."""
+
+    method: str
+    x: float
+    y: float
+    sigma_x: float
+    sigma_y: float
+    flags: tuple[str, ...] = ()
+    extra: dict[str, float] = field(default_factory=dict)
+
+
+def _moments(c: Cutout, w: NDArray[np.float64], method: str, flags: tuple[str, ...] = ()) -> Centroid:
+    """Weighted centre of mass, ``w`` the weight of each pixel, and its propagated σ."""
+    x, y = c.grid()
+    total = float(w.sum())
+    if not total > 0.0:
+        return Centroid(method, math.nan, math.nan, math.nan, math.nan, (*flags, "no_signal"))
+    mx, my = float((w * x).sum() / total), float((w * y).sum() / total)
+    var = c.variance()
+    sx = math.sqrt(float(((x - mx) ** 2 * var * (w != 0)).sum())) / total
+    sy = math.sqrt(float(((y - my) ** 2 * var * (w != 0)).sum())) / total
+    return Centroid(method, mx, my, sx, sy, flags)
+
+
+def com(c: Cutout) -> Centroid:
+    """Centre of mass of the background-subtracted cutout."""
+    return _moments(c, c.data - c.background, "com")
+
+
+def tcom(c: Cutout, k: float = 3.0) -> Centroid:
+    """Centre of mass of the pixels above ``background + k·σ_pixel``, weighted by their excess."""
+    thr = c.background + k * math.sqrt(max(c.background, 0.0) + c.read_noise**2)
+    return _moments(c, np.maximum(c.data - thr, 0.0), "tcom")
+
+
+def _width(c: Cutout) -> float:
+    """The spot's rms width (px) from its second moments, at least 0.3 px."""
+    x, y = c.grid()
+    w = np.maximum(c.data - c.background, 0.0)
+    t = w.sum()
+    if t <= 0:
+        return 1.0
+    mx, my = (w * x).sum() / t, (w * y).sum() / t
+    return max(0.3, math.sqrt(float((w * ((x - mx) ** 2 + (y - my) ** 2)).sum() / t) / 2.0))
+
+
+def iwcog(c: Cutout, max_iter: int = 100) -> Centroid:
+    """Iteratively weighted centre of gravity (Gaussian weight of the spot's width)."""
+    x, y = c.grid()
+    s = _width(c)
+    start = com(c)
+    mx, my = start.x, start.y
+    signal = c.data - c.background
+    flags: tuple[str, ...] = ("no_convergence",)
+    for _ in range(max_iter):
+        w = signal * np.exp(-((x - mx) ** 2 + (y - my) ** 2) / (2 * s * s))
+        r = _moments(c, w, "iwcog")
+        if not math.isfinite(r.x):
+            return r
+        moved = math.hypot(r.x - mx, r.y - my)
+        mx, my = r.x, r.y
+        if moved < 1e-6:
+            flags = ()
+            break
+    return Centroid("iwcog", mx, my, r.sigma_x, r.sigma_y, flags)
+
+
+def _start(c: Cutout) -> NDArray[np.float64]:
+    m = com(c)
+    x0 = m.x if math.isfinite(m.x) else c.x0 + c.data.shape[1] / 2
+    y0 = m.y if math.isfinite(m.y) else c.y0 + c.data.shape[0] / 2
+    N = max(float((c.data - c.background).sum()), 1.0)
+    return np.array([x0, y0, _width(c), N, max(c.background, 0.0)])
+
+
+def _bounds(c: Cutout) -> tuple[list[float], list[float]]:
+    h, w = c.data.shape
+    lo = [c.x0 - 0.5, c.y0 - 0.5, 0.1, 1e-9, -abs(c.background) - 10 * (c.read_noise + 1)]
+    hi = [c.x0 + w - 0.5, c.y0 + h - 0.5, max(h, w), np.inf, np.inf]
+    return lo, hi
+
+
+def _fisher_sigmas(c: Cutout, p: NDArray[np.float64]) -> tuple[float, float]:
+    x, y = c.grid()
+    mu = gaussian_pixels(x, y, *p)
+    g = gaussian_pixels_grad(x, y, *p[:4])
+    J = np.stack([g[n].ravel() for n in ("x0", "y0", "sigma", "N", "b")])
+    info = (J / (np.maximum(mu.ravel(), 1e-12) + c.read_noise**2)) @ J.T
+    try:
+        cov = np.linalg.inv(info)
+    except np.linalg.LinAlgError:
+        return math.nan, math.nan
+    return math.sqrt(max(cov[0, 0], 0.0)), math.sqrt(max(cov[1, 1], 0.0))
+
+
+def gauss(c: Cutout) -> Centroid:
+    """Least-squares fit of the pixel-integrated Gaussian (position, width, flux, background)."""
+    x, y = c.grid()
+    d = c.data.ravel()
+
+    def resid(p: NDArray[np.float64]) -> NDArray[np.float64]:
+        return gaussian_pixels(x, y, *p).ravel() - d
+
+    def jac(p: NDArray[np.float64]) -> NDArray[np.float64]:
+        g = gaussian_pixels_grad(x, y, *p[:4])
+        return np.stack([g[n].ravel() for n in ("x0", "y0", "sigma", "N", "b")], axis=1)
+
+    fit = least_squares(resid, _start(c), jac=jac, bounds=_bounds(c), xtol=1e-12, ftol=1e-12, gtol=1e-12)
+    flags = () if fit.success else ("no_convergence",)
+    J = fit.jac
+    dof = max(1, d.size - 5)
+    s2 = float((fit.fun**2).sum()) / dof
+    try:
+        cov = np.linalg.inv(J.T @ J) * s2
+        sx, sy = math.sqrt(max(cov[0, 0], 0.0)), math.sqrt(max(cov[1, 1], 0.0))
+    except np.linalg.LinAlgError:
+        sx = sy = math.nan
+    p = fit.x
+    return Centroid(
+        "gauss", float(p[0]), float(p[1]), sx, sy, flags, {"sigma_px": float(p[2]), "flux": float(p[3])}
+    )
+
+
+def mle(c: Cutout) -> Centroid:
+    """Poisson maximum-likelihood fit of the pixel-integrated Gaussian (shifted Poisson for read noise)."""
+    x, y = c.grid()
+    r2 = c.read_noise**2
+    d = np.maximum(c.data + r2, 0.0).ravel()
+
+    def nll(p: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
+        mu = np.maximum(gaussian_pixels(x, y, *p).ravel() + r2, 1e-12)
+        g = gaussian_pixels_grad(x, y, *p[:4])
+        dmu = np.stack([g[n].ravel() for n in ("x0", "y0", "sigma", "N", "b")])
+        w = 1.0 - d / mu
+        return float((mu - d * np.log(mu)).sum()), dmu @ w
+
+    start = gauss(c)
+    p0 = _start(c)
+    if math.isfinite(start.x):
+        p0[:4] = [start.x, start.y, start.extra["sigma_px"], max(start.extra["flux"], 1.0)]
+    lo, hi = _bounds(c)
+    lo[4] = -r2 + 1e-9 if r2 > 0 else 0.0
+    p0 = np.clip(p0, lo, hi)
+    fit = minimize(nll, p0, jac=True, method="L-BFGS-B", bounds=list(zip(lo, hi, strict=True)),
+                   options={"ftol": 1e-15, "gtol": 1e-10, "maxiter": 2000})  # fmt: skip
+    flags = () if fit.success else ("no_convergence",)
+    sx, sy = _fisher_sigmas(c, fit.x)
+    p = fit.x
+    return Centroid(
+        "mle", float(p[0]), float(p[1]), sx, sy, flags, {"sigma_px": float(p[2]), "flux": float(p[3])}
+    )
+
+
+#: The methods by name.
+METHODS: dict[str, Callable[[Cutout], Centroid]] = {
+    "com": com,
+    "tcom": tcom,
+    "iwcog": iwcog,
+    "gauss": gauss,
+    "mle": mle,
+}
+
+
+def centroid(c: Cutout, method: str = "mle") -> Centroid:
+    """The centroid of ``c`` by ``method`` (one of :data:`METHODS`)."""
+    if method not in METHODS:
+        raise ValueError(f"centroid method must be one of {', '.join(METHODS)}; got {method!r}")
+    return METHODS[method](c)

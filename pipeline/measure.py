@@ -1,0 +1,134 @@
+"""Image → spot → centroid → normal → α/γ: the whole pipeline on one frame.
+
+1. counts: DN to photo-electrons with the bench's gain and offset when the detector digitised
+   it (``sensor_models.adc``), else the pixel values as they are; non-finite pixels are masked
+   (set to the background) and flagged;
+2. background (:mod:`pipeline.background`), candidates and the choice of the spot
+   (:mod:`pipeline.detect`), near the expected spot when one is known;
+3. flags: ``no_spot``, ``saturated`` (a pixel of the spot at the ADC's top or the full well),
+   ``truncated`` (the spot's cutout meets the frame's edge), ``nonfinite_masked``;
+4. the centroid (:mod:`pipeline.centroids`);
+5. with a bench: the mirror normal in the PO frame, φ_PZS, ψ_PZS and α, γ by both solvers
+   (:func:`bench.analysis.solve_spot`), at the gimbal readings of the frame's truth record
+   when it has one.
+
+Positions are pixel positions (METHOD.md §7); angles in the reports in arcseconds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from bench.config import BenchConfig
+from optics.geometry import GimbalAngles
+from optics.units import DEG
+from pipeline.background import estimate_background
+from pipeline.centroids import Centroid, Cutout, centroid
+from pipeline.detect import Candidate, choose_spot, find_candidates
+
+__all__ = ["Measurement", "measure", "to_counts"]
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What the pipeline found in a frame (see the module docstring)."""
+
+    flags: tuple[str, ...]
+    background_counts: float
+    noise_counts: float
+    candidates: int
+    spot: Candidate | None
+    centroid: Centroid | None
+    notes: tuple[str, ...] = ()
+    solution: dict[str, Any] | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready fields."""
+        return {
+            "flags": list(self.flags),
+            "notes": list(self.notes),
+            "background_counts": self.background_counts,
+            "noise_counts": self.noise_counts,
+            "candidates": self.candidates,
+            "spot": asdict(self.spot) if self.spot else None,
+            "centroid": asdict(self.centroid) if self.centroid else None,
+            "solution": self.solution,
+            **self.extra,
+        }
+
+
+def to_counts(
+    dn: NDArray[np.floating], bench: BenchConfig | None
+) -> tuple[NDArray[np.float64], float, float]:
+    """``(counts, read_noise_counts, saturation_counts)``: DN → photo-electrons when the bench says how."""
+    a = np.asarray(dn, dtype=np.float64)
+    if bench is not None and bench.sensor_models.adc:
+        s = bench.sensor
+        top = (1 << s.adc_bits) - 1
+        read = s.read_noise_e if bench.sensor_models.read_noise else 0.0
+        well = s.full_well_e if bench.sensor_models.full_well else math.inf
+        return (a - s.offset_dn) * s.gain_e_per_dn, read, min((top - s.offset_dn) * s.gain_e_per_dn, well)
+    return a, 0.0, math.inf
+
+
+def measure(
+    dn: NDArray[np.floating],
+    bench: BenchConfig | None = None,
+    method: str = "mle",
+    expected_px: tuple[float, float] | None = None,
+    gimbal: GimbalAngles | None = None,
+    k_sigma: float = 5.0,
+) -> Measurement:
+    """Run the pipeline on a frame ``dn[row, col]`` (module docstring)."""
+    counts, read, saturation = to_counts(dn, bench)
+    flags: list[str] = []
+    bad = ~np.isfinite(counts)
+    bg = estimate_background(counts)
+    if bad.any():
+        counts = np.where(bad, bg.level, counts)
+        flags.append("nonfinite_masked")
+    if bg.sigma == 0.0 and read == 0.0 and float(np.max(counts)) == bg.level:
+        flags.append("no_spot")
+        return Measurement(tuple(flags), bg.level, 0.0, 0, None, None)
+    cands = find_candidates(counts, bg, k_sigma)
+    spot, notes = choose_spot(cands, expected_px)
+    if spot is None:
+        return Measurement((*flags, "no_spot"), bg.level, bg.sigma, len(cands), None, None, tuple(notes))
+    h, w = counts.shape
+    half = max(4, math.ceil(1.5 * max(spot.width, spot.height))) + 2
+    x0, y0 = max(0, round(spot.x) - half), max(0, round(spot.y) - half)
+    x1, y1 = min(w, round(spot.x) + half + 1), min(h, round(spot.y) + half + 1)
+    if spot.x0 == 0 or spot.y0 == 0 or spot.x0 + spot.width == w or spot.y0 + spot.height == h:
+        flags.append("truncated")
+    block = counts[y0:y1, x0:x1]
+    if np.any(block >= saturation):
+        flags.append("saturated")
+    noise = (
+        max(read, math.sqrt(max(bg.sigma**2 - max(bg.level, 0.0), 0.0))) if bench is not None else bg.sigma
+    )
+    c = centroid(Cutout(block, x0, y0, bg.level, noise), method)
+    flags.extend(c.flags)
+    solution = None
+    if bench is not None and math.isfinite(c.x):
+        from bench.analysis import solve_spot
+
+        solution = solve_spot(bench, (c.x, c.y), gimbal=gimbal)
+    return Measurement(
+        tuple(dict.fromkeys(flags)), bg.level, bg.sigma, len(cands), spot, c, tuple(notes), solution
+    )
+
+
+def gimbal_of_truth(truth: dict[str, Any]) -> GimbalAngles | None:
+    """The gimbal readings (rad) of a truth record, if it has them."""
+    try:
+        return GimbalAngles(
+            truth["gimbal_phi_deg"] * DEG, truth["gimbal_psi_deg"] * DEG, truth["gimbal_theta_deg"] * DEG
+        )
+    except (KeyError, TypeError):
+        return None

@@ -1,0 +1,57 @@
+"""The pixel-integrated Gaussian spot: the model that the fits and the Cramér–Rao bound share.
+
+Pixel positions follow METHOD.md §7: ``(x_px, y_px)`` = (column, row), integer at pixel
+centres, ``img[row, col]``. A spot of ``N`` counts, centre ``(x0, y0)`` and width σ (px) on a
+background of ``b`` counts per pixel gives pixel ``(x, y)`` the mean
+
+``μ = N · ΔE_x · ΔE_y + b``, ``ΔE_x = ½[erf((x + ½ − x0)/(√2σ)) − erf((x − ½ − x0)/(√2σ))]``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.special import erf
+
+__all__ = ["gaussian_pixels", "gaussian_pixels_grad"]
+
+_SQRT2 = np.sqrt(2.0)
+_SQRT2PI = np.sqrt(2.0 * np.pi)
+
+
+def _edges(c: NDArray[np.float64], c0: float, sigma: float) -> tuple[NDArray, NDArray]:
+    return (c - 0.5 - c0) / sigma, (c + 0.5 - c0) / sigma
+
+
+def gaussian_pixels(
+    x: NDArray[np.float64], y: NDArray[np.float64], x0: float, y0: float, sigma: float, N: float, b: float
+) -> NDArray[np.float64]:
+    """Mean counts ``μ`` at pixel positions ``x``, ``y`` (arrays that broadcast), see the module docstring."""
+    ax, bx = _edges(x, x0, sigma)
+    ay, by = _edges(y, y0, sigma)
+    ex = 0.5 * (erf(bx / _SQRT2) - erf(ax / _SQRT2))
+    ey = 0.5 * (erf(by / _SQRT2) - erf(ay / _SQRT2))
+    return N * ex * ey + b
+
+
+def gaussian_pixels_grad(
+    x: NDArray[np.float64], y: NDArray[np.float64], x0: float, y0: float, sigma: float, N: float
+) -> dict[str, NDArray[np.float64]]:
+    """``∂μ/∂x0``, ``∂μ/∂y0``, ``∂μ/∂σ``, ``∂μ/∂N`` and ``∂μ/∂b`` at the pixels, in closed form."""
+    ax, bx = _edges(x, x0, sigma)
+    ay, by = _edges(y, y0, sigma)
+    ex = 0.5 * (erf(bx / _SQRT2) - erf(ax / _SQRT2))
+    ey = 0.5 * (erf(by / _SQRT2) - erf(ay / _SQRT2))
+    gx_a, gx_b = np.exp(-0.5 * ax * ax) / _SQRT2PI, np.exp(-0.5 * bx * bx) / _SQRT2PI
+    gy_a, gy_b = np.exp(-0.5 * ay * ay) / _SQRT2PI, np.exp(-0.5 * by * by) / _SQRT2PI
+    dex_dx0 = (gx_a - gx_b) / sigma
+    dey_dy0 = (gy_a - gy_b) / sigma
+    dex_ds = (ax * gx_a - bx * gx_b) / sigma
+    dey_ds = (ay * gy_a - by * gy_b) / sigma
+    return {
+        "x0": N * dex_dx0 * ey,
+        "y0": N * ex * dey_dy0,
+        "sigma": N * (dex_ds * ey + ex * dey_ds),
+        "N": ex * ey,
+        "b": np.ones_like(ex * ey),
+    }
