@@ -19,6 +19,7 @@ from bench.config import BenchConfig, BenchError, load_bench
 from bench.files import OutputError
 from bench.machine import machine_description
 from bench.tables import print_kv, print_rows
+from pipeline.centroids import METHODS
 
 __all__ = ["main"]
 
@@ -63,17 +64,28 @@ def _parser() -> argparse.ArgumentParser:
     _common(p)
 
     s = sub.add_parser(
-        "solve", help="φ_PZS, ψ_PZS, α and γ from a measured spot and the bench's gimbal readings"
+        "solve",
+        help="φ_PZS, ψ_PZS, α and γ from an image (solve IMAGE [BENCH]) or a spot (solve [BENCH] --spot X Y)",
     )
-    _common(s)
+    s.add_argument("inputs", nargs="*", metavar="[IMAGE] [BENCH]", help="an image and/or a bench TOML file")
+    s.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override a bench key",
+    )
+    s.add_argument("--json", action="store_true", help="print JSON instead of a table")
     s.add_argument(
         "--spot",
         nargs=2,
         type=float,
-        required=True,
+        default=None,
         metavar=("X_PX", "Y_PX"),
-        help="spot position: column, row (integer at pixel centres)",
+        help="spot position: column, row (integer at pixel centres), instead of an image",
     )
+    s.add_argument("--method", choices=tuple(METHODS), default="mle", help="centroid method for an image")
     s.add_argument("--solver", choices=("paper", "exact", "both"), default="both")
     s.add_argument(
         "--beta-f-arcsec",
@@ -81,6 +93,13 @@ def _parser() -> argparse.ArgumentParser:
         default=0.0,
         help="β_f assumed by the exact solver (default 0)",
     )
+
+    c = sub.add_parser(
+        "centroid", help="find the spot in an image (EXR, PNG, 16-bit TIFF, .npy) and centroid it"
+    )
+    c.add_argument("image", metavar="IMAGE")
+    c.add_argument("--method", choices=tuple(METHODS), default="mle", help="centroid method (default mle)")
+    c.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
     me = sub.add_parser(
         "method-error", help="the paper solver's method error over random nominal geometries (METHOD.md §6)"
@@ -139,8 +158,56 @@ def _cmd_predict(bench: BenchConfig, args: argparse.Namespace) -> None:
     print_kv("truth record", rep["truth"])
 
 
-def _cmd_solve(bench: BenchConfig, args: argparse.Namespace) -> None:
+def _print_measurement(rep: dict[str, Any]) -> None:
+    c = rep.get("centroid")
+    rows = {
+        "image": rep["image"],
+        "shape, dtype": f"{rep['shape'][1]}×{rep['shape'][0]}, {rep['dtype']}",
+        "flags": ", ".join(rep["flags"]) or "none",
+        "notes": ", ".join(rep["notes"]) or "none",
+        "candidates": rep["candidates"],
+        "background, counts": rep["background_counts"],
+    }
+    if c is not None:
+        rows |= {
+            f"x_px ± σ ({c['method']})": f"{c['x']:.4f} ± {c['sigma_x']:.4f}",
+            f"y_px ± σ ({c['method']})": f"{c['y']:.4f} ± {c['sigma_y']:.4f}",
+        }
+    if "centroid_minus_truth_px" in rep:
+        rows["centroid − truth, px"] = rep["centroid_minus_truth_px"]
+    print_kv("spot", rows)
+
+
+def _cmd_centroid(args: argparse.Namespace) -> None:
+    from bench.image_jobs import centroid_report
+
+    rep = centroid_report(args.image, args.method)
+    if args.json:
+        _dump(rep)
+    else:
+        _print_measurement(rep)
+
+
+def _cmd_solve(bench: BenchConfig | None, args: argparse.Namespace) -> None:
     solvers = ("paper", "exact") if args.solver == "both" else (args.solver,)
+    if args.spot is None:
+        from bench.image_jobs import solve_image_report
+
+        image, bench_path = args.inputs[0], (args.inputs[1] if len(args.inputs) > 1 else None)
+        rep = solve_image_report(image, bench_path, args.overrides, args.method)
+        if args.json:
+            _dump(rep)
+            return
+        _print_measurement(rep)
+        sol = rep.get("solution")
+        if sol is None:
+            print("no spot: nothing to solve")
+            return
+        keys = list(next(iter(sol["solutions"].values())))
+        rows = [(k, *(sol["solutions"][name][k] for name in ("paper", "exact"))) for k in keys]
+        print_rows("solution (errors against the bench's truth)", ("quantity", "paper", "exact"), rows)
+        return
+    assert bench is not None
     rep = analysis.solve_spot(bench, tuple(args.spot), solvers, args.beta_f_arcsec)
     if args.json:
         _dump(rep)
@@ -211,9 +278,21 @@ def _cmd_demo(bench: BenchConfig, args: argparse.Namespace) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit code (0 ok, 2 bad input)."""
-    args = _parser().parse_args(argv)
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.command == "solve":
+        if args.spot is None and not 1 <= len(args.inputs) <= 2:
+            parser.error("solve: give IMAGE [BENCH], or [BENCH] --spot X_PX Y_PX")
+        if args.spot is not None and len(args.inputs) > 1:
+            parser.error("solve: with --spot, give at most one BENCH")
+        args.bench = args.inputs[0] if args.spot is not None and args.inputs else None
     try:
-        bench = load_bench(args.bench, args.overrides)
+        if args.command == "centroid":
+            _cmd_centroid(args)
+            return 0
+        bench = (
+            None if args.command == "solve" and args.spot is None else load_bench(args.bench, args.overrides)
+        )
         if args.command == "bench":
             _cmd_bench_show(bench, args)
         else:

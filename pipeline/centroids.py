@@ -1,7 +1,8 @@
 """Centroid methods on a spot's cutout: positions, uncertainties and flags.
 
 Every method takes a :class:`Cutout` — a block of the image in counts (photo-electrons when
-the gain is known), its position in the frame, the background level and the read noise — and
+the gain is known), its position in the frame, the background level and the background
+pixels' noise — and
 returns a :class:`Centroid` in frame pixel positions (METHOD.md §7: column, row, integer at
 pixel centres). Uncertainties are 1σ, px, from the propagated pixel noise (shot noise of
 signal and background, plus read noise): moments by linear propagation, the fits from their
@@ -12,9 +13,10 @@ Fisher information.
 - ``iwcog``: iteratively weighted centre of gravity, a Gaussian weight of the spot's own width
   re-centred until it moves less than 1e-6 px;
 - ``gauss``: least-squares fit of the pixel-integrated Gaussian (:mod:`pipeline.psf`);
-- ``mle``: Poisson maximum-likelihood fit of the same model, read noise folded in by the
-  shifted-Poisson approximation (counts + r² ~ Poisson(μ + r²)); it reaches the Cramér–Rao
-  bound (:mod:`pipeline.crb`).
+- ``mle``: Poisson maximum-likelihood fit of the same model to the background-subtracted
+  counts, the background's noise σ folded in by the shifted-Poisson approximation
+  (counts − background + σ² ~ Poisson(μ + σ²)); it reaches the Cramér–Rao bound
+  (:mod:`pipeline.crb`).
 """
 
 from __future__ import annotations
@@ -36,14 +38,15 @@ __all__ = ["METHODS", "Centroid", "Cutout", "centroid"]
 class Cutout:
     """A block ``data[row, col]`` (counts) whose ``[0, 0]`` is pixel ``(x0, y0)`` of the frame.
 
-    ``background``: counts per pixel under the spot; ``read_noise``: σ in counts.
+    ``background``: counts per pixel under the spot; ``noise``: σ of a background pixel, counts
+    (read noise and the background's own shot noise together).
     """
 
     data: NDArray[np.float64]
     x0: int
     y0: int
     background: float
-    read_noise: float = 0.0
+    noise: float = 0.0
 
     def grid(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Frame pixel positions ``(x, y)`` of every cutout pixel."""
@@ -51,8 +54,8 @@ class Cutout:
         return cols + float(self.x0), rows + float(self.y0)
 
     def variance(self) -> NDArray[np.float64]:
-        """Per-pixel noise variance: the (non-negative) counts plus the read noise²."""
-        return np.maximum(self.data, 0.0) + self.read_noise**2
+        """Per-pixel noise variance: the spot's (non-negative) counts plus the background's σ²."""
+        return np.maximum(self.data - self.background, 0.0) + self.noise**2
 
 
 @dataclass(frozen=True)
@@ -88,7 +91,7 @@ def com(c: Cutout) -> Centroid:
 
 def tcom(c: Cutout, k: float = 3.0) -> Centroid:
     """Centre of mass of the pixels above ``background + k·σ_pixel``, weighted by their excess."""
-    thr = c.background + k * math.sqrt(max(c.background, 0.0) + c.read_noise**2)
+    thr = c.background + k * c.noise
     return _moments(c, np.maximum(c.data - thr, 0.0), "tcom")
 
 
@@ -129,22 +132,23 @@ def _start(c: Cutout) -> NDArray[np.float64]:
     x0 = m.x if math.isfinite(m.x) else c.x0 + c.data.shape[1] / 2
     y0 = m.y if math.isfinite(m.y) else c.y0 + c.data.shape[0] / 2
     N = max(float((c.data - c.background).sum()), 1.0)
-    return np.array([x0, y0, _width(c), N, max(c.background, 0.0)])
+    return np.array([x0, y0, _width(c), N, c.background])
 
 
 def _bounds(c: Cutout) -> tuple[list[float], list[float]]:
     h, w = c.data.shape
-    lo = [c.x0 - 0.5, c.y0 - 0.5, 0.1, 1e-9, -abs(c.background) - 10 * (c.read_noise + 1)]
+    lo = [c.x0 - 0.5, c.y0 - 0.5, 0.1, 1e-9, c.background - 10 * (c.noise + 1)]
     hi = [c.x0 + w - 0.5, c.y0 + h - 0.5, max(h, w), np.inf, np.inf]
     return lo, hi
 
 
 def _fisher_sigmas(c: Cutout, p: NDArray[np.float64]) -> tuple[float, float]:
+    """σ of x0, y0 from the Fisher information at fitted parameters ``p`` (background-subtracted)."""
     x, y = c.grid()
     mu = gaussian_pixels(x, y, *p)
     g = gaussian_pixels_grad(x, y, *p[:4])
     J = np.stack([g[n].ravel() for n in ("x0", "y0", "sigma", "N", "b")])
-    info = (J / (np.maximum(mu.ravel(), 1e-12) + c.read_noise**2)) @ J.T
+    info = (J / (np.maximum(mu.ravel(), 0.0) + c.noise**2)) @ J.T
     try:
         cov = np.linalg.inv(info)
     except np.linalg.LinAlgError:
@@ -183,8 +187,8 @@ def gauss(c: Cutout) -> Centroid:
 def mle(c: Cutout) -> Centroid:
     """Poisson maximum-likelihood fit of the pixel-integrated Gaussian (shifted Poisson for read noise)."""
     x, y = c.grid()
-    r2 = c.read_noise**2
-    d = np.maximum(c.data + r2, 0.0).ravel()
+    r2 = max(c.noise**2, 1e-12)
+    d = np.maximum(c.data - c.background + r2, 0.0).ravel()
 
     def nll(p: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
         mu = np.maximum(gaussian_pixels(x, y, *p).ravel() + r2, 1e-12)
@@ -195,10 +199,11 @@ def mle(c: Cutout) -> Centroid:
 
     start = gauss(c)
     p0 = _start(c)
+    p0[4] = 0.0  # the fitted background is what is left after subtracting c.background
     if math.isfinite(start.x):
         p0[:4] = [start.x, start.y, start.extra["sigma_px"], max(start.extra["flux"], 1.0)]
     lo, hi = _bounds(c)
-    lo[4] = -r2 + 1e-9 if r2 > 0 else 0.0
+    lo[4], hi[4] = -r2 + 1e-9, np.inf
     p0 = np.clip(p0, lo, hi)
     fit = minimize(nll, p0, jac=True, method="L-BFGS-B", bounds=list(zip(lo, hi, strict=True)),
                    options={"ftol": 1e-15, "gtol": 1e-10, "maxiter": 2000})  # fmt: skip

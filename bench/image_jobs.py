@@ -1,0 +1,71 @@
+"""The CLI's image commands: ``avubench centroid IMAGE`` and ``avubench solve IMAGE [BENCH]``.
+
+A frame written by avubench carries its bench and truth in its EXR header: then the DN are
+turned into photo-electrons with that bench's gain, the spot is looked for near the truth's
+spot, and α, γ are solved at the truth's gimbal readings. Any other image is taken as it is:
+pixel values as counts, the brightest spot, and (for ``solve``) the given or default bench.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from bench.config import BenchConfig, bench_from_toml, load_bench
+from pipeline.images import load_image
+from pipeline.measure import gimbal_of_truth, measure
+
+__all__ = ["centroid_report", "solve_image_report"]
+
+
+def _frame_bench(img: Any) -> BenchConfig | None:
+    text = img.metadata.get("bench")
+    return bench_from_toml(text, f"{img.path} (header)") if text else None
+
+
+def _expected(img: Any) -> tuple[float, float] | None:
+    truth = img.metadata.get("truth") or {}
+    if "spot_x_px" in truth and "spot_y_px" in truth:
+        return float(truth["spot_x_px"]), float(truth["spot_y_px"])
+    return None
+
+
+def _report(img: Any, bench: BenchConfig | None, method: str, solve: bool) -> dict[str, Any]:
+    truth = img.metadata.get("truth") or {}
+    gimbal = gimbal_of_truth(truth) if truth else None
+    m = measure(img.data, bench if solve or bench is not None else None, method, _expected(img), gimbal)
+    rep: dict[str, Any] = {
+        "image": img.path,
+        "shape": list(img.data.shape),
+        "dtype": img.dtype,
+        "method": method,
+        "bench": bench.origin if bench is not None else None,
+        "nonfinite_px": img.nonfinite,
+        **m.to_dict(),
+    }
+    if not solve:
+        rep.pop("solution")
+    if truth and m.centroid is not None:
+        rep["truth_spot_px"] = [truth.get("spot_x_px"), truth.get("spot_y_px")]
+        rep["centroid_minus_truth_px"] = [
+            m.centroid.x - truth["spot_x_px"],
+            m.centroid.y - truth["spot_y_px"],
+        ]
+    return rep
+
+
+def centroid_report(path: str, method: str = "mle") -> dict[str, Any]:
+    """The spot and its centroid in the image at ``path``."""
+    img = load_image(path)
+    return _report(img, _frame_bench(img), method, solve=False)
+
+
+def solve_image_report(
+    path: str, bench_path: str | None, overrides: list[str], method: str = "mle"
+) -> dict[str, Any]:
+    """The spot, its centroid and α, γ by both solvers, from the image at ``path``."""
+    img = load_image(path)
+    bench = load_bench(bench_path, overrides) if bench_path is not None else None
+    if bench is None:
+        bench = _frame_bench(img)
+        bench = bench.with_overrides(overrides) if bench is not None else load_bench(None, overrides)
+    return _report(img, bench, method, solve=True)
