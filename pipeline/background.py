@@ -2,7 +2,9 @@
 
 The level is the median of the frame, the noise its median absolute deviation scaled to a
 Gaussian σ (×1.4826), both after clipping pixels beyond 5σ three times, so a spot, its ghosts,
-hot pixels and smear barely move them. Units are those of the image (DN or counts).
+hot pixels and smear barely move them. :func:`column_offsets` gives each column's own level
+above it: the frame-transfer smear (and any column-wise bias), which a column median measures
+because a spot covers only a few of its rows. Units are those of the image (DN or counts).
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Background", "estimate_background"]
+__all__ = ["Background", "column_offsets", "estimate_background"]
 
 
 @dataclass(frozen=True)
@@ -27,6 +29,8 @@ def estimate_background(img: NDArray[np.floating], clip: float = 5.0, rounds: in
     """Sigma-clipped median and MAD of ``img`` (finite pixels only)."""
     v = np.asarray(img, dtype=np.float64).ravel()
     v = v[np.isfinite(v)]
+    if v.size == 0:
+        return Background(0.0, 0.0)
     if v.size > 1_000_000:  # a regular subsample is as robust and ten times faster
         v = v[:: v.size // 1_000_000 + 1]
     level, sigma = float(np.median(v)), 0.0
@@ -38,3 +42,8 @@ def estimate_background(img: NDArray[np.floating], clip: float = 5.0, rounds: in
         v = v[keep]
         level = float(np.median(v))
     return Background(level, sigma)
+
+
+def column_offsets(img: NDArray[np.floating], bg: Background) -> NDArray[np.float64]:
+    """Each column's median minus the frame's level: the smear of a frame-transfer CCD."""
+    return np.median(np.asarray(img, dtype=np.float64), axis=0) - bg.level

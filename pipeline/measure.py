@@ -3,12 +3,14 @@
 1. counts: DN to photo-electrons with the bench's gain and offset when the detector digitised
    it (``sensor_models.adc``), else the pixel values as they are; non-finite pixels are masked
    (set to the background) and flagged;
-2. background (:mod:`pipeline.background`), candidates and the choice of the spot
-   (:mod:`pipeline.detect`), near the expected spot when one is known;
-3. flags: ``no_spot``, ``saturated`` (a pixel of the spot at the ADC's top or the full well),
+2. background (:mod:`pipeline.background`): the frame's level and noise, and each column's
+   offset above it (frame-transfer smear), which is subtracted;
+3. candidates and the choice of the spot (:mod:`pipeline.detect`), near the expected spot
+   when one is known;
+4. flags: ``no_spot``, ``saturated`` (a pixel of the spot at the ADC's top or the full well),
    ``truncated`` (the spot's cutout meets the frame's edge), ``nonfinite_masked``;
-4. the centroid (:mod:`pipeline.centroids`);
-5. with a bench: the mirror normal in the PO frame, φ_PZS, ψ_PZS and α, γ by both solvers
+5. the centroid (:mod:`pipeline.centroids`);
+6. with a bench: the mirror normal in the PO frame, φ_PZS, ψ_PZS and α, γ by both solvers
    (:func:`bench.analysis.solve_spot`), at the gimbal readings of the frame's truth record
    when it has one.
 
@@ -27,7 +29,7 @@ from numpy.typing import NDArray
 from bench.config import BenchConfig
 from optics.geometry import GimbalAngles
 from optics.units import DEG
-from pipeline.background import estimate_background
+from pipeline.background import column_offsets, estimate_background
 from pipeline.centroids import Centroid, Cutout, centroid
 from pipeline.detect import Candidate, choose_spot, find_candidates
 
@@ -93,6 +95,7 @@ def measure(
     if bad.any():
         counts = np.where(bad, bg.level, counts)
         flags.append("nonfinite_masked")
+    counts = counts - column_offsets(counts, bg)[None, :]
     if bg.sigma == 0.0 and read == 0.0 and float(np.max(counts)) == bg.level:
         flags.append("no_spot")
         return Measurement(tuple(flags), bg.level, 0.0, 0, None, None)

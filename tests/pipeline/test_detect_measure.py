@@ -1,0 +1,81 @@
+"""Finding the right spot, flags, and the whole pipeline on rendered frames."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bench.config import load_bench
+from pipeline.background import estimate_background
+from pipeline.detect import choose_spot, find_candidates
+from pipeline.measure import measure
+from pipeline.psf import gaussian_pixels
+from scenes.detector import detect_frame
+from scenes.render import render_frame
+
+SMALL = ["camera.width_px=128", "camera.height_px=128", "render.spp=1369"]
+
+
+def _synthetic(rng):
+    y, x = np.mgrid[0:128, 0:128].astype(float)
+    img = gaussian_pixels(x, y, 60.3, 70.7, 1.2, 1e5, 100.0)
+    img += gaussian_pixels(x, y, 75.1, 64.2, 1.2, 4e3, 0.0)  # a 4 % ghost
+    for k in range(10):  # ten hot pixels, brighter than the spot's peak, spread over the frame
+        img[10 + 11 * k, 5 + 12 * k] += 6000.0
+    return rng.poisson(img).astype(float)
+
+
+def test_detection_picks_the_spot_over_a_ghost_and_hot_pixels():
+    img = _synthetic(np.random.default_rng(3))
+    bg = estimate_background(img)
+    assert bg.level == pytest.approx(100, abs=2) and bg.sigma == pytest.approx(10, rel=0.1)
+    cands = find_candidates(img, bg)
+    assert len(cands) >= 12  # the spot, the ghost, the hot pixels
+    for expected in (None, (60.0, 70.0), (75.0, 64.0)):
+        spot, notes = choose_spot(cands, expected)
+        assert spot is not None and abs(spot.x - 60.3) < 0.3 and abs(spot.y - 70.7) < 0.3, expected
+        assert "hot_pixels_rejected:10" in notes and "faint_candidates_rejected:1" in notes
+
+
+def test_pipeline_on_a_rendered_second_surface_frame_with_hot_pixels():
+    # A 300″ wedge puts the 5 % front ghost and the 3.7 % inner ghost 17 px from the spot;
+    # the detector adds its 10 hot pixels, smear, dark current and noise.
+    bench = load_bench(overrides=[*SMALL, "effects.second_surface=true", "mirror.wedge_arcsec=300"])
+    frame = render_frame(bench)
+    dn = detect_frame(bench, frame.irradiance, frame.seed).dn
+    truth = frame.spots["main"]
+    for expected in (truth, None):
+        m = measure(dn, bench, "mle", expected)
+        assert np.hypot(m.centroid.x - truth[0], m.centroid.y - truth[1]) < 0.05
+        assert any(n.startswith("hot_pixels_rejected:") for n in m.notes)
+        assert not {"no_spot", "saturated", "truncated"} & set(m.flags)
+    # α, γ from the measured spot, by the exact solver, within a few tenths of an arcsecond.
+    sol = m.solution["solutions"]["exact"]
+    assert abs(sol["alpha_error_arcsec"]) < 1.0 and abs(sol["gamma_error_arcsec"]) < 1.0
+
+
+def test_flags_for_a_saturated_and_a_truncated_spot():
+    bright = load_bench(overrides=[*SMALL, "sensor.exposure_ms=200"])
+    frame = render_frame(bright)
+    m = measure(detect_frame(bright, frame.irradiance, 1).dn, bright)
+    assert "saturated" in m.flags
+    edge = load_bench(overrides=[*SMALL, "gimbal.offset_psi_arcsec=1700", "gimbal.offset_phi_arcsec=1100"])
+    frame = render_frame(edge)
+    assert min(frame.spots["main"]) < 2 or max(frame.spots["main"]) > 125
+    m = measure(detect_frame(edge, frame.irradiance, 1).dn, edge)
+    assert "truncated" in m.flags
+
+
+def test_an_empty_frame_is_no_spot():
+    m = measure(np.zeros((64, 64)))
+    assert m.flags == ("no_spot",) and m.centroid is None
+    m = measure(np.random.default_rng(1).normal(100.0, 5.0, (64, 64)))
+    assert "no_spot" in m.flags
+
+
+def test_non_finite_pixels_are_masked():
+    img = _synthetic(np.random.default_rng(4))
+    img[10:20, 10:20] = np.nan
+    img[5, 100] = np.inf
+    m = measure(img)
+    assert "nonfinite_masked" in m.flags and abs(m.centroid.x - 60.3) < 0.05
