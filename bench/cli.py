@@ -14,6 +14,8 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
+
 from bench import analysis
 from bench.config import BenchConfig, BenchError, load_bench
 from bench.files import OutputError
@@ -100,6 +102,17 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("image", metavar="IMAGE")
     c.add_argument("--method", choices=tuple(METHODS), default="mle", help="centroid method (default mle)")
     c.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+    ev = sub.add_parser(
+        "centroid-eval", help="bias (S-curve) and RMS of every centroid method beside the Cramér–Rao bound"
+    )
+    _common(ev)
+    ev.add_argument("--out", required=True, metavar="DIR", help="output folder for the CSV and plots")
+    ev.add_argument("--trials", type=int, default=50, help="noisy frames per point (default 50)")
+    ev.add_argument("--sigmas", type=float, nargs="+", default=[0.5, 0.7, 1.0, 1.5], metavar="PX")
+    ev.add_argument("--signals", type=float, nargs="+", default=[1e3, 1e4, 1e5], metavar="E")
+    ev.add_argument("--phases", type=int, default=6, help="sub-pixel phases from 0 to 0.5 px (default 6)")
+    ev.add_argument("--methods", nargs="+", choices=tuple(METHODS), default=list(METHODS))
 
     me = sub.add_parser(
         "method-error", help="the paper solver's method error over random nominal geometries (METHOD.md §6)"
@@ -218,6 +231,59 @@ def _cmd_solve(bench: BenchConfig | None, args: argparse.Namespace) -> None:
     print_rows("solution (errors against the bench's truth)", ("quantity", *solvers), rows)
 
 
+def _cmd_centroid_eval(bench: BenchConfig, args: argparse.Namespace) -> None:
+    from rich.progress import Progress
+
+    from bench.files import ensure_dir, write_json
+    from pipeline.evaluate import evaluate, plot_evaluation, write_csv
+
+    if args.trials < 1 or args.phases < 1 or min(args.sigmas) <= 0 or min(args.signals) <= 0:
+        raise ValueError("--trials and --phases must be at least 1, --sigmas and --signals positive")
+    out = ensure_dir(args.out)
+    s = bench.sensor
+    background = s.dark_current_e_per_s * s.exposure_ms * 1e-3 if bench.sensor_models.dark_current else 0.0
+    read = s.read_noise_e if bench.sensor_models.read_noise else 0.0
+    phases = [0.5 * k / max(1, args.phases - 1) for k in range(args.phases)]
+    with Progress(transient=True, disable=args.json) as bar:
+        task = bar.add_task("centroid-eval", total=len(args.sigmas) * len(args.signals) * len(phases))
+        rows = evaluate(args.sigmas, args.signals, phases, background, read, args.trials, args.methods,
+                        progress=lambda i, n: bar.update(task, completed=i))  # fmt: skip
+    write_csv(rows, out / "centroid_eval.csv")
+    plots = plot_evaluation(rows, out)
+    summary = {
+        "background_e": background,
+        "read_noise_e": read,
+        "trials": args.trials,
+        "files": ["centroid_eval.csv", *(p.name for p in plots)],
+        "methods": {
+            m: {
+                "max_abs_noise_free_bias_px": max(
+                    abs(r["noise_free_bias_px"]) for r in rows if r["method"] == m
+                ),
+                "median_rms_over_crb": float(
+                    np.median([r["rms_over_crb"] for r in rows if r["method"] == m])
+                ),
+            }
+            for m in args.methods
+        },
+        "machine": machine_description(),
+    }
+    write_json(out / "centroid_eval.json", summary)
+    if args.json:
+        _dump(summary)
+        return
+    rows_out = [
+        (m, v["max_abs_noise_free_bias_px"], v["median_rms_over_crb"]) for m, v in summary["methods"].items()
+    ]
+    print_rows(
+        f"centroid evaluation into {out} (background {background:g} e⁻, read noise {read:g} e⁻,"
+        f" {args.trials} trials)",
+        ("method", "max |noise-free bias| px", "median RMS / CRB"),
+        rows_out,
+    )
+    print(f"machine: {summary['machine']}")
+
+
 def _cmd_method_error(bench: BenchConfig, args: argparse.Namespace) -> None:
     if args.draws < 1:
         raise ValueError(f"--draws must be at least 1; got {args.draws}")
@@ -300,6 +366,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "predict": _cmd_predict,
                 "solve": _cmd_solve,
                 "method-error": _cmd_method_error,
+                "centroid-eval": _cmd_centroid_eval,
                 "render": _cmd_render,
                 "demo": _cmd_demo,
             }[args.command](bench, args)

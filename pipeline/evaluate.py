@@ -1,0 +1,135 @@
+"""Centroid evaluation: bias (the S-curve) and RMS of every method beside the Cramér–Rao bound.
+
+Spots are pixel-integrated Gaussians (:mod:`pipeline.psf`) on the bench's background and read
+noise (dark current × exposure, ``sensor.read_noise_e``), swept over sub-pixel phase (along
+x, from a pixel centre to a pixel edge), signal level (photo-electrons in the spot) and spot
+width σ. At each point: the noise-free bias, and the bias and RMS over ``trials`` noisy
+frames (Poisson shot noise of spot and background, Gaussian read noise, seeded), against
+the bound (:func:`pipeline.crb.crb`). Positions in pixels.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import math
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pipeline.centroids import METHODS, Cutout, centroid
+from pipeline.crb import crb
+from pipeline.psf import gaussian_pixels
+
+__all__ = ["COLUMNS", "evaluate", "plot_evaluation", "write_csv"]
+
+COLUMNS = (
+    "method", "sigma_px", "signal_e", "phase_px", "trials", "noise_free_bias_px",
+    "bias_px", "rms_px", "crb_px", "rms_over_crb",
+)  # fmt: skip
+
+
+def evaluate(
+    sigmas: Iterable[float],
+    signals: Iterable[float],
+    phases: Iterable[float],
+    background_e: float,
+    read_noise_e: float,
+    trials: int = 50,
+    methods: Iterable[str] = tuple(METHODS),
+    seed: int = 1,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[dict[str, Any]]:
+    """One row per (method, σ, signal, phase): see the module docstring and :data:`COLUMNS`."""
+    methods = list(methods)
+    grid = list(itertools.product(sigmas, signals, phases))
+    rows = []
+    for i, (sigma, N, phase) in enumerate(grid):
+        h = math.ceil(4 * sigma) + 3
+        g = np.arange(-h, h + 1, dtype=float)
+        x, y = np.meshgrid(g, g)
+        mu = gaussian_pixels(x, y, phase, 0.0, sigma, N, background_e)
+        noise = math.sqrt(background_e + read_noise_e**2)
+        bound = crb(sigma, N, background_e, read_noise_e, x0=phase)[0]
+        rng = np.random.default_rng([seed, i])
+        noisy = [rng.poisson(mu) + rng.normal(0.0, read_noise_e, mu.shape) for _ in range(trials)]
+        for m in methods:
+            clean = centroid(Cutout(mu, -h, -h, background_e, noise), m).x - phase
+            err = np.array([centroid(Cutout(d, -h, -h, background_e, noise), m).x - phase for d in noisy])
+            rms = float(np.sqrt(np.mean(err**2))) if trials else math.nan
+            rows.append(
+                {
+                    "method": m, "sigma_px": sigma, "signal_e": N, "phase_px": phase, "trials": trials,
+                    "noise_free_bias_px": float(clean), "bias_px": float(err.mean()) if trials else math.nan,
+                    "rms_px": rms, "crb_px": bound, "rms_over_crb": rms / bound,
+                }
+            )  # fmt: skip
+        if progress is not None:
+            progress(i + 1, len(grid))
+    return rows
+
+
+def write_csv(rows: list[dict[str, Any]], path: str | Path) -> None:
+    """The rows as CSV, columns :data:`COLUMNS` (written atomically)."""
+    from bench.files import atomic_path
+
+    with atomic_path(path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as f:
+        w = csv.DictWriter(f, fieldnames=COLUMNS)
+        w.writeheader()
+        w.writerows(rows)
+
+
+def plot_evaluation(rows: list[dict[str, Any]], out_dir: str | Path) -> list[Path]:
+    """Two PNG plots: the noise-free S-curve per method and σ, and RMS/CRB against signal."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from bench.files import atomic_path
+
+    out = Path(out_dir)
+    methods = list(dict.fromkeys(r["method"] for r in rows))
+    sigmas = sorted({r["sigma_px"] for r in rows})
+    signals = sorted({r["signal_e"] for r in rows})
+    paths = []
+    fig, axes = plt.subplots(1, len(sigmas), figsize=(4.2 * len(sigmas), 3.6), squeeze=False)
+    for ax, s in zip(axes[0], sigmas, strict=True):
+        for m in methods:
+            mine = [
+                r for r in rows if r["method"] == m and r["sigma_px"] == s and r["signal_e"] == signals[-1]
+            ]
+            pts = sorted((r["phase_px"], r["noise_free_bias_px"]) for r in mine)
+            ax.plot(*zip(*pts, strict=True), marker="o", ms=3, label=m)
+        ax.set_title(f"noise-free bias, σ = {s:g} px")
+        ax.set_xlabel("sub-pixel phase, px")
+        ax.set_ylabel("bias, px")
+        ax.axhline(0.0, color="grey", lw=0.5)
+    axes[0][0].legend(fontsize=8)
+    fig.tight_layout()
+    p = out / "centroid_s_curve.png"
+    with atomic_path(p) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+    paths.append(p)
+    fig, axes = plt.subplots(1, len(sigmas), figsize=(4.2 * len(sigmas), 3.6), squeeze=False)
+    for ax, s in zip(axes[0], sigmas, strict=True):
+        for m in methods:
+            pts = [(N, np.mean([r["rms_over_crb"] for r in rows if r["method"] == m and r["sigma_px"] == s
+                                and r["signal_e"] == N])) for N in signals]  # fmt: skip
+            ax.plot(*zip(*pts, strict=True), marker="o", ms=3, label=m)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.axhline(1.0, color="k", lw=0.8, ls="--")
+        ax.set_title(f"RMS / Cramér–Rao bound, σ = {s:g} px")
+        ax.set_xlabel("signal, e⁻")
+    axes[0][0].legend(fontsize=8)
+    fig.tight_layout()
+    p = out / "centroid_rms_over_crb.png"
+    with atomic_path(p) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+    paths.append(p)
+    return paths
