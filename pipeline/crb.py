@@ -53,7 +53,10 @@ def crb(
     grads = gaussian_pixels_grad(x, y, x0, y0, sigma_px, N)
     names = ("x0", "y0", "sigma", "N", "b") if all_unknown else ("x0", "y0")
     J = np.stack([grads[n].ravel() for n in names])
-    info = (J / (mu.ravel() + r * r)) @ J.T
+    var = mu.ravel() + r * r
+    # Pixels with neither light nor noise carry no information (and would divide 0 by 0).
+    w = np.divide(1.0, var, out=np.zeros_like(var), where=var > 0)
+    info = (J * w) @ J.T
     cov = np.linalg.inv(info)
     return float(math.sqrt(cov[0, 0])), float(math.sqrt(cov[1, 1]))
 

@@ -29,7 +29,8 @@ def test_centroid_eval_writes_csv_json_and_plots(tmp_path, capsys):
     assert main(argv) == 0
     summary = json.loads(capsys.readouterr().out)
     assert set(summary["methods"]) == {"com", "mle"}
-    rows = list(csv.DictReader(open(tmp_path / "centroid_eval.csv")))
+    with open(tmp_path / "centroid_eval.csv", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
     assert len(rows) == 2 * 2 * 3 and tuple(rows[0]) == COLUMNS
     for name in ("centroid_s_curve.png", "centroid_rms_over_crb.png", "centroid_eval.json"):
         assert (tmp_path / name).stat().st_size > 1000 or name.endswith(".json")
