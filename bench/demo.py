@@ -1,11 +1,15 @@
 """``avubench demo``: the main job on a bench, end to end.
 
 At the bench's attitude and at two attitudes off the design autocollimation attitude, it
-renders the CCD frame with Mitsuba 3 (files in ``--out``), measures the spot's centre of mass
-in the rendered frame, and solves α, γ from it with both solvers (METHOD.md §5–§7), beside the
-analytic spot and the truth. Off the design attitude the paper solver's method error shows;
-the exact solver removes it. What remains is the rendered spot's own error (the S-curve of a
-plain centre of mass and the render noise), which the image pipeline addresses.
+renders the CCD frame with Mitsuba 3 and turns it into a DN frame through the detector models
+(files in ``--out``), and solves α, γ with both solvers (METHOD.md §5–§7) from three spots:
+
+- the analytic spot, which shows the paper solver's method error off the design attitude,
+  and the exact solver without it;
+- the centre of mass of the rendered irradiance: the optics' own effects (the S-curve of a
+  sharp spot, vignetting with defocus);
+- the image pipeline's Poisson maximum-likelihood centroid of the DN frame, read back from
+  its EXR: the detector's noise and patterns on top.
 """
 
 from __future__ import annotations
@@ -21,6 +25,8 @@ from bench.machine import machine_description
 from bench.render_job import render_to_files
 from bench.tables import print_kv, print_rows
 from optics.units import ARCSEC
+from pipeline.images import load_image
+from pipeline.measure import measure
 
 __all__ = ["DEMO_OFFSETS_ARCSEC", "demo_report", "run_demo"]
 
@@ -42,6 +48,8 @@ def demo_report(bench: BenchConfig, out_dir: str | Path) -> dict[str, Any]:
         rec = render_to_files(bench, out, f"frame_{k:04d}", gimbal=g, seed=bench.render.seed + k)
         truth, rend = rec["truth"], rec["render"]
         measured = (rend["centroid_x_px"], rend["centroid_y_px"])
+        dn = load_image(out / rec["files"]["dn_exr"])
+        m = measure(dn.data, bench, "mle", (truth["spot_x_px"], truth["spot_y_px"]), g)
         cases.append(
             {
                 "case": label,
@@ -53,6 +61,9 @@ def demo_report(bench: BenchConfig, out_dir: str | Path) -> dict[str, Any]:
                 "mitsuba_variant": rend["mitsuba_variant"],
                 "from_analytic_spot": solve_spot(bench, (truth["spot_x_px"], truth["spot_y_px"]), gimbal=g),
                 "from_rendered_centroid": solve_spot(bench, measured, gimbal=g),
+                "dn_centroid_px": [m.centroid.x, m.centroid.y] if m.centroid else None,
+                "dn_flags": list(m.flags),
+                "from_dn_frame": m.solution,
             }
         )
     return {
@@ -84,7 +95,9 @@ def run_demo(bench: BenchConfig, out_dir: str | Path, as_json: bool = False) -> 
     for c in rep["cases"]:
         (ax, ay), (rx, ry) = c["analytic_spot_px"], c["rendered_centroid_px"]
         spots.append((c["case"], c["files"]["irradiance_exr"], ax, ay, rx - ax, ry - ay, c["render_seconds"]))
-        for source in ("from_analytic_spot", "from_rendered_centroid"):
+        for source in ("from_analytic_spot", "from_rendered_centroid", "from_dn_frame"):
+            if c[source] is None:
+                continue
             sol = c[source]["solutions"]
             errors.append(
                 (

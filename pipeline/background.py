@@ -31,8 +31,8 @@ def estimate_background(img: NDArray[np.floating], clip: float = 5.0, rounds: in
     v = v[np.isfinite(v)]
     if v.size == 0:
         return Background(0.0, 0.0)
-    if v.size > 1_000_000:  # a regular subsample is as robust and ten times faster
-        v = v[:: v.size // 1_000_000 + 1]
+    if v.size > 1 << 18:  # a regular subsample of 2¹⁸ pixels is as robust, and faster
+        v = v[:: v.size // (1 << 18) + 1]
     level, sigma = float(np.median(v)), 0.0
     for _ in range(rounds):
         sigma = 1.4826 * float(np.median(np.abs(v - level)))
@@ -45,5 +45,10 @@ def estimate_background(img: NDArray[np.floating], clip: float = 5.0, rounds: in
 
 
 def column_offsets(img: NDArray[np.floating], bg: Background) -> NDArray[np.float64]:
-    """Each column's median minus the frame's level: the smear of a frame-transfer CCD."""
-    return np.median(np.asarray(img, dtype=np.float64), axis=0) - bg.level
+    """Each column's median minus the frame's level: the smear of a frame-transfer CCD.
+
+    Tall frames use every ``H // 256``-th row: 256 rows of a column give its median as well.
+    """
+    a = np.asarray(img, dtype=np.float64)
+    step = max(1, a.shape[0] // 256)
+    return np.median(a[::step], axis=0) - bg.level
