@@ -18,6 +18,7 @@ import numpy as np
 
 from bench import analysis
 from bench.config import BenchConfig, BenchError, load_bench
+from bench.dataset import DatasetError
 from bench.files import OutputError
 from bench.machine import machine_description
 from bench.tables import print_kv, print_rows
@@ -102,6 +103,25 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("image", metavar="IMAGE")
     c.add_argument("--method", choices=tuple(METHODS), default="mle", help="centroid method (default mle)")
     c.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+    ds = sub.add_parser(
+        "dataset", help="render a synthetic dataset on Dask: frames, truth, a Parquet manifest"
+    )
+    _common(ds, with_json=True)
+    ds.add_argument("--frames", type=int, required=True, help="spot positions (per sweep combination)")
+    ds.add_argument("--out", required=True, metavar="DIR")
+    ds.add_argument("--seed", type=int, default=1, help="seed of the plan and of every frame's seed")
+    where = ds.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="an existing dask.distributed scheduler")
+    ds.add_argument("--sampling", choices=("grid", "random", "lhs"), default="grid")
+    ds.add_argument(
+        "--sweep",
+        action="append",
+        default=[],
+        metavar="KEY=START:STOP:N",
+        help="sweep a bench key (repeatable)",
+    )
 
     ev = sub.add_parser(
         "centroid-eval", help="bias (S-curve) and RMS of every centroid method beside the Cramér–Rao bound"
@@ -231,6 +251,21 @@ def _cmd_solve(bench: BenchConfig | None, args: argparse.Namespace) -> None:
     print_rows("solution (errors against the bench's truth)", ("quantity", *solvers), rows)
 
 
+def _cmd_dataset(bench: BenchConfig, args: argparse.Namespace) -> None:
+    from bench.dataset import plan_frames, run_dataset
+
+    if args.workers < 1:
+        raise ValueError(f"--workers must be at least 1; got {args.workers}")
+    specs = plan_frames(bench, args.frames, args.sampling, args.seed, args.sweep)
+    summary = run_dataset(
+        bench, args.out, specs, workers=args.workers, scheduler=args.scheduler, progress=not args.json
+    )
+    if args.json:
+        _dump(summary)
+        return
+    print_kv(f"dataset in {summary['out_dir']}", {k: v for k, v in summary.items() if k != "out_dir"})
+
+
 def _cmd_centroid_eval(bench: BenchConfig, args: argparse.Namespace) -> None:
     from rich.progress import Progress
 
@@ -321,7 +356,7 @@ def _cmd_render(bench: BenchConfig, args: argparse.Namespace) -> None:
         {
             **{k: v for k, v in rec["files"].items()},
             "variant": rend["mitsuba_variant"],
-            "seconds": rend["render_seconds"],
+            "seconds": rec["timing"]["render_s"],
             "spp": rend["spp"],
             "roi (x0, y0, w, h) px": [
                 rend["roi_x0_px"],
@@ -367,10 +402,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "solve": _cmd_solve,
                 "method-error": _cmd_method_error,
                 "centroid-eval": _cmd_centroid_eval,
+                "dataset": _cmd_dataset,
                 "render": _cmd_render,
                 "demo": _cmd_demo,
             }[args.command](bench, args)
-    except (BenchError, OutputError, ValueError) as e:
+    except (BenchError, OutputError, ValueError, DatasetError) as e:
         if os.environ.get("AVUBENCH_DEBUG"):
             raise
         print(f"avubench: error: {e}", file=sys.stderr)

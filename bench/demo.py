@@ -57,7 +57,7 @@ def demo_report(bench: BenchConfig, out_dir: str | Path) -> dict[str, Any]:
                 "files": rec["files"],
                 "analytic_spot_px": [truth["spot_x_px"], truth["spot_y_px"]],
                 "rendered_centroid_px": list(measured),
-                "render_seconds": rend["render_seconds"],
+                "render_seconds": rec["timing"]["render_s"],
                 "mitsuba_variant": rend["mitsuba_variant"],
                 "from_analytic_spot": solve_spot(bench, (truth["spot_x_px"], truth["spot_y_px"]), gimbal=g),
                 "from_rendered_centroid": solve_spot(bench, measured, gimbal=g),

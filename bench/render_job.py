@@ -81,7 +81,8 @@ def write_frame(
     )
     record = {"truth": truth, "render": render, "sensor": sensor, "files": files}
     write_json(out_dir / files["record_json"], record)
-    return record
+    # Timings stay out of the files, so that a seed always gives the same bytes.
+    return {**record, "timing": {"render_s": frame.seconds}}
 
 
 def render_to_files(

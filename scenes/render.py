@@ -68,7 +68,7 @@ class RenderedFrame:
     spots: dict[str, tuple[float, float]] = field(default_factory=dict)
 
     def metadata(self) -> dict[str, Any]:
-        """How the frame was rendered, as JSON-ready fields."""
+        """How the frame was rendered, as JSON-ready fields (no timing: files stay byte-identical)."""
         return {
             "irradiance_unit": IRRADIANCE_UNIT,
             "roi_x0_px": self.roi.x0,
@@ -78,7 +78,6 @@ class RenderedFrame:
             "spp": self.spp,
             "seed": self.seed,
             "mitsuba_variant": self.variant,
-            "render_seconds": self.seconds,
             **{f"{k}_spot_x_px": v[0] for k, v in self.spots.items()},
             **{f"{k}_spot_y_px": v[1] for k, v in self.spots.items()},
         }
@@ -181,6 +180,11 @@ def sampler_spp(sampler: str, spp: int) -> int:
     return spp
 
 
+def _sub_seed(seed: int, part: int) -> int:
+    """A 32-bit sampler seed for one part (a wavefront, a pixel) of the frame of seed ``seed``."""
+    return int(np.random.SeedSequence([seed, part]).generate_state(1)[0])
+
+
 def _trace_wavefronts(mi, dr, scene, lay, source, ccd, sampler, roi, spp, seed, bounces, wl) -> np.ndarray:  # noqa: ANN001
     """Sum of ``L · weight`` over each pixel's samples, traced in drjit wavefronts of ≤ 2²² samples."""
     image = np.zeros(roi.size, dtype=np.float64)
@@ -188,7 +192,7 @@ def _trace_wavefronts(mi, dr, scene, lay, source, ccd, sampler, roi, spp, seed, 
     for batch, first in enumerate(range(0, roi.size, per_batch)):
         n_pix = min(per_batch, roi.size - first)
         sampler.set_samples_per_wavefront(spp)
-        sampler.seed(seed * 65537 + batch, n_pix * spp)
+        sampler.seed(_sub_seed(seed, batch), n_pix * spp)
         _, o, d, weight = ccd.reverse_rays(mi, dr, sampler, roi, first, n_pix, spp)
         L = trace(mi, dr, scene, lay, source, o, d, sampler, bounces, wl)
         # Samples are pixel-major, spp to a pixel: summing them in numpy, in a fixed order,
@@ -202,7 +206,7 @@ def _trace_scalar(mi, dr, scene, lay, source, ccd, sampler, roi, spp, seed, boun
     """The same sum, one sample at a time: the ``scalar_*`` fallback (slow, but the same physics)."""
     image = np.zeros(roi.size, dtype=np.float64)
     for i in range(roi.size):
-        sampler.seed(seed * 65537 + i)
+        sampler.seed(_sub_seed(seed, i))
         x0, y0 = roi.x0 + i % roi.width - 0.5, roi.y0 + i // roi.width - 0.5
         for _ in range(spp):
             pos = sampler.next_2d()

@@ -1,0 +1,301 @@
+"""Synthetic datasets at scale: many frames with exact ground truth, rendered on Dask.
+
+``avubench dataset [BENCH] --frames N --out DIR [--seed S] [--workers K | --scheduler ADDRESS]
+[--sampling grid|random|lhs] [--sweep key=start:stop:n]``
+
+Plan: the spots are placed over the field (a grid, uniform random, or a Latin hypercube, 10 %
+in from the edges) by turning the gimbals φ, ψ off the bench's attitude until the analytic
+spot lands on each target; each ``--sweep`` multiplies the plan by its values of a bench key.
+Each frame gets its own seed, drawn from ``(seed, index)``.
+
+Run: each frame is one task on a dask.distributed cluster (a local one of ``--workers``
+processes by default, or the one at ``--scheduler``). A task receives plain data (the bench
+as TOML text, the frame's overrides, offsets and seed), builds its own scene, and writes its
+files atomically (:mod:`bench.render_job`): nothing from Mitsuba is pickled, and a frame
+depends on nothing but its plan, so the same seed gives byte-identical frames whatever the
+worker count. A frame whose record (written last) is already there is not rendered again, so
+a rerun after a kill completes the set; a crashed worker's frames are retried.
+
+The set: per frame the irradiance EXR, the DN frame (16-bit PNG and EXR), a PNG preview and the
+JSON record; ``manifest.parquet`` with one row per frame (paths, truth, SHA-256 of each file);
+``bench.toml``, the fully resolved bench; ``versions.json``, the packages and machine.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import logging
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from bench.config import BenchConfig, BenchError, bench_from_toml
+from bench.files import atomic_path, ensure_dir, write_json
+from optics.forward import predict_spot
+from optics.units import ARCSEC
+
+__all__ = [
+    "SAMPLINGS",
+    "DatasetError",
+    "FrameSpec",
+    "offsets_for_spot",
+    "parse_sweep",
+    "plan_frames",
+    "render_task",
+    "run_dataset",
+]
+
+SAMPLINGS = ("grid", "random", "lhs")
+
+
+class DatasetError(RuntimeError):
+    """A dataset run that could not complete; its message is one line."""
+
+
+FILE_KEYS = ("irradiance_exr", "dn_png", "dn_exr", "preview_png", "record_json")
+
+
+@dataclass(frozen=True)
+class FrameSpec:
+    """One planned frame: its sweep overrides, target spot (px), gimbal offsets (rad) and seed."""
+
+    index: int
+    stem: str
+    overrides: tuple[str, ...]
+    target_px: tuple[float, float]
+    d_phi: float
+    d_psi: float
+    seed: int
+
+
+def parse_sweep(text: str) -> tuple[str, list[float]]:
+    """``section.key=start:stop:n`` → (key, n evenly spaced values from start to stop)."""
+    try:
+        key, rng = text.split("=", 1)
+        start, stop, n = rng.split(":")
+        count = int(n)
+        values = list(np.linspace(float(start), float(stop), count)) if count > 1 else [float(start)]
+    except ValueError:
+        raise BenchError(
+            f"--sweep {text!r}: expected section.key=start:stop:n, e.g. camera.defocus_um=0:40:5"
+        ) from None
+    if count < 1:
+        raise BenchError(f"--sweep {text!r}: n must be at least 1")
+    return key.strip(), [float(v) for v in values]
+
+
+def _targets(bench: BenchConfig, n: int, sampling: str, seed: int) -> list[tuple[float, float]]:
+    w, h = bench.camera.width_px, bench.camera.height_px
+    lo_x, hi_x, lo_y, hi_y = 0.1 * (w - 1), 0.9 * (w - 1), 0.1 * (h - 1), 0.9 * (h - 1)
+    if sampling == "grid":
+        nx = math.ceil(math.sqrt(n))
+        ny = math.ceil(n / nx)
+        xs = np.linspace(lo_x, hi_x, nx) if nx > 1 else [(lo_x + hi_x) / 2]
+        ys = np.linspace(lo_y, hi_y, ny) if ny > 1 else [(lo_y + hi_y) / 2]
+        pts = [(float(x), float(y)) for y in ys for x in xs][:n]
+    elif sampling == "random":
+        u = np.random.default_rng([seed, 1]).uniform(size=(n, 2))
+        pts = [(lo_x + a * (hi_x - lo_x), lo_y + b * (hi_y - lo_y)) for a, b in u]
+    elif sampling == "lhs":
+        from scipy.stats import qmc
+
+        u = qmc.LatinHypercube(d=2, seed=np.random.default_rng([seed, 2])).random(n)
+        pts = [(lo_x + a * (hi_x - lo_x), lo_y + b * (hi_y - lo_y)) for a, b in u]
+    else:
+        raise BenchError(f"--sampling must be one of {', '.join(SAMPLINGS)}; got {sampling!r}")
+    return [(float(x), float(y)) for x, y in pts]
+
+
+def offsets_for_spot(bench: BenchConfig, target_px: tuple[float, float]) -> tuple[float, float]:
+    """Offsets (rad) of φ, ψ from the bench's attitude that put the analytic spot on ``target_px``."""
+    geom, cam, ret, g0 = bench.geometry(), bench.camera_model(), bench.reticle_m(), bench.gimbal_angles()
+
+    def spot(d: np.ndarray) -> np.ndarray:
+        return np.array(predict_spot(geom, g0.offset(d[0], d[1], 0.0), cam, ret).spot_px)
+
+    d = np.zeros(2)
+    for _ in range(30):
+        r = spot(d) - np.asarray(target_px)
+        if np.max(np.abs(r)) < 1e-9:
+            break
+        J = np.column_stack([(spot(d + e) - spot(d)) / ARCSEC for e in np.eye(2) * ARCSEC])
+        d = d - np.linalg.solve(J, r)
+    return float(d[0]), float(d[1])
+
+
+def plan_frames(
+    bench: BenchConfig, frames: int, sampling: str = "grid", seed: int = 1, sweeps: list[str] | None = None
+) -> list[FrameSpec]:
+    """The frames of a set: ``frames`` spot positions for each combination of the sweeps' values."""
+    if frames < 1:
+        raise BenchError(f"--frames must be at least 1; got {frames}")
+    parsed = [parse_sweep(s) for s in (sweeps or [])]
+    combos = list(itertools.product(*[[f"{k}={v!r}" for v in vals] for k, vals in parsed])) or [()]
+    specs = []
+    for combo in combos:
+        b = bench.with_overrides(list(combo))  # validates each swept key and value
+        for target in _targets(b, frames, sampling, seed):
+            i = len(specs)
+            d_phi, d_psi = offsets_for_spot(b, target)
+            frame_seed = int(np.random.SeedSequence([seed, i]).generate_state(1)[0] & 0x7FFFFFFF)
+            specs.append(FrameSpec(i, f"frame_{i:06d}", tuple(combo), target, d_phi, d_psi, frame_seed))
+    return specs
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _row(out: Path, spec: FrameSpec, record: dict[str, Any], timing: dict[str, float]) -> dict[str, Any]:
+    files = record["files"]
+    row: dict[str, Any] = {
+        "index": spec.index,
+        "stem": spec.stem,
+        "seed": spec.seed,
+        "overrides": json.dumps(list(spec.overrides)),
+        "target_x_px": spec.target_px[0],
+        "target_y_px": spec.target_px[1],
+    }
+    for key in FILE_KEYS:
+        row[f"{key}_path"] = files[key]
+        row[f"{key}_sha256"] = _sha256(out / files[key])
+    for k, v in record["truth"].items():
+        row[k] = json.dumps(v) if isinstance(v, list) else v
+    row["spot_mean_electrons_e"] = record["sensor"]["spot_mean_electrons_e"]
+    row.update({f"time_{k}": v for k, v in timing.items()})
+    return row
+
+
+def render_task(bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0) -> dict[str, Any]:
+    """Render and write one frame (in a worker): its manifest row. Plain data in, plain data out."""
+    from bench.render_job import render_to_files
+
+    out = Path(out_dir)
+    record_path = out / f"{spec.stem}.json"
+    if record_path.exists():  # written last: the frame is complete
+        record = json.loads(record_path.read_text(encoding="utf-8"))
+        if all((out / record["files"][k]).exists() for k in FILE_KEYS):
+            return _row(out, spec, record, {"resumed": 1.0})
+    if threads:
+        import drjit as dr
+
+        dr.set_thread_count(threads)
+    t0 = time.perf_counter()
+    bench = bench_from_toml(bench_toml, "dataset").with_overrides(list(spec.overrides))
+    g = bench.gimbal_angles().offset(spec.d_phi, spec.d_psi, 0.0)
+    rec = render_to_files(bench, out, spec.stem, gimbal=g, seed=spec.seed)
+    timing = {**rec["timing"], "task_s": time.perf_counter() - t0, "resumed": 0.0}
+    return _row(out, spec, rec, timing)
+
+
+def _versions() -> dict[str, Any]:
+    from importlib.metadata import PackageNotFoundError, version
+
+    from bench.machine import machine_description
+
+    out: dict[str, Any] = {"machine": machine_description()}
+    for pkg in ("avubench", "numpy", "scipy", "mitsuba", "drjit", "opencv-contrib-python-headless",
+                "OpenEXR", "dask", "distributed", "pyarrow"):  # fmt: skip
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:
+            out[pkg] = None
+    return out
+
+
+def write_manifest(rows: list[dict[str, Any]], path: Path) -> None:
+    """The rows as a Parquet table, sorted by frame index, written atomically."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.Table.from_pylist(sorted(rows, key=lambda r: r["index"]))
+    with atomic_path(path) as tmp:
+        pq.write_table(table, tmp)
+
+
+def run_dataset(
+    bench: BenchConfig,
+    out_dir: str | Path,
+    specs: list[FrameSpec],
+    workers: int = 2,
+    scheduler: str | None = None,
+    task: Callable[..., dict[str, Any]] = render_task,
+    retries: int = 2,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Render ``specs`` into ``out_dir`` on Dask and write the set's files; a summary."""
+    import os
+
+    from dask.distributed import Client, LocalCluster, as_completed
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from scenes.variant import configure_llvm
+
+    configure_llvm()  # before any worker starts: they inherit DRJIT_LIBLLVM_PATH
+    out = ensure_dir(out_dir)
+    with atomic_path(out / "bench.toml") as tmp:
+        tmp.write_text(bench.to_toml(), encoding="utf-8")
+    write_json(out / "versions.json", _versions())
+    text = bench.to_toml()
+    t0 = time.perf_counter()
+    if scheduler:
+        cluster, client = None, Client(scheduler)
+        threads = 0
+    else:
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.CRITICAL,  # a failed frame is reported once, in one line
+        )
+        client = Client(cluster)
+        threads = max(1, (os.cpu_count() or 1) // workers)
+    rows = []
+    try:
+        futures = [
+            client.submit(task, text, s, str(out), threads, retries=retries, pure=False) for s in specs
+        ]
+        columns = (TextColumn("dataset"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
+        with Progress(*columns, disable=not progress) as bar:
+            job = bar.add_task("frames", total=len(futures))
+            for fut in as_completed(futures):
+                try:
+                    rows.append(fut.result())
+                except Exception as e:  # a frame failed even after its retries
+                    for f in futures:
+                        f.cancel()
+                    write_manifest(rows, out / "manifest.parquet")
+                    first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+                    raise DatasetError(
+                        f"a frame failed after {retries} retries ({type(e).__name__}: {first}); "
+                        f"{len(rows)} frames are complete in {out}, and a rerun completes the set"
+                    ) from None
+                bar.advance(job)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    write_manifest(rows, out / "manifest.parquet")
+    seconds = time.perf_counter() - t0
+    resumed = sum(int(r.get("time_resumed", 0.0)) for r in rows)
+    return {
+        "out_dir": str(out),
+        "frames": len(rows),
+        "rendered": len(rows) - resumed,
+        "resumed": resumed,
+        "seconds": seconds,
+        "workers": workers if not scheduler else None,
+        "scheduler": scheduler,
+    }

@@ -1,0 +1,81 @@
+"""Reading a dataset written by ``avubench dataset``: frames as numpy arrays, plus their truth.
+
+>>> ds = load_dataset("DIR")            # doctest: +SKIP
+>>> img = ds.image(0, "dn")             # float64, img[row, col], DN
+>>> ds.truth(0)["spot_x_px"]            # the analytic spot, METHOD.md §7
+>>> stack = ds.images("irradiance")     # (N, H, W), W m⁻²
+
+The manifest (``manifest.parquet``) holds one row per frame: file paths, their SHA-256, the
+truth record's fields and the frame's seed; :meth:`Dataset.verify` checks the hashes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from bench.config import BenchConfig, bench_from_toml
+from pipeline.images import ImageError, load_image
+
+__all__ = ["KINDS", "Dataset", "load_dataset"]
+
+#: Image kinds and the manifest column of their file.
+KINDS = {"dn": "dn_exr", "dn_png": "dn_png", "irradiance": "irradiance_exr"}
+
+
+@dataclass(frozen=True)
+class Dataset:
+    """A loaded set: its folder, its manifest rows (sorted by index) and its resolved bench."""
+
+    root: Path
+    rows: list[dict[str, Any]]
+    bench: BenchConfig
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+    def truth(self, i: int) -> dict[str, Any]:
+        """Frame ``i``'s manifest row: truth fields, seed, file paths and hashes."""
+        return self.rows[i]
+
+    def image(self, i: int, kind: str = "dn") -> NDArray[np.float64]:
+        """Frame ``i`` as float64 ``img[row, col]``: ``dn`` (DN), ``dn_png`` or ``irradiance`` (W m⁻²)."""
+        if kind not in KINDS:
+            raise ValueError(f"image kind must be one of {', '.join(KINDS)}; got {kind!r}")
+        return load_image(self.root / self.rows[i][f"{KINDS[kind]}_path"]).data
+
+    def images(self, kind: str = "dn") -> NDArray[np.float64]:
+        """All frames stacked, ``(N, H, W)``."""
+        return np.stack([self.image(i, kind) for i in range(len(self))])
+
+    def verify(self) -> list[str]:
+        """Files whose SHA-256 differs from the manifest's (empty when the set is intact)."""
+        bad = []
+        for r in self.rows:
+            for key in ("irradiance_exr", "dn_png", "dn_exr", "preview_png", "record_json"):
+                path = self.root / r[f"{key}_path"]
+                digest = hashlib.sha256(path.read_bytes()).hexdigest() if path.exists() else None
+                if digest != r[f"{key}_sha256"]:
+                    bad.append(str(path))
+        return bad
+
+
+def load_dataset(path: str | Path) -> Dataset:
+    """The set in ``path``; :class:`pipeline.images.ImageError` (one line) if it is not one."""
+    root = Path(path)
+    manifest = root / "manifest.parquet"
+    if not manifest.is_file():
+        raise ImageError(f"{root}: not an avubench dataset (no manifest.parquet)")
+    import pyarrow.parquet as pq
+
+    try:
+        rows = sorted(pq.read_table(manifest).to_pylist(), key=lambda r: r["index"])
+        bench = bench_from_toml((root / "bench.toml").read_text(encoding="utf-8"), str(root / "bench.toml"))
+    except (OSError, ValueError) as e:
+        raise ImageError(f"{root}: cannot read the dataset ({str(e).splitlines()[0]})") from None
+    return Dataset(root, rows, bench)

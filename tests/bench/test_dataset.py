@@ -1,0 +1,116 @@
+"""``avubench dataset``: the plan, Dask runs (2 workers, a real LocalCluster), determinism,
+resuming, retries, clean failures, and the reader."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from bench.cli import main
+from bench.config import BenchError, load_bench
+from bench.dataset import DatasetError, plan_frames, run_dataset
+from optics.forward import predict_spot
+from pipeline.dataset import load_dataset
+from tests.bench.dataset_tasks import always_fail, crash_once
+
+TINY = ["camera.width_px=64", "camera.height_px=64", "render.spp=49"]
+
+
+@pytest.fixture(scope="module")
+def bench():
+    return load_bench(overrides=TINY)
+
+
+@pytest.mark.parametrize("sampling", ["grid", "random", "lhs"])
+def test_plan_places_spots_on_their_targets(bench, sampling):
+    specs = plan_frames(bench, 5, sampling, seed=3)
+    assert len(specs) == 5 and len({s.seed for s in specs}) == 5
+    geom, cam, ret = bench.geometry(), bench.camera_model(), bench.reticle_m()
+    for s in specs:
+        x, y = s.target_px
+        assert 6.3 - 1e-9 <= x <= 56.7 + 1e-9 and 6.3 - 1e-9 <= y <= 56.7 + 1e-9
+        spot = predict_spot(geom, bench.gimbal_angles().offset(s.d_phi, s.d_psi, 0.0), cam, ret).spot_px
+        assert np.hypot(spot[0] - x, spot[1] - y) < 1e-6
+    assert plan_frames(bench, 5, sampling, seed=3) == specs  # deterministic
+
+
+def test_sweeps_multiply_the_plan_and_are_validated(bench):
+    specs = plan_frames(bench, 2, "grid", 1, ["camera.defocus_um=0:30:3", "source.power_nw=0.01:0.02:2"])
+    assert len(specs) == 12 and specs[-1].overrides == ("camera.defocus_um=30.0", "source.power_nw=0.02")
+    with pytest.raises(BenchError, match=r"expected section\.key=start:stop:n"):
+        plan_frames(bench, 2, "grid", 1, ["camera.defocus_um=0:30"])
+    with pytest.raises(BenchError, match=r"unknown key 'camera\.defocus'"):
+        plan_frames(bench, 2, "grid", 1, ["camera.defocus=0:30:2"])
+
+
+def _hashes(out):
+    ds = load_dataset(out)
+    return {
+        r["stem"]: tuple(r[f"{k}_sha256"] for k in ("irradiance_exr", "dn_png", "dn_exr", "record_json"))
+        for r in ds.rows
+    }
+
+
+def test_same_seed_same_bytes_on_one_or_two_workers_and_a_resumed_run(bench, tmp_path):
+    specs = plan_frames(bench, 4, "lhs", seed=7)
+    one, two = tmp_path / "one", tmp_path / "two"
+    s1 = run_dataset(bench, one, specs, workers=1, progress=False)
+    s2 = run_dataset(bench, two, specs, workers=2, progress=False)
+    assert s1["rendered"] == s2["rendered"] == 4
+    assert _hashes(one) == _hashes(two)
+    # Kill-like damage: two frames lose their record (written last), one its DN frame too.
+    (two / "frame_000001.json").unlink()
+    (two / "frame_000003.json").unlink()
+    (two / "frame_000003_dn.exr").unlink()
+    s3 = run_dataset(bench, two, specs, workers=2, progress=False)
+    assert (s3["rendered"], s3["resumed"], s3["frames"]) == (2, 2, 4)
+    assert _hashes(two) == _hashes(one)
+    ds = load_dataset(two)
+    assert [r["index"] for r in ds.rows] == [0, 1, 2, 3] and ds.verify() == []
+    assert not [p for p in two.iterdir() if p.name.startswith(".")]  # no partial files
+
+
+def test_a_crashed_worker_is_retried(bench, tmp_path):
+    specs = plan_frames(bench, 3, "grid", seed=2)
+    s = run_dataset(bench, tmp_path, specs, workers=2, task=crash_once, progress=False)
+    assert s["frames"] == 3 and (tmp_path / ".crashed").exists()
+    assert len(load_dataset(tmp_path)) == 3
+
+
+def test_a_frame_that_always_fails_is_one_line_and_keeps_the_rest(bench, tmp_path):
+    specs = plan_frames(bench, 4, "grid", seed=2)
+    with pytest.raises(
+        DatasetError, match=r"a frame failed after 1 retries \(RuntimeError: the CCD caught fire\)"
+    ):
+        run_dataset(bench, tmp_path, specs, workers=2, task=always_fail, retries=1, progress=False)
+    assert "\n" not in str(DatasetError)
+    assert 0 < len(load_dataset(tmp_path)) < 4
+
+
+def test_reader_arrays_truth_and_damage(bench, tmp_path):
+    run_dataset(bench, tmp_path, plan_frames(bench, 2, "grid", seed=5), workers=1, progress=False)
+    ds = load_dataset(tmp_path)
+    assert ds.images("dn").shape == (2, 64, 64) and ds.image(1, "irradiance").max() > 0
+    assert ds.truth(0)["spot_x_px"] == pytest.approx(ds.truth(0)["target_x_px"], abs=1e-6)
+    assert json.loads((tmp_path / "versions.json").read_text())["mitsuba"] == "3.9.1"
+    assert load_bench(tmp_path / "bench.toml").to_dict() == bench.to_dict()
+    shutil.copy(tmp_path / "frame_000000.png", tmp_path / "frame_000001.png")
+    assert ds.verify() == [str(tmp_path / "frame_000001.png")]
+
+
+def test_cli_dataset_and_its_errors(tmp_path, capsys):
+    out = tmp_path / "set"
+    sets = [arg for o in TINY for arg in ("--set", o)]
+    argv = ["dataset", *sets, "--frames", "2", "--out", str(out), "--json"]
+    assert main(argv) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["frames"] == 2 and (out / "manifest.parquet").exists()
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    assert main(["dataset", "--frames", "2", "--out", str(blocked)]) == 2
+    assert capsys.readouterr().err.startswith("avubench: error: cannot create output folder")
+    assert main(["dataset", "--frames", "0", "--out", str(out)]) == 2
+    assert "--frames must be at least 1" in capsys.readouterr().err
