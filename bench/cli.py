@@ -133,6 +133,9 @@ def _parser() -> argparse.ArgumentParser:
     ev.add_argument("--signals", type=float, nargs="+", default=[1e3, 1e4, 1e5], metavar="E")
     ev.add_argument("--phases", type=int, default=6, help="sub-pixel phases from 0 to 0.5 px (default 6)")
     ev.add_argument("--methods", nargs="+", choices=tuple(METHODS), default=list(METHODS))
+    ev.add_argument(
+        "--dataset", metavar="DIR", help="evaluate on the DN frames of a dataset instead of a sweep"
+    )
 
     me = sub.add_parser(
         "method-error", help="the paper solver's method error over random nominal geometries (METHOD.md §6)"
@@ -266,6 +269,56 @@ def _cmd_dataset(bench: BenchConfig, args: argparse.Namespace) -> None:
     print_kv(f"dataset in {summary['out_dir']}", {k: v for k, v in summary.items() if k != "out_dir"})
 
 
+def _centroid_eval_dataset(args: argparse.Namespace, out: Any) -> None:
+    from rich.progress import Progress
+
+    from bench.files import write_json
+    from pipeline.dataset import load_dataset
+    from pipeline.evaluate import DATASET_COLUMNS, evaluate_dataset, write_csv
+
+    ds = load_dataset(args.dataset)
+    with Progress(transient=True, disable=args.json) as bar:
+        task = bar.add_task("centroid-eval", total=len(ds))
+        rows = evaluate_dataset(ds, args.methods, progress=lambda i, n: bar.update(task, completed=i))
+    write_csv(rows, out / "centroid_eval_dataset.csv", DATASET_COLUMNS)
+
+    def rms(vals: list[float]) -> float:
+        v = np.array([x for x in vals if np.isfinite(x)])
+        return float(np.sqrt(np.mean(v**2))) if v.size else float("nan")
+
+    summary = {
+        "dataset": str(args.dataset),
+        "frames": len(ds),
+        "files": ["centroid_eval_dataset.csv"],
+        "methods": {
+            m: {
+                "rms_error_px": rms(
+                    [np.hypot(r["error_x_px"], r["error_y_px"]) for r in rows if r["method"] == m]
+                ),
+                "mean_error_x_px": float(np.nanmean([r["error_x_px"] for r in rows if r["method"] == m])),
+                "mean_error_y_px": float(np.nanmean([r["error_y_px"] for r in rows if r["method"] == m])),
+                "rms_alpha_error_arcsec": rms([r["alpha_error_arcsec"] for r in rows if r["method"] == m]),
+                "rms_gamma_error_arcsec": rms([r["gamma_error_arcsec"] for r in rows if r["method"] == m]),
+                "flagged_frames": sum(1 for r in rows if r["method"] == m and r["flags"]),
+            }
+            for m in args.methods
+        },
+        "machine": machine_description(),
+    }
+    write_json(out / "centroid_eval_dataset.json", summary)
+    if args.json:
+        _dump(summary)
+        return
+    cols = ("rms_error_px", "mean_error_x_px", "mean_error_y_px", "rms_alpha_error_arcsec",
+            "rms_gamma_error_arcsec", "flagged_frames")  # fmt: skip
+    print_rows(
+        f"centroids on the {len(ds)} DN frames of {args.dataset}, against the analytic spot",
+        ("method", *cols),
+        [(m, *(v[c] for c in cols)) for m, v in summary["methods"].items()],
+    )
+    print(f"machine: {summary['machine']}")
+
+
 def _cmd_centroid_eval(bench: BenchConfig, args: argparse.Namespace) -> None:
     from rich.progress import Progress
 
@@ -275,6 +328,9 @@ def _cmd_centroid_eval(bench: BenchConfig, args: argparse.Namespace) -> None:
     if args.trials < 1 or args.phases < 1 or min(args.sigmas) <= 0 or min(args.signals) <= 0:
         raise ValueError("--trials and --phases must be at least 1, --sigmas and --signals positive")
     out = ensure_dir(args.out)
+    if args.dataset:
+        _centroid_eval_dataset(args, out)
+        return
     s = bench.sensor
     background = s.dark_current_e_per_s * s.exposure_ms * 1e-3 if bench.sensor_models.dark_current else 0.0
     read = s.read_noise_e if bench.sensor_models.read_noise else 0.0

@@ -179,6 +179,9 @@ def _row(out: Path, spec: FrameSpec, record: dict[str, Any], timing: dict[str, f
 
 def render_task(bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0) -> dict[str, Any]:
     """Render and write one frame (in a worker): its manifest row. Plain data in, plain data out."""
+    from scenes.variant import configure_llvm
+
+    configure_llvm()  # first: a worker of an outside cluster has not inherited the LLVM path
     from bench.render_job import render_to_files
 
     out = Path(out_dir)

@@ -15,6 +15,7 @@ Per frame ``<stem>``:
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 from typing import Any
 
@@ -54,7 +55,9 @@ def write_frame(
     out_dir: Path, stem: str, bench: BenchConfig, frame: RenderedFrame, truth: dict[str, Any]
 ) -> dict[str, Any]:
     """Write one rendered frame's files, and its DN frame; returns its JSON record."""
+    t0 = time.perf_counter()
     det = detect_frame(bench, frame.irradiance, frame.seed)
+    t_sensor = time.perf_counter() - t0
     render = {**frame.metadata(), **frame_summary(frame, bench.camera.pixel_pitch_um)}
     sensor = {**det.info, "saturated_px": int(det.saturated.sum()), "sensor_seed": bench.sensor.sensor_seed}
     files = {
@@ -82,7 +85,9 @@ def write_frame(
     record = {"truth": truth, "render": render, "sensor": sensor, "files": files}
     write_json(out_dir / files["record_json"], record)
     # Timings stay out of the files, so that a seed always gives the same bytes.
-    return {**record, "timing": {"render_s": frame.seconds}}
+    timing = {"render_s": frame.seconds, **frame.timings, "sensor_s": t_sensor}
+    timing["write_s"] = time.perf_counter() - t0 - t_sensor
+    return {**record, "timing": timing}
 
 
 def render_to_files(

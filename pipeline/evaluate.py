@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import csv
 import itertools
+import json
 import math
 from collections.abc import Callable, Iterable
 from pathlib import Path
@@ -23,7 +24,7 @@ from pipeline.centroids import METHODS, Cutout, centroid
 from pipeline.crb import crb
 from pipeline.psf import gaussian_pixels
 
-__all__ = ["COLUMNS", "evaluate", "plot_evaluation", "write_csv"]
+__all__ = ["COLUMNS", "DATASET_COLUMNS", "evaluate", "evaluate_dataset", "plot_evaluation", "write_csv"]
 
 COLUMNS = (
     "method", "sigma_px", "signal_e", "phase_px", "trials", "noise_free_bias_px",
@@ -71,12 +72,56 @@ def evaluate(
     return rows
 
 
-def write_csv(rows: list[dict[str, Any]], path: str | Path) -> None:
-    """The rows as CSV, columns :data:`COLUMNS` (written atomically)."""
+#: Columns of :func:`evaluate_dataset`'s rows.
+DATASET_COLUMNS = (
+    "method", "index", "stem", "truth_x_px", "truth_y_px", "x_px", "y_px", "sigma_x_px", "sigma_y_px",
+    "error_x_px", "error_y_px", "flags", "alpha_error_arcsec", "gamma_error_arcsec",
+)  # fmt: skip
+
+
+def evaluate_dataset(
+    ds: Any, methods: Iterable[str] = tuple(METHODS), progress: Callable[[int, int], None] | None = None
+) -> list[dict[str, Any]]:
+    """Every method on every DN frame of a loaded set (:mod:`pipeline.dataset`), against its truth.
+
+    One row per (method, frame): the centroid and its σ, its error against the analytic spot,
+    the flags, and the exact solver's α, γ errors at the frame's gimbal readings.
+    """
+    from pipeline.measure import gimbal_of_truth, measure
+
+    methods = list(methods)
+    rows = []
+    for i in range(len(ds)):
+        t = ds.truth(i)
+        bench = ds.bench.with_overrides(json.loads(t.get("overrides", "[]")))
+        dn = ds.image(i, "dn")
+        expected = (t["spot_x_px"], t["spot_y_px"])
+        for m in methods:
+            r = measure(dn, bench, m, expected, gimbal_of_truth(t))
+            c = r.centroid
+            sol = (r.solution or {}).get("solutions", {}).get("exact", {})
+            rows.append(
+                {
+                    "method": m, "index": t["index"], "stem": t["stem"], "truth_x_px": expected[0],
+                    "truth_y_px": expected[1], "x_px": c.x if c else math.nan, "y_px": c.y if c else math.nan,
+                    "sigma_x_px": c.sigma_x if c else math.nan, "sigma_y_px": c.sigma_y if c else math.nan,
+                    "error_x_px": (c.x - expected[0]) if c else math.nan,
+                    "error_y_px": (c.y - expected[1]) if c else math.nan, "flags": ",".join(r.flags),
+                    "alpha_error_arcsec": sol.get("alpha_error_arcsec", math.nan),
+                    "gamma_error_arcsec": sol.get("gamma_error_arcsec", math.nan),
+                }
+            )  # fmt: skip
+        if progress is not None:
+            progress(i + 1, len(ds))
+    return rows
+
+
+def write_csv(rows: list[dict[str, Any]], path: str | Path, columns: tuple[str, ...] = COLUMNS) -> None:
+    """The rows as CSV, columns ``columns`` (written atomically)."""
     from bench.files import atomic_path
 
     with atomic_path(path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as f:
-        w = csv.DictWriter(f, fieldnames=COLUMNS)
+        w = csv.DictWriter(f, fieldnames=columns)
         w.writeheader()
         w.writerows(rows)
 

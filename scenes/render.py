@@ -54,6 +54,8 @@ class RenderedFrame:
         ``(height, width)`` float32 CCD irradiance, W m⁻², ``img[row, col]``.
     roi
         the pixels that were traced (the whole frame with ``full``).
+    timings
+        seconds spent building the scene (``scene_s``) and tracing and binning (``trace_s``).
     spots
         analytic spot positions ``(x_px, y_px)`` by name: ``"main"``, and ``"ghost"``,
         ``"ghost2"`` for a second-surface mirror.
@@ -66,6 +68,7 @@ class RenderedFrame:
     variant: str
     seconds: float
     spots: dict[str, tuple[float, float]] = field(default_factory=dict)
+    timings: dict[str, float] = field(default_factory=dict)
 
     def metadata(self) -> dict[str, Any]:
         """How the frame was rendered, as JSON-ready fields (no timing: files stay byte-identical)."""
@@ -251,6 +254,7 @@ def render_frame(
         else auto_roi(bench, spots, spot_radius_px(bench, lay, source))
     )
     scene = mi.load_dict({"type": "scene", **mirror_shapes(mi, bench, lay, spectral=mi.is_spectral)})
+    t_scene = time.perf_counter() - t0
     cam = bench.camera_model()
     if k > 1:  # k × k finer pixels over the same area: fine pixel j = k·i … k·i + k − 1
         cx, cy = cam.c_px
@@ -292,4 +296,6 @@ def render_frame(
     frame = np.zeros((c.height_px, c.width_px), dtype=np.float32)
     frame[roi.slices()] = image
     spp = n * k * k  # samples per CCD pixel
-    return RenderedFrame(frame, roi, spp, seed, mi.variant(), time.perf_counter() - t0, spots)
+    total = time.perf_counter() - t0
+    timings = {"scene_s": t_scene, "trace_s": total - t_scene}
+    return RenderedFrame(frame, roi, spp, seed, mi.variant(), total, spots, timings)

@@ -114,3 +114,30 @@ def test_cli_dataset_and_its_errors(tmp_path, capsys):
     assert capsys.readouterr().err.startswith("avubench: error: cannot create output folder")
     assert main(["dataset", "--frames", "0", "--out", str(out)]) == 2
     assert "--frames must be at least 1" in capsys.readouterr().err
+
+
+def test_an_existing_scheduler_of_two_workers(bench, tmp_path):
+    from dask.distributed import LocalCluster
+
+    specs = plan_frames(bench, 3, "random", seed=9)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        s = run_dataset(
+            bench, tmp_path / "remote", specs, scheduler=cluster.scheduler_address, progress=False
+        )
+    assert s["scheduler"] == cluster.scheduler_address and s["frames"] == 3
+    run_dataset(bench, tmp_path / "local", specs, workers=1, progress=False)
+    assert _hashes(tmp_path / "remote") == _hashes(tmp_path / "local")
+    rows = load_dataset(tmp_path / "remote").rows
+    assert all(r["spot_mean_electrons_e"] > 0 for r in rows)
+
+
+def test_centroid_eval_runs_on_a_loaded_set(bench, tmp_path, capsys):
+    run_dataset(bench, tmp_path / "set", plan_frames(bench, 2, "grid", seed=4), workers=1, progress=False)
+    argv = ["centroid-eval", "--out", str(tmp_path / "eval"), "--dataset", str(tmp_path / "set"),
+            "--methods", "com", "mle", "--json"]  # fmt: skip
+    assert main(argv) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["frames"] == 2 and set(summary["methods"]) == {"com", "mle"}
+    lines = (tmp_path / "eval" / "centroid_eval_dataset.csv").read_text().splitlines()
+    assert len(lines) == 1 + 2 * 2
+    assert summary["methods"]["mle"]["rms_error_px"] < 0.2
