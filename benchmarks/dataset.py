@@ -1,0 +1,64 @@
+"""Dataset speed: frames per second on 1 and on 2 local Dask workers, and where the time goes.
+
+Run: ``.venv/bin/python benchmarks/dataset.py [--frames N]``
+
+The same plan (N frames of the default bench, 1024² CCD, a grid of spots over the field) is
+rendered twice in one run, into fresh folders, with 1 and with 2 worker processes; the
+cluster's start is counted. The stage costs are the medians over the frames of the times each
+task measured: scene build, trace (render and diffraction), sensor models, file writing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from bench.config import load_bench
+from bench.dataset import plan_frames, run_dataset
+from bench.machine import machine_description
+from pipeline.dataset import load_dataset
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--frames", type=int, default=16)
+    args = ap.parse_args()
+    bench = load_bench()
+    specs = plan_frames(bench, args.frames, "grid", seed=1)
+    print(f"machine: {machine_description()}")
+    print(f"plan: {len(specs)} frames, default bench ({bench.camera.width_px}² CCD, spp {bench.render.spp})")
+    fps, stages = {}, {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for workers in (1, 2):
+            out = Path(tmp) / f"w{workers}"
+            t0 = time.perf_counter()
+            run_dataset(bench, out, specs, workers=workers, progress=False)
+            fps[workers] = len(specs) / (time.perf_counter() - t0)
+            rows = load_dataset(out).rows
+            stages[workers] = {
+                k: float(np.median([r[f"time_{k}"] for r in rows]))
+                for k in ("scene_s", "trace_s", "sensor_s", "write_s", "task_s")
+            }
+    print()
+    print(
+        f"{'workers':>8} {'frames/s':>9} {'scene s':>8} {'trace s':>8} {'sensor s':>9} {'write s':>8} {'task s':>7}"
+    )
+    for w in (1, 2):
+        st = stages[w]
+        print(
+            f"{w:>8} {fps[w]:>9.2f} {st['scene_s']:>8.3f} {st['trace_s']:>8.3f} {st['sensor_s']:>9.3f}"
+            f" {st['write_s']:>8.3f} {st['task_s']:>7.3f}"
+        )
+    print(f"\nscaling, 2 workers / 1 worker: {fps[2] / fps[1]:.2f}×")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
