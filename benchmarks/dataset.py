@@ -47,9 +47,8 @@ def main() -> int:
                 for k in ("scene_s", "trace_s", "sensor_s", "write_s", "task_s")
             }
     print()
-    print(
-        f"{'workers':>8} {'frames/s':>9} {'scene s':>8} {'trace s':>8} {'sensor s':>9} {'write s':>8} {'task s':>7}"
-    )
+    head = ("workers", "frames/s", "scene s", "trace s", "sensor s", "write s", "task s")
+    print(" ".join(f"{h:>{w}}" for h, w in zip(head, (8, 9, 8, 8, 9, 8, 7), strict=True)))
     for w in (1, 2):
         st = stages[w]
         print(
