@@ -6,6 +6,8 @@ Run: ``.venv/bin/python benchmarks/render.py [--frames K] [--size N] [--skip-ful
    sample count takes about half an hour here), ROI frames at several sample counts: the
    seconds per frame (after one warm-up frame, which compiles the kernels) and the render
    noise of the spot's centre of mass, measured as the RMS spread over K seeds.
+   The sample count is per CCD pixel: with diffraction on (the default) each is split into
+   4 × 4 finer pixels, each of which gets a prime square of samples.
 2. One full frame at the default sample count, which traces every pixel with the same
    samples per pixel, so its centroid is as accurate as the ROI frame's: the ratio of the two
    times is the ROI's speed-up at equal accuracy.
@@ -26,7 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from bench.config import load_bench
 from bench.machine import machine_description
-from scenes.render import render_frame, sampler_spp
+from scenes.render import render_frame
 
 
 def centroid(frame) -> np.ndarray:
@@ -63,12 +65,11 @@ def main() -> int:
     print()
     print(f"{'spp':>7} {'s/frame':>9} {'centroid noise px':>18} {'ROI px':>8}")
     results = {}
-    for spp in (529, 1369, 4489, 16129):
+    for spp in (1369, 4489, 8464, 16129):
         s, noise = roi_runs(bench, spp, args.frames)
-        roi = render_frame(bench, spp=spp).roi
+        f = render_frame(bench, spp=spp)
         results[spp] = (s, noise)
-        n = sampler_spp(r.sampler, spp)
-        print(f"{n:>7} {s:>9.4f} {noise:>18.5f} {roi.width}×{roi.height:<5}")
+        print(f"{f.spp:>7} {s:>9.4f} {noise:>18.5f} {f.roi.width}×{f.roi.height:<5}")
     spp = r.spp
     s_roi, noise = results[spp]
     verdict = "met" if noise <= 0.002 and s_roi <= 0.2 else "NOT met"
