@@ -123,6 +123,14 @@ def _parser() -> argparse.ArgumentParser:
         help="sweep a bench key (repeatable)",
     )
 
+    cp = sub.add_parser(
+        "campaign", help="simulated launches of the seed's protocol: σ within and between launches, bias"
+    )
+    _common(cp)
+    cp.add_argument("--launches", type=int, required=True, help="number of launches")
+    cp.add_argument("--out", required=True, metavar="DIR", help="output folder for the tables")
+    cp.add_argument("--method", choices=tuple(METHODS), default="mle", help="centroid method (default mle)")
+
     ev = sub.add_parser(
         "centroid-eval", help="bias (S-curve) and RMS of every centroid method beside the Cramér–Rao bound"
     )
@@ -252,6 +260,48 @@ def _cmd_solve(bench: BenchConfig | None, args: argparse.Namespace) -> None:
     keys = list(next(iter(rep["solutions"].values())))
     rows = [(k, *(rep["solutions"][name][k] for name in solvers)) for k in keys]
     print_rows("solution (errors against the bench's truth)", ("quantity", *solvers), rows)
+
+
+def _cmd_campaign(bench: BenchConfig, args: argparse.Namespace) -> None:
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from bench.files import ensure_dir, write_json
+    from bench.launch import launch_statistics, plan_launch, run_frame
+    from bench.tables_io import write_rows_csv
+
+    if args.launches < 1:
+        raise ValueError(f"--launches must be at least 1; got {args.launches}")
+    out = ensure_dir(args.out)
+    plans = [plan_launch(bench, k) for k in range(args.launches)]
+    rows = []
+    columns = (TextColumn("campaign"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
+    with Progress(*columns, disable=args.json) as bar:
+        task = bar.add_task("frames", total=sum(map(len, plans)))
+        for plan in plans:
+            for d in plan:
+                rows.append(run_frame(bench, d, args.method))
+                bar.advance(task)
+    write_rows_csv(rows, out / "frames.csv")
+    stats = {**launch_statistics(rows, bench.campaign.ue_arcsec), "machine": machine_description()}
+    write_json(out / "campaign.json", stats)
+    if args.json:
+        _dump(stats)
+        return
+    ue = bench.campaign.ue_arcsec
+    table = []
+    for name in ("paper", "exact"):
+        for ang in ("alpha", "gamma"):
+            st = stats[name][ang]
+            table.append((f"{name} {ang}", st["within_ue"], st["between_ue"], st["bias_ue"]))
+    for inst, v in stats["seed_table_ue"].items():
+        table.append((f"seed, instrument {inst}: α", v["within_alpha"], v["between_alpha"], float("nan")))
+        table.append((f"seed, instrument {inst}: γ", v["within_gamma"], v["between_gamma"], float("nan")))
+    print_rows(
+        f"{stats['launches']} launches, {stats['frames']} frames (1 у.е. = {ue:g}″), tables in {out}",
+        ("", "σ within a launch, у.е.", "σ launch to launch, у.е.", "bias, у.е."),
+        table,
+    )
+    print(f"machine: {stats['machine']}")
 
 
 def _cmd_dataset(bench: BenchConfig, args: argparse.Namespace) -> None:
@@ -459,6 +509,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "method-error": _cmd_method_error,
                 "centroid-eval": _cmd_centroid_eval,
                 "dataset": _cmd_dataset,
+                "campaign": _cmd_campaign,
                 "render": _cmd_render,
                 "demo": _cmd_demo,
             }[args.command](bench, args)

@@ -266,6 +266,34 @@ class SensorModels:
     hot_pixels: bool = _p("bool", "hot pixels")
 
 
+@dataclass(frozen=True)
+class Campaign:
+    """The launch protocol of the seed's trials (METHOD.md §8) and its error sources."""
+
+    segments: int = _p("1", "segments per launch, each at its own attitude, dimensionless", 1, 100)
+    frames_per_segment: int = _p("1", "frames per segment, dimensionless", 1, 100000)
+    frame_period_s: float = _p("s", "time between frames", 0.0, 3600.0, lo_open=True)
+    segment_offset_arcsec: float = _p(
+        "arcsec", "segments sit about the design attitude, this far out on φ and ψ", 0.0, 36000.0
+    )
+    jitter_arcsec: float = _p("arcsec", "platform stabilisation jitter, σ per axis and frame", 0.0, 3600.0)
+    drift_arcsec_per_s: float = _p("arcsec/s", "platform drift rate, σ per axis and segment", 0.0, 3600.0)
+    sensor_noise_arcsec: float = _p("arcsec", "angle-sensor noise, σ per axis and frame", 0.0, 3600.0)
+    sensor_quantum_arcsec: float = _p("arcsec", "angle-sensor quantisation step (0: none)", 0.0, 3600.0)
+    flicker_percent: float = _p("%", "source flicker, σ of the power per frame", 0.0, 100.0)
+    restab_arcsec: float = _p("arcsec", "re-stabilisation offset, σ per axis and launch", 0.0, 36000.0)
+    thermal_arcsec: float = _p(
+        "arcsec", "thermal change of the actual mounting α, γ, σ per launch", 0.0, 3600.0
+    )
+    passport_sigma_arcsec: float = _p(
+        "arcsec", "error of the mirror's passport angles, σ, drawn per launch (0: exact)", 0.0, 3600.0
+    )
+    ue_arcsec: float = _p(
+        "arcsec", "the size of one у.е. (conventional unit) of the seed's table", 0.0, 1e6, lo_open=True
+    )
+    seed: int = _p("1", "seed of the launches' draws, dimensionless", 0, (1 << 31) - 1)
+
+
 SECTIONS: dict[str, type] = {
     "mounting": Mounting,
     "mirror": Mirror,
@@ -276,6 +304,7 @@ SECTIONS: dict[str, type] = {
     "render": Render,
     "sensor": Sensor,
     "sensor_models": SensorModels,
+    "campaign": Campaign,
 }
 
 
@@ -376,6 +405,7 @@ class BenchConfig:
     render: Render
     sensor: Sensor
     sensor_models: SensorModels
+    campaign: Campaign
     origin: str = "default"
 
     # --- serialisation ---------------------------------------------------------------

@@ -10,7 +10,6 @@ the bound (:func:`pipeline.crb.crb`). Positions in pixels.
 
 from __future__ import annotations
 
-import csv
 import itertools
 import json
 import math
@@ -118,12 +117,9 @@ def evaluate_dataset(
 
 def write_csv(rows: list[dict[str, Any]], path: str | Path, columns: tuple[str, ...] = COLUMNS) -> None:
     """The rows as CSV, columns ``columns`` (written atomically)."""
-    from bench.files import atomic_path
+    from bench.tables_io import write_rows_csv
 
-    with atomic_path(path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as f:
-        w = csv.DictWriter(f, fieldnames=columns)
-        w.writeheader()
-        w.writerows(rows)
+    write_rows_csv(rows, path, columns)
 
 
 def plot_evaluation(rows: list[dict[str, Any]], out_dir: str | Path) -> list[Path]:

@@ -23,6 +23,8 @@ UNIT_SUFFIXES = (
     "_e_per_dn",
     "_dn",
     "_bits",
+    "_s",
+    "_arcsec_per_s",
 )
 
 

@@ -1,0 +1,177 @@
+"""Simulated launches: the seed's trial protocol, frame by frame (METHOD.md §8).
+
+A launch is ``campaign.segments`` segments of ``frames_per_segment`` frames, one every
+``frame_period_s``; segment k sits at the design autocollimation attitude offset by
+``segment_offset_arcsec`` on φ and ψ, at the angle 2πk/segments (one segment: at the design
+attitude). Draws, all from ``numpy.random.default_rng([campaign.seed, launch])``:
+
+- per launch: a re-stabilisation offset of the platform (σ ``restab_arcsec`` per axis), a
+  thermal change of the actual mounting α, γ (σ ``thermal_arcsec``), and an error of the
+  mirror's passport angles (σ ``passport_sigma_arcsec``: the mirror's true normal differs from
+  the passport that the solvers use);
+- per segment: a platform drift rate (σ ``drift_arcsec_per_s`` per axis);
+- per frame: stabilisation jitter (σ ``jitter_arcsec`` per axis), angle-sensor noise (σ
+  ``sensor_noise_arcsec``) and quantisation (``sensor_quantum_arcsec``) of the readings, source
+  flicker (σ ``flicker_percent`` of the power), and the frame's own seed for the render and the
+  detector.
+
+Each frame is rendered at the platform's true angles with the true mounting and mirror, turned
+into DN by the detector, and measured by the pipeline, which solves α, γ from the gimbal
+*readings* and the *passport*, as the real method must. Angles in the records in arcseconds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from bench.config import BenchConfig
+from optics.geometry import GimbalAngles
+from optics.units import ARCSEC, to_arcsec
+
+__all__ = ["SEED_TABLE", "FrameDraw", "launch_statistics", "plan_launch", "run_frame"]
+
+#: The seed's figures (METHOD.md §8), у.е.: instrument (or channel) → statistic → value.
+SEED_TABLE = {
+    "1": {"within_alpha": 0.82, "within_gamma": 0.314, "between_alpha": 1.59, "between_gamma": 1.9},
+    "2": {"within_alpha": 1.3, "within_gamma": 1.1, "between_alpha": 1.9, "between_gamma": 1.7},
+}
+
+
+@dataclass(frozen=True)
+class FrameDraw:
+    """One frame of a launch: when, where the platform really is, what the sensors read, the truth."""
+
+    launch: int
+    segment: int
+    frame: int
+    t_s: float
+    true_gimbal: GimbalAngles
+    readings: GimbalAngles
+    flicker: float
+    alpha_arcsec: float
+    gamma_arcsec: float
+    ke_A_arcsec: float
+    ke_h_arcsec: float
+    seed: int
+
+
+def _quantise(v: float, q: float) -> float:
+    return round(v / q) * q if q > 0 else v
+
+
+def plan_launch(bench: BenchConfig, launch: int) -> list[FrameDraw]:
+    """The frames of launch number ``launch`` (module docstring)."""
+    c, m, k = bench.campaign, bench.mounting, bench.mirror
+    rng = np.random.default_rng([c.seed, launch])
+    restab = rng.normal(0.0, c.restab_arcsec, 3) * ARCSEC
+    thermal = [float(v) for v in rng.normal(0.0, c.thermal_arcsec, 2)]
+    passport_err = [float(v) for v in rng.normal(0.0, c.passport_sigma_arcsec, 2)]
+    design = bench.design_gimbal()
+    q = c.sensor_quantum_arcsec * ARCSEC
+    draws = []
+    for seg in range(c.segments):
+        if c.segments == 1:
+            d_phi = d_psi = 0.0
+        else:
+            a = 2.0 * math.pi * seg / c.segments
+            d_phi, d_psi = c.segment_offset_arcsec * math.cos(a), c.segment_offset_arcsec * math.sin(a)
+        drift = rng.normal(0.0, c.drift_arcsec_per_s, 3) * ARCSEC
+        base = design.offset(d_phi * ARCSEC + restab[0], d_psi * ARCSEC + restab[1], restab[2])
+        for f in range(c.frames_per_segment):
+            t = f * c.frame_period_s
+            jit = rng.normal(0.0, c.jitter_arcsec, 3) * ARCSEC
+            true = base.offset(*(drift * t + jit))
+            noise = rng.normal(0.0, c.sensor_noise_arcsec, 3) * ARCSEC
+            read = GimbalAngles(
+                _quantise(true.phi + noise[0], q),
+                _quantise(true.psi + noise[1], q),
+                _quantise(true.theta + noise[2], q),
+            )
+            flicker = max(0.0, 1.0 + float(rng.normal(0.0, c.flicker_percent / 100.0)))
+            seed = int(rng.integers(0, 2**31 - 1))
+            alpha, gamma = m.alpha_arcsec + thermal[0], m.gamma_arcsec + thermal[1]
+            ke_A, ke_h = k.ke_A_arcsec + passport_err[0], k.ke_h_arcsec + passport_err[1]
+            draws.append(FrameDraw(launch, seg, f, t, true, read, flicker, alpha, gamma, ke_A, ke_h, seed))
+    return draws
+
+
+def truth_bench(bench: BenchConfig, d: FrameDraw) -> BenchConfig:
+    """The bench as it really is during frame ``d``: mounting, mirror and source power."""
+    return bench.with_overrides(
+        [
+            f"mounting.alpha_arcsec={d.alpha_arcsec!r}",
+            f"mounting.gamma_arcsec={d.gamma_arcsec!r}",
+            f"mirror.ke_A_arcsec={d.ke_A_arcsec!r}",
+            f"mirror.ke_h_arcsec={d.ke_h_arcsec!r}",
+            f"source.power_nw={bench.source.power_nw * d.flicker!r}",
+        ]
+    )
+
+
+def run_frame(bench: BenchConfig, d: FrameDraw, method: str = "mle") -> dict[str, Any]:
+    """Render, detect and measure frame ``d``; α, γ by both solvers against the launch's truth."""
+    from optics.forward import normal_from_spot
+    from optics.solvers import solve
+    from pipeline.measure import measure
+    from scenes.detector import detect_frame
+    from scenes.render import render_frame
+
+    tb = truth_bench(bench, d)
+    frame = render_frame(tb, d.true_gimbal, seed=d.seed)
+    dn = detect_frame(tb, frame.irradiance, d.seed).dn
+    # The pipeline knows only the passport bench and the readings.
+    meas = measure(dn, bench, method, frame.spots["main"], d.readings)
+    row: dict[str, Any] = {
+        "launch": d.launch, "segment": d.segment, "frame": d.frame, "t_s": d.t_s, "seed": d.seed,
+        "true_alpha_arcsec": d.alpha_arcsec, "true_gamma_arcsec": d.gamma_arcsec,
+        "flags": ",".join(meas.flags),
+        "x_px": meas.centroid.x if meas.centroid else math.nan,
+        "y_px": meas.centroid.y if meas.centroid else math.nan,
+    }  # fmt: skip
+    for name in ("paper", "exact"):
+        a = g = math.nan
+        if meas.centroid is not None and math.isfinite(meas.centroid.x):
+            n = normal_from_spot(bench.camera_model(), (meas.centroid.x, meas.centroid.y), bench.reticle_m())
+            sol = solve(name, bench.geometry(), d.readings, n)  # type: ignore[arg-type]
+            a, g = to_arcsec(sol.alpha), to_arcsec(sol.gamma)
+        row[f"{name}_alpha_arcsec"], row[f"{name}_gamma_arcsec"] = a, g
+        row[f"{name}_alpha_error_arcsec"] = a - d.alpha_arcsec
+        row[f"{name}_gamma_error_arcsec"] = g - d.gamma_arcsec
+    return row
+
+
+def launch_statistics(rows: list[dict[str, Any]], ue_arcsec: float) -> dict[str, Any]:
+    """σ within a launch and from launch to launch, and the bias against truth, per solver.
+
+    Within: the RMS over launches of each launch's standard deviation of its frames' estimates.
+    Launch to launch: the standard deviation of the launches' mean estimates (it includes the
+    real launch-to-launch change of the mounting, as the seed's figure does). Bias: the mean over
+    launches of (launch mean − launch truth). Arcseconds, and in у.е. of ``ue_arcsec``.
+    """
+    launches = sorted({r["launch"] for r in rows})
+    out: dict[str, Any] = {"launches": len(launches), "frames": len(rows), "ue_arcsec": ue_arcsec}
+    for name in ("paper", "exact"):
+        stats = {}
+        for ang in ("alpha", "gamma"):
+            per = [np.array([r[f"{name}_{ang}_arcsec"] for r in rows if r["launch"] == k]) for k in launches]
+            err = [
+                np.array([r[f"{name}_{ang}_error_arcsec"] for r in rows if r["launch"] == k])
+                for k in launches
+            ]
+            within = (
+                float(np.sqrt(np.nanmean([np.nanvar(p, ddof=1) for p in per])))
+                if min(map(len, per)) > 1
+                else math.nan
+            )
+            means = np.array([np.nanmean(p) for p in per])
+            between = float(np.std(means, ddof=1)) if len(means) > 1 else math.nan
+            bias = float(np.nanmean([np.nanmean(e) for e in err]))
+            stats[ang] = {"within_arcsec": within, "between_arcsec": between, "bias_arcsec": bias}
+            stats[ang] |= {k.replace("arcsec", "ue"): v / ue_arcsec for k, v in list(stats[ang].items())}
+        out[name] = stats
+    out["seed_table_ue"] = SEED_TABLE
+    return out

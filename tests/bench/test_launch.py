@@ -1,0 +1,89 @@
+"""Simulated launches: the plan's draws, the statistics, and the paper solver's method error."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from bench.cli import main
+from bench.config import load_bench
+from bench.launch import SEED_TABLE, launch_statistics, plan_launch, run_frame
+from optics.solvers import method_error
+from optics.units import to_arcsec
+
+TINY = ["camera.width_px=128", "camera.height_px=128", "campaign.frames_per_segment=3", "render.spp=1369"]
+_NOISE = ("jitter_arcsec", "drift_arcsec_per_s", "sensor_noise_arcsec", "sensor_quantum_arcsec",
+          "flicker_percent", "restab_arcsec", "thermal_arcsec")  # fmt: skip
+QUIET = [f"campaign.{k}=0" for k in _NOISE]
+
+
+def test_plan_follows_the_protocol():
+    bench = load_bench(overrides=TINY)
+    plan = plan_launch(bench, 0)
+    assert len(plan) == 3 * 3 and [d.segment for d in plan] == [0, 0, 0, 1, 1, 1, 2, 2, 2]
+    assert [d.t_s for d in plan[:3]] == [0.0, 1.0, 2.0]
+    assert plan_launch(bench, 0) == plan and plan_launch(bench, 1) != plan
+    q = bench.campaign.sensor_quantum_arcsec
+    for d in plan:
+        for v in (d.readings.phi, d.readings.psi, d.readings.theta):
+            assert to_arcsec(v) / q == pytest.approx(round(to_arcsec(v) / q), abs=1e-6)
+    assert len({d.seed for d in plan}) == len(plan)
+
+
+def test_a_quiet_plan_sits_on_its_segment_attitudes():
+    bench = load_bench(overrides=[*TINY, *QUIET])
+    design = bench.design_gimbal()
+    for d in plan_launch(bench, 3):
+        assert d.readings == d.true_gimbal and d.flicker == 1.0 and d.alpha_arcsec == 60.0
+        a = 2 * math.pi * d.segment / 3
+        assert to_arcsec(d.true_gimbal.phi - design.phi) == pytest.approx(300 * math.cos(a), abs=1e-9)
+        assert to_arcsec(d.true_gimbal.psi - design.psi) == pytest.approx(300 * math.sin(a), abs=1e-9)
+
+
+def test_statistics_of_known_rows():
+    rows = []
+    for launch, (mean, spread) in enumerate([(10.0, 1.0), (12.0, 1.0), (14.0, 1.0)]):
+        for v in (mean - spread, mean + spread):
+            r = {"launch": launch}
+            for s in ("paper", "exact"):
+                r |= {f"{s}_alpha_arcsec": v, f"{s}_gamma_arcsec": 0.0}
+                r |= {f"{s}_alpha_error_arcsec": v - 11.0, f"{s}_gamma_error_arcsec": 0.0}
+            rows.append(r)
+    st = launch_statistics(rows, ue_arcsec=2.0)
+    a = st["exact"]["alpha"]
+    assert a["within_arcsec"] == pytest.approx(math.sqrt(2.0))  # each launch: ±1 → sample σ √2
+    assert a["between_arcsec"] == pytest.approx(2.0) and a["bias_arcsec"] == pytest.approx(1.0)
+    assert a["between_ue"] == pytest.approx(1.0) and st["seed_table_ue"] == SEED_TABLE
+
+
+def test_off_design_the_paper_solver_shows_its_method_error_and_the_exact_one_removes_it():
+    # Noise-free frames 1000″ off the design attitude: what the exact solver leaves is the
+    # rendered spot's own error; the paper solver adds its method error on top.
+    off = [*TINY, *QUIET, "campaign.segment_offset_arcsec=1000", "campaign.frames_per_segment=1",
+           "effects.vignetting=false", 'source.reticle_shape="gaussian"',
+           *(f"sensor_models.{m}=false" for m in ("shot_noise", "dark_current", "prnu", "read_noise", "adc",
+                                                  "hot_pixels", "smear", "full_well"))]  # fmt: skip
+    bench = load_bench(overrides=off)
+    for d in plan_launch(bench, 0):
+        row = run_frame(bench, d)
+        assert abs(row["exact_alpha_error_arcsec"]) < 0.1 and abs(row["exact_gamma_error_arcsec"]) < 0.1
+        want = [to_arcsec(e) for e in method_error(bench.geometry(), d.true_gimbal)]
+        got = (
+            row["paper_alpha_arcsec"] - row["exact_alpha_arcsec"],
+            row["paper_gamma_arcsec"] - row["exact_gamma_arcsec"],
+        )
+        assert max(abs(w) for w in want) > 1.0  # the method error is there ...
+        assert np.allclose(got, want, atol=0.01)  # ... and it is what separates the two solvers
+
+
+def test_campaign_cli_writes_its_tables(tmp_path, capsys):
+    sets = [a for o in TINY for a in ("--set", o)]
+    assert main(["campaign", *sets, "--launches", "2", "--out", str(tmp_path), "--json"]) == 0
+    st = json.loads(capsys.readouterr().out)
+    assert st["launches"] == 2 and st["frames"] == 18
+    assert (tmp_path / "frames.csv").read_text().count("\n") == 19
+    assert json.loads((tmp_path / "campaign.json").read_text())["exact"]["alpha"]["within_arcsec"] > 0
+    assert main(["campaign", "--launches", "0", "--out", str(tmp_path)]) == 2
