@@ -114,7 +114,12 @@ def _parser() -> argparse.ArgumentParser:
     where = ds.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
     where.add_argument("--scheduler", metavar="ADDRESS", help="an existing dask.distributed scheduler")
-    ds.add_argument("--sampling", choices=("grid", "random", "lhs"), default="grid")
+    ds.add_argument(
+        "--sampling",
+        choices=("grid", "random", "lhs", "campaign"),
+        default="grid",
+        help="spots over the field, or the frames of the seed's launches ([campaign])",
+    )
     ds.add_argument(
         "--sweep",
         action="append",

@@ -52,7 +52,7 @@ __all__ = [
     "run_dataset",
 ]
 
-SAMPLINGS = ("grid", "random", "lhs")
+SAMPLINGS = ("grid", "random", "lhs", "campaign")
 
 
 class DatasetError(RuntimeError):
@@ -64,7 +64,12 @@ FILE_KEYS = ("irradiance_exr", "dn_png", "dn_exr", "preview_png", "record_json")
 
 @dataclass(frozen=True)
 class FrameSpec:
-    """One planned frame: its sweep overrides, target spot (px), gimbal offsets (rad) and seed."""
+    """One planned frame: its bench overrides, target spot (px), gimbal offsets (rad) and seed.
+
+    ``d_phi, d_psi, d_theta``: the platform's true angles minus the bench's attitude.
+    ``readings_deg``: the angle sensors' readings, when they differ from the truth (campaign
+    frames); ``info``: the frame's place in a launch, as (name, value) pairs.
+    """
 
     index: int
     stem: str
@@ -73,6 +78,9 @@ class FrameSpec:
     d_phi: float
     d_psi: float
     seed: int
+    d_theta: float = 0.0
+    readings_deg: tuple[float, float, float] | None = None
+    info: tuple[tuple[str, float], ...] = ()
 
 
 def parse_sweep(text: str) -> tuple[str, list[float]]:
@@ -130,17 +138,60 @@ def offsets_for_spot(bench: BenchConfig, target_px: tuple[float, float]) -> tupl
     return float(d[0]), float(d[1])
 
 
+def _campaign_frames(bench: BenchConfig, frames: int, combo: tuple[str, ...], first: int) -> list[FrameSpec]:
+    """The first ``frames`` frames of the bench's launches (:mod:`bench.launch`), as specs."""
+    from bench.launch import plan_launch, truth_overrides
+    from optics.units import to_deg
+
+    per_launch = bench.campaign.segments * bench.campaign.frames_per_segment
+    draws = [d for k in range(math.ceil(frames / per_launch)) for d in plan_launch(bench, k)][:frames]
+    g0, cam = bench.gimbal_angles(), bench.camera_model()
+    specs = []
+    for i, d in enumerate(draws, start=first):
+        truth = truth_overrides(bench, d)
+        tb = bench.with_overrides(truth)
+        spot = predict_spot(tb.geometry(), d.true_gimbal, cam, tb.reticle_m()).spot_px
+        r = d.readings
+        t = d.true_gimbal
+        specs.append(
+            FrameSpec(
+                index=i,
+                stem=f"frame_{i:06d}",
+                overrides=(*combo, *truth),
+                target_px=spot,
+                d_phi=t.phi - g0.phi,
+                d_psi=t.psi - g0.psi,
+                seed=d.seed,
+                d_theta=t.theta - g0.theta,
+                readings_deg=(to_deg(r.phi), to_deg(r.psi), to_deg(r.theta)),
+                info=(
+                    ("launch", d.launch),
+                    ("segment", d.segment),
+                    ("frame_in_segment", d.frame),
+                    ("t_s", d.t_s),
+                ),
+            )
+        )
+    return specs
+
+
 def plan_frames(
     bench: BenchConfig, frames: int, sampling: str = "grid", seed: int = 1, sweeps: list[str] | None = None
 ) -> list[FrameSpec]:
-    """The frames of a set: ``frames`` spot positions for each combination of the sweeps' values."""
+    """The frames of a set: ``frames`` spot positions for each combination of the sweeps' values.
+
+    ``campaign`` takes the frames of the seed's launch protocol instead (``[campaign]``).
+    """
     if frames < 1:
         raise BenchError(f"--frames must be at least 1; got {frames}")
     parsed = [parse_sweep(s) for s in (sweeps or [])]
     combos = list(itertools.product(*[[f"{k}={v!r}" for v in vals] for k, vals in parsed])) or [()]
-    specs = []
+    specs: list[FrameSpec] = []
     for combo in combos:
         b = bench.with_overrides(list(combo))  # validates each swept key and value
+        if sampling == "campaign":
+            specs += _campaign_frames(b, frames, combo, len(specs))
+            continue
         for target in _targets(b, frames, sampling, seed):
             i = len(specs)
             d_phi, d_psi = offsets_for_spot(b, target)
@@ -172,6 +223,11 @@ def _row(out: Path, spec: FrameSpec, record: dict[str, Any], timing: dict[str, f
         row[f"{key}_sha256"] = _sha256(out / files[key])
     for k, v in record["truth"].items():
         row[k] = json.dumps(v) if isinstance(v, list) else v
+    if spec.readings_deg is not None:
+        row |= dict(
+            zip(("reading_phi_deg", "reading_psi_deg", "reading_theta_deg"), spec.readings_deg, strict=True)
+        )
+    row |= dict(spec.info)
     row["spot_mean_electrons_e"] = record["sensor"]["spot_mean_electrons_e"]
     row.update({f"time_{k}": v for k, v in timing.items()})
     return row
@@ -196,7 +252,7 @@ def render_task(bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0
         dr.set_thread_count(threads)
     t0 = time.perf_counter()
     bench = bench_from_toml(bench_toml, "dataset").with_overrides(list(spec.overrides))
-    g = bench.gimbal_angles().offset(spec.d_phi, spec.d_psi, 0.0)
+    g = bench.gimbal_angles().offset(spec.d_phi, spec.d_psi, spec.d_theta)
     rec = render_to_files(bench, out, spec.stem, gimbal=g, seed=spec.seed)
     timing = {**rec["timing"], "task_s": time.perf_counter() - t0, "resumed": 0.0}
     return _row(out, spec, rec, timing)

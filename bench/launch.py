@@ -32,7 +32,15 @@ from bench.config import BenchConfig
 from optics.geometry import GimbalAngles
 from optics.units import ARCSEC, to_arcsec
 
-__all__ = ["SEED_TABLE", "FrameDraw", "launch_statistics", "plan_launch", "run_frame"]
+__all__ = [
+    "SEED_TABLE",
+    "FrameDraw",
+    "launch_statistics",
+    "plan_launch",
+    "run_frame",
+    "truth_bench",
+    "truth_overrides",
+]
 
 #: The seed's figures (METHOD.md §8), у.е.: instrument (or channel) → statistic → value.
 SEED_TABLE = {
@@ -99,17 +107,20 @@ def plan_launch(bench: BenchConfig, launch: int) -> list[FrameDraw]:
     return draws
 
 
+def truth_overrides(bench: BenchConfig, d: FrameDraw) -> list[str]:
+    """``--set`` overrides that make ``bench`` what it really is during frame ``d``."""
+    return [
+        f"mounting.alpha_arcsec={d.alpha_arcsec!r}",
+        f"mounting.gamma_arcsec={d.gamma_arcsec!r}",
+        f"mirror.ke_A_arcsec={d.ke_A_arcsec!r}",
+        f"mirror.ke_h_arcsec={d.ke_h_arcsec!r}",
+        f"source.power_nw={bench.source.power_nw * d.flicker!r}",
+    ]
+
+
 def truth_bench(bench: BenchConfig, d: FrameDraw) -> BenchConfig:
     """The bench as it really is during frame ``d``: mounting, mirror and source power."""
-    return bench.with_overrides(
-        [
-            f"mounting.alpha_arcsec={d.alpha_arcsec!r}",
-            f"mounting.gamma_arcsec={d.gamma_arcsec!r}",
-            f"mirror.ke_A_arcsec={d.ke_A_arcsec!r}",
-            f"mirror.ke_h_arcsec={d.ke_h_arcsec!r}",
-            f"source.power_nw={bench.source.power_nw * d.flicker!r}",
-        ]
-    )
+    return bench.with_overrides(truth_overrides(bench, d))
 
 
 def run_frame(bench: BenchConfig, d: FrameDraw, method: str = "mle") -> dict[str, Any]:

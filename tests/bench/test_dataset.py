@@ -141,3 +141,26 @@ def test_centroid_eval_runs_on_a_loaded_set(bench, tmp_path, capsys):
     lines = (tmp_path / "eval" / "centroid_eval_dataset.csv").read_text().splitlines()
     assert len(lines) == 1 + 2 * 2
     assert summary["methods"]["mle"]["rms_error_px"] < 0.2
+
+
+def test_campaign_sampling_takes_the_launch_protocol(tmp_path):
+    bench = load_bench(overrides=[*TINY, "campaign.frames_per_segment=2"])
+    specs = plan_frames(bench, 8, "campaign")
+    info = [dict(s.info) for s in specs]
+    assert [(i["launch"], i["segment"]) for i in info] == [
+        (0, 0),
+        (0, 0),
+        (0, 1),
+        (0, 1),
+        (0, 2),
+        (0, 2),
+        (1, 0),
+        (1, 0),
+    ]
+    assert all(s.readings_deg is not None for s in specs)
+    run_dataset(bench, tmp_path, specs[:3], workers=1, progress=False)
+    rows = load_dataset(tmp_path).rows
+    assert {"reading_phi_deg", "launch", "segment", "t_s"} <= set(rows[0])
+    # The truth is the launch's (a thermal change of the mounting), not the bench file's.
+    assert rows[0]["alpha_arcsec"] != bench.mounting.alpha_arcsec
+    assert rows[0]["reading_phi_deg"] != rows[0]["gimbal_phi_deg"]
