@@ -136,6 +136,14 @@ def _parser() -> argparse.ArgumentParser:
     cp.add_argument("--out", required=True, metavar="DIR", help="output folder for the tables")
     cp.add_argument("--method", choices=tuple(METHODS), default="mle", help="centroid method (default mle)")
 
+    cm = sub.add_parser(
+        "compare", help="autocollimation against the legacy star-simulator stand, same ПО and sensor"
+    )
+    _common(cm)
+    cm.add_argument("--out", required=True, metavar="DIR")
+    cm.add_argument("--launches", type=int, default=3, help="autocollimation launches (default 3)")
+    cm.add_argument("--draws", type=int, default=None, help="stand draws (default legacy.draws)")
+
     ev = sub.add_parser(
         "centroid-eval", help="bias (S-curve) and RMS of every centroid method beside the Cramér–Rao bound"
     )
@@ -307,6 +315,74 @@ def _cmd_campaign(bench: BenchConfig, args: argparse.Namespace) -> None:
         table,
     )
     print(f"machine: {stats['machine']}")
+
+
+def _cmd_compare(bench: BenchConfig, args: argparse.Namespace) -> None:
+    from rich.progress import Progress
+
+    from bench.files import ensure_dir, write_json
+    from bench.launch import launch_statistics, plan_launch, run_frame
+    from bench.legacy import stand_monte_carlo
+    from bench.tables_io import write_rows_csv
+
+    if args.launches < 1 or (args.draws is not None and args.draws < 1):
+        raise ValueError("--launches and --draws must be at least 1")
+    out = ensure_dir(args.out)
+    plans = [d for k in range(args.launches) for d in plan_launch(bench, k)]
+    draws = bench.legacy.draws if args.draws is None else args.draws
+    with Progress(transient=True, disable=args.json) as bar:
+        t1 = bar.add_task("autocollimation", total=len(plans))
+        rows = []
+        for d in plans:
+            rows.append(run_frame(bench, d))
+            bar.advance(t1)
+        t2 = bar.add_task("legacy stand", total=draws)
+        stand = stand_monte_carlo(bench, draws, progress=lambda i, n: bar.update(t2, completed=i))
+    write_rows_csv(rows, out / "autocollimation_frames.csv")
+    write_rows_csv(stand["rows"], out / "legacy_stand_draws.csv")
+    stats = launch_statistics(rows, bench.campaign.ue_arcsec)
+
+    def launch_err(solver: str, ang: str) -> dict[str, float]:
+        means = {}
+        for r in rows:
+            means.setdefault(r["launch"], []).append(r[f"{solver}_{ang}_error_arcsec"])
+        e = np.array([np.nanmean(v) for v in means.values()])
+        return {"rms_arcsec": float(np.sqrt(np.mean(e**2))), "mean_arcsec": float(e.mean()),
+                "max_abs_arcsec": float(np.abs(e).max())}  # fmt: skip
+
+    report = {
+        "autocollimation": {
+            "launches": args.launches,
+            "errors": {ang: launch_err("exact", ang) for ang in ("alpha", "gamma")} | {"beta": None},
+            "errors_paper_solver": {ang: launch_err("paper", ang) for ang in ("alpha", "gamma")},
+            "statistics": stats,
+            "sees_beta": False,
+        },
+        "legacy_stand": {"draws": draws, "errors": stand["errors"], "sees_beta": True},
+        "ue_arcsec": bench.campaign.ue_arcsec,
+        "machine": machine_description(),
+    }
+    write_json(out / "compare.json", report)
+    if args.json:
+        _dump(report)
+        return
+    ue = bench.campaign.ue_arcsec
+    table = []
+    for name, part in (("autocollimation (exact solver, per launch)", report["autocollimation"]),
+                       ("legacy stand (per draw)", report["legacy_stand"])):  # fmt: skip
+        for ang in ("alpha", "gamma", "beta"):
+            e = part["errors"][ang]
+            if e is None:
+                table.append((name, ang, float("nan"), float("nan"), "not observable"))
+            else:
+                table.append((name, ang, e["rms_arcsec"] / ue, e["max_abs_arcsec"] / ue, ""))
+    print_rows(
+        f"error against truth, у.е. (1 у.е. = {ue:g}″; the seed quotes 10…20 у.е. for the stand),"
+        f" files in {out}",
+        ("method", "angle", "RMS", "max |error|", "note"),
+        table,
+    )
+    print(f"machine: {report['machine']}")
 
 
 def _cmd_dataset(bench: BenchConfig, args: argparse.Namespace) -> None:
@@ -515,6 +591,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "centroid-eval": _cmd_centroid_eval,
                 "dataset": _cmd_dataset,
                 "campaign": _cmd_campaign,
+                "compare": _cmd_compare,
                 "render": _cmd_render,
                 "demo": _cmd_demo,
             }[args.command](bench, args)

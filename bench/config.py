@@ -294,6 +294,30 @@ class Campaign:
     seed: int = _p("1", "seed of the launches' draws, dimensionless", 0, (1 << 31) - 1)
 
 
+@dataclass(frozen=True)
+class Legacy:
+    """The legacy star-simulator stand (METHOD.md §9)."""
+
+    stars: int = _p(
+        "1", "star simulators: one on the line of sight, the rest on a ring, dimensionless", 2, 64
+    )
+    ring_radius_deg: float = _p(
+        "deg", "angular radius of the ring of simulators about the line of sight", 0.0, 45.0
+    )
+    alignment_sigma_arcsec: float = _p(
+        "arcsec", "alignment error of each simulator to the seats, σ per axis", 0.0, 3600.0
+    )
+    star_radius_arcsec: float = _p(
+        "arcsec", "angular radius of a simulator's star", 0.0, 3600.0, lo_open=True
+    )
+    star_irradiance_nw_per_m2: float = _p(
+        "nW/m2", "a star's irradiance at the pupil", 0.0, 1e12, lo_open=True
+    )
+    measurements: int = _p("1", "measurements of each star per stand draw, dimensionless", 1, 10000)
+    draws: int = _p("1", "Monte Carlo draws of the simulators' alignment, dimensionless", 1, 100000)
+    seed: int = _p("1", "seed of the alignment draws, dimensionless", 0, (1 << 31) - 1)
+
+
 SECTIONS: dict[str, type] = {
     "mounting": Mounting,
     "mirror": Mirror,
@@ -305,6 +329,7 @@ SECTIONS: dict[str, type] = {
     "sensor": Sensor,
     "sensor_models": SensorModels,
     "campaign": Campaign,
+    "legacy": Legacy,
 }
 
 
@@ -406,6 +431,7 @@ class BenchConfig:
     sensor: Sensor
     sensor_models: SensorModels
     campaign: Campaign
+    legacy: Legacy
     origin: str = "default"
 
     # --- serialisation ---------------------------------------------------------------

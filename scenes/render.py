@@ -38,7 +38,7 @@ from scenes.source import CollimatedSource, HousingGlow
 from scenes.tracer import trace
 from scenes.variant import import_mitsuba
 
-__all__ = ["IRRADIANCE_UNIT", "RenderedFrame", "auto_roi", "predicted_spots", "render_frame"]
+__all__ = ["IRRADIANCE_UNIT", "RenderedFrame", "auto_roi", "predicted_spots", "render_frame", "trace_image"]
 
 #: Physical unit of the rendered image.
 IRRADIANCE_UNIT = "W/m^2"
@@ -219,42 +219,17 @@ def _trace_scalar(mi, dr, scene, lay, source, ccd, sampler, roi, spp, seed, boun
     return image
 
 
-def render_frame(
-    bench: BenchConfig,
-    gimbal: GimbalAngles | None = None,
-    *,
-    seed: int | None = None,
-    spp: int | None = None,
-    full: bool | None = None,
-    variant: str | None = None,
-) -> RenderedFrame:
-    """Render the CCD irradiance of ``bench`` at gimbal readings ``gimbal`` (rad; default the bench's).
+def trace_image(
+    mi: Any, dr: Any, bench: BenchConfig, scene: Any, lay: Layout, source: Any, roi: ROI, spp: int, seed: int
+) -> tuple[np.ndarray, int]:
+    """The CCD irradiance (W m⁻², full frame, zero outside ``roi``) of ``scene`` lit by ``source``.
 
-    ``seed``, ``spp`` and ``full`` default to the bench's ``[render]`` section.
+    Traces ``spp`` samples per CCD pixel of ``roi``; with diffraction on, on pixels split k × k
+    (``sensor.supersample``), convolved with the Airy pattern and binned back. Returns the
+    frame and the samples per CCD pixel actually taken.
     """
-    t0 = time.perf_counter()
-    r = bench.render
-    seed = r.seed if seed is None else seed
-    spp = r.spp if spp is None else spp
-    full = (r.roi == "full") if full is None else full
-    g = bench.gimbal_angles() if gimbal is None else gimbal
-    mi = import_mitsuba(variant, spectral=r.spectral)
-    import drjit as dr
-
+    r, c = bench.render, bench.camera
     k = bench.sensor.supersample if bench.sensor_models.diffraction else 1
-    lay = layout(bench, g)
-    source = CollimatedSource.from_bench(bench)
-    if bench.effects.stray_light and bench.effects.vignetting:
-        source = dataclasses.replace(source, housing=housing_glow(bench, lay))
-    spots = predicted_spots(bench, lay, g)
-    c = bench.camera
-    roi = (
-        ROI(0, 0, c.width_px, c.height_px)
-        if full
-        else auto_roi(bench, spots, spot_radius_px(bench, lay, source))
-    )
-    scene = mi.load_dict({"type": "scene", **mirror_shapes(mi, bench, lay, spectral=mi.is_spectral)})
-    t_scene = time.perf_counter() - t0
     cam = bench.camera_model()
     if k > 1:  # k × k finer pixels over the same area: fine pixel j = k·i … k·i + k − 1
         cx, cy = cam.c_px
@@ -296,6 +271,45 @@ def render_frame(
     frame = np.zeros((c.height_px, c.width_px), dtype=np.float32)
     frame[roi.slices()] = image
     spp = n * k * k  # samples per CCD pixel
+    return frame, spp
+
+
+def render_frame(
+    bench: BenchConfig,
+    gimbal: GimbalAngles | None = None,
+    *,
+    seed: int | None = None,
+    spp: int | None = None,
+    full: bool | None = None,
+    variant: str | None = None,
+) -> RenderedFrame:
+    """Render the CCD irradiance of ``bench`` at gimbal readings ``gimbal`` (rad; default the bench's).
+
+    ``seed``, ``spp`` and ``full`` default to the bench's ``[render]`` section.
+    """
+    t0 = time.perf_counter()
+    r = bench.render
+    seed = r.seed if seed is None else seed
+    spp = r.spp if spp is None else spp
+    full = (r.roi == "full") if full is None else full
+    g = bench.gimbal_angles() if gimbal is None else gimbal
+    mi = import_mitsuba(variant, spectral=r.spectral)
+    import drjit as dr
+
+    lay = layout(bench, g)
+    source = CollimatedSource.from_bench(bench)
+    if bench.effects.stray_light and bench.effects.vignetting:
+        source = dataclasses.replace(source, housing=housing_glow(bench, lay))
+    spots = predicted_spots(bench, lay, g)
+    c = bench.camera
+    roi = (
+        ROI(0, 0, c.width_px, c.height_px)
+        if full
+        else auto_roi(bench, spots, spot_radius_px(bench, lay, source))
+    )
+    scene = mi.load_dict({"type": "scene", **mirror_shapes(mi, bench, lay, spectral=mi.is_spectral)})
+    t_scene = time.perf_counter() - t0
+    frame, spp = trace_image(mi, dr, bench, scene, lay, source, roi, spp, seed)
     total = time.perf_counter() - t0
     timings = {"scene_s": t_scene, "trace_s": total - t_scene}
     return RenderedFrame(frame, roi, spp, seed, mi.variant(), total, spots, timings)

@@ -25,6 +25,7 @@ UNIT_SUFFIXES = (
     "_bits",
     "_s",
     "_arcsec_per_s",
+    "_nw_per_m2",
 )
 
 

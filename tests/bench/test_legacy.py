@@ -1,0 +1,49 @@
+"""The legacy star-simulator stand: Wahba's problem, its draws, and ``avubench compare``."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from bench.cli import main
+from bench.config import load_bench
+from bench.legacy import _small_rotation, nominal_stars, stand_draw, wahba
+
+TINY = ["camera.width_px=256", "camera.height_px=256", "legacy.ring_radius_deg=1", "legacy.measurements=2",
+        "render.spp=1369"]  # fmt: skip
+
+
+def test_wahba_recovers_a_rotation_from_noisy_directions():
+    rng = np.random.default_rng(1)
+    C = _small_rotation(np.array([0.3, -0.2, 0.5]))
+    ref = rng.normal(size=(6, 3))
+    ref /= np.linalg.norm(ref, axis=1, keepdims=True)
+    assert np.allclose(wahba(ref @ C.T, ref), C, atol=1e-12)
+    assert np.linalg.det(wahba(ref @ C.T + 1e-3 * rng.normal(size=ref.shape), ref)) == pytest.approx(1.0)
+
+
+def test_simulators_sit_on_the_line_of_sight_and_a_ring():
+    b = load_bench()
+    s = nominal_stars(b)
+    los = b.geometry().C_NOM().T @ np.array([0.0, 0.0, 1.0])
+    assert len(s) == 5 and np.allclose(s[0], los)
+    assert np.allclose(np.degrees(np.arccos(s[1:] @ los)), 5.0)
+
+
+def test_a_perfect_stand_measures_the_mounting_and_an_aligned_one_errs_by_its_alignment():
+    exact = stand_draw(load_bench(overrides=[*TINY, "legacy.alignment_sigma_arcsec=0"]), 0)
+    # Left: the small star's S-curve and noise, a fraction of an arcsecond.
+    assert abs(exact["alpha_error_arcsec"]) < 1.0 and abs(exact["gamma_error_arcsec"]) < 1.0
+    errs = [stand_draw(load_bench(overrides=TINY), k)["alpha_error_arcsec"] for k in range(3)]
+    assert max(map(abs, errs)) > 2.0  # 15″ of alignment per simulator shows
+
+
+def test_compare_writes_both_methods(tmp_path, capsys):
+    sets = [a for o in [*TINY, "campaign.frames_per_segment=2"] for a in ("--set", o)]
+    assert main(["compare", *sets, "--out", str(tmp_path), "--launches", "2", "--draws", "2", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert set(rep) >= {"autocollimation", "legacy_stand"}
+    assert rep["autocollimation"]["errors"]["beta"] is None and rep["legacy_stand"]["sees_beta"]
+    assert json.loads((tmp_path / "compare.json").read_text())["legacy_stand"]["draws"] == 2
