@@ -405,7 +405,7 @@ def _centroid_eval_dataset(args: argparse.Namespace, out: Any) -> None:
 
     from bench.files import write_json
     from pipeline.dataset import load_dataset
-    from pipeline.evaluate import DATASET_COLUMNS, evaluate_dataset, write_csv
+    from pipeline.evaluate import DATASET_COLUMNS, evaluate_dataset, summarise_dataset, write_csv
 
     ds = load_dataset(args.dataset)
     with Progress(transient=True, disable=args.json) as bar:
@@ -413,27 +413,11 @@ def _centroid_eval_dataset(args: argparse.Namespace, out: Any) -> None:
         rows = evaluate_dataset(ds, args.methods, progress=lambda i, n: bar.update(task, completed=i))
     write_csv(rows, out / "centroid_eval_dataset.csv", DATASET_COLUMNS)
 
-    def rms(vals: list[float]) -> float:
-        v = np.array([x for x in vals if np.isfinite(x)])
-        return float(np.sqrt(np.mean(v**2))) if v.size else float("nan")
-
     summary = {
         "dataset": str(args.dataset),
         "frames": len(ds),
         "files": ["centroid_eval_dataset.csv"],
-        "methods": {
-            m: {
-                "rms_error_px": rms(
-                    [np.hypot(r["error_x_px"], r["error_y_px"]) for r in rows if r["method"] == m]
-                ),
-                "mean_error_x_px": float(np.nanmean([r["error_x_px"] for r in rows if r["method"] == m])),
-                "mean_error_y_px": float(np.nanmean([r["error_y_px"] for r in rows if r["method"] == m])),
-                "rms_alpha_error_arcsec": rms([r["alpha_error_arcsec"] for r in rows if r["method"] == m]),
-                "rms_gamma_error_arcsec": rms([r["gamma_error_arcsec"] for r in rows if r["method"] == m]),
-                "flagged_frames": sum(1 for r in rows if r["method"] == m and r["flags"]),
-            }
-            for m in args.methods
-        },
+        "methods": summarise_dataset(rows, args.methods),
         "machine": machine_description(),
     }
     write_json(out / "centroid_eval_dataset.json", summary)
@@ -454,7 +438,7 @@ def _cmd_centroid_eval(bench: BenchConfig, args: argparse.Namespace) -> None:
     from rich.progress import Progress
 
     from bench.files import ensure_dir, write_json
-    from pipeline.evaluate import evaluate, plot_evaluation, write_csv
+    from pipeline.evaluate import evaluate, plot_evaluation, summarise_sweep, write_csv
 
     if args.trials < 1 or args.phases < 1 or min(args.sigmas) <= 0 or min(args.signals) <= 0:
         raise ValueError("--trials and --phases must be at least 1, --sigmas and --signals positive")
@@ -477,17 +461,7 @@ def _cmd_centroid_eval(bench: BenchConfig, args: argparse.Namespace) -> None:
         "read_noise_e": read,
         "trials": args.trials,
         "files": ["centroid_eval.csv", *(p.name for p in plots)],
-        "methods": {
-            m: {
-                "max_abs_noise_free_bias_px": max(
-                    abs(r["noise_free_bias_px"]) for r in rows if r["method"] == m
-                ),
-                "median_rms_over_crb": float(
-                    np.median([r["rms_over_crb"] for r in rows if r["method"] == m])
-                ),
-            }
-            for m in args.methods
-        },
+        "methods": summarise_sweep(rows, args.methods),
         "machine": machine_description(),
     }
     write_json(out / "centroid_eval.json", summary)

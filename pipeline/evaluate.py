@@ -23,7 +23,16 @@ from pipeline.centroids import METHODS, Cutout, centroid
 from pipeline.crb import crb
 from pipeline.psf import gaussian_pixels
 
-__all__ = ["COLUMNS", "DATASET_COLUMNS", "evaluate", "evaluate_dataset", "plot_evaluation", "write_csv"]
+__all__ = [
+    "COLUMNS",
+    "DATASET_COLUMNS",
+    "evaluate",
+    "evaluate_dataset",
+    "plot_evaluation",
+    "summarise_dataset",
+    "summarise_sweep",
+    "write_csv",
+]
 
 COLUMNS = (
     "method", "sigma_px", "signal_e", "phase_px", "trials", "noise_free_bias_px",
@@ -129,8 +138,6 @@ def plot_evaluation(rows: list[dict[str, Any]], out_dir: str | Path) -> list[Pat
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from bench.files import atomic_path
-
     out = Path(out_dir)
     methods = list(dict.fromkeys(r["method"] for r in rows))
     sigmas = sorted({r["sigma_px"] for r in rows})
@@ -149,12 +156,7 @@ def plot_evaluation(rows: list[dict[str, Any]], out_dir: str | Path) -> list[Pat
         ax.set_ylabel("bias, px")
         ax.axhline(0.0, color="grey", lw=0.5)
     axes[0][0].legend(fontsize=8)
-    fig.tight_layout()
-    p = out / "centroid_s_curve.png"
-    with atomic_path(p) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
-    paths.append(p)
+    paths.append(_save(fig, out / "centroid_s_curve.png"))
     fig, axes = plt.subplots(1, len(sigmas), figsize=(4.2 * len(sigmas), 3.6), squeeze=False)
     for ax, s in zip(axes[0], sigmas, strict=True):
         for m in methods:
@@ -167,10 +169,51 @@ def plot_evaluation(rows: list[dict[str, Any]], out_dir: str | Path) -> list[Pat
         ax.set_title(f"RMS / Cramér–Rao bound, σ = {s:g} px")
         ax.set_xlabel("signal, e⁻")
     axes[0][0].legend(fontsize=8)
+    paths.append(_save(fig, out / "centroid_rms_over_crb.png"))
+    return paths
+
+
+def _save(fig: Any, path: Path) -> Path:
+    """Write a matplotlib figure as PNG, atomically, and close it."""
+    import matplotlib.pyplot as plt
+
+    from bench.files import atomic_path
+
     fig.tight_layout()
-    p = out / "centroid_rms_over_crb.png"
-    with atomic_path(p) as tmp:
+    with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
-    paths.append(p)
-    return paths
+    return path
+
+
+def summarise_sweep(rows: list[dict[str, Any]], methods: Iterable[str]) -> dict[str, dict[str, float]]:
+    """Per method: the largest noise-free bias and the median RMS/bound of :func:`evaluate`'s rows."""
+    out = {}
+    for m in methods:
+        mine = [r for r in rows if r["method"] == m]
+        out[m] = {
+            "max_abs_noise_free_bias_px": max(abs(r["noise_free_bias_px"]) for r in mine),
+            "median_rms_over_crb": float(np.median([r["rms_over_crb"] for r in mine])),
+        }
+    return out
+
+
+def summarise_dataset(rows: list[dict[str, Any]], methods: Iterable[str]) -> dict[str, dict[str, float]]:
+    """Per method: RMS and mean error of :func:`evaluate_dataset`'s rows, in px and in α, γ (arcsec)."""
+
+    def rms(vals: list[float]) -> float:
+        v = np.array([x for x in vals if np.isfinite(x)])
+        return float(np.sqrt(np.mean(v**2))) if v.size else math.nan
+
+    out = {}
+    for m in methods:
+        mine = [r for r in rows if r["method"] == m]
+        out[m] = {
+            "rms_error_px": rms([float(np.hypot(r["error_x_px"], r["error_y_px"])) for r in mine]),
+            "mean_error_x_px": float(np.nanmean([r["error_x_px"] for r in mine])),
+            "mean_error_y_px": float(np.nanmean([r["error_y_px"] for r in mine])),
+            "rms_alpha_error_arcsec": rms([r["alpha_error_arcsec"] for r in mine]),
+            "rms_gamma_error_arcsec": rms([r["gamma_error_arcsec"] for r in mine]),
+            "flagged_frames": float(sum(1 for r in mine if r["flags"])),
+        }
+    return out
