@@ -275,11 +275,28 @@ def _cmd_solve(bench: BenchConfig | None, args: argparse.Namespace) -> None:
     print_rows("solution (errors against the bench's truth)", ("quantity", *solvers), rows)
 
 
+def _spot_png(bench: BenchConfig, draw: Any) -> bytes:
+    """A PNG preview of the first frame of a campaign, as bytes."""
+    import cv2
+
+    from bench.launch import truth_bench
+    from bench.preview import preview_image
+    from scenes.render import render_frame
+
+    frame = render_frame(truth_bench(bench, draw), draw.true_gimbal, seed=draw.seed)
+    r = frame.roi
+    ok, buf = cv2.imencode(
+        ".png", preview_image(frame.irradiance, (r.x0, r.y0, r.width, r.height), frame.spots)
+    )
+    return buf.tobytes() if ok else b""
+
+
 def _cmd_campaign(bench: BenchConfig, args: argparse.Namespace) -> None:
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     from bench.files import ensure_dir, write_json
     from bench.launch import launch_statistics, plan_launch, run_frame
+    from bench.report import campaign_report
     from bench.tables_io import write_rows_csv
 
     if args.launches < 1:
@@ -297,6 +314,7 @@ def _cmd_campaign(bench: BenchConfig, args: argparse.Namespace) -> None:
     write_rows_csv(rows, out / "frames.csv")
     stats = {**launch_statistics(rows, bench.campaign.ue_arcsec), "machine": machine_description()}
     write_json(out / "campaign.json", stats)
+    campaign_report(out / "report.html", stats, rows, _spot_png(bench, plans[0][0]))
     if args.json:
         _dump(stats)
         return

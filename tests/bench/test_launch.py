@@ -86,4 +86,21 @@ def test_campaign_cli_writes_its_tables(tmp_path, capsys):
     assert st["launches"] == 2 and st["frames"] == 18
     assert (tmp_path / "frames.csv").read_text().count("\n") == 19
     assert json.loads((tmp_path / "campaign.json").read_text())["exact"]["alpha"]["within_arcsec"] > 0
+    # The HTML report is one self-contained file: tables, and its plots embedded as PNG data.
+    from html.parser import HTMLParser
+
+    class Images(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.srcs = []
+
+        def handle_starttag(self, tag, attrs):
+            if tag == "img":
+                self.srcs.append(dict(attrs)["src"])
+
+    text = (tmp_path / "report.html").read_text(encoding="utf-8")
+    parser = Images()
+    parser.feed(text)
+    assert len(parser.srcs) == 4 and all(s.startswith("data:image/png;base64,") for s in parser.srcs)
+    assert "seed, instrument 1: alpha" in text and "0.820" in text and "<script" not in text
     assert main(["campaign", "--launches", "0", "--out", str(tmp_path)]) == 2
