@@ -118,6 +118,7 @@ def detect_frame(bench: BenchConfig, irradiance_W_m2: NDArray[np.floating], seed
     s, on = bench.sensor, bench.sensor_models
     t = s.exposure_ms * 1e-3
     mean = photo_electrons(bench, irradiance_W_m2)
+    spot_electrons = float(mean.sum())  # before PRNU: the light that arrived
     shape = mean.shape
     if on.prnu:
         gain = 1.0 + _rng(s.sensor_seed, "prnu", 0).normal(0.0, s.prnu_percent / 100.0, shape)
@@ -155,7 +156,7 @@ def detect_frame(bench: BenchConfig, irradiance_W_m2: NDArray[np.floating], seed
         dn = np.clip(np.rint(e), 0, 65535)
     saturated |= dn >= (top if on.adc else 65535)
     info = {
-        "spot_mean_electrons_e": float(photo_electrons(bench, irradiance_W_m2).sum()),
+        "spot_mean_electrons_e": spot_electrons,
         "adc_top_dn": top if on.adc else 65535,
         "models_on": [m for m in MODELS if getattr(on, m)],
     }

@@ -309,7 +309,19 @@ def render_frame(
     )
     scene = mi.load_dict({"type": "scene", **mirror_shapes(mi, bench, lay, spectral=mi.is_spectral)})
     t_scene = time.perf_counter() - t0
-    frame, spp = trace_image(mi, dr, bench, scene, lay, source, roi, spp, seed)
+    # Irradiance is linear in the source's radiance: trace a unit source and scale the image,
+    # so that a frame's power (flicker, sweeps) changes no constant of the compiled kernels.
+    peak = source.peak_radiance_W_m2_sr
+    unit = dataclasses.replace(source, peak_radiance_W_m2_sr=1.0)
+    if unit.housing is not None:
+        unit = dataclasses.replace(
+            unit,
+            housing=dataclasses.replace(
+                unit.housing, beam_irradiance_W_m2=unit.housing.beam_irradiance_W_m2 / peak
+            ),
+        )
+    frame, spp = trace_image(mi, dr, bench, scene, lay, unit, roi, spp, seed)
+    frame *= np.float32(peak)
     total = time.perf_counter() - t0
     timings = {"scene_s": t_scene, "trace_s": total - t_scene}
     return RenderedFrame(frame, roi, spp, seed, mi.variant(), total, spots, timings)
