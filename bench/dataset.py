@@ -242,9 +242,10 @@ def render_task(bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0
 
     out = Path(out_dir)
     record_path = out / f"{spec.stem}.json"
-    if record_path.exists():  # written last: the frame is complete
+    if record_path.exists():  # written last: the frame is complete ...
         record = json.loads(record_path.read_text(encoding="utf-8"))
-        if all((out / record["files"][k]).exists() for k in FILE_KEYS):
+        same_plan = record.get("render", {}).get("seed") == spec.seed  # ... and of this plan
+        if same_plan and all((out / record["files"][k]).exists() for k in FILE_KEYS):
             return _row(out, spec, record, {"resumed": 1.0})
     if threads:
         import drjit as dr

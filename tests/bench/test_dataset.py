@@ -71,6 +71,9 @@ def test_same_seed_same_bytes_on_one_or_two_workers_and_a_resumed_run(bench, tmp
     ds = load_dataset(two)
     assert [r["index"] for r in ds.rows] == [0, 1, 2, 3] and ds.verify() == []
     assert not [p for p in two.iterdir() if p.name.startswith(".")]  # no partial files
+    # Another plan (another seed) into the same folder renders anew instead of reusing frames.
+    s4 = run_dataset(bench, two, plan_frames(bench, 4, "lhs", seed=8), workers=1, progress=False)
+    assert s4["rendered"] == 4 and _hashes(two) != _hashes(one)
 
 
 def test_a_crashed_worker_is_retried(bench, tmp_path):
