@@ -32,7 +32,7 @@ def _expected(img: Any) -> tuple[float, float] | None:
 def _report(img: Any, bench: BenchConfig | None, method: str, solve: bool) -> dict[str, Any]:
     truth = img.metadata.get("truth") or {}
     gimbal = gimbal_of_truth(truth) if truth else None
-    m = measure(img.data, bench if solve or bench is not None else None, method, _expected(img), gimbal)
+    m = measure(img.data, bench, method, _expected(img), gimbal, solve=solve)
     rep: dict[str, Any] = {
         "image": img.path,
         "shape": list(img.data.shape),

@@ -30,7 +30,7 @@ import numpy as np
 
 from bench.config import BenchConfig
 from optics.geometry import GimbalAngles
-from optics.units import ARCSEC, to_arcsec
+from optics.units import ARCSEC
 
 __all__ = [
     "SEED_TABLE",
@@ -125,8 +125,6 @@ def truth_bench(bench: BenchConfig, d: FrameDraw) -> BenchConfig:
 
 def run_frame(bench: BenchConfig, d: FrameDraw, method: str = "mle") -> dict[str, Any]:
     """Render, detect and measure frame ``d``; α, γ by both solvers against the launch's truth."""
-    from optics.forward import normal_from_spot
-    from optics.solvers import solve
     from pipeline.measure import measure
     from scenes.detector import detect_frame
     from scenes.render import render_frame
@@ -143,12 +141,10 @@ def run_frame(bench: BenchConfig, d: FrameDraw, method: str = "mle") -> dict[str
         "x_px": meas.centroid.x if meas.centroid else math.nan,
         "y_px": meas.centroid.y if meas.centroid else math.nan,
     }  # fmt: skip
+    solutions = meas.solution["solutions"] if meas.solution else {}
     for name in ("paper", "exact"):
-        a = g = math.nan
-        if meas.centroid is not None and math.isfinite(meas.centroid.x):
-            n = normal_from_spot(bench.camera_model(), (meas.centroid.x, meas.centroid.y), bench.reticle_m())
-            sol = solve(name, bench.geometry(), d.readings, n)  # type: ignore[arg-type]
-            a, g = to_arcsec(sol.alpha), to_arcsec(sol.gamma)
+        sol = solutions.get(name, {})
+        a, g = sol.get("alpha_arcsec", math.nan), sol.get("gamma_arcsec", math.nan)
         row[f"{name}_alpha_arcsec"], row[f"{name}_gamma_arcsec"] = a, g
         row[f"{name}_alpha_error_arcsec"] = a - d.alpha_arcsec
         row[f"{name}_gamma_error_arcsec"] = g - d.gamma_arcsec

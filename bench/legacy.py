@@ -77,7 +77,7 @@ def stand_draw(bench: BenchConfig, draw: int, method: str = "mle") -> dict[str, 
         dirs = []
         for k in range(lg.measurements):
             dn = detect_frame(bench, frame.irradiance, seed + 1 + k).dn
-            m = measure(dn, bench, method, frame.spots["main"])
+            m = measure(dn, bench, method, frame.spots["main"], solve=False)
             flags.extend(m.flags)
             if m.centroid is not None and math.isfinite(m.centroid.x):
                 dirs.append(cam.pixel_to_direction((m.centroid.x, m.centroid.y)))

@@ -86,8 +86,12 @@ def measure(
     expected_px: tuple[float, float] | None = None,
     gimbal: GimbalAngles | None = None,
     k_sigma: float = 5.0,
+    solve: bool = True,
 ) -> Measurement:
-    """Run the pipeline on a frame ``dn[row, col]`` (module docstring)."""
+    """Run the pipeline on a frame ``dn[row, col]`` (module docstring).
+
+    With ``solve = False`` the bench only converts DN to counts: no α, γ are solved.
+    """
     counts, read, saturation = to_counts(dn, bench)
     flags: list[str] = []
     bad = ~np.isfinite(counts)
@@ -118,7 +122,7 @@ def measure(
     c = centroid(Cutout(block, x0, y0, bg.level, noise), method)
     flags.extend(c.flags)
     solution = None
-    if bench is not None and math.isfinite(c.x):
+    if solve and bench is not None and math.isfinite(c.x):
         from bench.analysis import solve_spot
 
         solution = solve_spot(bench, (c.x, c.y), gimbal=gimbal)
