@@ -24,6 +24,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from optics.arrays import NUMPY, namespace
+
 __all__ = ["Camera"]
 
 Array = NDArray[np.float64]
@@ -104,8 +106,13 @@ class Camera:
 
     def ccd_to_pixel(self, xy_m: ArrayLike) -> Array:
         """PZS-frame CCD points ``(…, 2)``, metres → pixel positions ``(…, 2)`` (column, row)."""
-        xy = np.asarray(xy_m, dtype=float)
-        return xy / self.pixel_pitch_m + np.array(self.c_px)
+        x, y = self.ccd_to_pixel_xy(*np.moveaxis(np.asarray(xy_m, dtype=float), -1, 0))
+        return np.stack([x, y], axis=-1)
+
+    def ccd_to_pixel_xy(self, x_m: Any, y_m: Any) -> tuple[Any, Any]:
+        """``ccd_to_pixel`` for separate coordinate arrays of any array type (numpy, drjit), px."""
+        cx, cy = self.c_px
+        return x_m / self.pixel_pitch_m + cx, y_m / self.pixel_pitch_m + cy
 
     # --- directions ↔ pixels -----------------------------------------------------------
 
@@ -115,12 +122,15 @@ class Camera:
         ``x_px = c_x − (f/p)·u_x/u_z``, ``y_px = c_y − (f/p)·u_y/u_z``, distortion applied
         in OpenCV's camera frame ``(−X_PO, −Y_PO, Z_PO)`` when set. Needs ``u_z > 0``.
         """
+        xp = namespace(u_PO)
+        if xp is not NUMPY:
+            self._closed_form_only("direction_to_pixel")
+            return xp.vector(*self.project_xy(u_PO[0], u_PO[1], u_PO[2]))
         u = np.asarray(u_PO, dtype=float)
         if np.any(u[..., 2] <= 0.0):
             raise ValueError("direction_to_pixel: direction points away from the objective (u_z ≤ 0)")
         if not self.has_distortion:
-            xn = -u[..., :2] / u[..., 2:3]
-            return xn * self.focal_px + np.array(self.c_px)
+            return np.stack(self.project_xy(u[..., 0], u[..., 1], u[..., 2]), axis=-1)
         import cv2
 
         obj = np.stack([-u[..., 0], -u[..., 1], u[..., 2]], axis=-1).reshape(-1, 1, 3)
@@ -137,20 +147,40 @@ class Camera:
         CCD point ``(x, y)``; with distortion, OpenCV's iterative undistortion is run to
         convergence (≈1e-11 px), not its default five iterations.
         """
+        xp = namespace(xy_px)
+        if xp is not NUMPY:
+            self._closed_form_only("pixel_to_direction")
+            return xp.vector(*self.unproject_xy(xy_px[0], xy_px[1]))
         xy = np.asarray(xy_px, dtype=float)
         if not self.has_distortion:
-            xn = (xy - np.array(self.c_px)) / self.focal_px
-        else:
-            import cv2
+            return np.stack(self.unproject_xy(xy[..., 0], xy[..., 1]), axis=-1)
+        import cv2
 
-            xn = cv2.undistortPoints(
-                xy.reshape(-1, 1, 2),
-                self.camera_matrix(),
-                np.asarray(self.distortion, dtype=float),
-                criteria=_UNDISTORT_CRITERIA,
-            ).reshape(xy.shape)
+        xn = cv2.undistortPoints(
+            xy.reshape(-1, 1, 2),
+            self.camera_matrix(),
+            np.asarray(self.distortion, dtype=float),
+            criteria=_UNDISTORT_CRITERIA,
+        ).reshape(xy.shape)
         v = np.concatenate([-xn, np.ones(xn.shape[:-1] + (1,))], axis=-1)
         return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+    def project_xy(self, ux: Any, uy: Any, uz: Any) -> tuple[Any, Any]:
+        """Undistorted pixel position of direction ``(u_x, u_y, u_z)``, any array type:
+        ``(c_x − (f/p)·u_x/u_z, c_y − (f/p)·u_y/u_z)``."""
+        cx, cy = self.c_px
+        return cx - self.focal_px * ux / uz, cy - self.focal_px * uy / uz
+
+    def unproject_xy(self, x_px: Any, y_px: Any) -> tuple[Any, Any, Any]:
+        """Unit direction ``∝ (−x, −y, f)`` of an undistorted pixel position, any array type."""
+        cx, cy = self.c_px
+        xn, yn = (x_px - cx) / self.focal_px, (y_px - cy) / self.focal_px
+        r = namespace(xn, yn).sqrt(xn * xn + yn * yn + 1.0)
+        return -xn / r, -yn / r, 1.0 / r
+
+    def _closed_form_only(self, what: str) -> None:
+        if self.has_distortion:
+            raise ValueError(f"{what}: lens distortion is modelled through OpenCV, on numpy arrays only")
 
     def in_frame(self, xy_px: ArrayLike, margin_px: float = 0.0) -> bool:
         """True when the pixel position lies on the sensor, at least ``margin_px`` from its edge."""

@@ -14,15 +14,19 @@ name                  maps                        formula
 ``C_PZS``             PO actual → normal-aligned  ``Cx(ψ_PZS)·Cy(φ_PZS)``
 ====================  ==========================  ===========================================
 
-All angles in radians; matrices are passive (``v_B = C_B_A @ v_A``).
+All angles in radians; matrices are passive (``v_B = C_B_A @ v_A``). Every function takes
+floats (numpy matrices and vectors) or drjit arrays (drjit ones, for autodiff through the
+chain; :mod:`optics.arrays`).
 """
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
+from optics.arrays import NUMPY, namespace
 from optics.rotations import Cx, Cy, Cz, Matrix
 
 __all__ = [
@@ -40,7 +44,7 @@ __all__ = [
 ]
 
 
-def C_rho_psi(rho_psi: float) -> Matrix:
+def C_rho_psi(rho_psi: Any) -> Matrix:
     """Non-perpendicularity of the intermediate ring's bore, ``Cz(ρψ)`` (ρψ in rad).
 
     The seed writes the first-order form ``[[1, ρψ, 0], [−ρψ, 1, 0], [0, 0, 1]]``;
@@ -49,7 +53,7 @@ def C_rho_psi(rho_psi: float) -> Matrix:
     return Cz(rho_psi)
 
 
-def C_rho_theta(rho_theta: float) -> Matrix:
+def C_rho_theta(rho_theta: Any) -> Matrix:
     """Non-perpendicularity of the outer ring's bore, ``Cy(ρθ)`` (ρθ in rad).
 
     The seed writes ``[[1, 0, −ρθ], [0, 1, 0], [ρθ, 0, 1]]`` to first order (METHOD.md §4).
@@ -57,7 +61,7 @@ def C_rho_theta(rho_theta: float) -> Matrix:
     return Cy(rho_theta)
 
 
-def C_TGS(phi: float, psi: float, theta: float, rho_psi: float = 0.0, rho_theta: float = 0.0) -> Matrix:
+def C_TGS(phi: Any, psi: Any, theta: Any, rho_psi: Any = 0.0, rho_theta: Any = 0.0) -> Matrix:
     """O → GSP from the angle-sensor readings φ, ψ, θ (rad) and the bore errors ρψ, ρθ (rad).
 
     ``C_TGS = Cy(φ) · Cz(ρψ) · Cx(ψ) · Cy(ρθ) · Cz(θ)`` (METHOD.md §4).
@@ -65,17 +69,18 @@ def C_TGS(phi: float, psi: float, theta: float, rho_psi: float = 0.0, rho_theta:
     return Cy(phi) @ C_rho_psi(rho_psi) @ Cx(psi) @ C_rho_theta(rho_theta) @ Cz(theta)
 
 
-def C_KE(ke_A: float, ke_h: float) -> Matrix:
+def C_KE(ke_A: Any, ke_h: Any) -> Matrix:
     """O → KE from the mirror's passport angles A_KE, h_KE (rad): ``Cx(h_KE)·Cy(A_KE)``."""
     return Cx(ke_h) @ Cy(ke_A)
 
 
-def mirror_normal_O(ke_A: float, ke_h: float) -> Matrix:
+def mirror_normal_O(ke_A: Any, ke_h: Any) -> Matrix:
     """The mirror normal in frame O (unit vector): the third row of ``C_KE`` (METHOD.md §4)."""
-    return C_KE(ke_A, ke_h)[2].copy()
+    C = C_KE(ke_A, ke_h)
+    return namespace(ke_A, ke_h).vector(C[2, 0], C[2, 1], C[2, 2])
 
 
-def C_NOM(A: float, h: float, beta: float) -> Matrix:
+def C_NOM(A: Any, h: Any, beta: Any) -> Matrix:
     """GSP → PO nominal from the nominal mounting angles A, h, β (rad).
 
     ``C_NOM = Cy(π/2 − A) · Cx(h) · Cz(β)``; the first factor is the only proper rotation
@@ -84,7 +89,7 @@ def C_NOM(A: float, h: float, beta: float) -> Matrix:
     return Cy(math.pi / 2.0 - A) @ Cx(h) @ Cz(beta)
 
 
-def C_FAK(alpha: float, gamma: float, beta_f: float = 0.0) -> Matrix:
+def C_FAK(alpha: Any, gamma: Any, beta_f: Any = 0.0) -> Matrix:
     """PO nominal → PO actual from the actual mounting angles α, γ, β_f (rad).
 
     ``C_FAK = Cy(α) · Cx(γ) · Cz(β_f)`` (METHOD.md §4).
@@ -97,13 +102,14 @@ def fak_angles(C: Matrix) -> tuple[float, float]:
 
     Exact for ``C = Cy(α)·Cx(γ)·Cz(β_f)`` with any β_f; β is not determined.
     """
-    C = np.asarray(C, dtype=float)
-    alpha = math.atan2(-C[0, 2], C[2, 2])
-    gamma = math.asin(max(-1.0, min(1.0, float(C[1, 2]))))
+    xp = namespace(C)
+    C = C if xp is not NUMPY else np.asarray(C, dtype=float)
+    alpha = xp.scalar(xp.atan2(-C[0, 2], C[2, 2]))
+    gamma = xp.scalar(xp.asin(xp.clip(C[1, 2], -1.0, 1.0)))
     return alpha, gamma
 
 
-def C_PZS(phi_pzs: float, psi_pzs: float) -> Matrix:
+def C_PZS(phi_pzs: Any, psi_pzs: Any) -> Matrix:
     """PO actual → normal-aligned frame: ``Cx(ψ_PZS) · Cy(φ_PZS)`` (angles in rad, METHOD.md §4).
 
     Its third row is the mirror normal in the actual PO frame (:func:`pzs_normal`).
@@ -111,18 +117,13 @@ def C_PZS(phi_pzs: float, psi_pzs: float) -> Matrix:
     return Cx(psi_pzs) @ Cy(phi_pzs)
 
 
-def pzs_normal(phi_pzs: float, psi_pzs: float) -> Matrix:
+def pzs_normal(phi_pzs: Any, psi_pzs: Any) -> Matrix:
     """Unit mirror normal in the actual PO frame for φ_PZS, ψ_PZS (rad).
 
     ``n = (sin φ_PZS cos ψ_PZS, −sin ψ_PZS, cos φ_PZS cos ψ_PZS)`` (METHOD.md §4).
     """
-    return np.array(
-        [
-            math.sin(phi_pzs) * math.cos(psi_pzs),
-            -math.sin(psi_pzs),
-            math.cos(phi_pzs) * math.cos(psi_pzs),
-        ]
-    )
+    xp = namespace(phi_pzs, psi_pzs)
+    return xp.vector(xp.sin(phi_pzs) * xp.cos(psi_pzs), -xp.sin(psi_pzs), xp.cos(phi_pzs) * xp.cos(psi_pzs))
 
 
 def pzs_angles(n_PO: Matrix) -> tuple[float, float]:
@@ -130,6 +131,6 @@ def pzs_angles(n_PO: Matrix) -> tuple[float, float]:
 
     ``φ_PZS = atan2(n_x, n_z)`` in the X_PO Z_PO plane, ``ψ_PZS = asin(−n_y)``.
     """
-    n = np.asarray(n_PO, dtype=float)
-    n = n / np.linalg.norm(n)
-    return math.atan2(n[0], n[2]), math.asin(max(-1.0, min(1.0, -float(n[1]))))
+    xp = namespace(n_PO)
+    n = xp.normalize(n_PO)
+    return xp.scalar(xp.atan2(n[0], n[2])), xp.scalar(xp.asin(xp.clip(-n[1], -1.0, 1.0)))

@@ -7,6 +7,9 @@ Forward: the built-in source at the reticle point ``r = (r_x, r_y)`` (plane conj
 CCD) emits the collimated beam ``s = normalize(−r_x, −r_y, f)``; the mirror of unit normal
 ``n`` returns it, and its image is seen from ``u = 2 (n·s) n − s``; the objective images it at
 the CCD point ``−f·(u_x/u_z, u_y/u_z)``. Inverse: ``n = normalize(u + s)``.
+
+Angles, vectors and pixel positions may be floats and numpy arrays, or drjit arrays for
+autodiff (:mod:`optics.arrays`; the camera then without lens distortion).
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from optics.arrays import NUMPY, namespace
 from optics.camera import Camera
 from optics.chain import pzs_angles
 from optics.geometry import Geometry, GimbalAngles
@@ -39,20 +43,24 @@ def source_direction(camera: Camera, reticle_m: tuple[float, float]) -> Matrix:
     distortion, when set, bends it as it bends the return.
     """
     focal = camera.at_focus()
-    return focal.pixel_to_direction(focal.ccd_to_pixel(np.asarray(reticle_m, dtype=float)))
+    x, y = focal.ccd_to_pixel_xy(*reticle_m)
+    return focal.pixel_to_direction(namespace(x, y).vector(x, y))
 
 
 def reflect(n: Matrix, s: Matrix) -> Matrix:
     """Apparent direction ``u = 2 (n·s) n − s`` of the source's image in a mirror of unit normal ``n``."""
-    n = np.asarray(n, dtype=float)
-    s = np.asarray(s, dtype=float)
-    return 2.0 * np.dot(n, s) * n - s
+    xp = namespace(n, s)
+    if xp is NUMPY:
+        n, s = np.asarray(n, dtype=float), np.asarray(s, dtype=float)
+    return 2.0 * xp.dot(n, s) * n - s
 
 
 def normal_from_return(u: Matrix, s: Matrix) -> Matrix:
     """Unit mirror normal ``n = normalize(u + s)`` from the returned and emitted directions."""
-    v = np.asarray(u, dtype=float) + np.asarray(s, dtype=float)
-    return v / np.linalg.norm(v)
+    xp = namespace(u, s)
+    if xp is NUMPY:
+        u, s = np.asarray(u, dtype=float), np.asarray(s, dtype=float)
+    return xp.normalize(u + s)
 
 
 @dataclass(frozen=True)
@@ -93,14 +101,15 @@ def predict_spot(
     else:
         n = geom.C_PO_O(gimbal) @ np.asarray(normal_O, dtype=float)
         n = n if n[2] >= 0 else -n
+    xp = namespace(n)
     s = source_direction(camera, reticle_m)
     u = reflect(n, s)
     xy = camera.direction_to_pixel(u)
     phi, psi = pzs_angles(n)
-    return SpotPrediction(n, s, u, (float(xy[0]), float(xy[1])), phi, psi)
+    return SpotPrediction(n, s, u, (xp.scalar(xy[0]), xp.scalar(xy[1])), phi, psi)
 
 
 def normal_from_spot(camera: Camera, spot_px: tuple[float, float], reticle_m: tuple[float, float]) -> Matrix:
     """Unit mirror normal in the actual PO frame from a measured spot pixel position (column, row)."""
-    u = camera.pixel_to_direction(np.asarray(spot_px, dtype=float))
+    u = camera.pixel_to_direction(namespace(*spot_px).vector(*spot_px))
     return normal_from_return(u, source_direction(camera, reticle_m))

@@ -2,37 +2,44 @@
 
 All matrices are passive direction-cosine matrices: ``v_B = C_B_A @ v_A`` expresses in
 frame B a vector given in frame A; compositions chain right to left; the inverse is the
-transpose. Angles are in radians.
+transpose. Angles are in radians: floats (numpy matrices) or drjit arrays (drjit matrices,
+for autodiff; :mod:`optics.arrays`).
 """
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from optics.arrays import namespace
 
 __all__ = ["Cx", "Cy", "Cz", "is_rotation", "rotation_angle"]
 
 Matrix = NDArray[np.float64]
 
 
-def Cx(a: float) -> Matrix:
+def Cx(a: Any) -> Matrix:
     """Passive rotation by ``a`` (rad) about X: ``[[1,0,0],[0,c,s],[0,-s,c]]`` (METHOD.md §2)."""
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, s], [0.0, -s, c]])
+    xp = namespace(a)
+    c, s = xp.cos(a), xp.sin(a)
+    return xp.matrix([[1.0, 0.0, 0.0], [0.0, c, s], [0.0, -s, c]])
 
 
-def Cy(a: float) -> Matrix:
+def Cy(a: Any) -> Matrix:
     """Passive rotation by ``a`` (rad) about Y: ``[[c,0,-s],[0,1,0],[s,0,c]]`` (METHOD.md §2)."""
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
+    xp = namespace(a)
+    c, s = xp.cos(a), xp.sin(a)
+    return xp.matrix([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
 
 
-def Cz(a: float) -> Matrix:
+def Cz(a: Any) -> Matrix:
     """Passive rotation by ``a`` (rad) about Z: ``[[c,s,0],[-s,c,0],[0,0,1]]`` (METHOD.md §2)."""
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    xp = namespace(a)
+    c, s = xp.cos(a), xp.sin(a)
+    return xp.matrix([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def is_rotation(C: Matrix, atol: float = 1e-12) -> bool:

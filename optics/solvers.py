@@ -3,17 +3,16 @@
 Both take the *known* instrument: the nominal mounting (A, h, β), the mirror passport
 angles and the bore errors of a :class:`~optics.geometry.Geometry`, plus the gimbal
 readings. They never read the geometry's α, γ, β_f (the unknown truth). Angles in rad;
-the normal is a unit vector in the actual PO frame.
+the normal is a unit vector in the actual PO frame. Floats and numpy, or drjit arrays
+throughout for autodiff (:mod:`optics.arrays`).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
-import numpy as np
-
+from optics.arrays import namespace
 from optics.chain import C_PZS, fak_angles, pzs_angles
 from optics.geometry import Geometry, GimbalAngles
 from optics.rotations import Cy, Cz, Matrix
@@ -35,9 +34,10 @@ class Solution:
     psi_pzs: float
 
 
-def _wrap(a: float) -> float:
+def _wrap(a: Any) -> Any:
     """Angle wrapped to (−π, π]."""
-    return math.atan2(math.sin(a), math.cos(a))
+    xp = namespace(a)
+    return xp.atan2(xp.sin(a), xp.cos(a))
 
 
 def solve_paper(known: Geometry, gimbal: GimbalAngles, n_PO: Matrix) -> Solution:
@@ -60,18 +60,18 @@ def solve_exact(known: Geometry, gimbal: GimbalAngles, n_PO: Matrix, beta_f: flo
     the one nearer zero is taken. The (Y, Z) rows then give γ as an angle difference.
     β_f (rad) is assumed, 0 unless known. No method error at any attitude.
     """
-    n = np.asarray(n_PO, dtype=float)
-    n = n / np.linalg.norm(n)
-    m = Cz(beta_f) @ known.C_NOM() @ known.C_TGS(gimbal) @ known.mirror_normal_O()
-    R = math.hypot(n[0], n[2])
-    delta = math.atan2(n[2], n[0])
-    c = max(-1.0, min(1.0, m[0] / R))
-    roots = (_wrap(delta + math.acos(c)), _wrap(delta - math.acos(c)))
-    alpha = min(roots, key=abs)
+    xp = namespace(n_PO, known.nominal_A)
+    n = xp.normalize(n_PO)
+    m = Cz(xp.Float(beta_f)) @ known.C_NOM() @ known.C_TGS(gimbal) @ known.mirror_normal_O()
+    R = xp.sqrt(n[0] * n[0] + n[2] * n[2])
+    delta = xp.atan2(n[2], n[0])
+    c = xp.acos(xp.clip(m[0] / R, -1.0, 1.0))
+    a1, a2 = _wrap(delta + c), _wrap(delta - c)
+    alpha = xp.select(xp.abs(a1) <= xp.abs(a2), a1, a2)
     w = Cy(alpha).T @ n
-    gamma = _wrap(math.atan2(m[2], m[1]) - math.atan2(w[2], w[1]))
+    gamma = _wrap(xp.atan2(m[2], m[1]) - xp.atan2(w[2], w[1]))
     phi, psi = pzs_angles(n)
-    return Solution("exact", alpha, gamma, phi, psi)
+    return Solution("exact", xp.scalar(alpha), xp.scalar(gamma), phi, psi)
 
 
 def solve(

@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
-__all__ = ["bundled_llvm", "choose_variant", "configure_llvm", "import_mitsuba"]
+__all__ = ["autodiff_backend", "bundled_llvm", "choose_variant", "configure_llvm", "import_mitsuba"]
 
 _ENV = "DRJIT_LIBLLVM_PATH"
 _auto: dict[bool, str] = {}  # the automatic choice, per spectral flag, made once
@@ -84,6 +84,22 @@ def choose_variant(requested: str | None = None, spectral: bool = False) -> str:
         "which renders about a thousand times slower"
     )
     return f"scalar_{kind}"
+
+
+def autodiff_backend() -> str | None:
+    """The drjit module whose float64 autodiff types can run here, or ``None``.
+
+    ``drjit.cuda.ad`` with a CUDA device, ``drjit.llvm.ad`` with a usable libLLVM (set up by
+    :func:`configure_llvm`); the scalar fallback has no autodiff.
+    """
+    llvm = configure_llvm()
+    import drjit as dr
+
+    if dr.has_backend(dr.JitBackend.CUDA):
+        return "drjit.cuda.ad"
+    if llvm is not None and dr.has_backend(dr.JitBackend.LLVM):
+        return "drjit.llvm.ad"
+    return None
 
 
 def import_mitsuba(variant: str | None = None, spectral: bool = False) -> ModuleType:
