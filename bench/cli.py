@@ -135,6 +135,17 @@ def _parser() -> argparse.ArgumentParser:
     cp.add_argument("--launches", type=int, required=True, help="number of launches")
     cp.add_argument("--out", required=True, metavar="DIR", help="output folder for the tables")
     cp.add_argument("--method", choices=tuple(METHODS), default="mle", help="centroid method (default mle)")
+    cp.add_argument(
+        "--no-budget", action="store_true", help="skip the error budget (one short run per error source)"
+    )
+
+    bu = sub.add_parser(
+        "budget",
+        help="error budget: each error source alone and all together by Monte Carlo; autodiff sensitivities",
+    )
+    _common(bu)
+    bu.add_argument("--out", required=True, metavar="DIR", help="output folder for the tables and report")
+    bu.add_argument("--method", choices=tuple(METHODS), default="mle", help="centroid method (default mle)")
 
     cm = sub.add_parser(
         "compare", help="autocollimation against the legacy star-simulator stand, same ПО and sensor"
@@ -291,6 +302,87 @@ def _spot_png(bench: BenchConfig, draw: Any) -> bytes:
     return buf.tobytes() if ok else b""
 
 
+def _budget_with_bar(bench: BenchConfig, method: str, bar: Any) -> dict[str, Any]:
+    """The error budget (:func:`bench.budget.error_budget`), advancing a task of the rich ``bar``."""
+    from bench.budget import error_budget
+
+    task = bar.add_task("budget", total=None)
+    return error_budget(bench, method, progress=lambda i, n: bar.update(task, completed=i, total=n))
+
+
+def _write_budget_tables(out: Any, budget: dict[str, Any]) -> None:
+    """budget_frames.csv (taken out of ``budget``), budget.csv and sensitivities.csv into ``out``."""
+    from bench.budget import budget_rows, sensitivity_rows
+    from bench.tables_io import write_rows_csv
+
+    write_rows_csv(budget.pop("frames"), out / "budget_frames.csv")
+    write_rows_csv(budget_rows(budget), out / "budget.csv")
+    write_rows_csv(sensitivity_rows(budget["sensitivities"]), out / "sensitivities.csv")
+
+
+def _print_budget(budget: dict[str, Any]) -> None:
+    table = []
+    for e in budget["sources"]:
+        if not e["run"]:
+            table.append((e["label"], e["note"], "", "", ""))
+            continue
+        key = "rms" if e["source"] in ("floor", "all") else "contribution"
+        val = {
+            a: e["summary"]["exact"][a]["rms_arcsec"]
+            if key == "rms"
+            else e["contribution_arcsec"]["exact"][a]
+            for a in ("alpha", "gamma")
+        }
+        lin = e["linear_sigma_arcsec"]
+        lin_txt = f"{lin['exact']['alpha']:.3f} / {lin['exact']['gamma']:.3f}" if lin else ""
+        table.append((e["label"], key, val["alpha"], val["gamma"], lin_txt))
+    pr = budget["protocol"]
+    print_rows(
+        f"error budget, exact solver, arcsec ({pr['runs']} runs of {pr['frames_per_run']} frames)",
+        ("source", "", "α", "γ", "linear σ α / γ"),
+        table,
+    )
+    sens = budget["sensitivities"]
+    ex = sens["exact"]
+    ad = ex["autodiff"] or {}
+    rows = [
+        (p["name"], p["unit"], ad.get("alpha", {}).get(p["name"], float("nan")),
+         ex["finite_difference"]["alpha"][p["name"]], ad.get("gamma", {}).get(p["name"], float("nan")),
+         ex["finite_difference"]["gamma"][p["name"]])
+        for p in sens["parameters"]
+    ]  # fmt: skip
+    how = f"autodiff on {sens['backend']}" if sens["backend"] else str(sens["autodiff_note"])
+    print_rows(
+        f"sensitivities at the bench's attitude, exact solver, arcsec per unit ({how})",
+        ("parameter", "unit", "∂α/∂p autodiff", "∂α/∂p fin. diff.", "∂γ/∂p autodiff", "∂γ/∂p fin. diff."),
+        rows,
+    )
+
+
+def _cmd_budget(bench: BenchConfig, args: argparse.Namespace) -> None:
+    from rich.progress import Progress
+
+    from bench.files import ensure_dir, write_json
+    from bench.report import budget_section, html_page
+
+    out = ensure_dir(args.out)
+    with Progress(transient=True, disable=args.json) as bar:
+        budget = _budget_with_bar(bench, args.method, bar)
+    budget["machine"] = machine_description()
+    _write_budget_tables(out, budget)
+    write_json(out / "budget.json", budget)
+    html_page(
+        "avubench error budget",
+        ["<h1>avubench error budget</h1>", *budget_section(budget)],
+        out / "budget.html",
+    )
+    if args.json:
+        _dump(budget)
+        return
+    _print_budget(budget)
+    print(f"tables and report in {out}; machine: {budget['machine']}")
+
+
 def _cmd_campaign(bench: BenchConfig, args: argparse.Namespace) -> None:
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
@@ -311,10 +403,14 @@ def _cmd_campaign(bench: BenchConfig, args: argparse.Namespace) -> None:
             for d in plan:
                 rows.append(run_frame(bench, d, args.method))
                 bar.advance(task)
+        budget = None if args.no_budget else _budget_with_bar(bench, args.method, bar)
     write_rows_csv(rows, out / "frames.csv")
     stats = {**launch_statistics(rows, bench.campaign.ue_arcsec), "machine": machine_description()}
+    if budget is not None:
+        _write_budget_tables(out, budget)
+        stats["budget"] = budget
     write_json(out / "campaign.json", stats)
-    campaign_report(out / "report.html", stats, rows, _spot_png(bench, plans[0][0]))
+    campaign_report(out / "report.html", stats, rows, _spot_png(bench, plans[0][0]), budget)
     if args.json:
         _dump(stats)
         return
@@ -332,6 +428,8 @@ def _cmd_campaign(bench: BenchConfig, args: argparse.Namespace) -> None:
         ("", "σ within a launch, у.е.", "σ launch to launch, у.е.", "bias, у.е."),
         table,
     )
+    if budget is not None:
+        _print_budget(budget)
     print(f"machine: {stats['machine']}")
 
 
@@ -341,6 +439,7 @@ def _cmd_compare(bench: BenchConfig, args: argparse.Namespace) -> None:
     from bench.files import ensure_dir, write_json
     from bench.launch import launch_statistics, plan_launch, run_frame
     from bench.legacy import stand_monte_carlo
+    from bench.report import compare_report
     from bench.tables_io import write_rows_csv
 
     if args.launches < 1 or (args.draws is not None and args.draws < 1):
@@ -381,6 +480,7 @@ def _cmd_compare(bench: BenchConfig, args: argparse.Namespace) -> None:
         "machine": machine_description(),
     }
     write_json(out / "compare.json", report)
+    compare_report(out / "compare.html", report, rows, stand["rows"])
     if args.json:
         _dump(report)
         return
@@ -583,6 +683,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "centroid-eval": _cmd_centroid_eval,
                 "dataset": _cmd_dataset,
                 "campaign": _cmd_campaign,
+                "budget": _cmd_budget,
                 "compare": _cmd_compare,
                 "render": _cmd_render,
                 "demo": _cmd_demo,

@@ -295,6 +295,14 @@ class Campaign:
 
 
 @dataclass(frozen=True)
+class Budget:
+    """The error budget's Monte Carlo (:mod:`bench.budget`): a shorter run of the campaign's protocol."""
+
+    launches: int = _p("1", "launches per budget run (one run per error source), dimensionless", 2, 1000)
+    frames_per_segment: int = _p("1", "frames per segment in a budget run, dimensionless", 2, 100000)
+
+
+@dataclass(frozen=True)
 class Legacy:
     """The legacy star-simulator stand (METHOD.md §9)."""
 
@@ -329,6 +337,7 @@ SECTIONS: dict[str, type] = {
     "sensor": Sensor,
     "sensor_models": SensorModels,
     "campaign": Campaign,
+    "budget": Budget,
     "legacy": Legacy,
 }
 
@@ -431,6 +440,7 @@ class BenchConfig:
     sensor: Sensor
     sensor_models: SensorModels
     campaign: Campaign
+    budget: Budget
     legacy: Legacy
     origin: str = "default"
 

@@ -1,8 +1,13 @@
-"""A self-contained HTML report of a campaign: tables, and plots embedded as PNG data.
+"""Self-contained HTML reports: tables, and plots embedded as PNG data.
 
-Written with the campaign's CSV and JSON (``avubench campaign``): the statistics beside the
-seed's table, α and γ over the frames of each launch, the distributions of their errors, and a
-rendered spot. Everything is inside the one file (no external scripts, styles or images).
+- :func:`campaign_report` (``avubench campaign``): the statistics beside the seed's table, a
+  rendered spot, α and γ over the frames of each launch, the distributions of their errors, and
+  the error budget with its sensitivities (:mod:`bench.budget`);
+- :func:`compare_report` (``avubench compare``): the autocollimation method beside the legacy
+  stand, errors as a table and side by side as distributions, β included.
+
+Everything is inside the one file (no external scripts, styles or images). Angles in arcsec,
+or у.е. where the tables say so.
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ import numpy as np
 
 from bench.files import atomic_path
 
-__all__ = ["campaign_report"]
+__all__ = ["budget_section", "campaign_report", "compare_report", "html_page"]
 
 _STYLE = (
     "body{font-family:sans-serif;margin:2em;max-width:70em}table{border-collapse:collapse;margin:1em 0}"
@@ -38,22 +43,146 @@ def _png(fig: Any) -> str:
 
 def _table(header: list[str], rows: list[list[Any]]) -> str:
     def cell(v: Any) -> str:
-        return f"{v:.3f}" if isinstance(v, float) else html.escape(str(v))
+        if isinstance(v, float):
+            return f"{v:.3g}" if 0.0 < abs(v) < 1e-3 else f"{v:.3f}"
+        return html.escape(str(v))
 
     head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
     body = "".join("<tr>" + "".join(f"<td>{cell(v)}</td>" for v in r) + "</tr>" for r in rows)
     return f"<table><tr>{head}</tr>{body}</table>"
 
 
-def campaign_report(
-    path: str | Path, stats: dict[str, Any], rows: list[dict[str, Any]], spot_png: bytes | None = None
-) -> Path:
-    """Write the report to ``path``: ``stats`` from :func:`bench.launch.launch_statistics`, and its rows."""
+def _img(title: str, uri: str) -> str:
+    t = html.escape(title)
+    return f"<h2>{t}</h2><img alt='{t}' src='{uri}'>"
+
+
+def html_page(title: str, parts: list[str], path: str | Path) -> Path:
+    """Write one self-contained page of ``parts`` (HTML fragments) atomically to ``path``."""
+    text = "\n".join(
+        [
+            f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>",
+            f"<style>{_STYLE}</style></head><body>",
+            *parts,
+            "</body></html>",
+        ]
+    )
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return Path(path)
+
+
+def _pyplot() -> Any:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    return plt
+
+
+def budget_section(budget: dict[str, Any]) -> list[str]:
+    """The error budget as HTML fragments: its table, a bar plot, and the sensitivities."""
+    plt = _pyplot()
+    pr = budget["protocol"]
+    run = [e for e in budget["sources"] if e["run"]]
+    rows = []
+    for e in budget["sources"]:
+        setting = ", ".join(f"{k.split('.')[1]} = {v}" for k, v in e["settings"].items()) or "—"
+        if not e["run"]:
+            rows.append([e["label"], setting, e["note"], "", "", "", "", ""])
+            continue
+        c, lin = e["contribution_arcsec"], e["linear_sigma_arcsec"]
+        if e["source"] in ("floor", "all"):
+            c = {
+                s: {a: e["summary"][s][a]["rms_arcsec"] for a in ("alpha", "gamma")}
+                for s in ("exact", "paper")
+            }
+        rows.append(
+            [e["label"], setting if e["source"] not in ("floor", "all") else "—",
+             c["exact"]["alpha"], c["exact"]["gamma"], c["paper"]["alpha"], c["paper"]["gamma"],
+             lin["exact"]["alpha"] if lin else "—", lin["exact"]["gamma"] if lin else "—"]
+        )  # fmt: skip
+    rss = budget["floor_plus_sources_rss_arcsec"]
+    rows.append(["floor and sources, root sum of squares", "—", rss["exact"]["alpha"], rss["exact"]["gamma"],
+                 rss["paper"]["alpha"], rss["paper"]["gamma"], "—", "—"])  # fmt: skip
+    parts = [
+        "<h2>Error budget</h2>",
+        f"<p>Monte Carlo: each source alone, then all together; {pr['runs']} runs of "
+        f"{pr['frames_per_run']} frames ({pr['launches']} launches × {pr['segments']} segments × "
+        f"{pr['frames_per_segment']} frames), "
+        f"every frame rendered and measured ({html.escape(pr['centroid_method'])} centroid). "
+        "A source's contribution is the RMS of its error minus the floor's on the same frames (same seeds); "
+        "the floor and all-together rows give their RMS error. Linear σ: the sensitivities below times the "
+        "source's σ. Arcseconds.</p>",
+        _table(
+            ["source", "setting", "exact α", "exact γ", "paper α", "paper γ", "linear σ α", "linear σ γ"],
+            rows,
+        ),
+    ]
+    fig, ax = plt.subplots(figsize=(9, 0.35 * len(run) + 1.2))
+    y = np.arange(len(run))
+    for k, (ang, sym) in enumerate((("alpha", "α"), ("gamma", "γ"))):
+        vals = [
+            e["summary"]["exact"][ang]["rms_arcsec"] if e["source"] in ("floor", "all")
+            else e["contribution_arcsec"]["exact"][ang]
+            for e in run
+        ]  # fmt: skip
+        ax.barh(y + (k - 0.5) * 0.38, vals, height=0.38, label=sym)
+    ax.set_yticks(y, [e["label"] for e in run], fontsize=8)
+    ax.invert_yaxis()
+    ax.set_xlabel("arcsec (exact solver): contribution; RMS for the floor and all together")
+    ax.legend(fontsize=8)
+    parts.append(_img("error budget, exact solver", _png(fig)))
+    sens = budget["sensitivities"]
+    ex = sens["exact"]
+    ad, fd = ex["autodiff"], ex["finite_difference"]
+    srows = [
+        [p["name"], p["unit"], p["meaning"],
+         ad["alpha"][p["name"]] if ad else "—", fd["alpha"][p["name"]],
+         ad["gamma"][p["name"]] if ad else "—", fd["gamma"][p["name"]]]
+        for p in sens["parameters"]
+    ]  # fmt: skip
+    diffs = ", ".join(
+        f"{s}: {sens[s]['max_abs_difference']:.2g}"
+        for s in ("paper", "exact")
+        if sens[s]["max_abs_difference"] is not None
+    )
+    note = (
+        f"autodiff by drjit ({html.escape(str(sens['backend']))}, float64, reverse mode); "
+        f"largest |autodiff − finite difference| per solver, arcsec per unit: {diffs}"
+        if sens["backend"]
+        else html.escape(str(sens["autodiff_note"]))
+    )
+    parts += [
+        "<h2>Sensitivities at the operating point, exact solver</h2>",
+        f"<p>∂α̂/∂p and ∂γ̂/∂p, arcsec per unit of p, at {html.escape(sens['operating_point'])}; {note}.</p>",
+        _table(
+            [
+                "parameter",
+                "unit",
+                "meaning",
+                "∂α̂/∂p autodiff",
+                "∂α̂/∂p finite diff.",
+                "∂γ̂/∂p autodiff",
+                "∂γ̂/∂p finite diff.",
+            ],
+            srows,
+        ),
+    ]
+    return parts
+
+
+def campaign_report(
+    path: str | Path,
+    stats: dict[str, Any],
+    rows: list[dict[str, Any]],
+    spot_png: bytes | None = None,
+    budget: dict[str, Any] | None = None,
+) -> Path:
+    """Write the report to ``path``: ``stats`` from :func:`bench.launch.launch_statistics`, its rows,
+    a spot preview (PNG bytes) and the error budget of :func:`bench.budget.error_budget`, if given."""
+    plt = _pyplot()
     ue = stats["ue_arcsec"]
     table = []
     for name in ("paper", "exact"):
@@ -90,8 +219,6 @@ def campaign_report(
         ax.legend(fontsize=8)
     figs.append(("error distributions, per frame", _png(fig)))
     parts = [
-        "<!doctype html><html><head><meta charset='utf-8'><title>avubench campaign</title>",
-        f"<style>{_STYLE}</style></head><body>",
         f"<h1>avubench campaign</h1><p>{stats['launches']} launches, {stats['frames']} frames; "
         f"1 у.е. = {ue:g}″; machine: {html.escape(str(stats.get('machine', '')))}</p>",
         "<h2>Stability, у.е.</h2>",
@@ -101,9 +228,80 @@ def campaign_report(
         uri = "data:image/png;base64," + base64.b64encode(spot_png).decode("ascii")
         parts.append(f"<h2>A rendered spot</h2><img alt='rendered spot' src='{uri}' width='256'>")
     for title, uri in figs:
-        parts.append(f"<h2>{html.escape(title)}</h2><img alt='{html.escape(title)}' src='{uri}'>")
-    parts.append("</body></html>")
-    text = "\n".join(parts)
-    with atomic_path(path) as tmp:
-        tmp.write_text(text, encoding="utf-8")
-    return Path(path)
+        parts.append(_img(title, uri))
+    if budget is not None:
+        parts += budget_section(budget)
+    return html_page("avubench campaign", parts, path)
+
+
+def compare_report(
+    path: str | Path,
+    report: dict[str, Any],
+    auto_rows: list[dict[str, Any]],
+    stand_rows: list[dict[str, Any]],
+) -> Path:
+    """Write the method comparison to ``path``: ``report`` as ``avubench compare`` builds it, the
+    autocollimation frames (:func:`bench.launch.run_frame`) and the stand's draws
+    (:func:`bench.legacy.stand_draw`). Errors against truth, arcsec and у.е."""
+    plt = _pyplot()
+    ue = report["ue_arcsec"]
+    auto, stand = report["autocollimation"], report["legacy_stand"]
+    rows = []
+    for name, part in (
+        ("autocollimation, exact solver (per launch)", auto),
+        ("legacy stand (per draw)", stand),
+    ):
+        for ang, sym in (("alpha", "α"), ("gamma", "γ"), ("beta", "β")):
+            e = part["errors"][ang]
+            if e is None:
+                rows.append([name, sym, "not observable", "—", "—"])
+            else:
+                rows.append(
+                    [name, sym, e["rms_arcsec"] / ue, e["mean_arcsec"] / ue, e["max_abs_arcsec"] / ue]
+                )
+    launch_err: dict[str, dict[int, list[float]]] = {"alpha": {}, "gamma": {}}
+    for r in auto_rows:
+        for ang in launch_err:
+            launch_err[ang].setdefault(r["launch"], []).append(r[f"exact_{ang}_error_arcsec"])
+    fig, axes = plt.subplots(1, 3, figsize=(10, 3.4))
+    for ax, (ang, sym) in zip(axes, (("alpha", "α"), ("gamma", "γ"), ("beta", "β")), strict=True):
+        data, labels, colours = [], [], []
+        if ang in launch_err:
+            frames = np.array([r[f"exact_{ang}_error_arcsec"] for r in auto_rows], dtype=float) / ue
+            data += [
+                frames[np.isfinite(frames)],
+                np.array([np.nanmean(v) for v in launch_err[ang].values()]) / ue,
+            ]
+            labels += ["autocoll.\nframes", "autocoll.\nlaunches"]
+            colours += ["C0", "C0"]
+        else:
+            ax.text(0.27, 0.5, "autocollimation:\nnot observable", transform=ax.transAxes, ha="center",
+                    va="center", fontsize=8, color="C0")  # fmt: skip
+        data.append(np.array([r[f"{ang}_error_arcsec"] for r in stand_rows], dtype=float) / ue)
+        labels.append("legacy\nstand")
+        colours.append("C1")
+        pos = np.arange(len(data)) + (1 if ang == "beta" else 0)
+        parts_ = ax.violinplot(data, positions=pos, showmedians=True, widths=0.8)
+        for body, c in zip(parts_["bodies"], colours, strict=True):
+            body.set_facecolor(c)
+            body.set_alpha(0.6)
+        for key in ("cmedians", "cmins", "cmaxes", "cbars"):
+            parts_[key].set_color("k")
+            parts_[key].set_linewidth(0.8)
+        for k, (d, c) in enumerate(zip(data, colours, strict=True)):
+            ax.plot(pos[k] + np.random.default_rng(k).uniform(-0.12, 0.12, len(d)), d, ".", ms=3, color=c)
+        ax.set_xticks(pos, labels, fontsize=8)
+        ax.set_xlim(-0.6, 2.6)
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.set_title(f"{sym} error (own scale)")
+    axes[0].set_ylabel(f"error against truth, у.е. (1 у.е. = {ue:g}″)")
+    parts = [
+        "<h1>avubench: autocollimation against the legacy stand</h1>",
+        f"<p>The same ПО, camera and sensor. Autocollimation: {auto['launches']} launches of the seed's "
+        f"protocol; the legacy stand: {stand['draws']} draws of its simulators' alignment. "
+        f"1 у.е. = {ue:g}″; machine: {html.escape(str(report.get('machine', '')))}</p>",
+        "<h2>Errors against truth, у.е.</h2>",
+        _table(["method", "angle", "RMS", "mean", "max |error|"], rows),
+        _img("error distributions side by side", _png(fig)),
+    ]
+    return html_page("avubench compare", parts, path)

@@ -80,11 +80,15 @@ def test_off_design_the_paper_solver_shows_its_method_error_and_the_exact_one_re
 
 
 def test_campaign_cli_writes_its_tables(tmp_path, capsys):
-    sets = [a for o in TINY for a in ("--set", o)]
+    small_budget = ["budget.launches=2", "budget.frames_per_segment=2", "campaign.segments=1"]
+    sets = [a for o in [*TINY, *small_budget] for a in ("--set", o)]
     assert main(["campaign", *sets, "--launches", "2", "--out", str(tmp_path), "--json"]) == 0
     st = json.loads(capsys.readouterr().out)
-    assert st["launches"] == 2 and st["frames"] == 18
-    assert (tmp_path / "frames.csv").read_text().count("\n") == 19
+    assert st["launches"] == 2 and st["frames"] == 6
+    assert st["budget"]["sources"][-1]["source"] == "all" and "frames" not in st["budget"]
+    for name in ("budget.csv", "budget_frames.csv", "sensitivities.csv"):
+        assert (tmp_path / name).stat().st_size > 0
+    assert (tmp_path / "frames.csv").read_text().count("\n") == 7
     assert json.loads((tmp_path / "campaign.json").read_text())["exact"]["alpha"]["within_arcsec"] > 0
     # The HTML report is one self-contained file: tables, and its plots embedded as PNG data.
     from html.parser import HTMLParser
@@ -101,6 +105,8 @@ def test_campaign_cli_writes_its_tables(tmp_path, capsys):
     text = (tmp_path / "report.html").read_text(encoding="utf-8")
     parser = Images()
     parser.feed(text)
-    assert len(parser.srcs) == 4 and all(s.startswith("data:image/png;base64,") for s in parser.srcs)
+    # spot, α and γ over time, histograms, the budget's bars
+    assert len(parser.srcs) == 5 and all(s.startswith("data:image/png;base64,") for s in parser.srcs)
     assert "seed, instrument 1: alpha" in text and "0.820" in text and "<script" not in text
+    assert "Error budget" in text and "reading_phi" in text and "autodiff" in text
     assert main(["campaign", "--launches", "0", "--out", str(tmp_path)]) == 2

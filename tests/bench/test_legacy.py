@@ -47,3 +47,5 @@ def test_compare_writes_both_methods(tmp_path, capsys):
     assert set(rep) >= {"autocollimation", "legacy_stand"}
     assert rep["autocollimation"]["errors"]["beta"] is None and rep["legacy_stand"]["sees_beta"]
     assert json.loads((tmp_path / "compare.json").read_text())["legacy_stand"]["draws"] == 2
+    page = (tmp_path / "compare.html").read_text(encoding="utf-8")
+    assert "not observable" in page and page.count("data:image/png;base64,") == 1 and "<script" not in page

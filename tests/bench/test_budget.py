@@ -1,0 +1,105 @@
+"""The error budget: sources switched one at a time, paired with the floor, against the sensitivities."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from bench.budget import SOURCES, _budget_bench, budget_rows, error_budget, sensitivity_rows
+from bench.cli import main
+from bench.config import load_bench
+from bench.launch import plan_launch
+from optics.units import to_arcsec
+
+TINY = ["camera.width_px=128", "camera.height_px=128", "render.spp=1369",
+        "budget.launches=2", "budget.frames_per_segment=2"]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def budget() -> dict:
+    return error_budget(load_bench(overrides=TINY))
+
+
+def test_a_run_switches_on_only_its_source() -> None:
+    bench = load_bench(overrides=TINY)
+    noise = next(s for s in SOURCES if s.name == "angle_sensor_noise")
+    b = _budget_bench(bench, (noise,))
+    assert b.campaign.sensor_noise_arcsec == bench.campaign.sensor_noise_arcsec > 0
+    assert b.campaign.jitter_arcsec == b.campaign.restab_arcsec == b.campaign.flicker_percent == 0
+    assert not b.sensor_models.shot_noise and not b.sensor_models.read_noise
+    assert b.sensor_models.diffraction == bench.sensor_models.diffraction  # optics stay as set
+    assert b.campaign.frames_per_segment == 2
+    everything = _budget_bench(bench, SOURCES)
+    assert everything.sensor_models == bench.sensor_models and everything.campaign.thermal_arcsec == 1.0
+
+
+def test_budget_runs_each_source_that_is_on(budget: dict) -> None:
+    names = [e["source"] for e in budget["sources"]]
+    assert names[0] == "floor" and names[-1] == "all" and len(names) == len(SOURCES) + 2
+    passport = next(e for e in budget["sources"] if e["source"] == "passport")
+    assert not passport["run"] and passport["note"] == "off in this bench"  # σ 0 in the default bench
+    assert budget["protocol"]["frames_per_run"] == 2 * 3 * 2
+    assert budget["protocol"]["runs"] == len(SOURCES) + 1
+    floor = next(e for e in budget["sources"] if e["source"] == "floor")
+    assert floor["contribution_arcsec"]["exact"]["alpha"] == 0.0
+    # Every frame was measured, and the paper solver shows its method error off design in the floor.
+    assert all(e["summary"]["exact"]["alpha"]["lost_frames"] == 0 for e in budget["sources"] if e["run"])
+    assert floor["summary"]["paper"]["alpha"]["rms_arcsec"] > 0
+
+
+def test_sensor_noise_contribution_is_the_sensitivities_times_the_drawn_noise(budget: dict) -> None:
+    # The sensor-noise run differs from the floor only by the readings (same seeds, same spot):
+    # per frame, its error minus the floor's must be Σ ∂α̂/∂(reading_k) · (reading_k − true_k).
+    bench = load_bench(overrides=TINY)
+    noise = next(s for s in SOURCES if s.name == "angle_sensor_noise")
+    b = _budget_bench(bench, (noise,))
+    plan = [d for k in range(bench.budget.launches) for d in plan_launch(b, k)]
+    frames = {run: [r for r in budget["frames"] if r["run"] == run] for run in ("floor", noise.name)}
+    jac = (
+        budget["sensitivities"]["exact"]["autodiff"] or budget["sensitivities"]["exact"]["finite_difference"]
+    )
+    for ang in ("alpha", "gamma"):
+        got = np.array([s[f"exact_{ang}_error_arcsec"] - f[f"exact_{ang}_error_arcsec"]
+                        for s, f in zip(frames[noise.name], frames["floor"], strict=True)])  # fmt: skip
+        want = np.array(
+            [sum(jac[ang][f"reading_{k}"] * to_arcsec(getattr(d.readings, k) - getattr(d.true_gimbal, k))
+                 for k in ("phi", "psi", "theta")) for d in plan]
+        )  # fmt: skip
+        assert np.abs(want).max() > 0.3  # the noise really is there (σ 1″)
+        np.testing.assert_allclose(got, want, atol=0.01)
+
+
+def test_all_together_is_about_the_floor_and_the_sources_in_quadrature(budget: dict) -> None:
+    every = next(e for e in budget["sources"] if e["source"] == "all")
+    for solver in ("paper", "exact"):
+        for ang in ("alpha", "gamma"):
+            rss = budget["floor_plus_sources_rss_arcsec"][solver][ang]
+            rms = every["summary"][solver][ang]["rms_arcsec"]
+            assert rms == pytest.approx(rss, rel=0.35), (solver, ang)  # 12 frames: loose, but not blind
+
+
+def test_tables_are_flat(budget: dict) -> None:
+    rows = budget_rows(budget)
+    assert len(rows) == len(budget["sources"]) * 4 and len({tuple(r) for r in rows}) == 1
+    sens = sensitivity_rows(budget["sensitivities"])
+    assert {r["parameter"] for r in sens} >= {"reading_phi", "centroid_x", "roll_beta_f"}
+    assert all(math.isfinite(r["d_alpha_finite_difference_arcsec_per_unit"]) for r in sens)
+
+
+def test_budget_cli_writes_tables_and_report(tmp_path, capsys) -> None:
+    sets = [a for o in [*TINY, "budget.frames_per_segment=2", "campaign.segments=1"] for a in ("--set", o)]
+    assert main(["budget", *sets, "--out", str(tmp_path), "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    assert got["sources"][0]["source"] == "floor" and "frames" not in got
+    for name in ("budget.json", "budget.csv", "budget_frames.csv", "sensitivities.csv", "budget.html"):
+        assert (tmp_path / name).stat().st_size > 0
+    assert "Sensitivities at the operating point" in (tmp_path / "budget.html").read_text(encoding="utf-8")
+
+
+def test_budget_cli_refuses_a_one_launch_budget(tmp_path, capsys) -> None:
+    assert main(["budget", "--set", "budget.launches=1", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "budget.launches" in err
