@@ -286,90 +286,18 @@ def _cmd_solve(bench: BenchConfig | None, args: argparse.Namespace) -> None:
     print_rows("solution (errors against the bench's truth)", ("quantity", *solvers), rows)
 
 
-def _spot_png(bench: BenchConfig, draw: Any) -> bytes:
-    """A PNG preview of the first frame of a campaign, as bytes."""
-    import cv2
-
-    from bench.launch import truth_bench
-    from bench.preview import preview_image
-    from scenes.render import render_frame
-
-    frame = render_frame(truth_bench(bench, draw), draw.true_gimbal, seed=draw.seed)
-    r = frame.roi
-    ok, buf = cv2.imencode(
-        ".png", preview_image(frame.irradiance, (r.x0, r.y0, r.width, r.height), frame.spots)
-    )
-    return buf.tobytes() if ok else b""
-
-
-def _budget_with_bar(bench: BenchConfig, method: str, bar: Any) -> dict[str, Any]:
-    """The error budget (:func:`bench.budget.error_budget`), advancing a task of the rich ``bar``."""
-    from bench.budget import error_budget
-
-    task = bar.add_task("budget", total=None)
-    return error_budget(bench, method, progress=lambda i, n: bar.update(task, completed=i, total=n))
-
-
-def _write_budget_tables(out: Any, budget: dict[str, Any]) -> None:
-    """budget_frames.csv (taken out of ``budget``), budget.csv and sensitivities.csv into ``out``."""
-    from bench.budget import budget_rows, sensitivity_rows
-    from bench.tables_io import write_rows_csv
-
-    write_rows_csv(budget.pop("frames"), out / "budget_frames.csv")
-    write_rows_csv(budget_rows(budget), out / "budget.csv")
-    write_rows_csv(sensitivity_rows(budget["sensitivities"]), out / "sensitivities.csv")
-
-
-def _print_budget(budget: dict[str, Any]) -> None:
-    table = []
-    for e in budget["sources"]:
-        if not e["run"]:
-            table.append((e["label"], e["note"], "", "", ""))
-            continue
-        key = "rms" if e["source"] in ("floor", "all") else "contribution"
-        val = {
-            a: e["summary"]["exact"][a]["rms_arcsec"]
-            if key == "rms"
-            else e["contribution_arcsec"]["exact"][a]
-            for a in ("alpha", "gamma")
-        }
-        lin = e["linear_sigma_arcsec"]
-        lin_txt = f"{lin['exact']['alpha']:.3f} / {lin['exact']['gamma']:.3f}" if lin else ""
-        table.append((e["label"], key, val["alpha"], val["gamma"], lin_txt))
-    pr = budget["protocol"]
-    print_rows(
-        f"error budget, exact solver, arcsec ({pr['runs']} runs of {pr['frames_per_run']} frames)",
-        ("source", "", "α", "γ", "linear σ α / γ"),
-        table,
-    )
-    sens = budget["sensitivities"]
-    ex = sens["exact"]
-    ad = ex["autodiff"] or {}
-    rows = [
-        (p["name"], p["unit"], ad.get("alpha", {}).get(p["name"], float("nan")),
-         ex["finite_difference"]["alpha"][p["name"]], ad.get("gamma", {}).get(p["name"], float("nan")),
-         ex["finite_difference"]["gamma"][p["name"]])
-        for p in sens["parameters"]
-    ]  # fmt: skip
-    how = f"autodiff on {sens['backend']}" if sens["backend"] else str(sens["autodiff_note"])
-    print_rows(
-        f"sensitivities at the bench's attitude, exact solver, arcsec per unit ({how})",
-        ("parameter", "unit", "∂α/∂p autodiff", "∂α/∂p fin. diff.", "∂γ/∂p autodiff", "∂γ/∂p fin. diff."),
-        rows,
-    )
-
-
 def _cmd_budget(bench: BenchConfig, args: argparse.Namespace) -> None:
     from rich.progress import Progress
 
+    from bench.campaign import budget_with_progress, print_budget, write_budget_files
     from bench.files import ensure_dir, write_json
     from bench.report import budget_section, html_page
 
     out = ensure_dir(args.out)
     with Progress(transient=True, disable=args.json) as bar:
-        budget = _budget_with_bar(bench, args.method, bar)
+        budget = budget_with_progress(bench, args.method, bar)
     budget["machine"] = machine_description()
-    _write_budget_tables(out, budget)
+    write_budget_files(out, budget)
     write_json(out / "budget.json", budget)
     html_page(
         "avubench error budget",
@@ -379,57 +307,23 @@ def _cmd_budget(bench: BenchConfig, args: argparse.Namespace) -> None:
     if args.json:
         _dump(budget)
         return
-    _print_budget(budget)
+    print_budget(budget)
     print(f"tables and report in {out}; machine: {budget['machine']}")
 
 
 def _cmd_campaign(bench: BenchConfig, args: argparse.Namespace) -> None:
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+    from rich.progress import Progress
 
-    from bench.files import ensure_dir, write_json
-    from bench.launch import launch_statistics, plan_launch, run_frame
-    from bench.report import campaign_report
-    from bench.tables_io import write_rows_csv
+    from bench.campaign import PROGRESS_COLUMNS, print_budget, print_campaign, run_campaign
 
-    if args.launches < 1:
-        raise ValueError(f"--launches must be at least 1; got {args.launches}")
-    out = ensure_dir(args.out)
-    plans = [plan_launch(bench, k) for k in range(args.launches)]
-    rows = []
-    columns = (TextColumn("campaign"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
-    with Progress(*columns, disable=args.json) as bar:
-        task = bar.add_task("frames", total=sum(map(len, plans)))
-        for plan in plans:
-            for d in plan:
-                rows.append(run_frame(bench, d, args.method))
-                bar.advance(task)
-        budget = None if args.no_budget else _budget_with_bar(bench, args.method, bar)
-    write_rows_csv(rows, out / "frames.csv")
-    stats = {**launch_statistics(rows, bench.campaign.ue_arcsec), "machine": machine_description()}
-    if budget is not None:
-        _write_budget_tables(out, budget)
-        stats["budget"] = budget
-    write_json(out / "campaign.json", stats)
-    campaign_report(out / "report.html", stats, rows, _spot_png(bench, plans[0][0]), budget)
+    with Progress(*PROGRESS_COLUMNS, disable=args.json) as bar:
+        stats = run_campaign(bench, args.launches, args.out, args.method, not args.no_budget, bar)
     if args.json:
         _dump(stats)
         return
-    ue = bench.campaign.ue_arcsec
-    table = []
-    for name in ("paper", "exact"):
-        for ang in ("alpha", "gamma"):
-            st = stats[name][ang]
-            table.append((f"{name} {ang}", st["within_ue"], st["between_ue"], st["bias_ue"]))
-    for inst, v in stats["seed_table_ue"].items():
-        table.append((f"seed, instrument {inst}: α", v["within_alpha"], v["between_alpha"], float("nan")))
-        table.append((f"seed, instrument {inst}: γ", v["within_gamma"], v["between_gamma"], float("nan")))
-    print_rows(
-        f"{stats['launches']} launches, {stats['frames']} frames (1 у.е. = {ue:g}″), tables in {out}",
-        ("", "σ within a launch, у.е.", "σ launch to launch, у.е.", "bias, у.е."),
-        table,
-    )
-    if budget is not None:
-        _print_budget(budget)
+    print_campaign(stats, args.out)
+    if "budget" in stats:
+        print_budget(stats["budget"])
     print(f"machine: {stats['machine']}")
 
 

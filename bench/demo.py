@@ -10,6 +10,10 @@ renders the CCD frame with Mitsuba 3 and turns it into a DN frame through the de
   sharp spot, vignetting with defocus);
 - the image pipeline's Poisson maximum-likelihood centroid of the DN frame, read back from
   its EXR: the detector's noise and patterns on top.
+
+Then it runs a short campaign of the seed's protocol (:data:`DEMO_LAUNCHES` launches, shortened
+by :data:`DEMO_CAMPAIGN`) with its error budget, and writes its report to
+``campaign/report.html`` in ``--out`` (:func:`bench.campaign.run_campaign`).
 """
 
 from __future__ import annotations
@@ -18,7 +22,10 @@ import json
 from pathlib import Path
 from typing import Any
 
+from rich.progress import Progress
+
 from bench.analysis import gimbal_deg, solve_spot
+from bench.campaign import PROGRESS_COLUMNS, print_budget, print_campaign, run_campaign
 from bench.config import BenchConfig
 from bench.files import ensure_dir
 from bench.machine import machine_description
@@ -28,15 +35,22 @@ from optics.units import ARCSEC
 from pipeline.images import load_image
 from pipeline.measure import measure
 
-__all__ = ["DEMO_OFFSETS_ARCSEC", "demo_report", "run_demo"]
+__all__ = ["DEMO_CAMPAIGN", "DEMO_LAUNCHES", "DEMO_OFFSETS_ARCSEC", "demo_report", "run_demo"]
 
 #: Offsets from the design attitude, arcsec on φ, ψ and θ at once, that show the
 #: paper solver's method error (METHOD.md §6).
 DEMO_OFFSETS_ARCSEC = (300.0, 1000.0)
 
+#: The demo's campaign: launches, and the bench keys that shorten the protocol and the budget.
+DEMO_LAUNCHES = 2
+DEMO_CAMPAIGN = ("campaign.frames_per_segment=5", "budget.launches=2", "budget.frames_per_segment=3")
 
-def demo_report(bench: BenchConfig, out_dir: str | Path) -> dict[str, Any]:
-    """Render the demo's frames into ``out_dir`` and return its results as a JSON-ready dict."""
+
+def demo_report(bench: BenchConfig, out_dir: str | Path, bar: Any = None) -> dict[str, Any]:
+    """Render the demo's frames and its campaign into ``out_dir``; its results as a JSON-ready dict.
+
+    ``bar`` is a rich ``Progress`` for the campaign (``None``: none shown).
+    """
     out = ensure_dir(out_dir)
     design = bench.design_gimbal()
     attitudes = [("bench attitude", bench.gimbal_angles())] + [
@@ -66,7 +80,11 @@ def demo_report(bench: BenchConfig, out_dir: str | Path) -> dict[str, Any]:
                 "from_dn_frame": m.solution,
             }
         )
+    short = bench.with_overrides(list(DEMO_CAMPAIGN))
+    campaign = run_campaign(short, DEMO_LAUNCHES, out / "campaign", bar=bar)
     return {
+        "campaign": campaign,
+        "campaign_report": str(out / "campaign" / "report.html"),
         "bench": bench.origin,
         "out_dir": str(out),
         "machine": machine_description(),
@@ -79,7 +97,8 @@ def demo_report(bench: BenchConfig, out_dir: str | Path) -> dict[str, Any]:
 
 def run_demo(bench: BenchConfig, out_dir: str | Path, as_json: bool = False) -> None:
     """Run the demo and print it as tables, or as JSON."""
-    rep = demo_report(bench, out_dir)
+    with Progress(*PROGRESS_COLUMNS, transient=True, disable=as_json) as bar:
+        rep = demo_report(bench, out_dir, bar)
     if as_json:
         print(json.dumps(rep, indent=2, ensure_ascii=False))
         return
@@ -120,4 +139,7 @@ def run_demo(bench: BenchConfig, out_dir: str | Path, as_json: bool = False) -> 
         ("attitude", "spot", "paper Δα", "paper Δγ", "exact Δα", "exact Δγ"),
         errors,
     )
+    print_campaign(rep["campaign"], Path(rep["campaign_report"]).parent)
+    print_budget(rep["campaign"]["budget"])
+    print(f"campaign report: {rep['campaign_report']}")
     print(f"machine: {rep['machine']}")

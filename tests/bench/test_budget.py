@@ -8,19 +8,17 @@ import math
 import numpy as np
 import pytest
 
-from bench.budget import SOURCES, _budget_bench, budget_rows, error_budget, sensitivity_rows
+from bench.budget import SOURCES, _budget_bench, budget_rows, sensitivity_rows
 from bench.cli import main
 from bench.config import load_bench
 from bench.launch import plan_launch
 from optics.units import to_arcsec
-
-TINY = ["camera.width_px=128", "camera.height_px=128", "render.spp=1369",
-        "budget.launches=2", "budget.frames_per_segment=2"]  # fmt: skip
+from tests.bench.conftest import BUDGET_TINY as TINY
 
 
-@pytest.fixture(scope="module")
-def budget() -> dict:
-    return error_budget(load_bench(overrides=TINY))
+@pytest.fixture
+def budget(tiny_budget: dict) -> dict:
+    return tiny_budget
 
 
 def test_a_run_switches_on_only_its_source() -> None:

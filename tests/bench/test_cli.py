@@ -92,6 +92,12 @@ def test_demo_renders_measures_and_solves(capsys, tmp_path):
     # The rendered centre of mass sits within a few hundredths of a pixel of the analytic spot.
     assert np.hypot(*np.subtract(at_bench["rendered_centroid_px"], at_bench["analytic_spot_px"])) < 0.03
     assert at_bench["mitsuba_variant"] in ("llvm_ad_rgb", "cuda_ad_rgb", "scalar_rgb")
+    # ... and a short campaign with its budget, and the report.
+    camp = rep["campaign"]
+    assert camp["launches"] == 2 and camp["frames"] == 2 * 3 * 5
+    assert camp["budget"]["protocol"]["frames_per_run"] == 2 * 3 * 3
+    page = (tmp_path / "campaign" / "report.html").read_text(encoding="utf-8")
+    assert rep["campaign_report"].endswith("report.html") and "Error budget" in page
 
 
 BAD = [

@@ -1,4 +1,4 @@
-"""The campaign report opens in headless Chromium (Debian's), with its plots drawn.
+"""The campaign and comparison reports open in headless Chromium (Debian's), with their plots drawn.
 
 `.ci/run` installs Chromium where it can (README); without it the test is skipped.
 """
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from bench.launch import launch_statistics
-from bench.report import campaign_report
+from bench.report import campaign_report, compare_report
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
@@ -32,21 +32,57 @@ def _rows():
     return rows
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed")
-def test_report_renders_with_its_plots_in_headless_chromium(tmp_path):
+def _screenshot(tmp_path, page):
     import cv2
 
-    rows = _rows()
-    report = campaign_report(tmp_path / "report.html", launch_statistics(rows, 1.0), rows)
-    shot = tmp_path / "shot.png"
+    shot = tmp_path / f"{page.stem}.png"
     cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
            "--disable-background-networking", "--disable-component-update", "--disable-sync",
-           f"--user-data-dir={tmp_path / 'profile'}", "--hide-scrollbars", "--window-size=1100,2200",
-           f"--screenshot={shot}", report.resolve().as_uri()]  # fmt: skip
+           f"--user-data-dir={tmp_path / 'profile'}", "--hide-scrollbars", "--window-size=1100,6000",
+           f"--screenshot={shot}", page.resolve().as_uri()]  # fmt: skip
     subprocess.run(cmd, capture_output=True, timeout=120, check=False)
     img = cv2.imread(str(shot))
-    assert img is not None and img.shape[:2] == (2200, 1100)
-    # matplotlib's first two colours (BGR) drawn by the browser: the plots are there.
-    blue = np.all(np.abs(img.astype(int) - (180, 119, 31)) < 40, axis=2).sum()
-    orange = np.all(np.abs(img.astype(int) - (14, 127, 255)) < 40, axis=2).sum()
-    assert blue > 500 and orange > 500
+    assert img is not None and img.shape[:2] == (6000, 1100)
+    return img
+
+
+def _colour(img, bgr):
+    """Pixels of matplotlib's colour ``bgr`` that the browser drew."""
+    return int(np.all(np.abs(img.astype(int) - bgr) < 40, axis=2).sum())
+
+
+BLUE, ORANGE = (180, 119, 31), (14, 127, 255)  # matplotlib's first two colours, BGR
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed")
+def test_report_renders_with_its_plots_in_headless_chromium(tmp_path, tiny_budget):
+    rows = _rows()
+    without = _screenshot(
+        tmp_path, campaign_report(tmp_path / "plain.html", launch_statistics(rows, 1.0), rows)
+    )
+    report = campaign_report(tmp_path / "report.html", launch_statistics(rows, 1.0), rows, budget=tiny_budget)
+    img = _screenshot(tmp_path, report)
+    assert _colour(img, BLUE) > 500 and _colour(img, ORANGE) > 500
+    # The budget's bar plot adds drawn bars of both colours below the campaign's plots.
+    assert _colour(img, BLUE) > _colour(without, BLUE) + 2000
+    assert _colour(img, ORANGE) > _colour(without, ORANGE) + 2000
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed")
+def test_comparison_renders_both_methods_side_by_side(tmp_path):
+    rows = _rows()
+    rng = np.random.default_rng(2)
+    stand = [
+        {f"{a}_error_arcsec": float(rng.normal(0, 15)) for a in ("alpha", "gamma", "beta")} for _ in range(8)
+    ]
+    err = {"rms_arcsec": 1.0, "mean_arcsec": 0.1, "max_abs_arcsec": 2.0}
+    report = {
+        "autocollimation": {"launches": 3, "errors": {"alpha": err, "gamma": err, "beta": None}},
+        "legacy_stand": {"draws": 8, "errors": {"alpha": err, "gamma": err, "beta": err}},
+        "ue_arcsec": 1.0,
+        "machine": "test",
+    }
+    img = _screenshot(tmp_path, compare_report(tmp_path / "compare.html", report, rows, stand))
+    # Autocollimation's violins in blue, the legacy stand's in orange, both drawn (60 % opaque on white).
+    blend = [tuple(round(0.6 * c + 0.4 * 255) for c in col) for col in (BLUE, ORANGE)]
+    assert _colour(img, blend[0]) > 500 and _colour(img, blend[1]) > 500

@@ -1,0 +1,175 @@
+"""The campaign job: launches of the seed's protocol, the error budget, their files and tables.
+
+:func:`run_campaign` runs ``launches`` launches (:mod:`bench.launch`), frame by frame, then the
+error budget (:mod:`bench.budget`) unless told not to, and writes into its folder:
+
+- ``frames.csv`` (every frame), ``campaign.json`` (the statistics, the seed's table, the budget);
+- ``budget.csv``, ``budget_frames.csv``, ``sensitivities.csv`` (the budget's tables);
+- ``report.html``, the self-contained report (:func:`bench.report.campaign_report`).
+
+``avubench campaign`` and ``avubench demo`` both run it; :func:`print_campaign` and
+:func:`print_budget` print its results as tables. Angles in arcsec, or у.е. where named.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeRemainingColumn
+
+from bench.config import BenchConfig
+from bench.launch import FrameDraw
+from bench.machine import machine_description
+from bench.tables import print_rows
+
+__all__ = [
+    "PROGRESS_COLUMNS",
+    "budget_with_progress",
+    "print_budget",
+    "print_campaign",
+    "run_campaign",
+    "spot_png",
+    "write_budget_files",
+]
+
+#: Columns of the campaign's progress bars (rich).
+PROGRESS_COLUMNS = (
+    TextColumn("{task.description}"),
+    BarColumn(),
+    MofNCompleteColumn(),
+    TimeRemainingColumn(),
+)
+
+
+def spot_png(bench: BenchConfig, draw: FrameDraw) -> bytes:
+    """A PNG preview of frame ``draw`` as rendered (irradiance, spot marked), as bytes."""
+    import cv2
+
+    from bench.launch import truth_bench
+    from bench.preview import preview_image
+    from scenes.render import render_frame
+
+    frame = render_frame(truth_bench(bench, draw), draw.true_gimbal, seed=draw.seed)
+    r = frame.roi
+    ok, buf = cv2.imencode(
+        ".png", preview_image(frame.irradiance, (r.x0, r.y0, r.width, r.height), frame.spots)
+    )
+    return buf.tobytes() if ok else b""
+
+
+def budget_with_progress(bench: BenchConfig, method: str, bar: Any = None) -> dict[str, Any]:
+    """The error budget (:func:`bench.budget.error_budget`), advancing a task of the rich ``bar``."""
+    from bench.budget import error_budget
+
+    if bar is None:
+        return error_budget(bench, method)
+    task = bar.add_task("budget", total=None)
+    return error_budget(bench, method, progress=lambda i, n: bar.update(task, completed=i, total=n))
+
+
+def write_budget_files(out: Path, budget: dict[str, Any]) -> None:
+    """budget_frames.csv (taken out of ``budget``), budget.csv and sensitivities.csv into ``out``."""
+    from bench.budget import budget_rows, sensitivity_rows
+    from bench.tables_io import write_rows_csv
+
+    write_rows_csv(budget.pop("frames"), out / "budget_frames.csv")
+    write_rows_csv(budget_rows(budget), out / "budget.csv")
+    write_rows_csv(sensitivity_rows(budget["sensitivities"]), out / "sensitivities.csv")
+
+
+def run_campaign(
+    bench: BenchConfig,
+    launches: int,
+    out_dir: str | Path,
+    method: str = "mle",
+    with_budget: bool = True,
+    bar: Any = None,
+) -> dict[str, Any]:
+    """Run the campaign and write its files (module docstring); returns what ``campaign.json`` holds.
+
+    ``bar`` is a rich ``Progress`` to advance (``None``: no progress shown).
+    """
+    from bench.files import ensure_dir, write_json
+    from bench.launch import launch_statistics, plan_launch, run_frame
+    from bench.report import campaign_report
+    from bench.tables_io import write_rows_csv
+
+    if launches < 1:
+        raise ValueError(f"--launches must be at least 1; got {launches}")
+    out = ensure_dir(out_dir)
+    plans = [plan_launch(bench, k) for k in range(launches)]
+    task = bar.add_task("campaign", total=sum(map(len, plans))) if bar is not None else None
+    rows = []
+    for plan in plans:
+        for d in plan:
+            rows.append(run_frame(bench, d, method))
+            if bar is not None:
+                bar.advance(task)
+    budget = budget_with_progress(bench, method, bar) if with_budget else None
+    write_rows_csv(rows, out / "frames.csv")
+    stats = {**launch_statistics(rows, bench.campaign.ue_arcsec), "machine": machine_description()}
+    if budget is not None:
+        write_budget_files(out, budget)
+        stats["budget"] = budget
+    campaign_report(out / "report.html", stats, rows, spot_png(bench, plans[0][0]), budget)
+    write_json(out / "campaign.json", stats)
+    return stats
+
+
+def print_campaign(stats: dict[str, Any], out_dir: str | Path) -> None:
+    """The campaign's σ within and between launches and bias, beside the seed's table (у.е.)."""
+    ue = stats["ue_arcsec"]
+    table = []
+    for name in ("paper", "exact"):
+        for ang in ("alpha", "gamma"):
+            st = stats[name][ang]
+            table.append((f"{name} {ang}", st["within_ue"], st["between_ue"], st["bias_ue"]))
+    for inst, v in stats["seed_table_ue"].items():
+        table.append((f"seed, instrument {inst}: α", v["within_alpha"], v["between_alpha"], float("nan")))
+        table.append((f"seed, instrument {inst}: γ", v["within_gamma"], v["between_gamma"], float("nan")))
+    print_rows(
+        f"{stats['launches']} launches, {stats['frames']} frames (1 у.е. = {ue:g}″), tables in {out_dir}",
+        ("", "σ within a launch, у.е.", "σ launch to launch, у.е.", "bias, у.е."),
+        table,
+    )
+
+
+def print_budget(budget: dict[str, Any]) -> None:
+    """The budget (exact solver) and the sensitivities at the operating point, as tables (arcsec)."""
+    table = []
+    for e in budget["sources"]:
+        if not e["run"]:
+            table.append((e["label"], e["note"], "", "", ""))
+            continue
+        key = "rms" if e["source"] in ("floor", "all") else "contribution"
+        val = {
+            a: e["summary"]["exact"][a]["rms_arcsec"]
+            if key == "rms"
+            else e["contribution_arcsec"]["exact"][a]
+            for a in ("alpha", "gamma")
+        }
+        lin = e["linear_sigma_arcsec"]
+        lin_txt = f"{lin['exact']['alpha']:.3f} / {lin['exact']['gamma']:.3f}" if lin else ""
+        table.append((e["label"], key, val["alpha"], val["gamma"], lin_txt))
+    pr = budget["protocol"]
+    print_rows(
+        f"error budget, exact solver, arcsec ({pr['runs']} runs of {pr['frames_per_run']} frames)",
+        ("source", "", "α", "γ", "linear σ α / γ"),
+        table,
+    )
+    sens = budget["sensitivities"]
+    ex = sens["exact"]
+    ad = ex["autodiff"] or {}
+    rows = [
+        (p["name"], p["unit"], ad.get("alpha", {}).get(p["name"], float("nan")),
+         ex["finite_difference"]["alpha"][p["name"]], ad.get("gamma", {}).get(p["name"], float("nan")),
+         ex["finite_difference"]["gamma"][p["name"]])
+        for p in sens["parameters"]
+    ]  # fmt: skip
+    how = f"autodiff on {sens['backend']}" if sens["backend"] else str(sens["autodiff_note"])
+    print_rows(
+        f"sensitivities at the bench's attitude, exact solver, arcsec per unit ({how})",
+        ("parameter", "unit", "∂α/∂p autodiff", "∂α/∂p fin. diff.", "∂γ/∂p autodiff", "∂γ/∂p fin. diff."),
+        rows,
+    )

@@ -1,0 +1,25 @@
+"""Shared bench fixtures: one small error budget, computed once per test session."""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+import pytest
+
+from bench.budget import error_budget
+from bench.config import load_bench
+
+#: A small bench for the budget: 128² CCD, few samples, 2 launches × 3 segments × 2 frames per run.
+BUDGET_TINY = ["camera.width_px=128", "camera.height_px=128", "render.spp=1369",
+               "budget.launches=2", "budget.frames_per_segment=2"]  # fmt: skip
+
+_cache: dict[str, Any] = {}
+
+
+@pytest.fixture
+def tiny_budget() -> dict[str, Any]:
+    """The budget of the default bench under :data:`BUDGET_TINY` (a fresh copy for each test)."""
+    if "budget" not in _cache:
+        _cache["budget"] = error_budget(load_bench(overrides=BUDGET_TINY))
+    return copy.deepcopy(_cache["budget"])
