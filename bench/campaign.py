@@ -29,7 +29,7 @@ __all__ = [
     "print_budget",
     "print_campaign",
     "run_campaign",
-    "spot_png",
+    "spot_pngs",
     "write_budget_files",
 ]
 
@@ -42,20 +42,29 @@ PROGRESS_COLUMNS = (
 )
 
 
-def spot_png(bench: BenchConfig, draw: FrameDraw) -> bytes:
-    """A PNG preview of frame ``draw`` as rendered (irradiance, spot marked), as bytes."""
+def spot_pngs(bench: BenchConfig, draw: FrameDraw) -> list[tuple[str, bytes]]:
+    """PNG previews of frame ``draw``: the rendered irradiance and the DN frame (bias removed),
+    the ROI magnified and the analytic spot marked; (title, PNG bytes) pairs."""
     import cv2
+    import numpy as np
 
     from bench.launch import truth_bench
     from bench.preview import preview_image
+    from scenes.detector import detect_frame
     from scenes.render import render_frame
 
-    frame = render_frame(truth_bench(bench, draw), draw.true_gimbal, seed=draw.seed)
+    tb = truth_bench(bench, draw)
+    frame = render_frame(tb, draw.true_gimbal, seed=draw.seed)
     r = frame.roi
-    ok, buf = cv2.imencode(
-        ".png", preview_image(frame.irradiance, (r.x0, r.y0, r.width, r.height), frame.spots)
-    )
-    return buf.tobytes() if ok else b""
+    roi = (r.x0, r.y0, r.width, r.height)
+    dn = detect_frame(tb, frame.irradiance, draw.seed).dn.astype(np.float64)
+    dn -= float(np.median(dn))
+    out = []
+    for title, img in (("rendered irradiance", frame.irradiance), ("DN frame, as the detector reads it", dn)):
+        ok, buf = cv2.imencode(".png", preview_image(img, roi, frame.spots))
+        if ok:
+            out.append((f"{title} (first frame; green cross: analytic spot)", buf.tobytes()))
+    return out
 
 
 def budget_with_progress(bench: BenchConfig, method: str, bar: Any = None) -> dict[str, Any]:
@@ -112,7 +121,7 @@ def run_campaign(
     if budget is not None:
         write_budget_files(out, budget)
         stats["budget"] = budget
-    campaign_report(out / "report.html", stats, rows, spot_png(bench, plans[0][0]), budget)
+    campaign_report(out / "report.html", stats, rows, spot_pngs(bench, plans[0][0]), budget)
     write_json(out / "campaign.json", stats)
     return stats
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 import base64
 import html
 import io
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +28,7 @@ __all__ = ["budget_section", "campaign_report", "compare_report", "html_page"]
 _STYLE = (
     "body{font-family:sans-serif;margin:2em;max-width:70em}table{border-collapse:collapse;margin:1em 0}"
     "td,th{border:1px solid #bbb;padding:.25em .6em;text-align:right}th{background:#eee}"
-    "td:first-child,th:first-child{text-align:left}img{max-width:100%}"
+    "td:first-child,th:first-child,td.t{text-align:left}img{max-width:100%}"
 )
 
 
@@ -44,11 +45,11 @@ def _png(fig: Any) -> str:
 def _table(header: list[str], rows: list[list[Any]]) -> str:
     def cell(v: Any) -> str:
         if isinstance(v, float):
-            return f"{v:.3g}" if 0.0 < abs(v) < 1e-3 else f"{v:.3f}"
-        return html.escape(str(v))
+            return f"<td>{v:.3g}</td>" if 0.0 < abs(v) < 1e-3 else f"<td>{v:.3f}</td>"
+        return f"<td class='t'>{html.escape(str(v))}</td>"  # text reads from the left
 
     head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
-    body = "".join("<tr>" + "".join(f"<td>{cell(v)}</td>" for v in r) + "</tr>" for r in rows)
+    body = "".join("<tr>" + "".join(cell(v) for v in r) + "</tr>" for r in rows)
     return f"<table><tr>{head}</tr>{body}</table>"
 
 
@@ -81,6 +82,13 @@ def _pyplot() -> Any:
     return plt
 
 
+def _setting(settings: dict[str, Any]) -> str:
+    """A source's bench keys in words: ``key = value`` for numbers, the names of switches that are on."""
+    switches = [k.split(".")[1] for k, v in settings.items() if isinstance(v, bool) and v]
+    values = [f"{k.split('.')[1]} = {v:g}" for k, v in settings.items() if not isinstance(v, bool)]
+    return ", ".join(values + ([f"on: {', '.join(switches)}"] if switches else [])) or "—"
+
+
 def budget_section(budget: dict[str, Any]) -> list[str]:
     """The error budget as HTML fragments: its table, a bar plot, and the sensitivities."""
     plt = _pyplot()
@@ -88,7 +96,7 @@ def budget_section(budget: dict[str, Any]) -> list[str]:
     run = [e for e in budget["sources"] if e["run"]]
     rows = []
     for e in budget["sources"]:
-        setting = ", ".join(f"{k.split('.')[1]} = {v}" for k, v in e["settings"].items()) or "—"
+        setting = _setting(e["settings"])
         if not e["run"]:
             rows.append([e["label"], setting, e["note"], "", "", "", "", ""])
             continue
@@ -177,11 +185,12 @@ def campaign_report(
     path: str | Path,
     stats: dict[str, Any],
     rows: list[dict[str, Any]],
-    spot_png: bytes | None = None,
+    spots: Sequence[tuple[str, bytes]] = (),
     budget: dict[str, Any] | None = None,
 ) -> Path:
     """Write the report to ``path``: ``stats`` from :func:`bench.launch.launch_statistics`, its rows,
-    a spot preview (PNG bytes) and the error budget of :func:`bench.budget.error_budget`, if given."""
+    spot previews ((title, PNG bytes) pairs) and the error budget of :func:`bench.budget.error_budget`,
+    if given."""
     plt = _pyplot()
     ue = stats["ue_arcsec"]
     table = []
@@ -224,9 +233,13 @@ def campaign_report(
         "<h2>Stability, у.е.</h2>",
         _table(["", "σ within a launch", "σ launch to launch", "bias"], table),
     ]
-    if spot_png is not None:
-        uri = "data:image/png;base64," + base64.b64encode(spot_png).decode("ascii")
-        parts.append(f"<h2>A rendered spot</h2><img alt='rendered spot' src='{uri}' width='256'>")
+    if spots:
+        parts.append("<h2>The spot</h2>")
+    for title, png in spots:
+        uri = "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+        t = html.escape(title)
+        parts.append(f"<figure style='display:inline-block'><img alt='{t}' src='{uri}' width='320'>"
+                     f"<figcaption>{t}</figcaption></figure>")  # fmt: skip
     for title, uri in figs:
         parts.append(_img(title, uri))
     if budget is not None:

@@ -105,8 +105,8 @@ def test_campaign_cli_writes_its_tables(tmp_path, capsys):
     text = (tmp_path / "report.html").read_text(encoding="utf-8")
     parser = Images()
     parser.feed(text)
-    # spot, α and γ over time, histograms, the budget's bars
-    assert len(parser.srcs) == 5 and all(s.startswith("data:image/png;base64,") for s in parser.srcs)
+    # spot (irradiance, DN), α and γ over time, histograms, the budget's bars
+    assert len(parser.srcs) == 6 and all(s.startswith("data:image/png;base64,") for s in parser.srcs)
     assert "seed, instrument 1: alpha" in text and "0.820" in text and "<script" not in text
     assert "Error budget" in text and "reading_phi" in text and "autodiff" in text
     assert main(["campaign", "--launches", "0", "--out", str(tmp_path)]) == 2
