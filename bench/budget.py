@@ -70,6 +70,12 @@ class ErrorSource:
 _READINGS = ("reading_phi", "reading_psi", "reading_theta")
 _DETECTOR = ("shot_noise", "dark_current", "prnu", "full_well", "smear", "read_noise", "adc", "hot_pixels")
 
+
+def _model_doc(model: str) -> str:
+    """The meaning of detector model ``sensor_models.<model>``, as the bench file documents it."""
+    return BenchConfig.specs()["sensor_models"][model].doc.split(" (")[0]
+
+
 #: The error sources of the budget, in the order of the protocol (module docstring).
 SOURCES: tuple[ErrorSource, ...] = (
     ErrorSource(
@@ -96,7 +102,7 @@ SOURCES: tuple[ErrorSource, ...] = (
         (("passport_A", "campaign.passport_sigma_arcsec"), ("passport_h", "campaign.passport_sigma_arcsec")),
     ),
     ErrorSource("flicker", "source flicker", ("campaign.flicker_percent",)),
-    ErrorSource("detector", "detector noise and patterns", tuple(f"sensor_models.{m}" for m in _DETECTOR)),
+    *(ErrorSource(f"detector_{m}", f"detector: {_model_doc(m)}", (f"sensor_models.{m}",)) for m in _DETECTOR),
 )
 
 

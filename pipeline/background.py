@@ -5,6 +5,12 @@ Gaussian σ (×1.4826), both after clipping pixels beyond 5σ three times, so a 
 hot pixels and smear barely move them. :func:`column_offsets` gives each column's own level
 above it: the frame-transfer smear (and any column-wise bias), which a column median measures
 because a spot covers only a few of its rows. Units are those of the image (DN or counts).
+
+A frame clipped at zero (a detector without a bias offset) has more than half its pixels at the
+level, and a MAD of 0; then, if at least a fifth of the pixels lie above the level, the noise is
+read from those alone: a zero-mean Gaussian clipped at its mean keeps ``E[max(x, 0)²] = σ²/2``
+(sigma-clipped too). A noiseless frame, whose only pixels above the level are the spot's,
+keeps σ = 0.
 """
 
 from __future__ import annotations
@@ -37,6 +43,7 @@ def estimate_background(img: NDArray[np.floating], clip: float = 5.0, rounds: in
     for _ in range(rounds):
         sigma = 1.4826 * float(np.median(np.abs(v - level)))
         if sigma == 0.0:
+            sigma = _clipped_sigma(v - level, clip)
             break
         keep = np.abs(v - level) <= clip * sigma
         v = v[keep]
@@ -52,3 +59,15 @@ def column_offsets(img: NDArray[np.floating], bg: Background) -> NDArray[np.floa
     a = np.asarray(img, dtype=np.float64)
     step = max(1, a.shape[0] // 256)
     return np.median(a[::step], axis=0) - bg.level
+
+
+def _clipped_sigma(d: NDArray[np.float64], clip: float, rounds: int = 3) -> float:
+    """σ of a zero-mean Gaussian clipped at 0, from deviations ``d`` from its level (module docstring)."""
+    pos = np.maximum(d, 0.0)
+    if np.count_nonzero(pos) < 0.2 * pos.size:
+        return 0.0
+    sigma = float(np.sqrt(2.0 * np.mean(pos**2)))
+    for _ in range(rounds):
+        keep = pos <= clip * sigma
+        sigma = float(np.sqrt(2.0 * np.mean(pos[keep] ** 2)))
+    return sigma

@@ -20,7 +20,7 @@ Positions are pixel positions (METHOD.md §7); angles in the reports in arcsecon
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -76,6 +76,10 @@ def to_counts(
         read = s.read_noise_e if bench.sensor_models.read_noise else 0.0
         well = s.full_well_e if bench.sensor_models.full_well else math.inf
         return (a - s.offset_dn) * s.gain_e_per_dn, read, min((top - s.offset_dn) * s.gain_e_per_dn, well)
+    if bench is not None:  # DN = electrons, rounded and clipped to 16 bits (scenes.detector)
+        read = bench.sensor.read_noise_e if bench.sensor_models.read_noise else 0.0
+        well = bench.sensor.full_well_e if bench.sensor_models.full_well else math.inf
+        return a, read, min(65535.0, well)
     return a, 0.0, math.inf
 
 
@@ -103,7 +107,8 @@ def measure(
     if bg.sigma == 0.0 and read == 0.0 and float(np.max(counts)) == bg.level:
         flags.append("no_spot")
         return Measurement(tuple(flags), bg.level, 0.0, 0, None, None)
-    cands = find_candidates(counts, bg, k_sigma)
+    # The threshold's noise: the frame's own, but never below the read noise the bench knows.
+    cands = find_candidates(counts, replace(bg, sigma=max(bg.sigma, read)), k_sigma)
     spot, notes = choose_spot(cands, expected_px)
     if spot is None:
         return Measurement((*flags, "no_spot"), bg.level, bg.sigma, len(cands), None, None, tuple(notes))

@@ -101,3 +101,19 @@ def test_budget_cli_refuses_a_one_launch_budget(tmp_path, capsys) -> None:
     assert main(["budget", "--set", "budget.launches=1", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "budget.launches" in err
+
+
+def test_sensitivities_fall_back_to_differences_with_a_note(monkeypatch) -> None:
+    from bench import budget as budget_mod
+
+    distorted = load_bench(overrides=["camera.distortion_k1=0.01"])
+    sens = budget_mod.sensitivities(distorted)
+    assert sens["backend"] is None and "distortion" in sens["autodiff_note"]
+    assert sens["exact"]["autodiff"] is None and sens["exact"]["max_abs_difference"] is None
+    # Distortion changes the plate scale off axis, but the centroid still maps to about half a pixel.
+    assert 26.0 < sens["exact"]["finite_difference"]["alpha"]["centroid_x"] < 27.6
+    monkeypatch.setattr("scenes.variant.autodiff_backend", lambda: None)
+    plain = budget_mod.sensitivities(load_bench())
+    assert plain["backend"] is None and "no drjit autodiff backend" in plain["autodiff_note"]
+    rows = sensitivity_rows(plain)
+    assert all(math.isnan(r["d_alpha_autodiff_arcsec_per_unit"]) for r in rows)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from bench.config import load_bench
-from pipeline.background import estimate_background
+from pipeline.background import Background, estimate_background
 from pipeline.detect import choose_spot, find_candidates
 from pipeline.measure import measure
 from pipeline.psf import gaussian_pixels
@@ -79,3 +79,29 @@ def test_non_finite_pixels_are_masked():
     img[5, 100] = np.inf
     m = measure(img)
     assert "nonfinite_masked" in m.flags and abs(m.centroid.x - 60.3) < 0.05
+
+
+def test_a_frame_clipped_at_zero_keeps_its_noise():
+    # No bias offset: read noise rounded and clipped at 0, as the detector writes it with adc off.
+    rng = np.random.default_rng(5)
+    img = np.clip(np.rint(rng.normal(0.0, 5.0, (256, 256))), 0, None)
+    bg = estimate_background(img)
+    assert bg.level == 0.0 and bg.sigma == pytest.approx(5.0, rel=0.1)
+    # A noiseless frame keeps σ = 0: its only pixels above the level are the spot's.
+    spot = np.zeros((256, 256))
+    spot[100:104, 100:104] = 50.0
+    assert estimate_background(spot) == Background(0.0, 0.0)
+
+
+def test_read_noise_alone_without_adc_is_measured_quickly():
+    # A bench with only read noise on and the ADC off (the budget's "read noise" run) once
+    # thresholded at σ = 0 and took the whole frame as its spot.
+    sets = [f"sensor_models.{m}=false" for m in ("shot_noise", "dark_current", "prnu", "full_well", "smear",
+                                                 "adc", "hot_pixels")]  # fmt: skip
+    bench = load_bench(overrides=[*sets, "render.spp=529"])
+    g = bench.gimbal_angles()
+    frame = render_frame(bench, g, seed=3)
+    dn = detect_frame(bench, frame.irradiance, 3).dn
+    m = measure(dn, bench, "mle", frame.spots["main"], g)
+    assert "truncated" not in m.flags and m.spot.width < 30
+    assert np.hypot(m.centroid.x - frame.spots["main"][0], m.centroid.y - frame.spots["main"][1]) < 0.1
