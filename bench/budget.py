@@ -4,10 +4,13 @@ Monte Carlo. Every run is the campaign's protocol (:mod:`bench.launch`) shortene
 ``budget.launches`` launches of ``budget.frames_per_segment`` frames per segment, every frame
 rendered, read by the detector and measured by the pipeline, as in a campaign. The *floor* run
 switches every source of :data:`SOURCES` off: what remains is the simulator's own render noise,
-the centroid model, the optics as the bench sets them, and the paper solver's method error at
-the segments' attitudes. Each source is then switched on alone at the bench's value, and finally
-all together. All runs share the campaign's seeds, so their frames differ only by the source.
-A source that the bench already sets to zero is not run. Each run is summarised per solver and
+the centroid model on the (defocused, diffracted) spot, and the paper solver's method error at
+the segments' attitudes. The sources are the campaign's draws, each detector model but
+diffraction and the read-out, and the optical effects that are errors of the image (vignetting, reflectance,
+second surface, figure error, stray light; not the defocus, which is the design). Each source
+is then switched on alone at the bench's value, and finally all together. All runs share the
+campaign's seeds, so their frames differ only by the source. A source that the bench already
+sets to zero is not run. Each run is summarised per solver and
 angle by its bias, σ within a launch, σ launch to launch (as :func:`bench.launch.launch_statistics`)
 and RMS error against truth. A source's *contribution* is the RMS over the frames of its error
 minus the floor run's error on the same frame: the frames are paired (same seeds), so the render
@@ -68,7 +71,18 @@ class ErrorSource:
 
 
 _READINGS = ("reading_phi", "reading_psi", "reading_theta")
-_DETECTOR = ("shot_noise", "dark_current", "prnu", "full_well", "smear", "read_noise", "adc", "hot_pixels")
+#: The detector models that are sources. The read-out (gain, offset, ADC) stays on in every run:
+#: a frame needs one, and without it the DN would be electrons clipped at 16 bits, which a floor
+#: without vignetting and with a perfect mirror saturates. Its quantisation is in the floor.
+_DETECTOR = ("shot_noise", "dark_current", "prnu", "full_well", "smear", "read_noise", "hot_pixels")
+#: The optical effects that are errors of the image, not design choices (defocus is one).
+_OPTICS = (
+    ("vignetting", "vignetting by the mirror aperture and the pupil"),
+    ("reflectance", "mirror reflectance"),
+    ("second_surface", "second-surface mirror, its wedge and ghost"),
+    ("figure_error", "mirror surface-figure error"),
+    ("stray_light", "stray light off the housing"),
+)
 
 
 def _model_doc(model: str) -> str:
@@ -103,6 +117,7 @@ SOURCES: tuple[ErrorSource, ...] = (
     ),
     ErrorSource("flicker", "source flicker", ("campaign.flicker_percent",)),
     *(ErrorSource(f"detector_{m}", f"detector: {_model_doc(m)}", (f"sensor_models.{m}",)) for m in _DETECTOR),
+    *(ErrorSource(f"optics_{e}", f"optics: {label}", (f"effects.{e}",)) for e, label in _OPTICS),
 )
 
 
@@ -147,6 +162,7 @@ def run_summary(rows: list[dict[str, Any]]) -> dict[str, dict[str, dict[str, flo
                 "between_arcsec": st["between_arcsec"],
                 "rms_arcsec": float(np.sqrt(np.nanmean(e**2))),
                 "lost_frames": int(np.count_nonzero(~np.isfinite(e))),
+                "saturated_frames": sum("saturated" in r["flags"].split(",") for r in rows),
             }
     return out
 
@@ -293,7 +309,7 @@ def error_budget(
 
 def budget_rows(budget: dict[str, Any]) -> list[dict[str, Any]]:
     """The budget as flat table rows (one per source, solver and angle; arcsec), for CSV."""
-    keys = ("bias_arcsec", "within_arcsec", "between_arcsec", "rms_arcsec", "lost_frames")
+    keys = ("bias_arcsec", "within_arcsec", "between_arcsec", "rms_arcsec", "lost_frames", "saturated_frames")
     rows = []
     for e in budget["sources"]:
         for solver in SOLVERS:

@@ -167,6 +167,13 @@ def print_budget(budget: dict[str, Any]) -> None:
         ("source", "", "α", "γ", "linear σ α / γ"),
         table,
     )
+    hit = [
+        e["label"]
+        for e in budget["sources"]
+        if e["run"] and e["summary"]["exact"]["alpha"]["saturated_frames"]
+    ]
+    if hit:
+        print(f"saturated frames in: {', '.join(hit)}")
     sens = budget["sensitivities"]
     ex = sens["exact"]
     ad = ex["autodiff"] or {}

@@ -128,6 +128,9 @@ def budget_section(budget: dict[str, Any]) -> list[str]:
             rows,
         ),
     ]
+    hit = [e["label"] for e in run if e["summary"]["exact"]["alpha"]["saturated_frames"]]
+    if hit:
+        parts.append(f"<p><b>Saturated frames</b> in: {html.escape(', '.join(hit))}.</p>")
     fig, ax = plt.subplots(figsize=(9, 0.35 * len(run) + 1.2))
     y = np.arange(len(run))
     for k, (ang, sym) in enumerate((("alpha", "α"), ("gamma", "γ"))):

@@ -28,7 +28,8 @@ def test_a_run_switches_on_only_its_source() -> None:
     assert b.campaign.sensor_noise_arcsec == bench.campaign.sensor_noise_arcsec > 0
     assert b.campaign.jitter_arcsec == b.campaign.restab_arcsec == b.campaign.flicker_percent == 0
     assert not b.sensor_models.shot_noise and not b.sensor_models.read_noise
-    assert b.sensor_models.diffraction == bench.sensor_models.diffraction  # optics stay as set
+    assert b.sensor_models.diffraction and b.sensor_models.adc  # the spot's optics and the read-out stay
+    assert b.effects.defocus and not b.effects.vignetting and not b.effects.reflectance
     assert b.campaign.frames_per_segment == 2
     everything = _budget_bench(bench, SOURCES)
     assert everything.sensor_models == bench.sensor_models and everything.campaign.thermal_arcsec == 1.0
@@ -40,11 +41,18 @@ def test_budget_runs_each_source_that_is_on(budget: dict) -> None:
     passport = next(e for e in budget["sources"] if e["source"] == "passport")
     assert not passport["run"] and passport["note"] == "off in this bench"  # σ 0 in the default bench
     assert budget["protocol"]["frames_per_run"] == 2 * 3 * 2
-    assert budget["protocol"]["runs"] == len(SOURCES) + 1
+    off = {e["source"] for e in budget["sources"] if not e["run"]}
+    assert off == {"passport", "optics_second_surface", "optics_figure_error", "optics_stray_light"}
+    assert budget["protocol"]["runs"] == len(SOURCES) + 2 - len(off)
     floor = next(e for e in budget["sources"] if e["source"] == "floor")
     assert floor["contribution_arcsec"]["exact"]["alpha"] == 0.0
     # Every frame was measured, and the paper solver shows its method error off design in the floor.
     assert all(e["summary"]["exact"]["alpha"]["lost_frames"] == 0 for e in budget["sources"] if e["run"])
+    # ... and none saturated: the floor's brighter spot (no vignetting, a perfect mirror) still fits.
+    assert all(e["summary"]["exact"]["alpha"]["saturated_frames"] == 0 for e in budget["sources"] if e["run"])
+    runs = {e["source"] for e in budget["sources"] if e["run"]}
+    assert {"optics_vignetting", "optics_reflectance", "detector_shot_noise"} <= runs
+    assert "optics_stray_light" not in runs  # off in the default bench
     assert floor["summary"]["paper"]["alpha"]["rms_arcsec"] > 0
 
 
