@@ -8,7 +8,9 @@
 3. candidates and the choice of the spot (:mod:`pipeline.detect`), near the expected spot
    when one is known;
 4. flags: ``no_spot``, ``saturated`` (a pixel of the spot at the ADC's top or the full well),
-   ``truncated`` (the spot's cutout meets the frame's edge), ``nonfinite_masked``;
+   ``truncated`` (the spot's cutout meets the frame's edge), ``nonfinite_masked``,
+   ``cutout_capped`` (the candidate was larger than any spot, so its cutout was cut to
+   ``2·max_half_px + 1`` pixels about it: a sign that the detection threshold failed);
 5. the centroid (:mod:`pipeline.centroids`);
 6. with a bench: the mirror normal in the PO frame, φ_PZS, ψ_PZS and α, γ by both solvers
    (:func:`bench.analysis.solve_spot`), at the gimbal readings of the frame's truth record
@@ -91,6 +93,7 @@ def measure(
     gimbal: GimbalAngles | None = None,
     k_sigma: float = 5.0,
     solve: bool = True,
+    max_half_px: int = 64,
 ) -> Measurement:
     """Run the pipeline on a frame ``dn[row, col]`` (module docstring).
 
@@ -114,6 +117,9 @@ def measure(
         return Measurement((*flags, "no_spot"), bg.level, bg.sigma, len(cands), None, None, tuple(notes))
     h, w = counts.shape
     half = max(4, math.ceil(1.5 * max(spot.width, spot.height))) + 2
+    if half > max_half_px:
+        half = max_half_px
+        flags.append("cutout_capped")
     x0, y0 = max(0, round(spot.x) - half), max(0, round(spot.y) - half)
     x1, y1 = min(w, round(spot.x) + half + 1), min(h, round(spot.y) + half + 1)
     if spot.x0 == 0 or spot.y0 == 0 or spot.x0 + spot.width == w or spot.y0 + spot.height == h:

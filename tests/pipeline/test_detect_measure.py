@@ -105,3 +105,15 @@ def test_read_noise_alone_without_adc_is_measured_quickly():
     m = measure(dn, bench, "mle", frame.spots["main"], g)
     assert "truncated" not in m.flags and m.spot.width < 30
     assert np.hypot(m.centroid.x - frame.spots["main"][0], m.centroid.y - frame.spots["main"][1]) < 0.1
+
+
+def test_a_candidate_larger_than_any_spot_gets_a_capped_cutout():
+    # A noiseless plateau joins the spot into one 200-pixel-wide candidate: the cutout is capped and
+    # flagged, so the centroid stays fast and sits on the spot, not on the plateau.
+    y, x = np.mgrid[0:512, 0:512].astype(float)
+    img = np.zeros((512, 512))
+    img[150:350, 150:350] = 1.0  # 15 % of the frame: the level stays 0, σ 0
+    img += gaussian_pixels(x, y, 250.4, 249.7, 1.2, 1e5, 0.0)
+    m = measure(img, None, "com", (250.0, 250.0))
+    assert "cutout_capped" in m.flags and m.spot.width == 200
+    assert abs(m.centroid.x - 250.4) < 0.2 and abs(m.centroid.y - 249.7) < 0.2
