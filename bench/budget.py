@@ -45,7 +45,9 @@ __all__ = [
     "ErrorSource",
     "budget_rows",
     "error_budget",
+    "headline",
     "run_summary",
+    "saturated_runs",
     "sensitivities",
     "sensitivity_rows",
 ]
@@ -305,6 +307,23 @@ def error_budget(
         "sensitivities": jac,
         "frames": frames,
     }
+
+
+def headline(entry: dict[str, Any]) -> dict[str, dict[str, float]]:
+    """A run's figure per solver and angle (arcsec): the RMS error for the floor and all together,
+    the contribution for a source alone."""
+    if entry["source"] in ("floor", "all"):
+        return {s: {a: entry["summary"][s][a]["rms_arcsec"] for a in ANGLES} for s in SOLVERS}
+    return entry["contribution_arcsec"]
+
+
+def saturated_runs(budget: dict[str, Any]) -> list[str]:
+    """The labels of the runs with a saturated frame."""
+    return [
+        e["label"]
+        for e in budget["sources"]
+        if e["run"] and e["summary"]["exact"]["alpha"]["saturated_frames"]
+    ]
 
 
 def budget_rows(budget: dict[str, Any]) -> list[dict[str, Any]]:

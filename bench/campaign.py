@@ -146,19 +146,15 @@ def print_campaign(stats: dict[str, Any], out_dir: str | Path) -> None:
 
 def print_budget(budget: dict[str, Any]) -> None:
     """The budget (exact solver) and the sensitivities at the operating point, as tables (arcsec)."""
+    from bench.budget import headline, saturated_runs, sensitivity_rows
+
     table = []
     for e in budget["sources"]:
         if not e["run"]:
             table.append((e["label"], e["note"], "", "", ""))
             continue
         key = "rms" if e["source"] in ("floor", "all") else "contribution"
-        val = {
-            a: e["summary"]["exact"][a]["rms_arcsec"]
-            if key == "rms"
-            else e["contribution_arcsec"]["exact"][a]
-            for a in ("alpha", "gamma")
-        }
-        lin = e["linear_sigma_arcsec"]
+        val, lin = headline(e)["exact"], e["linear_sigma_arcsec"]
         lin_txt = f"{lin['exact']['alpha']:.3f} / {lin['exact']['gamma']:.3f}" if lin else ""
         table.append((e["label"], key, val["alpha"], val["gamma"], lin_txt))
     pr = budget["protocol"]
@@ -167,22 +163,16 @@ def print_budget(budget: dict[str, Any]) -> None:
         ("source", "", "α", "γ", "linear σ α / γ"),
         table,
     )
-    hit = [
-        e["label"]
-        for e in budget["sources"]
-        if e["run"] and e["summary"]["exact"]["alpha"]["saturated_frames"]
-    ]
+    hit = saturated_runs(budget)
     if hit:
         print(f"saturated frames in: {', '.join(hit)}")
     sens = budget["sensitivities"]
-    ex = sens["exact"]
-    ad = ex["autodiff"] or {}
+    cols = ("d_alpha_autodiff", "d_alpha_finite_difference", "d_gamma_autodiff", "d_gamma_finite_difference")
     rows = [
-        (p["name"], p["unit"], ad.get("alpha", {}).get(p["name"], float("nan")),
-         ex["finite_difference"]["alpha"][p["name"]], ad.get("gamma", {}).get(p["name"], float("nan")),
-         ex["finite_difference"]["gamma"][p["name"]])
-        for p in sens["parameters"]
-    ]  # fmt: skip
+        (r["parameter"], r["unit"], *(r[f"{c}_arcsec_per_unit"] for c in cols))
+        for r in sensitivity_rows(sens)
+        if r["solver"] == "exact"
+    ]
     how = f"autodiff on {sens['backend']}" if sens["backend"] else str(sens["autodiff_note"])
     print_rows(
         f"sensitivities at the bench's attitude, exact solver, arcsec per unit ({how})",

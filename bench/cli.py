@@ -331,7 +331,7 @@ def _cmd_compare(bench: BenchConfig, args: argparse.Namespace) -> None:
     from rich.progress import Progress
 
     from bench.files import ensure_dir, write_json
-    from bench.launch import launch_statistics, plan_launch, run_frame
+    from bench.launch import launch_means, launch_statistics, plan_launch, run_frame
     from bench.legacy import stand_monte_carlo
     from bench.report import compare_report
     from bench.tables_io import write_rows_csv
@@ -354,10 +354,7 @@ def _cmd_compare(bench: BenchConfig, args: argparse.Namespace) -> None:
     stats = launch_statistics(rows, bench.campaign.ue_arcsec)
 
     def launch_err(solver: str, ang: str) -> dict[str, float]:
-        means = {}
-        for r in rows:
-            means.setdefault(r["launch"], []).append(r[f"{solver}_{ang}_error_arcsec"])
-        e = np.array([np.nanmean(v) for v in means.values()])
+        e = launch_means(rows, f"{solver}_{ang}_error_arcsec")
         return {"rms_arcsec": float(np.sqrt(np.mean(e**2))), "mean_arcsec": float(e.mean()),
                 "max_abs_arcsec": float(np.abs(e).max())}  # fmt: skip
 

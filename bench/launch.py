@@ -35,6 +35,7 @@ from optics.units import ARCSEC
 __all__ = [
     "SEED_TABLE",
     "FrameDraw",
+    "launch_means",
     "launch_statistics",
     "plan_launch",
     "run_frame",
@@ -151,6 +152,12 @@ def run_frame(bench: BenchConfig, d: FrameDraw, method: str = "mle") -> dict[str
     return row
 
 
+def launch_means(rows: list[dict[str, Any]], column: str) -> np.ndarray:
+    """Each launch's mean of ``column`` over its frames (NaN frames left out), in launch order."""
+    launches = sorted({r["launch"] for r in rows})
+    return np.array([np.nanmean([r[column] for r in rows if r["launch"] == k]) for k in launches])
+
+
 def launch_statistics(rows: list[dict[str, Any]], ue_arcsec: float) -> dict[str, Any]:
     """σ within a launch and from launch to launch, and the bias against truth, per solver.
 
@@ -174,7 +181,7 @@ def launch_statistics(rows: list[dict[str, Any]], ue_arcsec: float) -> dict[str,
                 if min(map(len, per)) > 1
                 else math.nan
             )
-            means = np.array([np.nanmean(p) for p in per])
+            means = launch_means(rows, f"{name}_{ang}_arcsec")
             between = float(np.std(means, ddof=1)) if len(means) > 1 else math.nan
             bias = float(np.nanmean([np.nanmean(e) for e in err]))
             stats[ang] = {"within_arcsec": within, "between_arcsec": between, "bias_arcsec": bias}

@@ -15,13 +15,16 @@ from __future__ import annotations
 import base64
 import html
 import io
+import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from bench.budget import headline, saturated_runs, sensitivity_rows
 from bench.files import atomic_path
+from bench.launch import launch_means
 
 __all__ = ["budget_section", "campaign_report", "compare_report", "html_page"]
 
@@ -100,17 +103,10 @@ def budget_section(budget: dict[str, Any]) -> list[str]:
         if not e["run"]:
             rows.append([e["label"], setting, e["note"], "", "", "", "", ""])
             continue
-        c, lin = e["contribution_arcsec"], e["linear_sigma_arcsec"]
-        if e["source"] in ("floor", "all"):
-            c = {
-                s: {a: e["summary"][s][a]["rms_arcsec"] for a in ("alpha", "gamma")}
-                for s in ("exact", "paper")
-            }
-        rows.append(
-            [e["label"], setting if e["source"] not in ("floor", "all") else "—",
-             c["exact"]["alpha"], c["exact"]["gamma"], c["paper"]["alpha"], c["paper"]["gamma"],
-             lin["exact"]["alpha"] if lin else "—", lin["exact"]["gamma"] if lin else "—"]
-        )  # fmt: skip
+        c, lin = headline(e), e["linear_sigma_arcsec"]
+        linear = [lin["exact"]["alpha"], lin["exact"]["gamma"]] if lin else ["—", "—"]
+        rows.append([e["label"], setting, c["exact"]["alpha"], c["exact"]["gamma"], c["paper"]["alpha"],
+                     c["paper"]["gamma"], *linear])  # fmt: skip
     rss = budget["floor_plus_sources_rss_arcsec"]
     rows.append(["floor and sources, root sum of squares", "—", rss["exact"]["alpha"], rss["exact"]["gamma"],
                  rss["paper"]["alpha"], rss["paper"]["gamma"], "—", "—"])  # fmt: skip
@@ -128,31 +124,30 @@ def budget_section(budget: dict[str, Any]) -> list[str]:
             rows,
         ),
     ]
-    hit = [e["label"] for e in run if e["summary"]["exact"]["alpha"]["saturated_frames"]]
+    hit = saturated_runs(budget)
     if hit:
         parts.append(f"<p><b>Saturated frames</b> in: {html.escape(', '.join(hit))}.</p>")
     fig, ax = plt.subplots(figsize=(9, 0.35 * len(run) + 1.2))
     y = np.arange(len(run))
     for k, (ang, sym) in enumerate((("alpha", "α"), ("gamma", "γ"))):
-        vals = [
-            e["summary"]["exact"][ang]["rms_arcsec"] if e["source"] in ("floor", "all")
-            else e["contribution_arcsec"]["exact"][ang]
-            for e in run
-        ]  # fmt: skip
-        ax.barh(y + (k - 0.5) * 0.38, vals, height=0.38, label=sym)
+        ax.barh(y + (k - 0.5) * 0.38, [headline(e)["exact"][ang] for e in run], height=0.38, label=sym)
     ax.set_yticks(y, [e["label"] for e in run], fontsize=8)
     ax.invert_yaxis()
     ax.set_xlabel("arcsec (exact solver): contribution; RMS for the floor and all together")
     ax.legend(fontsize=8)
     parts.append(_img("error budget, exact solver", _png(fig)))
     sens = budget["sensitivities"]
-    ex = sens["exact"]
-    ad, fd = ex["autodiff"], ex["finite_difference"]
+    meaning = {p["name"]: p["meaning"] for p in sens["parameters"]}
+
+    def dash(v: float) -> Any:
+        return "—" if math.isnan(v) else v
+
     srows = [
-        [p["name"], p["unit"], p["meaning"],
-         ad["alpha"][p["name"]] if ad else "—", fd["alpha"][p["name"]],
-         ad["gamma"][p["name"]] if ad else "—", fd["gamma"][p["name"]]]
-        for p in sens["parameters"]
+        [r["parameter"], r["unit"], meaning[r["parameter"]],
+         dash(r["d_alpha_autodiff_arcsec_per_unit"]), r["d_alpha_finite_difference_arcsec_per_unit"],
+         dash(r["d_gamma_autodiff_arcsec_per_unit"]), r["d_gamma_finite_difference_arcsec_per_unit"]]
+        for r in sensitivity_rows(sens)
+        if r["solver"] == "exact"
     ]  # fmt: skip
     diffs = ", ".join(
         f"{s}: {sens[s]['max_abs_difference']:.2g}"
@@ -275,18 +270,14 @@ def compare_report(
                 rows.append(
                     [name, sym, e["rms_arcsec"] / ue, e["mean_arcsec"] / ue, e["max_abs_arcsec"] / ue]
                 )
-    launch_err: dict[str, dict[int, list[float]]] = {"alpha": {}, "gamma": {}}
-    for r in auto_rows:
-        for ang in launch_err:
-            launch_err[ang].setdefault(r["launch"], []).append(r[f"exact_{ang}_error_arcsec"])
     fig, axes = plt.subplots(1, 3, figsize=(10, 3.4))
     for ax, (ang, sym) in zip(axes, (("alpha", "α"), ("gamma", "γ"), ("beta", "β")), strict=True):
         data, labels, colours = [], [], []
-        if ang in launch_err:
+        if ang != "beta":
             frames = np.array([r[f"exact_{ang}_error_arcsec"] for r in auto_rows], dtype=float) / ue
             data += [
                 frames[np.isfinite(frames)],
-                np.array([np.nanmean(v) for v in launch_err[ang].values()]) / ue,
+                launch_means(auto_rows, f"exact_{ang}_error_arcsec") / ue,
             ]
             labels += ["autocoll.\nframes", "autocoll.\nlaunches"]
             colours += ["C0", "C0"]

@@ -72,17 +72,15 @@ def to_counts(
 ) -> tuple[NDArray[np.float64], float, float]:
     """``(counts, read_noise_counts, saturation_counts)``: DN → photo-electrons when the bench says how."""
     a = np.asarray(dn, dtype=np.float64)
-    if bench is not None and bench.sensor_models.adc:
-        s = bench.sensor
+    if bench is None:
+        return a, 0.0, math.inf
+    s, on = bench.sensor, bench.sensor_models
+    read = s.read_noise_e if on.read_noise else 0.0
+    well = s.full_well_e if on.full_well else math.inf
+    if on.adc:
         top = (1 << s.adc_bits) - 1
-        read = s.read_noise_e if bench.sensor_models.read_noise else 0.0
-        well = s.full_well_e if bench.sensor_models.full_well else math.inf
         return (a - s.offset_dn) * s.gain_e_per_dn, read, min((top - s.offset_dn) * s.gain_e_per_dn, well)
-    if bench is not None:  # DN = electrons, rounded and clipped to 16 bits (scenes.detector)
-        read = bench.sensor.read_noise_e if bench.sensor_models.read_noise else 0.0
-        well = bench.sensor.full_well_e if bench.sensor_models.full_well else math.inf
-        return a, read, min(65535.0, well)
-    return a, 0.0, math.inf
+    return a, read, min(65535.0, well)  # DN = electrons, rounded and clipped to 16 bits (scenes.detector)
 
 
 def measure(
