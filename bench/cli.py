@@ -16,13 +16,13 @@ from typing import Any
 
 import numpy as np
 
-from bench import analysis
-from bench.config import BenchConfig, BenchError, load_bench
-from bench.dataset import DatasetError
-from bench.files import OutputError
-from bench.machine import machine_description
-from bench.tables import print_kv, print_rows
-from pipeline.centroids import METHODS
+from avubench.bench.config import BenchConfig, BenchError, load_bench
+from avubench.bench.output.files import OutputError
+from avubench.bench.output.machine import machine_description
+from avubench.bench.output.tables import print_kv, print_rows
+from avubench.bench.studies import analysis
+from avubench.bench.studies.dataset import DatasetError
+from avubench.pipeline.centroids import METHODS
 
 __all__ = ["main"]
 
@@ -247,7 +247,7 @@ def _print_measurement(rep: dict[str, Any]) -> None:
 
 
 def _cmd_centroid(args: argparse.Namespace) -> None:
-    from bench.image_jobs import centroid_report
+    from avubench.bench.studies.image_jobs import centroid_report
 
     rep = centroid_report(args.image, args.method)
     if args.json:
@@ -259,7 +259,7 @@ def _cmd_centroid(args: argparse.Namespace) -> None:
 def _cmd_solve(bench: BenchConfig | None, args: argparse.Namespace) -> None:
     solvers = ("paper", "exact") if args.solver == "both" else (args.solver,)
     if args.spot is None:
-        from bench.image_jobs import solve_image_report
+        from avubench.bench.studies.image_jobs import solve_image_report
 
         image, bench_path = args.inputs[0], (args.inputs[1] if len(args.inputs) > 1 else None)
         rep = solve_image_report(image, bench_path, args.overrides, args.method)
@@ -276,7 +276,9 @@ def _cmd_solve(bench: BenchConfig | None, args: argparse.Namespace) -> None:
         print_rows("solution (errors against the bench's truth)", ("quantity", "paper", "exact"), rows)
         return
     assert bench is not None
-    rep = analysis.solve_spot(bench, tuple(args.spot), solvers, args.beta_f_arcsec)
+    from avubench.pipeline.solve import solve_spot
+
+    rep = solve_spot(bench.instrument(), tuple(args.spot), solvers, args.beta_f_arcsec).to_dict()
     if args.json:
         _dump(rep)
         return
@@ -289,9 +291,9 @@ def _cmd_solve(bench: BenchConfig | None, args: argparse.Namespace) -> None:
 def _cmd_budget(bench: BenchConfig, args: argparse.Namespace) -> None:
     from rich.progress import Progress
 
-    from bench.campaign import budget_with_progress, print_budget, write_budget_files
-    from bench.files import ensure_dir, write_json
-    from bench.report import budget_section, html_page
+    from avubench.bench.output.files import ensure_dir, write_json
+    from avubench.bench.output.report import budget_section, html_page
+    from avubench.bench.studies.campaign import budget_with_progress, print_budget, write_budget_files
 
     out = ensure_dir(args.out)
     with Progress(transient=True, disable=args.json) as bar:
@@ -314,7 +316,7 @@ def _cmd_budget(bench: BenchConfig, args: argparse.Namespace) -> None:
 def _cmd_campaign(bench: BenchConfig, args: argparse.Namespace) -> None:
     from rich.progress import Progress
 
-    from bench.campaign import PROGRESS_COLUMNS, print_budget, print_campaign, run_campaign
+    from avubench.bench.studies.campaign import PROGRESS_COLUMNS, print_budget, print_campaign, run_campaign
 
     with Progress(*PROGRESS_COLUMNS, disable=args.json) as bar:
         stats = run_campaign(bench, args.launches, args.out, args.method, not args.no_budget, bar)
@@ -330,11 +332,11 @@ def _cmd_campaign(bench: BenchConfig, args: argparse.Namespace) -> None:
 def _cmd_compare(bench: BenchConfig, args: argparse.Namespace) -> None:
     from rich.progress import Progress
 
-    from bench.files import ensure_dir, write_json
-    from bench.launch import launch_means, launch_statistics, plan_launch, run_frame
-    from bench.legacy import stand_monte_carlo
-    from bench.report import compare_report
-    from bench.tables_io import write_rows_csv
+    from avubench.bench.output.files import ensure_dir, write_json
+    from avubench.bench.output.report import compare_report
+    from avubench.bench.output.tables_io import write_rows_csv
+    from avubench.bench.studies.launch import launch_means, launch_statistics, plan_launch, run_frame
+    from avubench.bench.studies.legacy import stand_monte_carlo
 
     if args.launches < 1 or (args.draws is not None and args.draws < 1):
         raise ValueError("--launches and --draws must be at least 1")
@@ -395,7 +397,7 @@ def _cmd_compare(bench: BenchConfig, args: argparse.Namespace) -> None:
 
 
 def _cmd_dataset(bench: BenchConfig, args: argparse.Namespace) -> None:
-    from bench.dataset import plan_frames, run_dataset
+    from avubench.bench.studies.dataset import plan_frames, run_dataset
 
     if args.workers < 1:
         raise ValueError(f"--workers must be at least 1; got {args.workers}")
@@ -412,15 +414,16 @@ def _cmd_dataset(bench: BenchConfig, args: argparse.Namespace) -> None:
 def _centroid_eval_dataset(args: argparse.Namespace, out: Any) -> None:
     from rich.progress import Progress
 
-    from bench.files import write_json
-    from pipeline.dataset import load_dataset
-    from pipeline.evaluate import DATASET_COLUMNS, evaluate_dataset, summarise_dataset, write_csv
+    from avubench.bench.output.files import write_json
+    from avubench.bench.output.tables_io import write_rows_csv
+    from avubench.bench.studies.centroid_eval import DATASET_COLUMNS, evaluate_dataset, summarise_dataset
+    from avubench.bench.studies.dataset_reader import load_dataset
 
     ds = load_dataset(args.dataset)
     with Progress(transient=True, disable=args.json) as bar:
         task = bar.add_task("centroid-eval", total=len(ds))
         rows = evaluate_dataset(ds, args.methods, progress=lambda i, n: bar.update(task, completed=i))
-    write_csv(rows, out / "centroid_eval_dataset.csv", DATASET_COLUMNS)
+    write_rows_csv(rows, out / "centroid_eval_dataset.csv", DATASET_COLUMNS)
 
     summary = {
         "dataset": str(args.dataset),
@@ -446,8 +449,10 @@ def _centroid_eval_dataset(args: argparse.Namespace, out: Any) -> None:
 def _cmd_centroid_eval(bench: BenchConfig, args: argparse.Namespace) -> None:
     from rich.progress import Progress
 
-    from bench.files import ensure_dir, write_json
-    from pipeline.evaluate import evaluate, plot_evaluation, summarise_sweep, write_csv
+    from avubench.bench.output.files import ensure_dir, write_json
+    from avubench.bench.output.plots import plot_evaluation
+    from avubench.bench.output.tables_io import write_rows_csv
+    from avubench.pipeline.evaluate import COLUMNS, evaluate, summarise_sweep
 
     if args.trials < 1 or args.phases < 1 or min(args.sigmas) <= 0 or min(args.signals) <= 0:
         raise ValueError("--trials and --phases must be at least 1, --sigmas and --signals positive")
@@ -463,7 +468,7 @@ def _cmd_centroid_eval(bench: BenchConfig, args: argparse.Namespace) -> None:
         task = bar.add_task("centroid-eval", total=len(args.sigmas) * len(args.signals) * len(phases))
         rows = evaluate(args.sigmas, args.signals, phases, background, read, args.trials, args.methods,
                         progress=lambda i, n: bar.update(task, completed=i))  # fmt: skip
-    write_csv(rows, out / "centroid_eval.csv")
+    write_rows_csv(rows, out / "centroid_eval.csv", COLUMNS)
     plots = plot_evaluation(rows, out)
     summary = {
         "background_e": background,
@@ -509,7 +514,7 @@ def _cmd_method_error(bench: BenchConfig, args: argparse.Namespace) -> None:
 
 
 def _cmd_render(bench: BenchConfig, args: argparse.Namespace) -> None:
-    from bench.render_job import render_to_files
+    from avubench.bench.studies.render_job import render_to_files
 
     if args.spp is not None and args.spp < 1:
         raise ValueError(f"--spp must be at least 1; got {args.spp}")
@@ -542,7 +547,7 @@ def _cmd_render(bench: BenchConfig, args: argparse.Namespace) -> None:
 
 
 def _cmd_demo(bench: BenchConfig, args: argparse.Namespace) -> None:
-    from bench.demo import run_demo
+    from avubench.bench.studies.demo import run_demo
 
     run_demo(bench, args.out, as_json=args.json)
 

@@ -21,9 +21,20 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-from optics.camera import Camera
-from optics.geometry import Geometry, GimbalAngles, design_attitude
-from optics.units import ARCSEC, DEG, MM, NM, UM
+from avubench.optics.camera import Camera
+from avubench.optics.geometry import Geometry, GimbalAngles, design_attitude
+from avubench.optics.instrument import (
+    SENSOR_MODELS,
+    Housing,
+    Instrument,
+    MirrorSpec,
+    OpticalEffects,
+    SensorSpec,
+    SourceSpec,
+)
+from avubench.optics.reticle import Reticle
+from avubench.optics.units import ARCSEC, DEG, MM, NM, NW, UM
+from avubench.scenes.settings import RenderSettings
 
 __all__ = [
     "DEFAULT_BENCH",
@@ -489,10 +500,13 @@ class BenchConfig:
 
     def gimbal_angles(self) -> GimbalAngles:
         """The angle-sensor readings this bench uses, rad (design + offsets, or absolute)."""
+        return self._readings(self.design_gimbal())
+
+    def _readings(self, design: GimbalAngles) -> GimbalAngles:
         g = self.gimbal
         if g.attitude == "absolute":
             return GimbalAngles(g.phi_deg * DEG, g.psi_deg * DEG, g.theta_deg * DEG)
-        return self.design_gimbal().offset(
+        return design.offset(
             g.offset_phi_arcsec * ARCSEC,
             g.offset_psi_arcsec * ARCSEC,
             g.offset_theta_arcsec * ARCSEC,
@@ -526,6 +540,111 @@ class BenchConfig:
     def wavelength_m(self) -> float:
         """Source wavelength, metres."""
         return self.source.wavelength_nm * NM
+
+    def reticle(self) -> Reticle:
+        """The lit reticle in the focal plane, metres."""
+        s = self.source
+        return Reticle(
+            focal_length_m=self.camera.focal_length_mm * MM,
+            centre_m=self.reticle_m(),
+            shape=s.reticle_shape,
+            diameter_m=s.reticle_diameter_um * UM,
+            bar_length_m=s.crosshair_length_um * UM,
+            bar_width_m=s.crosshair_width_um * UM,
+            sigma_m=s.reticle_sigma_um * UM,
+        )
+
+    def mirror_spec(self) -> MirrorSpec:
+        """The mirror КЭ in SI units (frame O placement, rad angles)."""
+        m = self.mirror
+        return MirrorSpec(
+            shape=m.shape,
+            diameter_m=m.diameter_mm * MM,
+            distance_m=m.distance_mm * MM,
+            offset_x_m=m.offset_x_mm * MM,
+            offset_y_m=m.offset_y_mm * MM,
+            material=m.material,
+            glass_thickness_m=m.glass_thickness_mm * MM,
+            glass_ior=m.glass_ior,
+            wedge_rad=m.wedge_arcsec * ARCSEC,
+            wedge_azimuth_rad=m.wedge_azimuth_deg * DEG,
+            figure_power_m=m.figure_power_nm * NM,
+            figure_astig_m=m.figure_astig_nm * NM,
+            figure_astig_azimuth_rad=m.figure_astig_azimuth_deg * DEG,
+        )
+
+    def sensor_spec(self) -> SensorSpec:
+        """The CCD as a detector in SI units, with the models switched on in ``[sensor_models]``."""
+        s = self.sensor
+        return SensorSpec(
+            supersample=s.supersample,
+            exposure_s=s.exposure_ms * 1e-3,
+            quantum_efficiency=s.quantum_efficiency,
+            photometry=s.photometry,
+            spot_electrons_e=s.spot_electrons_e,
+            dark_current_e_per_s=s.dark_current_e_per_s,
+            dsnu=s.dsnu_percent / 100.0,
+            prnu=s.prnu_percent / 100.0,
+            full_well_e=s.full_well_e,
+            transfer_s=s.transfer_ms * 1e-3,
+            read_noise_e=s.read_noise_e,
+            gain_e_per_dn=s.gain_e_per_dn,
+            offset_dn=s.offset_dn,
+            adc_bits=s.adc_bits,
+            hot_pixel_count=s.hot_pixel_count,
+            hot_pixel_e_per_s=s.hot_pixel_e_per_s,
+            pattern_seed=s.sensor_seed,
+            models=frozenset(m for m in SENSOR_MODELS if getattr(self.sensor_models, m)),
+        )
+
+    def instrument(self, gimbal: GimbalAngles | None = None) -> Instrument:
+        """The whole bench as typed SI objects (:mod:`avubench.optics.instrument`).
+
+        ``gimbal``: the readings (rad) the instrument is read at; default the bench's own.
+        """
+        fx, c = self.effects, self.camera
+        design = self.design_gimbal()
+        return Instrument(
+            geometry=self.geometry(),
+            gimbal=self._readings(design) if gimbal is None else gimbal,
+            design_gimbal=design,
+            camera=self.camera_model(),
+            entrance_pupil_m=c.entrance_pupil_mm * MM,
+            source=SourceSpec(self.reticle(), self.wavelength_m, self.source.power_nw * NW),
+            mirror=self.mirror_spec(),
+            housing=Housing(c.housing_diameter_mm * MM, c.housing_reflectance),
+            effects=OpticalEffects(
+                fx.vignetting, fx.reflectance, fx.second_surface, fx.figure_error, fx.stray_light
+            ),
+            sensor=self.sensor_spec(),
+        )
+
+    def render_settings(self) -> RenderSettings:
+        """The ``[render]`` section as typed settings."""
+        r = self.render
+        return RenderSettings(
+            spp=r.spp,
+            sampler=r.sampler,
+            full=r.roi == "full",
+            roi_margin_px=r.roi_margin_px,
+            seed=r.seed,
+            max_bounces=r.max_bounces,
+            spectral=r.spectral,
+        )
+
+    def render_inputs(self) -> tuple[Instrument, RenderSettings]:
+        """``(instrument, render settings)``: what ``render_frame(*bench.render_inputs())`` takes."""
+        return self.instrument(), self.render_settings()
+
+    def with_values(self, values: dict[str, Any]) -> BenchConfig:
+        """A new bench with typed values set, ``{"section.key": value}``, validated like a file's."""
+        data = self.to_dict()
+        for dotted, value in values.items():
+            section, _, key = dotted.partition(".")
+            if not key:
+                raise BenchError(f"{dotted!r}: the key must be section.key, e.g. camera.focal_length_mm")
+            _overlay(data, {section: {key: value}}, dotted)
+        return _from_dict(data, self.origin)
 
     def with_overrides(self, overrides: list[str]) -> BenchConfig:
         """A new bench with ``section.key=value`` overrides applied and validated."""

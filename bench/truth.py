@@ -9,10 +9,10 @@ from __future__ import annotations
 
 from typing import Any
 
-from bench.config import BenchConfig
-from optics.forward import SpotPrediction, predict_spot
-from optics.geometry import GimbalAngles
-from optics.units import to_arcsec, to_deg
+from avubench.bench.config import BenchConfig
+from avubench.optics.forward import SpotPrediction, predict_spot
+from avubench.optics.geometry import GimbalAngles
+from avubench.optics.units import to_arcsec, to_deg
 
 __all__ = ["TRUTH_SCHEMA", "truth_record"]
 

@@ -19,12 +19,12 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench.budget import error_budget
-from bench.campaign import print_budget
-from bench.config import load_bench
-from bench.machine import machine_description
-from optics.sensitivity import OperatingPoint, jacobian_autodiff, jacobian_finite_difference
-from scenes.variant import autodiff_backend
+from avubench.bench.config import load_bench
+from avubench.bench.output.machine import machine_description
+from avubench.bench.studies.budget import error_budget
+from avubench.bench.studies.campaign import print_budget
+from avubench.optics.sensitivity import OperatingPoint, jacobian_autodiff, jacobian_finite_difference
+from avubench.scenes.variant import autodiff_backend
 
 
 def _timed(fn, repeats: int = 20) -> float:

@@ -16,9 +16,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench.config import load_bench
-from bench.launch import launch_statistics, plan_launch, run_frame
-from bench.machine import machine_description
+from avubench.bench.config import load_bench
+from avubench.bench.output.machine import machine_description
+from avubench.bench.studies.launch import launch_statistics, plan_launch, run_frame
 
 
 def main() -> int:

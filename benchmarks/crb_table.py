@@ -11,7 +11,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from pipeline.crb import crb, mortensen_lsq, mortensen_mle, thompson
+from avubench.pipeline.crb import crb, mortensen_lsq, mortensen_mle, thompson
 
 CASES = [(1.5, 1e4, 10, 3), (1.0, 1e3, 5, 3), (0.7, 2000, 2, 0), (2.0, 5e4, 50, 5), (0.5, 1e3, 1, 2)]
 

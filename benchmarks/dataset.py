@@ -20,10 +20,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench.config import load_bench
-from bench.dataset import plan_frames, run_dataset
-from bench.machine import machine_description
-from pipeline.dataset import load_dataset
+from avubench.bench.config import load_bench
+from avubench.bench.output.machine import machine_description
+from avubench.bench.studies.dataset import plan_frames, run_dataset
+from avubench.bench.studies.dataset_reader import load_dataset
 
 
 def main() -> int:

@@ -27,11 +27,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench.config import load_bench
-from bench.machine import machine_description
-from pipeline.measure import measure
-from scenes.detector import detect_frame
-from scenes.render import render_frame
+from avubench.bench.config import load_bench
+from avubench.bench.output.machine import machine_description
+from avubench.pipeline.measure import measure
+from avubench.scenes.detector import detect_frame
+from avubench.scenes.render import render_frame
 
 
 def timed(fn, frames):
@@ -51,8 +51,8 @@ def main() -> int:
     bench = load_bench()
     frames, truths = [], []
     for k in range(args.frames):
-        r = render_frame(bench, seed=k + 1)
-        frames.append(detect_frame(bench, r.irradiance, k + 1).dn)
+        r = render_frame(*bench.render_inputs(), seed=k + 1)
+        frames.append(detect_frame(bench.instrument(), r.irradiance, k + 1).dn)
         truths.append(np.array(r.spots["main"]))
     print(f"machine: {machine_description()}")
     print(f"frames: {len(frames)} × {frames[0].shape[1]}×{frames[0].shape[0]} uint16, default bench")
@@ -60,10 +60,10 @@ def main() -> int:
     results = {}
 
     for method in ("com", "mle"):
-        res, s = timed(lambda f, m=method: measure(f, bench, m), frames)
+        res, s = timed(lambda f, m=method: measure(f, bench.instrument(), m), frames)
         xy = np.array([[r.centroid.x, r.centroid.y] for r in res])
         results[f"avubench {method} (detect+centroid+solve)"] = (s, xy)
-    spots = [measure(f, bench, "com").spot for f in frames]
+    spots = [measure(f, bench.instrument(), "com").spot for f in frames]
 
     try:
         from photutils.centroids import centroid_2dg, centroid_com

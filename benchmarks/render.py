@@ -26,9 +26,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench.config import load_bench
-from bench.machine import machine_description
-from scenes.render import render_frame
+from avubench.bench.config import load_bench
+from avubench.bench.output.machine import machine_description
+from avubench.scenes.render import render_frame
 
 
 def centroid(frame) -> np.ndarray:
@@ -40,11 +40,13 @@ def centroid(frame) -> np.ndarray:
 
 def roi_runs(bench, spp: int, frames: int) -> tuple[float, float]:
     """(seconds per frame, RMS centroid spread in px) over ``frames`` seeds."""
-    render_frame(bench, spp=spp, seed=10_000)  # warm-up: compiles this sample count's kernels
+    render_frame(
+        *bench.render_inputs(), spp=spp, seed=10_000
+    )  # warm-up: compiles this sample count's kernels
     c, t = [], []
     for seed in range(frames):
         t0 = time.perf_counter()
-        f = render_frame(bench, spp=spp, seed=seed + 1)
+        f = render_frame(*bench.render_inputs(), spp=spp, seed=seed + 1)
         t.append(time.perf_counter() - t0)
         c.append(centroid(f))
     c = np.array(c)
@@ -67,7 +69,7 @@ def main() -> int:
     results = {}
     for spp in (1369, 4489, 8464, 16129):
         s, noise = roi_runs(bench, spp, args.frames)
-        f = render_frame(bench, spp=spp)
+        f = render_frame(*bench.render_inputs(), spp=spp)
         results[spp] = (s, noise)
         print(f"{f.spp:>7} {s:>9.4f} {noise:>18.5f} {f.roi.width}×{f.roi.height:<5}")
     spp = r.spp
@@ -79,9 +81,9 @@ def main() -> int:
     )
     if not args.skip_full:
         t0 = time.perf_counter()
-        full = render_frame(bench, spp=spp, full=True, seed=1)
+        full = render_frame(*bench.render_inputs(), spp=spp, full=True, seed=1)
         s_full = time.perf_counter() - t0
-        d = np.hypot(*(centroid(full) - centroid(render_frame(bench, spp=spp, seed=1))))
+        d = np.hypot(*(centroid(full) - centroid(render_frame(*bench.render_inputs(), spp=spp, seed=1))))
         print(f"full frame at spp {spp}: {s_full:.2f} s, {full.roi.width}×{full.roi.height} px")
         print(f"ROI speed-up at equal accuracy: {s_full / s_roi:.0f}×")
         print(f"(same seed, full minus ROI centroid: {d:.2e} px)")

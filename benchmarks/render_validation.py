@@ -17,11 +17,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench.config import load_bench
-from bench.machine import machine_description
-from scenes.materials import conductor_ior, normal_reflectance
-from scenes.render import render_frame
-from scenes.validate import POSITION_GRID, geometric_fraction, position_error, position_grid
+from avubench.bench.config import load_bench
+from avubench.bench.output.machine import machine_description
+from avubench.scenes.materials import conductor_ior, normal_reflectance
+from avubench.scenes.render import render_frame
+from avubench.scenes.validate import POSITION_GRID, geometric_fraction, position_error, position_grid
 
 SMALL = ["camera.width_px=160", "camera.height_px=160", "render.spp=4489", "sensor_models.diffraction=false"]
 
@@ -31,18 +31,18 @@ def bench(*overrides: str):
 
 
 def flux(b) -> float:
-    return float(render_frame(b).irradiance.astype(np.float64).sum())
+    return float(render_frame(*b.render_inputs()).irradiance.astype(np.float64).sum())
 
 
 def main() -> int:
     print(f"machine: {machine_description()}")
-    grid = position_grid(bench())
+    grid = position_grid(*bench().render_inputs())
     print(f"\nposition, Gaussian reticle, {len(grid['cases'])} frames over the field at defocus", end=" ")
     print(f"{POSITION_GRID['defocus_um']} µm: max {grid['max_px']:.5f} px, RMS {grid['rms_px']:.5f} px")
     for d in POSITION_GRID["defocus_um"]:
         err, _ = position_error(
-            bench("effects.vignetting=false", f"camera.defocus_um={d}", "gimbal.offset_phi_arcsec=800",
-                  "gimbal.offset_psi_arcsec=-800"),
+            *bench("effects.vignetting=false", f"camera.defocus_um={d}", "gimbal.offset_phi_arcsec=800",
+                  "gimbal.offset_psi_arcsec=-800").render_inputs(),
             n_sub=32,
         )  # fmt: skip
         print(f"position, default pinhole, defocus {d:+.0f} µm: {err:.5f} px")
@@ -58,7 +58,7 @@ def main() -> int:
         ("3000″ tilt: the return shears off the pupil", ["gimbal.offset_phi_arcsec=3000"]),
     ]:
         b = bench("effects.reflectance=false", *ov)
-        got, want = flux(b) / unclipped, geometric_fraction(b)
+        got, want = flux(b) / unclipped, geometric_fraction(b.instrument())
         print(f"  {label:<46} {got:.4f} vs {want:.4f} ({(got / want - 1) * 100:+.2f} %)")
     print("\nreflectance at 650 nm: rendered flux ratio against ((n−1)² + k²)/((n+1)² + k²)")
     perfect = flux(bench("effects.reflectance=false"))

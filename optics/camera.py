@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from optics.arrays import NUMPY, namespace
+from avubench.optics.arrays import NUMPY, namespace
 
 __all__ = ["Camera"]
 

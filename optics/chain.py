@@ -26,8 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from optics.arrays import NUMPY, namespace
-from optics.rotations import Cx, Cy, Cz, Matrix
+from avubench.optics.arrays import NUMPY, namespace
+from avubench.optics.rotations import Cx, Cy, Cz, Matrix
 
 __all__ = [
     "C_FAK",

@@ -18,11 +18,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from optics.arrays import NUMPY, namespace
-from optics.camera import Camera
-from optics.chain import pzs_angles
-from optics.geometry import Geometry, GimbalAngles
-from optics.rotations import Matrix
+from avubench.optics.arrays import NUMPY, namespace
+from avubench.optics.camera import Camera
+from avubench.optics.chain import pzs_angles
+from avubench.optics.geometry import Geometry, GimbalAngles
+from avubench.optics.rotations import Matrix
 
 __all__ = [
     "SpotPrediction",

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from optics import chain
-from optics.rotations import Matrix
+from avubench.optics import chain
+from avubench.optics.rotations import Matrix
 
 __all__ = ["Geometry", "GimbalAngles", "design_attitude"]
 

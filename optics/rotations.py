@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from optics.arrays import namespace
+from avubench.optics.arrays import namespace
 
 __all__ = ["Cx", "Cy", "Cz", "is_rotation", "rotation_angle"]
 

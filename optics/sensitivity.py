@@ -26,12 +26,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from optics.arrays import NUMPY, drjit_namespace, namespace
-from optics.camera import Camera
-from optics.forward import normal_from_spot, predict_spot
-from optics.geometry import Geometry, GimbalAngles
-from optics.solvers import SolverName, solve
-from optics.units import ARCSEC, UM
+from avubench.optics.arrays import NUMPY, drjit_namespace, namespace
+from avubench.optics.camera import Camera
+from avubench.optics.forward import normal_from_spot, predict_spot
+from avubench.optics.geometry import Geometry, GimbalAngles
+from avubench.optics.solvers import SolverName, solve
+from avubench.optics.units import ARCSEC, UM
 
 __all__ = [
     "PARAMETERS",

@@ -12,10 +12,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Literal
 
-from optics.arrays import namespace
-from optics.chain import C_PZS, fak_angles, pzs_angles
-from optics.geometry import Geometry, GimbalAngles
-from optics.rotations import Cy, Cz, Matrix
+from avubench.optics.arrays import namespace
+from avubench.optics.chain import C_PZS, fak_angles, pzs_angles
+from avubench.optics.geometry import Geometry, GimbalAngles
+from avubench.optics.rotations import Cy, Cz, Matrix
 
 __all__ = ["SOLVERS", "Solution", "method_error", "solve", "solve_exact", "solve_paper"]
 

@@ -22,10 +22,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from optics.arrays import NUMPY
-from optics.camera import Camera
-from optics.reticle import Reticle
-from optics.thinlens import irradiance_weight, object_slope
+from avubench.optics.arrays import NUMPY
+from avubench.optics.camera import Camera
+from avubench.optics.reticle import Reticle
+from avubench.optics.thinlens import irradiance_weight, object_slope
 
 __all__ = ["spot_image"]
 

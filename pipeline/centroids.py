@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import least_squares, minimize
 
-from pipeline.psf import gaussian_pixels, gaussian_pixels_grad
+from avubench.pipeline.psf import gaussian_pixels, gaussian_pixels_grad
 
 __all__ = ["METHODS", "Centroid", "Cutout", "centroid"]
 

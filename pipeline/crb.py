@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from pipeline.psf import gaussian_pixels, gaussian_pixels_grad
+from avubench.pipeline.psf import gaussian_pixels, gaussian_pixels_grad
 
 __all__ = ["crb", "mortensen_lsq", "mortensen_mle", "thompson"]
 

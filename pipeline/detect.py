@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from pipeline.background import Background
+from avubench.pipeline.background import Background
 
 __all__ = ["Candidate", "choose_spot", "find_candidates"]
 

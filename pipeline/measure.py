@@ -1,7 +1,7 @@
 """Image → spot → centroid → normal → α/γ: the whole pipeline on one frame.
 
-1. counts: DN to photo-electrons with the bench's gain and offset when the detector digitised
-   it (``sensor_models.adc``), else the pixel values as they are; non-finite pixels are masked
+1. counts: DN to photo-electrons with the sensor's gain and offset when the detector digitised
+   it (the ``adc`` model on), else the pixel values as they are; non-finite pixels are masked
    (set to the background) and flagged;
 2. background (:mod:`pipeline.background`): the frame's level and noise, and each column's
    offset above it (frame-transfer smear), which is subtracted;
@@ -12,9 +12,12 @@
    ``cutout_capped`` (the candidate was larger than any spot, so its cutout was cut to
    ``2·max_half_px + 1`` pixels about it: a sign that the detection threshold failed);
 5. the centroid (:mod:`pipeline.centroids`);
-6. with a bench: the mirror normal in the PO frame, φ_PZS, ψ_PZS and α, γ by both solvers
-   (:func:`bench.analysis.solve_spot`), at the gimbal readings of the frame's truth record
-   when it has one.
+6. with an instrument: the mirror normal in the PO frame, φ_PZS, ψ_PZS and α, γ by both
+   solvers (:func:`avubench.pipeline.solve.solve_spot`), at the gimbal readings given (those of
+   the frame's truth record when it has one).
+
+The instrument (:class:`avubench.optics.instrument.Instrument`) is optional: without it the
+pixel values are taken as counts and nothing is solved.
 
 Positions are pixel positions (METHOD.md §7); angles in the reports in arcseconds.
 """
@@ -28,12 +31,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from bench.config import BenchConfig
-from optics.geometry import GimbalAngles
-from optics.units import DEG
-from pipeline.background import column_offsets, estimate_background
-from pipeline.centroids import Centroid, Cutout, centroid
-from pipeline.detect import Candidate, choose_spot, find_candidates
+from avubench.optics.geometry import GimbalAngles
+from avubench.optics.instrument import Instrument, SensorSpec
+from avubench.optics.units import DEG
+from avubench.pipeline.background import column_offsets, estimate_background
+from avubench.pipeline.centroids import Centroid, Cutout, centroid
+from avubench.pipeline.detect import Candidate, choose_spot, find_candidates
+from avubench.pipeline.solve import SpotSolution, solve_spot
 
 __all__ = ["Measurement", "measure", "to_counts"]
 
@@ -49,7 +53,7 @@ class Measurement:
     spot: Candidate | None
     centroid: Centroid | None
     notes: tuple[str, ...] = ()
-    solution: dict[str, Any] | None = None
+    solution: SpotSolution | None = None
     extra: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
@@ -62,30 +66,27 @@ class Measurement:
             "candidates": self.candidates,
             "spot": asdict(self.spot) if self.spot else None,
             "centroid": asdict(self.centroid) if self.centroid else None,
-            "solution": self.solution,
+            "solution": self.solution.to_dict() if self.solution else None,
             **self.extra,
         }
 
 
 def to_counts(
-    dn: NDArray[np.floating], bench: BenchConfig | None
+    dn: NDArray[np.floating], sensor: SensorSpec | None
 ) -> tuple[NDArray[np.float64], float, float]:
-    """``(counts, read_noise_counts, saturation_counts)``: DN → photo-electrons when the bench says how."""
+    """``(counts, read_noise_counts, saturation_counts)``: DN → photo-electrons when the sensor says how."""
     a = np.asarray(dn, dtype=np.float64)
-    if bench is None:
+    if sensor is None:
         return a, 0.0, math.inf
-    s, on = bench.sensor, bench.sensor_models
-    read = s.read_noise_e if on.read_noise else 0.0
-    well = s.full_well_e if on.full_well else math.inf
-    if on.adc:
-        top = (1 << s.adc_bits) - 1
-        return (a - s.offset_dn) * s.gain_e_per_dn, read, min((top - s.offset_dn) * s.gain_e_per_dn, well)
-    return a, read, min(65535.0, well)  # DN = electrons, rounded and clipped to 16 bits (scenes.detector)
+    read, saturation = sensor.read_noise_counts, sensor.saturation_e
+    if sensor.on("adc"):
+        return (a - sensor.offset_dn) * sensor.gain_e_per_dn, read, saturation
+    return a, read, saturation  # DN = electrons, rounded and clipped to 16 bits (scenes.detector)
 
 
 def measure(
     dn: NDArray[np.floating],
-    bench: BenchConfig | None = None,
+    inst: Instrument | None = None,
     method: str = "mle",
     expected_px: tuple[float, float] | None = None,
     gimbal: GimbalAngles | None = None,
@@ -95,9 +96,9 @@ def measure(
 ) -> Measurement:
     """Run the pipeline on a frame ``dn[row, col]`` (module docstring).
 
-    With ``solve = False`` the bench only converts DN to counts: no α, γ are solved.
+    With ``solve = False`` the instrument only converts DN to counts: no α, γ are solved.
     """
-    counts, read, saturation = to_counts(dn, bench)
+    counts, read, saturation = to_counts(dn, inst.sensor if inst is not None else None)
     flags: list[str] = []
     bad = ~np.isfinite(counts)
     bg = estimate_background(counts)
@@ -125,16 +126,12 @@ def measure(
     block = counts[y0:y1, x0:x1]
     if np.any(block >= saturation):
         flags.append("saturated")
-    noise = (
-        max(read, math.sqrt(max(bg.sigma**2 - max(bg.level, 0.0), 0.0))) if bench is not None else bg.sigma
-    )
+    noise = max(read, math.sqrt(max(bg.sigma**2 - max(bg.level, 0.0), 0.0))) if inst is not None else bg.sigma
     c = centroid(Cutout(block, x0, y0, bg.level, noise), method)
     flags.extend(c.flags)
     solution = None
-    if solve and bench is not None and math.isfinite(c.x):
-        from bench.analysis import solve_spot
-
-        solution = solve_spot(bench, (c.x, c.y), gimbal=gimbal)
+    if solve and inst is not None and math.isfinite(c.x):
+        solution = solve_spot(inst, (c.x, c.y), gimbal=gimbal)
     return Measurement(
         tuple(dict.fromkeys(flags)), bg.level, bg.sigma, len(cands), spot, c, tuple(notes), solution
     )

@@ -18,8 +18,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from optics.camera import Camera
-from optics.thinlens import irradiance_weight, object_slope
+from avubench.optics.camera import Camera
+from avubench.optics.thinlens import irradiance_weight, object_slope
 
 __all__ = ["ROI", "ThinLensCCD"]
 

@@ -31,22 +31,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from bench.config import BenchConfig
+from avubench.optics.instrument import SENSOR_MODELS, Instrument
 
 __all__ = ["MODELS", "DetectorFrame", "detect_frame", "photo_electrons"]
 
 #: The models in the order they are applied; the index seeds each model's random streams.
-MODELS = (
-    "diffraction",
-    "shot_noise",
-    "dark_current",
-    "prnu",
-    "full_well",
-    "smear",
-    "read_noise",
-    "adc",
-    "hot_pixels",
-)
+MODELS = SENSOR_MODELS
 
 _H, _C = 6.62607015e-34, 299792458.0  # Planck constant (J s), speed of light (m/s)
 
@@ -72,16 +62,16 @@ def _rng(seed: int, model: str, stream: int) -> np.random.Generator:
     return np.random.default_rng([seed, MODELS.index(model), stream])
 
 
-def photo_electrons(bench: BenchConfig, irradiance_W_m2: NDArray[np.floating]) -> NDArray[np.float64]:
+def photo_electrons(inst: Instrument, irradiance_W_m2: NDArray[np.floating]) -> NDArray[np.float64]:
     """Expected photo-electrons per pixel, ``E · A_pix · t · QE · λ/(hc)``, or scaled to the spot's."""
-    s = bench.sensor
+    s = inst.sensor
     E = np.asarray(irradiance_W_m2, dtype=np.float64)
     if s.photometry == "electrons":
         total = E.sum()
         return E * (s.spot_electrons_e / total) if total > 0 else np.zeros_like(E)
-    pitch = bench.camera.pixel_pitch_um * 1e-6
-    photons_per_joule = bench.wavelength_m / (_H * _C)
-    return E * pitch * pitch * (s.exposure_ms * 1e-3) * s.quantum_efficiency * photons_per_joule
+    pitch = inst.camera.pixel_pitch_m
+    photons_per_joule = inst.source.wavelength_m / (_H * _C)
+    return E * pitch * pitch * s.exposure_s * s.quantum_efficiency * photons_per_joule
 
 
 def _spill(col: NDArray[np.float64], start: int, step: int, charge: float, well: float) -> None:
@@ -113,51 +103,51 @@ def _bloom(e: NDArray[np.float64], well: float) -> tuple[NDArray[np.float64], ND
     return e, e >= well
 
 
-def detect_frame(bench: BenchConfig, irradiance_W_m2: NDArray[np.floating], seed: int) -> DetectorFrame:
+def detect_frame(inst: Instrument, irradiance_W_m2: NDArray[np.floating], seed: int) -> DetectorFrame:
     """The DN frame of ``irradiance_W_m2`` (W m⁻², ``img[row, col]``), frame seed ``seed``."""
-    s, on = bench.sensor, bench.sensor_models
-    t = s.exposure_ms * 1e-3
-    mean = photo_electrons(bench, irradiance_W_m2)
+    s = inst.sensor
+    t = s.exposure_s
+    mean = photo_electrons(inst, irradiance_W_m2)
     spot_electrons = float(mean.sum())  # before PRNU: the light that arrived
     shape = mean.shape
-    if on.prnu:
-        gain = 1.0 + _rng(s.sensor_seed, "prnu", 0).normal(0.0, s.prnu_percent / 100.0, shape)
+    if s.on("prnu"):
+        gain = 1.0 + _rng(s.pattern_seed, "prnu", 0).normal(0.0, s.prnu, shape)
         mean = mean * np.maximum(gain, 0.0)
-    e = _rng(seed, "shot_noise", 1).poisson(mean).astype(np.float64) if on.shot_noise else mean.copy()
+    e = _rng(seed, "shot_noise", 1).poisson(mean).astype(np.float64) if s.on("shot_noise") else mean.copy()
     hot = np.zeros(shape, dtype=bool)
     dark_rate = np.zeros(shape)
-    if on.dark_current:
-        sigma = s.dsnu_percent / 100.0
+    if s.on("dark_current"):
+        sigma = s.dsnu
         mu = -0.5 * np.log1p(sigma**2)  # a log-normal of mean 1 and relative σ = dsnu
-        dark_rate = s.dark_current_e_per_s * _rng(s.sensor_seed, "dark_current", 0).lognormal(
+        dark_rate = s.dark_current_e_per_s * _rng(s.pattern_seed, "dark_current", 0).lognormal(
             mu, np.sqrt(np.log1p(sigma**2)), shape
         )
-    if on.hot_pixels and s.hot_pixel_count > 0:
-        idx = _rng(s.sensor_seed, "hot_pixels", 0).choice(
+    if s.on("hot_pixels") and s.hot_pixel_count > 0:
+        idx = _rng(s.pattern_seed, "hot_pixels", 0).choice(
             mean.size, size=min(s.hot_pixel_count, mean.size), replace=False
         )
         hot.flat[idx] = True
         dark_rate[hot] = s.hot_pixel_e_per_s
-    if on.dark_current or on.hot_pixels:
+    if s.on("dark_current") or s.on("hot_pixels"):
         dark = dark_rate * t
-        e += _rng(seed, "dark_current", 1).poisson(dark) if on.shot_noise else dark
+        e += _rng(seed, "dark_current", 1).poisson(dark) if s.on("shot_noise") else dark
     saturated = np.zeros(shape, dtype=bool)
-    if on.full_well:
+    if s.on("full_well"):
         e, saturated = _bloom(e, s.full_well_e)
-    if on.smear and s.transfer_ms > 0:
+    if s.on("smear") and s.transfer_s > 0:
         # Each pixel of a column passes under every other during the transfer.
-        e = e + e.sum(axis=0, keepdims=True) * (s.transfer_ms * 1e-3) / (shape[0] * t)
-    if on.read_noise:
+        e = e + e.sum(axis=0, keepdims=True) * s.transfer_s / (shape[0] * t)
+    if s.on("read_noise"):
         e = e + _rng(seed, "read_noise", 1).normal(0.0, s.read_noise_e, shape)
-    top = (1 << s.adc_bits) - 1
-    if on.adc:
+    top = s.adc_top_dn
+    if s.on("adc"):
         dn = np.clip(np.rint(e / s.gain_e_per_dn + s.offset_dn), 0, top)
     else:
-        dn = np.clip(np.rint(e), 0, 65535)
-    saturated |= dn >= (top if on.adc else 65535)
+        dn = np.clip(np.rint(e), 0, top)
+    saturated |= dn >= top
     info = {
         "spot_mean_electrons_e": spot_electrons,
-        "adc_top_dn": top if on.adc else 65535,
-        "models_on": [m for m in MODELS if getattr(on, m)],
+        "adc_top_dn": top,
+        "models_on": [m for m in MODELS if s.on(m)],
     }
     return DetectorFrame(dn.astype(np.uint16), mean, e, saturated, hot, info)

@@ -23,9 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from bench.config import BenchConfig
-from optics.geometry import GimbalAngles
-from optics.units import ARCSEC, DEG, MM, NM
+from avubench.optics.geometry import GimbalAngles
+from avubench.optics.instrument import Instrument
 
 __all__ = ["Figure", "Layout", "MirrorFace", "layout", "refract_out"]
 
@@ -145,22 +144,22 @@ def _rotate_in_plane(v: Vec, axis: Vec, angle: float) -> Vec:
     return v * c + np.cross(axis, v) * s + axis * np.dot(axis, v) * (1 - c)
 
 
-def layout(bench: BenchConfig, gimbal: GimbalAngles | None = None) -> Layout:
-    """The placements of ``bench`` at gimbal readings ``gimbal`` (rad; default the bench's own)."""
-    g = bench.gimbal_angles() if gimbal is None else gimbal
-    geom = bench.geometry()
-    m, fx = bench.mirror, bench.effects
+def layout(inst: Instrument, gimbal: GimbalAngles | None = None) -> Layout:
+    """The placements of ``inst`` at gimbal readings ``gimbal`` (rad; default the instrument's own)."""
+    g = inst.gimbal if gimbal is None else gimbal
+    geom = inst.geometry
+    m, fx = inst.mirror, inst.effects
     C_KE = geom.C_KE()
     n_O = C_KE[2]
     toward_po = -n_O
-    centre = np.array([m.offset_x_mm, m.offset_y_mm, m.distance_mm]) * MM
+    centre = np.array([m.offset_x_m, m.offset_y_m, m.distance_m])
     reflector = _face(centre, toward_po, C_KE)
     # Without vignetting the mirror is made so large that it clips nothing.
-    half = m.diameter_mm * MM / 2.0 if fx.vignetting else 10.0 * max(1.0, m.distance_mm * MM)
+    half = m.diameter_m / 2.0 if fx.vignetting else 10.0 * max(1.0, m.distance_m)
     front = None
     if fx.second_surface:
-        e_w = np.cos(m.wedge_azimuth_deg * DEG) * C_KE[0] + np.sin(m.wedge_azimuth_deg * DEG) * C_KE[1]
-        w = m.wedge_arcsec * ARCSEC
+        e_w = np.cos(m.wedge_azimuth_rad) * C_KE[0] + np.sin(m.wedge_azimuth_rad) * C_KE[1]
+        w = m.wedge_rad
         # Front normal tilted by w so the plate thickens towards +e_w; then the pair is turned
         # in the (normal, e_w) plane until the main return leaves along the passport normal.
         nb = toward_po
@@ -171,19 +170,14 @@ def layout(bench: BenchConfig, gimbal: GimbalAngles | None = None) -> Layout:
         turn = -np.arctan2(np.dot(np.cross(nb, eff), axis), np.dot(nb, eff))
         nb, nf = _rotate_in_plane(nb, axis, turn), _rotate_in_plane(nf, axis, turn)
         reflector = _face(centre, nb, C_KE)
-        front = _face(centre + m.glass_thickness_mm * MM * nb, nf, C_KE)
+        front = _face(centre + m.glass_thickness_m * nb, nf, C_KE)
     figure = None
     if fx.figure_error:
-        figure = Figure(
-            m.figure_power_nm * NM,
-            m.figure_astig_nm * NM,
-            m.figure_astig_azimuth_deg * DEG,
-            m.diameter_mm * MM / 2.0,
-        )
+        figure = Figure(m.figure_power_m, m.figure_astig_m, m.figure_astig_azimuth_rad, m.diameter_m / 2.0)
     return Layout(
         C_PO_O=geom.C_PO_O(g),
         pupil_O=np.zeros(3),
-        pupil_radius_m=bench.camera.entrance_pupil_mm * MM / 2.0,
+        pupil_radius_m=inst.pupil_radius_m,
         mirror_shape=m.shape,
         mirror_half_size_m=half,
         reflector=reflector,

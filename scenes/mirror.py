@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from bench.config import BenchConfig
-from scenes.layout import Layout, MirrorFace
-from scenes.materials import conductor_ior
+from avubench.optics.instrument import Instrument
+from avubench.scenes.layout import Layout, MirrorFace
+from avubench.scenes.materials import conductor_ior
 
 __all__ = ["REFLECTOR_ID", "mirror_shapes"]
 
@@ -35,17 +35,17 @@ def _to_world(mi: Any, face: MirrorFace, half: float) -> Any:
     return mi.ScalarTransform4f(M.tolist())
 
 
-def _coating(bench: BenchConfig, spectral: bool, outside_ior: float) -> dict[str, Any]:
-    if not bench.effects.reflectance:
+def _coating(inst: Instrument, spectral: bool, outside_ior: float) -> dict[str, Any]:
+    if not inst.effects.reflectance:
         return {"type": "conductor", "material": "none"}
-    material = bench.mirror.material
+    material = inst.mirror.material
     if spectral and outside_ior == 1.0:
         return {"type": "conductor", "material": material}
-    n, k = conductor_ior(material, bench.source.wavelength_nm)
+    n, k = conductor_ior(material, inst.source.wavelength_nm)
     return {"type": "conductor", "eta": n / outside_ior, "k": k / outside_ior}
 
 
-def mirror_shapes(mi: Any, bench: BenchConfig, lay: Layout, spectral: bool = False) -> dict[str, Any]:
+def mirror_shapes(mi: Any, inst: Instrument, lay: Layout, spectral: bool = False) -> dict[str, Any]:
     """Scene-dict entries of the КЭ (Mitsuba module ``mi`` with its variant set)."""
     kind = "disk" if lay.mirror_shape == "disk" else "rectangle"
     second = lay.front is not None
@@ -53,7 +53,7 @@ def mirror_shapes(mi: Any, bench: BenchConfig, lay: Layout, spectral: bool = Fal
         REFLECTOR_ID: {
             "type": kind,
             "to_world": _to_world(mi, lay.reflector, lay.mirror_half_size_m),
-            "bsdf": _coating(bench, spectral, lay.glass_ior if second else 1.0),
+            "bsdf": _coating(inst, spectral, lay.glass_ior if second else 1.0),
         }
     }
     if second:

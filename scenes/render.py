@@ -25,18 +25,19 @@ from typing import Any
 
 import numpy as np
 
-from bench.config import BenchConfig
-from optics.forward import predict_spot, source_direction
-from optics.geometry import GimbalAngles
-from optics.units import MM, NW
-from scenes.ccd import ROI, ThinLensCCD
-from scenes.diffraction import airy_kernel, bin_pixels, diffract
-from scenes.layout import Layout, layout
-from scenes.materials import conductor_ior, normal_reflectance
-from scenes.mirror import mirror_shapes
-from scenes.source import CollimatedSource, HousingGlow
-from scenes.tracer import trace
-from scenes.variant import import_mitsuba
+from avubench.optics.camera import Camera
+from avubench.optics.forward import predict_spot, source_direction
+from avubench.optics.geometry import GimbalAngles
+from avubench.optics.instrument import Instrument
+from avubench.scenes.ccd import ROI, ThinLensCCD
+from avubench.scenes.diffraction import airy_kernel, bin_pixels, diffract
+from avubench.scenes.layout import Layout, layout
+from avubench.scenes.materials import conductor_ior, normal_reflectance
+from avubench.scenes.mirror import mirror_shapes
+from avubench.scenes.settings import RenderSettings
+from avubench.scenes.source import CollimatedSource, HousingGlow
+from avubench.scenes.tracer import trace
+from avubench.scenes.variant import import_mitsuba
 
 __all__ = ["IRRADIANCE_UNIT", "RenderedFrame", "auto_roi", "predicted_spots", "render_frame", "trace_image"]
 
@@ -86,9 +87,9 @@ class RenderedFrame:
         }
 
 
-def predicted_spots(bench: BenchConfig, lay: Layout, gimbal: GimbalAngles) -> dict[str, tuple[float, float]]:
+def predicted_spots(inst: Instrument, lay: Layout, gimbal: GimbalAngles) -> dict[str, tuple[float, float]]:
     """Analytic spot positions (column, row) of every return (:meth:`Layout.return_normals_O`)."""
-    geom, cam, ret = bench.geometry(), bench.camera_model(), bench.reticle_m()
+    geom, cam, ret = inst.geometry, inst.camera, inst.reticle_m
     spots = {"main": predict_spot(geom, gimbal, cam, ret).spot_px}
     if lay.front is not None:
         s_O = lay.C_PO_O.T @ source_direction(cam, ret)
@@ -98,13 +99,13 @@ def predicted_spots(bench: BenchConfig, lay: Layout, gimbal: GimbalAngles) -> di
     return spots
 
 
-def spot_radius_px(bench: BenchConfig, lay: Layout, source: CollimatedSource) -> float:
+def spot_radius_px(inst: Instrument, lay: Layout, source: CollimatedSource) -> float:
     """Radius (px) of a circle about each analytic spot that holds all of its light.
 
     The reticle's image (scaled by ``(f + δ)/f``), plus the defocus blur ``R·|δ|/f``, plus the
     figure error's blur over the beam, plus one pixel for the image's projective distortion.
     """
-    cam = bench.camera_model()
+    cam = inst.camera
     f, zi, p = cam.focal_length_m, cam.image_distance_m, cam.pixel_pitch_m
     r = source.reticle.half_extent_m * zi / f + lay.pupil_radius_m * abs(cam.defocus_m) / f
     if lay.figure is not None:
@@ -114,10 +115,12 @@ def spot_radius_px(bench: BenchConfig, lay: Layout, source: CollimatedSource) ->
     return r / p + 1.0
 
 
-def auto_roi(bench: BenchConfig, spots: dict[str, tuple[float, float]], radius_px: float) -> ROI:
-    """The pixel block that holds every spot's light plus ``render.roi_margin_px``, within the frame."""
-    c = bench.camera
-    reach = radius_px + bench.render.roi_margin_px
+def auto_roi(
+    camera: Camera, settings: RenderSettings, spots: dict[str, tuple[float, float]], radius_px: float
+) -> ROI:
+    """The pixel block that holds every spot's light plus ``settings.roi_margin_px``, within the frame."""
+    c = camera
+    reach = radius_px + settings.roi_margin_px
     xs = [v[0] for v in spots.values()]
     ys = [v[1] for v in spots.values()]
     x0 = max(0, math.floor(min(xs) - reach))
@@ -132,26 +135,26 @@ def auto_roi(bench: BenchConfig, spots: dict[str, tuple[float, float]], radius_p
     return ROI(x0, y0, x1 - x0 + 1, y1 - y0 + 1)
 
 
-def housing_glow(bench: BenchConfig, lay: Layout) -> HousingGlow:
+def housing_glow(inst: Instrument, lay: Layout) -> HousingGlow:
     """The housing face lit by the returned beam (:class:`scenes.source.HousingGlow`), PO frame."""
     C = lay.C_PO_O
     face = lay.reflector
     n = C @ face.normal_O
-    s = source_direction(bench.camera_model(), bench.reticle_m())
+    s = source_direction(inst.camera, inst.reticle_m)
     v = s - 2.0 * np.dot(s, n) * n
     R = lay.pupil_radius_m
     coating = 1.0
-    if bench.effects.reflectance:
-        coating = normal_reflectance(*conductor_ior(bench.mirror.material, bench.source.wavelength_nm))
+    if inst.effects.reflectance:
+        coating = normal_reflectance(*conductor_ior(inst.mirror.material, inst.source.wavelength_nm))
 
     def vec(a: np.ndarray) -> tuple[float, float, float]:
         return (float(a[0]), float(a[1]), float(a[2]))
 
     return HousingGlow(
-        outer_radius_m=bench.camera.housing_diameter_mm * MM / 2.0,
+        outer_radius_m=inst.housing.diameter_m / 2.0,
         pupil_radius_m=R,
-        reflectance=bench.camera.housing_reflectance,
-        beam_irradiance_W_m2=bench.source.power_nw * NW / (math.pi * R * R) * coating,
+        reflectance=inst.housing.reflectance,
+        beam_irradiance_W_m2=inst.source.power_W / (math.pi * R * R) * coating,
         s_PO=vec(s),
         v_PO=vec(v),
         mirror_centre_PO=vec(C @ (face.centre_O - lay.pupil_O)),
@@ -220,17 +223,26 @@ def _trace_scalar(mi, dr, scene, lay, source, ccd, sampler, roi, spp, seed, boun
 
 
 def trace_image(
-    mi: Any, dr: Any, bench: BenchConfig, scene: Any, lay: Layout, source: Any, roi: ROI, spp: int, seed: int
+    mi: Any,
+    dr: Any,
+    inst: Instrument,
+    settings: RenderSettings,
+    scene: Any,
+    lay: Layout,
+    source: Any,
+    roi: ROI,
+    spp: int,
+    seed: int,
 ) -> tuple[np.ndarray, int]:
     """The CCD irradiance (W m⁻², full frame, zero outside ``roi``) of ``scene`` lit by ``source``.
 
     Traces ``spp`` samples per CCD pixel of ``roi``; with diffraction on, on pixels split k × k
-    (``sensor.supersample``), convolved with the Airy pattern and binned back. Returns the
+    (``inst.sensor.supersample``), convolved with the Airy pattern and binned back. Returns the
     frame and the samples per CCD pixel actually taken.
     """
-    r, c = bench.render, bench.camera
-    k = bench.sensor.supersample if bench.sensor_models.diffraction else 1
-    cam = bench.camera_model()
+    r = settings
+    k = inst.sensor.supersample if inst.sensor.on("diffraction") else 1
+    cam = inst.camera
     if k > 1:  # k × k finer pixels over the same area: fine pixel j = k·i … k·i + k − 1
         cx, cy = cam.c_px
         cam = dataclasses.replace(
@@ -259,23 +271,24 @@ def trace_image(
         n,
         seed,
         r.max_bounces,
-        bench.source.wavelength_nm,
+        inst.source.wavelength_nm,
     )
     image = _trace_wavefronts(*args) if dr.is_jit_v(mi.Float) else _trace_scalar(*args)
     image = (image / n).reshape(fine.height, fine.width)
     if k > 1:
         kernel = airy_kernel(
-            cam.pixel_pitch_m, bench.wavelength_m, 2 * lay.pupil_radius_m, cam.image_distance_m
+            cam.pixel_pitch_m, inst.source.wavelength_m, 2 * lay.pupil_radius_m, cam.image_distance_m
         )
         image = bin_pixels(diffract(image, kernel), k)
-    frame = np.zeros((c.height_px, c.width_px), dtype=np.float32)
+    frame = np.zeros((inst.camera.height_px, inst.camera.width_px), dtype=np.float32)
     frame[roi.slices()] = image
     spp = n * k * k  # samples per CCD pixel
     return frame, spp
 
 
 def render_frame(
-    bench: BenchConfig,
+    inst: Instrument,
+    settings: RenderSettings,
     gimbal: GimbalAngles | None = None,
     *,
     seed: int | None = None,
@@ -283,31 +296,31 @@ def render_frame(
     full: bool | None = None,
     variant: str | None = None,
 ) -> RenderedFrame:
-    """Render the CCD irradiance of ``bench`` at gimbal readings ``gimbal`` (rad; default the bench's).
+    """Render the CCD irradiance of ``inst`` at gimbal readings ``gimbal`` (rad; default the instrument's).
 
-    ``seed``, ``spp`` and ``full`` default to the bench's ``[render]`` section.
+    ``seed``, ``spp`` and ``full`` default to ``settings``.
     """
     t0 = time.perf_counter()
-    r = bench.render
+    r = settings
     seed = r.seed if seed is None else seed
     spp = r.spp if spp is None else spp
-    full = (r.roi == "full") if full is None else full
-    g = bench.gimbal_angles() if gimbal is None else gimbal
+    full = r.full if full is None else full
+    g = inst.gimbal if gimbal is None else gimbal
     mi = import_mitsuba(variant, spectral=r.spectral)
     import drjit as dr
 
-    lay = layout(bench, g)
-    source = CollimatedSource.from_bench(bench)
-    if bench.effects.stray_light and bench.effects.vignetting:
-        source = dataclasses.replace(source, housing=housing_glow(bench, lay))
-    spots = predicted_spots(bench, lay, g)
-    c = bench.camera
+    lay = layout(inst, g)
+    source = CollimatedSource.of(inst)
+    if inst.effects.stray_light and inst.effects.vignetting:
+        source = dataclasses.replace(source, housing=housing_glow(inst, lay))
+    spots = predicted_spots(inst, lay, g)
+    c = inst.camera
     roi = (
         ROI(0, 0, c.width_px, c.height_px)
         if full
-        else auto_roi(bench, spots, spot_radius_px(bench, lay, source))
+        else auto_roi(c, r, spots, spot_radius_px(inst, lay, source))
     )
-    scene = mi.load_dict({"type": "scene", **mirror_shapes(mi, bench, lay, spectral=mi.is_spectral)})
+    scene = mi.load_dict({"type": "scene", **mirror_shapes(mi, inst, lay, spectral=mi.is_spectral)})
     t_scene = time.perf_counter() - t0
     # Irradiance is linear in the source's radiance: trace a unit source and scale the image,
     # so that a frame's power (flicker, sweeps) changes no constant of the compiled kernels.
@@ -320,7 +333,7 @@ def render_frame(
                 unit.housing, beam_irradiance_W_m2=unit.housing.beam_irradiance_W_m2 / peak
             ),
         )
-    frame, spp = trace_image(mi, dr, bench, scene, lay, unit, roi, spp, seed)
+    frame, spp = trace_image(mi, dr, inst, r, scene, lay, unit, roi, spp, seed)
     frame *= np.float32(peak)
     total = time.perf_counter() - t0
     timings = {"scene_s": t_scene, "trace_s": total - t_scene}

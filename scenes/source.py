@@ -28,25 +28,10 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from bench.config import BenchConfig
-from optics.reticle import Reticle
-from optics.units import MM, NW, UM
+from avubench.optics.instrument import Instrument
+from avubench.optics.reticle import Reticle
 
-__all__ = ["CollimatedSource", "HousingGlow", "reticle_of"]
-
-
-def reticle_of(bench: BenchConfig) -> Reticle:
-    """The bench's reticle, in metres."""
-    s = bench.source
-    return Reticle(
-        focal_length_m=bench.camera.focal_length_mm * MM,
-        centre_m=bench.reticle_m(),
-        shape=s.reticle_shape,
-        diameter_m=s.reticle_diameter_um * UM,
-        bar_length_m=s.crosshair_length_um * UM,
-        bar_width_m=s.crosshair_width_um * UM,
-        sigma_m=s.reticle_sigma_um * UM,
-    )
+__all__ = ["CollimatedSource", "HousingGlow"]
 
 
 @dataclass(frozen=True)
@@ -107,13 +92,13 @@ class CollimatedSource:
     housing: HousingGlow | None = None
 
     @classmethod
-    def from_bench(cls, bench: BenchConfig) -> CollimatedSource:
-        """The bench's source, its radiance set by ``source.power_nw``."""
-        ret = reticle_of(bench)
-        f, R = ret.focal_length_m, bench.camera.entrance_pupil_mm * MM / 2.0
+    def of(cls, inst: Instrument) -> CollimatedSource:
+        """The instrument's source, its radiance set by the beam power ``inst.source.power_W``."""
+        ret = inst.source.reticle
+        f, R = ret.focal_length_m, inst.pupil_radius_m
         sin2 = R * R / (R * R + f * f)
-        L = bench.source.power_nw * NW / (ret.area_m2 * math.pi * sin2)
-        return cls(ret, R, bench.effects.vignetting, L)
+        L = inst.source.power_W / (ret.area_m2 * math.pi * sin2)
+        return cls(ret, R, inst.effects.vignetting, L)
 
     def radiance(self, xp: Any, o_PO: Any, d_PO: Any) -> Any:
         """Radiance (W m⁻² sr⁻¹) seen by reverse rays leaving the scene from ``o_PO`` along unit ``d_PO``.

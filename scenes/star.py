@@ -16,12 +16,13 @@ from typing import Any
 
 import numpy as np
 
-from bench.config import BenchConfig
-from optics.units import ARCSEC
-from scenes.ccd import ROI
-from scenes.layout import layout
-from scenes.render import RenderedFrame, auto_roi, trace_image
-from scenes.variant import import_mitsuba
+from avubench.optics.instrument import Instrument
+from avubench.optics.units import ARCSEC
+from avubench.scenes.ccd import ROI
+from avubench.scenes.layout import layout
+from avubench.scenes.render import RenderedFrame, auto_roi, trace_image
+from avubench.scenes.settings import RenderSettings
+from avubench.scenes.variant import import_mitsuba
 
 __all__ = ["StarSource", "render_star"]
 
@@ -48,20 +49,25 @@ class StarSource:
 
 
 def render_star(
-    bench: BenchConfig, s_PO: np.ndarray, irradiance_W_m2: float, radius_arcsec: float, seed: int
+    inst: Instrument,
+    settings: RenderSettings,
+    s_PO: np.ndarray,
+    irradiance_W_m2: float,
+    radius_arcsec: float,
+    seed: int,
 ) -> RenderedFrame:
     """The CCD irradiance of one star towards unit ``s_PO`` (actual PO frame)."""
-    mi = import_mitsuba(None, spectral=bench.render.spectral)
+    mi = import_mitsuba(None, spectral=settings.spectral)
     import drjit as dr
 
     s = np.asarray(s_PO, dtype=float) / np.linalg.norm(s_PO)
-    lay = dataclasses.replace(layout(bench), C_PO_O=np.eye(3), figure=None)
+    lay = dataclasses.replace(layout(inst), C_PO_O=np.eye(3), figure=None)
     source = StarSource(tuple(float(v) for v in s), radius_arcsec * ARCSEC, irradiance_W_m2)
-    cam = bench.camera_model()
+    cam = inst.camera
     spot = tuple(float(v) for v in cam.direction_to_pixel(s))
     radius_px = radius_arcsec * ARCSEC * cam.image_distance_m / cam.pixel_pitch_m
     blur_px = lay.pupil_radius_m * abs(cam.defocus_m) / cam.focal_length_m / cam.pixel_pitch_m
-    roi: ROI = auto_roi(bench, {"main": spot}, radius_px + blur_px + 1.0)
+    roi: ROI = auto_roi(cam, settings, {"main": spot}, radius_px + blur_px + 1.0)
     scene = mi.load_dict({"type": "scene"})
-    frame, spp = trace_image(mi, dr, bench, scene, lay, source, roi, bench.render.spp, seed)
+    frame, spp = trace_image(mi, dr, inst, settings, scene, lay, source, roi, settings.spp, seed)
     return RenderedFrame(frame, roi, spp, seed, mi.variant(), 0.0, {"main": spot})

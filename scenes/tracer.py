@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from scenes.layout import Layout
-from scenes.source import CollimatedSource
+from avubench.scenes.layout import Layout
+from avubench.scenes.source import CollimatedSource
 
 __all__ = ["trace"]
 

@@ -11,19 +11,22 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from bench.config import BenchConfig
-from optics.forward import source_direction
-from optics.spot_image import spot_image
-from optics.vignetting import returned_fraction
-from scenes.layout import layout
-from scenes.render import RenderedFrame, render_frame
-from scenes.source import CollimatedSource
+from avubench.optics.forward import source_direction
+from avubench.optics.instrument import Instrument
+from avubench.optics.spot_image import spot_image
+from avubench.optics.units import ARCSEC, UM
+from avubench.optics.vignetting import returned_fraction
+from avubench.scenes.layout import layout
+from avubench.scenes.render import RenderedFrame, render_frame
+from avubench.scenes.settings import RenderSettings
+from avubench.scenes.source import CollimatedSource
 
 __all__ = ["POSITION_GRID", "centroid", "geometric_fraction", "position_error", "position_grid"]
 
@@ -42,18 +45,18 @@ def centroid(img: NDArray[Any], x0: int = 0, y0: int = 0) -> tuple[float, float,
     return float((img * cols).sum() / total + x0), float((img * rows).sum() / total + y0), total
 
 
-def position_error(bench: BenchConfig, n_sub: int = 6) -> tuple[float, RenderedFrame]:
+def position_error(inst: Instrument, settings: RenderSettings, n_sub: int = 6) -> tuple[float, RenderedFrame]:
     """``(error_px, frame)``: the render's centroid against the analytic spot image's, same window.
 
-    The bench should have ``effects.vignetting = false`` (the analytic image has no clipping)
-    and a first-surface mirror without figure error. ``n_sub``: quadrature points per pixel
-    side of the reference (6 for a Gaussian reticle, 32 for a sharp pinhole).
+    The instrument should have vignetting off (the analytic image has no clipping) and a
+    first-surface mirror without figure error. ``n_sub``: quadrature points per pixel side of
+    the reference (6 for a Gaussian reticle, 32 for a sharp pinhole).
     """
-    frame = render_frame(bench)
+    frame = render_frame(inst, settings)
     roi = frame.roi
-    lay, src = layout(bench), CollimatedSource.from_bench(bench)
+    lay, src = layout(inst), CollimatedSource.of(inst)
     ref = spot_image(
-        bench.camera_model(),
+        inst.camera,
         lay.pupil_radius_m,
         lay.C_PO_O @ lay.passport_normal_O,
         src.reticle,
@@ -66,33 +69,38 @@ def position_error(bench: BenchConfig, n_sub: int = 6) -> tuple[float, RenderedF
     return float(np.hypot(got[0] - want[0], got[1] - want[1])), frame
 
 
-def position_grid(bench: BenchConfig) -> dict[str, Any]:
-    """:func:`position_error` over :data:`POSITION_GRID`, with a Gaussian reticle and no vignetting."""
+def position_grid(inst: Instrument, settings: RenderSettings) -> dict[str, Any]:
+    """:func:`position_error` over :data:`POSITION_GRID`, with a Gaussian reticle and no vignetting.
+
+    Each case is ``inst`` with its CCD defocused by the grid's δ and read at the design attitude
+    plus the grid's (φ, ψ) offsets.
+    """
     rows = []
     offs = POSITION_GRID["offsets_arcsec"]
+    base = inst.replace(
+        source=dataclasses.replace(
+            inst.source, reticle=dataclasses.replace(inst.source.reticle, shape="gaussian")
+        ),
+        effects=dataclasses.replace(inst.effects, vignetting=False),
+    )
     for defocus, (d_phi, d_psi) in itertools.product(
         POSITION_GRID["defocus_um"], itertools.product(offs, repeat=2)
     ):
-        b = bench.with_overrides(
-            [
-                'source.reticle_shape="gaussian"',
-                "effects.vignetting=false",
-                f"camera.defocus_um={defocus}",
-                f"gimbal.offset_phi_arcsec={d_phi}",
-                f"gimbal.offset_psi_arcsec={d_psi}",
-            ]
+        case = base.replace(
+            camera=dataclasses.replace(base.camera, defocus_m=defocus * UM),
+            gimbal=base.design_gimbal.offset(d_phi * ARCSEC, d_psi * ARCSEC, 0.0),
         )
-        err, frame = position_error(b)
+        err, frame = position_error(case, settings)
         rows.append({"defocus_um": defocus, "spot_px": frame.spots["main"], "error_px": err})
     errors = np.array([r["error_px"] for r in rows])
     return {"cases": rows, "max_px": float(errors.max()), "rms_px": float(np.sqrt(np.mean(errors**2)))}
 
 
-def geometric_fraction(bench: BenchConfig) -> float:
+def geometric_fraction(inst: Instrument) -> float:
     """Share of the beam's power that returns into the pupil, by the beam's geometric overlap."""
-    lay, cam = layout(bench), bench.camera_model()
+    lay, cam = layout(inst), inst.camera
     C, face = lay.C_PO_O, lay.reflector
-    s_O = C.T @ source_direction(cam, bench.reticle_m())
+    s_O = C.T @ source_direction(cam, inst.reticle_m)
     return returned_fraction(
         lay.pupil_O,
         C[2],
@@ -106,5 +114,5 @@ def geometric_fraction(bench: BenchConfig) -> float:
         lay.mirror_half_size_m,
         lay.mirror_shape,
         cam.focal_length_m,
-        bench.reticle_m(),
+        inst.reticle_m,
     )

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from hypothesis import strategies as st
 
-from optics.geometry import Geometry
-from optics.units import arcsec, deg
+from avubench.optics.geometry import Geometry
+from avubench.optics.units import arcsec, deg
 
 geometries = st.builds(
     Geometry,

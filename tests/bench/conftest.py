@@ -7,8 +7,8 @@ from typing import Any
 
 import pytest
 
-from bench.budget import error_budget
-from bench.config import load_bench
+from avubench.bench.config import load_bench
+from avubench.bench.studies.budget import error_budget
 
 #: A small bench for the budget: 128² CCD, few samples, 2 launches × 3 segments × 2 frames per run.
 BUDGET_TINY = ["camera.width_px=128", "camera.height_px=128", "render.spp=1369",

@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from bench.dataset import FrameSpec, render_task
+from avubench.bench.studies.dataset import FrameSpec, render_task
 
 
 def crash_once(bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0) -> dict[str, Any]:

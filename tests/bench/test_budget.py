@@ -8,11 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from bench.budget import SOURCES, _budget_bench, budget_rows, sensitivity_rows
-from bench.cli import main
-from bench.config import load_bench
-from bench.launch import plan_launch
-from optics.units import to_arcsec
+from avubench.bench.cli import main
+from avubench.bench.config import load_bench
+from avubench.bench.studies.budget import SOURCES, _budget_bench, budget_rows, sensitivity_rows
+from avubench.bench.studies.launch import plan_launch
+from avubench.optics.units import to_arcsec
 from tests.bench.conftest import BUDGET_TINY as TINY
 
 
@@ -112,7 +112,7 @@ def test_budget_cli_refuses_a_one_launch_budget(tmp_path, capsys) -> None:
 
 
 def test_sensitivities_fall_back_to_differences_with_a_note(monkeypatch) -> None:
-    from bench import budget as budget_mod
+    from avubench.bench.studies import budget as budget_mod
 
     distorted = load_bench(overrides=["camera.distortion_k1=0.01"])
     sens = budget_mod.sensitivities(distorted)
@@ -120,7 +120,7 @@ def test_sensitivities_fall_back_to_differences_with_a_note(monkeypatch) -> None
     assert sens["exact"]["autodiff"] is None and sens["exact"]["max_abs_difference"] is None
     # Distortion changes the plate scale off axis, but the centroid still maps to about half a pixel.
     assert 26.0 < sens["exact"]["finite_difference"]["alpha"]["centroid_x"] < 27.6
-    monkeypatch.setattr("scenes.variant.autodiff_backend", lambda: None)
+    monkeypatch.setattr("avubench.scenes.variant.autodiff_backend", lambda: None)
     plain = budget_mod.sensitivities(load_bench())
     assert plain["backend"] is None and "no drjit autodiff backend" in plain["autodiff_note"]
     rows = sensitivity_rows(plain)

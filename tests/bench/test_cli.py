@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bench.cli import main
-from bench.config import load_bench
-from optics.forward import predict_spot
+from avubench.bench.cli import main
+from avubench.bench.config import load_bench
+from avubench.optics.forward import predict_spot
 
 TRUTH_FIELDS = [
     *("alpha_arcsec", "gamma_arcsec", "beta_f_arcsec", "nominal_A_deg", "nominal_h_deg"),

@@ -6,7 +6,7 @@ import re
 
 import pytest
 
-from bench.config import DEFAULT_BENCH, BenchConfig, BenchError, load_bench
+from avubench.bench.config import DEFAULT_BENCH, BenchConfig, BenchError, load_bench
 
 UNIT_SUFFIXES = (
     "_deg",

@@ -9,11 +9,11 @@ import shutil
 import numpy as np
 import pytest
 
-from bench.cli import main
-from bench.config import BenchError, load_bench
-from bench.dataset import DatasetError, plan_frames, run_dataset
-from optics.forward import predict_spot
-from pipeline.dataset import load_dataset
+from avubench.bench.cli import main
+from avubench.bench.config import BenchError, load_bench
+from avubench.bench.studies.dataset import DatasetError, plan_frames, run_dataset
+from avubench.bench.studies.dataset_reader import load_dataset
+from avubench.optics.forward import predict_spot
 from tests.bench.dataset_tasks import always_fail, crash_once
 
 TINY = ["camera.width_px=64", "camera.height_px=64", "render.spp=49"]

@@ -8,11 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from bench.cli import main
-from bench.config import load_bench
-from bench.launch import SEED_TABLE, launch_statistics, plan_launch, run_frame
-from optics.solvers import method_error
-from optics.units import to_arcsec
+from avubench.bench.cli import main
+from avubench.bench.config import load_bench
+from avubench.bench.studies.launch import SEED_TABLE, launch_statistics, plan_launch, run_frame
+from avubench.optics.solvers import method_error
+from avubench.optics.units import to_arcsec
 
 TINY = ["camera.width_px=128", "camera.height_px=128", "campaign.frames_per_segment=3", "render.spp=1369"]
 _NOISE = ("jitter_arcsec", "drift_arcsec_per_s", "sensor_noise_arcsec", "sensor_quantum_arcsec",

@@ -7,9 +7,9 @@ import json
 import numpy as np
 import pytest
 
-from bench.cli import main
-from bench.config import load_bench
-from bench.legacy import _small_rotation, nominal_stars, stand_draw, wahba
+from avubench.bench.cli import main
+from avubench.bench.config import load_bench
+from avubench.bench.studies.legacy import _small_rotation, nominal_stars, stand_draw, wahba
 
 TINY = ["camera.width_px=256", "camera.height_px=256", "legacy.ring_radius_deg=1", "legacy.measurements=2",
         "render.spp=1369"]  # fmt: skip

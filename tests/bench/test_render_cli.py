@@ -8,8 +8,8 @@ import os
 import numpy as np
 import pytest
 
-from bench.cli import main
-from bench.files import read_exr
+from avubench.bench.cli import main
+from avubench.bench.output.files import read_exr
 
 SMALL = ["--set", "camera.width_px=96", "--set", "camera.height_px=96"]
 

@@ -11,8 +11,8 @@ import subprocess
 import numpy as np
 import pytest
 
-from bench.launch import launch_statistics
-from bench.report import campaign_report, compare_report
+from avubench.bench.output.report import campaign_report, compare_report
+from avubench.bench.studies.launch import launch_statistics
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 

@@ -8,7 +8,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from optics.camera import Camera
+from avubench.optics.camera import Camera
 
 CAM = Camera(0.05, 13e-6, 1024, 768)
 DIST = Camera(0.05, 13e-6, 1024, 768, distortion=(-0.08, 0.02, 1e-3, -5e-4, 0.004))

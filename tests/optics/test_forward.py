@@ -9,15 +9,15 @@ import pytest
 from hypothesis import given
 from numpy.testing import assert_allclose
 
-from optics.camera import Camera
-from optics.forward import (
+from avubench.optics.camera import Camera
+from avubench.optics.forward import (
     normal_from_return,
     normal_from_spot,
     predict_spot,
     reflect,
     source_direction,
 )
-from optics.geometry import design_attitude
+from avubench.optics.geometry import design_attitude
 from tests.strategies import geometries, offsets, reticles
 
 CAM = Camera(0.05, 13e-6, 1024, 1024)

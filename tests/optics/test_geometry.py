@@ -8,9 +8,9 @@ import numpy as np
 from hypothesis import given
 from numpy.testing import assert_allclose
 
-from optics.geometry import Geometry, design_attitude
-from optics.rotations import rotation_angle
-from optics.units import arcsec, deg
+from avubench.optics.geometry import Geometry, design_attitude
+from avubench.optics.rotations import rotation_angle
+from avubench.optics.units import arcsec, deg
 from tests.strategies import geometries
 
 

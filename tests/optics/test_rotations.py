@@ -10,8 +10,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from optics import chain
-from optics.rotations import Cx, Cy, Cz, is_rotation, rotation_angle
+from avubench.optics import chain
+from avubench.optics.rotations import Cx, Cy, Cz, is_rotation, rotation_angle
 
 R3, H = math.sqrt(3.0) / 2.0, 0.5
 angles = st.floats(-math.pi, math.pi, allow_nan=False)

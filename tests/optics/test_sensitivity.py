@@ -7,19 +7,19 @@ import math
 import numpy as np
 import pytest
 
-from bench.config import load_bench
-from optics.arrays import NUMPY, namespace
-from optics.chain import C_TGS, fak_angles, pzs_angles
-from optics.sensitivity import (
+from avubench.bench.config import load_bench
+from avubench.optics.arrays import NUMPY, namespace
+from avubench.optics.chain import C_TGS, fak_angles, pzs_angles
+from avubench.optics.sensitivity import (
     PARAMETERS,
     OperatingPoint,
     estimate,
     jacobian_autodiff,
     jacobian_finite_difference,
 )
-from optics.solvers import method_error
-from optics.units import ARCSEC
-from scenes.variant import autodiff_backend
+from avubench.optics.solvers import method_error
+from avubench.optics.units import ARCSEC
+from avubench.scenes.variant import autodiff_backend
 
 BACKEND = autodiff_backend()
 needs_ad = pytest.mark.skipif(BACKEND is None, reason="no drjit autodiff backend (no usable libLLVM)")

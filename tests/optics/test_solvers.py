@@ -7,13 +7,13 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from bench.analysis import method_error_study
-from bench.config import load_bench
-from optics.camera import Camera
-from optics.forward import normal_from_spot, predict_spot
-from optics.geometry import Geometry, design_attitude
-from optics.solvers import solve, solve_exact, solve_paper
-from optics.units import arcsec, deg, to_arcsec
+from avubench.bench.config import load_bench
+from avubench.bench.studies.analysis import method_error_study
+from avubench.optics.camera import Camera
+from avubench.optics.forward import normal_from_spot, predict_spot
+from avubench.optics.geometry import Geometry, design_attitude
+from avubench.optics.solvers import solve, solve_exact, solve_paper
+from avubench.optics.units import arcsec, deg, to_arcsec
 from tests.strategies import geometries, offsets, reticles
 
 CAM = Camera(0.05, 13e-6, 1024, 1024)

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pipeline.centroids import METHODS, Cutout, centroid
-from pipeline.crb import crb
-from pipeline.psf import gaussian_pixels
+from avubench.pipeline.centroids import METHODS, Cutout, centroid
+from avubench.pipeline.crb import crb
+from avubench.pipeline.psf import gaussian_pixels
 
 H = 8
 GRID = np.meshgrid(np.arange(-H, H + 1.0), np.arange(-H, H + 1.0))

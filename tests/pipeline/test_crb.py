@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from pipeline.crb import crb, mortensen_lsq, mortensen_mle, thompson
+from avubench.pipeline.crb import crb, mortensen_lsq, mortensen_mle, thompson
 
 CASES = [
     (1.5, 1e4, 10.0, 3.0),

@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bench.config import load_bench
-from pipeline.background import Background, estimate_background
-from pipeline.detect import choose_spot, find_candidates
-from pipeline.measure import measure
-from pipeline.psf import gaussian_pixels
-from scenes.detector import detect_frame
-from scenes.render import render_frame
+from avubench.bench.config import load_bench
+from avubench.pipeline.background import Background, estimate_background
+from avubench.pipeline.detect import choose_spot, find_candidates
+from avubench.pipeline.measure import measure
+from avubench.pipeline.psf import gaussian_pixels
+from avubench.scenes.detector import detect_frame
+from avubench.scenes.render import render_frame
 
 SMALL = ["camera.width_px=128", "camera.height_px=128", "render.spp=1369"]
 
@@ -41,28 +41,28 @@ def test_pipeline_on_a_rendered_second_surface_frame_with_hot_pixels():
     # A 300″ wedge puts the 5 % front ghost and the 3.7 % inner ghost 17 px from the spot;
     # the detector adds its 10 hot pixels, smear, dark current and noise.
     bench = load_bench(overrides=[*SMALL, "effects.second_surface=true", "mirror.wedge_arcsec=300"])
-    frame = render_frame(bench)
-    dn = detect_frame(bench, frame.irradiance, frame.seed).dn
+    frame = render_frame(*bench.render_inputs())
+    dn = detect_frame(bench.instrument(), frame.irradiance, frame.seed).dn
     truth = frame.spots["main"]
     for expected in (truth, None):
-        m = measure(dn, bench, "mle", expected)
+        m = measure(dn, bench.instrument(), "mle", expected)
         assert np.hypot(m.centroid.x - truth[0], m.centroid.y - truth[1]) < 0.05
         assert any(n.startswith("hot_pixels_rejected:") for n in m.notes)
         assert not {"no_spot", "saturated", "truncated"} & set(m.flags)
     # α, γ from the measured spot, by the exact solver, within a few tenths of an arcsecond.
-    sol = m.solution["solutions"]["exact"]
-    assert abs(sol["alpha_error_arcsec"]) < 1.0 and abs(sol["gamma_error_arcsec"]) < 1.0
+    sol = m.solution.solutions["exact"]
+    assert abs(sol.alpha_error_arcsec) < 1.0 and abs(sol.gamma_error_arcsec) < 1.0
 
 
 def test_flags_for_a_saturated_and_a_truncated_spot():
     bright = load_bench(overrides=[*SMALL, "sensor.exposure_ms=200"])
-    frame = render_frame(bright)
-    m = measure(detect_frame(bright, frame.irradiance, 1).dn, bright)
+    frame = render_frame(*bright.render_inputs())
+    m = measure(detect_frame(bright.instrument(), frame.irradiance, 1).dn, bright.instrument())
     assert "saturated" in m.flags
     edge = load_bench(overrides=[*SMALL, "gimbal.offset_psi_arcsec=1700", "gimbal.offset_phi_arcsec=1100"])
-    frame = render_frame(edge)
+    frame = render_frame(*edge.render_inputs())
     assert min(frame.spots["main"]) < 2 or max(frame.spots["main"]) > 125
-    m = measure(detect_frame(edge, frame.irradiance, 1).dn, edge)
+    m = measure(detect_frame(edge.instrument(), frame.irradiance, 1).dn, edge.instrument())
     assert "truncated" in m.flags
 
 
@@ -100,9 +100,9 @@ def test_read_noise_alone_without_adc_is_measured_quickly():
                                                  "adc", "hot_pixels")]  # fmt: skip
     bench = load_bench(overrides=[*sets, "render.spp=529"])
     g = bench.gimbal_angles()
-    frame = render_frame(bench, g, seed=3)
-    dn = detect_frame(bench, frame.irradiance, 3).dn
-    m = measure(dn, bench, "mle", frame.spots["main"], g)
+    frame = render_frame(*bench.render_inputs(), g, seed=3)
+    dn = detect_frame(bench.instrument(), frame.irradiance, 3).dn
+    m = measure(dn, bench.instrument(), "mle", frame.spots["main"], g)
     assert "truncated" not in m.flags and m.spot.width < 30
     assert np.hypot(m.centroid.x - frame.spots["main"][0], m.centroid.y - frame.spots["main"][1]) < 0.1
 

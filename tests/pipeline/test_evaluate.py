@@ -7,8 +7,8 @@ import json
 
 import pytest
 
-from bench.cli import main
-from pipeline.evaluate import COLUMNS, evaluate
+from avubench.bench.cli import main
+from avubench.pipeline.evaluate import COLUMNS, evaluate
 
 
 def test_noise_free_centre_of_mass_s_curve_matches_field_md():

@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from bench.cli import main
-from pipeline.images import ImageError, load_image
+from avubench.bench.cli import main
+from avubench.pipeline.images import ImageError, load_image
 
 SMALL = ["--set", "camera.width_px=96", "--set", "camera.height_px=96", "--set", "render.spp=529"]
 

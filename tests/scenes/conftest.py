@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from bench.config import load_bench
+from avubench.bench.config import load_bench
 
 #: A 160 × 160 CCD of the default's pitch and objective, 67² samples per pixel (render noise
 #: ≈ 0.003 px), geometric optics only (no diffraction): a small, quick frame.

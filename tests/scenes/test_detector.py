@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bench.config import load_bench
-from scenes.detector import MODELS, detect_frame, photo_electrons
-from scenes.diffraction import airy_kernel, bin_pixels
+from avubench.bench.config import load_bench
+from avubench.scenes.detector import MODELS, detect_frame, photo_electrons
+from avubench.scenes.diffraction import airy_kernel, bin_pixels
 
 ALL_OFF = [f"sensor_models.{m}=false" for m in MODELS]
 
@@ -18,12 +18,12 @@ def bench_with(*on: str, extra: tuple[str, ...] = ()):
 
 def electrons_to_irradiance(bench, e: float) -> float:
     """The irradiance (W m⁻²) that gives ``e`` photo-electrons per pixel."""
-    return e / float(photo_electrons(bench, np.ones((1, 1)))[0, 0])
+    return e / float(photo_electrons(bench.instrument(), np.ones((1, 1)))[0, 0])
 
 
 def test_photo_electrons_from_power():
     b = load_bench()
-    e = photo_electrons(b, np.array([[1.0]]))[0, 0]
+    e = photo_electrons(b.instrument(), np.array([[1.0]]))[0, 0]
     # 1 W m⁻² on 13 µm pixels for 10 ms at QE 0.9 and 650 nm: E·A·t·QE·λ/(hc).
     assert e == pytest.approx(
         1.0 * (13e-6) ** 2 * 0.01 * 0.9 * 650e-9 / (6.62607015e-34 * 299792458.0), rel=1e-12
@@ -34,53 +34,56 @@ def test_photometry_in_electrons_scales_the_frame():
     b = load_bench(overrides=['sensor.photometry="electrons"', "sensor.spot_electrons_e=12345"])
     img = np.zeros((8, 8))
     img[3:5, 3:5] = [[1, 2], [3, 4]]
-    e = photo_electrons(b, img)
+    e = photo_electrons(b.instrument(), img)
     assert e.sum() == pytest.approx(12345) and e[4, 4] == pytest.approx(4 * 12345 / 10)
 
 
 def test_all_models_off_is_the_mean_signal():
     b = bench_with()
     img = np.full((16, 16), electrons_to_irradiance(bench_with(), 1000.0))
-    f = detect_frame(b, img, seed=1)
+    f = detect_frame(b.instrument(), img, seed=1)
     assert np.all(f.dn == 1000) and f.info["models_on"] == []
 
 
 def test_shot_noise_is_poisson():
     b = bench_with("shot_noise")
     img = np.full((256, 256), electrons_to_irradiance(b, 400.0))
-    e = detect_frame(b, img, seed=3).electrons
+    e = detect_frame(b.instrument(), img, seed=3).electrons
     assert e.mean() == pytest.approx(400, rel=0.005) and e.var() == pytest.approx(400, rel=0.03)
     assert np.all(e == np.rint(e))
-    assert not np.array_equal(e, detect_frame(b, img, seed=4).electrons)
+    assert not np.array_equal(e, detect_frame(b.instrument(), img, seed=4).electrons)
 
 
 def test_dark_current_dsnu_and_its_fixed_pattern():
     b = bench_with("dark_current", extra=("sensor.dark_current_e_per_s=2000", "sensor.dsnu_percent=20"))
     dark = np.zeros((256, 256))
-    e = detect_frame(b, dark, seed=1).electrons
+    e = detect_frame(b.instrument(), dark, seed=1).electrons
     assert e.mean() == pytest.approx(20.0, rel=0.01)  # 2000 e⁻/s × 10 ms
     quiet = bench_with("dark_current", extra=("sensor.dark_current_e_per_s=2000", "sensor.dsnu_percent=20"))
     # Without shot noise the dark signal is the pattern itself: relative σ = DSNU, same every frame.
-    a, c = detect_frame(quiet, dark, seed=1).electrons, detect_frame(quiet, dark, seed=2).electrons
+    a, c = (
+        detect_frame(quiet.instrument(), dark, seed=1).electrons,
+        detect_frame(quiet.instrument(), dark, seed=2).electrons,
+    )
     assert np.array_equal(a, c) and a.std() / a.mean() == pytest.approx(0.20, rel=0.03)
 
 
 def test_prnu_gain_pattern():
     b = bench_with("prnu", extra=("sensor.prnu_percent=2",))
     img = np.full((256, 256), electrons_to_irradiance(b, 10000.0))
-    e = detect_frame(b, img, seed=1).electrons
+    e = detect_frame(b.instrument(), img, seed=1).electrons
     assert e.std() / e.mean() == pytest.approx(0.02, rel=0.03)
     other = load_bench(
         overrides=[*ALL_OFF, "sensor_models.prnu=true", "sensor.prnu_percent=2", "sensor.sensor_seed=8"]
     )
-    assert not np.array_equal(e, detect_frame(other, img, seed=1).electrons)
+    assert not np.array_equal(e, detect_frame(other.instrument(), img, seed=1).electrons)
 
 
 def test_full_well_blooms_along_the_column_and_keeps_the_charge():
     b = bench_with("full_well", extra=("sensor.full_well_e=1000",))
     img = np.zeros((40, 9))
     img[20, 4] = electrons_to_irradiance(b, 5500.0)
-    f = detect_frame(b, img, seed=1)
+    f = detect_frame(b.instrument(), img, seed=1)
     col = f.electrons[:, 4]
     assert col.max() <= 1000 + 1e-9 and col.sum() == pytest.approx(5500.0)
     assert np.count_nonzero(col >= 999.999) >= 5 and f.saturated[:, 4].sum() >= 5
@@ -91,7 +94,7 @@ def test_frame_transfer_smear_streaks_the_column():
     b = bench_with("smear", extra=("sensor.transfer_ms=1.0",))
     img = np.zeros((100, 5))
     img[50, 2] = electrons_to_irradiance(b, 1e6)
-    e = detect_frame(b, img, seed=1).electrons
+    e = detect_frame(b.instrument(), img, seed=1).electrons
     # Each pixel of the column sees the spot for transfer/H of the exposure: 1e6 · 1 ms/(100 · 10 ms).
     assert e[0, 2] == pytest.approx(1e6 * 1.0 / (100 * 10.0))
     assert e[50, 2] == pytest.approx(1e6 * (1 + 1.0 / 1000)) and e[:, 0].max() == 0
@@ -101,22 +104,24 @@ def test_read_noise_and_adc():
     b = bench_with(
         "read_noise", "adc", extra=("sensor.read_noise_e=6", "sensor.gain_e_per_dn=2", "sensor.offset_dn=100")
     )
-    f = detect_frame(b, np.zeros((300, 300)), seed=5)
+    f = detect_frame(b.instrument(), np.zeros((300, 300)), seed=5)
     assert f.electrons.std() == pytest.approx(6.0, rel=0.02)
     assert f.dn.mean() == pytest.approx(100.0, abs=0.1) and f.dn.std() == pytest.approx(3.0, rel=0.05)
     bright = bench_with("adc", extra=("sensor.adc_bits=12", "sensor.gain_e_per_dn=2", "sensor.offset_dn=100"))
-    g = detect_frame(bright, np.full((4, 4), electrons_to_irradiance(bright, 1e6)), seed=1)
+    g = detect_frame(bright.instrument(), np.full((4, 4), electrons_to_irradiance(bright, 1e6)), seed=1)
     assert np.all(g.dn == 4095) and g.saturated.all()
-    h = detect_frame(bright, np.full((4, 4), electrons_to_irradiance(bright, 1001.0)), seed=1)
+    h = detect_frame(bright.instrument(), np.full((4, 4), electrons_to_irradiance(bright, 1001.0)), seed=1)
     assert np.all(h.dn == 600)  # round(1001/2 + 100) = round(600.5) = 600 (to even)
 
 
 def test_hot_pixels():
     b = bench_with("hot_pixels", extra=("sensor.hot_pixel_count=10", "sensor.hot_pixel_e_per_s=20000"))
-    f = detect_frame(b, np.zeros((64, 64)), seed=1)
+    f = detect_frame(b.instrument(), np.zeros((64, 64)), seed=1)
     assert f.hot.sum() == 10 and np.all(f.electrons[f.hot] == pytest.approx(200.0))
     assert np.all(f.electrons[~f.hot] == 0)
-    assert np.array_equal(f.hot, detect_frame(b, np.zeros((64, 64)), seed=9).hot)  # a fixed pattern
+    assert np.array_equal(
+        f.hot, detect_frame(b.instrument(), np.zeros((64, 64)), seed=9).hot
+    )  # a fixed pattern
 
 
 def test_airy_kernel_encircled_energy_at_the_first_dark_ring():
@@ -131,12 +136,12 @@ def test_airy_kernel_encircled_energy_at_the_first_dark_ring():
 
 
 def test_diffraction_keeps_the_spots_flux_and_centre():
-    from scenes.render import render_frame
-    from scenes.validate import centroid
+    from avubench.scenes.render import render_frame
+    from avubench.scenes.validate import centroid
 
     base = ["camera.width_px=96", "camera.height_px=96", "render.spp=4489", 'source.reticle_shape="gaussian"']
-    geo = render_frame(load_bench(overrides=[*base, "sensor_models.diffraction=false"]))
-    dif = render_frame(load_bench(overrides=base))
+    geo = render_frame(*load_bench(overrides=[*base, "sensor_models.diffraction=false"]).render_inputs())
+    dif = render_frame(*load_bench(overrides=base).render_inputs())
     (x0, y0, f0), (x1, y1, f1) = centroid(geo.irradiance), centroid(dif.irradiance)
     assert f1 == pytest.approx(f0, rel=0.005) and np.hypot(x1 - x0, y1 - y0) < 0.005
     assert dif.irradiance.max() < geo.irradiance.max()  # the Airy disk spreads the peak

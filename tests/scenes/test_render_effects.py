@@ -11,20 +11,20 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from optics.forward import source_direction
-from optics.spot_image import spot_image
-from scenes.layout import layout
-from scenes.materials import conductor_ior, normal_reflectance
-from scenes.render import render_frame
-from scenes.source import CollimatedSource
-from scenes.validate import centroid, geometric_fraction
+from avubench.optics.forward import source_direction
+from avubench.optics.spot_image import spot_image
+from avubench.scenes.layout import layout
+from avubench.scenes.materials import conductor_ior, normal_reflectance
+from avubench.scenes.render import render_frame
+from avubench.scenes.source import CollimatedSource
+from avubench.scenes.validate import centroid, geometric_fraction
 from tests.scenes.conftest import small_bench
 
 PERFECT = "effects.reflectance=false"
 
 
 def _flux(bench, **kw) -> float:
-    return float(render_frame(bench, **kw).irradiance.astype(np.float64).sum())
+    return float(render_frame(*bench.render_inputs(), **kw).irradiance.astype(np.float64).sum())
 
 
 @pytest.mark.parametrize(
@@ -40,7 +40,7 @@ def _flux(bench, **kw) -> float:
 def test_vignetting_matches_the_geometric_overlap(clip):
     unclipped = _flux(small_bench(PERFECT, "effects.vignetting=false"))
     bench = small_bench(PERFECT, *clip)
-    fraction = geometric_fraction(bench)
+    fraction = geometric_fraction(bench.instrument())
     assert 0.15 < fraction < 0.9  # the case really clips
     assert _flux(bench) / unclipped == pytest.approx(fraction, rel=0.02)
 
@@ -49,7 +49,9 @@ def test_the_unclipped_beam_keeps_all_its_power():
     # Flux conservation: a perfect mirror returns the source power, less the pupil shear.
     bench = small_bench(PERFECT)
     flux_W = _flux(bench) * (13e-6) ** 2
-    assert flux_W == pytest.approx(bench.source.power_nw * 1e-9 * geometric_fraction(bench), rel=0.002)
+    assert flux_W == pytest.approx(
+        bench.source.power_nw * 1e-9 * geometric_fraction(bench.instrument()), rel=0.002
+    )
 
 
 @pytest.mark.parametrize("material", ["Al", "Ag", "Au", "Cu", "Cr"])
@@ -76,9 +78,9 @@ def test_second_surface_ghosts_land_where_the_wedge_puts_them():
         "camera.defocus_um=0",
         'source.reticle_shape="gaussian"',
     )
-    frame = render_frame(bench, spp=16129)
+    frame = render_frame(*bench.render_inputs(), spp=16129)
     img = frame.irradiance.astype(np.float64)
-    lay, src = layout(bench), CollimatedSource.from_bench(bench)
+    lay, src = layout(bench.instrument()), CollimatedSource.of(bench.instrument())
     s_O = lay.C_PO_O.T @ source_direction(bench.camera_model(), bench.reticle_m())
     normals = lay.return_normals_O(s_O)
     fluxes = {}
@@ -127,7 +129,9 @@ def _focal_shift_um(sag_nm: float, radius_m: float = 0.02, distance_m: float = 0
 
 
 def _moments(*overrides: str) -> np.ndarray:
-    frame = render_frame(small_bench("effects.vignetting=false", "render.roi_margin_px=4", *overrides))
+    frame = render_frame(
+        *small_bench("effects.vignetting=false", "render.roi_margin_px=4", *overrides).render_inputs()
+    )
     return _second_moments(frame.irradiance)
 
 
@@ -156,10 +160,12 @@ def test_housing_stray_light_matches_its_etendue():
     # πR²·πR²/(2L)² of the glowing area πR²·(1 − f): Φ = ρ·E·(1 − f)·πR²·R²/(4L²).
     common = ["camera.width_px=400", "camera.height_px=400", PERFECT, "gimbal.offset_phi_arcsec=3000",
               "camera.housing_reflectance=1.0", "camera.housing_diameter_mm=200"]  # fmt: skip
-    dark = render_frame(small_bench(*common), full=True, spp=49).irradiance.astype(np.float64)
-    glow = render_frame(small_bench(*common, "effects.stray_light=true"), full=True, spp=49)
+    dark = render_frame(*small_bench(*common).render_inputs(), full=True, spp=49).irradiance.astype(
+        np.float64
+    )
+    glow = render_frame(*small_bench(*common, "effects.stray_light=true").render_inputs(), full=True, spp=49)
     stray = glow.irradiance.astype(np.float64) - dark
-    f = geometric_fraction(small_bench(*common))
+    f = geometric_fraction(small_bench(*common).instrument())
     R, L, P = 0.0125, 0.25, small_bench().source.power_nw * 1e-9
     expected = P * (1 - f) * R**2 / (4 * L**2)
     assert stray.sum() * (13e-6) ** 2 == pytest.approx(expected, rel=0.05)

@@ -5,15 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from scenes.render import render_frame, sampler_spp
-from scenes.validate import centroid
+from avubench.scenes.render import render_frame, sampler_spp
+from avubench.scenes.validate import centroid
 from tests.scenes.conftest import small_bench
 
 
 def test_same_seed_same_bytes_other_seed_other_noise():
     bench = small_bench()
-    a, b = render_frame(bench, seed=11), render_frame(bench, seed=11)
-    c = render_frame(bench, seed=12)
+    a, b = render_frame(*bench.render_inputs(), seed=11), render_frame(*bench.render_inputs(), seed=11)
+    c = render_frame(*bench.render_inputs(), seed=12)
     assert a.irradiance.tobytes() == b.irradiance.tobytes()
     assert not np.array_equal(a.irradiance, c.irradiance)
     assert a.seed == 11 and c.seed == 12
@@ -21,7 +21,10 @@ def test_same_seed_same_bytes_other_seed_other_noise():
 
 def test_roi_frame_matches_the_full_frame():
     bench = small_bench("camera.width_px=48", "camera.height_px=40")
-    roi, full = render_frame(bench, spp=400), render_frame(bench, spp=400, full=True)
+    roi, full = (
+        render_frame(*bench.render_inputs(), spp=400),
+        render_frame(*bench.render_inputs(), spp=400, full=True),
+    )
     assert (full.roi.width, full.roi.height) == (48, 40)
     r = roi.roi
     assert r.width < 48 and r.height < 40
@@ -39,7 +42,7 @@ def test_irradiance_scale_is_the_beam_power_over_the_spot():
     bench = small_bench("camera.defocus_um=0", "effects.reflectance=false", "effects.vignetting=false",
                         "mounting.alpha_arcsec=0", "mounting.gamma_arcsec=0",
                         "source.reticle_diameter_um=60")  # fmt: skip
-    frame = render_frame(bench)
+    frame = render_frame(*bench.render_inputs())
     P = bench.source.power_nw * 1e-9
     E = P / (np.pi * (30e-6) ** 2)
     assert frame.irradiance.max() == pytest.approx(E, rel=0.01)
@@ -57,7 +60,7 @@ def test_orthogonal_sampler_takes_prime_squares():
 def test_a_spot_off_the_ccd_is_a_clear_error():
     bench = small_bench("gimbal.offset_phi_arcsec=20000")
     with pytest.raises(ValueError, match=r"is off the 160×160 CCD; render the full frame"):
-        render_frame(bench)
+        render_frame(*bench.render_inputs())
 
 
 def test_the_scalar_fallback_renders_the_same_frame():
@@ -65,19 +68,19 @@ def test_the_scalar_fallback_renders_the_same_frame():
     bench = small_bench(
         'source.reticle_shape="gaussian"', "effects.vignetting=false", "render.roi_margin_px=0"
     )
-    scalar = render_frame(bench, variant="scalar_rgb", spp=16, seed=3)
-    jit = render_frame(bench, spp=16, seed=3)
+    scalar = render_frame(*bench.render_inputs(), variant="scalar_rgb", spp=16, seed=3)
+    jit = render_frame(*bench.render_inputs(), spp=16, seed=3)
     assert scalar.variant == "scalar_rgb" and jit.variant != "scalar_rgb"
     (xs, ys, fs), (xj, yj, fj) = (centroid(f.irradiance) for f in (scalar, jit))
     assert np.hypot(xs - xj, ys - yj) < 0.02 and fs == pytest.approx(fj, rel=0.02)
 
 
 def test_crosshair_reticle_images_as_a_cross_at_the_analytic_spot():
-    from scenes.validate import position_error
+    from avubench.scenes.validate import position_error
 
     bench = small_bench('source.reticle_shape="crosshair"', "effects.vignetting=false", "camera.defocus_um=0")
     # Bars 0.77 px wide have sharp edges: the reference needs 48² points a pixel (16²: 0.02 px off).
-    err, frame = position_error(bench, n_sub=48)
+    err, frame = position_error(*bench.render_inputs(), n_sub=48)
     assert err < 0.005
     img = frame.irradiance.astype(np.float64)
     x, y, total = centroid(img)

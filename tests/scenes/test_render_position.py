@@ -13,14 +13,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from optics.units import ARCSEC
-from scenes.render import render_frame
-from scenes.validate import POSITION_GRID, centroid, position_error, position_grid
+from avubench.optics.units import ARCSEC
+from avubench.scenes.render import render_frame
+from avubench.scenes.validate import POSITION_GRID, centroid, position_error, position_grid
 from tests.scenes.conftest import small_bench
 
 
 def test_position_over_the_field_at_three_defocus_values():
-    grid = position_grid(small_bench())
+    grid = position_grid(*small_bench().render_inputs())
     spots = np.array([c["spot_px"] for c in grid["cases"]])
     assert len(grid["cases"]) == 75 and len(POSITION_GRID["defocus_um"]) == 3
     # The grid covers the field: spots reach within 25 px of every edge of the 160 px frame.
@@ -39,14 +39,14 @@ def test_position_of_the_default_pinhole(defocus_um):
         "gimbal.offset_phi_arcsec=800",
         "gimbal.offset_psi_arcsec=-800",
     )
-    err, _ = position_error(bench, n_sub=32)
+    err, _ = position_error(*bench.render_inputs(), n_sub=32)
     assert err <= 0.005
 
 
 def test_sign_a_normal_tilted_towards_plus_X_PO_moves_the_spot_to_smaller_columns():
     bench = small_bench("effects.vignetting=false")
     geom, g0 = bench.geometry(), bench.gimbal_angles()
-    base = render_frame(bench)
+    base = render_frame(*bench.render_inputs())
     n0 = geom.mirror_normal_PO(g0)
     # The φ, ψ offsets that tilt the normal by +300″ towards +X_PO (then +Y_PO), to first order.
     J = np.empty((2, 2))
@@ -58,7 +58,7 @@ def test_sign_a_normal_tilted_towards_plus_X_PO_moves_the_spot_to_smaller_column
         want = np.zeros(2)
         want[axis] = 300 * ARCSEC
         d_phi, d_psi = np.linalg.solve(J, want)
-        moved = render_frame(bench, g0.offset(d_phi, d_psi, 0.0))
+        moved = render_frame(*bench.render_inputs(), g0.offset(d_phi, d_psi, 0.0))
         (x0, y0, _), (x1, y1, _) = (centroid(f.irradiance) for f in (base, moved))
         shift = (x1 - x0, y1 - y0)
         # METHOD.md §7: the return turns by 2ε towards +X_PO, the inverted image moves by −2fε.

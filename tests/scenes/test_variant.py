@@ -22,7 +22,7 @@ def _run(code: str, env_drop: tuple[str, ...] = ()) -> subprocess.CompletedProce
 def test_llvm_variant_renders_after_the_install_alone():
     r = _run(
         """
-        from scenes.variant import render_check, bundled_llvm
+        from avubench.scenes.variant import render_check, bundled_llvm
         import os
         variant, _ = render_check()
         print(variant, os.environ["DRJIT_LIBLLVM_PATH"] == str(bundled_llvm()))
@@ -37,7 +37,7 @@ def test_llvm_variant_renders_after_the_install_alone():
 def test_without_a_usable_llvm_it_falls_back_to_scalar_with_one_warning():
     r = _run(
         """
-        import scenes.variant as v
+        import avubench.scenes.variant as v
         v.bundled_llvm = lambda: None
         variant, _ = v.render_check()
         print(variant)
@@ -56,7 +56,7 @@ def test_without_a_usable_llvm_it_falls_back_to_scalar_with_one_warning():
 def test_a_forced_variant_is_used_and_a_bad_one_refused():
     r = _run(
         """
-        from scenes.variant import choose_variant
+        from avubench.scenes.variant import choose_variant
         print(choose_variant("scalar_rgb"))
         try:
             choose_variant("nonsense_rgb")

@@ -20,9 +20,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from bench.config import BenchConfig
-from optics.chain import fak_angles
-from optics.units import ARCSEC, DEG, to_arcsec
+from avubench.bench.config import BenchConfig
+from avubench.optics.chain import fak_angles
+from avubench.optics.units import ARCSEC, DEG, to_arcsec
 
 __all__ = ["nominal_stars", "stand_draw", "stand_monte_carlo", "wahba"]
 
@@ -59,25 +59,28 @@ def wahba(measured: NDArray[np.float64], reference: NDArray[np.float64]) -> NDAr
 
 def stand_draw(bench: BenchConfig, draw: int, method: str = "mle") -> dict[str, Any]:
     """One draw of the stand: α, γ, β and their errors (arcsec) against the bench's truth."""
-    from pipeline.measure import measure
-    from scenes.detector import detect_frame
-    from scenes.star import render_star
+    from avubench.pipeline.measure import measure
+    from avubench.scenes.detector import detect_frame
+    from avubench.scenes.star import render_star
 
     lg = bench.legacy
     rng = np.random.default_rng([lg.seed, draw])
     geom, cam = bench.geometry(), bench.camera_model()
     C_PO_GSP = geom.C_FAK() @ geom.C_NOM()
     nominal = nominal_stars(bench)
+    inst, settings = bench.instrument(), bench.render_settings()
     measured, flags = [], []
     for i, s_nom in enumerate(nominal):
         s_true = _small_rotation(rng.normal(0.0, lg.alignment_sigma_arcsec, 3) * ARCSEC) @ s_nom
         s_PO = C_PO_GSP @ s_true
         seed = int(rng.integers(0, 2**31 - 1))
-        frame = render_star(bench, s_PO, lg.star_irradiance_nw_per_m2 * 1e-9, lg.star_radius_arcsec, seed)
+        frame = render_star(
+            inst, settings, s_PO, lg.star_irradiance_nw_per_m2 * 1e-9, lg.star_radius_arcsec, seed
+        )
         dirs = []
         for k in range(lg.measurements):
-            dn = detect_frame(bench, frame.irradiance, seed + 1 + k).dn
-            m = measure(dn, bench, method, frame.spots["main"], solve=False)
+            dn = detect_frame(inst, frame.irradiance, seed + 1 + k).dn
+            m = measure(dn, inst, method, frame.spots["main"], solve=False)
             flags.extend(m.flags)
             if m.centroid is not None and math.isfinite(m.centroid.x):
                 dirs.append(cam.pixel_to_direction((m.centroid.x, m.centroid.y)))

@@ -18,10 +18,10 @@ from typing import Any
 
 from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeRemainingColumn
 
-from bench.config import BenchConfig
-from bench.launch import FrameDraw
-from bench.machine import machine_description
-from bench.tables import print_rows
+from avubench.bench.config import BenchConfig
+from avubench.bench.output.machine import machine_description
+from avubench.bench.output.tables import print_rows
+from avubench.bench.studies.launch import FrameDraw
 
 __all__ = [
     "PROGRESS_COLUMNS",
@@ -48,16 +48,17 @@ def spot_pngs(bench: BenchConfig, draw: FrameDraw) -> list[tuple[str, bytes]]:
     import cv2
     import numpy as np
 
-    from bench.launch import truth_bench
-    from bench.preview import preview_image
-    from scenes.detector import detect_frame
-    from scenes.render import render_frame
+    from avubench.bench.output.preview import preview_image
+    from avubench.bench.studies.launch import truth_bench
+    from avubench.scenes.detector import detect_frame
+    from avubench.scenes.render import render_frame
 
     tb = truth_bench(bench, draw)
-    frame = render_frame(tb, draw.true_gimbal, seed=draw.seed)
+    truth = tb.instrument(draw.true_gimbal)
+    frame = render_frame(truth, tb.render_settings(), seed=draw.seed)
     r = frame.roi
     roi = (r.x0, r.y0, r.width, r.height)
-    dn = detect_frame(tb, frame.irradiance, draw.seed).dn.astype(np.float64)
+    dn = detect_frame(truth, frame.irradiance, draw.seed).dn.astype(np.float64)
     dn -= float(np.median(dn))
     out = []
     for title, img in (("rendered irradiance", frame.irradiance), ("DN frame, as the detector reads it", dn)):
@@ -69,7 +70,7 @@ def spot_pngs(bench: BenchConfig, draw: FrameDraw) -> list[tuple[str, bytes]]:
 
 def budget_with_progress(bench: BenchConfig, method: str, bar: Any = None) -> dict[str, Any]:
     """The error budget (:func:`bench.budget.error_budget`), advancing a task of the rich ``bar``."""
-    from bench.budget import error_budget
+    from avubench.bench.studies.budget import error_budget
 
     if bar is None:
         return error_budget(bench, method)
@@ -79,8 +80,8 @@ def budget_with_progress(bench: BenchConfig, method: str, bar: Any = None) -> di
 
 def write_budget_files(out: Path, budget: dict[str, Any]) -> None:
     """budget_frames.csv (taken out of ``budget``), budget.csv and sensitivities.csv into ``out``."""
-    from bench.budget import budget_rows, sensitivity_rows
-    from bench.tables_io import write_rows_csv
+    from avubench.bench.output.tables_io import write_rows_csv
+    from avubench.bench.studies.budget import budget_rows, sensitivity_rows
 
     write_rows_csv(budget.pop("frames"), out / "budget_frames.csv")
     write_rows_csv(budget_rows(budget), out / "budget.csv")
@@ -99,10 +100,10 @@ def run_campaign(
 
     ``bar`` is a rich ``Progress`` to advance (``None``: no progress shown).
     """
-    from bench.files import ensure_dir, write_json
-    from bench.launch import launch_statistics, plan_launch, run_frame
-    from bench.report import campaign_report
-    from bench.tables_io import write_rows_csv
+    from avubench.bench.output.files import ensure_dir, write_json
+    from avubench.bench.output.report import campaign_report
+    from avubench.bench.output.tables_io import write_rows_csv
+    from avubench.bench.studies.launch import launch_statistics, plan_launch, run_frame
 
     if launches < 1:
         raise ValueError(f"--launches must be at least 1; got {launches}")
@@ -146,7 +147,7 @@ def print_campaign(stats: dict[str, Any], out_dir: str | Path) -> None:
 
 def print_budget(budget: dict[str, Any]) -> None:
     """The budget (exact solver) and the sensitivities at the operating point, as tables (arcsec)."""
-    from bench.budget import headline, saturated_runs, sensitivity_rows
+    from avubench.bench.studies.budget import headline, saturated_runs, sensitivity_rows
 
     table = []
     for e in budget["sources"]:

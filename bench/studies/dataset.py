@@ -36,10 +36,10 @@ from typing import Any
 
 import numpy as np
 
-from bench.config import BenchConfig, BenchError, bench_from_toml
-from bench.files import atomic_path, ensure_dir, write_json
-from optics.forward import predict_spot
-from optics.units import ARCSEC
+from avubench.bench.config import BenchConfig, BenchError, bench_from_toml
+from avubench.bench.output.files import atomic_path, ensure_dir, write_json
+from avubench.optics.forward import predict_spot
+from avubench.optics.units import ARCSEC
 
 __all__ = [
     "SAMPLINGS",
@@ -140,16 +140,18 @@ def offsets_for_spot(bench: BenchConfig, target_px: tuple[float, float]) -> tupl
 
 def _campaign_frames(bench: BenchConfig, frames: int, combo: tuple[str, ...], first: int) -> list[FrameSpec]:
     """The first ``frames`` frames of the bench's launches (:mod:`bench.launch`), as specs."""
-    from bench.launch import plan_launch, truth_overrides
-    from optics.units import to_deg
+    from avubench.bench.studies.launch import plan_launch, truth_values
+    from avubench.optics.units import to_deg
 
     per_launch = bench.campaign.segments * bench.campaign.frames_per_segment
     draws = [d for k in range(math.ceil(frames / per_launch)) for d in plan_launch(bench, k)][:frames]
     g0, cam = bench.gimbal_angles(), bench.camera_model()
     specs = []
     for i, d in enumerate(draws, start=first):
-        truth = truth_overrides(bench, d)
-        tb = bench.with_overrides(truth)
+        values = truth_values(bench, d)
+        tb = bench.with_values(values)
+        # The manifest keeps each frame's bench as ``section.key=value`` text, as --set reads it.
+        truth = [f"{k}={v!r}" for k, v in values.items()]
         spot = predict_spot(tb.geometry(), d.true_gimbal, cam, tb.reticle_m()).spot_px
         r = d.readings
         t = d.true_gimbal
@@ -235,10 +237,10 @@ def _row(out: Path, spec: FrameSpec, record: dict[str, Any], timing: dict[str, f
 
 def render_task(bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0) -> dict[str, Any]:
     """Render and write one frame (in a worker): its manifest row. Plain data in, plain data out."""
-    from scenes.variant import configure_llvm
+    from avubench.scenes.variant import configure_llvm
 
     configure_llvm()  # first: a worker of an outside cluster has not inherited the LLVM path
-    from bench.render_job import render_to_files
+    from avubench.bench.studies.render_job import render_to_files
 
     out = Path(out_dir)
     record_path = out / f"{spec.stem}.json"
@@ -262,7 +264,7 @@ def render_task(bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0
 def _versions() -> dict[str, Any]:
     from importlib.metadata import PackageNotFoundError, version
 
-    from bench.machine import machine_description
+    from avubench.bench.output.machine import machine_description
 
     out: dict[str, Any] = {"machine": machine_description()}
     for pkg in ("avubench", "numpy", "scipy", "mitsuba", "drjit", "opencv-contrib-python-headless",
@@ -300,7 +302,7 @@ def run_dataset(
     from dask.distributed import Client, LocalCluster, as_completed
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from scenes.variant import configure_llvm
+    from avubench.scenes.variant import configure_llvm
 
     configure_llvm()  # before any worker starts: they inherit DRJIT_LIBLLVM_PATH
     out = ensure_dir(out_dir)

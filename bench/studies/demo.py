@@ -24,16 +24,16 @@ from typing import Any
 
 from rich.progress import Progress
 
-from bench.analysis import gimbal_deg, solve_spot
-from bench.campaign import PROGRESS_COLUMNS, print_budget, print_campaign, run_campaign
-from bench.config import BenchConfig
-from bench.files import ensure_dir
-from bench.machine import machine_description
-from bench.render_job import render_to_files
-from bench.tables import print_kv, print_rows
-from optics.units import ARCSEC
-from pipeline.images import load_image
-from pipeline.measure import measure
+from avubench.bench.config import BenchConfig
+from avubench.bench.output.files import ensure_dir
+from avubench.bench.output.machine import machine_description
+from avubench.bench.output.tables import print_kv, print_rows
+from avubench.bench.studies.campaign import PROGRESS_COLUMNS, print_budget, print_campaign, run_campaign
+from avubench.bench.studies.render_job import render_to_files
+from avubench.optics.units import ARCSEC
+from avubench.pipeline.images import load_image
+from avubench.pipeline.measure import measure
+from avubench.pipeline.solve import gimbal_deg, solve_spot
 
 __all__ = ["DEMO_CAMPAIGN", "DEMO_LAUNCHES", "DEMO_OFFSETS_ARCSEC", "demo_report", "run_demo"]
 
@@ -63,7 +63,8 @@ def demo_report(bench: BenchConfig, out_dir: str | Path, bar: Any = None) -> dic
         truth, rend = rec["truth"], rec["render"]
         measured = (rend["centroid_x_px"], rend["centroid_y_px"])
         dn = load_image(out / rec["files"]["dn_exr"])
-        m = measure(dn.data, bench, "mle", (truth["spot_x_px"], truth["spot_y_px"]), g)
+        inst = bench.instrument(g)
+        m = measure(dn.data, inst, "mle", (truth["spot_x_px"], truth["spot_y_px"]))
         cases.append(
             {
                 "case": label,
@@ -73,11 +74,11 @@ def demo_report(bench: BenchConfig, out_dir: str | Path, bar: Any = None) -> dic
                 "rendered_centroid_px": list(measured),
                 "render_seconds": rec["timing"]["render_s"],
                 "mitsuba_variant": rend["mitsuba_variant"],
-                "from_analytic_spot": solve_spot(bench, (truth["spot_x_px"], truth["spot_y_px"]), gimbal=g),
-                "from_rendered_centroid": solve_spot(bench, measured, gimbal=g),
+                "from_analytic_spot": solve_spot(inst, (truth["spot_x_px"], truth["spot_y_px"])).to_dict(),
+                "from_rendered_centroid": solve_spot(inst, measured).to_dict(),
                 "dn_centroid_px": [m.centroid.x, m.centroid.y] if m.centroid else None,
                 "dn_flags": list(m.flags),
-                "from_dn_frame": m.solution,
+                "from_dn_frame": m.solution.to_dict() if m.solution else None,
             }
         )
     short = bench.with_overrides(list(DEMO_CAMPAIGN))

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from bench.config import BenchConfig, bench_from_toml, load_bench
-from pipeline.images import load_image
-from pipeline.measure import gimbal_of_truth, measure
+from avubench.bench.config import BenchConfig, bench_from_toml, load_bench
+from avubench.pipeline.images import load_image
+from avubench.pipeline.measure import gimbal_of_truth, measure
 
 __all__ = ["centroid_report", "solve_image_report"]
 
@@ -32,7 +32,8 @@ def _expected(img: Any) -> tuple[float, float] | None:
 def _report(img: Any, bench: BenchConfig | None, method: str, solve: bool) -> dict[str, Any]:
     truth = img.metadata.get("truth") or {}
     gimbal = gimbal_of_truth(truth) if truth else None
-    m = measure(img.data, bench, method, _expected(img), gimbal, solve=solve)
+    inst = bench.instrument() if bench is not None else None
+    m = measure(img.data, inst, method, _expected(img), gimbal, solve=solve)
     rep: dict[str, Any] = {
         "image": img.path,
         "shape": list(img.data.shape),

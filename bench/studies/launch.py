@@ -28,9 +28,9 @@ from typing import Any
 
 import numpy as np
 
-from bench.config import BenchConfig
-from optics.geometry import GimbalAngles
-from optics.units import ARCSEC
+from avubench.bench.config import BenchConfig
+from avubench.optics.geometry import GimbalAngles
+from avubench.optics.units import ARCSEC
 
 __all__ = [
     "SEED_TABLE",
@@ -40,7 +40,7 @@ __all__ = [
     "plan_launch",
     "run_frame",
     "truth_bench",
-    "truth_overrides",
+    "truth_values",
 ]
 
 #: The seed's figures (METHOD.md §8), у.е.: instrument (or channel) → statistic → value.
@@ -108,33 +108,34 @@ def plan_launch(bench: BenchConfig, launch: int) -> list[FrameDraw]:
     return draws
 
 
-def truth_overrides(bench: BenchConfig, d: FrameDraw) -> list[str]:
-    """``--set`` overrides that make ``bench`` what it really is during frame ``d``."""
-    return [
-        f"mounting.alpha_arcsec={d.alpha_arcsec!r}",
-        f"mounting.gamma_arcsec={d.gamma_arcsec!r}",
-        f"mirror.ke_A_arcsec={d.ke_A_arcsec!r}",
-        f"mirror.ke_h_arcsec={d.ke_h_arcsec!r}",
-        f"source.power_nw={bench.source.power_nw * d.flicker!r}",
-    ]
+def truth_values(bench: BenchConfig, d: FrameDraw) -> dict[str, float]:
+    """The bench values (``section.key`` → value) that make ``bench`` what it really is during ``d``."""
+    return {
+        "mounting.alpha_arcsec": d.alpha_arcsec,
+        "mounting.gamma_arcsec": d.gamma_arcsec,
+        "mirror.ke_A_arcsec": d.ke_A_arcsec,
+        "mirror.ke_h_arcsec": d.ke_h_arcsec,
+        "source.power_nw": bench.source.power_nw * d.flicker,
+    }
 
 
 def truth_bench(bench: BenchConfig, d: FrameDraw) -> BenchConfig:
     """The bench as it really is during frame ``d``: mounting, mirror and source power."""
-    return bench.with_overrides(truth_overrides(bench, d))
+    return bench.with_values(truth_values(bench, d))
 
 
 def run_frame(bench: BenchConfig, d: FrameDraw, method: str = "mle") -> dict[str, Any]:
     """Render, detect and measure frame ``d``; α, γ by both solvers against the launch's truth."""
-    from pipeline.measure import measure
-    from scenes.detector import detect_frame
-    from scenes.render import render_frame
+    from avubench.pipeline.measure import measure
+    from avubench.scenes.detector import detect_frame
+    from avubench.scenes.render import render_frame
 
     tb = truth_bench(bench, d)
-    frame = render_frame(tb, d.true_gimbal, seed=d.seed)
-    dn = detect_frame(tb, frame.irradiance, d.seed).dn
+    truth = tb.instrument(d.true_gimbal)
+    frame = render_frame(truth, tb.render_settings(), seed=d.seed)
+    dn = detect_frame(truth, frame.irradiance, d.seed).dn
     # The pipeline knows only the passport bench and the readings.
-    meas = measure(dn, bench, method, frame.spots["main"], d.readings)
+    meas = measure(dn, bench.instrument(d.readings), method, frame.spots["main"])
     row: dict[str, Any] = {
         "launch": d.launch, "segment": d.segment, "frame": d.frame, "t_s": d.t_s, "seed": d.seed,
         "true_alpha_arcsec": d.alpha_arcsec, "true_gamma_arcsec": d.gamma_arcsec,
@@ -142,10 +143,10 @@ def run_frame(bench: BenchConfig, d: FrameDraw, method: str = "mle") -> dict[str
         "x_px": meas.centroid.x if meas.centroid else math.nan,
         "y_px": meas.centroid.y if meas.centroid else math.nan,
     }  # fmt: skip
-    solutions = meas.solution["solutions"] if meas.solution else {}
+    solutions = meas.solution.solutions if meas.solution else {}
     for name in ("paper", "exact"):
-        sol = solutions.get(name, {})
-        a, g = sol.get("alpha_arcsec", math.nan), sol.get("gamma_arcsec", math.nan)
+        sol = solutions.get(name)
+        a, g = (sol.alpha_arcsec, sol.gamma_arcsec) if sol else (math.nan, math.nan)
         row[f"{name}_alpha_arcsec"], row[f"{name}_gamma_arcsec"] = a, g
         row[f"{name}_alpha_error_arcsec"] = a - d.alpha_arcsec
         row[f"{name}_gamma_error_arcsec"] = g - d.gamma_arcsec

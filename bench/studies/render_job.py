@@ -21,13 +21,13 @@ from typing import Any
 
 import numpy as np
 
-from bench.config import BenchConfig
-from bench.files import ensure_dir, write_exr, write_json, write_png
-from bench.preview import preview_image
-from bench.truth import truth_record
-from optics.geometry import GimbalAngles
-from scenes.detector import detect_frame
-from scenes.render import IRRADIANCE_UNIT, RenderedFrame, render_frame
+from avubench.bench.config import BenchConfig
+from avubench.bench.output.files import ensure_dir, write_exr, write_json, write_png
+from avubench.bench.output.preview import preview_image
+from avubench.bench.truth import truth_record
+from avubench.optics.geometry import GimbalAngles
+from avubench.scenes.detector import detect_frame
+from avubench.scenes.render import IRRADIANCE_UNIT, RenderedFrame, render_frame
 
 __all__ = ["frame_summary", "render_to_files", "write_frame"]
 
@@ -56,7 +56,7 @@ def write_frame(
 ) -> dict[str, Any]:
     """Write one rendered frame's files, and its DN frame; returns its JSON record."""
     t0 = time.perf_counter()
-    det = detect_frame(bench, frame.irradiance, frame.seed)
+    det = detect_frame(bench.instrument(), frame.irradiance, frame.seed)
     t_sensor = time.perf_counter() - t0
     render = {**frame.metadata(), **frame_summary(frame, bench.camera.pixel_pitch_um)}
     sensor = {**det.info, "saturated_px": int(det.saturated.sum()), "sensor_seed": bench.sensor.sensor_seed}
@@ -100,5 +100,5 @@ def render_to_files(
     """Render ``bench`` at ``gimbal`` (rad; default its own) and write the frame's files to ``out_dir``."""
     out = ensure_dir(out_dir)
     g = bench.gimbal_angles() if gimbal is None else gimbal
-    frame = render_frame(bench, g, **render_args)
+    frame = render_frame(bench.instrument(g), bench.render_settings(), **render_args)
     return write_frame(out, stem, bench, frame, truth_record(bench, g))

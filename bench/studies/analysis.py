@@ -7,24 +7,19 @@ prints it as a table or as JSON.
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Any
 
 import numpy as np
 
-from bench.config import BenchConfig
-from bench.truth import truth_record
-from optics.forward import normal_from_spot, predict_spot
-from optics.geometry import GimbalAngles, design_attitude
-from optics.solvers import SOLVERS, method_error, solve
-from optics.units import ARCSEC, DEG, to_arcsec, to_deg
+from avubench.bench.config import BenchConfig
+from avubench.bench.truth import truth_record
+from avubench.optics.forward import predict_spot
+from avubench.optics.geometry import design_attitude
+from avubench.optics.solvers import method_error
+from avubench.optics.units import ARCSEC, DEG, to_arcsec
+from avubench.pipeline.solve import gimbal_deg
 
-__all__ = ["STUDY_OFFSETS_ARCSEC", "gimbal_deg", "method_error_study", "predict", "solve_spot"]
-
-
-def gimbal_deg(g: GimbalAngles) -> dict[str, float]:
-    """Gimbal angles (rad) as ``{phi_deg, psi_deg, theta_deg}``."""
-    return {"phi_deg": to_deg(g.phi), "psi_deg": to_deg(g.psi), "theta_deg": to_deg(g.theta)}
+__all__ = ["STUDY_OFFSETS_ARCSEC", "method_error_study", "predict"]
 
 
 def predict(bench: BenchConfig) -> dict[str, Any]:
@@ -48,45 +43,6 @@ def predict(bench: BenchConfig) -> dict[str, Any]:
         },
         "truth": truth_record(bench, g, spot),
     }
-
-
-def solve_spot(
-    bench: BenchConfig,
-    spot_px: tuple[float, float],
-    solvers: tuple[str, ...] = SOLVERS,
-    beta_f_arcsec: float = 0.0,
-    gimbal: GimbalAngles | None = None,
-) -> dict[str, Any]:
-    """α, γ from a measured spot ``(x_px, y_px)`` (column, row) and gimbal readings (rad).
-
-    The readings default to the bench's own. The exact solver assumes β_f =
-    ``beta_f_arcsec``. Errors are against the bench's truth.
-    """
-    if not all(math.isfinite(v) for v in spot_px):
-        raise ValueError(f"spot position must be finite numbers; got {tuple(spot_px)}")
-    geom = bench.geometry()
-    g = bench.gimbal_angles() if gimbal is None else gimbal
-    n = normal_from_spot(bench.camera_model(), spot_px, bench.reticle_m())
-    out: dict[str, Any] = {
-        "spot_x_px": float(spot_px[0]),
-        "spot_y_px": float(spot_px[1]),
-        "gimbal": gimbal_deg(g),
-        "truth_alpha_arcsec": bench.mounting.alpha_arcsec,
-        "truth_gamma_arcsec": bench.mounting.gamma_arcsec,
-        "solutions": {},
-    }
-    for name in solvers:
-        sol = solve(name, geom, g, n, beta_f_arcsec * ARCSEC)  # type: ignore[arg-type]
-        alpha, gamma = to_arcsec(sol.alpha), to_arcsec(sol.gamma)
-        out["solutions"][name] = {
-            "phi_pzs_arcsec": to_arcsec(sol.phi_pzs),
-            "psi_pzs_arcsec": to_arcsec(sol.psi_pzs),
-            "alpha_arcsec": alpha,
-            "gamma_arcsec": gamma,
-            "alpha_error_arcsec": alpha - bench.mounting.alpha_arcsec,
-            "gamma_error_arcsec": gamma - bench.mounting.gamma_arcsec,
-        }
-    return out
 
 
 #: Gimbal offsets from the design attitude (φ, ψ, θ), arcsec, of the method-error study.

@@ -31,9 +31,9 @@ from typing import Any
 
 import numpy as np
 
-from bench.config import BenchConfig
-from bench.launch import launch_statistics, plan_launch, run_frame
-from optics.sensitivity import (
+from avubench.bench.config import BenchConfig
+from avubench.bench.studies.launch import launch_statistics, plan_launch, run_frame
+from avubench.optics.sensitivity import (
     PARAMETERS,
     OperatingPoint,
     jacobian_autodiff,
@@ -176,7 +176,7 @@ def sensitivities(bench: BenchConfig) -> dict[str, Any]:
     or the camera has lens distortion (OpenCV, numpy only), ``autodiff`` is ``None`` and
     ``autodiff_note`` says why. Units: arcsec of α̂, γ̂ per unit of each parameter.
     """
-    from scenes.variant import autodiff_backend
+    from avubench.scenes.variant import autodiff_backend
 
     op = OperatingPoint(bench.geometry(), bench.gimbal_angles(), bench.camera_model(), bench.reticle_m())
     backend = autodiff_backend()

@@ -6,7 +6,7 @@ import csv
 from pathlib import Path
 from typing import Any
 
-from bench.files import atomic_path
+from avubench.bench.output.files import atomic_path
 
 __all__ = ["write_rows_csv"]
 

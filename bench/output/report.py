@@ -22,9 +22,9 @@ from typing import Any
 
 import numpy as np
 
-from bench.budget import headline, saturated_runs, sensitivity_rows
-from bench.files import atomic_path
-from bench.launch import launch_means
+from avubench.bench.output.files import atomic_path
+from avubench.bench.studies.budget import headline, saturated_runs, sensitivity_rows
+from avubench.bench.studies.launch import launch_means
 
 __all__ = ["budget_section", "campaign_report", "compare_report", "html_page"]
 

@@ -19,8 +19,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from bench.config import BenchConfig, bench_from_toml
-from pipeline.images import ImageError, load_image
+from avubench.bench.config import BenchConfig, bench_from_toml
+from avubench.pipeline.images import ImageError, load_image
 
 __all__ = ["KINDS", "Dataset", "load_dataset"]
 

@@ -1,0 +1,1 @@
+"""Output: atomic files (EXR, PNG, JSON, CSV), terminal and HTML tables, previews, reports."""

@@ -1,0 +1,1 @@
+"""The studies: launches, campaign, budget, legacy stand, comparison, datasets, analysis, demo."""

@@ -1,0 +1,192 @@
+"""The instrument as typed SI objects: what the render, the detector and the pipeline read.
+
+The bench file (:mod:`avubench.bench.config`) is the user's description, in the units of its
+keys (mm, µm, arcsec, nW, %); :meth:`BenchConfig.instrument` converts it once into an
+:class:`Instrument` made of these frozen dataclasses, in radians, metres, seconds, watts and
+plain fractions. The lower layers (``optics``, ``scenes``, ``pipeline``) take these objects and
+never the bench file, so the bench model can change without touching them.
+
+Frames: the gimbal readings are the angle sensors' φ, ψ, θ (rad); mirror placements are in
+frame O, the reticle in the focal plane in PZS axes (METHOD.md §2, §7).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+from avubench.optics.camera import Camera
+from avubench.optics.geometry import Geometry, GimbalAngles
+from avubench.optics.reticle import Reticle
+
+__all__ = [
+    "SENSOR_MODELS",
+    "Housing",
+    "Instrument",
+    "MirrorSpec",
+    "OpticalEffects",
+    "SensorSpec",
+    "SourceSpec",
+]
+
+#: The detector's models in the order physics applies them (:mod:`avubench.scenes.detector`).
+SENSOR_MODELS = (
+    "diffraction",
+    "shot_noise",
+    "dark_current",
+    "prnu",
+    "full_well",
+    "smear",
+    "read_noise",
+    "adc",
+    "hot_pixels",
+)
+
+
+@dataclass(frozen=True)
+class SourceSpec:
+    """The built-in source: its lit reticle (metres, focal plane), wavelength (m), beam power (W)."""
+
+    reticle: Reticle
+    wavelength_m: float
+    power_W: float
+
+    @property
+    def wavelength_nm(self) -> float:
+        """Wavelength in nanometres (the coating tables' argument)."""
+        return self.wavelength_m / 1e-9
+
+
+@dataclass(frozen=True)
+class MirrorSpec:
+    """The mirror КЭ: clear aperture, placement in frame O, coating, glass and figure (SI, rad).
+
+    ``shape`` is ``"disk"`` (diameter ``diameter_m``) or ``"square"`` (side ``diameter_m``); its
+    centre sits at ``(offset_x_m, offset_y_m, distance_m)`` in frame O. ``material`` names the
+    coating (:mod:`avubench.scenes.materials`). The glass, wedge and figure describe a
+    second-surface mirror and a surface-figure error; :class:`OpticalEffects` says whether they act.
+    """
+
+    shape: str
+    diameter_m: float
+    distance_m: float
+    offset_x_m: float
+    offset_y_m: float
+    material: str
+    glass_thickness_m: float
+    glass_ior: float
+    wedge_rad: float
+    wedge_azimuth_rad: float
+    figure_power_m: float
+    figure_astig_m: float
+    figure_astig_azimuth_rad: float
+
+
+@dataclass(frozen=True)
+class Housing:
+    """The housing's front face about the entrance pupil: outer diameter (m), Lambertian reflectance."""
+
+    diameter_m: float
+    reflectance: float
+
+
+@dataclass(frozen=True)
+class OpticalEffects:
+    """The render's optical effects, each on or off (defocus is in :attr:`Camera.defocus_m`)."""
+
+    vignetting: bool
+    reflectance: bool
+    second_surface: bool
+    figure_error: bool
+    stray_light: bool
+
+
+@dataclass(frozen=True)
+class SensorSpec:
+    """The CCD as a detector, SI: photometry, noise, well, read-out; ``models`` are those switched on.
+
+    Times in seconds, charges in electrons, ``dsnu`` and ``prnu`` relative σ (fractions),
+    ``gain_e_per_dn`` e⁻/DN, ``offset_dn`` DN. ``pattern_seed`` seeds the fixed patterns (DSNU,
+    PRNU, hot pixels). ``supersample`` splits render pixels k × k for diffraction.
+    """
+
+    supersample: int
+    exposure_s: float
+    quantum_efficiency: float
+    photometry: str
+    spot_electrons_e: float
+    dark_current_e_per_s: float
+    dsnu: float
+    prnu: float
+    full_well_e: float
+    transfer_s: float
+    read_noise_e: float
+    gain_e_per_dn: float
+    offset_dn: float
+    adc_bits: int
+    hot_pixel_count: int
+    hot_pixel_e_per_s: float
+    pattern_seed: int
+    models: frozenset[str]
+
+    def __post_init__(self) -> None:
+        unknown = set(self.models) - set(SENSOR_MODELS)
+        if unknown:
+            raise ValueError(f"unknown sensor models {sorted(unknown)}; known: {', '.join(SENSOR_MODELS)}")
+
+    def on(self, model: str) -> bool:
+        """Whether detector model ``model`` (one of :data:`SENSOR_MODELS`) is switched on."""
+        return model in self.models
+
+    @property
+    def adc_top_dn(self) -> int:
+        """The largest DN the read-out writes: ``2^bits − 1`` with the ADC, 65535 without it."""
+        return (1 << self.adc_bits) - 1 if self.on("adc") else 65535
+
+    @property
+    def read_noise_counts(self) -> float:
+        """Read noise σ in electrons when that model is on, else 0."""
+        return self.read_noise_e if self.on("read_noise") else 0.0
+
+    @property
+    def saturation_e(self) -> float:
+        """Charge at which a pixel reads saturated: the ADC's top or the full well, whichever first."""
+        well = self.full_well_e if self.on("full_well") else math.inf
+        if self.on("adc"):
+            return min((self.adc_top_dn - self.offset_dn) * self.gain_e_per_dn, well)
+        return min(65535.0, well)  # DN = electrons, rounded and clipped to 16 bits
+
+
+@dataclass(frozen=True)
+class Instrument:
+    """The whole bench in SI: chain angles (truth included), readings, camera, source, mirror, sensor.
+
+    ``gimbal`` holds the angle-sensor readings the bench uses (rad); ``design_gimbal`` the design
+    autocollimation attitude (rad). ``entrance_pupil_m`` is the pupil's diameter.
+    """
+
+    geometry: Geometry
+    gimbal: GimbalAngles
+    design_gimbal: GimbalAngles
+    camera: Camera
+    entrance_pupil_m: float
+    source: SourceSpec
+    mirror: MirrorSpec
+    housing: Housing
+    effects: OpticalEffects
+    sensor: SensorSpec
+
+    @property
+    def pupil_radius_m(self) -> float:
+        """Entrance-pupil radius, metres."""
+        return self.entrance_pupil_m / 2.0
+
+    @property
+    def reticle_m(self) -> tuple[float, float]:
+        """Reticle centre in the plane conjugate to the CCD, metres (PZS axes)."""
+        return self.source.reticle.centre_m
+
+    def replace(self, **changes: object) -> Instrument:
+        """A copy with some parts replaced (``dataclasses.replace``)."""
+        return dataclasses.replace(self, **changes)  # type: ignore[arg-type]

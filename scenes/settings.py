@@ -1,0 +1,36 @@
+"""How a frame is rendered: the ``[render]`` settings as a typed object (no Mitsuba imported here)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["RenderSettings"]
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    """Samples, sampler, region and seed of a render.
+
+    spp
+        samples per CCD pixel asked for (``orthogonal`` rounds up to a prime²).
+    sampler
+        Mitsuba's sampler plugin name.
+    full
+        trace every pixel (``True``) or only the region about the predicted spots.
+    roi_margin_px
+        margin of that region beyond the spots' geometric extent, pixels.
+    seed
+        the frame's sampler seed.
+    max_bounces
+        longest light path, in surface interactions.
+    spectral
+        use a spectral variant, monochromatic at the source's wavelength.
+    """
+
+    spp: int = 8464
+    sampler: str = "orthogonal"
+    full: bool = False
+    roi_margin_px: int = 3
+    seed: int = 1
+    max_bounces: int = 8
+    spectral: bool = False
