@@ -12,14 +12,14 @@ import json
 import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from avubench.bench.config import BenchConfig, BenchError, load_bench
 from avubench.bench.output.files import OutputError
 from avubench.bench.output.machine import machine_description
-from avubench.bench.output.tables import print_kv, print_rows
+from avubench.bench.output.progress import progress_bar
+from avubench.bench.output.tables import print_kv, print_rows, print_table
 from avubench.bench.studies import analysis
 from avubench.bench.studies.dataset import DatasetError
 from avubench.pipeline.centroids import METHODS
@@ -289,111 +289,52 @@ def _cmd_solve(bench: BenchConfig | None, args: argparse.Namespace) -> None:
 
 
 def _cmd_budget(bench: BenchConfig, args: argparse.Namespace) -> None:
-    from rich.progress import Progress
+    from avubench.bench.studies.budget import run_budget
 
-    from avubench.bench.output.files import ensure_dir, write_json
-    from avubench.bench.output.report import budget_section, html_page
-    from avubench.bench.studies.campaign import budget_with_progress, print_budget, write_budget_files
-
-    out = ensure_dir(args.out)
-    with Progress(transient=True, disable=args.json) as bar:
-        budget = budget_with_progress(bench, args.method, bar)
-    budget["machine"] = machine_description()
-    write_budget_files(out, budget)
-    write_json(out / "budget.json", budget)
-    html_page(
-        "avubench error budget",
-        ["<h1>avubench error budget</h1>", *budget_section(budget)],
-        out / "budget.html",
-    )
+    with progress_bar(not args.json, transient=True) as progress:
+        budget = run_budget(bench, args.out, args.method, progress)
     if args.json:
-        _dump(budget)
+        _dump(budget.to_json())
         return
-    print_budget(budget)
-    print(f"tables and report in {out}; machine: {budget['machine']}")
+    _print_budget(budget)
+    print(f"tables and report in {args.out}; machine: {budget.machine}")
+
+
+def _print_budget(budget: Any) -> None:
+    print_table(budget.table())
+    print_table(budget.sensitivities.table())
 
 
 def _cmd_campaign(bench: BenchConfig, args: argparse.Namespace) -> None:
-    from rich.progress import Progress
+    from avubench.bench.studies.campaign import run_campaign
 
-    from avubench.bench.studies.campaign import PROGRESS_COLUMNS, print_budget, print_campaign, run_campaign
-
-    with Progress(*PROGRESS_COLUMNS, disable=args.json) as bar:
-        stats = run_campaign(bench, args.launches, args.out, args.method, not args.no_budget, bar)
+    with progress_bar(not args.json) as progress:
+        result = run_campaign(bench, args.launches, args.out, args.method, not args.no_budget, progress)
     if args.json:
-        _dump(stats)
+        _dump(result.to_json())
         return
-    print_campaign(stats, args.out)
-    if "budget" in stats:
-        print_budget(stats["budget"])
-    print(f"machine: {stats['machine']}")
+    _print_campaign(result, args.out)
+    print(f"machine: {result.machine}")
+
+
+def _print_campaign(result: Any, out_dir: Any) -> None:
+    table = result.statistics.table()
+    print_table(table.with_title(f"{table.title}, tables in {out_dir}"))
+    if result.budget is not None:
+        _print_budget(result.budget)
 
 
 def _cmd_compare(bench: BenchConfig, args: argparse.Namespace) -> None:
-    from rich.progress import Progress
+    from avubench.bench.studies.compare import run_compare
 
-    from avubench.bench.output.files import ensure_dir, write_json
-    from avubench.bench.output.report import compare_report
-    from avubench.bench.output.tables_io import write_rows_csv
-    from avubench.bench.studies.launch import launch_means, launch_statistics, plan_launch, run_frame
-    from avubench.bench.studies.legacy import stand_monte_carlo
-
-    if args.launches < 1 or (args.draws is not None and args.draws < 1):
-        raise ValueError("--launches and --draws must be at least 1")
-    out = ensure_dir(args.out)
-    plans = [d for k in range(args.launches) for d in plan_launch(bench, k)]
-    draws = bench.legacy.draws if args.draws is None else args.draws
-    with Progress(transient=True, disable=args.json) as bar:
-        t1 = bar.add_task("autocollimation", total=len(plans))
-        rows = []
-        for d in plans:
-            rows.append(run_frame(bench, d))
-            bar.advance(t1)
-        t2 = bar.add_task("legacy stand", total=draws)
-        stand = stand_monte_carlo(bench, draws, progress=lambda i, n: bar.update(t2, completed=i))
-    write_rows_csv(rows, out / "autocollimation_frames.csv")
-    write_rows_csv(stand["rows"], out / "legacy_stand_draws.csv")
-    stats = launch_statistics(rows, bench.campaign.ue_arcsec)
-
-    def launch_err(solver: str, ang: str) -> dict[str, float]:
-        e = launch_means(rows, f"{solver}_{ang}_error_arcsec")
-        return {"rms_arcsec": float(np.sqrt(np.mean(e**2))), "mean_arcsec": float(e.mean()),
-                "max_abs_arcsec": float(np.abs(e).max())}  # fmt: skip
-
-    report = {
-        "autocollimation": {
-            "launches": args.launches,
-            "errors": {ang: launch_err("exact", ang) for ang in ("alpha", "gamma")} | {"beta": None},
-            "errors_paper_solver": {ang: launch_err("paper", ang) for ang in ("alpha", "gamma")},
-            "statistics": stats,
-            "sees_beta": False,
-        },
-        "legacy_stand": {"draws": draws, "errors": stand["errors"], "sees_beta": True},
-        "ue_arcsec": bench.campaign.ue_arcsec,
-        "machine": machine_description(),
-    }
-    write_json(out / "compare.json", report)
-    compare_report(out / "compare.html", report, rows, stand["rows"])
+    with progress_bar(not args.json, transient=True) as progress:
+        result = run_compare(bench, args.out, args.launches, args.draws, progress=progress)
     if args.json:
-        _dump(report)
+        _dump(result.to_json())
         return
-    ue = bench.campaign.ue_arcsec
-    table = []
-    for name, part in (("autocollimation (exact solver, per launch)", report["autocollimation"]),
-                       ("legacy stand (per draw)", report["legacy_stand"])):  # fmt: skip
-        for ang in ("alpha", "gamma", "beta"):
-            e = part["errors"][ang]
-            if e is None:
-                table.append((name, ang, float("nan"), float("nan"), "not observable"))
-            else:
-                table.append((name, ang, e["rms_arcsec"] / ue, e["max_abs_arcsec"] / ue, ""))
-    print_rows(
-        f"error against truth, у.е. (1 у.е. = {ue:g}″; the seed quotes 10…20 у.е. for the stand),"
-        f" files in {out}",
-        ("method", "angle", "RMS", "max |error|", "note"),
-        table,
-    )
-    print(f"machine: {report['machine']}")
+    table = result.table()
+    print_table(table.with_title(f"{table.title}, files in {args.out}"))
+    print(f"machine: {result.machine}")
 
 
 def _cmd_dataset(bench: BenchConfig, args: argparse.Namespace) -> None:
@@ -402,96 +343,32 @@ def _cmd_dataset(bench: BenchConfig, args: argparse.Namespace) -> None:
     if args.workers < 1:
         raise ValueError(f"--workers must be at least 1; got {args.workers}")
     specs = plan_frames(bench, args.frames, args.sampling, args.seed, args.sweep)
-    summary = run_dataset(
-        bench, args.out, specs, workers=args.workers, scheduler=args.scheduler, progress=not args.json
-    )
+    with progress_bar(not args.json) as progress:
+        summary = run_dataset(
+            bench, args.out, specs, workers=args.workers, scheduler=args.scheduler, progress=progress
+        )
     if args.json:
-        _dump(summary)
+        _dump(summary.to_json())
         return
-    print_kv(f"dataset in {summary['out_dir']}", {k: v for k, v in summary.items() if k != "out_dir"})
-
-
-def _centroid_eval_dataset(args: argparse.Namespace, out: Any) -> None:
-    from rich.progress import Progress
-
-    from avubench.bench.output.files import write_json
-    from avubench.bench.output.tables_io import write_rows_csv
-    from avubench.bench.studies.centroid_eval import DATASET_COLUMNS, evaluate_dataset, summarise_dataset
-    from avubench.bench.studies.dataset_reader import load_dataset
-
-    ds = load_dataset(args.dataset)
-    with Progress(transient=True, disable=args.json) as bar:
-        task = bar.add_task("centroid-eval", total=len(ds))
-        rows = evaluate_dataset(ds, args.methods, progress=lambda i, n: bar.update(task, completed=i))
-    write_rows_csv(rows, out / "centroid_eval_dataset.csv", DATASET_COLUMNS)
-
-    summary = {
-        "dataset": str(args.dataset),
-        "frames": len(ds),
-        "files": ["centroid_eval_dataset.csv"],
-        "methods": summarise_dataset(rows, args.methods),
-        "machine": machine_description(),
-    }
-    write_json(out / "centroid_eval_dataset.json", summary)
-    if args.json:
-        _dump(summary)
-        return
-    cols = ("rms_error_px", "mean_error_x_px", "mean_error_y_px", "rms_alpha_error_arcsec",
-            "rms_gamma_error_arcsec", "flagged_frames")  # fmt: skip
-    print_rows(
-        f"centroids on the {len(ds)} DN frames of {args.dataset}, against the analytic spot",
-        ("method", *cols),
-        [(m, *(v[c] for c in cols)) for m, v in summary["methods"].items()],
-    )
-    print(f"machine: {summary['machine']}")
+    print_kv(f"dataset in {summary.out_dir}", {k: v for k, v in summary.to_json().items() if k != "out_dir"})
 
 
 def _cmd_centroid_eval(bench: BenchConfig, args: argparse.Namespace) -> None:
-    from rich.progress import Progress
+    from avubench.bench.studies.centroid_eval import run_dataset_evaluation, run_sweep_evaluation
 
-    from avubench.bench.output.files import ensure_dir, write_json
-    from avubench.bench.output.plots import plot_evaluation
-    from avubench.bench.output.tables_io import write_rows_csv
-    from avubench.pipeline.evaluate import COLUMNS, evaluate, summarise_sweep
-
-    if args.trials < 1 or args.phases < 1 or min(args.sigmas) <= 0 or min(args.signals) <= 0:
-        raise ValueError("--trials and --phases must be at least 1, --sigmas and --signals positive")
-    out = ensure_dir(args.out)
-    if args.dataset:
-        _centroid_eval_dataset(args, out)
-        return
-    s = bench.sensor
-    background = s.dark_current_e_per_s * s.exposure_ms * 1e-3 if bench.sensor_models.dark_current else 0.0
-    read = s.read_noise_e if bench.sensor_models.read_noise else 0.0
-    phases = [0.5 * k / max(1, args.phases - 1) for k in range(args.phases)]
-    with Progress(transient=True, disable=args.json) as bar:
-        task = bar.add_task("centroid-eval", total=len(args.sigmas) * len(args.signals) * len(phases))
-        rows = evaluate(args.sigmas, args.signals, phases, background, read, args.trials, args.methods,
-                        progress=lambda i, n: bar.update(task, completed=i))  # fmt: skip
-    write_rows_csv(rows, out / "centroid_eval.csv", COLUMNS)
-    plots = plot_evaluation(rows, out)
-    summary = {
-        "background_e": background,
-        "read_noise_e": read,
-        "trials": args.trials,
-        "files": ["centroid_eval.csv", *(p.name for p in plots)],
-        "methods": summarise_sweep(rows, args.methods),
-        "machine": machine_description(),
-    }
-    write_json(out / "centroid_eval.json", summary)
+    with progress_bar(not args.json, transient=True) as progress:
+        if args.dataset:
+            result: Any = run_dataset_evaluation(args.dataset, args.out, args.methods, progress)
+        else:
+            result = run_sweep_evaluation(
+                bench, args.out, args.sigmas, args.signals, args.phases, args.trials, args.methods, progress
+            )
     if args.json:
-        _dump(summary)
+        _dump(result.to_json())
         return
-    rows_out = [
-        (m, v["max_abs_noise_free_bias_px"], v["median_rms_over_crb"]) for m, v in summary["methods"].items()
-    ]
-    print_rows(
-        f"centroid evaluation into {out} (background {background:g} e⁻, read noise {read:g} e⁻,"
-        f" {args.trials} trials)",
-        ("method", "max |noise-free bias| px", "median RMS / CRB"),
-        rows_out,
-    )
-    print(f"machine: {summary['machine']}")
+    table = result.table()
+    print_table(table if args.dataset else table.with_title(f"{table.title} into {args.out}"))
+    print(f"machine: {result.machine}")
 
 
 def _cmd_method_error(bench: BenchConfig, args: argparse.Namespace) -> None:
@@ -549,7 +426,23 @@ def _cmd_render(bench: BenchConfig, args: argparse.Namespace) -> None:
 def _cmd_demo(bench: BenchConfig, args: argparse.Namespace) -> None:
     from avubench.bench.studies.demo import run_demo
 
-    run_demo(bench, args.out, as_json=args.json)
+    with progress_bar(not args.json, transient=True) as progress:
+        result = run_demo(bench, args.out, progress)
+    if args.json:
+        _dump(result.to_json())
+        return
+    print_kv(
+        f"avubench demo — bench '{result.bench}', frames in {result.out_dir}",
+        {
+            "truth α, arcsec": result.truth_alpha_arcsec,
+            "truth γ, arcsec": result.truth_gamma_arcsec,
+            **{f"design {k}": v for k, v in result.design_attitude.items()},
+        },
+    )
+    print_table(result.frames_table())
+    print_table(result.solutions_table())
+    _print_campaign(result.campaign, Path(result.campaign_report).parent)
+    print(f"campaign report: {result.campaign_report}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

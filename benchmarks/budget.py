@@ -21,8 +21,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from avubench.bench.config import load_bench
 from avubench.bench.output.machine import machine_description
+from avubench.bench.output.tables import print_table
 from avubench.bench.studies.budget import error_budget
-from avubench.bench.studies.campaign import print_budget
 from avubench.optics.sensitivity import OperatingPoint, jacobian_autodiff, jacobian_finite_difference
 from avubench.scenes.variant import autodiff_backend
 
@@ -57,11 +57,12 @@ def main() -> int:
     t0 = time.perf_counter()
     budget = error_budget(bench)
     seconds = time.perf_counter() - t0
-    pr = budget["protocol"]
-    frames = pr["runs"] * pr["frames_per_run"]
-    print(f"budget: {pr['runs']} runs × {pr['frames_per_run']} frames = {frames} frames in {seconds:.1f} s "
+    pr = budget.protocol
+    frames = pr.runs * pr.frames_per_run
+    print(f"budget: {pr.runs} runs × {pr.frames_per_run} frames = {frames} frames in {seconds:.1f} s "
           f"({seconds / frames:.3f} s a frame)")  # fmt: skip
-    print_budget(budget)
+    print_table(budget.table())
+    print_table(budget.sensitivities.table())
     return 0
 
 

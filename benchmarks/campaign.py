@@ -39,8 +39,8 @@ def main() -> int:
     print(f"target ≤ 5 min for 10 launches: {verdict}")
     e = st["exact"]
     w, b = (
-        (e["alpha"]["within_arcsec"], e["gamma"]["within_arcsec"]),
-        (e["alpha"]["between_arcsec"], e["gamma"]["between_arcsec"]),
+        (e["alpha"].within_arcsec, e["gamma"].within_arcsec),
+        (e["alpha"].between_arcsec, e["gamma"].between_arcsec),
     )
     print(
         f"exact solver: σ within α {w[0]:.3f}″, γ {w[1]:.3f}″; launch to launch α {b[0]:.3f}″, γ {b[1]:.3f}″"

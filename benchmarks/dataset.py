@@ -39,7 +39,7 @@ def main() -> int:
         for workers in (1, 2):
             out = Path(tmp) / f"w{workers}"
             t0 = time.perf_counter()
-            run_dataset(bench, out, specs, workers=workers, progress=False)
+            run_dataset(bench, out, specs, workers=workers)
             fps[workers] = len(specs) / (time.perf_counter() - t0)
             rows = load_dataset(out).rows
             stages[workers] = {

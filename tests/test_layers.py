@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import ast
 import os
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -94,26 +95,16 @@ def test_the_checker_sees_a_forbidden_import(tmp_path):
 
 
 def test_the_wheel_holds_the_avubench_package_alone(tmp_path):
+    # Built from a copy: setuptools writes build/ and *.egg-info beside the sources it builds.
+    skip = (".venv", ".git", "build", "*.egg-info", "__pycache__", ".*_cache", "avubench-demo", "out")
+    src, wheels = tmp_path / "src", tmp_path / "wheels"
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(*skip))
+    pip = [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(wheels)]
     r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pip",
-            "wheel",
-            "--no-deps",
-            "--no-build-isolation",
-            "-q",
-            "-w",
-            str(tmp_path),
-            str(ROOT),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env={**os.environ, "PIP_NO_INDEX": "1"},
+        [*pip, str(src)], capture_output=True, text=True, timeout=300, env={**os.environ, "PIP_NO_INDEX": "1"}
     )
     assert r.returncode == 0, r.stdout + r.stderr
-    (wheel,) = tmp_path.glob("avubench-*.whl")
+    (wheel,) = wheels.glob("avubench-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     tops = {n.split("/")[0] for n in names if not n.split("/")[0].endswith(".dist-info")}
     assert tops == {"avubench"}

@@ -2,12 +2,13 @@
 
 - :func:`campaign_report` (``avubench campaign``): the statistics beside the seed's table, a
   rendered spot, α and γ over the frames of each launch, the distributions of their errors, and
-  the error budget with its sensitivities (:mod:`bench.budget`);
+  the error budget with its sensitivities (:mod:`avubench.bench.studies.budget`);
 - :func:`compare_report` (``avubench compare``): the autocollimation method beside the legacy
   stand, errors as a table and side by side as distributions, β included.
 
-Everything is inside the one file (no external scripts, styles or images). Angles in arcsec,
-or у.е. where the tables say so.
+Every table is the study's own :class:`~avubench.bench.output.table.Table`, the one the terminal
+prints (:func:`html_table`). Everything is inside the one file (no external scripts, styles or
+images). Angles in arcsec, or у.е. where the tables say so.
 """
 
 from __future__ import annotations
@@ -18,15 +19,19 @@ import io
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from avubench.bench.output.files import atomic_path
-from avubench.bench.studies.budget import headline, saturated_runs, sensitivity_rows
-from avubench.bench.studies.launch import launch_means
+from avubench.bench.output.table import Table
 
-__all__ = ["budget_section", "campaign_report", "compare_report", "html_page"]
+if TYPE_CHECKING:
+    from avubench.bench.studies.budget import BudgetResult
+    from avubench.bench.studies.campaign import CampaignResult
+    from avubench.bench.studies.compare import CompareResult
+
+__all__ = ["budget_section", "campaign_report", "compare_report", "html_page", "html_table"]
 
 _STYLE = (
     "body{font-family:sans-serif;margin:2em;max-width:70em}table{border-collapse:collapse;margin:1em 0}"
@@ -45,15 +50,22 @@ def _png(fig: Any) -> str:
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
 
 
-def _table(header: list[str], rows: list[list[Any]]) -> str:
+def html_table(table: Table, heading: str | None = None, intro: str = "") -> str:
+    """``table`` as HTML under an ``h2`` of ``heading`` (default its title), after the HTML
+    paragraph ``intro``, with its note below it."""
+
     def cell(v: Any) -> str:
+        if v is None or (isinstance(v, float) and math.isnan(v)):
+            return "<td>—</td>"
         if isinstance(v, float):
             return f"<td>{v:.3g}</td>" if 0.0 < abs(v) < 1e-3 else f"<td>{v:.3f}</td>"
         return f"<td class='t'>{html.escape(str(v))}</td>"  # text reads from the left
 
-    head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
-    body = "".join("<tr>" + "".join(cell(v) for v in r) + "</tr>" for r in rows)
-    return f"<table><tr>{head}</tr>{body}</table>"
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in table.headers)
+    body = "".join("<tr>" + "".join(cell(v) for v in r) + "</tr>" for r in table.rows)
+    note = f"<p>{html.escape(table.note)}.</p>" if table.note else ""
+    title = html.escape(table.title if heading is None else heading)
+    return f"<h2>{title}</h2>{intro}<table><tr>{head}</tr>{body}</table>{note}"
 
 
 def _img(title: str, uri: str) -> str:
@@ -85,122 +97,42 @@ def _pyplot() -> Any:
     return plt
 
 
-def _setting(settings: dict[str, Any]) -> str:
-    """A source's bench keys in words: ``key = value`` for numbers, the names of switches that are on."""
-    switches = [k.split(".")[1] for k, v in settings.items() if isinstance(v, bool) and v]
-    values = [f"{k.split('.')[1]} = {v:g}" for k, v in settings.items() if not isinstance(v, bool)]
-    return ", ".join(values + ([f"on: {', '.join(switches)}"] if switches else [])) or "—"
-
-
-def budget_section(budget: dict[str, Any]) -> list[str]:
+def budget_section(budget: BudgetResult) -> list[str]:
     """The error budget as HTML fragments: its table, a bar plot, and the sensitivities."""
     plt = _pyplot()
-    pr = budget["protocol"]
-    run = [e for e in budget["sources"] if e["run"]]
-    rows = []
-    for e in budget["sources"]:
-        setting = _setting(e["settings"])
-        if not e["run"]:
-            rows.append([e["label"], setting, e["note"], "", "", "", "", ""])
-            continue
-        c, lin = headline(e), e["linear_sigma_arcsec"]
-        linear = [lin["exact"]["alpha"], lin["exact"]["gamma"]] if lin else ["—", "—"]
-        rows.append([e["label"], setting, c["exact"]["alpha"], c["exact"]["gamma"], c["paper"]["alpha"],
-                     c["paper"]["gamma"], *linear])  # fmt: skip
-    rss = budget["floor_plus_sources_rss_arcsec"]
-    rows.append(["floor and sources, root sum of squares", "—", rss["exact"]["alpha"], rss["exact"]["gamma"],
-                 rss["paper"]["alpha"], rss["paper"]["gamma"], "—", "—"])  # fmt: skip
-    parts = [
-        "<h2>Error budget</h2>",
-        f"<p>Monte Carlo: each source alone, then all together; {pr['runs']} runs of "
-        f"{pr['frames_per_run']} frames ({pr['launches']} launches × {pr['segments']} segments × "
-        f"{pr['frames_per_segment']} frames), "
-        f"every frame rendered and measured ({html.escape(pr['centroid_method'])} centroid). "
+    pr = budget.protocol
+    run = [e for e in budget.sources if e.run]
+    intro = (
+        f"<p>Monte Carlo: each source alone, then all together; {pr.runs} runs of "
+        f"{pr.frames_per_run} frames ({pr.launches} launches × {pr.segments} segments × "
+        f"{pr.frames_per_segment} frames), "
+        f"every frame rendered and measured ({html.escape(pr.centroid_method)} centroid). "
         "A source's contribution is the RMS of its error minus the floor's on the same frames (same seeds); "
         "the floor and all-together rows give their RMS error. Linear σ: the sensitivities below times the "
-        "source's σ. Arcseconds.</p>",
-        _table(
-            ["source", "setting", "exact α", "exact γ", "paper α", "paper γ", "linear σ α", "linear σ γ"],
-            rows,
-        ),
-    ]
-    hit = saturated_runs(budget)
-    if hit:
-        parts.append(f"<p><b>Saturated frames</b> in: {html.escape(', '.join(hit))}.</p>")
+        "source's σ. Arcseconds.</p>"
+    )
+    parts = [html_table(budget.table(), "Error budget", intro)]
     fig, ax = plt.subplots(figsize=(9, 0.35 * len(run) + 1.2))
     y = np.arange(len(run))
     for k, (ang, sym) in enumerate((("alpha", "α"), ("gamma", "γ"))):
-        ax.barh(y + (k - 0.5) * 0.38, [headline(e)["exact"][ang] for e in run], height=0.38, label=sym)
-    ax.set_yticks(y, [e["label"] for e in run], fontsize=8)
+        ax.barh(y + (k - 0.5) * 0.38, [e.headline["exact"][ang] for e in run], height=0.38, label=sym)
+    ax.set_yticks(y, [e.label for e in run], fontsize=8)
     ax.invert_yaxis()
     ax.set_xlabel("arcsec (exact solver): contribution; RMS for the floor and all together")
     ax.legend(fontsize=8)
     parts.append(_img("error budget, exact solver", _png(fig)))
-    sens = budget["sensitivities"]
-    meaning = {p["name"]: p["meaning"] for p in sens["parameters"]}
-
-    def dash(v: float) -> Any:
-        return "—" if math.isnan(v) else v
-
-    srows = [
-        [r["parameter"], r["unit"], meaning[r["parameter"]],
-         dash(r["d_alpha_autodiff_arcsec_per_unit"]), r["d_alpha_finite_difference_arcsec_per_unit"],
-         dash(r["d_gamma_autodiff_arcsec_per_unit"]), r["d_gamma_finite_difference_arcsec_per_unit"]]
-        for r in sensitivity_rows(sens)
-        if r["solver"] == "exact"
-    ]  # fmt: skip
-    diffs = ", ".join(
-        f"{s}: {sens[s]['max_abs_difference']:.2g}"
-        for s in ("paper", "exact")
-        if sens[s]["max_abs_difference"] is not None
-    )
-    note = (
-        f"autodiff by drjit ({html.escape(str(sens['backend']))}, float64, reverse mode); "
-        f"largest |autodiff − finite difference| per solver, arcsec per unit: {diffs}"
-        if sens["backend"]
-        else html.escape(str(sens["autodiff_note"]))
-    )
-    parts += [
-        "<h2>Sensitivities at the operating point, exact solver</h2>",
-        f"<p>∂α̂/∂p and ∂γ̂/∂p, arcsec per unit of p, at {html.escape(sens['operating_point'])}; {note}.</p>",
-        _table(
-            [
-                "parameter",
-                "unit",
-                "meaning",
-                "∂α̂/∂p autodiff",
-                "∂α̂/∂p finite diff.",
-                "∂γ̂/∂p autodiff",
-                "∂γ̂/∂p finite diff.",
-            ],
-            srows,
-        ),
-    ]
+    parts.append(html_table(budget.sensitivities.table()))
     return parts
 
 
 def campaign_report(
-    path: str | Path,
-    stats: dict[str, Any],
-    rows: list[dict[str, Any]],
-    spots: Sequence[tuple[str, bytes]] = (),
-    budget: dict[str, Any] | None = None,
+    path: str | Path, result: CampaignResult, spots: Sequence[tuple[str, bytes]] = ()
 ) -> Path:
-    """Write the report to ``path``: ``stats`` from :func:`bench.launch.launch_statistics`, its rows,
-    spot previews ((title, PNG bytes) pairs) and the error budget of :func:`bench.budget.error_budget`,
-    if given."""
+    """Write the report of a campaign (:func:`avubench.bench.studies.campaign.run_campaign`) to
+    ``path``, with spot previews ((title, PNG bytes) pairs)."""
     plt = _pyplot()
-    ue = stats["ue_arcsec"]
-    table = []
-    for name in ("paper", "exact"):
-        for ang in ("alpha", "gamma"):
-            st = stats[name][ang]
-            table.append(
-                [f"avubench, {name} solver: {ang}", st["within_ue"], st["between_ue"], st["bias_ue"]]
-            )
-    for inst, v in stats["seed_table_ue"].items():
-        for ang in ("alpha", "gamma"):
-            table.append([f"seed, instrument {inst}: {ang}", v[f"within_{ang}"], v[f"between_{ang}"], "—"])
+    stats, rows, budget = result.statistics, result.rows, result.budget
+    ue = stats.ue_arcsec
     launches = sorted({r["launch"] for r in rows})
     figs = []
     for ang, sym in (("alpha", "α"), ("gamma", "γ")):
@@ -226,10 +158,9 @@ def campaign_report(
         ax.legend(fontsize=8)
     figs.append(("error distributions, per frame", _png(fig)))
     parts = [
-        f"<h1>avubench campaign</h1><p>{stats['launches']} launches, {stats['frames']} frames; "
-        f"1 у.е. = {ue:g}″; machine: {html.escape(str(stats.get('machine', '')))}</p>",
-        "<h2>Stability, у.е.</h2>",
-        _table(["", "σ within a launch", "σ launch to launch", "bias"], table),
+        f"<h1>avubench campaign</h1><p>{stats.launches} launches, {stats.frames} frames; "
+        f"1 у.е. = {ue:g}″; machine: {html.escape(result.machine)}</p>",
+        html_table(stats.table(), "Stability, у.е."),
     ]
     if spots:
         parts.append("<h2>The spot</h2>")
@@ -245,31 +176,15 @@ def campaign_report(
     return html_page("avubench campaign", parts, path)
 
 
-def compare_report(
-    path: str | Path,
-    report: dict[str, Any],
-    auto_rows: list[dict[str, Any]],
-    stand_rows: list[dict[str, Any]],
-) -> Path:
-    """Write the method comparison to ``path``: ``report`` as ``avubench compare`` builds it, the
-    autocollimation frames (:func:`bench.launch.run_frame`) and the stand's draws
-    (:func:`bench.legacy.stand_draw`). Errors against truth, arcsec and у.е."""
+def compare_report(path: str | Path, result: CompareResult) -> Path:
+    """Write the method comparison (:func:`avubench.bench.studies.compare.run_compare`) to ``path``:
+    its table, and the errors of the autocollimation frames and launches and of the stand's draws
+    side by side. Errors against truth, у.е."""
+    from avubench.bench.studies.launch import launch_means
+
     plt = _pyplot()
-    ue = report["ue_arcsec"]
-    auto, stand = report["autocollimation"], report["legacy_stand"]
-    rows = []
-    for name, part in (
-        ("autocollimation, exact solver (per launch)", auto),
-        ("legacy stand (per draw)", stand),
-    ):
-        for ang, sym in (("alpha", "α"), ("gamma", "γ"), ("beta", "β")):
-            e = part["errors"][ang]
-            if e is None:
-                rows.append([name, sym, "not observable", "—", "—"])
-            else:
-                rows.append(
-                    [name, sym, e["rms_arcsec"] / ue, e["mean_arcsec"] / ue, e["max_abs_arcsec"] / ue]
-                )
+    ue = result.ue_arcsec
+    auto_rows, stand_rows = result.rows, result.stand.rows
     fig, axes = plt.subplots(1, 3, figsize=(10, 3.4))
     for ax, (ang, sym) in zip(axes, (("alpha", "α"), ("gamma", "γ"), ("beta", "β")), strict=True):
         data, labels, colours = [], [], []
@@ -277,7 +192,7 @@ def compare_report(
             frames = np.array([r[f"exact_{ang}_error_arcsec"] for r in auto_rows], dtype=float) / ue
             data += [
                 frames[np.isfinite(frames)],
-                launch_means(auto_rows, f"exact_{ang}_error_arcsec") / ue,
+                launch_means(list(auto_rows), f"exact_{ang}_error_arcsec") / ue,
             ]
             labels += ["autocoll.\nframes", "autocoll.\nlaunches"]
             colours += ["C0", "C0"]
@@ -304,11 +219,10 @@ def compare_report(
     axes[0].set_ylabel(f"error against truth, у.е. (1 у.е. = {ue:g}″)")
     parts = [
         "<h1>avubench: autocollimation against the legacy stand</h1>",
-        f"<p>The same ПО, camera and sensor. Autocollimation: {auto['launches']} launches of the seed's "
-        f"protocol; the legacy stand: {stand['draws']} draws of its simulators' alignment. "
-        f"1 у.е. = {ue:g}″; machine: {html.escape(str(report.get('machine', '')))}</p>",
-        "<h2>Errors against truth, у.е.</h2>",
-        _table(["method", "angle", "RMS", "mean", "max |error|"], rows),
+        f"<p>The same ПО, camera and sensor. Autocollimation: {result.launches} launches of the seed's "
+        f"protocol; the legacy stand: {result.stand.draws} draws of its simulators' alignment. "
+        f"1 у.е. = {ue:g}″; machine: {html.escape(result.machine)}</p>",
+        html_table(result.table(), "Errors against truth, у.е."),
         _img("error distributions side by side", _png(fig)),
     ]
     return html_page("avubench compare", parts, path)

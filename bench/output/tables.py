@@ -1,4 +1,8 @@
-"""Readable terminal tables for the CLI (rich), with one number format for all of them."""
+"""Readable terminal tables for the CLI (rich), with one number format for all of them.
+
+:func:`print_table` prints a :class:`avubench.bench.output.table.Table`, the same object the
+HTML report renders; :func:`print_rows` and :func:`print_kv` are its short forms.
+"""
 
 from __future__ import annotations
 
@@ -6,9 +10,11 @@ from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 from rich.console import Console
-from rich.table import Table
+from rich.table import Table as RichTable
 
-__all__ = ["fmt", "print_kv", "print_rows"]
+from avubench.bench.output.table import Table
+
+__all__ = ["fmt", "print_kv", "print_rows", "print_table"]
 
 _console = Console(highlight=False, soft_wrap=False)
 if not _console.is_terminal:  # pipes and files: never wrap a table at 80 columns
@@ -17,6 +23,8 @@ if not _console.is_terminal:  # pipes and files: never wrap a table at 80 column
 
 def fmt(value: Any) -> str:
     """A value as table text: floats to 6 decimals (arcsec, px, deg read alike), lists joined."""
+    if value is None:
+        return ""
     if isinstance(value, bool):
         return "yes" if value else "no"
     if isinstance(value, float):
@@ -28,24 +36,31 @@ def fmt(value: Any) -> str:
     return str(value)
 
 
-def print_rows(title: str, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
-    """Print a titled table; numeric columns are right-aligned."""
-    rows = [list(r) for r in rows]
-    _console.print(f"[bold]{title}[/bold]")
-    table = Table(show_edge=False, pad_edge=False)
-    for i, h in enumerate(header):
-        numeric = bool(rows) and all(isinstance(r[i], (int, float)) for r in rows)
-        table.add_column(h, justify="right" if numeric else "left")
-    for r in rows:
-        table.add_row(*(fmt(v) for v in r))
-    _console.print(table)
+def print_table(table: Table) -> None:
+    """Print a titled table; numeric columns (empty cells aside) are right-aligned."""
+    _console.print(f"[bold]{table.title}[/bold]")
+    out = RichTable(show_edge=False, pad_edge=False)
+    for i, h in enumerate(table.headers):
+        cells = [r[i] for r in table.rows if r[i] is not None]
+        numeric = bool(cells) and all(isinstance(v, (int, float)) for v in cells)
+        out.add_column(h, justify="right" if numeric else "left")
+    for r in table.rows:
+        out.add_row(*(fmt(v) for v in r))
+    _console.print(out)
+    if table.note:
+        _console.print(table.note)
     _console.print()
+
+
+def print_rows(title: str, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
+    """Print a titled table of ``header`` and ``rows`` (:func:`print_table`)."""
+    print_table(Table.of(title, header, list(rows)))
 
 
 def print_kv(title: str, values: Mapping[str, Any]) -> None:
     """Print a titled two-column table of key → value."""
     _console.print(f"[bold]{title}[/bold]")
-    table = Table(show_header=False, show_edge=False, pad_edge=False)
+    table = RichTable(show_header=False, show_edge=False, pad_edge=False)
     table.add_column("key")
     table.add_column("value", justify="right")
     for k, v in values.items():

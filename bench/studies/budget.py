@@ -24,14 +24,17 @@ Angles in arcseconds throughout.
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from avubench.bench.config import BenchConfig
+from avubench.bench.output.progress import Progress, counter
+from avubench.bench.output.table import Table
 from avubench.bench.studies.launch import launch_statistics, plan_launch, run_frame
 from avubench.optics.sensitivity import (
     PARAMETERS,
@@ -42,14 +45,17 @@ from avubench.optics.sensitivity import (
 
 __all__ = [
     "SOURCES",
+    "BudgetEntry",
+    "BudgetProtocol",
+    "BudgetResult",
     "ErrorSource",
-    "budget_rows",
+    "RunStatistics",
+    "Sensitivities",
+    "SolverSensitivity",
     "error_budget",
-    "headline",
+    "run_budget",
     "run_summary",
-    "saturated_runs",
     "sensitivities",
-    "sensitivity_rows",
 ]
 
 SOLVERS = ("paper", "exact")
@@ -138,38 +144,155 @@ def _is_on(bench: BenchConfig, source: ErrorSource) -> bool:
 
 def _budget_bench(bench: BenchConfig, on: tuple[ErrorSource, ...]) -> BenchConfig:
     """The bench with the budget's protocol, every source off except those in ``on``."""
-    overrides = [
-        f"campaign.frames_per_segment={bench.budget.frames_per_segment}",
-        *(f"{k}={_toml(_off(_value(bench, k)))}" for s in SOURCES if s not in on for k in s.keys),
-    ]
-    return bench.with_overrides(overrides)
+    values = {
+        "campaign.frames_per_segment": bench.budget.frames_per_segment,
+        **{k: _off(_value(bench, k)) for s in SOURCES if s not in on for k in s.keys},
+    }
+    return bench.with_values(values)
 
 
-def _toml(v: Any) -> str:
-    return ("true" if v else "false") if isinstance(v, bool) else repr(v)
+@dataclass(frozen=True)
+class RunStatistics:
+    """One run's figures for one solver and angle, arcsec; frames lost (no α, γ) and saturated."""
+
+    bias_arcsec: float
+    within_arcsec: float
+    between_arcsec: float
+    rms_arcsec: float
+    lost_frames: int
+    saturated_frames: int
+
+    def to_json(self) -> dict[str, float]:
+        """The fields, in order."""
+        return dict(vars(self))
 
 
-def run_summary(rows: list[dict[str, Any]]) -> dict[str, dict[str, dict[str, float]]]:
+#: Solver → angle → value: how the budget's figures are keyed.
+PerSolver = dict[str, dict[str, float]]
+
+
+def run_summary(rows: list[dict[str, Any]]) -> dict[str, dict[str, RunStatistics]]:
     """Per solver and angle: bias, σ within, σ launch to launch (arcsec, as the campaign) and RMS error."""
     stats = launch_statistics(rows, 1.0)
-    out: dict[str, dict[str, dict[str, float]]] = {}
+    out: dict[str, dict[str, RunStatistics]] = {}
     for solver in SOLVERS:
         out[solver] = {}
         for ang in ANGLES:
             e = np.array([r[f"{solver}_{ang}_error_arcsec"] for r in rows], dtype=float)
             st = stats[solver][ang]
-            out[solver][ang] = {
-                "bias_arcsec": st["bias_arcsec"],
-                "within_arcsec": st["within_arcsec"],
-                "between_arcsec": st["between_arcsec"],
-                "rms_arcsec": float(np.sqrt(np.nanmean(e**2))),
-                "lost_frames": int(np.count_nonzero(~np.isfinite(e))),
-                "saturated_frames": sum("saturated" in r["flags"].split(",") for r in rows),
-            }
+            out[solver][ang] = RunStatistics(
+                bias_arcsec=st.bias_arcsec,
+                within_arcsec=st.within_arcsec,
+                between_arcsec=st.between_arcsec,
+                rms_arcsec=float(np.sqrt(np.nanmean(e**2))),
+                lost_frames=int(np.count_nonzero(~np.isfinite(e))),
+                saturated_frames=sum("saturated" in r["flags"].split(",") for r in rows),
+            )
     return out
 
 
-def sensitivities(bench: BenchConfig) -> dict[str, Any]:
+@dataclass(frozen=True)
+class SolverSensitivity:
+    """One solver's ∂(α̂, γ̂)/∂p, angle → parameter → arcsec per unit: by autodiff (or ``None``) and
+    by central differences, and the largest |difference| between them."""
+
+    autodiff: dict[str, dict[str, float]] | None
+    finite_difference: dict[str, dict[str, float]]
+    max_abs_difference: float | None
+
+    def to_json(self) -> dict[str, Any]:
+        """``autodiff``, ``finite_difference``, ``max_abs_difference``."""
+        return dict(vars(self))
+
+    @property
+    def best(self) -> dict[str, dict[str, float]]:
+        """Autodiff where it ran, else the finite differences."""
+        return self.autodiff or self.finite_difference
+
+
+@dataclass(frozen=True)
+class Sensitivities:
+    """∂(α̂, γ̂)/∂p of :data:`optics.sensitivity.PARAMETERS` at an operating point, per solver."""
+
+    parameters: tuple[dict[str, str], ...]
+    backend: str | None
+    autodiff_note: str | None
+    operating_point: str
+    solvers: dict[str, SolverSensitivity]
+
+    def __getitem__(self, solver: str) -> SolverSensitivity:
+        """The sensitivities of ``solver``."""
+        return self.solvers[solver]
+
+    def to_json(self) -> dict[str, Any]:
+        """``parameters``, ``backend``, ``autodiff_note``, ``operating_point`` and one object per solver."""
+        return {
+            "parameters": list(self.parameters),
+            "backend": self.backend,
+            "autodiff_note": self.autodiff_note,
+            "operating_point": self.operating_point,
+            **{s: v.to_json() for s, v in self.solvers.items()},
+        }
+
+    def rows(self) -> list[dict[str, Any]]:
+        """Flat rows (one per solver and parameter; arcsec per unit), for CSV."""
+        rows = []
+        for solver in SOLVERS:
+            ad, fd = self[solver].autodiff, self[solver].finite_difference
+            for p in self.parameters:
+                r: dict[str, Any] = {"solver": solver, "parameter": p["name"], "unit": p["unit"]}
+                for ang in ANGLES:
+                    r[f"d_{ang}_autodiff_arcsec_per_unit"] = ad[ang][p["name"]] if ad else math.nan
+                    r[f"d_{ang}_finite_difference_arcsec_per_unit"] = fd[ang][p["name"]]
+                rows.append(r)
+        return rows
+
+    @property
+    def how(self) -> str:
+        """How the derivatives were taken, in words."""
+        if not self.backend:
+            return str(self.autodiff_note)
+        diffs = ", ".join(
+            f"{s}: {self[s].max_abs_difference:.2g}"
+            for s in SOLVERS
+            if self[s].max_abs_difference is not None
+        )
+        return (
+            f"autodiff by drjit ({self.backend}, float64, reverse mode); largest |autodiff − finite "
+            f"difference| per solver, arcsec per unit: {diffs}"
+        )
+
+    def table(self) -> Table:
+        """The exact solver's sensitivities beside the finite differences, arcsec per unit."""
+
+        def dash(v: float) -> Any:
+            return "—" if math.isnan(v) else v
+
+        meaning = {p["name"]: p["meaning"] for p in self.parameters}
+        rows = [
+            (r["parameter"], r["unit"], meaning[r["parameter"]],
+             dash(r["d_alpha_autodiff_arcsec_per_unit"]), r["d_alpha_finite_difference_arcsec_per_unit"],
+             dash(r["d_gamma_autodiff_arcsec_per_unit"]), r["d_gamma_finite_difference_arcsec_per_unit"])
+            for r in self.rows()
+            if r["solver"] == "exact"
+        ]  # fmt: skip
+        return Table.of(
+            f"sensitivities at {self.operating_point}, exact solver, arcsec per unit of p",
+            (
+                "parameter",
+                "unit",
+                "meaning",
+                "∂α̂/∂p autodiff",
+                "∂α̂/∂p finite diff.",
+                "∂γ̂/∂p autodiff",
+                "∂γ̂/∂p finite diff.",
+            ),
+            rows,
+            note=self.how,
+        )
+
+
+def sensitivities(bench: BenchConfig) -> Sensitivities:
     """∂(α̂, γ̂)/∂p at the bench's attitude, by autodiff and by central differences, per solver.
 
     Autodiff runs on drjit's float64 autodiff types (LLVM or CUDA backend); where there is none,
@@ -185,27 +308,28 @@ def sensitivities(bench: BenchConfig) -> dict[str, Any]:
         note = "no drjit autodiff backend here (no usable libLLVM, no CUDA)"
     elif op.camera.has_distortion:
         note = "lens distortion runs through OpenCV on numpy: finite differences only"
-    out: dict[str, Any] = {
-        "parameters": [{"name": p.name, "unit": p.unit, "meaning": p.doc} for p in PARAMETERS],
-        "backend": backend if note is None else None,
-        "autodiff_note": note,
-        "operating_point": "the bench's gimbal attitude (gimbal section)",
-    }
+    solvers = {}
     for solver in SOLVERS:
         fd = jacobian_finite_difference(op, solver)  # type: ignore[arg-type]
         ad = jacobian_autodiff(op, solver, backend) if note is None else None  # type: ignore[arg-type]
         diff = max(abs(ad[a][p] - fd[a][p]) for a in ANGLES for p in fd[a]) if ad is not None else None
-        out[solver] = {"autodiff": ad, "finite_difference": fd, "max_abs_difference": diff}
-    return out
+        solvers[solver] = SolverSensitivity(ad, fd, diff)
+    return Sensitivities(
+        parameters=tuple({"name": p.name, "unit": p.unit, "meaning": p.doc} for p in PARAMETERS),
+        backend=backend if note is None else None,
+        autodiff_note=note,
+        operating_point="the bench's gimbal attitude (gimbal section)",
+        solvers=solvers,
+    )
 
 
-def _linear(bench: BenchConfig, source: ErrorSource, jac: dict[str, Any]) -> dict[str, Any] | None:
+def _linear(bench: BenchConfig, source: ErrorSource, jac: Sensitivities) -> PerSolver | None:
     """The linear prediction σ of α̂, γ̂ per solver for a source that is one of the parameters."""
     if not source.linear:
         return None
     out = {}
     for solver in SOLVERS:
-        j = jac[solver]["autodiff"] or jac[solver]["finite_difference"]
+        j = jac[solver].best
         out[solver] = {
             ang: math.sqrt(
                 sum((j[ang][p] * _value(bench, key) * source.sigma_factor) ** 2 for p, key in source.linear)
@@ -215,10 +339,167 @@ def _linear(bench: BenchConfig, source: ErrorSource, jac: dict[str, Any]) -> dic
     return out
 
 
-def error_budget(
-    bench: BenchConfig, method: str = "mle", progress: Callable[[int, int], None] | None = None
-) -> dict[str, Any]:
-    """The budget of ``bench`` (module docstring), JSON-ready; ``progress(done, total)`` per frame.
+@dataclass(frozen=True)
+class BudgetEntry:
+    """One row of the budget: a run (floor, a source alone, all together) or a source not run.
+
+    ``settings``: the source's bench keys and values. For a run: ``summary`` (solver → angle →
+    :class:`RunStatistics`), ``contribution_arcsec`` (RMS of its error minus the floor's, paired
+    frames) and ``linear_sigma_arcsec`` (the sensitivities' prediction, where it has one). For a
+    source not run, ``note`` says why.
+    """
+
+    source: str
+    label: str
+    settings: dict[str, Any]
+    run: bool
+    summary: dict[str, dict[str, RunStatistics]] | None = None
+    contribution_arcsec: PerSolver | None = None
+    linear_sigma_arcsec: PerSolver | None = None
+    note: str | None = None
+
+    @property
+    def headline(self) -> PerSolver:
+        """Its figure per solver and angle (arcsec): the RMS error for the floor and all together,
+        the contribution for a source alone."""
+        assert self.summary is not None and self.contribution_arcsec is not None
+        if self.source in ("floor", "all"):
+            return {s: {a: self.summary[s][a].rms_arcsec for a in ANGLES} for s in SOLVERS}
+        return self.contribution_arcsec
+
+    @property
+    def saturated(self) -> bool:
+        """Whether a frame of this run saturated."""
+        return bool(self.run and self.summary and self.summary["exact"]["alpha"].saturated_frames)
+
+    def to_json(self) -> dict[str, Any]:
+        """The JSON object of ``budget.json``'s ``sources``."""
+        head = {"source": self.source, "label": self.label, "settings": self.settings, "run": self.run}
+        if not self.run:
+            return {**head, "note": self.note}
+        assert self.summary is not None
+        return {
+            **head,
+            "summary": {s: {a: v.to_json() for a, v in by.items()} for s, by in self.summary.items()},
+            "contribution_arcsec": self.contribution_arcsec,
+            "linear_sigma_arcsec": self.linear_sigma_arcsec,
+        }
+
+
+@dataclass(frozen=True)
+class BudgetProtocol:
+    """The budget's Monte Carlo: launches, segments, frames per segment and per run, runs, centroid."""
+
+    launches: int
+    segments: int
+    frames_per_segment: int
+    frames_per_run: int
+    runs: int
+    centroid_method: str
+
+    def to_json(self) -> dict[str, Any]:
+        """The fields, in order."""
+        return dict(vars(self))
+
+
+def _setting(settings: dict[str, Any]) -> str:
+    """A source's bench keys in words: ``key = value`` for numbers, the names of switches that are on."""
+    switches = [k.split(".")[1] for k, v in settings.items() if isinstance(v, bool) and v]
+    values = [f"{k.split('.')[1]} = {v:g}" for k, v in settings.items() if not isinstance(v, bool)]
+    return ", ".join(values + ([f"on: {', '.join(switches)}"] if switches else [])) or "—"
+
+
+@dataclass(frozen=True)
+class BudgetResult:
+    """The error budget (module docstring): its protocol, one entry per source, the root sum of
+    squares of floor and sources, the sensitivities, and every frame's row (``frames``, written to
+    ``budget_frames.csv``, not to JSON). ``machine`` is set where the budget ran alone."""
+
+    protocol: BudgetProtocol
+    sources: tuple[BudgetEntry, ...]
+    floor_plus_sources_rss_arcsec: PerSolver
+    sensitivities: Sensitivities
+    frames: tuple[dict[str, Any], ...] = ()
+    machine: str | None = None
+
+    def entry(self, source: str) -> BudgetEntry:
+        """The entry of source (or run) ``source``."""
+        return next(e for e in self.sources if e.source == source)
+
+    @property
+    def saturated_runs(self) -> list[str]:
+        """The labels of the runs with a saturated frame."""
+        return [e.label for e in self.sources if e.saturated]
+
+    def to_json(self) -> dict[str, Any]:
+        """``budget.json``: ``protocol``, ``sources``, ``floor_plus_sources_rss_arcsec``,
+        ``sensitivities`` and, where set, ``machine`` (the frames are in their CSV)."""
+        out = {
+            "protocol": self.protocol.to_json(),
+            "sources": [e.to_json() for e in self.sources],
+            "floor_plus_sources_rss_arcsec": self.floor_plus_sources_rss_arcsec,
+            "sensitivities": self.sensitivities.to_json(),
+        }
+        return out | ({"machine": self.machine} if self.machine is not None else {})
+
+    def rows(self) -> list[dict[str, Any]]:
+        """The budget as flat rows (one per source, solver and angle; arcsec), for CSV."""
+        keys = (
+            "bias_arcsec",
+            "within_arcsec",
+            "between_arcsec",
+            "rms_arcsec",
+            "lost_frames",
+            "saturated_frames",
+        )
+        rows = []
+        for e in self.sources:
+            for solver in SOLVERS:
+                for ang in ANGLES:
+                    r: dict[str, Any] = {"source": e.source, "label": e.label, "solver": solver, "angle": ang}
+                    if e.run:
+                        assert e.summary is not None and e.contribution_arcsec is not None
+                        lin = e.linear_sigma_arcsec
+                        r |= {k: getattr(e.summary[solver][ang], k) for k in keys}
+                        r["contribution_arcsec"] = e.contribution_arcsec[solver][ang]
+                        r["linear_sigma_arcsec"] = lin[solver][ang] if lin else math.nan
+                        r["note"] = ""
+                    else:
+                        r |= dict.fromkeys((*keys, "contribution_arcsec", "linear_sigma_arcsec"), math.nan)
+                        r["note"] = e.note
+                    rows.append(r)
+        return rows
+
+    def table(self) -> Table:
+        """Each source's contribution (the floor's and all together's RMS) per solver, with the
+        linear prediction and the root sum of squares; arcsec."""
+        rows: list[tuple[Any, ...]] = []
+        for e in self.sources:
+            setting = _setting(e.settings)
+            if not e.run:
+                rows.append((e.label, setting, e.note, None, None, None, None, None))
+                continue
+            c, lin = e.headline, e.linear_sigma_arcsec
+            linear = (lin["exact"]["alpha"], lin["exact"]["gamma"]) if lin else ("—", "—")
+            rows.append((e.label, setting, c["exact"]["alpha"], c["exact"]["gamma"], c["paper"]["alpha"],
+                         c["paper"]["gamma"], *linear))  # fmt: skip
+        rss = self.floor_plus_sources_rss_arcsec
+        ex, pa = rss["exact"], rss["paper"]
+        rows.append(("floor and sources, root sum of squares", "—", ex["alpha"], ex["gamma"], pa["alpha"],
+                     pa["gamma"], "—", "—"))  # fmt: skip
+        pr = self.protocol
+        note = f"saturated frames in: {', '.join(self.saturated_runs)}" if self.saturated_runs else ""
+        return Table.of(
+            f"error budget, arcsec ({pr.runs} runs of {pr.frames_per_run} frames): a source's contribution,"
+            " the RMS error for the floor and all together",
+            ("source", "setting", "exact α", "exact γ", "paper α", "paper γ", "linear σ α", "linear σ γ"),
+            rows,
+            note=note,
+        )
+
+
+def error_budget(bench: BenchConfig, method: str = "mle", progress: Progress | None = None) -> BudgetResult:
+    """The budget of ``bench`` (module docstring); ``progress("budget", done, total)`` per frame.
 
     ``frames`` holds every frame's row (:func:`bench.launch.run_frame`, with its ``run``: floor,
     a source's name, or all); the rest summarises them.
@@ -236,16 +517,14 @@ def error_budget(
     for name, _, on in runs:
         b = _budget_bench(bench, on)
         plans[name] = (b, [d for k in range(n_launch) for d in plan_launch(b, k)])
-    total, done = sum(len(p) for _, p in plans.values()), 0
+    step = counter(progress, "budget", sum(len(p) for _, p in plans.values()))
     summaries, errors, frames = {}, {}, []
     for name, _, _ in runs:
         b, plan = plans[name]
         rows = []
         for d in plan:
             rows.append(run_frame(b, d, method))
-            done += 1
-            if progress is not None:
-                progress(done, total)
+            step()
         summaries[name] = run_summary(rows)
         frames += [{"run": name, **r} for r in rows]
         errors[name] = {
@@ -258,109 +537,71 @@ def error_budget(
     table = []
     for name, label, on in runs:
         s = on[0] if len(on) == 1 else None
-        entry: dict[str, Any] = {
-            "source": name,
-            "label": label,
-            "settings": {k: _value(bench, k) for src in on for k in src.keys} if s is not None else {},
-            "run": True,
-            "summary": summaries[name],
-            "contribution_arcsec": {
-                solver: {
-                    ang: float(
-                        np.sqrt(np.nanmean((errors[name][solver, ang] - errors["floor"][solver, ang]) ** 2))
-                    )
-                    for ang in ANGLES
-                }
-                for solver in SOLVERS
-            },
-            "linear_sigma_arcsec": _linear(bench, s, jac) if s is not None else None,
+        contribution = {
+            solver: {
+                ang: float(
+                    np.sqrt(np.nanmean((errors[name][solver, ang] - errors["floor"][solver, ang]) ** 2))
+                )
+                for ang in ANGLES
+            }
+            for solver in SOLVERS
         }
-        table.append(entry)
+        table.append(
+            BudgetEntry(
+                source=name,
+                label=label,
+                settings={k: _value(bench, k) for src in on for k in src.keys} if s is not None else {},
+                run=True,
+                summary=summaries[name],
+                contribution_arcsec=contribution,
+                linear_sigma_arcsec=_linear(bench, s, jac) if s is not None else None,
+            )
+        )
     for s in skipped:
         table.insert(
             len(table) - 1,
-            {"source": s.name, "label": s.label, "settings": {k: _value(bench, k) for k in s.keys},
-             "run": False, "note": "off in this bench"},
-        )  # fmt: skip
-    alone = [e for e in table if e["run"] and e["source"] not in ("floor", "all")]
+            BudgetEntry(
+                s.name, s.label, {k: _value(bench, k) for k in s.keys}, False, note="off in this bench"
+            ),
+        )
+    alone = [e for e in table if e.run and e.source not in ("floor", "all")]
     rss = {
         solver: {
             ang: math.sqrt(
-                floor[solver][ang]["rms_arcsec"] ** 2
-                + sum(e["contribution_arcsec"][solver][ang] ** 2 for e in alone)
+                floor[solver][ang].rms_arcsec ** 2
+                + sum(e.contribution_arcsec[solver][ang] ** 2 for e in alone)  # type: ignore[index]
             )
             for ang in ANGLES
         }
         for solver in SOLVERS
     }
-    return {
-        "protocol": {
-            "launches": n_launch,
-            "segments": bench.campaign.segments,
-            "frames_per_segment": bench.budget.frames_per_segment,
-            "frames_per_run": len(plans["floor"][1]),
-            "runs": len(runs),
-            "centroid_method": method,
-        },
-        "sources": table,
-        "floor_plus_sources_rss_arcsec": rss,
-        "sensitivities": jac,
-        "frames": frames,
-    }
+    protocol = BudgetProtocol(
+        launches=n_launch,
+        segments=bench.campaign.segments,
+        frames_per_segment=bench.budget.frames_per_segment,
+        frames_per_run=len(plans["floor"][1]),
+        runs=len(runs),
+        centroid_method=method,
+    )
+    return BudgetResult(protocol, tuple(table), rss, jac, tuple(frames))
 
 
-def headline(entry: dict[str, Any]) -> dict[str, dict[str, float]]:
-    """A run's figure per solver and angle (arcsec): the RMS error for the floor and all together,
-    the contribution for a source alone."""
-    if entry["source"] in ("floor", "all"):
-        return {s: {a: entry["summary"][s][a]["rms_arcsec"] for a in ANGLES} for s in SOLVERS}
-    return entry["contribution_arcsec"]
+def run_budget(
+    bench: BenchConfig, out_dir: str | Path, method: str = "mle", progress: Progress | None = None
+) -> BudgetResult:
+    """The budget alone (``avubench budget``): ``budget.json``, its CSV tables and ``budget.html``."""
+    from avubench.bench.output.files import ensure_dir, write_json
+    from avubench.bench.output.machine import machine_description
+    from avubench.bench.output.report import budget_section, html_page
+    from avubench.bench.studies.campaign import write_budget_files
 
-
-def saturated_runs(budget: dict[str, Any]) -> list[str]:
-    """The labels of the runs with a saturated frame."""
-    return [
-        e["label"]
-        for e in budget["sources"]
-        if e["run"] and e["summary"]["exact"]["alpha"]["saturated_frames"]
-    ]
-
-
-def budget_rows(budget: dict[str, Any]) -> list[dict[str, Any]]:
-    """The budget as flat table rows (one per source, solver and angle; arcsec), for CSV."""
-    keys = ("bias_arcsec", "within_arcsec", "between_arcsec", "rms_arcsec", "lost_frames", "saturated_frames")
-    rows = []
-    for e in budget["sources"]:
-        for solver in SOLVERS:
-            for ang in ANGLES:
-                r: dict[str, Any] = {
-                    "source": e["source"],
-                    "label": e["label"],
-                    "solver": solver,
-                    "angle": ang,
-                }
-                if e["run"]:
-                    lin = e["linear_sigma_arcsec"]
-                    r |= {k: e["summary"][solver][ang][k] for k in keys}
-                    r["contribution_arcsec"] = e["contribution_arcsec"][solver][ang]
-                    r["linear_sigma_arcsec"] = lin[solver][ang] if lin else math.nan
-                    r["note"] = ""
-                else:
-                    r |= dict.fromkeys((*keys, "contribution_arcsec", "linear_sigma_arcsec"), math.nan)
-                    r["note"] = e["note"]
-                rows.append(r)
-    return rows
-
-
-def sensitivity_rows(sens: dict[str, Any]) -> list[dict[str, Any]]:
-    """The sensitivities as flat rows (one per solver and parameter; arcsec per unit), for CSV."""
-    rows = []
-    for solver in SOLVERS:
-        ad, fd = sens[solver]["autodiff"], sens[solver]["finite_difference"]
-        for p in sens["parameters"]:
-            r: dict[str, Any] = {"solver": solver, "parameter": p["name"], "unit": p["unit"]}
-            for ang in ANGLES:
-                r[f"d_{ang}_autodiff_arcsec_per_unit"] = ad[ang][p["name"]] if ad else math.nan
-                r[f"d_{ang}_finite_difference_arcsec_per_unit"] = fd[ang][p["name"]]
-            rows.append(r)
-    return rows
+    out = ensure_dir(out_dir)
+    budget = dataclasses.replace(error_budget(bench, method, progress), machine=machine_description())
+    write_budget_files(out, budget)
+    write_json(out / "budget.json", budget.to_json())
+    html_page(
+        "avubench error budget",
+        ["<h1>avubench error budget</h1>", *budget_section(budget)],
+        out / "budget.html",
+    )
+    return budget

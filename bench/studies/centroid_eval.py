@@ -1,7 +1,8 @@
-"""Centroid evaluation on a dataset: every method on every DN frame, against the frame's truth.
+"""``avubench centroid-eval``: the synthetic sweep, or every method on a dataset's frames.
 
 The synthetic sweep (bias and RMS beside the Cramér–Rao bound) is
-:func:`avubench.pipeline.evaluate.evaluate`; this module runs the pipeline on the frames of a
+:func:`avubench.pipeline.evaluate.evaluate`; :func:`run_sweep_evaluation` runs it on the bench's
+noise and writes its files. :func:`run_dataset_evaluation` runs the pipeline on the frames of a
 dataset written by ``avubench dataset`` (:mod:`avubench.bench.studies.dataset_reader`), each at
 its own bench (the dataset's, with the frame's overrides) and gimbal readings. Positions in
 pixels, α and γ errors in arcsec.
@@ -11,16 +12,34 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from avubench.bench.config import BenchConfig
+from avubench.bench.output.files import ensure_dir, write_json
+from avubench.bench.output.machine import machine_description
+from avubench.bench.output.progress import Progress, counter, report
+from avubench.bench.output.table import Table
+from avubench.bench.output.tables_io import write_rows_csv
 from avubench.bench.studies.dataset_reader import Dataset, load_dataset
 from avubench.pipeline.centroids import METHODS
+from avubench.pipeline.evaluate import COLUMNS, evaluate, summarise_sweep
 from avubench.pipeline.measure import gimbal_of_truth, measure
 
-__all__ = ["DATASET_COLUMNS", "evaluate_dataset", "load_dataset", "summarise_dataset"]
+__all__ = [
+    "DATASET_COLUMNS",
+    "DatasetEvaluation",
+    "SweepEvaluation",
+    "evaluate_dataset",
+    "load_dataset",
+    "run_dataset_evaluation",
+    "run_sweep_evaluation",
+    "summarise_dataset",
+]
 
 
 #: Columns of :func:`evaluate_dataset`'s rows.
@@ -84,3 +103,120 @@ def summarise_dataset(rows: list[dict[str, Any]], methods: Iterable[str]) -> dic
             "flagged_frames": float(sum(1 for r in mine if r["flags"])),
         }
     return out
+
+
+@dataclass(frozen=True)
+class DatasetEvaluation:
+    """Every method on a dataset's frames: the per-method summary (px and arcsec) and the rows."""
+
+    dataset: str
+    frames: int
+    files: tuple[str, ...]
+    methods: dict[str, dict[str, float]]
+    machine: str
+    rows: tuple[dict[str, Any], ...] = ()
+
+    def to_json(self) -> dict[str, Any]:
+        """``centroid_eval_dataset.json``: the dataset, its frames, the files, the methods' summary."""
+        return {
+            "dataset": self.dataset,
+            "frames": self.frames,
+            "files": list(self.files),
+            "methods": self.methods,
+            "machine": self.machine,
+        }
+
+    def table(self) -> Table:
+        """Per method: RMS and mean error, px; RMS of α, γ errors, arcsec; flagged frames."""
+        cols = ("rms_error_px", "mean_error_x_px", "mean_error_y_px", "rms_alpha_error_arcsec",
+                "rms_gamma_error_arcsec", "flagged_frames")  # fmt: skip
+        return Table.of(
+            f"centroids on the {self.frames} DN frames of {self.dataset}, against the analytic spot",
+            ("method", *cols),
+            [(m, *(v[c] for c in cols)) for m, v in self.methods.items()],
+        )
+
+
+@dataclass(frozen=True)
+class SweepEvaluation:
+    """The synthetic sweep: its noise, trials, files and per-method summary; the rows."""
+
+    background_e: float
+    read_noise_e: float
+    trials: int
+    files: tuple[str, ...]
+    methods: dict[str, dict[str, float]]
+    machine: str
+    rows: tuple[dict[str, Any], ...] = ()
+
+    def to_json(self) -> dict[str, Any]:
+        """``centroid_eval.json``."""
+        return {
+            "background_e": self.background_e,
+            "read_noise_e": self.read_noise_e,
+            "trials": self.trials,
+            "files": list(self.files),
+            "methods": self.methods,
+            "machine": self.machine,
+        }
+
+    def table(self) -> Table:
+        """Per method: the largest noise-free bias (px) and the median RMS over the bound."""
+        return Table.of(
+            f"centroid evaluation (background {self.background_e:g} e⁻, read noise {self.read_noise_e:g} e⁻,"
+            f" {self.trials} trials)",
+            ("method", "max |noise-free bias| px", "median RMS / CRB"),
+            [(m, v["max_abs_noise_free_bias_px"], v["median_rms_over_crb"]) for m, v in self.methods.items()],
+        )
+
+
+def run_dataset_evaluation(
+    dataset: str | Path, out_dir: str | Path, methods: Iterable[str], progress: Progress | None = None
+) -> DatasetEvaluation:
+    """Every method on the frames of ``dataset``; writes ``centroid_eval_dataset.csv``, ``.json``."""
+    methods = list(methods)
+    out = ensure_dir(out_dir)
+    ds = load_dataset(dataset)
+    step = counter(progress, "centroid-eval", len(ds))
+    rows = evaluate_dataset(ds, methods, progress=lambda i, n: step())
+    write_rows_csv(rows, out / "centroid_eval_dataset.csv", DATASET_COLUMNS)
+    result = DatasetEvaluation(
+        str(dataset), len(ds), ("centroid_eval_dataset.csv",), summarise_dataset(rows, methods),
+        machine_description(), tuple(rows),
+    )  # fmt: skip
+    write_json(out / "centroid_eval_dataset.json", result.to_json())
+    return result
+
+
+def run_sweep_evaluation(
+    bench: BenchConfig,
+    out_dir: str | Path,
+    sigmas: Sequence[float],
+    signals: Sequence[float],
+    phases: int,
+    trials: int,
+    methods: Iterable[str],
+    progress: Progress | None = None,
+) -> SweepEvaluation:
+    """The synthetic sweep (:func:`avubench.pipeline.evaluate.evaluate`) on the bench's background and
+    read noise: ``centroid_eval.csv``, its plots and ``centroid_eval.json`` into ``out_dir``."""
+    from avubench.bench.output.plots import plot_evaluation
+
+    if trials < 1 or phases < 1 or min(sigmas) <= 0 or min(signals) <= 0:
+        raise ValueError("--trials and --phases must be at least 1, --sigmas and --signals positive")
+    methods = list(methods)
+    out = ensure_dir(out_dir)
+    s, on = bench.sensor, bench.sensor_models
+    background = s.dark_current_e_per_s * s.exposure_ms * 1e-3 if on.dark_current else 0.0
+    read = s.read_noise_e if on.read_noise else 0.0
+    grid = [0.5 * k / max(1, phases - 1) for k in range(phases)]
+    rows = evaluate(sigmas, signals, grid, background, read, trials, methods,
+                    progress=lambda i, n: report(progress, "centroid-eval", i, n))  # fmt: skip
+    write_rows_csv(rows, out / "centroid_eval.csv", COLUMNS)
+    plots = plot_evaluation(rows, out)
+    result = SweepEvaluation(
+        background, read, trials, ("centroid_eval.csv", *(p.name for p in plots)),
+        summarise_sweep(rows, methods), machine_description(), tuple(rows),
+    )  # fmt: skip
+    write_json(out / "centroid_eval.json", result.to_json())
+    return result

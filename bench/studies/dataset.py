@@ -38,12 +38,14 @@ import numpy as np
 
 from avubench.bench.config import BenchConfig, BenchError, bench_from_toml
 from avubench.bench.output.files import atomic_path, ensure_dir, write_json
+from avubench.bench.output.progress import Progress, counter
 from avubench.optics.forward import predict_spot
 from avubench.optics.units import ARCSEC
 
 __all__ = [
     "SAMPLINGS",
     "DatasetError",
+    "DatasetSummary",
     "FrameSpec",
     "offsets_for_spot",
     "parse_sweep",
@@ -60,6 +62,23 @@ class DatasetError(RuntimeError):
 
 
 FILE_KEYS = ("irradiance_exr", "dn_png", "dn_exr", "preview_png", "record_json")
+
+
+@dataclass(frozen=True)
+class DatasetSummary:
+    """What a dataset run did: its folder, frames in the set, rendered now and resumed, seconds."""
+
+    out_dir: str
+    frames: int
+    rendered: int
+    resumed: int
+    seconds: float
+    workers: int | None
+    scheduler: str | None
+
+    def to_json(self) -> dict[str, Any]:
+        """The fields, in order."""
+        return dict(vars(self))
 
 
 @dataclass(frozen=True)
@@ -294,13 +313,15 @@ def run_dataset(
     scheduler: str | None = None,
     task: Callable[..., dict[str, Any]] = render_task,
     retries: int = 2,
-    progress: bool = True,
-) -> dict[str, Any]:
-    """Render ``specs`` into ``out_dir`` on Dask and write the set's files; a summary."""
+    progress: Progress | None = None,
+) -> DatasetSummary:
+    """Render ``specs`` into ``out_dir`` on Dask and write the set's files; a summary.
+
+    ``progress`` hears of each finished frame, stage ``"dataset"``.
+    """
     import os
 
     from dask.distributed import Client, LocalCluster, as_completed
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     from avubench.scenes.variant import configure_llvm
 
@@ -329,22 +350,20 @@ def run_dataset(
         futures = [
             client.submit(task, text, s, str(out), threads, retries=retries, pure=False) for s in specs
         ]
-        columns = (TextColumn("dataset"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
-        with Progress(*columns, disable=not progress) as bar:
-            job = bar.add_task("frames", total=len(futures))
-            for fut in as_completed(futures):
-                try:
-                    rows.append(fut.result())
-                except Exception as e:  # a frame failed even after its retries
-                    for f in futures:
-                        f.cancel()
-                    write_manifest(rows, out / "manifest.parquet")
-                    first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-                    raise DatasetError(
-                        f"a frame failed after {retries} retries ({type(e).__name__}: {first}); "
-                        f"{len(rows)} frames are complete in {out}, and a rerun completes the set"
-                    ) from None
-                bar.advance(job)
+        step = counter(progress, "dataset", len(futures))
+        for fut in as_completed(futures):
+            try:
+                rows.append(fut.result())
+            except Exception as e:  # a frame failed even after its retries
+                for f in futures:
+                    f.cancel()
+                write_manifest(rows, out / "manifest.parquet")
+                first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+                raise DatasetError(
+                    f"a frame failed after {retries} retries ({type(e).__name__}: {first}); "
+                    f"{len(rows)} frames are complete in {out}, and a rerun completes the set"
+                ) from None
+            step()
     finally:
         client.close()
         if cluster is not None:
@@ -352,12 +371,12 @@ def run_dataset(
     write_manifest(rows, out / "manifest.parquet")
     seconds = time.perf_counter() - t0
     resumed = sum(int(r.get("time_resumed", 0.0)) for r in rows)
-    return {
-        "out_dir": str(out),
-        "frames": len(rows),
-        "rendered": len(rows) - resumed,
-        "resumed": resumed,
-        "seconds": seconds,
-        "workers": workers if not scheduler else None,
-        "scheduler": scheduler,
-    }
+    return DatasetSummary(
+        out_dir=str(out),
+        frames=len(rows),
+        rendered=len(rows) - resumed,
+        resumed=resumed,
+        seconds=seconds,
+        workers=workers if not scheduler else None,
+        scheduler=scheduler,
+    )

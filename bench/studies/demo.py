@@ -13,44 +13,126 @@ renders the CCD frame with Mitsuba 3 and turns it into a DN frame through the de
 
 Then it runs a short campaign of the seed's protocol (:data:`DEMO_LAUNCHES` launches, shortened
 by :data:`DEMO_CAMPAIGN`) with its error budget, and writes its report to
-``campaign/report.html`` in ``--out`` (:func:`bench.campaign.run_campaign`).
+``campaign/report.html`` in ``--out`` (:func:`avubench.bench.studies.campaign.run_campaign`).
+It returns a :class:`DemoResult`, whose tables the CLI prints.
 """
 
 from __future__ import annotations
 
-import json
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-
-from rich.progress import Progress
 
 from avubench.bench.config import BenchConfig
 from avubench.bench.output.files import ensure_dir
 from avubench.bench.output.machine import machine_description
-from avubench.bench.output.tables import print_kv, print_rows
-from avubench.bench.studies.campaign import PROGRESS_COLUMNS, print_budget, print_campaign, run_campaign
+from avubench.bench.output.progress import Progress
+from avubench.bench.output.table import Table
+from avubench.bench.studies.campaign import CampaignResult, run_campaign
 from avubench.bench.studies.render_job import render_to_files
 from avubench.optics.units import ARCSEC
 from avubench.pipeline.images import load_image
 from avubench.pipeline.measure import measure
-from avubench.pipeline.solve import gimbal_deg, solve_spot
+from avubench.pipeline.solve import SpotSolution, gimbal_deg, solve_spot
 
-__all__ = ["DEMO_CAMPAIGN", "DEMO_LAUNCHES", "DEMO_OFFSETS_ARCSEC", "demo_report", "run_demo"]
+__all__ = ["DEMO_CAMPAIGN", "DEMO_LAUNCHES", "DEMO_OFFSETS_ARCSEC", "DemoCase", "DemoResult", "run_demo"]
 
 #: Offsets from the design attitude, arcsec on φ, ψ and θ at once, that show the
 #: paper solver's method error (METHOD.md §6).
 DEMO_OFFSETS_ARCSEC = (300.0, 1000.0)
 
-#: The demo's campaign: launches, and the bench keys that shorten the protocol and the budget.
+#: The demo's campaign: launches, and the bench values that shorten the protocol and the budget.
 DEMO_LAUNCHES = 2
-DEMO_CAMPAIGN = ("campaign.frames_per_segment=5", "budget.launches=2", "budget.frames_per_segment=3")
+DEMO_CAMPAIGN = {"campaign.frames_per_segment": 5, "budget.launches": 2, "budget.frames_per_segment": 3}
+
+#: The three spots α, γ are solved from, by their JSON names.
+SPOTS = ("from_analytic_spot", "from_rendered_centroid", "from_dn_frame")
 
 
-def demo_report(bench: BenchConfig, out_dir: str | Path, bar: Any = None) -> dict[str, Any]:
-    """Render the demo's frames and its campaign into ``out_dir``; its results as a JSON-ready dict.
+@dataclass(frozen=True)
+class DemoCase:
+    """One attitude of the demo: its frame's files, the spots found, and α, γ solved from each."""
 
-    ``bar`` is a rich ``Progress`` for the campaign (``None``: none shown).
-    """
+    case: str
+    gimbal: dict[str, float]
+    files: dict[str, str]
+    analytic_spot_px: tuple[float, float]
+    rendered_centroid_px: tuple[float, float]
+    render_seconds: float
+    mitsuba_variant: str
+    from_analytic_spot: SpotSolution
+    from_rendered_centroid: SpotSolution
+    dn_centroid_px: tuple[float, float] | None
+    dn_flags: tuple[str, ...]
+    from_dn_frame: SpotSolution | None
+
+    def to_json(self) -> dict[str, Any]:
+        """The case as the demo's JSON writes it."""
+        out = dict(vars(self))
+        out["analytic_spot_px"] = list(self.analytic_spot_px)
+        out["rendered_centroid_px"] = list(self.rendered_centroid_px)
+        out["dn_centroid_px"] = list(self.dn_centroid_px) if self.dn_centroid_px else None
+        out["dn_flags"] = list(self.dn_flags)
+        for name in SPOTS:
+            sol = getattr(self, name)
+            out[name] = sol.to_dict() if sol is not None else None
+        return out
+
+
+@dataclass(frozen=True)
+class DemoResult:
+    """The demo: its cases, its short campaign, where its files are, the machine and the truth."""
+
+    campaign: CampaignResult
+    campaign_report: str
+    bench: str
+    out_dir: str
+    machine: str
+    design_attitude: dict[str, float]
+    truth_alpha_arcsec: float
+    truth_gamma_arcsec: float
+    cases: tuple[DemoCase, ...]
+
+    def to_json(self) -> dict[str, Any]:
+        """The demo's JSON (``avubench demo --json``)."""
+        out = dict(vars(self))
+        out["campaign"] = self.campaign.to_json()
+        out["cases"] = [c.to_json() for c in self.cases]
+        return out
+
+    def frames_table(self) -> Table:
+        """Each frame's analytic spot and its rendered centre of mass minus it, px; render time, s."""
+        rows = []
+        for c in self.cases:
+            (ax, ay), (rx, ry) = c.analytic_spot_px, c.rendered_centroid_px
+            rows.append((c.case, c.files["irradiance_exr"], ax, ay, rx - ax, ry - ay, c.render_seconds))
+        return Table.of(
+            f"rendered frames (Mitsuba {self.cases[0].mitsuba_variant}):"
+            " centre of mass minus analytic spot, px",
+            ("attitude", "frame", "analytic x_px", "analytic y_px", "Δx", "Δy", "render s"),
+            rows,
+        )
+
+    def solutions_table(self) -> Table:
+        """α, γ errors against truth by both solvers from each spot of each case, arcsec."""
+        rows = []
+        for c in self.cases:
+            for name in SPOTS:
+                sol: SpotSolution | None = getattr(c, name)
+                if sol is None:
+                    continue
+                p, e = sol.solutions["paper"], sol.solutions["exact"]
+                rows.append((c.case, name.replace("from_", "").replace("_", " "), p.alpha_error_arcsec,
+                             p.gamma_error_arcsec, e.alpha_error_arcsec, e.gamma_error_arcsec))  # fmt: skip
+        return Table.of(
+            "α/γ solved from the spot, errors against truth, arcsec",
+            ("attitude", "spot", "paper Δα", "paper Δγ", "exact Δα", "exact Δγ"),
+            rows,
+        )
+
+
+def run_demo(bench: BenchConfig, out_dir: str | Path, progress: Progress | None = None) -> DemoResult:
+    """Render the demo's frames and run its campaign into ``out_dir`` (module docstring)."""
     out = ensure_dir(out_dir)
     design = bench.design_gimbal()
     attitudes = [("bench attitude", bench.gimbal_angles())] + [
@@ -61,86 +143,37 @@ def demo_report(bench: BenchConfig, out_dir: str | Path, bar: Any = None) -> dic
     for k, (label, g) in enumerate(attitudes):
         rec = render_to_files(bench, out, f"frame_{k:04d}", gimbal=g, seed=bench.render.seed + k)
         truth, rend = rec["truth"], rec["render"]
+        analytic = (truth["spot_x_px"], truth["spot_y_px"])
         measured = (rend["centroid_x_px"], rend["centroid_y_px"])
         dn = load_image(out / rec["files"]["dn_exr"])
         inst = bench.instrument(g)
-        m = measure(dn.data, inst, "mle", (truth["spot_x_px"], truth["spot_y_px"]))
+        m = measure(dn.data, inst, "mle", analytic)
         cases.append(
-            {
-                "case": label,
-                "gimbal": gimbal_deg(g),
-                "files": rec["files"],
-                "analytic_spot_px": [truth["spot_x_px"], truth["spot_y_px"]],
-                "rendered_centroid_px": list(measured),
-                "render_seconds": rec["timing"]["render_s"],
-                "mitsuba_variant": rend["mitsuba_variant"],
-                "from_analytic_spot": solve_spot(inst, (truth["spot_x_px"], truth["spot_y_px"])).to_dict(),
-                "from_rendered_centroid": solve_spot(inst, measured).to_dict(),
-                "dn_centroid_px": [m.centroid.x, m.centroid.y] if m.centroid else None,
-                "dn_flags": list(m.flags),
-                "from_dn_frame": m.solution.to_dict() if m.solution else None,
-            }
-        )
-    short = bench.with_overrides(list(DEMO_CAMPAIGN))
-    campaign = run_campaign(short, DEMO_LAUNCHES, out / "campaign", bar=bar)
-    return {
-        "campaign": campaign,
-        "campaign_report": str(out / "campaign" / "report.html"),
-        "bench": bench.origin,
-        "out_dir": str(out),
-        "machine": machine_description(),
-        "design_attitude": gimbal_deg(design),
-        "truth_alpha_arcsec": bench.mounting.alpha_arcsec,
-        "truth_gamma_arcsec": bench.mounting.gamma_arcsec,
-        "cases": cases,
-    }
-
-
-def run_demo(bench: BenchConfig, out_dir: str | Path, as_json: bool = False) -> None:
-    """Run the demo and print it as tables, or as JSON."""
-    with Progress(*PROGRESS_COLUMNS, transient=True, disable=as_json) as bar:
-        rep = demo_report(bench, out_dir, bar)
-    if as_json:
-        print(json.dumps(rep, indent=2, ensure_ascii=False))
-        return
-    print_kv(
-        f"avubench demo — bench '{rep['bench']}', frames in {rep['out_dir']}",
-        {
-            "truth α, arcsec": rep["truth_alpha_arcsec"],
-            "truth γ, arcsec": rep["truth_gamma_arcsec"],
-            **{f"design {k}": v for k, v in rep["design_attitude"].items()},
-        },
-    )
-    spots, errors = [], []
-    for c in rep["cases"]:
-        (ax, ay), (rx, ry) = c["analytic_spot_px"], c["rendered_centroid_px"]
-        spots.append((c["case"], c["files"]["irradiance_exr"], ax, ay, rx - ax, ry - ay, c["render_seconds"]))
-        for source in ("from_analytic_spot", "from_rendered_centroid", "from_dn_frame"):
-            if c[source] is None:
-                continue
-            sol = c[source]["solutions"]
-            errors.append(
-                (
-                    c["case"],
-                    source.replace("from_", "").replace("_", " "),
-                    sol["paper"]["alpha_error_arcsec"],
-                    sol["paper"]["gamma_error_arcsec"],
-                    sol["exact"]["alpha_error_arcsec"],
-                    sol["exact"]["gamma_error_arcsec"],
-                )
+            DemoCase(
+                case=label,
+                gimbal=gimbal_deg(g),
+                files=rec["files"],
+                analytic_spot_px=analytic,
+                rendered_centroid_px=measured,
+                render_seconds=rec["timing"]["render_s"],
+                mitsuba_variant=rend["mitsuba_variant"],
+                from_analytic_spot=solve_spot(inst, analytic),
+                from_rendered_centroid=solve_spot(inst, measured),
+                dn_centroid_px=(m.centroid.x, m.centroid.y) if m.centroid else None,
+                dn_flags=tuple(m.flags),
+                from_dn_frame=m.solution,
             )
-    print_rows(
-        f"rendered frames (Mitsuba {rep['cases'][0]['mitsuba_variant']}):"
-        " centre of mass minus analytic spot, px",
-        ("attitude", "frame", "analytic x_px", "analytic y_px", "Δx", "Δy", "render s"),
-        spots,
+        )
+    short = bench.with_values(DEMO_CAMPAIGN)
+    campaign = run_campaign(short, DEMO_LAUNCHES, out / "campaign", progress=progress)
+    return DemoResult(
+        campaign=campaign,
+        campaign_report=str(out / "campaign" / "report.html"),
+        bench=bench.origin,
+        out_dir=str(out),
+        machine=machine_description(),
+        design_attitude=gimbal_deg(design),
+        truth_alpha_arcsec=bench.mounting.alpha_arcsec,
+        truth_gamma_arcsec=bench.mounting.gamma_arcsec,
+        cases=tuple(cases),
     )
-    print_rows(
-        "α/γ solved from the spot, errors against truth, arcsec",
-        ("attitude", "spot", "paper Δα", "paper Δγ", "exact Δα", "exact Δγ"),
-        errors,
-    )
-    print_campaign(rep["campaign"], Path(rep["campaign_report"]).parent)
-    print_budget(rep["campaign"]["budget"])
-    print(f"campaign report: {rep['campaign_report']}")
-    print(f"machine: {rep['machine']}")

@@ -29,12 +29,15 @@ from typing import Any
 import numpy as np
 
 from avubench.bench.config import BenchConfig
+from avubench.bench.output.table import Column, Table
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.units import ARCSEC
 
 __all__ = [
     "SEED_TABLE",
+    "AngleStatistics",
     "FrameDraw",
+    "LaunchStatistics",
     "launch_means",
     "launch_statistics",
     "plan_launch",
@@ -159,7 +162,88 @@ def launch_means(rows: list[dict[str, Any]], column: str) -> np.ndarray:
     return np.array([np.nanmean([r[column] for r in rows if r["launch"] == k]) for k in launches])
 
 
-def launch_statistics(rows: list[dict[str, Any]], ue_arcsec: float) -> dict[str, Any]:
+@dataclass(frozen=True)
+class AngleStatistics:
+    """One solver's statistics of one angle: σ within a launch, σ launch to launch, bias; arcsec and у.е."""
+
+    within_arcsec: float
+    between_arcsec: float
+    bias_arcsec: float
+    ue_arcsec: float
+
+    @property
+    def within_ue(self) -> float:
+        """σ within a launch, у.е."""
+        return self.within_arcsec / self.ue_arcsec
+
+    @property
+    def between_ue(self) -> float:
+        """σ launch to launch, у.е."""
+        return self.between_arcsec / self.ue_arcsec
+
+    @property
+    def bias_ue(self) -> float:
+        """Bias against truth, у.е."""
+        return self.bias_arcsec / self.ue_arcsec
+
+    def to_json(self) -> dict[str, float]:
+        """``within_arcsec``, ``between_arcsec``, ``bias_arcsec`` and the same in у.е. (``*_ue``)."""
+        return {
+            "within_arcsec": self.within_arcsec,
+            "between_arcsec": self.between_arcsec,
+            "bias_arcsec": self.bias_arcsec,
+            "within_ue": self.within_ue,
+            "between_ue": self.between_ue,
+            "bias_ue": self.bias_ue,
+        }
+
+
+@dataclass(frozen=True)
+class LaunchStatistics:
+    """The launches' statistics per solver (``"paper"``, ``"exact"``) and angle (``"alpha"``, ``"gamma"``)."""
+
+    launches: int
+    frames: int
+    ue_arcsec: float
+    solvers: dict[str, dict[str, AngleStatistics]]
+
+    def __getitem__(self, solver: str) -> dict[str, AngleStatistics]:
+        """The statistics of ``solver`` by angle."""
+        return self.solvers[solver]
+
+    def to_json(self) -> dict[str, Any]:
+        """``launches``, ``frames``, ``ue_arcsec``, one object per solver, and the seed's table."""
+        return {
+            "launches": self.launches,
+            "frames": self.frames,
+            "ue_arcsec": self.ue_arcsec,
+            **{s: {a: v.to_json() for a, v in by.items()} for s, by in self.solvers.items()},
+            "seed_table_ue": SEED_TABLE,
+        }
+
+    def table(self) -> Table:
+        """σ within a launch, σ launch to launch and bias per solver and angle, beside the seed's, у.е."""
+        rows: list[tuple[Any, ...]] = []
+        for name in ("paper", "exact"):
+            for ang in ("alpha", "gamma"):
+                st = self.solvers[name][ang]
+                rows.append((f"{name} {ang}", st.within_ue, st.between_ue, st.bias_ue))
+        for inst, v in SEED_TABLE.items():
+            rows.append((f"seed, instrument {inst}: α", v["within_alpha"], v["between_alpha"], math.nan))
+            rows.append((f"seed, instrument {inst}: γ", v["within_gamma"], v["between_gamma"], math.nan))
+        return Table.of(
+            f"{self.launches} launches, {self.frames} frames (1 у.е. = {self.ue_arcsec:g}″)",
+            (
+                "",
+                Column("σ within a launch", "у.е."),
+                Column("σ launch to launch", "у.е."),
+                Column("bias", "у.е."),
+            ),
+            rows,
+        )
+
+
+def launch_statistics(rows: list[dict[str, Any]], ue_arcsec: float) -> LaunchStatistics:
     """σ within a launch and from launch to launch, and the bias against truth, per solver.
 
     Within: the RMS over launches of each launch's standard deviation of its frames' estimates.
@@ -168,7 +252,7 @@ def launch_statistics(rows: list[dict[str, Any]], ue_arcsec: float) -> dict[str,
     launches of (launch mean − launch truth). Arcseconds, and in у.е. of ``ue_arcsec``.
     """
     launches = sorted({r["launch"] for r in rows})
-    out: dict[str, Any] = {"launches": len(launches), "frames": len(rows), "ue_arcsec": ue_arcsec}
+    solvers: dict[str, dict[str, AngleStatistics]] = {}
     for name in ("paper", "exact"):
         stats = {}
         for ang in ("alpha", "gamma"):
@@ -185,8 +269,6 @@ def launch_statistics(rows: list[dict[str, Any]], ue_arcsec: float) -> dict[str,
             means = launch_means(rows, f"{name}_{ang}_arcsec")
             between = float(np.std(means, ddof=1)) if len(means) > 1 else math.nan
             bias = float(np.nanmean([np.nanmean(e) for e in err]))
-            stats[ang] = {"within_arcsec": within, "between_arcsec": between, "bias_arcsec": bias}
-            stats[ang] |= {k.replace("arcsec", "ue"): v / ue_arcsec for k, v in list(stats[ang].items())}
-        out[name] = stats
-    out["seed_table_ue"] = SEED_TABLE
-    return out
+            stats[ang] = AngleStatistics(within, between, bias, ue_arcsec)
+        solvers[name] = stats
+    return LaunchStatistics(len(launches), len(rows), ue_arcsec, solvers)

@@ -15,16 +15,19 @@ and α, γ and β. A Monte Carlo over draws of the stand gives its error distrib
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from avubench.bench.config import BenchConfig
+from avubench.bench.output.progress import Progress, counter
 from avubench.optics.chain import fak_angles
 from avubench.optics.units import ARCSEC, DEG, to_arcsec
 
-__all__ = ["nominal_stars", "stand_draw", "stand_monte_carlo", "wahba"]
+__all__ = ["ErrorStatistics", "StandResult", "nominal_stars", "stand_draw", "stand_monte_carlo", "wahba"]
 
 
 def _small_rotation(v: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -108,19 +111,46 @@ def stand_draw(bench: BenchConfig, draw: int, method: str = "mle") -> dict[str, 
     return out
 
 
+@dataclass(frozen=True)
+class ErrorStatistics:
+    """Errors against truth of a set of estimates, arcsec: RMS, mean and largest |error|."""
+
+    rms_arcsec: float
+    mean_arcsec: float
+    max_abs_arcsec: float
+
+    @classmethod
+    def of(cls, errors: Sequence[float] | NDArray[np.float64]) -> ErrorStatistics:
+        """The statistics of ``errors`` (arcsec)."""
+        e = np.asarray(errors, dtype=float)
+        return cls(float(np.sqrt(np.mean(e**2))), float(e.mean()), float(np.abs(e).max()))
+
+    def to_json(self) -> dict[str, float]:
+        """``rms_arcsec``, ``mean_arcsec``, ``max_abs_arcsec``."""
+        return dict(vars(self))
+
+
+@dataclass(frozen=True)
+class StandResult:
+    """The stand's Monte Carlo: its draws' rows and the error statistics of α, γ and β."""
+
+    draws: int
+    rows: tuple[dict[str, Any], ...]
+    errors: dict[str, ErrorStatistics]
+
+
 def stand_monte_carlo(
-    bench: BenchConfig, draws: int | None = None, method: str = "mle", progress: Any = None
-) -> dict[str, Any]:
+    bench: BenchConfig, draws: int | None = None, method: str = "mle", progress: Progress | None = None
+) -> StandResult:
     """``draws`` stand draws (default ``legacy.draws``): the rows and the RMS, mean and max |error|."""
     n = bench.legacy.draws if draws is None else draws
+    step = counter(progress, "legacy stand", n)
     rows = []
     for k in range(n):
         rows.append(stand_draw(bench, k, method))
-        if progress is not None:
-            progress(k + 1, n)
-    stats = {}
-    for ang in ("alpha", "gamma", "beta"):
-        e = np.array([r[f"{ang}_error_arcsec"] for r in rows])
-        stats[ang] = {"rms_arcsec": float(np.sqrt(np.mean(e**2))), "mean_arcsec": float(e.mean()),
-                      "max_abs_arcsec": float(np.abs(e).max())}  # fmt: skip
-    return {"draws": n, "rows": rows, "errors": stats}
+        step()
+    errors = {
+        ang: ErrorStatistics.of([r[f"{ang}_error_arcsec"] for r in rows])
+        for ang in ("alpha", "gamma", "beta")
+    }
+    return StandResult(n, tuple(rows), errors)

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import copy
 from typing import Any
 
 import pytest
 
 from avubench.bench.config import load_bench
-from avubench.bench.studies.budget import error_budget
+from avubench.bench.studies.budget import BudgetResult, error_budget
 
 #: A small bench for the budget: 128² CCD, few samples, 2 launches × 3 segments × 2 frames per run.
 BUDGET_TINY = ["camera.width_px=128", "camera.height_px=128", "render.spp=1369",
@@ -18,8 +17,8 @@ _cache: dict[str, Any] = {}
 
 
 @pytest.fixture
-def tiny_budget() -> dict[str, Any]:
-    """The budget of the default bench under :data:`BUDGET_TINY` (a fresh copy for each test)."""
+def tiny_budget() -> BudgetResult:
+    """The budget of the default bench under :data:`BUDGET_TINY` (frozen: shared by the tests)."""
     if "budget" not in _cache:
         _cache["budget"] = error_budget(load_bench(overrides=BUDGET_TINY))
-    return copy.deepcopy(_cache["budget"])
+    return _cache["budget"]

@@ -10,14 +10,14 @@ import pytest
 
 from avubench.bench.cli import main
 from avubench.bench.config import load_bench
-from avubench.bench.studies.budget import SOURCES, _budget_bench, budget_rows, sensitivity_rows
+from avubench.bench.studies.budget import SOURCES, BudgetResult, _budget_bench
 from avubench.bench.studies.launch import plan_launch
 from avubench.optics.units import to_arcsec
 from tests.bench.conftest import BUDGET_TINY as TINY
 
 
 @pytest.fixture
-def budget(tiny_budget: dict) -> dict:
+def budget(tiny_budget: BudgetResult) -> BudgetResult:
     return tiny_budget
 
 
@@ -35,38 +35,39 @@ def test_a_run_switches_on_only_its_source() -> None:
     assert everything.sensor_models == bench.sensor_models and everything.campaign.thermal_arcsec == 1.0
 
 
-def test_budget_runs_each_source_that_is_on(budget: dict) -> None:
-    names = [e["source"] for e in budget["sources"]]
+def test_budget_runs_each_source_that_is_on(budget: BudgetResult) -> None:
+    names = [e.source for e in budget.sources]
     assert names[0] == "floor" and names[-1] == "all" and len(names) == len(SOURCES) + 2
-    passport = next(e for e in budget["sources"] if e["source"] == "passport")
-    assert not passport["run"] and passport["note"] == "off in this bench"  # σ 0 in the default bench
-    assert budget["protocol"]["frames_per_run"] == 2 * 3 * 2
-    off = {e["source"] for e in budget["sources"] if not e["run"]}
+    passport = budget.entry("passport")
+    assert not passport.run and passport.note == "off in this bench"  # σ 0 in the default bench
+    assert budget.protocol.frames_per_run == 2 * 3 * 2
+    off = {e.source for e in budget.sources if not e.run}
     assert off == {"passport", "optics_second_surface", "optics_figure_error", "optics_stray_light"}
-    assert budget["protocol"]["runs"] == len(SOURCES) + 2 - len(off)
-    floor = next(e for e in budget["sources"] if e["source"] == "floor")
-    assert floor["contribution_arcsec"]["exact"]["alpha"] == 0.0
-    # Every frame was measured, and the paper solver shows its method error off design in the floor.
-    assert all(e["summary"]["exact"]["alpha"]["lost_frames"] == 0 for e in budget["sources"] if e["run"])
-    # ... and none saturated: the floor's brighter spot (no vignetting, a perfect mirror) still fits.
-    assert all(e["summary"]["exact"]["alpha"]["saturated_frames"] == 0 for e in budget["sources"] if e["run"])
-    runs = {e["source"] for e in budget["sources"] if e["run"]}
+    assert budget.protocol.runs == len(SOURCES) + 2 - len(off)
+    floor = budget.entry("floor")
+    assert floor.contribution_arcsec["exact"]["alpha"] == 0.0
+    # Every frame was measured, and none saturated: the floor's brighter spot (no vignetting, a
+    # perfect mirror) still fits.
+    assert all(e.summary["exact"]["alpha"].lost_frames == 0 for e in budget.sources if e.run)
+    assert not budget.saturated_runs
+    runs = {e.source for e in budget.sources if e.run}
     assert {"optics_vignetting", "optics_reflectance", "detector_shot_noise"} <= runs
     assert "optics_stray_light" not in runs  # off in the default bench
-    assert floor["summary"]["paper"]["alpha"]["rms_arcsec"] > 0
+    # The paper solver's method error at the segments' 300″ offsets is in the floor: 0.1…1″
+    # (METHOD.md §6), far above the exact solver's floor there.
+    paper, exact = floor.summary["paper"]["alpha"].rms_arcsec, floor.summary["exact"]["alpha"].rms_arcsec
+    assert 0.05 < paper < 2.0 and paper > 2 * exact
 
 
-def test_sensor_noise_contribution_is_the_sensitivities_times_the_drawn_noise(budget: dict) -> None:
+def test_sensor_noise_contribution_is_the_sensitivities_times_the_drawn_noise(budget: BudgetResult) -> None:
     # The sensor-noise run differs from the floor only by the readings (same seeds, same spot):
     # per frame, its error minus the floor's must be Σ ∂α̂/∂(reading_k) · (reading_k − true_k).
     bench = load_bench(overrides=TINY)
     noise = next(s for s in SOURCES if s.name == "angle_sensor_noise")
     b = _budget_bench(bench, (noise,))
     plan = [d for k in range(bench.budget.launches) for d in plan_launch(b, k)]
-    frames = {run: [r for r in budget["frames"] if r["run"] == run] for run in ("floor", noise.name)}
-    jac = (
-        budget["sensitivities"]["exact"]["autodiff"] or budget["sensitivities"]["exact"]["finite_difference"]
-    )
+    frames = {run: [r for r in budget.frames if r["run"] == run] for run in ("floor", noise.name)}
+    jac = budget.sensitivities["exact"].best
     for ang in ("alpha", "gamma"):
         got = np.array([s[f"exact_{ang}_error_arcsec"] - f[f"exact_{ang}_error_arcsec"]
                         for s, f in zip(frames[noise.name], frames["floor"], strict=True)])  # fmt: skip
@@ -78,21 +79,41 @@ def test_sensor_noise_contribution_is_the_sensitivities_times_the_drawn_noise(bu
         np.testing.assert_allclose(got, want, atol=0.01)
 
 
-def test_all_together_is_about_the_floor_and_the_sources_in_quadrature(budget: dict) -> None:
-    every = next(e for e in budget["sources"] if e["source"] == "all")
+def test_all_together_is_about_the_floor_and_the_sources_in_quadrature(budget: BudgetResult) -> None:
+    every = budget.entry("all")
     for solver in ("paper", "exact"):
         for ang in ("alpha", "gamma"):
-            rss = budget["floor_plus_sources_rss_arcsec"][solver][ang]
-            rms = every["summary"][solver][ang]["rms_arcsec"]
+            rss = budget.floor_plus_sources_rss_arcsec[solver][ang]
+            rms = every.summary[solver][ang].rms_arcsec
             assert rms == pytest.approx(rss, rel=0.35), (solver, ang)  # 12 frames: loose, but not blind
 
 
-def test_tables_are_flat(budget: dict) -> None:
-    rows = budget_rows(budget)
-    assert len(rows) == len(budget["sources"]) * 4 and len({tuple(r) for r in rows}) == 1
-    sens = sensitivity_rows(budget["sensitivities"])
+def test_tables_are_flat(budget: BudgetResult) -> None:
+    rows = budget.rows()
+    assert len(rows) == len(budget.sources) * 4 and len({tuple(r) for r in rows}) == 1
+    sens = budget.sensitivities.rows()
     assert {r["parameter"] for r in sens} >= {"reading_phi", "centroid_x", "roll_beta_f"}
     assert all(math.isfinite(r["d_alpha_finite_difference_arcsec_per_unit"]) for r in sens)
+    # The JSON form keeps its keys: a run's summary, a skipped source's note.
+    js = budget.to_json()
+    assert set(js) == {"protocol", "sources", "floor_plus_sources_rss_arcsec", "sensitivities"}
+    assert js["sources"][0]["summary"]["exact"]["alpha"]["rms_arcsec"] == floor_rms(budget)
+    assert next(e for e in js["sources"] if not e["run"])["note"] == "off in this bench"
+
+
+def floor_rms(budget: BudgetResult) -> float:
+    return budget.entry("floor").summary["exact"]["alpha"].rms_arcsec
+
+
+def test_one_table_serves_the_terminal_and_the_report(budget: BudgetResult) -> None:
+    from avubench.bench.output.report import html_table
+
+    table = budget.table()
+    assert len(table.rows) == len(budget.sources) + 1  # every source, and the root sum of squares
+    floor = table.rows[0]
+    assert floor[0] == "none (the floor)" and floor[2] == floor_rms(budget)
+    page = html_table(table)
+    assert page.count("<tr>") == len(table.rows) + 1 and f"{floor_rms(budget):.3f}" in page
 
 
 def test_budget_cli_writes_tables_and_report(tmp_path, capsys) -> None:
@@ -100,9 +121,13 @@ def test_budget_cli_writes_tables_and_report(tmp_path, capsys) -> None:
     assert main(["budget", *sets, "--out", str(tmp_path), "--json"]) == 0
     got = json.loads(capsys.readouterr().out)
     assert got["sources"][0]["source"] == "floor" and "frames" not in got
-    for name in ("budget.json", "budget.csv", "budget_frames.csv", "sensitivities.csv", "budget.html"):
-        assert (tmp_path / name).stat().st_size > 0
-    assert "Sensitivities at the operating point" in (tmp_path / "budget.html").read_text(encoding="utf-8")
+    assert json.loads((tmp_path / "budget.json").read_text()) == got
+    frames = (tmp_path / "budget_frames.csv").read_text().splitlines()
+    assert len(frames) == 1 + got["protocol"]["runs"] * got["protocol"]["frames_per_run"]
+    assert len((tmp_path / "budget.csv").read_text().splitlines()) == 1 + 4 * len(got["sources"])
+    assert "reading_phi" in (tmp_path / "sensitivities.csv").read_text()
+    page = (tmp_path / "budget.html").read_text(encoding="utf-8")
+    assert "gimbal attitude (gimbal section), exact solver" in page and "Error budget" in page
 
 
 def test_budget_cli_refuses_a_one_launch_budget(tmp_path, capsys) -> None:
@@ -116,12 +141,12 @@ def test_sensitivities_fall_back_to_differences_with_a_note(monkeypatch) -> None
 
     distorted = load_bench(overrides=["camera.distortion_k1=0.01"])
     sens = budget_mod.sensitivities(distorted)
-    assert sens["backend"] is None and "distortion" in sens["autodiff_note"]
-    assert sens["exact"]["autodiff"] is None and sens["exact"]["max_abs_difference"] is None
+    assert sens.backend is None and "distortion" in sens.autodiff_note
+    assert sens["exact"].autodiff is None and sens["exact"].max_abs_difference is None
     # Distortion changes the plate scale off axis, but the centroid still maps to about half a pixel.
-    assert 26.0 < sens["exact"]["finite_difference"]["alpha"]["centroid_x"] < 27.6
+    assert 26.0 < sens["exact"].finite_difference["alpha"]["centroid_x"] < 27.6
     monkeypatch.setattr("avubench.scenes.variant.autodiff_backend", lambda: None)
     plain = budget_mod.sensitivities(load_bench())
-    assert plain["backend"] is None and "no drjit autodiff backend" in plain["autodiff_note"]
-    rows = sensitivity_rows(plain)
+    assert plain.backend is None and "no drjit autodiff backend" in plain.autodiff_note
+    rows = plain.rows()
     assert all(math.isnan(r["d_alpha_autodiff_arcsec_per_unit"]) for r in rows)

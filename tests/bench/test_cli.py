@@ -81,7 +81,10 @@ def test_predict_table_is_readable(capsys):
 
 
 def test_demo_renders_measures_and_solves(capsys, tmp_path):
-    rep = _json(capsys, "demo", "--json", "--out", str(tmp_path), "--set", "render.spp=529")
+    # A 256² CCD: the spots of all three attitudes are on it, and the detector and the pipeline
+    # run 16× faster than on the default 1024² (the README's first command runs the full demo).
+    small = ("--set", "render.spp=529", "--set", "camera.width_px=256", "--set", "camera.height_px=256")
+    rep = _json(capsys, "demo", "--json", "--out", str(tmp_path), *small)
     cases = {c["case"]: c for c in rep["cases"]}
     assert len(list(tmp_path.glob("frame_????.exr"))) == len(cases) == 3
     off = cases["design + 1000″ on φ, ψ, θ"]

@@ -14,6 +14,7 @@ from avubench.bench.config import BenchError, load_bench
 from avubench.bench.studies.dataset import DatasetError, plan_frames, run_dataset
 from avubench.bench.studies.dataset_reader import load_dataset
 from avubench.optics.forward import predict_spot
+from avubench.scenes.detector import photo_electrons
 from tests.bench.dataset_tasks import always_fail, crash_once
 
 TINY = ["camera.width_px=64", "camera.height_px=64", "render.spp=49"]
@@ -57,29 +58,29 @@ def _hashes(out):
 def test_same_seed_same_bytes_on_one_or_two_workers_and_a_resumed_run(bench, tmp_path):
     specs = plan_frames(bench, 4, "lhs", seed=7)
     one, two = tmp_path / "one", tmp_path / "two"
-    s1 = run_dataset(bench, one, specs, workers=1, progress=False)
-    s2 = run_dataset(bench, two, specs, workers=2, progress=False)
-    assert s1["rendered"] == s2["rendered"] == 4
+    s1 = run_dataset(bench, one, specs, workers=1)
+    s2 = run_dataset(bench, two, specs, workers=2)
+    assert s1.rendered == s2.rendered == 4
     assert _hashes(one) == _hashes(two)
     # Kill-like damage: two frames lose their record (written last), one its DN frame too.
     (two / "frame_000001.json").unlink()
     (two / "frame_000003.json").unlink()
     (two / "frame_000003_dn.exr").unlink()
-    s3 = run_dataset(bench, two, specs, workers=2, progress=False)
-    assert (s3["rendered"], s3["resumed"], s3["frames"]) == (2, 2, 4)
+    s3 = run_dataset(bench, two, specs, workers=2)
+    assert (s3.rendered, s3.resumed, s3.frames) == (2, 2, 4)
     assert _hashes(two) == _hashes(one)
     ds = load_dataset(two)
     assert [r["index"] for r in ds.rows] == [0, 1, 2, 3] and ds.verify() == []
     assert not [p for p in two.iterdir() if p.name.startswith(".")]  # no partial files
     # Another plan (another seed) into the same folder renders anew instead of reusing frames.
-    s4 = run_dataset(bench, two, plan_frames(bench, 4, "lhs", seed=8), workers=1, progress=False)
-    assert s4["rendered"] == 4 and _hashes(two) != _hashes(one)
+    s4 = run_dataset(bench, two, plan_frames(bench, 4, "lhs", seed=8), workers=1)
+    assert s4.rendered == 4 and _hashes(two) != _hashes(one)
 
 
 def test_a_crashed_worker_is_retried(bench, tmp_path):
     specs = plan_frames(bench, 3, "grid", seed=2)
-    s = run_dataset(bench, tmp_path, specs, workers=2, task=crash_once, progress=False)
-    assert s["frames"] == 3 and (tmp_path / ".crashed").exists()
+    s = run_dataset(bench, tmp_path, specs, workers=2, task=crash_once)
+    assert s.frames == 3 and (tmp_path / ".crashed").exists()
     assert len(load_dataset(tmp_path)) == 3
 
 
@@ -88,15 +89,21 @@ def test_a_frame_that_always_fails_is_one_line_and_keeps_the_rest(bench, tmp_pat
     with pytest.raises(
         DatasetError, match=r"a frame failed after 1 retries \(RuntimeError: the CCD caught fire\)"
     ):
-        run_dataset(bench, tmp_path, specs, workers=2, task=always_fail, retries=1, progress=False)
+        run_dataset(bench, tmp_path, specs, workers=2, task=always_fail, retries=1)
     assert "\n" not in str(DatasetError)
     assert 0 < len(load_dataset(tmp_path)) < 4
 
 
 def test_reader_arrays_truth_and_damage(bench, tmp_path):
-    run_dataset(bench, tmp_path, plan_frames(bench, 2, "grid", seed=5), workers=1, progress=False)
+    run_dataset(bench, tmp_path, plan_frames(bench, 2, "grid", seed=5), workers=1)
     ds = load_dataset(tmp_path)
-    assert ds.images("dn").shape == (2, 64, 64) and ds.image(1, "irradiance").max() > 0
+    assert ds.images("dn").shape == (2, 64, 64)
+    # The irradiance EXR holds the light the detector turned into the manifest's photo-electrons.
+    inst = ds.bench.instrument()
+    for i in range(2):
+        electrons = float(photo_electrons(inst, ds.image(i, "irradiance")).sum())
+        assert electrons == pytest.approx(ds.truth(i)["spot_mean_electrons_e"], rel=1e-6)
+        assert electrons > 1e3  # a lit spot, not an empty frame
     assert ds.truth(0)["spot_x_px"] == pytest.approx(ds.truth(0)["target_x_px"], abs=1e-6)
     assert json.loads((tmp_path / "versions.json").read_text())["mitsuba"] == "3.9.1"
     assert load_bench(tmp_path / "bench.toml").to_dict() == bench.to_dict()
@@ -124,18 +131,18 @@ def test_an_existing_scheduler_of_two_workers(bench, tmp_path):
 
     specs = plan_frames(bench, 3, "random", seed=9)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        s = run_dataset(
-            bench, tmp_path / "remote", specs, scheduler=cluster.scheduler_address, progress=False
-        )
-    assert s["scheduler"] == cluster.scheduler_address and s["frames"] == 3
-    run_dataset(bench, tmp_path / "local", specs, workers=1, progress=False)
+        s = run_dataset(bench, tmp_path / "remote", specs, scheduler=cluster.scheduler_address)
+    assert s.scheduler == cluster.scheduler_address and s.frames == 3
+    run_dataset(bench, tmp_path / "local", specs, workers=1)
     assert _hashes(tmp_path / "remote") == _hashes(tmp_path / "local")
     rows = load_dataset(tmp_path / "remote").rows
-    assert all(r["spot_mean_electrons_e"] > 0 for r in rows)
+    local = load_dataset(tmp_path / "local").rows
+    assert [r["spot_mean_electrons_e"] for r in rows] == [r["spot_mean_electrons_e"] for r in local]
+    assert min(r["spot_mean_electrons_e"] for r in rows) > 1e3
 
 
 def test_centroid_eval_runs_on_a_loaded_set(bench, tmp_path, capsys):
-    run_dataset(bench, tmp_path / "set", plan_frames(bench, 2, "grid", seed=4), workers=1, progress=False)
+    run_dataset(bench, tmp_path / "set", plan_frames(bench, 2, "grid", seed=4), workers=1)
     argv = ["centroid-eval", "--out", str(tmp_path / "eval"), "--dataset", str(tmp_path / "set"),
             "--methods", "com", "mle", "--json"]  # fmt: skip
     assert main(argv) == 0
@@ -161,7 +168,7 @@ def test_campaign_sampling_takes_the_launch_protocol(tmp_path):
         (1, 0),
     ]
     assert all(s.readings_deg is not None for s in specs)
-    run_dataset(bench, tmp_path, specs[:3], workers=1, progress=False)
+    run_dataset(bench, tmp_path, specs[:3], workers=1)
     rows = load_dataset(tmp_path).rows
     assert {"reading_phi_deg", "launch", "segment", "t_s"} <= set(rows[0])
     # The truth is the launch's (a thermal change of the mounting), not the bench file's.

@@ -54,9 +54,20 @@ def test_statistics_of_known_rows():
             rows.append(r)
     st = launch_statistics(rows, ue_arcsec=2.0)
     a = st["exact"]["alpha"]
-    assert a["within_arcsec"] == pytest.approx(math.sqrt(2.0))  # each launch: ±1 → sample σ √2
-    assert a["between_arcsec"] == pytest.approx(2.0) and a["bias_arcsec"] == pytest.approx(1.0)
-    assert a["between_ue"] == pytest.approx(1.0) and st["seed_table_ue"] == SEED_TABLE
+    assert a.within_arcsec == pytest.approx(math.sqrt(2.0))  # each launch: ±1 → sample σ √2
+    assert a.between_arcsec == pytest.approx(2.0) and a.bias_arcsec == pytest.approx(1.0)
+    assert a.between_ue == pytest.approx(1.0) and st.to_json()["seed_table_ue"] == SEED_TABLE
+    assert st.to_json()["exact"]["alpha"] == {
+        "within_arcsec": a.within_arcsec, "between_arcsec": 2.0, "bias_arcsec": 1.0,
+        "within_ue": a.within_arcsec / 2.0, "between_ue": 1.0, "bias_ue": 0.5,
+    }  # fmt: skip
+    # One table for the terminal and the report: the four solver rows, then the seed's.
+    table = st.table()
+    assert table.rows[3] == ("exact gamma", 0.0, 0.0, 0.0) and table.rows[4][:3] == (
+        "seed, instrument 1: α",
+        0.82,
+        1.59,
+    )
 
 
 def test_off_design_the_paper_solver_shows_its_method_error_and_the_exact_one_removes_it():
@@ -86,10 +97,14 @@ def test_campaign_cli_writes_its_tables(tmp_path, capsys):
     st = json.loads(capsys.readouterr().out)
     assert st["launches"] == 2 and st["frames"] == 6
     assert st["budget"]["sources"][-1]["source"] == "all" and "frames" not in st["budget"]
-    for name in ("budget.csv", "budget_frames.csv", "sensitivities.csv"):
-        assert (tmp_path / name).stat().st_size > 0
+    assert len((tmp_path / "budget.csv").read_text().splitlines()) == 1 + 4 * len(st["budget"]["sources"])
+    runs, per_run = st["budget"]["protocol"]["runs"], st["budget"]["protocol"]["frames_per_run"]
+    assert len((tmp_path / "budget_frames.csv").read_text().splitlines()) == 1 + runs * per_run
+    assert "roll_beta_f" in (tmp_path / "sensitivities.csv").read_text()
     assert (tmp_path / "frames.csv").read_text().count("\n") == 7
-    assert json.loads((tmp_path / "campaign.json").read_text())["exact"]["alpha"]["within_arcsec"] > 0
+    assert json.loads((tmp_path / "campaign.json").read_text()) == st
+    # Within a launch: the 1″ angle-sensor noise on three frames of one segment, about an arcsecond.
+    assert 0.1 < st["exact"]["alpha"]["within_arcsec"] < 5.0
     # The HTML report is one self-contained file: tables, and its plots embedded as PNG data.
     from html.parser import HTMLParser
 
@@ -107,6 +122,6 @@ def test_campaign_cli_writes_its_tables(tmp_path, capsys):
     parser.feed(text)
     # spot (irradiance, DN), α and γ over time, histograms, the budget's bars
     assert len(parser.srcs) == 6 and all(s.startswith("data:image/png;base64,") for s in parser.srcs)
-    assert "seed, instrument 1: alpha" in text and "0.820" in text and "<script" not in text
+    assert "seed, instrument 1: α" in text and "0.820" in text and "<script" not in text
     assert "Error budget" in text and "reading_phi" in text and "autodiff" in text
     assert main(["campaign", "--launches", "0", "--out", str(tmp_path)]) == 2

@@ -5,6 +5,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 import subprocess
 
@@ -12,7 +13,10 @@ import numpy as np
 import pytest
 
 from avubench.bench.output.report import campaign_report, compare_report
+from avubench.bench.studies.campaign import CampaignResult
+from avubench.bench.studies.compare import CompareResult
 from avubench.bench.studies.launch import launch_statistics
+from avubench.bench.studies.legacy import ErrorStatistics, StandResult
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
@@ -57,10 +61,9 @@ BLUE, ORANGE = (180, 119, 31), (14, 127, 255)  # matplotlib's first two colours,
 @pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed")
 def test_report_renders_with_its_plots_in_headless_chromium(tmp_path, tiny_budget):
     rows = _rows()
-    without = _screenshot(
-        tmp_path, campaign_report(tmp_path / "plain.html", launch_statistics(rows, 1.0), rows)
-    )
-    report = campaign_report(tmp_path / "report.html", launch_statistics(rows, 1.0), rows, budget=tiny_budget)
+    plain = CampaignResult(launch_statistics(rows, 1.0), tuple(rows), None, "test")
+    without = _screenshot(tmp_path, campaign_report(tmp_path / "plain.html", plain))
+    report = campaign_report(tmp_path / "report.html", dataclasses.replace(plain, budget=tiny_budget))
     img = _screenshot(tmp_path, report)
     assert _colour(img, BLUE) > 500 and _colour(img, ORANGE) > 500
     # The budget's bar plot adds drawn bars of both colours below the campaign's plots.
@@ -75,14 +78,18 @@ def test_comparison_renders_both_methods_side_by_side(tmp_path):
     stand = [
         {f"{a}_error_arcsec": float(rng.normal(0, 15)) for a in ("alpha", "gamma", "beta")} for _ in range(8)
     ]
-    err = {"rms_arcsec": 1.0, "mean_arcsec": 0.1, "max_abs_arcsec": 2.0}
-    report = {
-        "autocollimation": {"launches": 3, "errors": {"alpha": err, "gamma": err, "beta": None}},
-        "legacy_stand": {"draws": 8, "errors": {"alpha": err, "gamma": err, "beta": err}},
-        "ue_arcsec": 1.0,
-        "machine": "test",
-    }
-    img = _screenshot(tmp_path, compare_report(tmp_path / "compare.html", report, rows, stand))
+    err = ErrorStatistics(1.0, 0.1, 2.0)
+    report = CompareResult(
+        launches=3,
+        errors={"alpha": err, "gamma": err},
+        errors_paper_solver={"alpha": err, "gamma": err},
+        statistics=launch_statistics(rows, 1.0),
+        stand=StandResult(8, tuple(stand), {"alpha": err, "gamma": err, "beta": err}),
+        ue_arcsec=1.0,
+        machine="test",
+        rows=tuple(rows),
+    )
+    img = _screenshot(tmp_path, compare_report(tmp_path / "compare.html", report))
     # Autocollimation's violins in blue, the legacy stand's in orange, both drawn (60 % opaque on white).
     blend = [tuple(round(0.6 * c + 0.4 * 255) for c in col) for col in (BLUE, ORANGE)]
     assert _colour(img, blend[0]) > 500 and _colour(img, blend[1]) > 500

@@ -1,0 +1,131 @@
+"""The comparison: the autocollimation method against the legacy star-simulator stand (METHOD.md §9).
+
+The same ПО, camera and sensor, on the same bench: ``launches`` launches of the seed's protocol
+(:mod:`avubench.bench.studies.launch`), every frame rendered and measured, against ``draws`` draws
+of the stand's simulators' alignment (:mod:`avubench.bench.studies.legacy`). Autocollimation's
+errors are per launch (its result is the launch mean), the stand's per draw; the roll β is
+not observable by autocollimation. :func:`run_compare` writes into its folder
+``autocollimation_frames.csv``, ``legacy_stand_draws.csv``, ``compare.json`` and the
+self-contained ``compare.html``. Arcseconds, and у.е. where named.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from avubench.bench.config import BenchConfig
+from avubench.bench.output.machine import machine_description
+from avubench.bench.output.progress import Progress, counter
+from avubench.bench.output.table import Table
+from avubench.bench.studies.launch import (
+    LaunchStatistics,
+    launch_means,
+    launch_statistics,
+    plan_launch,
+    run_frame,
+)
+from avubench.bench.studies.legacy import ErrorStatistics, StandResult, stand_monte_carlo
+
+__all__ = ["CompareResult", "run_compare"]
+
+ANGLES = ("alpha", "gamma", "beta")
+
+
+@dataclass(frozen=True)
+class CompareResult:
+    """Both methods' errors against truth: autocollimation per launch (exact solver, and the paper
+    solver's beside it), the stand per draw; ``rows`` and ``stand.rows`` are their frames and draws."""
+
+    launches: int
+    errors: dict[str, ErrorStatistics]
+    errors_paper_solver: dict[str, ErrorStatistics]
+    statistics: LaunchStatistics
+    stand: StandResult
+    ue_arcsec: float
+    machine: str
+    rows: tuple[dict[str, Any], ...]
+
+    def to_json(self) -> dict[str, Any]:
+        """``compare.json``: ``autocollimation``, ``legacy_stand``, ``ue_arcsec`` and ``machine``."""
+        return {
+            "autocollimation": {
+                "launches": self.launches,
+                "errors": {a: e.to_json() for a, e in self.errors.items()} | {"beta": None},
+                "errors_paper_solver": {a: e.to_json() for a, e in self.errors_paper_solver.items()},
+                "statistics": self.statistics.to_json(),
+                "sees_beta": False,
+            },
+            "legacy_stand": {
+                "draws": self.stand.draws,
+                "errors": {a: e.to_json() for a, e in self.stand.errors.items()},
+                "sees_beta": True,
+            },
+            "ue_arcsec": self.ue_arcsec,
+            "machine": self.machine,
+        }
+
+    def table(self) -> Table:
+        """RMS, mean and max |error| of both methods per angle, у.е."""
+        ue = self.ue_arcsec
+        rows: list[tuple[Any, ...]] = []
+        for name, errors in (
+            ("autocollimation (exact solver, per launch)", self.errors),
+            ("legacy stand (per draw)", self.stand.errors),
+        ):
+            for ang in ANGLES:
+                e = errors.get(ang)
+                if e is None:
+                    rows.append((name, ang, None, None, None, "not observable"))
+                else:
+                    rows.append((name, ang, e.rms_arcsec / ue, e.mean_arcsec / ue, e.max_abs_arcsec / ue, ""))
+        return Table.of(
+            f"error against truth, у.е. (1 у.е. = {ue:g}″; the seed quotes 10…20 у.е. for the stand)",
+            ("method", "angle", "RMS", "mean", "max |error|", "note"),
+            rows,
+        )
+
+
+def run_compare(
+    bench: BenchConfig,
+    out_dir: str | Path,
+    launches: int = 3,
+    draws: int | None = None,
+    method: str = "mle",
+    progress: Progress | None = None,
+) -> CompareResult:
+    """Run both methods on ``bench`` and write the comparison's files into ``out_dir`` (module docstring)."""
+    from avubench.bench.output.files import ensure_dir, write_json
+    from avubench.bench.output.report import compare_report
+    from avubench.bench.output.tables_io import write_rows_csv
+
+    if launches < 1 or (draws is not None and draws < 1):
+        raise ValueError("--launches and --draws must be at least 1")
+    out = ensure_dir(out_dir)
+    plans = [d for k in range(launches) for d in plan_launch(bench, k)]
+    step = counter(progress, "autocollimation", len(plans))
+    rows = []
+    for d in plans:
+        rows.append(run_frame(bench, d, method))
+        step()
+    stand = stand_monte_carlo(bench, draws, method, progress)
+    write_rows_csv(rows, out / "autocollimation_frames.csv")
+    write_rows_csv(list(stand.rows), out / "legacy_stand_draws.csv")
+
+    def launch_errors(solver: str) -> dict[str, ErrorStatistics]:
+        return {a: ErrorStatistics.of(launch_means(rows, f"{solver}_{a}_error_arcsec")) for a in ANGLES[:2]}
+
+    result = CompareResult(
+        launches=launches,
+        errors=launch_errors("exact"),
+        errors_paper_solver=launch_errors("paper"),
+        statistics=launch_statistics(rows, bench.campaign.ue_arcsec),
+        stand=stand,
+        ue_arcsec=bench.campaign.ue_arcsec,
+        machine=machine_description(),
+        rows=tuple(rows),
+    )
+    write_json(out / "compare.json", result.to_json())
+    compare_report(out / "compare.html", result)
+    return result
