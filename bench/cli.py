@@ -395,10 +395,10 @@ def _cmd_render(bench: BenchConfig, args: argparse.Namespace) -> None:
 
     if args.spp is not None and args.spp < 1:
         raise ValueError(f"--spp must be at least 1; got {args.spp}")
-    extra = ['render.roi="full"'] if args.full else []
-    extra += [f"render.spp={args.spp}"] if args.spp is not None else []
-    extra += [f"render.seed={args.seed}"] if args.seed is not None else []
-    rec = render_to_files(bench.with_overrides(extra), args.out)
+    extra: dict[str, Any] = {"render.roi": "full"} if args.full else {}
+    extra |= {"render.spp": args.spp} if args.spp is not None else {}
+    extra |= {"render.seed": args.seed} if args.seed is not None else {}
+    rec = render_to_files(bench.with_values(extra), args.out)
     if args.json:
         _dump(rec)
         return

@@ -41,6 +41,7 @@ __all__ = [
     "BenchConfig",
     "BenchError",
     "bench_from_toml",
+    "format_override",
     "load_bench",
     "parse_override",
 ]
@@ -422,6 +423,11 @@ def parse_override(text: str) -> tuple[str, str, Any]:
     except tomllib.TOMLDecodeError:
         value = raw
     return parts[0], parts[1], value
+
+
+def format_override(key: str, value: Any) -> str:
+    """``section.key=value`` text that :func:`parse_override` reads back as ``value`` (the --set form)."""
+    return f"{key}={_toml_value(value)}"
 
 
 def _read_toml(path: Path) -> dict[str, Any]:

@@ -477,16 +477,16 @@ class BudgetResult:
         for e in self.sources:
             setting = _setting(e.settings)
             if not e.run:
-                rows.append((e.label, setting, e.note, None, None, None, None, None))
+                why = e.note if setting == "—" else f"{setting}: {e.note}"
+                rows.append((e.label, why, None, None, None, None, None, None))
                 continue
             c, lin = e.headline, e.linear_sigma_arcsec
-            linear = (lin["exact"]["alpha"], lin["exact"]["gamma"]) if lin else ("—", "—")
+            linear = (lin["exact"]["alpha"], lin["exact"]["gamma"]) if lin else (None, None)
             rows.append((e.label, setting, c["exact"]["alpha"], c["exact"]["gamma"], c["paper"]["alpha"],
                          c["paper"]["gamma"], *linear))  # fmt: skip
-        rss = self.floor_plus_sources_rss_arcsec
-        ex, pa = rss["exact"], rss["paper"]
+        ex, pa = self.floor_plus_sources_rss_arcsec["exact"], self.floor_plus_sources_rss_arcsec["paper"]
         rows.append(("floor and sources, root sum of squares", "—", ex["alpha"], ex["gamma"], pa["alpha"],
-                     pa["gamma"], "—", "—"))  # fmt: skip
+                     pa["gamma"], None, None))  # fmt: skip
         pr = self.protocol
         note = f"saturated frames in: {', '.join(self.saturated_runs)}" if self.saturated_runs else ""
         return Table.of(

@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from avubench.bench.config import BenchConfig, BenchError, bench_from_toml
+from avubench.bench.config import BenchConfig, BenchError, bench_from_toml, format_override
 from avubench.bench.output.files import atomic_path, ensure_dir, write_json
 from avubench.bench.output.progress import Progress, counter
 from avubench.optics.forward import predict_spot
@@ -92,7 +92,7 @@ class FrameSpec:
 
     index: int
     stem: str
-    overrides: tuple[str, ...]
+    values: tuple[tuple[str, Any], ...]
     target_px: tuple[float, float]
     d_phi: float
     d_psi: float
@@ -157,7 +157,9 @@ def offsets_for_spot(bench: BenchConfig, target_px: tuple[float, float]) -> tupl
     return float(d[0]), float(d[1])
 
 
-def _campaign_frames(bench: BenchConfig, frames: int, combo: tuple[str, ...], first: int) -> list[FrameSpec]:
+def _campaign_frames(
+    bench: BenchConfig, frames: int, combo: tuple[tuple[str, Any], ...], first: int
+) -> list[FrameSpec]:
     """The first ``frames`` frames of the bench's launches (:mod:`bench.launch`), as specs."""
     from avubench.bench.studies.launch import plan_launch, truth_values
     from avubench.optics.units import to_deg
@@ -169,8 +171,6 @@ def _campaign_frames(bench: BenchConfig, frames: int, combo: tuple[str, ...], fi
     for i, d in enumerate(draws, start=first):
         values = truth_values(bench, d)
         tb = bench.with_values(values)
-        # The manifest keeps each frame's bench as ``section.key=value`` text, as --set reads it.
-        truth = [f"{k}={v!r}" for k, v in values.items()]
         spot = predict_spot(tb.geometry(), d.true_gimbal, cam, tb.reticle_m()).spot_px
         r = d.readings
         t = d.true_gimbal
@@ -178,7 +178,7 @@ def _campaign_frames(bench: BenchConfig, frames: int, combo: tuple[str, ...], fi
             FrameSpec(
                 index=i,
                 stem=f"frame_{i:06d}",
-                overrides=(*combo, *truth),
+                values=(*combo, *values.items()),
                 target_px=spot,
                 d_phi=t.phi - g0.phi,
                 d_psi=t.psi - g0.psi,
@@ -206,10 +206,10 @@ def plan_frames(
     if frames < 1:
         raise BenchError(f"--frames must be at least 1; got {frames}")
     parsed = [parse_sweep(s) for s in (sweeps or [])]
-    combos = list(itertools.product(*[[f"{k}={v!r}" for v in vals] for k, vals in parsed])) or [()]
+    combos = list(itertools.product(*[[(k, v) for v in vals] for k, vals in parsed])) or [()]
     specs: list[FrameSpec] = []
     for combo in combos:
-        b = bench.with_overrides(list(combo))  # validates each swept key and value
+        b = bench.with_values(dict(combo))  # validates each swept key and value
         if sampling == "campaign":
             specs += _campaign_frames(b, frames, combo, len(specs))
             continue
@@ -235,7 +235,8 @@ def _row(out: Path, spec: FrameSpec, record: dict[str, Any], timing: dict[str, f
         "index": spec.index,
         "stem": spec.stem,
         "seed": spec.seed,
-        "overrides": json.dumps(list(spec.overrides)),
+        # The frame's bench values as ``section.key=value`` text, as --set reads them.
+        "overrides": json.dumps([format_override(k, v) for k, v in spec.values]),
         "target_x_px": spec.target_px[0],
         "target_y_px": spec.target_px[1],
     }
@@ -273,7 +274,7 @@ def render_task(bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0
 
         dr.set_thread_count(threads)
     t0 = time.perf_counter()
-    bench = bench_from_toml(bench_toml, "dataset").with_overrides(list(spec.overrides))
+    bench = bench_from_toml(bench_toml, "dataset").with_values(dict(spec.values))
     g = bench.gimbal_angles().offset(spec.d_phi, spec.d_psi, spec.d_theta)
     rec = render_to_files(bench, out, spec.stem, gimbal=g, seed=spec.seed)
     timing = {**rec["timing"], "task_s": time.perf_counter() - t0, "resumed": 0.0}

@@ -80,6 +80,7 @@ def test_predict_table_is_readable(capsys):
         assert word in out
 
 
+@pytest.mark.slow
 def test_demo_renders_measures_and_solves(capsys, tmp_path):
     # A 256² CCD: the spots of all three attitudes are on it, and the detector and the pipeline
     # run 16× faster than on the default 1024² (the README's first command runs the full demo).

@@ -160,3 +160,23 @@ def test_the_shipped_default_is_complete():
         assert f"[{section}]" in text
         for key in specs:
             assert re.search(rf"^{key} = ", text, re.M), f"{section}.{key}"
+
+
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [("camera.defocus_um", 30.0), ("effects.vignetting", False), ("render.roi", "full"), ("render.spp", 400)],
+)
+def test_typed_values_and_their_text_form_agree(key, value):
+    from avubench.bench.config import format_override, parse_override
+
+    section, name = key.split(".")
+    assert parse_override(format_override(key, value)) == (section, name, value)
+    typed, text = load_bench().with_values({key: value}), load_bench(overrides=[format_override(key, value)])
+    assert typed.to_dict() == text.to_dict() and getattr(getattr(typed, section), name) == value
+
+
+def test_typed_values_are_validated_like_a_file():
+    with pytest.raises(BenchError, match=r"camera\.pixel_pitch_um = -1\.0 is out of range"):
+        load_bench().with_values({"camera.pixel_pitch_um": -1.0})
+    with pytest.raises(BenchError, match=r"unknown key 'camera\.pixel'"):
+        load_bench().with_values({"camera.pixel": 1.0})

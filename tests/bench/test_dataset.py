@@ -40,7 +40,7 @@ def test_plan_places_spots_on_their_targets(bench, sampling):
 
 def test_sweeps_multiply_the_plan_and_are_validated(bench):
     specs = plan_frames(bench, 2, "grid", 1, ["camera.defocus_um=0:30:3", "source.power_nw=0.01:0.02:2"])
-    assert len(specs) == 12 and specs[-1].overrides == ("camera.defocus_um=30.0", "source.power_nw=0.02")
+    assert len(specs) == 12 and specs[-1].values == (("camera.defocus_um", 30.0), ("source.power_nw", 0.02))
     with pytest.raises(BenchError, match=r"expected section\.key=start:stop:n"):
         plan_frames(bench, 2, "grid", 1, ["camera.defocus_um=0:30"])
     with pytest.raises(BenchError, match=r"unknown key 'camera\.defocus'"):

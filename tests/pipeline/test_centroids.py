@@ -17,6 +17,7 @@ def _spot(x0, y0, sigma, N, b):
     return gaussian_pixels(GRID[0], GRID[1], x0, y0, sigma, N, b)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("sigma", "N"), [(0.5, 1000.0), (1.0, 1000.0), (1.5, 10000.0)])
 def test_mle_reaches_the_bound(sigma, N):
     b, r, trials = 5.0, 3.0, 300

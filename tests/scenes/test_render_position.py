@@ -19,6 +19,7 @@ from avubench.scenes.validate import POSITION_GRID, centroid, position_error, po
 from tests.scenes.conftest import small_bench
 
 
+@pytest.mark.slow
 def test_position_over_the_field_at_three_defocus_values():
     grid = position_grid(*small_bench().render_inputs())
     spots = np.array([c["spot_px"] for c in grid["cases"]])
