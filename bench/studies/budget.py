@@ -34,6 +34,7 @@ import numpy as np
 
 from avubench.bench.config import BenchConfig
 from avubench.bench.output.progress import Progress, counter
+from avubench.bench.output.records import Record
 from avubench.bench.output.table import Table
 from avubench.bench.studies.launch import launch_statistics, plan_launch, run_frame
 from avubench.optics.sensitivity import (
@@ -152,7 +153,7 @@ def _budget_bench(bench: BenchConfig, on: tuple[ErrorSource, ...]) -> BenchConfi
 
 
 @dataclass(frozen=True)
-class RunStatistics:
+class RunStatistics(Record):
     """One run's figures for one solver and angle, arcsec; frames lost (no α, γ) and saturated."""
 
     bias_arcsec: float
@@ -161,10 +162,6 @@ class RunStatistics:
     rms_arcsec: float
     lost_frames: int
     saturated_frames: int
-
-    def to_json(self) -> dict[str, float]:
-        """The fields, in order."""
-        return dict(vars(self))
 
 
 #: Solver → angle → value: how the budget's figures are keyed.
@@ -192,17 +189,13 @@ def run_summary(rows: list[dict[str, Any]]) -> dict[str, dict[str, RunStatistics
 
 
 @dataclass(frozen=True)
-class SolverSensitivity:
+class SolverSensitivity(Record):
     """One solver's ∂(α̂, γ̂)/∂p, angle → parameter → arcsec per unit: by autodiff (or ``None``) and
     by central differences, and the largest |difference| between them."""
 
     autodiff: dict[str, dict[str, float]] | None
     finite_difference: dict[str, dict[str, float]]
     max_abs_difference: float | None
-
-    def to_json(self) -> dict[str, Any]:
-        """``autodiff``, ``finite_difference``, ``max_abs_difference``."""
-        return dict(vars(self))
 
     @property
     def best(self) -> dict[str, dict[str, float]]:
@@ -387,7 +380,7 @@ class BudgetEntry:
 
 
 @dataclass(frozen=True)
-class BudgetProtocol:
+class BudgetProtocol(Record):
     """The budget's Monte Carlo: launches, segments, frames per segment and per run, runs, centroid."""
 
     launches: int
@@ -396,10 +389,6 @@ class BudgetProtocol:
     frames_per_run: int
     runs: int
     centroid_method: str
-
-    def to_json(self) -> dict[str, Any]:
-        """The fields, in order."""
-        return dict(vars(self))
 
 
 def _setting(settings: dict[str, Any]) -> str:

@@ -23,6 +23,7 @@ from avubench.bench.config import BenchConfig
 from avubench.bench.output.files import ensure_dir, write_json
 from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import Progress, counter, report
+from avubench.bench.output.records import Record
 from avubench.bench.output.table import Table
 from avubench.bench.output.tables_io import write_rows_csv
 from avubench.bench.studies.dataset_reader import Dataset, load_dataset
@@ -106,8 +107,11 @@ def summarise_dataset(rows: list[dict[str, Any]], methods: Iterable[str]) -> dic
 
 
 @dataclass(frozen=True)
-class DatasetEvaluation:
-    """Every method on a dataset's frames: the per-method summary (px and arcsec) and the rows."""
+class DatasetEvaluation(Record):
+    """Every method on a dataset's frames: the per-method summary (px and arcsec) and the rows
+    (``to_json()``: ``centroid_eval_dataset.json``, the rows being in its CSV)."""
+
+    JSON_SKIP = ("rows",)
 
     dataset: str
     frames: int
@@ -115,16 +119,6 @@ class DatasetEvaluation:
     methods: dict[str, dict[str, float]]
     machine: str
     rows: tuple[dict[str, Any], ...] = ()
-
-    def to_json(self) -> dict[str, Any]:
-        """``centroid_eval_dataset.json``: the dataset, its frames, the files, the methods' summary."""
-        return {
-            "dataset": self.dataset,
-            "frames": self.frames,
-            "files": list(self.files),
-            "methods": self.methods,
-            "machine": self.machine,
-        }
 
     def table(self) -> Table:
         """Per method: RMS and mean error, px; RMS of α, γ errors, arcsec; flagged frames."""
@@ -138,8 +132,11 @@ class DatasetEvaluation:
 
 
 @dataclass(frozen=True)
-class SweepEvaluation:
-    """The synthetic sweep: its noise, trials, files and per-method summary; the rows."""
+class SweepEvaluation(Record):
+    """The synthetic sweep: its noise, trials, files and per-method summary; the rows
+    (``to_json()``: ``centroid_eval.json``, the rows being in its CSV)."""
+
+    JSON_SKIP = ("rows",)
 
     background_e: float
     read_noise_e: float
@@ -148,17 +145,6 @@ class SweepEvaluation:
     methods: dict[str, dict[str, float]]
     machine: str
     rows: tuple[dict[str, Any], ...] = ()
-
-    def to_json(self) -> dict[str, Any]:
-        """``centroid_eval.json``."""
-        return {
-            "background_e": self.background_e,
-            "read_noise_e": self.read_noise_e,
-            "trials": self.trials,
-            "files": list(self.files),
-            "methods": self.methods,
-            "machine": self.machine,
-        }
 
     def table(self) -> Table:
         """Per method: the largest noise-free bias (px) and the median RMS over the bound."""

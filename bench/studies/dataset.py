@@ -39,6 +39,7 @@ import numpy as np
 from avubench.bench.config import BenchConfig, BenchError, bench_from_toml, format_override
 from avubench.bench.output.files import atomic_path, ensure_dir, write_json
 from avubench.bench.output.progress import Progress, counter
+from avubench.bench.output.records import Record
 from avubench.optics.forward import predict_spot
 from avubench.optics.units import ARCSEC
 
@@ -65,7 +66,7 @@ FILE_KEYS = ("irradiance_exr", "dn_png", "dn_exr", "preview_png", "record_json")
 
 
 @dataclass(frozen=True)
-class DatasetSummary:
+class DatasetSummary(Record):
     """What a dataset run did: its folder, frames in the set, rendered now and resumed, seconds."""
 
     out_dir: str
@@ -75,10 +76,6 @@ class DatasetSummary:
     seconds: float
     workers: int | None
     scheduler: str | None
-
-    def to_json(self) -> dict[str, Any]:
-        """The fields, in order."""
-        return dict(vars(self))
 
 
 @dataclass(frozen=True)

@@ -21,12 +21,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from avubench.bench.config import BenchConfig
 from avubench.bench.output.files import ensure_dir
 from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import Progress
+from avubench.bench.output.records import Record
 from avubench.bench.output.table import Table
 from avubench.bench.studies.campaign import CampaignResult, run_campaign
 from avubench.bench.studies.render_job import render_to_files
@@ -50,7 +50,7 @@ SPOTS = ("from_analytic_spot", "from_rendered_centroid", "from_dn_frame")
 
 
 @dataclass(frozen=True)
-class DemoCase:
+class DemoCase(Record):
     """One attitude of the demo: its frame's files, the spots found, and α, γ solved from each."""
 
     case: str
@@ -66,21 +66,9 @@ class DemoCase:
     dn_flags: tuple[str, ...]
     from_dn_frame: SpotSolution | None
 
-    def to_json(self) -> dict[str, Any]:
-        """The case as the demo's JSON writes it."""
-        out = dict(vars(self))
-        out["analytic_spot_px"] = list(self.analytic_spot_px)
-        out["rendered_centroid_px"] = list(self.rendered_centroid_px)
-        out["dn_centroid_px"] = list(self.dn_centroid_px) if self.dn_centroid_px else None
-        out["dn_flags"] = list(self.dn_flags)
-        for name in SPOTS:
-            sol = getattr(self, name)
-            out[name] = sol.to_dict() if sol is not None else None
-        return out
-
 
 @dataclass(frozen=True)
-class DemoResult:
+class DemoResult(Record):
     """The demo: its cases, its short campaign, where its files are, the machine and the truth."""
 
     campaign: CampaignResult
@@ -92,13 +80,6 @@ class DemoResult:
     truth_alpha_arcsec: float
     truth_gamma_arcsec: float
     cases: tuple[DemoCase, ...]
-
-    def to_json(self) -> dict[str, Any]:
-        """The demo's JSON (``avubench demo --json``)."""
-        out = dict(vars(self))
-        out["campaign"] = self.campaign.to_json()
-        out["cases"] = [c.to_json() for c in self.cases]
-        return out
 
     def frames_table(self) -> Table:
         """Each frame's analytic spot and its rendered centre of mass minus it, px; render time, s."""

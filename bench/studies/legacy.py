@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 
 from avubench.bench.config import BenchConfig
 from avubench.bench.output.progress import Progress, counter
+from avubench.bench.output.records import Record
 from avubench.optics.chain import fak_angles
 from avubench.optics.units import ARCSEC, DEG, to_arcsec
 
@@ -112,7 +113,7 @@ def stand_draw(bench: BenchConfig, draw: int, method: str = "mle") -> dict[str, 
 
 
 @dataclass(frozen=True)
-class ErrorStatistics:
+class ErrorStatistics(Record):
     """Errors against truth of a set of estimates, arcsec: RMS, mean and largest |error|."""
 
     rms_arcsec: float
@@ -124,10 +125,6 @@ class ErrorStatistics:
         """The statistics of ``errors`` (arcsec)."""
         e = np.asarray(errors, dtype=float)
         return cls(float(np.sqrt(np.mean(e**2))), float(e.mean()), float(np.abs(e).max()))
-
-    def to_json(self) -> dict[str, float]:
-        """``rms_arcsec``, ``mean_arcsec``, ``max_abs_arcsec``."""
-        return dict(vars(self))
 
 
 @dataclass(frozen=True)

@@ -117,7 +117,7 @@ def test_cli_dataset_and_its_errors(tmp_path, capsys):
     argv = ["dataset", *sets, "--frames", "2", "--out", str(out), "--json"]
     assert main(argv) == 0
     summary = json.loads(capsys.readouterr().out)
-    assert summary["frames"] == 2 and (out / "manifest.parquet").exists()
+    assert summary["frames"] == 2 and len(load_dataset(out)) == 2 and load_dataset(out).verify() == []
     blocked = tmp_path / "file"
     blocked.write_text("")
     assert main(["dataset", "--frames", "2", "--out", str(blocked)]) == 2
