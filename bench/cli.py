@@ -8,15 +8,16 @@ JSON. Bad input ends with a one-line ``avubench: error: …`` and exit code 2.
 from __future__ import annotations
 
 import argparse
-import json
+import math
 import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
+from avubench import __version__
 from avubench.bench.config import BenchConfig, BenchError, load_bench
-from avubench.bench.output.files import OutputError
+from avubench.bench.output.files import OutputError, json_text
 from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import progress_bar
 from avubench.bench.output.tables import print_kv, print_rows, print_table
@@ -47,11 +48,20 @@ def _common(p: argparse.ArgumentParser, with_json: bool = True) -> None:
         p.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its errors as the CLI's other errors: one line ``avubench: error: …``, exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print ``message`` as one line and exit with 2 (argparse adds a usage block)."""
+        self.exit(2, f"avubench: error: {message} (see {self.prog} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
+    ap = _Parser(
         prog="avubench",
         description="Optical test-bench simulator for the autocollimation calibration of a ПО АВУ on a ТГС.",
     )
+    ap.add_argument("--version", action="version", version=f"avubench {__version__}")
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     bench = sub.add_parser("bench", help="inspect a bench file")
@@ -89,7 +99,9 @@ def _parser() -> argparse.ArgumentParser:
         help="spot position: column, row (integer at pixel centres), instead of an image",
     )
     s.add_argument("--method", choices=tuple(METHODS), default="mle", help="centroid method for an image")
-    s.add_argument("--solver", choices=("paper", "exact", "both"), default="both")
+    s.add_argument(
+        "--solver", choices=("paper", "exact", "both"), default="both", help="which solver(s) (default both)"
+    )
     s.add_argument(
         "--beta-f-arcsec",
         type=float,
@@ -100,7 +112,7 @@ def _parser() -> argparse.ArgumentParser:
     c = sub.add_parser(
         "centroid", help="find the spot in an image (EXR, PNG, 16-bit TIFF, .npy) and centroid it"
     )
-    c.add_argument("image", metavar="IMAGE")
+    c.add_argument("image", metavar="IMAGE", help="the frame: EXR, PNG, 16-bit TIFF or .npy")
     c.add_argument("--method", choices=tuple(METHODS), default="mle", help="centroid method (default mle)")
     c.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
@@ -109,7 +121,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     _common(ds, with_json=True)
     ds.add_argument("--frames", type=int, required=True, help="spot positions (per sweep combination)")
-    ds.add_argument("--out", required=True, metavar="DIR")
+    ds.add_argument("--out", required=True, metavar="DIR", help="the dataset's folder (created if needed)")
     ds.add_argument("--seed", type=int, default=1, help="seed of the plan and of every frame's seed")
     where = ds.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
@@ -151,7 +163,7 @@ def _parser() -> argparse.ArgumentParser:
         "compare", help="autocollimation against the legacy star-simulator stand, same ПО and sensor"
     )
     _common(cm)
-    cm.add_argument("--out", required=True, metavar="DIR")
+    cm.add_argument("--out", required=True, metavar="DIR", help="output folder for the tables and report")
     cm.add_argument("--launches", type=int, default=3, help="autocollimation launches (default 3)")
     cm.add_argument("--draws", type=int, default=None, help="stand draws (default legacy.draws)")
 
@@ -161,10 +173,25 @@ def _parser() -> argparse.ArgumentParser:
     _common(ev)
     ev.add_argument("--out", required=True, metavar="DIR", help="output folder for the CSV and plots")
     ev.add_argument("--trials", type=int, default=50, help="noisy frames per point (default 50)")
-    ev.add_argument("--sigmas", type=float, nargs="+", default=[0.5, 0.7, 1.0, 1.5], metavar="PX")
-    ev.add_argument("--signals", type=float, nargs="+", default=[1e3, 1e4, 1e5], metavar="E")
+    ev.add_argument(
+        "--sigmas",
+        type=float,
+        nargs="+",
+        default=[0.5, 0.7, 1.0, 1.5],
+        metavar="PX",
+        help="spot widths σ, px",
+    )
+    ev.add_argument(
+        "--signals", type=float, nargs="+", default=[1e3, 1e4, 1e5], metavar="E", help="spot signals, e⁻"
+    )
     ev.add_argument("--phases", type=int, default=6, help="sub-pixel phases from 0 to 0.5 px (default 6)")
-    ev.add_argument("--methods", nargs="+", choices=tuple(METHODS), default=list(METHODS))
+    ev.add_argument(
+        "--methods",
+        nargs="+",
+        choices=tuple(METHODS),
+        default=list(METHODS),
+        help="centroid methods (default all)",
+    )
     ev.add_argument(
         "--dataset", metavar="DIR", help="evaluate on the DN frames of a dataset instead of a sweep"
     )
@@ -196,7 +223,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _dump(obj: Any) -> None:
-    print(json.dumps(obj, indent=2, ensure_ascii=False))
+    print(json_text(obj))
 
 
 def _cmd_bench_show(bench: BenchConfig, args: argparse.Namespace) -> None:
@@ -246,7 +273,16 @@ def _print_measurement(rep: dict[str, Any]) -> None:
     print_kv("spot", rows)
 
 
-def _cmd_centroid(args: argparse.Namespace) -> None:
+def _measured(rep: dict[str, Any]) -> int:
+    """0 when the image's spot was found and centroided; else one line on stderr and 1."""
+    if rep.get("centroid") is not None and math.isfinite(rep["centroid"]["x"]):
+        return 0
+    flags = ", ".join(rep["flags"]) or "none"
+    print(f"avubench: error: {rep['image']}: no spot was measured (flags: {flags})", file=sys.stderr)
+    return 1
+
+
+def _cmd_centroid(args: argparse.Namespace) -> int:
     from avubench.bench.studies.image_jobs import centroid_report
 
     rep = centroid_report(args.image, args.method)
@@ -254,9 +290,10 @@ def _cmd_centroid(args: argparse.Namespace) -> None:
         _dump(rep)
     else:
         _print_measurement(rep)
+    return _measured(rep)
 
 
-def _cmd_solve(bench: BenchConfig | None, args: argparse.Namespace) -> None:
+def _cmd_solve(bench: BenchConfig | None, args: argparse.Namespace) -> int:
     solvers = ("paper", "exact") if args.solver == "both" else (args.solver,)
     if args.spot is None:
         from avubench.bench.studies.image_jobs import solve_image_report
@@ -265,27 +302,26 @@ def _cmd_solve(bench: BenchConfig | None, args: argparse.Namespace) -> None:
         rep = solve_image_report(image, bench_path, args.overrides, args.method)
         if args.json:
             _dump(rep)
-            return
+            return _measured(rep)
         _print_measurement(rep)
         sol = rep.get("solution")
-        if sol is None:
-            print("no spot: nothing to solve")
-            return
-        keys = list(next(iter(sol["solutions"].values())))
-        rows = [(k, *(sol["solutions"][name][k] for name in ("paper", "exact"))) for k in keys]
-        print_rows("solution (errors against the bench's truth)", ("quantity", "paper", "exact"), rows)
-        return
+        if sol is not None:
+            keys = list(next(iter(sol["solutions"].values())))
+            rows = [(k, *(sol["solutions"][name][k] for name in ("paper", "exact"))) for k in keys]
+            print_rows("solution (errors against the bench's truth)", ("quantity", "paper", "exact"), rows)
+        return _measured(rep)
     assert bench is not None
     from avubench.pipeline.solve import solve_spot
 
     rep = solve_spot(bench.instrument(), tuple(args.spot), solvers, args.beta_f_arcsec).to_dict()
     if args.json:
         _dump(rep)
-        return
+        return 0
     print_kv("input", {"spot_x_px": rep["spot_x_px"], "spot_y_px": rep["spot_y_px"], **rep["gimbal"]})
     keys = list(next(iter(rep["solutions"].values())))
     rows = [(k, *(rep["solutions"][name][k] for name in solvers)) for k in keys]
     print_rows("solution (errors against the bench's truth)", ("quantity", *solvers), rows)
+    return 0
 
 
 def _cmd_budget(bench: BenchConfig, args: argparse.Namespace) -> None:
@@ -445,27 +481,40 @@ def _cmd_demo(bench: BenchConfig, args: argparse.Namespace) -> None:
     print(f"campaign report: {result.campaign_report}")
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit code (0 ok, 2 bad input)."""
-    parser = _parser()
+def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argparse.Namespace:
+    """The arguments, with the checks argparse cannot make (one line and exit 2 otherwise)."""
     args = parser.parse_args(argv)
+    if getattr(args, "seed", None) is not None and args.seed < 0:
+        parser.error(f"--seed must be 0 or more; got {args.seed}")
+    if not math.isfinite(getattr(args, "beta_f_arcsec", 0.0)):
+        parser.error(f"--beta-f-arcsec must be a finite number; got {args.beta_f_arcsec}")
     if args.command == "solve":
         if args.spot is None and not 1 <= len(args.inputs) <= 2:
             parser.error("solve: give IMAGE [BENCH], or [BENCH] --spot X_PX Y_PX")
         if args.spot is not None and len(args.inputs) > 1:
             parser.error("solve: with --spot, give at most one BENCH")
         args.bench = args.inputs[0] if args.spot is not None and args.inputs else None
+    return args
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit code: 0 done, 1 a measurement failed (no spot), 2 bad input,
+    130 interrupted."""
+    parser = _parser()
+    try:  # argparse exits on bad arguments, --help and --version: its code is returned
+        args = _parse(parser, argv)
+    except SystemExit as e:
+        return e.code if isinstance(e.code, int) else 2
     try:
         if args.command == "centroid":
-            _cmd_centroid(args)
-            return 0
+            return _cmd_centroid(args)
         bench = (
             None if args.command == "solve" and args.spot is None else load_bench(args.bench, args.overrides)
         )
         if args.command == "bench":
             _cmd_bench_show(bench, args)
         else:
-            {
+            rc = {
                 "predict": _cmd_predict,
                 "solve": _cmd_solve,
                 "method-error": _cmd_method_error,
@@ -477,6 +526,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "render": _cmd_render,
                 "demo": _cmd_demo,
             }[args.command](bench, args)
+            if rc:
+                return int(rc)
     except (BenchError, OutputError, ValueError, DatasetError) as e:
         if os.environ.get("AVUBENCH_DEBUG"):
             raise
@@ -485,6 +536,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("avubench: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader of stdout went away (| head): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     return 0
 
 

@@ -361,8 +361,10 @@ def _check_value(key: str, typ: type, spec: Spec, value: Any) -> Any:
             raise BenchError(f"{key} = {value!r} is not allowed; allowed: {spec.allowed()}")
         return value
     if typ is bool:
+        if isinstance(value, str) and value.lower() in ("yes", "no"):
+            return value.lower() == "yes"  # as the tables print booleans
         if not isinstance(value, bool):
-            raise BenchError(f"{key} = {value!r} must be true or false")
+            raise BenchError(f"{key} = {value!r} must be true or false (or yes or no)")
         return value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise BenchError(

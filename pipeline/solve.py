@@ -74,10 +74,17 @@ def solve_spot(
     """α, γ from a measured spot ``(x_px, y_px)`` (column, row) and gimbal readings (rad).
 
     The readings default to the instrument's own. The exact solver assumes β_f =
-    ``beta_f_arcsec``. Errors are against the instrument's truth (``inst.geometry``).
+    ``beta_f_arcsec``. Errors are against the instrument's truth (``inst.geometry``). A spot that
+    is not a finite position on the CCD raises :class:`ValueError`.
     """
     if not all(math.isfinite(v) for v in spot_px):
         raise ValueError(f"spot position must be finite numbers; got {tuple(spot_px)}")
+    w, h = inst.camera.width_px, inst.camera.height_px
+    if not (-0.5 <= spot_px[0] <= w - 0.5 and -0.5 <= spot_px[1] <= h - 0.5):
+        raise ValueError(
+            f"the spot ({spot_px[0]:g}, {spot_px[1]:g}) px is off the {w}×{h} CCD"
+            f" (x from -0.5 to {w - 0.5:g}, y from -0.5 to {h - 0.5:g})"
+        )
     geom = inst.geometry
     g = inst.gimbal if gimbal is None else gimbal
     n = normal_from_spot(inst.camera, spot_px, inst.reticle_m)

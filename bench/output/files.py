@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import tempfile
 from collections.abc import Callable, Iterator
@@ -18,7 +19,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["OutputError", "atomic_path", "ensure_dir", "read_exr", "write_exr", "write_json", "write_png"]
+__all__ = [
+    "OutputError",
+    "atomic_path",
+    "ensure_dir",
+    "json_text",
+    "read_exr",
+    "strict",
+    "write_exr",
+    "write_json",
+    "write_png",
+]
 
 
 _UMASK = os.umask(0)
@@ -31,6 +42,8 @@ class OutputError(OSError):
 
 def ensure_dir(path: str | Path) -> Path:
     """Create ``path`` (and parents) if needed; :class:`OutputError` if it cannot be a writable folder."""
+    if not str(path).strip():
+        raise OutputError("the output folder's name is empty; give a folder, e.g. --out results")
     p = Path(path)
     try:
         p.mkdir(parents=True, exist_ok=True)
@@ -67,9 +80,27 @@ def _write(path: str | Path, writer: Callable[[Path], None]) -> Path:
     return Path(path)
 
 
+def strict(obj: Any) -> Any:
+    """``obj`` with every non-finite float (NaN, ±inf) as ``None``: JSON that strict parsers read."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: strict(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [strict(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return strict(obj.item())
+    return obj
+
+
+def json_text(obj: Any, indent: int | None = 2, ascii_only: bool = False) -> str:
+    """Strict JSON text of ``obj``: a non-finite number is written ``null``, never ``NaN``."""
+    return json.dumps(strict(obj), indent=indent, ensure_ascii=ascii_only, allow_nan=False)
+
+
 def write_json(path: str | Path, obj: Any) -> Path:
-    """``obj`` as indented UTF-8 JSON."""
-    text = json.dumps(obj, indent=2, ensure_ascii=False) + "\n"
+    """``obj`` as indented UTF-8 strict JSON (:func:`json_text`)."""
+    text = json_text(obj) + "\n"
     return _write(path, lambda p: p.write_text(text, encoding="utf-8"))
 
 

@@ -11,9 +11,12 @@ callable.
 from __future__ import annotations
 
 import contextlib
+import sys
+import time
 from collections.abc import Callable, Iterator
+from typing import TextIO
 
-__all__ = ["Progress", "counter", "progress_bar", "report"]
+__all__ = ["Progress", "counter", "plain_lines", "progress_bar", "report"]
 
 #: ``progress(stage, done, total)``: ``done`` of ``total`` units of ``stage`` are finished.
 Progress = Callable[[str, int, int], None]
@@ -25,11 +28,37 @@ def report(progress: Progress | None, stage: str, done: int, total: int) -> None
         progress(stage, done, total)
 
 
+#: Seconds between two plain progress lines of one stage.
+PLAIN_EVERY_S = 10.0
+
+
+def plain_lines(stream: TextIO, every_s: float = PLAIN_EVERY_S) -> Progress:
+    """A :data:`Progress` that writes plain lines ``stage: done/total (p %)`` to ``stream``: the first
+    and last of each stage, and one at most every ``every_s`` seconds between them (logs, CI)."""
+    last: dict[str, float] = {}
+
+    def update(stage: str, done: int, total: int) -> None:
+        now = time.monotonic()
+        first, final = stage not in last, done >= total
+        if first or final or now - last[stage] >= every_s:
+            last[stage] = now
+            pct = f" ({100.0 * done / total:.0f} %)" if total else ""
+            stream.write(f"{stage}: {done}/{total}{pct}\n")
+            stream.flush()
+
+    return update
+
+
 @contextlib.contextmanager
 def progress_bar(enabled: bool = True, transient: bool = False) -> Iterator[Progress]:
-    """A :data:`Progress` that draws one rich bar per stage (nothing when ``enabled`` is false)."""
+    """A :data:`Progress` that draws one rich bar per stage on a terminal, plain throttled lines on
+    standard error otherwise (:func:`plain_lines`), and nothing when ``enabled`` is false."""
     from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeRemainingColumn
     from rich.progress import Progress as RichProgress
+
+    if enabled and not sys.stderr.isatty():
+        yield plain_lines(sys.stderr)
+        return
 
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
     with RichProgress(*columns, transient=transient, disable=not enabled) as bar:

@@ -2,17 +2,23 @@
 
 A frame written by avubench carries its bench and truth in its EXR header: then the DN are
 turned into photo-electrons with that bench's gain, the spot is looked for near the truth's
-spot, and α, γ are solved at the truth's gimbal readings. Any other image is taken as it is:
-pixel values as counts, the brightest spot, and (for ``solve``) the given or default bench.
+spot, and α, γ are solved at the truth's gimbal readings. The render's irradiance EXR (its
+header's ``units`` is W/m^2) is measured in W/m² as it is. Any other image is taken as it is:
+pixel values as counts, the brightest spot, and (for ``solve``) the given or default bench. The
+report's ``counts_unit`` says which (``e-``, ``DN`` or ``W/m^2``).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from typing import Any
 
 from avubench.bench.config import BenchConfig, bench_from_toml, load_bench
 from avubench.pipeline.images import load_image
 from avubench.pipeline.measure import gimbal_of_truth, measure
+from avubench.pipeline.solve import solve_spot
+from avubench.scenes.render import IRRADIANCE_UNIT
 
 __all__ = ["centroid_report", "solve_image_report"]
 
@@ -32,8 +38,14 @@ def _expected(img: Any) -> tuple[float, float] | None:
 def _report(img: Any, bench: BenchConfig | None, method: str, solve: bool) -> dict[str, Any]:
     truth = img.metadata.get("truth") or {}
     gimbal = gimbal_of_truth(truth) if truth else None
-    inst = bench.instrument() if bench is not None else None
-    m = measure(img.data, inst, method, _expected(img), gimbal, solve=solve)
+    inst = bench.instrument(gimbal) if bench is not None else None
+    # An irradiance EXR (the render's own, W/m²) is measured in its own units: the detector's
+    # gain and offset are for DN frames. α, γ then come from its centroid as from any other.
+    irradiance = img.metadata.get("units") == IRRADIANCE_UNIT
+    m = measure(img.data, None if irradiance else inst, method, _expected(img), solve=False)
+    if solve and inst is not None and m.centroid is not None and math.isfinite(m.centroid.x):
+        m = dataclasses.replace(m, solution=solve_spot(inst, (m.centroid.x, m.centroid.y)))
+    units = IRRADIANCE_UNIT if irradiance else ("e-" if inst is not None and inst.sensor.on("adc") else "DN")
     rep: dict[str, Any] = {
         "image": img.path,
         "shape": list(img.data.shape),
@@ -41,6 +53,7 @@ def _report(img: Any, bench: BenchConfig | None, method: str, solve: bool) -> di
         "method": method,
         "bench": bench.origin if bench is not None else None,
         "nonfinite_px": img.nonfinite,
+        "counts_unit": units,
         **m.to_dict(),
     }
     if not solve:

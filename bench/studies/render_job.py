@@ -14,7 +14,6 @@ Per frame ``<stem>``:
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 from typing import Any
@@ -22,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from avubench.bench.config import BenchConfig
-from avubench.bench.output.files import ensure_dir, write_exr, write_json, write_png
+from avubench.bench.output.files import ensure_dir, json_text, write_exr, write_json, write_png
 from avubench.bench.output.preview import preview_image
 from avubench.bench.truth import truth_record
 from avubench.optics.geometry import GimbalAngles
@@ -69,9 +68,9 @@ def write_frame(
     }
     attrs = {
         "units": IRRADIANCE_UNIT,
-        "avubench_truth": json.dumps(truth),
-        "avubench_render": json.dumps(render),
-        "avubench_sensor": json.dumps(sensor),
+        "avubench_truth": json_text(truth, indent=None, ascii_only=True),
+        "avubench_render": json_text(render, indent=None, ascii_only=True),
+        "avubench_sensor": json_text(sensor, indent=None, ascii_only=True),
         "avubench_bench": bench.to_toml(),
     }
     write_exr(out_dir / files["irradiance_exr"], frame.irradiance, attrs)

@@ -142,3 +142,82 @@ def test_method_error_study_command(capsys):
     assert rep["cases"]["design"]["max"] < 1e-9 < rep["cases"]["1000″ on φ, ψ, θ"]["min"]
     assert main(["method-error", "--draws", "0"]) == 2
     assert "--draws must be at least 1" in capsys.readouterr().err
+
+
+def test_a_spot_off_the_ccd_is_refused(capsys):
+    for spot in (("-5000", "-5000"), ("1e300", "5"), ("1024", "3")):
+        assert main(["solve", "--spot", *spot]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "is off the 1024×1024 CCD" in err
+    assert main(["solve", "--spot", "1023.4", "-0.4", "--json"]) == 0  # the last pixel's edge is on it
+
+
+def test_json_is_strict_and_nan_is_refused_where_it_is_input(capsys, tmp_path):
+    from avubench.bench.output.files import json_text, write_json
+
+    def strict(text):  # as JavaScript's JSON.parse: no NaN, no Infinity
+        return json.loads(text, parse_constant=lambda c: pytest.fail(f"non-standard JSON constant {c}"))
+
+    assert strict(json_text({"a": float("nan"), "b": [float("inf"), 1.5]})) == {"a": None, "b": [None, 1.5]}
+    write_json(tmp_path / "r.json", {"x": np.float64("nan"), "y": np.float32(2.0)})
+    assert strict((tmp_path / "r.json").read_text()) == {"x": None, "y": 2.0}
+    assert main(["solve", "--spot", "513", "512", "--beta-f-arcsec", "nan", "--json"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--beta-f-arcsec must be a finite number" in err
+
+
+def test_papercuts(capsys, tmp_path):
+    from avubench import __version__
+
+    assert main(["--version"]) == 0 and capsys.readouterr().out == f"avubench {__version__}\n"
+    # Booleans as the tables print them.
+    on = _json(capsys, "bench", "show", "--json", "--set", "effects.second_surface=yes")
+    off = _json(capsys, "bench", "show", "--json", "--set", "effects.defocus=no")
+    assert on["effects"]["second_surface"] is True and off["effects"]["defocus"] is False
+    # A negative seed names its flag; an empty --out is refused; both in one line.
+    for argv, message in (
+        (["dataset", "--frames", "2", "--out", str(tmp_path), "--seed", "-5"], "--seed must be 0 or more"),
+        (["render", "--out", ""], "the output folder's name is empty"),
+        (["solve", "--spot", "1", "2", "3"], "cannot read bench file '3'"),
+    ):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and err.startswith("avubench: error: ") and message in err, argv
+    assert not list(tmp_path.iterdir())  # nothing was written
+
+
+def test_every_option_has_help():
+    import argparse
+
+    from avubench.bench.cli import _parser
+
+    missing = []
+
+    def walk(parser, name):
+        for a in parser._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                for sub, p in a.choices.items():
+                    walk(p, f"{name} {sub}")
+            elif a.help is None:
+                missing.append(f"{name} {'/'.join(a.option_strings) or a.dest}")
+
+    walk(_parser(), "avubench")
+    assert not missing, missing
+
+
+def test_progress_is_plain_throttled_lines_off_a_terminal():
+    import io
+
+    from avubench.bench.output.progress import plain_lines
+
+    out = io.StringIO()
+    progress = plain_lines(out, every_s=3600.0)
+    for i in range(1, 101):
+        progress("campaign", i, 100)
+    assert out.getvalue().splitlines() == ["campaign: 1/100 (1 %)", "campaign: 100/100 (100 %)"]
+
+
+def test_tables_print_a_missing_figure_as_a_dash():
+    from avubench.bench.output.tables import fmt
+
+    assert fmt(float("nan")) == "—" and fmt(None) == "" and fmt(0.5) == "0.500000"

@@ -20,8 +20,8 @@ def frames(tmp_path_factory):
     return out
 
 
-def _json(capsys, argv):
-    assert main(argv) == 0, capsys.readouterr().err
+def _json(capsys, argv, code=0):
+    assert main(argv) == code, capsys.readouterr().err
     return json.loads(capsys.readouterr().out)
 
 
@@ -96,14 +96,29 @@ def test_bad_images_are_one_line_errors(tmp_path, capsys):
 
 
 def test_all_zeros_and_nan_frames_give_a_clear_result(tmp_path, capsys):
+    # A frame with no spot is a failed measurement: its report, one line on stderr, exit 1.
     np.save(tmp_path / "zeros.npy", np.zeros((32, 32)))
-    rep = _json(capsys, ["centroid", str(tmp_path / "zeros.npy"), "--json"])
+    rep = _json(capsys, ["centroid", str(tmp_path / "zeros.npy"), "--json"], code=1)
     assert rep["flags"] == ["no_spot"] and rep["centroid"] is None
     np.save(tmp_path / "nan.npy", np.full((32, 32), np.nan))
-    rep = _json(capsys, ["centroid", str(tmp_path / "nan.npy"), "--json"])
+    rep = _json(capsys, ["centroid", str(tmp_path / "nan.npy"), "--json"], code=1)
     assert "no_spot" in rep["flags"] and rep["nonfinite_px"] == 32 * 32
-    assert main(["solve", str(tmp_path / "zeros.npy")]) == 0
-    assert "no spot" in capsys.readouterr().out
+    for name in ("zeros.npy", "nan.npy"):
+        assert main(["solve", str(tmp_path / name)]) == 1
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and err.startswith("avubench: error: ") and "no spot was measured" in err
+
+
+def test_the_irradiance_exr_is_measured_in_its_own_units(frames, capsys):
+    # The render's irradiance EXR (W/m²) is not a DN frame: no gain or offset is applied to it,
+    # and its spot is the render's.
+    rep = _json(capsys, ["centroid", str(frames / "frame_0000.exr"), "--json"])
+    assert rep["counts_unit"] == "W/m^2" and "no_spot" not in rep["flags"]
+    assert np.hypot(*rep["centroid_minus_truth_px"]) < 0.05
+    dn = _json(capsys, ["centroid", str(frames / "frame_0000_dn.exr"), "--json"])
+    assert dn["counts_unit"] == "e-"
+    sol = _json(capsys, ["solve", str(frames / "frame_0000.exr"), "--json"])["solution"]["solutions"]
+    assert abs(sol["exact"]["alpha_error_arcsec"]) < 3.0 and abs(sol["exact"]["gamma_error_arcsec"]) < 3.0
 
 
 def test_solve_argument_forms_are_checked(capsys):
@@ -111,6 +126,6 @@ def test_solve_argument_forms_are_checked(capsys):
         (["solve"], "give IMAGE [BENCH]"),
         (["solve", "a", "b", "--spot", "1", "2"], "at most one"),
     ):
-        with pytest.raises(SystemExit) as e:
-            main(argv)
-        assert e.value.code == 2 and message in capsys.readouterr().err
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and message in err
