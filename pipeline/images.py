@@ -9,7 +9,12 @@ there are, and the pipeline masks them. Frames are ``img[row, col]`` (METHOD.md 
 from __future__ import annotations
 
 import contextlib
+import io
 import json
+import os
+import sys
+import tempfile
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -17,7 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["SUFFIXES", "ImageError", "LoadedImage", "load_image", "validate_array"]
+__all__ = ["SUFFIXES", "ImageError", "LoadedImage", "load_image", "native_output_captured", "validate_array"]
 
 SUFFIXES = (".exr", ".png", ".tif", ".tiff", ".npy")
 
@@ -43,6 +48,36 @@ class LoadedImage:
     def nonfinite(self) -> int:
         """How many pixels are NaN or infinite."""
         return int(np.count_nonzero(~np.isfinite(self.data)))
+
+
+@contextlib.contextmanager
+def native_output_captured() -> Iterator[list[str]]:
+    """Hold what C libraries (OpenEXR, libpng) print on the process's stdout and stderr.
+
+    Their warnings would otherwise break ``--json`` on stdout and add lines to a one-line error.
+    Yields a list that, on exit, holds the captured lines (for an error message to quote).
+    """
+    lines: list[str] = []
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    py_out, py_err = sys.stdout, sys.stderr
+    held = io.StringIO()  # the bindings also print through Python's sys.stdout
+    with tempfile.TemporaryFile() as sink:
+        try:
+            os.dup2(sink.fileno(), 1)
+            os.dup2(sink.fileno(), 2)
+            sys.stdout = sys.stderr = held
+            yield lines
+        finally:
+            sys.stdout, sys.stderr = py_out, py_err
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            for fd in saved:
+                os.close(fd)
+            sink.seek(0)
+            text = held.getvalue() + sink.read().decode("utf-8", "replace")
+            lines += [s.strip() for s in text.splitlines() if s.strip()]
 
 
 def validate_array(a: Any, name: str) -> NDArray[np.float64]:
@@ -84,28 +119,36 @@ def load_image(path: str | Path) -> LoadedImage:
         raise ImageError(f"{name}: no such file")
     if p.stat().st_size == 0:
         raise ImageError(f"{name}: the file is empty")
-    meta: dict[str, Any] = {}
+    chatter: list[str] = []
     try:
-        if suffix == ".npy":
-            raw = np.load(p, allow_pickle=False)
-        elif suffix == ".exr":
-            import OpenEXR
-
-            with OpenEXR.File(name) as f:
-                header = dict(f.header())
-                channels = f.channels()
-                chan = channels.get("Y") or next(iter(channels.values()))
-                raw = np.array(chan.pixels)
-            meta = _metadata(header)
-        else:
-            import cv2
-
-            raw = cv2.imread(name, cv2.IMREAD_UNCHANGED)
-            if raw is None:
-                raise ImageError(f"{name}: not a readable {suffix[1:].upper()} image")
+        with native_output_captured() as chatter:
+            raw, meta = _read(p, suffix)
     except ImageError:
         raise
     except Exception as e:  # the readers' own errors on a corrupt file
         first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise ImageError(f"{name}: cannot read the image ({first})") from None
+        said = f"; the reader said: {chatter[-1][:200]}" if chatter else ""
+        raise ImageError(f"{name}: cannot read the image, corrupt or truncated ({first}{said})") from None
+    if raw is None:
+        said = f" ({chatter[0]})" if chatter else ""
+        raise ImageError(f"{name}: not a readable {suffix[1:].upper()} image{said}")
     return LoadedImage(validate_array(raw, name), str(np.asarray(raw).dtype), name, meta)
+
+
+def _read(p: Path, suffix: str) -> tuple[Any, dict[str, Any]]:
+    """The raw pixels (``None`` where OpenCV cannot decode the file) and the EXR header's records."""
+    name = str(p)
+    if suffix == ".npy":
+        return np.load(p, allow_pickle=False), {}
+    if suffix == ".exr":
+        import OpenEXR
+
+        with OpenEXR.File(name) as f:
+            header = dict(f.header())
+            channels = f.channels()
+            chan = channels.get("Y") or next(iter(channels.values()))
+            raw = np.array(chan.pixels)
+        return raw, _metadata(header)
+    import cv2
+
+    return cv2.imread(name, cv2.IMREAD_UNCHANGED), {}

@@ -122,7 +122,9 @@ def read_exr(path: str | Path, channel: str = "Y") -> tuple[NDArray[np.float32],
     """``(image, header)`` of an EXR written by :func:`write_exr`."""
     import OpenEXR
 
-    with OpenEXR.File(str(path)) as f:
+    from avubench.pipeline.images import native_output_captured
+
+    with native_output_captured(), OpenEXR.File(str(path)) as f:
         header = dict(f.header())
         pixels = np.array(f.channels()[channel].pixels, dtype=np.float32)
     return pixels, header

@@ -129,3 +129,16 @@ def test_solve_argument_forms_are_checked(capsys):
         assert main(argv) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and message in err
+
+
+def test_corrupt_files_give_one_line_and_the_libraries_say_nothing(frames, tmp_path, capfd):
+    # OpenEXR printed a warning on stdout (breaking --json) and libpng one on stderr; capfd
+    # sees what C libraries write to the process's file descriptors.
+    for name in ("frame_0000_dn.exr", "frame_0000_dn.png"):
+        data = (frames / name).read_bytes()
+        bad = tmp_path / name
+        bad.write_bytes(data[: len(data) // 2])
+        assert main(["centroid", str(bad), "--json"]) == 2
+        out, err = capfd.readouterr()
+        assert out == "", name
+        assert err.count("\n") == 1 and err.startswith(f"avubench: error: {bad}: "), err
