@@ -133,6 +133,11 @@ def _parser() -> argparse.ArgumentParser:
         help="spots over the field, or the frames of the seed's launches ([campaign])",
     )
     ds.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="the folder holds another plan: remove its frames and render this plan anew",
+    )
+    ds.add_argument(
         "--sweep",
         action="append",
         default=[],

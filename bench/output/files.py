@@ -25,7 +25,9 @@ __all__ = [
     "ensure_dir",
     "json_text",
     "read_exr",
+    "remove_temporaries",
     "strict",
+    "temporaries",
     "write_exr",
     "write_json",
     "write_png",
@@ -34,6 +36,8 @@ __all__ = [
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
+#: What marks an unfinished temporary's name: ``.NAME.avubench-XXXXXXXX.SUFFIX``.
+_TEMP_MARK = ".avubench-"
 
 
 class OutputError(OSError):
@@ -58,7 +62,7 @@ def ensure_dir(path: str | Path) -> Path:
 def atomic_path(path: str | Path) -> Iterator[Path]:
     """A temporary path beside ``path``; on success it replaces ``path``, on failure it is removed."""
     target = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix, dir=target.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}{_TEMP_MARK}", suffix=target.suffix, dir=target.parent)
     os.close(fd)
     os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; a finished file gets the usual mode
     try:
@@ -72,6 +76,20 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
+
+
+def temporaries(folder: str | Path) -> list[Path]:
+    """Unfinished temporaries of :func:`atomic_path` in ``folder`` (left by a killed writer)."""
+    return sorted(Path(folder).glob(f".*{_TEMP_MARK}*"))
+
+
+def remove_temporaries(folder: str | Path) -> int:
+    """Remove :func:`temporaries`; how many there were."""
+    found = temporaries(folder)
+    for p in found:
+        with contextlib.suppress(FileNotFoundError):
+            p.unlink()
+    return len(found)
 
 
 def _write(path: str | Path, writer: Callable[[Path], None]) -> Path:

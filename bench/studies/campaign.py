@@ -68,6 +68,10 @@ def spot_pngs(bench: BenchConfig, draw: FrameDraw) -> list[tuple[str, bytes]]:
     return out
 
 
+#: The budget's files in a campaign's folder.
+BUDGET_FILES = ("budget_frames.csv", "budget.csv", "sensitivities.csv")
+
+
 def write_budget_files(out: Path, budget: BudgetResult) -> None:
     """budget_frames.csv, budget.csv and sensitivities.csv into ``out``."""
     from avubench.bench.output.tables_io import write_rows_csv
@@ -112,6 +116,9 @@ def run_campaign(
     )
     if budget is not None:
         write_budget_files(out, budget)
+    else:  # an earlier campaign's budget in this folder would stand beside a report without one
+        for name in BUDGET_FILES:
+            (out / name).unlink(missing_ok=True)
     campaign_report(out / "report.html", result, spot_pngs(bench, plans[0][0]))
     write_json(out / "campaign.json", result.to_json())
     return result

@@ -14,7 +14,8 @@ as TOML text, the frame's overrides, offsets and seed), builds its own scene, an
 files atomically (:mod:`bench.render_job`): nothing from Mitsuba is pickled, and a frame
 depends on nothing but its plan, so the same seed gives byte-identical frames whatever the
 worker count. A frame whose record (written last) is already there is not rendered again, so
-a rerun after a kill completes the set; a crashed worker's frames are retried.
+a rerun after a kill completes the set; a crashed worker's frames are retried. The folder holds
+one plan and one run at a time (:mod:`avubench.bench.studies.dataset_folder`).
 
 The set: per frame the irradiance EXR, the DN frame (16-bit PNG and EXR), a PNG preview and the
 JSON record; ``manifest.parquet`` with one row per frame (paths, truth, SHA-256 of each file);
@@ -40,6 +41,7 @@ from avubench.bench.config import BenchConfig, BenchError, bench_from_toml, form
 from avubench.bench.output.files import atomic_path, ensure_dir, write_json
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.records import Record
+from avubench.bench.studies.dataset_folder import DatasetError, check_plan, folder_lock, plan_fingerprint
 from avubench.optics.forward import predict_spot
 from avubench.optics.units import ARCSEC
 
@@ -56,10 +58,6 @@ __all__ = [
 ]
 
 SAMPLINGS = ("grid", "random", "lhs", "campaign")
-
-
-class DatasetError(RuntimeError):
-    """A dataset run that could not complete; its message is one line."""
 
 
 FILE_KEYS = ("irradiance_exr", "dn_png", "dn_exr", "preview_png", "record_json")
@@ -312,11 +310,30 @@ def run_dataset(
     task: Callable[..., dict[str, Any]] = render_task,
     retries: int = 2,
     progress: Progress | None = None,
+    overwrite: bool = False,
 ) -> DatasetSummary:
     """Render ``specs`` into ``out_dir`` on Dask and write the set's files; a summary.
 
-    ``progress`` hears of each finished frame, stage ``"dataset"``.
+    The folder holds one plan and one run at a time (:mod:`avubench.bench.studies.dataset_folder`):
+    another plan is refused unless ``overwrite``. ``progress`` hears of each finished frame,
+    stage ``"dataset"``.
     """
+    out = ensure_dir(out_dir)
+    with folder_lock(out):
+        check_plan(out, plan_fingerprint(bench, specs), overwrite)
+        return _run(bench, out, specs, workers, scheduler, task, retries, progress)
+
+
+def _run(
+    bench: BenchConfig,
+    out: Path,
+    specs: list[FrameSpec],
+    workers: int,
+    scheduler: str | None,
+    task: Callable[..., dict[str, Any]],
+    retries: int,
+    progress: Progress | None,
+) -> DatasetSummary:
     import os
 
     from dask.distributed import Client, LocalCluster, as_completed
@@ -324,7 +341,6 @@ def run_dataset(
     from avubench.scenes.variant import configure_llvm
 
     configure_llvm()  # before any worker starts: they inherit DRJIT_LIBLLVM_PATH
-    out = ensure_dir(out_dir)
     with atomic_path(out / "bench.toml") as tmp:
         tmp.write_text(bench.to_toml(), encoding="utf-8")
     write_json(out / "versions.json", _versions())

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from avubench.bench.config import BenchConfig, bench_from_toml
+from avubench.bench.output.files import temporaries
 from avubench.pipeline.images import ImageError, load_image
 
 __all__ = ["KINDS", "Dataset", "load_dataset"]
@@ -54,8 +55,9 @@ class Dataset:
         return np.stack([self.image(i, kind) for i in range(len(self))])
 
     def verify(self) -> list[str]:
-        """Files whose SHA-256 differs from the manifest's (empty when the set is intact)."""
-        bad = []
+        """Files whose SHA-256 differs from the manifest's, and unfinished temporaries a killed run
+        left (empty when the set is intact)."""
+        bad = [str(p) for p in temporaries(self.root)]
         for r in self.rows:
             for key in ("irradiance_exr", "dn_png", "dn_exr", "preview_png", "record_json"):
                 path = self.root / r[f"{key}_path"]

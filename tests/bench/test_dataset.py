@@ -72,9 +72,64 @@ def test_same_seed_same_bytes_on_one_or_two_workers_and_a_resumed_run(bench, tmp
     ds = load_dataset(two)
     assert [r["index"] for r in ds.rows] == [0, 1, 2, 3] and ds.verify() == []
     assert not [p for p in two.iterdir() if p.name.startswith(".")]  # no partial files
-    # Another plan (another seed) into the same folder renders anew instead of reusing frames.
-    s4 = run_dataset(bench, two, plan_frames(bench, 4, "lhs", seed=8), workers=1)
+    # Another plan (another seed) into the same folder is refused, in one line, touching nothing ...
+    other = plan_frames(bench, 4, "lhs", seed=8)
+    with pytest.raises(DatasetError, match="holds another dataset") as e:
+        run_dataset(bench, two, other, workers=1)
+    assert "\n" not in str(e.value) and _hashes(two) == _hashes(one)
+    # ... and with overwrite it is rendered anew, not resumed from the old frames.
+    s4 = run_dataset(bench, two, other, workers=1, overwrite=True)
     assert s4.rendered == 4 and _hashes(two) != _hashes(one)
+
+
+def test_another_bench_or_frame_count_is_refused_and_overwrite_removes_the_old_frames(
+    bench, tmp_path, capsys
+):
+    # Issue 11, item 1: --set camera.defocus_um=0 (or another --frames) printed "resumed 4".
+    specs = plan_frames(bench, 4, "grid", seed=3)
+    run_dataset(bench, tmp_path, specs, workers=1)
+    changed = bench.with_values({"camera.defocus_um": 0.0})
+    with pytest.raises(DatasetError, match=r"camera\.defocus_um 25\.0 → 0\.0"):
+        run_dataset(changed, tmp_path, plan_frames(changed, 4, "grid", seed=3), workers=1)
+    with pytest.raises(DatasetError, match="frames 4 → 2"):
+        run_dataset(bench, tmp_path, plan_frames(bench, 2, "grid", seed=3), workers=1)
+    s = run_dataset(bench, tmp_path, plan_frames(bench, 2, "grid", seed=3), workers=1, overwrite=True)
+    assert (s.rendered, s.resumed) == (2, 0)
+    assert sorted(p.name for p in tmp_path.glob("frame_*.json")) == ["frame_000000.json", "frame_000001.json"]
+    assert len(load_dataset(tmp_path)) == 2 and load_dataset(tmp_path).verify() == []
+    # The CLI says it in one line, exit 2.
+    sets = [a for o in TINY for a in ("--set", o)]
+    assert main(["dataset", *sets, "--frames", "3", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "holds another dataset (frames 2 → 3" in err and "--overwrite" in err
+
+
+def test_a_live_run_holds_the_folder_and_a_dead_ones_lock_is_taken_over(bench, tmp_path):
+    import os
+    import socket
+    import subprocess
+    import sys
+
+    from avubench.bench.studies.dataset_folder import LOCK_NAME
+
+    specs = plan_frames(bench, 2, "grid", seed=2)
+    tmp_path.mkdir(exist_ok=True)
+    lock = tmp_path / LOCK_NAME
+    # Issue 11, item 2: two runs into one folder at once corrupted it.
+    lock.write_text(json.dumps({"host": socket.gethostname(), "pid": os.getpid(), "since": "now"}))
+    with pytest.raises(DatasetError, match=f"being written by another avubench run \\(pid {os.getpid()}"):
+        run_dataset(bench, tmp_path, specs, workers=1)
+    assert not list(tmp_path.glob("frame_*"))
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    lock.write_text(json.dumps({"host": socket.gethostname(), "pid": dead.pid, "since": "then"}))
+    # Issue 11, item 9: a killed writer's temporaries are removed, and verify() names them.
+    litter = tmp_path / ".frame_000001_dn.exr.avubench-lv98n7gl.exr"
+    litter.write_bytes(b"half a frame")
+    assert run_dataset(bench, tmp_path, specs, workers=1).rendered == 2
+    assert not lock.exists() and not litter.exists()
+    litter.write_bytes(b"half a frame")
+    assert load_dataset(tmp_path).verify() == [str(litter)]
 
 
 def test_a_crashed_worker_is_retried(bench, tmp_path):

@@ -125,3 +125,7 @@ def test_campaign_cli_writes_its_tables(tmp_path, capsys):
     assert "seed, instrument 1: α" in text and "0.820" in text and "<script" not in text
     assert "Error budget" in text and "reading_phi" in text and "autodiff" in text
     assert main(["campaign", "--launches", "0", "--out", str(tmp_path)]) == 2
+    # Issue 11, item 9: a campaign without its budget leaves no earlier budget beside its report.
+    assert main(["campaign", *sets, "--launches", "2", "--out", str(tmp_path), "--no-budget", "--json"]) == 0
+    assert "budget" not in json.loads(capsys.readouterr().out)
+    assert not [p.name for p in tmp_path.iterdir() if p.name.startswith(("budget", "sensitivities"))]

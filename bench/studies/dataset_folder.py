@@ -1,0 +1,146 @@
+"""A dataset folder holds one plan, one run at a time, and no leftovers.
+
+- **One plan.** ``plan.json`` stores the plan's fingerprint: the resolved bench, the frame count,
+  a SHA-256 over every frame's spec (stem, bench values, target, offsets, seed) and the
+  avubench version. A run with another plan into the same folder is refused with one line that
+  names the difference, unless ``overwrite`` is asked for: then every frame file and the
+  manifest are removed first and the whole plan is rendered anew.
+- **One run.** ``.avubench.lock`` holds the running process's host and pid. A second run into
+  the folder is refused while that process lives; a lock left by a killed run (its process is
+  gone) is taken over.
+- **No leftovers.** Unfinished temporaries of :func:`avubench.bench.output.files.atomic_path`
+  (a killed writer's) are removed when a run starts.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import socket
+import time
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+from avubench import __version__
+from avubench.bench.config import BenchConfig
+from avubench.bench.output.files import remove_temporaries, write_json
+
+__all__ = ["LOCK_NAME", "PLAN_NAME", "DatasetError", "check_plan", "folder_lock", "plan_fingerprint"]
+
+PLAN_NAME = "plan.json"
+LOCK_NAME = ".avubench.lock"
+#: The files a frame of a set consists of, by their stem's pattern.
+FRAME_PATTERNS = ("frame_*.exr", "frame_*.png", "frame_*.json")
+
+
+class DatasetError(RuntimeError):
+    """A dataset run that could not complete; its message is one line."""
+
+
+def plan_fingerprint(bench: BenchConfig, specs: Sequence[Any]) -> dict[str, Any]:
+    """What makes a plan: the resolved bench, the frames and a hash of their specs, the version."""
+    h = hashlib.sha256()
+    for s in specs:
+        h.update(repr((s.stem, s.values, s.target_px, s.d_phi, s.d_psi, s.d_theta, s.seed)).encode())
+    return {
+        "schema": "avubench.plan/1",
+        "avubench": __version__,
+        "frames": len(specs),
+        "specs_sha256": h.hexdigest(),
+        "bench": bench.to_dict(),
+    }
+
+
+def _difference(old: dict[str, Any], new: dict[str, Any]) -> str:
+    """The first differences between two fingerprints, in words."""
+    diffs = []
+    if old.get("frames") != new["frames"]:
+        diffs.append(f"frames {old.get('frames')} → {new['frames']}")
+    ob, nb = old.get("bench", {}), new["bench"]
+    for section, table in nb.items():
+        for key, value in table.items():
+            was = ob.get(section, {}).get(key)
+            if was != value:
+                diffs.append(f"{section}.{key} {was!r} → {value!r}")
+    if old.get("avubench") != new["avubench"]:
+        diffs.append(f"avubench {old.get('avubench')} → {new['avubench']}")
+    if not diffs:
+        diffs.append("the frames' targets or seeds (--sampling, --seed or --sweep)")
+    shown = ", ".join(diffs[:4]) + (f" and {len(diffs) - 4} more" if len(diffs) > 4 else "")
+    return shown
+
+
+def check_plan(out: Path, fingerprint: dict[str, Any], overwrite: bool) -> None:
+    """Refuse a plan other than the folder's, or (``overwrite``) clear the folder for it; then store it."""
+    path = out / PLAN_NAME
+    old = None
+    if path.exists():
+        try:
+            old = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            old = {}
+    elif any(out.glob("frame_*.json")):
+        old = {}  # frames of a set from before plans were stored: their plan is unknown
+    if old is not None and old != fingerprint:
+        if not overwrite:
+            what = _difference(old, fingerprint) if old else "its plan is not recorded"
+            raise DatasetError(
+                f"{out} holds another dataset ({what}); use --overwrite to render this plan anew there,"
+                " or another --out"
+            )
+        for pattern in FRAME_PATTERNS:
+            for p in out.glob(pattern):
+                p.unlink()
+        with contextlib.suppress(FileNotFoundError):
+            (out / "manifest.parquet").unlink()
+    write_json(path, fingerprint)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+@contextlib.contextmanager
+def folder_lock(out: Path) -> Iterator[None]:
+    """Hold ``out``'s lock for the run; refuse one another live process holds; take a stale one."""
+    path = out / LOCK_NAME
+    me = {"host": socket.gethostname(), "pid": os.getpid(), "since": time.strftime("%Y-%m-%dT%H:%M:%S")}
+    for _ in range(2):
+        try:
+            fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            try:
+                held = json.loads(path.read_text(encoding="utf-8"))
+            except (OSError, ValueError):
+                held = {}
+            if held.get("host") == me["host"] and isinstance(held.get("pid"), int) and _alive(held["pid"]):
+                raise DatasetError(
+                    f"{out} is being written by another avubench run (pid {held['pid']}, since"
+                    f" {held.get('since', '?')}); wait for it to end, or use another --out"
+                ) from None
+            if held.get("host") not in (None, me["host"]):
+                raise DatasetError(
+                    f"{out} is locked by a run on {held['host']} (pid {held.get('pid')}); if that run has"
+                    f" ended, remove {path}"
+                ) from None
+            path.unlink(missing_ok=True)  # a killed run's lock: taken over
+            continue
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            json.dump(me, f)
+        break
+    else:  # pragma: no cover - another process took the stale lock between our two tries
+        raise DatasetError(f"{out} is being written by another avubench run; use another --out")
+    try:
+        remove_temporaries(out)
+        yield
+    finally:
+        path.unlink(missing_ok=True)
