@@ -24,13 +24,14 @@ JSON record; ``manifest.parquet`` with one row per frame (paths, truth, SHA-256 
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import itertools
 import json
 import logging
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -311,79 +312,30 @@ def run_dataset(
     retries: int = 2,
     progress: Progress | None = None,
     overwrite: bool = False,
+    connect_timeout_s: float = 10.0,
 ) -> DatasetSummary:
     """Render ``specs`` into ``out_dir`` on Dask and write the set's files; a summary.
 
-    The folder holds one plan and one run at a time (:mod:`avubench.bench.studies.dataset_folder`):
-    another plan is refused unless ``overwrite``. ``progress`` hears of each finished frame,
-    stage ``"dataset"``.
+    The cluster is reached first: a scheduler that does not answer within ``connect_timeout_s``
+    ends the run with one line before anything is written. The folder holds one plan and one run
+    at a time (:mod:`avubench.bench.studies.dataset_folder`): another plan is refused unless
+    ``overwrite``. Interrupted (Ctrl-C), the run cancels its frames, writes the manifest of those
+    done and raises ``KeyboardInterrupt``; the workers ignore the signal and print nothing.
+    ``progress`` hears of each finished frame, stage ``"dataset"``.
     """
-    out = ensure_dir(out_dir)
-    with folder_lock(out):
-        check_plan(out, plan_fingerprint(bench, specs), overwrite)
-        return _run(bench, out, specs, workers, scheduler, task, retries, progress)
-
-
-def _run(
-    bench: BenchConfig,
-    out: Path,
-    specs: list[FrameSpec],
-    workers: int,
-    scheduler: str | None,
-    task: Callable[..., dict[str, Any]],
-    retries: int,
-    progress: Progress | None,
-) -> DatasetSummary:
-    import os
-
-    from dask.distributed import Client, LocalCluster, as_completed
-
     from avubench.scenes.variant import configure_llvm
 
     configure_llvm()  # before any worker starts: they inherit DRJIT_LIBLLVM_PATH
-    with atomic_path(out / "bench.toml") as tmp:
-        tmp.write_text(bench.to_toml(), encoding="utf-8")
-    write_json(out / "versions.json", _versions())
-    text = bench.to_toml()
-    t0 = time.perf_counter()
-    if scheduler:
-        cluster, client = None, Client(scheduler)
-        threads = 0
-    else:
-        cluster = LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            silence_logs=logging.CRITICAL,  # a failed frame is reported once, in one line
-        )
-        client = Client(cluster)
-        threads = max(1, (os.cpu_count() or 1) // workers)
-    rows = []
-    try:
-        futures = [
-            client.submit(task, text, s, str(out), threads, retries=retries, pure=False) for s in specs
-        ]
-        step = counter(progress, "dataset", len(futures))
-        for fut in as_completed(futures):
-            try:
-                rows.append(fut.result())
-            except Exception as e:  # a frame failed even after its retries
-                for f in futures:
-                    f.cancel()
-                write_manifest(rows, out / "manifest.parquet")
-                first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-                raise DatasetError(
-                    f"a frame failed after {retries} retries ({type(e).__name__}: {first}); "
-                    f"{len(rows)} frames are complete in {out}, and a rerun completes the set"
-                ) from None
-            step()
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
-    write_manifest(rows, out / "manifest.parquet")
-    seconds = time.perf_counter() - t0
+    with _cluster(workers, scheduler, connect_timeout_s) as (client, threads):
+        out = ensure_dir(out_dir)
+        with folder_lock(out):
+            check_plan(out, plan_fingerprint(bench, specs), overwrite)
+            with atomic_path(out / "bench.toml") as tmp:
+                tmp.write_text(bench.to_toml(), encoding="utf-8")
+            write_json(out / "versions.json", _versions())
+            t0 = time.perf_counter()
+            rows = _render_all(client, threads, bench.to_toml(), out, specs, task, retries, progress)
+            seconds = time.perf_counter() - t0
     resumed = sum(int(r.get("time_resumed", 0.0)) for r in rows)
     return DatasetSummary(
         out_dir=str(out),
@@ -394,3 +346,81 @@ def _run(
         workers=workers if not scheduler else None,
         scheduler=scheduler,
     )
+
+
+@contextlib.contextmanager
+def _cluster(workers: int, scheduler: str | None, timeout_s: float) -> Iterator[tuple[Any, int]]:
+    """``(client, drjit threads per task)``: of the scheduler at ``scheduler``, or of a local cluster
+    of ``workers`` processes that ignore Ctrl-C (the run, not each worker, answers it)."""
+    import os
+    import signal
+
+    from dask.distributed import Client, LocalCluster
+
+    cluster = None
+    try:
+        if scheduler:
+            client, threads = Client(scheduler, timeout=timeout_s), 0
+        else:
+            # Workers inherit an ignored SIGINT (and Python keeps it ignored): no tracebacks from them.
+            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+            try:
+                cluster = LocalCluster(
+                    n_workers=workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=logging.CRITICAL,  # a failed frame is reported once, in one line
+                )
+            finally:
+                signal.signal(signal.SIGINT, previous)
+            client = Client(cluster)
+            threads = max(1, (os.cpu_count() or 1) // workers)
+    except (OSError, TimeoutError) as e:
+        if cluster is not None:
+            cluster.close()
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        where = f"the Dask scheduler at {scheduler}" if scheduler else "a local Dask cluster"
+        raise DatasetError(f"cannot start on {where}: {first}") from None
+    try:
+        yield client, threads
+    finally:
+        with contextlib.suppress(Exception):
+            client.close()
+        if cluster is not None:
+            with contextlib.suppress(Exception):
+                cluster.close()
+
+
+def _render_all(
+    client: Any,
+    threads: int,
+    text: str,
+    out: Path,
+    specs: list[FrameSpec],
+    task: Callable[..., dict[str, Any]],
+    retries: int,
+    progress: Progress | None,
+) -> list[dict[str, Any]]:
+    """Every frame's manifest row, as the tasks finish; the manifest is written whatever happens."""
+    from dask.distributed import as_completed
+
+    rows: list[dict[str, Any]] = []
+    futures = [client.submit(task, text, s, str(out), threads, retries=retries, pure=False) for s in specs]
+    step = counter(progress, "dataset", len(futures))
+    try:
+        for fut in as_completed(futures):
+            try:
+                rows.append(fut.result())
+            except Exception as e:  # a frame failed even after its retries
+                first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+                raise DatasetError(
+                    f"a frame failed after {retries} retries ({type(e).__name__}: {first}); "
+                    f"{len(rows)} frames are complete in {out}, and a rerun completes the set"
+                ) from None
+            step()
+    finally:  # done, failed or interrupted: what is done is in the manifest
+        for f in futures:
+            f.cancel()
+        write_manifest(rows, out / "manifest.parquet")
+    return rows

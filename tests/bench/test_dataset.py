@@ -229,3 +229,46 @@ def test_campaign_sampling_takes_the_launch_protocol(tmp_path):
     # The truth is the launch's (a thermal change of the mounting), not the bench file's.
     assert rows[0]["alpha_arcsec"] != bench.mounting.alpha_arcsec
     assert rows[0]["reading_phi_deg"] != rows[0]["gimbal_phi_deg"]
+
+
+def test_an_unreachable_scheduler_is_one_line_and_writes_nothing(bench, tmp_path, capsys):
+    # Issue 11, item 5: it waited 30 s and printed a 55-line traceback, leaving files behind.
+    out = tmp_path / "set"
+    with pytest.raises(DatasetError, match=r"cannot start on the Dask scheduler at tcp://127\.0\.0\.1:1"):
+        run_dataset(bench, out, plan_frames(bench, 2), scheduler="tcp://127.0.0.1:1", connect_timeout_s=1.0)
+    assert not out.exists()
+
+
+def test_ctrl_c_ends_in_one_line_with_the_manifest_of_what_was_done(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "set"
+    sets = [a for o in TINY for a in ("--set", o)]
+    argv = [
+        sys.executable,
+        "-m",
+        "avubench",
+        "dataset",
+        *sets,
+        "--frames",
+        "400",
+        "--out",
+        str(out),
+        "--workers",
+        "2",
+    ]
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while len(list(out.glob("frame_*.json"))) < 3 and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    lines = [s for s in err.splitlines() if not s.startswith("dataset: ")]  # the plain progress lines
+    assert lines == ["avubench: interrupted"], err
+    done = load_dataset(out)
+    assert 3 <= len(done) < 400 and done.verify() == []
+    assert not (out / ".avubench.lock").exists()
