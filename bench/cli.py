@@ -379,11 +379,18 @@ def _cmd_compare(bench: BenchConfig, args: argparse.Namespace) -> None:
 
 
 def _cmd_dataset(bench: BenchConfig, args: argparse.Namespace) -> None:
-    from avubench.bench.studies.dataset import plan_frames, run_dataset
+    from avubench.bench.studies.dataset import disk_estimate_bytes, plan_frames, run_dataset
 
     if args.workers < 1:
         raise ValueError(f"--workers must be at least 1; got {args.workers}")
     specs = plan_frames(bench, args.frames, args.sampling, args.seed, args.sweep)
+    if len(specs) >= 1000:  # a long run: say what it will take before it starts
+        gb = disk_estimate_bytes(bench, len(specs)) / 1e9
+        print(
+            f"avubench: {len(specs):,} frames into {args.out}: at most {gb:.1f} GB on disk;"
+            " the time left shows as the frames finish",
+            file=sys.stderr,
+        )
     with progress_bar(not args.json) as progress:
         summary = run_dataset(
             bench, args.out, specs, workers=args.workers, scheduler=args.scheduler, progress=progress
@@ -486,9 +493,23 @@ def _cmd_demo(bench: BenchConfig, args: argparse.Namespace) -> None:
     print(f"campaign report: {result.campaign_report}")
 
 
+#: The largest value of each count option, by command: checked before any work starts.
+LIMITS: dict[str, dict[str, int]] = {
+    "dataset": {"frames": 10_000_000},
+    "campaign": {"launches": 10_000},
+    "compare": {"launches": 10_000, "draws": 100_000},
+    "method-error": {"draws": 1_000_000},
+    "centroid-eval": {"trials": 100_000, "phases": 1_000},
+}
+
+
 def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argparse.Namespace:
     """The arguments, with the checks argparse cannot make (one line and exit 2 otherwise)."""
     args = parser.parse_args(argv)
+    for dest, top in LIMITS.get(args.command, {}).items():
+        value = getattr(args, dest, None)
+        if value is not None and value > top:
+            parser.error(f"--{dest} {value} is more than the {top:,} that avubench {args.command} takes")
     if getattr(args, "seed", None) is not None and args.seed < 0:
         parser.error(f"--seed must be 0 or more; got {args.seed}")
     if not math.isfinite(getattr(args, "beta_f_arcsec", 0.0)):

@@ -33,17 +33,26 @@ PLAIN_EVERY_S = 10.0
 
 
 def plain_lines(stream: TextIO, every_s: float = PLAIN_EVERY_S) -> Progress:
-    """A :data:`Progress` that writes plain lines ``stage: done/total (p %)`` to ``stream``: the first
-    and last of each stage, and one at most every ``every_s`` seconds between them (logs, CI)."""
+    """A :data:`Progress` that writes plain lines ``stage: done/total (p %), about T s left`` to
+    ``stream``: the first and last of each stage, and one at most every ``every_s`` seconds between
+    them (logs, CI)."""
     last: dict[str, float] = {}
+    began: dict[str, float] = {}
 
     def update(stage: str, done: int, total: int) -> None:
         now = time.monotonic()
         first, final = stage not in last, done >= total
+        began.setdefault(stage, now)
         if first or final or now - last[stage] >= every_s:
             last[stage] = now
             pct = f" ({100.0 * done / total:.0f} %)" if total else ""
-            stream.write(f"{stage}: {done}/{total}{pct}\n")
+            spent = now - began[stage]
+            left = (
+                f", about {spent * (total - done) / done:.0f} s left"
+                if 0 < done < total and spent > 0
+                else ""
+            )
+            stream.write(f"{stage}: {done}/{total}{pct}{left}\n")
             stream.flush()
 
     return update

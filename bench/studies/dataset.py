@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from avubench.bench.config import BenchConfig, BenchError, bench_from_toml, format_override
 from avubench.bench.output.files import atomic_path, ensure_dir, write_json
@@ -47,10 +48,13 @@ from avubench.optics.forward import predict_spot
 from avubench.optics.units import ARCSEC
 
 __all__ = [
+    "MAX_FRAMES",
     "SAMPLINGS",
     "DatasetError",
     "DatasetSummary",
     "FrameSpec",
+    "disk_estimate_bytes",
+    "frame_seeds",
     "offsets_for_spot",
     "parse_sweep",
     "plan_frames",
@@ -59,6 +63,8 @@ __all__ = [
 ]
 
 SAMPLINGS = ("grid", "random", "lhs", "campaign")
+#: The most frames a set may hold (all sweep combinations together).
+MAX_FRAMES = 10_000_000
 
 
 FILE_KEYS = ("irradiance_exr", "dn_png", "dn_exr", "preview_png", "record_json")
@@ -81,7 +87,8 @@ class DatasetSummary(Record):
 class FrameSpec:
     """One planned frame: its bench overrides, target spot (px), gimbal offsets (rad) and seed.
 
-    ``d_phi, d_psi, d_theta``: the platform's true angles minus the bench's attitude.
+    ``d_phi, d_psi, d_theta``: the platform's true angles minus the bench's attitude (rad);
+    ``None`` for φ, ψ: the worker finds those that put the analytic spot on ``target_px``.
     ``readings_deg``: the angle sensors' readings, when they differ from the truth (campaign
     frames); ``info``: the frame's place in a launch, as (name, value) pairs.
     """
@@ -90,8 +97,8 @@ class FrameSpec:
     stem: str
     values: tuple[tuple[str, Any], ...]
     target_px: tuple[float, float]
-    d_phi: float
-    d_psi: float
+    d_phi: float | None
+    d_psi: float | None
     seed: int
     d_theta: float = 0.0
     readings_deg: tuple[float, float, float] | None = None
@@ -99,41 +106,46 @@ class FrameSpec:
 
 
 def parse_sweep(text: str) -> tuple[str, list[float]]:
-    """``section.key=start:stop:n`` → (key, n evenly spaced values from start to stop)."""
+    """``section.key=start:stop:n`` → (key, n evenly spaced values from start to stop), n ≤ 10⁷."""
     try:
         key, rng = text.split("=", 1)
         start, stop, n = rng.split(":")
         count = int(n)
-        values = list(np.linspace(float(start), float(stop), count)) if count > 1 else [float(start)]
+        first, last = float(start), float(stop)
     except ValueError:
         raise BenchError(
             f"--sweep {text!r}: expected section.key=start:stop:n, e.g. camera.defocus_um=0:40:5"
         ) from None
     if count < 1:
         raise BenchError(f"--sweep {text!r}: n must be at least 1")
+    if count > MAX_FRAMES:
+        raise BenchError(
+            f"--sweep {text!r}: n = {count} is more than the {MAX_FRAMES:,} frames a set may hold"
+        )
+    values = np.linspace(first, last, count) if count > 1 else np.array([first])
     return key.strip(), [float(v) for v in values]
 
 
 def _targets(bench: BenchConfig, n: int, sampling: str, seed: int) -> list[tuple[float, float]]:
     w, h = bench.camera.width_px, bench.camera.height_px
-    lo_x, hi_x, lo_y, hi_y = 0.1 * (w - 1), 0.9 * (w - 1), 0.1 * (h - 1), 0.9 * (h - 1)
+    lo = np.array([0.1 * (w - 1), 0.1 * (h - 1)])
+    span = np.array([0.8 * (w - 1), 0.8 * (h - 1)])
     if sampling == "grid":
         nx = math.ceil(math.sqrt(n))
         ny = math.ceil(n / nx)
-        xs = np.linspace(lo_x, hi_x, nx) if nx > 1 else [(lo_x + hi_x) / 2]
-        ys = np.linspace(lo_y, hi_y, ny) if ny > 1 else [(lo_y + hi_y) / 2]
-        pts = [(float(x), float(y)) for y in ys for x in xs][:n]
+        xs = np.linspace(lo[0], lo[0] + span[0], nx) if nx > 1 else np.array([lo[0] + span[0] / 2])
+        ys = np.linspace(lo[1], lo[1] + span[1], ny) if ny > 1 else np.array([lo[1] + span[1] / 2])
+        gx, gy = np.meshgrid(xs, ys)
+        pts = np.column_stack([gx.ravel(), gy.ravel()])[:n]
     elif sampling == "random":
-        u = np.random.default_rng([seed, 1]).uniform(size=(n, 2))
-        pts = [(lo_x + a * (hi_x - lo_x), lo_y + b * (hi_y - lo_y)) for a, b in u]
-    elif sampling == "lhs":
-        from scipy.stats import qmc
-
-        u = qmc.LatinHypercube(d=2, seed=np.random.default_rng([seed, 2])).random(n)
-        pts = [(lo_x + a * (hi_x - lo_x), lo_y + b * (hi_y - lo_y)) for a, b in u]
+        pts = lo + np.random.default_rng([seed, 1]).uniform(size=(n, 2)) * span
+    elif sampling == "lhs":  # a Latin hypercube: one point in each of n rows and each of n columns
+        rng = np.random.default_rng([seed, 2])
+        strata = np.column_stack([rng.permutation(n), rng.permutation(n)])
+        pts = lo + (strata + rng.uniform(size=(n, 2))) / n * span
     else:
         raise BenchError(f"--sampling must be one of {', '.join(SAMPLINGS)}; got {sampling!r}")
-    return [(float(x), float(y)) for x, y in pts]
+    return list(zip(pts[:, 0].tolist(), pts[:, 1].tolist(), strict=True))
 
 
 def offsets_for_spot(bench: BenchConfig, target_px: tuple[float, float]) -> tuple[float, float]:
@@ -202,19 +214,44 @@ def plan_frames(
     if frames < 1:
         raise BenchError(f"--frames must be at least 1; got {frames}")
     parsed = [parse_sweep(s) for s in (sweeps or [])]
+    total = frames * math.prod(len(vals) for _, vals in parsed)
+    if total > MAX_FRAMES:
+        raise BenchError(
+            f"the plan has {total:,} frames ({frames:,} × the sweeps' values); a set may hold {MAX_FRAMES:,}"
+        )
     combos = list(itertools.product(*[[(k, v) for v in vals] for k, vals in parsed])) or [()]
+    seeds = frame_seeds(seed, total)
     specs: list[FrameSpec] = []
     for combo in combos:
         b = bench.with_values(dict(combo))  # validates each swept key and value
         if sampling == "campaign":
             specs += _campaign_frames(b, frames, combo, len(specs))
             continue
-        for target in _targets(b, frames, sampling, seed):
-            i = len(specs)
-            d_phi, d_psi = offsets_for_spot(b, target)
-            frame_seed = int(np.random.SeedSequence([seed, i]).generate_state(1)[0] & 0x7FFFFFFF)
-            specs.append(FrameSpec(i, f"frame_{i:06d}", tuple(combo), target, d_phi, d_psi, frame_seed))
+        first = len(specs)
+        for k, target in enumerate(_targets(b, frames, sampling, seed)):
+            i = first + k  # the gimbal offsets are found by the frame's worker (FrameSpec)
+            specs.append(FrameSpec(i, f"frame_{i:06d}", tuple(combo), target, None, None, int(seeds[i])))
     return specs
+
+
+def disk_estimate_bytes(bench: BenchConfig, frames: int) -> int:
+    """At most how many bytes ``frames`` frames take: per frame the irradiance and DN EXR (float32),
+    the 16-bit DN PNG and 20 kB for the preview and the record."""
+    return frames * (bench.camera.width_px * bench.camera.height_px * (4 + 4 + 2) + 20_000)
+
+
+def frame_seeds(seed: int, n: int) -> NDArray[np.int64]:
+    """The seeds of frames 0 … n − 1 of a plan of seed ``seed``: SplitMix64 of ``(seed, index)``, 31 bits.
+
+    Each frame's seed depends on its index alone, not on the plan's size, so a larger set of the
+    same seed begins with the same frames.
+    """
+    with np.errstate(over="ignore"):
+        z = (np.uint64(seed) << np.uint64(32)) + np.arange(n, dtype=np.uint64) + np.uint64(0x9E3779B97F4A7C15)
+        z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+        z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+        z = z ^ (z >> np.uint64(31))
+    return (z & np.uint64(0x7FFFFFFF)).astype(np.int64)
 
 
 def _sha256(path: Path) -> str:
@@ -271,7 +308,10 @@ def render_task(bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0
         dr.set_thread_count(threads)
     t0 = time.perf_counter()
     bench = bench_from_toml(bench_toml, "dataset").with_values(dict(spec.values))
-    g = bench.gimbal_angles().offset(spec.d_phi, spec.d_psi, spec.d_theta)
+    d_phi, d_psi = (
+        (spec.d_phi, spec.d_psi) if spec.d_phi is not None else offsets_for_spot(bench, spec.target_px)
+    )
+    g = bench.gimbal_angles().offset(d_phi, d_psi, spec.d_theta)
     rec = render_to_files(bench, out, spec.stem, gimbal=g, seed=spec.seed)
     timing = {**rec["timing"], "task_s": time.perf_counter() - t0, "resumed": 0.0}
     return _row(out, spec, rec, timing)

@@ -221,3 +221,24 @@ def test_tables_print_a_missing_figure_as_a_dash():
     from avubench.bench.output.tables import fmt
 
     assert fmt(float("nan")) == "—" and fmt(None) == "" and fmt(0.5) == "0.500000"
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["dataset", "--frames", "1000000000000", "--out", "D"], "--frames 1000000000000 is more than"),
+        (["method-error", "--draws", "1000000000000"], "--draws 1000000000000 is more than the 1,000,000"),
+        (["campaign", "--launches", "1000000000", "--out", "D"], "--launches 1000000000 is more than"),
+        (["compare", "--draws", "100000000", "--out", "D"], "--draws 100000000 is more than the 100,000"),
+        (["dataset", "--frames", "4", "--out", "D", "--sweep", "camera.defocus_um=40:50:100000000"],
+         "n = 100000000 is more than the 10,000,000 frames"),
+        (["dataset", "--frames", "1000", "--out", "D", "--sweep", "camera.defocus_um=40:50:100000"],
+         "the plan has 100,000,000 frames"),
+    ],
+)  # fmt: skip
+def test_sizes_past_the_limits_are_refused_at_once(argv, message, capsys, tmp_path, monkeypatch):
+    # Issue 11, item 3: these took 10 GB of memory, or ran for ever without a word.
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err and not list(tmp_path.iterdir())

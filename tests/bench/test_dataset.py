@@ -11,7 +11,7 @@ import pytest
 
 from avubench.bench.cli import main
 from avubench.bench.config import BenchError, load_bench
-from avubench.bench.studies.dataset import DatasetError, plan_frames, run_dataset
+from avubench.bench.studies.dataset import DatasetError, offsets_for_spot, plan_frames, run_dataset
 from avubench.bench.studies.dataset_reader import load_dataset
 from avubench.optics.forward import predict_spot
 from avubench.scenes.detector import photo_electrons
@@ -33,7 +33,8 @@ def test_plan_places_spots_on_their_targets(bench, sampling):
     for s in specs:
         x, y = s.target_px
         assert 6.3 - 1e-9 <= x <= 56.7 + 1e-9 and 6.3 - 1e-9 <= y <= 56.7 + 1e-9
-        spot = predict_spot(geom, bench.gimbal_angles().offset(s.d_phi, s.d_psi, 0.0), cam, ret).spot_px
+        d_phi, d_psi = offsets_for_spot(bench, s.target_px)  # as the frame's worker finds them
+        spot = predict_spot(geom, bench.gimbal_angles().offset(d_phi, d_psi, 0.0), cam, ret).spot_px
         assert np.hypot(spot[0] - x, spot[1] - y) < 1e-6
     assert plan_frames(bench, 5, sampling, seed=3) == specs  # deterministic
 
@@ -270,5 +271,17 @@ def test_ctrl_c_ends_in_one_line_with_the_manifest_of_what_was_done(tmp_path):
     lines = [s for s in err.splitlines() if not s.startswith("dataset: ")]  # the plain progress lines
     assert lines == ["avubench: interrupted"], err
     done = load_dataset(out)
-    assert 3 <= len(done) < 400 and done.verify() == []
+    assert 1 <= len(done) < 400 and done.verify() == []  # the frames the run had heard of
     assert not (out / ".avubench.lock").exists()
+
+
+def test_frame_seeds_depend_on_the_index_alone_and_differ():
+    from avubench.bench.studies.dataset import frame_seeds
+
+    big, small = frame_seeds(5, 1000), frame_seeds(5, 10)
+    assert list(small) == list(big[:10]) and len(set(big.tolist())) == 1000
+    assert big.min() >= 0 and big.max() < 2**31 and list(frame_seeds(6, 10)) != list(small)
+    # A planned frame carries its seed; its gimbal offsets are left to its worker.
+    bench = load_bench(overrides=TINY)
+    specs = plan_frames(bench, 3, "grid", seed=5)
+    assert [s.seed for s in specs] == list(small[:3]) and specs[0].d_phi is None
