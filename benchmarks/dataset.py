@@ -5,7 +5,8 @@ Run: ``.venv/bin/python benchmarks/dataset.py [--frames N]``
 The same plan (N frames of the default bench, 1024² CCD, a grid of spots over the field) is
 rendered twice in one run, into fresh folders, with 1 and with 2 worker processes; the
 cluster's start is counted. The stage costs are the medians over the frames of the times each
-task measured: scene build, trace (render and diffraction), sensor models, file writing.
+task measured: scene build, trace (render and diffraction), sensor models, file writing. It
+also times planning 10⁵ frames of each sampling (the target is under a second).
 """
 
 from __future__ import annotations
@@ -34,6 +35,10 @@ def main() -> int:
     specs = plan_frames(bench, args.frames, "grid", seed=1)
     print(f"machine: {machine_description()}")
     print(f"plan: {len(specs)} frames, default bench ({bench.camera.width_px}² CCD, spp {bench.render.spp})")
+    for sampling in ("grid", "random", "lhs"):
+        t0 = time.perf_counter()
+        plan_frames(bench, 100_000, sampling, seed=1)
+        print(f"planning 100000 frames, {sampling}: {time.perf_counter() - t0:.2f} s")
     fps, stages = {}, {}
     with tempfile.TemporaryDirectory() as tmp:
         for workers in (1, 2):
