@@ -133,6 +133,11 @@ def _parser() -> argparse.ArgumentParser:
         help="spots over the field, or the frames of the seed's launches ([campaign])",
     )
     ds.add_argument(
+        "--dark-frames",
+        action="store_true",
+        help="place spots over the whole field, also where the returned beam misses the pupil (dark frames)",
+    )
+    ds.add_argument(
         "--overwrite",
         action="store_true",
         help="the folder holds another plan: remove its frames and render this plan anew",
@@ -383,7 +388,7 @@ def _cmd_dataset(bench: BenchConfig, args: argparse.Namespace) -> None:
 
     if args.workers < 1:
         raise ValueError(f"--workers must be at least 1; got {args.workers}")
-    specs = plan_frames(bench, args.frames, args.sampling, args.seed, args.sweep)
+    specs = plan_frames(bench, args.frames, args.sampling, args.seed, args.sweep, args.dark_frames)
     if len(specs) >= 1000:  # a long run: say what it will take before it starts
         gb = disk_estimate_bytes(bench, len(specs)) / 1e9
         print(

@@ -2,7 +2,10 @@
 
 Every later output (EXR header, JSON sidecar, dataset manifest row) carries it. Keys carry
 their units; angles of the bench are in the bench file's units; pixel positions follow
-METHOD.md §7 (column, row; integer at pixel centres).
+METHOD.md §7 (column, row; integer at pixel centres). ``returned_fraction`` is the share of the
+source's beam that the mirror and the pupil send back (:mod:`avubench.scenes.lit`; 1 with
+vignetting off), and ``spot_lit`` says whether any of it lands on the CCD: a spot can be in the
+frame (``spot_in_frame``) and dark.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ from avubench.bench.config import BenchConfig
 from avubench.optics.forward import SpotPrediction, predict_spot
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.units import to_arcsec, to_deg
+from avubench.scenes.lit import returned_fraction_at
 
 __all__ = ["TRUTH_SCHEMA", "truth_record"]
 
@@ -33,6 +37,7 @@ def truth_record(
         spot = predict_spot(bench.geometry(), g, cam, bench.reticle_m())
     m, k, gs, c, s = bench.mounting, bench.mirror, bench.gimbal, bench.camera, bench.source
     cx, cy = cam.c_px
+    lit = returned_fraction_at(bench.instrument(g))
     return {
         "schema": TRUTH_SCHEMA,
         "alpha_arcsec": m.alpha_arcsec,
@@ -67,4 +72,6 @@ def truth_record(
         "spot_x_px": spot.spot_px[0],
         "spot_y_px": spot.spot_px[1],
         "spot_in_frame": cam.in_frame(spot.spot_px),
+        "returned_fraction": lit,
+        "spot_lit": bool(lit > 0.0 and cam.in_frame(spot.spot_px)),
     }

@@ -5,8 +5,8 @@
 - :func:`position_error`: the distance between the render's centre of mass and that of the
   analytic spot's pixel-integrated image (:func:`optics.spot_image.spot_image`), in the same
   window, so both carry the same S-curve bias and the difference is the render's own error.
-- :func:`geometric_fraction`: the share of the beam's power that the mirror and the pupil let
-  back (:func:`optics.vignetting.returned_fraction`), to hold a render's flux against.
+- :func:`geometric_fraction` (:mod:`avubench.scenes.lit`): the share of the beam's power that the
+  mirror and the pupil let back, to hold a render's flux against.
 """
 
 from __future__ import annotations
@@ -18,17 +18,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from avubench.optics.forward import source_direction
 from avubench.optics.instrument import Instrument
 from avubench.optics.spot_image import spot_image
 from avubench.optics.units import ARCSEC, UM
-from avubench.optics.vignetting import returned_fraction
 from avubench.scenes.layout import layout
+from avubench.scenes.lit import geometric_fraction  # the beam's overlap, which renders are held to
 from avubench.scenes.render import RenderedFrame, render_frame
 from avubench.scenes.settings import RenderSettings
 from avubench.scenes.source import CollimatedSource
 
 __all__ = ["POSITION_GRID", "centroid", "geometric_fraction", "position_error", "position_grid"]
+
 
 #: The position check's grid: gimbal offsets (φ, ψ) in arcsec, and CCD defocus in µm.
 POSITION_GRID = {
@@ -94,25 +94,3 @@ def position_grid(inst: Instrument, settings: RenderSettings) -> dict[str, Any]:
         rows.append({"defocus_um": defocus, "spot_px": frame.spots["main"], "error_px": err})
     errors = np.array([r["error_px"] for r in rows])
     return {"cases": rows, "max_px": float(errors.max()), "rms_px": float(np.sqrt(np.mean(errors**2)))}
-
-
-def geometric_fraction(inst: Instrument) -> float:
-    """Share of the beam's power that returns into the pupil, by the beam's geometric overlap."""
-    lay, cam = layout(inst), inst.camera
-    C, face = lay.C_PO_O, lay.reflector
-    s_O = C.T @ source_direction(cam, inst.reticle_m)
-    return returned_fraction(
-        lay.pupil_O,
-        C[2],
-        C[0],
-        lay.pupil_radius_m,
-        s_O,
-        face.centre_O,
-        face.normal_O,
-        face.x_O,
-        face.y_O,
-        lay.mirror_half_size_m,
-        lay.mirror_shape,
-        cam.focal_length_m,
-        inst.reticle_m,
-    )

@@ -46,8 +46,10 @@ from avubench.bench.output.records import Record
 from avubench.bench.studies.dataset_folder import DatasetError, check_plan, folder_lock, plan_fingerprint
 from avubench.optics.forward import predict_spot
 from avubench.optics.units import ARCSEC
+from avubench.scenes.lit import LitField, lit_field
 
 __all__ = [
+    "LIT_MIN_FRACTION",
     "MAX_FRAMES",
     "SAMPLINGS",
     "DatasetError",
@@ -65,6 +67,8 @@ __all__ = [
 SAMPLINGS = ("grid", "random", "lhs", "campaign")
 #: The most frames a set may hold (all sweep combinations together).
 MAX_FRAMES = 10_000_000
+#: The share of the beam that must come back for a spot position to count as lit.
+LIT_MIN_FRACTION = 0.1
 
 
 FILE_KEYS = ("irradiance_exr", "dn_png", "dn_exr", "preview_png", "record_json")
@@ -126,26 +130,80 @@ def parse_sweep(text: str) -> tuple[str, list[float]]:
     return key.strip(), [float(v) for v in values]
 
 
-def _targets(bench: BenchConfig, n: int, sampling: str, seed: int) -> list[tuple[float, float]]:
+def _window(bench: BenchConfig) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The field spots are placed in: ``(lo, span)`` px, 10 % in from the CCD's edges."""
     w, h = bench.camera.width_px, bench.camera.height_px
-    lo = np.array([0.1 * (w - 1), 0.1 * (h - 1)])
-    span = np.array([0.8 * (w - 1), 0.8 * (h - 1)])
+    return np.array([0.1 * (w - 1), 0.1 * (h - 1)]), np.array([0.8 * (w - 1), 0.8 * (h - 1)])
+
+
+def _grid(lo: NDArray[np.float64], span: NDArray[np.float64], k: int) -> NDArray[np.float64]:
+    """A k × k grid over the window, row by row (k = 1: its centre)."""
+    u = np.linspace(0.0, 1.0, k) if k > 1 else np.array([0.5])
+    gx, gy = np.meshgrid(lo[0] + u * span[0], lo[1] + u * span[1])
+    return np.column_stack([gx.ravel(), gy.ravel()])
+
+
+def _targets(
+    bench: BenchConfig, n: int, sampling: str, seed: int, lit: LitField | None = None
+) -> list[tuple[float, float]]:
+    """``n`` spot positions (px) over the window; with ``lit``, only where the spot is lit.
+
+    A grid has exactly ``n`` points: a square grid over the window fine enough to have ``n`` of
+    its points lit, those nearest the lit field's centre kept where it has more (the whole grid
+    when the window is lit and ``n`` is a square). Random and Latin-hypercube points outside the lit
+    field are dropped and more are drawn.
+    """
+    lo, span = _window(bench)
+
+    def keep(pts: NDArray[np.float64]) -> NDArray[np.float64]:
+        return pts if lit is None else pts[lit.at(pts[:, 0], pts[:, 1]) >= LIT_MIN_FRACTION]
+
     if sampling == "grid":
-        nx = math.ceil(math.sqrt(n))
-        ny = math.ceil(n / nx)
-        xs = np.linspace(lo[0], lo[0] + span[0], nx) if nx > 1 else np.array([lo[0] + span[0] / 2])
-        ys = np.linspace(lo[1], lo[1] + span[1], ny) if ny > 1 else np.array([lo[1] + span[1] / 2])
-        gx, gy = np.meshgrid(xs, ys)
-        pts = np.column_stack([gx.ravel(), gy.ravel()])[:n]
-    elif sampling == "random":
-        pts = lo + np.random.default_rng([seed, 1]).uniform(size=(n, 2)) * span
-    elif sampling == "lhs":  # a Latin hypercube: one point in each of n rows and each of n columns
-        rng = np.random.default_rng([seed, 2])
-        strata = np.column_stack([rng.permutation(n), rng.permutation(n)])
-        pts = lo + (strata + rng.uniform(size=(n, 2))) / n * span
+        k = math.ceil(math.sqrt(n))
+        while len(kept := keep(_grid(lo, span, k))) < n:
+            # The lit share of the window sets the next size to try; a step of one at the end.
+            k = max(k + 1, math.ceil(k * math.sqrt(n / max(len(kept), 1)) * 0.99))
+            if k * k > 10 * MAX_FRAMES:
+                why = f"the lit field is too small for a grid of {n} spots"
+                raise BenchError(f"{why}; use --sampling random, or --dark-frames")
+        if len(kept) > n:  # the n nearest the lit field's centre, in row order
+            centre = kept.mean(axis=0)
+            near = np.sort(np.argsort(np.hypot(*(kept - centre).T), kind="stable")[:n])
+            kept = kept[near]
+        pts = kept
+    elif sampling in ("random", "lhs"):
+        rng = np.random.default_rng([seed, 1 if sampling == "random" else 2])
+        found: list[NDArray[np.float64]] = []
+        got, m = 0, n
+        while got < n:
+            if sampling == "random":
+                u = rng.uniform(size=(m, 2))
+            else:  # a Latin hypercube: one point in each of m rows and each of m columns
+                u = (np.column_stack([rng.permutation(m), rng.permutation(m)]) + rng.uniform(size=(m, 2))) / m
+            found.append(keep(lo + u * span))
+            got += len(found[-1])
+            m = max(16, 2 * (n - got))
+        pts = np.concatenate(found)[:n]
     else:
         raise BenchError(f"--sampling must be one of {', '.join(SAMPLINGS)}; got {sampling!r}")
     return list(zip(pts[:, 0].tolist(), pts[:, 1].tolist(), strict=True))
+
+
+def _lit(bench: BenchConfig, cache: dict[Any, LitField]) -> LitField:
+    """The bench's lit field over the window (:func:`avubench.scenes.lit.lit_field`), refused
+    with one line where no spot position gets enough light back."""
+    inst = bench.instrument()
+    key = (inst.geometry, inst.gimbal, inst.camera, inst.entrance_pupil_m, inst.mirror, inst.effects,
+           inst.source.reticle)  # fmt: skip
+    if key not in cache:
+        lo, span = _window(bench)
+        cache[key] = lit_field(inst, (lo[0], lo[1], lo[0] + span[0], lo[1] + span[1]))
+        if cache[key].fraction.max() < LIT_MIN_FRACTION:
+            raise BenchError(
+                f"no spot position on the CCD gets {LIT_MIN_FRACTION:.0%} of the beam back past the mirror"
+                " and the pupil; --dark-frames renders the dark frames anyway"
+            )
+    return cache[key]
 
 
 def offsets_for_spot(bench: BenchConfig, target_px: tuple[float, float]) -> tuple[float, float]:
@@ -205,11 +263,18 @@ def _campaign_frames(
 
 
 def plan_frames(
-    bench: BenchConfig, frames: int, sampling: str = "grid", seed: int = 1, sweeps: list[str] | None = None
+    bench: BenchConfig,
+    frames: int,
+    sampling: str = "grid",
+    seed: int = 1,
+    sweeps: list[str] | None = None,
+    dark_frames: bool = False,
 ) -> list[FrameSpec]:
     """The frames of a set: ``frames`` spot positions for each combination of the sweeps' values.
 
-    ``campaign`` takes the frames of the seed's launch protocol instead (``[campaign]``).
+    The spots are where the returned beam is lit (at least :data:`LIT_MIN_FRACTION` of it back)
+    unless ``dark_frames``. ``campaign`` takes the frames of the seed's launch protocol instead
+    (``[campaign]``).
     """
     if frames < 1:
         raise BenchError(f"--frames must be at least 1; got {frames}")
@@ -221,6 +286,7 @@ def plan_frames(
         )
     combos = list(itertools.product(*[[(k, v) for v in vals] for k, vals in parsed])) or [()]
     seeds = frame_seeds(seed, total)
+    lit_cache: dict[Any, LitField] = {}
     specs: list[FrameSpec] = []
     for combo in combos:
         b = bench.with_values(dict(combo))  # validates each swept key and value
@@ -228,7 +294,8 @@ def plan_frames(
             specs += _campaign_frames(b, frames, combo, len(specs))
             continue
         first = len(specs)
-        for k, target in enumerate(_targets(b, frames, sampling, seed)):
+        lit = None if dark_frames else _lit(b, lit_cache)
+        for k, target in enumerate(_targets(b, frames, sampling, seed, lit)):
             i = first + k  # the gimbal offsets are found by the frame's worker (FrameSpec)
             specs.append(FrameSpec(i, f"frame_{i:06d}", tuple(combo), target, None, None, int(seeds[i])))
     return specs

@@ -285,3 +285,36 @@ def test_frame_seeds_depend_on_the_index_alone_and_differ():
     bench = load_bench(overrides=TINY)
     specs = plan_frames(bench, 3, "grid", seed=5)
     assert [s.seed for s in specs] == list(small[:3]) and specs[0].d_phi is None
+
+
+def test_spots_are_placed_where_they_are_lit_unless_dark_frames_are_asked_for():
+    # Issue 11, item 4: half of a default 40-frame set had no light (the return missed the pupil
+    # beyond about 300 px from the centre), its manifest saying spot_in_frame = True all the same.
+    from avubench.bench.studies.dataset import LIT_MIN_FRACTION
+    from avubench.bench.truth import truth_record
+    from avubench.scenes.lit import returned_fraction_at
+
+    bench = load_bench()
+    inst = bench.instrument()
+
+    def lit(target):
+        d_phi, d_psi = offsets_for_spot(bench, target)
+        return returned_fraction_at(inst, bench.gimbal_angles().offset(d_phi, d_psi, 0.0))
+
+    specs = plan_frames(bench, 40, "grid", seed=1)
+    assert len(specs) == 40 and len({s.target_px for s in specs}) == 40  # exactly N, all distinct
+    assert min(lit(s.target_px) for s in specs) >= LIT_MIN_FRACTION - 0.02  # the mask is a 25² grid
+    dark = plan_frames(bench, 40, "grid", seed=1, dark_frames=True)
+    fractions = [lit(s.target_px) for s in dark]
+    assert len(dark) == 40 and min(fractions) == 0.0 and max(fractions) > 0.9
+    for sampling in ("random", "lhs"):
+        assert (
+            min(lit(s.target_px) for s in plan_frames(bench, 12, sampling, seed=2)) >= LIT_MIN_FRACTION - 0.02
+        )
+    # The truth record says whether its spot is lit, and how much of the beam comes back.
+    s = next(s for s, f in zip(dark, fractions, strict=True) if f == 0.0)
+    d_phi, d_psi = offsets_for_spot(bench, s.target_px)
+    truth = truth_record(bench, bench.gimbal_angles().offset(d_phi, d_psi, 0.0))
+    assert truth["spot_in_frame"] and not truth["spot_lit"] and truth["returned_fraction"] == 0.0
+    here = truth_record(bench)
+    assert here["spot_lit"] and here["returned_fraction"] == pytest.approx(0.9916, abs=0.005)
