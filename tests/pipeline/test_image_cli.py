@@ -55,6 +55,8 @@ def test_other_formats_are_read_as_they_are(frames, tmp_path, capsys, fmt):
     rep = _json(capsys, ["centroid", str(path), "--json", "--method", "tcom"])
     truth = json.loads((frames / "frame_0000.json").read_text())["truth"]
     assert abs(rep["centroid"]["x"] - truth["spot_x_px"]) < 0.1
+    # Issue 11, item 10: the same frame as an EXR (with its bench) is read in e⁻, as a bare file in DN.
+    assert rep["counts_unit"] == "DN"
     # Without a header, solve uses the bench given (here the one the frame was made with).
     rep = _json(capsys, ["solve", str(path), "--json", *SMALL])
     assert abs(rep["solution"]["solutions"]["exact"]["alpha_error_arcsec"]) < 5.0
