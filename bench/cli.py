@@ -271,7 +271,7 @@ def _print_measurement(rep: dict[str, Any]) -> None:
         "flags": ", ".join(rep["flags"]) or "none",
         "notes": ", ".join(rep["notes"]) or "none",
         "candidates": rep["candidates"],
-        "background, counts": rep["background_counts"],
+        f"background, {rep['counts_unit']}": rep["background_counts"],
     }
     if c is not None:
         rows |= {
