@@ -23,6 +23,7 @@ from avubench.bench.output.progress import progress_bar
 from avubench.bench.output.tables import print_kv, print_rows, print_table
 from avubench.bench.studies import analysis
 from avubench.bench.studies.dataset import DatasetError
+from avubench.bench.threads import pin_threads
 from avubench.pipeline.centroids import METHODS
 
 __all__ = ["main"]
@@ -531,6 +532,7 @@ def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argpa
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit code: 0 done, 1 a measurement failed (no spot), 2 bad input,
     130 interrupted."""
+    pin_threads()  # one BLAS/OpenMP thread: the fits are small, the cores are busy elsewhere
     parser = _parser()
     try:  # argparse exits on bad arguments, --help and --version: its code is returned
         args = _parse(parser, argv)

@@ -25,15 +25,16 @@ along the rows' index, so charge blooms and smears along a column.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from avubench.optics.instrument import SENSOR_MODELS, Instrument
+from avubench.optics.instrument import SENSOR_MODELS, Instrument, SensorSpec
 
-__all__ = ["MODELS", "DetectorFrame", "detect_frame", "photo_electrons"]
+__all__ = ["MODELS", "DetectorFrame", "detect_frame", "fixed_patterns", "photo_electrons"]
 
 #: The models in the order they are applied; the index seeds each model's random streams.
 MODELS = SENSOR_MODELS
@@ -103,17 +104,20 @@ def _bloom(e: NDArray[np.float64], well: float) -> tuple[NDArray[np.float64], ND
     return e, e >= well
 
 
-def detect_frame(inst: Instrument, irradiance_W_m2: NDArray[np.floating], seed: int) -> DetectorFrame:
-    """The DN frame of ``irradiance_W_m2`` (W m⁻², ``img[row, col]``), frame seed ``seed``."""
-    s = inst.sensor
-    t = s.exposure_s
-    mean = photo_electrons(inst, irradiance_W_m2)
-    spot_electrons = float(mean.sum())  # before PRNU: the light that arrived
-    shape = mean.shape
+@functools.lru_cache(maxsize=4)
+def fixed_patterns(
+    sensor: SensorSpec, shape: tuple[int, ...]
+) -> tuple[NDArray[np.float64] | None, NDArray[np.float64], NDArray[np.bool_]]:
+    """The sensor's fixed patterns over a frame of ``shape``: the PRNU gain (clipped at 0; ``None``
+    when off), the dark-current rate (e⁻/s, DSNU and hot pixels in it) and the hot pixels.
+
+    They depend on the sensor alone (``pattern_seed``), not on the frame, so they are drawn once
+    per sensor and shape and kept (read-only) for the frames that follow.
+    """
+    s = sensor
+    gain = None
     if s.on("prnu"):
-        gain = 1.0 + _rng(s.pattern_seed, "prnu", 0).normal(0.0, s.prnu, shape)
-        mean = mean * np.maximum(gain, 0.0)
-    e = _rng(seed, "shot_noise", 1).poisson(mean).astype(np.float64) if s.on("shot_noise") else mean.copy()
+        gain = np.maximum(1.0 + _rng(s.pattern_seed, "prnu", 0).normal(0.0, s.prnu, shape), 0.0)
     hot = np.zeros(shape, dtype=bool)
     dark_rate = np.zeros(shape)
     if s.on("dark_current"):
@@ -123,11 +127,30 @@ def detect_frame(inst: Instrument, irradiance_W_m2: NDArray[np.floating], seed: 
             mu, np.sqrt(np.log1p(sigma**2)), shape
         )
     if s.on("hot_pixels") and s.hot_pixel_count > 0:
+        size = int(np.prod(shape))
         idx = _rng(s.pattern_seed, "hot_pixels", 0).choice(
-            mean.size, size=min(s.hot_pixel_count, mean.size), replace=False
+            size, size=min(s.hot_pixel_count, size), replace=False
         )
         hot.flat[idx] = True
         dark_rate[hot] = s.hot_pixel_e_per_s
+    for a in (gain, dark_rate, hot):
+        if a is not None:
+            a.setflags(write=False)
+    return gain, dark_rate, hot
+
+
+def detect_frame(inst: Instrument, irradiance_W_m2: NDArray[np.floating], seed: int) -> DetectorFrame:
+    """The DN frame of ``irradiance_W_m2`` (W m⁻², ``img[row, col]``), frame seed ``seed``."""
+    s = inst.sensor
+    t = s.exposure_s
+    mean = photo_electrons(inst, irradiance_W_m2)
+    spot_electrons = float(mean.sum())  # before PRNU: the light that arrived
+    shape = mean.shape
+    gain, dark_rate, hot = fixed_patterns(s, shape)
+    if gain is not None:
+        mean = mean * gain
+    e = _rng(seed, "shot_noise", 1).poisson(mean).astype(np.float64) if s.on("shot_noise") else mean.copy()
+    hot = hot.copy()
     if s.on("dark_current") or s.on("hot_pixels"):
         dark = dark_rate * t
         e += _rng(seed, "dark_current", 1).poisson(dark) if s.on("shot_noise") else dark

@@ -361,6 +361,9 @@ def render_task(bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0
 
     configure_llvm()  # first: a worker of an outside cluster has not inherited the LLVM path
     from avubench.bench.studies.render_job import render_to_files
+    from avubench.bench.threads import pin_threads
+
+    pin_threads()  # one BLAS/OpenMP thread per worker process
 
     out = Path(out_dir)
     record_path = out / f"{spec.stem}.json"

@@ -145,3 +145,21 @@ def test_diffraction_keeps_the_spots_flux_and_centre():
     (x0, y0, f0), (x1, y1, f1) = centroid(geo.irradiance), centroid(dif.irradiance)
     assert f1 == pytest.approx(f0, rel=0.005) and np.hypot(x1 - x0, y1 - y0) < 0.005
     assert dif.irradiance.max() < geo.irradiance.max()  # the Airy disk spreads the peak
+
+
+def test_fixed_patterns_are_kept_per_sensor_and_change_nothing():
+    from avubench.scenes.detector import fixed_patterns
+
+    b = load_bench(overrides=["camera.width_px=64", "camera.height_px=48"])
+    inst = b.instrument()
+    img = np.full((48, 64), 1e-5)
+    fixed_patterns.cache_clear()
+    first = detect_frame(inst, img, seed=4)
+    assert fixed_patterns.cache_info().misses == 1
+    again = detect_frame(inst, img, seed=4)
+    assert fixed_patterns.cache_info().hits >= 1
+    assert np.array_equal(first.dn, again.dn) and np.array_equal(first.electrons, again.electrons)
+    fixed_patterns.cache_clear()  # drawn anew: the same bytes
+    assert np.array_equal(detect_frame(inst, img, seed=4).dn, first.dn)
+    gain, dark, hot = fixed_patterns(inst.sensor, (48, 64))
+    assert not gain.flags.writeable and not dark.flags.writeable and hot.sum() == 10
