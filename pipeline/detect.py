@@ -48,7 +48,10 @@ def find_candidates(img: NDArray[np.floating], bg: Background, k: float = 5.0) -
     a = np.asarray(img, dtype=np.float64)
     thr = bg.level + k * max(bg.sigma, 1e-12)
     mask = (a > thr).astype(np.uint8)
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    # 16-bit labels are several times faster; they hold every component while the pixels above
+    # threshold (an upper bound of the components) fit in them.
+    ltype = cv2.CV_16U if np.count_nonzero(mask) < 65535 else cv2.CV_32S
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8, ltype=ltype)
     out = []
     for i in range(1, n):
         x0, y0, w, h, area = (int(v) for v in stats[i])
