@@ -23,10 +23,17 @@ from avubench.bench.output.progress import progress_bar
 from avubench.bench.output.tables import print_kv, print_rows, print_table
 from avubench.bench.studies import analysis
 from avubench.bench.studies.dataset import DatasetError
+from avubench.bench.studies.methods import method_of
 from avubench.bench.threads import pin_threads
 from avubench.pipeline.centroids import METHODS
 
 __all__ = ["main"]
+
+#: How a centroid method is named on the command line (bench/studies/methods.py).
+METHOD_HELP = (
+    f"{', '.join(METHODS)} (default mle), MODULE:FUNCTION (a Python plug-in), exec:COMMAND"
+    " (an outside program), or a name registered under avubench.centroiders"
+)
 
 
 def _common(p: argparse.ArgumentParser, with_json: bool = True) -> None:
@@ -99,7 +106,9 @@ def _parser() -> argparse.ArgumentParser:
         metavar=("X_PX", "Y_PX"),
         help="spot position: column, row (integer at pixel centres), instead of an image",
     )
-    s.add_argument("--method", choices=tuple(METHODS), default="mle", help="centroid method for an image")
+    s.add_argument(
+        "--method", default="mle", metavar="METHOD", help=f"centroid method for an image; {METHOD_HELP}"
+    )
     s.add_argument(
         "--solver", choices=("paper", "exact", "both"), default="both", help="which solver(s) (default both)"
     )
@@ -114,7 +123,7 @@ def _parser() -> argparse.ArgumentParser:
         "centroid", help="find the spot in an image (EXR, PNG, 16-bit TIFF, .npy) and centroid it"
     )
     c.add_argument("image", metavar="IMAGE", help="the frame: EXR, PNG, 16-bit TIFF or .npy")
-    c.add_argument("--method", choices=tuple(METHODS), default="mle", help="centroid method (default mle)")
+    c.add_argument("--method", default="mle", metavar="METHOD", help=f"centroid method; {METHOD_HELP}")
     c.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
     ds = sub.add_parser(
@@ -157,7 +166,7 @@ def _parser() -> argparse.ArgumentParser:
     _common(cp)
     cp.add_argument("--launches", type=int, required=True, help="number of launches")
     cp.add_argument("--out", required=True, metavar="DIR", help="output folder for the tables")
-    cp.add_argument("--method", choices=tuple(METHODS), default="mle", help="centroid method (default mle)")
+    cp.add_argument("--method", default="mle", metavar="METHOD", help=f"centroid method; {METHOD_HELP}")
     cp.add_argument(
         "--no-budget", action="store_true", help="skip the error budget (one short run per error source)"
     )
@@ -168,7 +177,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     _common(bu)
     bu.add_argument("--out", required=True, metavar="DIR", help="output folder for the tables and report")
-    bu.add_argument("--method", choices=tuple(METHODS), default="mle", help="centroid method (default mle)")
+    bu.add_argument("--method", default="mle", metavar="METHOD", help=f"centroid method; {METHOD_HELP}")
 
     cm = sub.add_parser(
         "compare", help="autocollimation against the legacy star-simulator stand, same ПО and sensor"
@@ -199,9 +208,9 @@ def _parser() -> argparse.ArgumentParser:
     ev.add_argument(
         "--methods",
         nargs="+",
-        choices=tuple(METHODS),
         default=list(METHODS),
-        help="centroid methods (default all)",
+        metavar="METHOD",
+        help="centroid methods (default all built-in ones); with --dataset, plug-ins too: " + METHOD_HELP,
     )
     ev.add_argument(
         "--dataset", metavar="DIR", help="evaluate on the DN frames of a dataset instead of a sweep"
@@ -296,7 +305,7 @@ def _measured(rep: dict[str, Any]) -> int:
 def _cmd_centroid(args: argparse.Namespace) -> int:
     from avubench.bench.studies.image_jobs import centroid_report
 
-    rep = centroid_report(args.image, args.method)
+    rep = centroid_report(args.image, method_of(args.method))
     if args.json:
         _dump(rep)
     else:
@@ -310,7 +319,7 @@ def _cmd_solve(bench: BenchConfig | None, args: argparse.Namespace) -> int:
         from avubench.bench.studies.image_jobs import solve_image_report
 
         image, bench_path = args.inputs[0], (args.inputs[1] if len(args.inputs) > 1 else None)
-        rep = solve_image_report(image, bench_path, args.overrides, args.method)
+        rep = solve_image_report(image, bench_path, args.overrides, method_of(args.method))
         if args.json:
             _dump(rep)
             return _measured(rep)
@@ -339,7 +348,7 @@ def _cmd_budget(bench: BenchConfig, args: argparse.Namespace) -> None:
     from avubench.bench.studies.budget import run_budget
 
     with progress_bar(not args.json, transient=True) as progress:
-        budget = run_budget(bench, args.out, args.method, progress)
+        budget = run_budget(bench, args.out, method_of(args.method), progress)
     if args.json:
         _dump(budget.to_json())
         return
@@ -356,7 +365,8 @@ def _cmd_campaign(bench: BenchConfig, args: argparse.Namespace) -> None:
     from avubench.bench.studies.campaign import run_campaign
 
     with progress_bar(not args.json) as progress:
-        result = run_campaign(bench, args.launches, args.out, args.method, not args.no_budget, progress)
+        method = method_of(args.method)
+        result = run_campaign(bench, args.launches, args.out, method, not args.no_budget, progress)
     if args.json:
         _dump(result.to_json())
         return
@@ -399,7 +409,13 @@ def _cmd_dataset(bench: BenchConfig, args: argparse.Namespace) -> None:
         )
     with progress_bar(not args.json) as progress:
         summary = run_dataset(
-            bench, args.out, specs, workers=args.workers, scheduler=args.scheduler, progress=progress
+            bench,
+            args.out,
+            specs,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            progress=progress,
+            overwrite=args.overwrite,
         )
     if args.json:
         _dump(summary.to_json())
@@ -410,6 +426,10 @@ def _cmd_dataset(bench: BenchConfig, args: argparse.Namespace) -> None:
 def _cmd_centroid_eval(bench: BenchConfig, args: argparse.Namespace) -> None:
     from avubench.bench.studies.centroid_eval import run_dataset_evaluation, run_sweep_evaluation
 
+    for m in args.methods:  # each named method must exist, before any work
+        method_of(m)
+    if not args.dataset and any(m not in METHODS for m in args.methods):
+        raise ValueError("plug-in centroid methods run on frames: give them a dataset with --dataset DIR")
     with progress_bar(not args.json, transient=True) as progress:
         if args.dataset:
             result: Any = run_dataset_evaluation(args.dataset, args.out, args.methods, progress)

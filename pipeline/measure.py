@@ -37,6 +37,7 @@ from avubench.optics.units import DEG
 from avubench.pipeline.background import column_offsets, estimate_background
 from avubench.pipeline.centroids import Centroid, Cutout, centroid
 from avubench.pipeline.detect import Candidate, choose_spot, find_candidates
+from avubench.pipeline.plugins import Plugin
 from avubench.pipeline.solve import SpotSolution, solve_spot
 
 __all__ = ["Measurement", "measure", "to_counts"]
@@ -87,7 +88,7 @@ def to_counts(
 def measure(
     dn: NDArray[np.floating],
     inst: Instrument | None = None,
-    method: str = "mle",
+    method: str | Plugin = "mle",
     expected_px: tuple[float, float] | None = None,
     gimbal: GimbalAngles | None = None,
     k_sigma: float = 5.0,
@@ -97,6 +98,8 @@ def measure(
     """Run the pipeline on a frame ``dn[row, col]`` (module docstring).
 
     With ``solve = False`` the instrument only converts DN to counts: no α, γ are solved.
+    ``method`` is a built-in centroid's name or a :class:`~avubench.pipeline.plugins.Plugin`, which
+    is handed the whole frame in DN and the detected candidate's position.
     """
     counts, read, saturation = to_counts(dn, inst.sensor if inst is not None else None)
     flags: list[str] = []
@@ -127,7 +130,11 @@ def measure(
     if np.any(block >= saturation):
         flags.append("saturated")
     noise = max(read, math.sqrt(max(bg.sigma**2 - max(bg.level, 0.0), 0.0))) if inst is not None else bg.sigma
-    c = centroid(Cutout(block, x0, y0, bg.level, noise), method)
+    if isinstance(method, Plugin):
+        c, failure = method.measure(np.asarray(dn, dtype=np.float64), (spot.x, spot.y))
+        notes = [*notes, f"method_failed: {failure}"] if failure else notes
+    else:
+        c = centroid(Cutout(block, x0, y0, bg.level, noise), method)
     flags.extend(c.flags)
     solution = None
     if solve and inst is not None and math.isfinite(c.x):

@@ -37,12 +37,14 @@ from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.records import Record
 from avubench.bench.output.table import Table
 from avubench.bench.studies.launch import launch_statistics, plan_launch, run_frame
+from avubench.bench.studies.methods import method_name
 from avubench.optics.sensitivity import (
     PARAMETERS,
     OperatingPoint,
     jacobian_autodiff,
     jacobian_finite_difference,
 )
+from avubench.pipeline.plugins import Plugin
 
 __all__ = [
     "SOURCES",
@@ -487,7 +489,9 @@ class BudgetResult:
         )
 
 
-def error_budget(bench: BenchConfig, method: str = "mle", progress: Progress | None = None) -> BudgetResult:
+def error_budget(
+    bench: BenchConfig, method: str | Plugin = "mle", progress: Progress | None = None
+) -> BudgetResult:
     """The budget of ``bench`` (module docstring); ``progress("budget", done, total)`` per frame.
 
     ``frames`` holds every frame's row (:func:`bench.launch.run_frame`, with its ``run``: floor,
@@ -570,13 +574,13 @@ def error_budget(bench: BenchConfig, method: str = "mle", progress: Progress | N
         frames_per_segment=bench.budget.frames_per_segment,
         frames_per_run=len(plans["floor"][1]),
         runs=len(runs),
-        centroid_method=method,
+        centroid_method=method_name(method),
     )
     return BudgetResult(protocol, tuple(table), rss, jac, tuple(frames))
 
 
 def run_budget(
-    bench: BenchConfig, out_dir: str | Path, method: str = "mle", progress: Progress | None = None
+    bench: BenchConfig, out_dir: str | Path, method: str | Plugin = "mle", progress: Progress | None = None
 ) -> BudgetResult:
     """The budget alone (``avubench budget``): ``budget.json``, its CSV tables and ``budget.html``."""
     from avubench.bench.output.files import ensure_dir, write_json

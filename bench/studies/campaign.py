@@ -23,6 +23,7 @@ from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.studies.budget import BudgetResult
 from avubench.bench.studies.launch import FrameDraw, LaunchStatistics
+from avubench.pipeline.plugins import Plugin
 
 __all__ = ["CampaignResult", "run_campaign", "spot_pngs", "write_budget_files"]
 
@@ -85,7 +86,7 @@ def run_campaign(
     bench: BenchConfig,
     launches: int,
     out_dir: str | Path,
-    method: str = "mle",
+    method: str | Plugin = "mle",
     with_budget: bool = True,
     progress: Progress | None = None,
 ) -> CampaignResult:

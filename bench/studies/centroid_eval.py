@@ -27,9 +27,11 @@ from avubench.bench.output.records import Record
 from avubench.bench.output.table import Table
 from avubench.bench.output.tables_io import write_rows_csv
 from avubench.bench.studies.dataset_reader import Dataset, load_dataset
+from avubench.bench.studies.methods import method_name, method_of
 from avubench.pipeline.centroids import METHODS
 from avubench.pipeline.evaluate import COLUMNS, evaluate, summarise_sweep
 from avubench.pipeline.measure import gimbal_of_truth, measure
+from avubench.pipeline.plugins import Plugin
 
 __all__ = [
     "DATASET_COLUMNS",
@@ -51,14 +53,16 @@ DATASET_COLUMNS = (
 
 
 def evaluate_dataset(
-    ds: Dataset, methods: Iterable[str] = tuple(METHODS), progress: Callable[[int, int], None] | None = None
+    ds: Dataset,
+    methods: Iterable[str | Plugin] = tuple(METHODS),
+    progress: Callable[[int, int], None] | None = None,
 ) -> list[dict[str, Any]]:
     """Every method on every DN frame of a loaded set (:func:`load_dataset`), against its truth.
 
     One row per (method, frame): the centroid and its σ, its error against the analytic spot,
     the flags, and the exact solver's α, γ errors at the frame's gimbal readings.
     """
-    methods = list(methods)
+    methods = [method_of(m) if isinstance(m, str) else m for m in methods]
     rows = []
     for i in range(len(ds)):
         t = ds.truth(i)
@@ -71,8 +75,9 @@ def evaluate_dataset(
             sol = r.solution.solutions.get("exact") if r.solution else None
             rows.append(
                 {
-                    "method": m, "index": t["index"], "stem": t["stem"], "truth_x_px": expected[0],
-                    "truth_y_px": expected[1], "x_px": c.x if c else math.nan, "y_px": c.y if c else math.nan,
+                    "method": method_name(m), "index": t["index"], "stem": t["stem"],
+                    "truth_x_px": expected[0], "truth_y_px": expected[1],
+                    "x_px": c.x if c else math.nan, "y_px": c.y if c else math.nan,
                     "sigma_x_px": c.sigma_x if c else math.nan, "sigma_y_px": c.sigma_y if c else math.nan,
                     "error_x_px": (c.x - expected[0]) if c else math.nan,
                     "error_y_px": (c.y - expected[1]) if c else math.nan, "flags": ",".join(r.flags),

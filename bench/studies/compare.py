@@ -27,6 +27,7 @@ from avubench.bench.studies.launch import (
     run_frame,
 )
 from avubench.bench.studies.legacy import ErrorStatistics, StandResult, stand_monte_carlo
+from avubench.pipeline.plugins import Plugin
 
 __all__ = ["CompareResult", "run_compare"]
 
@@ -92,7 +93,7 @@ def run_compare(
     out_dir: str | Path,
     launches: int = 3,
     draws: int | None = None,
-    method: str = "mle",
+    method: str | Plugin = "mle",
     progress: Progress | None = None,
 ) -> CompareResult:
     """Run both methods on ``bench`` and write the comparison's files into ``out_dir`` (module docstring)."""

@@ -15,8 +15,10 @@ import math
 from typing import Any
 
 from avubench.bench.config import BenchConfig, bench_from_toml, load_bench
+from avubench.bench.studies.methods import method_name
 from avubench.pipeline.images import load_image
 from avubench.pipeline.measure import gimbal_of_truth, measure
+from avubench.pipeline.plugins import Plugin
 from avubench.pipeline.solve import solve_spot
 from avubench.scenes.render import IRRADIANCE_UNIT
 
@@ -35,7 +37,7 @@ def _expected(img: Any) -> tuple[float, float] | None:
     return None
 
 
-def _report(img: Any, bench: BenchConfig | None, method: str, solve: bool) -> dict[str, Any]:
+def _report(img: Any, bench: BenchConfig | None, method: str | Plugin, solve: bool) -> dict[str, Any]:
     truth = img.metadata.get("truth") or {}
     gimbal = gimbal_of_truth(truth) if truth else None
     inst = bench.instrument(gimbal) if bench is not None else None
@@ -50,7 +52,7 @@ def _report(img: Any, bench: BenchConfig | None, method: str, solve: bool) -> di
         "image": img.path,
         "shape": list(img.data.shape),
         "dtype": img.dtype,
-        "method": method,
+        "method": method_name(method),
         "bench": bench.origin if bench is not None else None,
         "nonfinite_px": img.nonfinite,
         "counts_unit": units,
@@ -67,14 +69,14 @@ def _report(img: Any, bench: BenchConfig | None, method: str, solve: bool) -> di
     return rep
 
 
-def centroid_report(path: str, method: str = "mle") -> dict[str, Any]:
+def centroid_report(path: str, method: str | Plugin = "mle") -> dict[str, Any]:
     """The spot and its centroid in the image at ``path``."""
     img = load_image(path)
     return _report(img, _frame_bench(img), method, solve=False)
 
 
 def solve_image_report(
-    path: str, bench_path: str | None, overrides: list[str], method: str = "mle"
+    path: str, bench_path: str | None, overrides: list[str], method: str | Plugin = "mle"
 ) -> dict[str, Any]:
     """The spot, its centroid and α, γ by both solvers, from the image at ``path``."""
     img = load_image(path)

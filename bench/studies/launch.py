@@ -32,6 +32,7 @@ from avubench.bench.config import BenchConfig
 from avubench.bench.output.table import Column, Table
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.units import ARCSEC
+from avubench.pipeline.plugins import Plugin
 
 __all__ = [
     "SEED_TABLE",
@@ -127,7 +128,7 @@ def truth_bench(bench: BenchConfig, d: FrameDraw) -> BenchConfig:
     return bench.with_values(truth_values(bench, d))
 
 
-def run_frame(bench: BenchConfig, d: FrameDraw, method: str = "mle") -> dict[str, Any]:
+def run_frame(bench: BenchConfig, d: FrameDraw, method: str | Plugin = "mle") -> dict[str, Any]:
     """Render, detect and measure frame ``d``; α, γ by both solvers against the launch's truth."""
     from avubench.pipeline.measure import measure
     from avubench.scenes.detector import detect_frame

@@ -103,6 +103,8 @@ def test_another_bench_or_frame_count_is_refused_and_overwrite_removes_the_old_f
     assert main(["dataset", *sets, "--frames", "3", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "holds another dataset (frames 2 → 3" in err and "--overwrite" in err
+    assert main(["dataset", *sets, "--frames", "3", "--out", str(tmp_path), "--overwrite", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["rendered"] == 3 and len(load_dataset(tmp_path)) == 3
 
 
 def test_a_live_run_holds_the_folder_and_a_dead_ones_lock_is_taken_over(bench, tmp_path):
@@ -207,6 +209,14 @@ def test_centroid_eval_runs_on_a_loaded_set(bench, tmp_path, capsys):
     lines = (tmp_path / "eval" / "centroid_eval_dataset.csv").read_text().splitlines()
     assert len(lines) == 1 + 2 * 2
     assert summary["methods"]["mle"]["rms_error_px"] < 0.2
+    # A plug-in beside the built-in ones: its +0.1 px bias in x is in its mean error, by name.
+    plugin = "tests.pipeline.plugin_examples:biased"
+    argv = ["centroid-eval", "--out", str(tmp_path / "eval2"), "--dataset", str(tmp_path / "set"),
+            "--methods", "com", plugin, "--json"]  # fmt: skip
+    assert main(argv) == 0
+    two = json.loads(capsys.readouterr().out)["methods"]
+    rows = (tmp_path / "eval2" / "centroid_eval_dataset.csv").read_text()
+    assert set(two) == {"com", plugin} and rows.count(plugin) == 2
 
 
 def test_campaign_sampling_takes_the_launch_protocol(tmp_path):
