@@ -216,6 +216,17 @@ def _parser() -> argparse.ArgumentParser:
         "--dataset", metavar="DIR", help="evaluate on the DN frames of a dataset instead of a sweep"
     )
 
+    sc = sub.add_parser(
+        "score",
+        help="score an outside algorithm's results file (stem,x_px,y_px[,sigma_px]) against a dataset",
+    )
+    sc.add_argument("dataset", metavar="DATASET", help="a dataset folder written by avubench dataset")
+    sc.add_argument(
+        "results", metavar="RESULTS.csv", help="the results: columns stem, x_px, y_px, optional sigma_px"
+    )
+    sc.add_argument("--out", default=None, metavar="DIR", help="write score.json and score_frames.csv here")
+    sc.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
     me = sub.add_parser(
         "method-error", help="the paper solver's method error over random nominal geometries (METHOD.md §6)"
     )
@@ -445,6 +456,17 @@ def _cmd_centroid_eval(bench: BenchConfig, args: argparse.Namespace) -> None:
     print(f"machine: {result.machine}")
 
 
+def _cmd_score(args: argparse.Namespace) -> int:
+    from avubench.bench.studies.score import score_results
+
+    card = score_results(args.dataset, args.results, args.out)
+    if args.json:
+        _dump(card.to_json())
+    else:
+        print_table(card.table())
+    return 0
+
+
 def _cmd_method_error(bench: BenchConfig, args: argparse.Namespace) -> None:
     if args.draws < 1:
         raise ValueError(f"--draws must be at least 1; got {args.draws}")
@@ -561,6 +583,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "centroid":
             return _cmd_centroid(args)
+        if args.command == "score":
+            return _cmd_score(args)
         bench = (
             None if args.command == "solve" and args.spot is None else load_bench(args.bench, args.overrides)
         )

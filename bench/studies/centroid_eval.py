@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +29,7 @@ from avubench.bench.output.table import Table
 from avubench.bench.output.tables_io import write_rows_csv
 from avubench.bench.studies.dataset_reader import Dataset, load_dataset
 from avubench.bench.studies.methods import method_name, method_of
+from avubench.bench.studies.score import FRAME_COLUMNS, Scorecard, score_rows
 from avubench.pipeline.centroids import METHODS
 from avubench.pipeline.evaluate import COLUMNS, evaluate, summarise_sweep
 from avubench.pipeline.measure import gimbal_of_truth, measure
@@ -56,11 +58,13 @@ def evaluate_dataset(
     ds: Dataset,
     methods: Iterable[str | Plugin] = tuple(METHODS),
     progress: Callable[[int, int], None] | None = None,
+    seconds: dict[str, float] | None = None,
 ) -> list[dict[str, Any]]:
     """Every method on every DN frame of a loaded set (:func:`load_dataset`), against its truth.
 
     One row per (method, frame): the centroid and its σ, its error against the analytic spot,
-    the flags, and the exact solver's α, γ errors at the frame's gimbal readings.
+    the flags, and the exact solver's α, γ errors at the frame's gimbal readings. ``seconds``,
+    if given, gathers each method's time (the whole pipeline on the frame).
     """
     methods = [method_of(m) if isinstance(m, str) else m for m in methods]
     rows = []
@@ -70,7 +74,10 @@ def evaluate_dataset(
         dn = ds.image(i, "dn")
         expected = (t["spot_x_px"], t["spot_y_px"])
         for m in methods:
+            t0 = time.perf_counter()
             r = measure(dn, inst, m, expected, gimbal_of_truth(t))
+            if seconds is not None:
+                seconds[method_name(m)] = seconds.get(method_name(m), 0.0) + time.perf_counter() - t0
             c = r.centroid
             sol = r.solution.solutions.get("exact") if r.solution else None
             rows.append(
@@ -169,10 +176,20 @@ def run_dataset_evaluation(
     out = ensure_dir(out_dir)
     ds = load_dataset(dataset)
     step = counter(progress, "centroid-eval", len(ds))
-    rows = evaluate_dataset(ds, methods, progress=lambda i, n: step())
+    seconds: dict[str, float] = {}
+    rows = evaluate_dataset(ds, methods, progress=lambda i, n: step(), seconds=seconds)
     write_rows_csv(rows, out / "centroid_eval_dataset.csv", DATASET_COLUMNS)
+    frames = [
+        {
+            **{k: r[k] for k in FRAME_COLUMNS if k in r},
+            "sigma_px": r["sigma_x_px"],
+            "failed": not math.isfinite(r["x_px"]),
+        }
+        for r in rows
+    ]
+    write_json(out / "score.json", Scorecard(str(dataset), score_rows(frames, seconds)).to_json())
     result = DatasetEvaluation(
-        str(dataset), len(ds), ("centroid_eval_dataset.csv",), summarise_dataset(rows, methods),
+        str(dataset), len(ds), ("centroid_eval_dataset.csv", "score.json"), summarise_dataset(rows, methods),
         machine_description(), tuple(rows),
     )  # fmt: skip
     write_json(out / "centroid_eval_dataset.json", result.to_json())

@@ -328,3 +328,39 @@ def test_spots_are_placed_where_they_are_lit_unless_dark_frames_are_asked_for():
     assert truth["spot_in_frame"] and not truth["spot_lit"] and truth["returned_fraction"] == 0.0
     here = truth_record(bench)
     assert here["spot_lit"] and here["returned_fraction"] == pytest.approx(0.9916, abs=0.005)
+
+
+def test_an_outside_results_file_is_scored_against_the_truth(bench, tmp_path, capsys):
+    # Issue 14: a results file with a known offset and a missing frame is scored as such.
+    run_dataset(bench, tmp_path / "set", plan_frames(bench, 4, "grid", seed=6), workers=1)
+    ds = load_dataset(tmp_path / "set")
+    lines = ["stem,x_px,y_px,sigma_px"]
+    for i in range(3):  # the fourth frame is missing; the third is not a number
+        t = ds.truth(i)
+        x = "nan" if i == 2 else repr(t["spot_x_px"] + 0.2)
+        lines.append(f"{t['stem']},{x},{t['spot_y_px']!r},0.01")
+    results = tmp_path / "my_firmware.csv"
+    results.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "score"
+    assert main(["score", str(tmp_path / "set"), str(results), "--out", str(out), "--json"]) == 0
+    card = json.loads(capsys.readouterr().out)
+    s = card["methods"]["my_firmware"]
+    assert (s["frames"], s["failures"]) == (4, 2) and s["time_per_frame_s"] is None
+    assert s["bias_x_px"] == pytest.approx(0.2, abs=1e-9) and s["bias_y_px"] == pytest.approx(0.0, abs=1e-9)
+    assert s["rms_px"] == pytest.approx(0.2, abs=1e-9)
+    assert s["alpha_rms_arcsec"] == pytest.approx(0.2 * 26.8, rel=0.02)  # half a pixel's angle per px
+    assert json.loads((out / "score.json").read_text()) == card
+    assert len((out / "score_frames.csv").read_text().splitlines()) == 1 + 4
+    # The same schema from centroid-eval --dataset, with its time per frame.
+    assert main(["centroid-eval", "--out", str(tmp_path / "ev"), "--dataset", str(tmp_path / "set"),
+                 "--methods", "com", "--json"]) == 0  # fmt: skip
+    capsys.readouterr()
+    com = json.loads((tmp_path / "ev" / "score.json").read_text())["methods"]["com"]
+    assert set(com) == set(s) and com["failures"] == 0 and com["time_per_frame_s"] > 0
+    # Bad files: one line, exit 2.
+    (tmp_path / "bad.csv").write_text("name,x,y\nframe_000000,1,2\n")
+    (tmp_path / "alien.csv").write_text("stem,x_px,y_px\nframe_999999,1,2\n")
+    for name, message in (("bad.csv", "needs the columns stem, x_px, y_px"), ("alien.csv", "frames not in")):
+        assert main(["score", str(tmp_path / "set"), str(tmp_path / name)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and message in err
