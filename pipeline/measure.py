@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from avubench.optics.forward import predict_spot
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.instrument import Instrument, SensorSpec
 from avubench.optics.units import DEG
@@ -40,7 +41,7 @@ from avubench.pipeline.detect import Candidate, choose_spot, find_candidates
 from avubench.pipeline.plugins import Plugin
 from avubench.pipeline.solve import SpotSolution, solve_spot
 
-__all__ = ["Measurement", "measure", "to_counts"]
+__all__ = ["Measurement", "known_spot", "measure", "to_counts"]
 
 
 @dataclass(frozen=True)
@@ -142,6 +143,15 @@ def measure(
     return Measurement(
         tuple(dict.fromkeys(flags)), bg.level, bg.sigma, len(cands), spot, c, tuple(notes), solution
     )
+
+
+def known_spot(inst: Instrument, gimbal: GimbalAngles | None = None) -> tuple[float, float]:
+    """Where the instrument expects its spot from what it knows, px: the nominal mounting (α, γ,
+    β_f taken as 0), the passport, the bore errors and the gimbal readings (default its own). The
+    detection's expected position in a launch: never the truth."""
+    known = replace(inst.geometry, alpha=0.0, gamma=0.0, beta_f=0.0)
+    g = inst.gimbal if gimbal is None else gimbal
+    return predict_spot(known, g, inst.camera, inst.reticle_m).spot_px
 
 
 def gimbal_of_truth(truth: dict[str, Any]) -> GimbalAngles | None:

@@ -130,7 +130,7 @@ def truth_bench(bench: BenchConfig, d: FrameDraw) -> BenchConfig:
 
 def run_frame(bench: BenchConfig, d: FrameDraw, method: str | Plugin = "mle") -> dict[str, Any]:
     """Render, detect and measure frame ``d``; α, γ by both solvers against the launch's truth."""
-    from avubench.pipeline.measure import measure
+    from avubench.pipeline.measure import known_spot, measure
     from avubench.scenes.detector import detect_frame
     from avubench.scenes.render import render_frame
 
@@ -138,8 +138,10 @@ def run_frame(bench: BenchConfig, d: FrameDraw, method: str | Plugin = "mle") ->
     truth = tb.instrument(d.true_gimbal)
     frame = render_frame(truth, tb.render_settings(), seed=d.seed)
     dn = detect_frame(truth, frame.irradiance, d.seed).dn
-    # The pipeline knows only the passport bench and the readings.
-    meas = measure(dn, bench.instrument(d.readings), method, frame.spots["main"])
+    # The pipeline knows only the passport bench and the readings: it looks for the spot where
+    # they put it, not where the truth does.
+    known = bench.instrument(d.readings)
+    meas = measure(dn, known, method, known_spot(known))
     row: dict[str, Any] = {
         "launch": d.launch, "segment": d.segment, "frame": d.frame, "t_s": d.t_s, "seed": d.seed,
         "true_alpha_arcsec": d.alpha_arcsec, "true_gamma_arcsec": d.gamma_arcsec,

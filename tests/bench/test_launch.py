@@ -11,6 +11,7 @@ import pytest
 from avubench.bench.cli import main
 from avubench.bench.config import load_bench
 from avubench.bench.studies.launch import SEED_TABLE, launch_statistics, plan_launch, run_frame
+from avubench.optics.forward import predict_spot
 from avubench.optics.solvers import method_error
 from avubench.optics.units import to_arcsec
 
@@ -129,3 +130,28 @@ def test_campaign_cli_writes_its_tables(tmp_path, capsys):
     assert main(["campaign", *sets, "--launches", "2", "--out", str(tmp_path), "--no-budget", "--json"]) == 0
     assert "budget" not in json.loads(capsys.readouterr().out)
     assert not [p.name for p in tmp_path.iterdir() if p.name.startswith(("budget", "sensitivities"))]
+
+
+def test_the_spot_is_looked_for_where_the_instrument_expects_it_not_at_the_truth(monkeypatch):
+    # Issue 14: detection in a launch was handed the true spot. With a mounting 600″ off nominal,
+    # what the instrument knows (nominal mounting, passport, readings) puts the spot pixels away.
+    from avubench.bench.studies import launch
+    from avubench.pipeline import measure as measure_mod
+
+    bench = load_bench(
+        overrides=[*TINY, *QUIET, "mounting.alpha_arcsec=600", "campaign.frames_per_segment=1"]
+    )
+    d = plan_launch(bench, 0)[0]
+    seen, real = [], measure_mod.measure
+
+    def spy(dn, inst, method, expected, *a, **k):
+        seen.append(expected)
+        return real(dn, inst, method, expected, *a, **k)
+
+    monkeypatch.setattr(measure_mod, "measure", spy)
+    row = launch.run_frame(bench, d)
+    truth_spot = predict_spot(
+        bench.geometry(), d.true_gimbal, bench.camera_model(), bench.reticle_m()
+    ).spot_px
+    assert np.hypot(seen[0][0] - truth_spot[0], seen[0][1] - truth_spot[1]) > 5.0  # not the truth ...
+    assert np.hypot(row["x_px"] - truth_spot[0], row["y_px"] - truth_spot[1]) < 0.1  # ... yet found
