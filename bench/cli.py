@@ -437,13 +437,12 @@ def _cmd_dataset(bench: BenchConfig, args: argparse.Namespace) -> None:
 def _cmd_centroid_eval(bench: BenchConfig, args: argparse.Namespace) -> None:
     from avubench.bench.studies.centroid_eval import run_dataset_evaluation, run_sweep_evaluation
 
-    for m in args.methods:  # each named method must exist, before any work
-        method_of(m)
+    methods = [method_of(m) for m in args.methods]  # each named method must exist, before any work
     if not args.dataset and any(m not in METHODS for m in args.methods):
         raise ValueError("plug-in centroid methods run on frames: give them a dataset with --dataset DIR")
     with progress_bar(not args.json, transient=True) as progress:
         if args.dataset:
-            result: Any = run_dataset_evaluation(args.dataset, args.out, args.methods, progress)
+            result: Any = run_dataset_evaluation(args.dataset, args.out, methods, progress)
         else:
             result = run_sweep_evaluation(
                 bench, args.out, args.sigmas, args.signals, args.phases, args.trials, args.methods, progress

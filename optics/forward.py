@@ -17,12 +17,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from avubench.optics.arrays import NUMPY, namespace
 from avubench.optics.camera import Camera
 from avubench.optics.chain import pzs_angles
 from avubench.optics.geometry import Geometry, GimbalAngles
 from avubench.optics.rotations import Matrix
+from avubench.optics.units import ARCSEC
 
 __all__ = [
     "SpotPrediction",
@@ -31,6 +33,7 @@ __all__ = [
     "predict_spot",
     "reflect",
     "source_direction",
+    "spot_response",
 ]
 
 
@@ -107,6 +110,24 @@ def predict_spot(
     xy = camera.direction_to_pixel(u)
     phi, psi = pzs_angles(n)
     return SpotPrediction(n, s, u, (xp.scalar(xy[0]), xp.scalar(xy[1])), phi, psi)
+
+
+def spot_response(
+    geom: Geometry,
+    base: GimbalAngles,
+    camera: Camera,
+    reticle_m: tuple[float, float],
+    d: tuple[float, float] = (0.0, 0.0),
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The analytic spot (px) at readings ``base`` offset by ``d = (Δφ, Δψ)`` (rad), and its response
+    to φ and ψ there, px/rad: forward differences of one arcsecond (numpy)."""
+
+    def spot(d_phi: float, d_psi: float) -> NDArray[np.float64]:
+        return np.array(predict_spot(geom, base.offset(d_phi, d_psi, 0.0), camera, reticle_m).spot_px)
+
+    s = spot(d[0], d[1])
+    J = np.column_stack([(spot(d[0] + ARCSEC, d[1]) - s) / ARCSEC, (spot(d[0], d[1] + ARCSEC) - s) / ARCSEC])
+    return s, J
 
 
 def normal_from_spot(camera: Camera, spot_px: tuple[float, float], reticle_m: tuple[float, float]) -> Matrix:

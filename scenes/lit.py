@@ -16,10 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from avubench.optics.forward import predict_spot, source_direction
+from avubench.optics.forward import source_direction, spot_response
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.instrument import Instrument
-from avubench.optics.units import ARCSEC
 from avubench.optics.vignetting import returned_fraction
 from avubench.scenes.layout import layout
 
@@ -90,13 +89,7 @@ def lit_field(
     (``x0, y0, x1, y1`` px). Each position is reached by turning φ, ψ off ``inst``'s readings along
     the spot's linear response there; the field is smooth, so the grid maps it to a few pixels."""
     g0 = inst.gimbal
-
-    def spot(d_phi: float, d_psi: float) -> NDArray[np.float64]:
-        g = g0.offset(d_phi, d_psi, 0.0)
-        return np.array(predict_spot(inst.geometry, g, inst.camera, inst.reticle_m).spot_px)
-
-    s0 = spot(0.0, 0.0)
-    J = np.column_stack([(spot(ARCSEC, 0.0) - s0) / ARCSEC, (spot(0.0, ARCSEC) - s0) / ARCSEC])
+    s0, J = spot_response(inst.geometry, g0, inst.camera, inst.reticle_m)
     xs = np.linspace(window[0], window[2], n)
     ys = np.linspace(window[1], window[3], n)
     frac = np.zeros((n, n))

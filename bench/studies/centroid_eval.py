@@ -10,7 +10,6 @@ pixels, α and γ errors in arcsec.
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -70,7 +69,7 @@ def evaluate_dataset(
     rows = []
     for i in range(len(ds)):
         t = ds.truth(i)
-        inst = ds.bench.with_overrides(json.loads(t.get("overrides", "[]"))).instrument()
+        inst = ds.frame_bench(i).instrument()
         dn = ds.image(i, "dn")
         expected = (t["spot_x_px"], t["spot_y_px"])
         for m in methods:
@@ -169,10 +168,13 @@ class SweepEvaluation(Record):
 
 
 def run_dataset_evaluation(
-    dataset: str | Path, out_dir: str | Path, methods: Iterable[str], progress: Progress | None = None
+    dataset: str | Path,
+    out_dir: str | Path,
+    methods: Iterable[str | Plugin],
+    progress: Progress | None = None,
 ) -> DatasetEvaluation:
     """Every method on the frames of ``dataset``; writes ``centroid_eval_dataset.csv``, ``.json``."""
-    methods = list(methods)
+    methods = [method_of(m) if isinstance(m, str) else m for m in methods]
     out = ensure_dir(out_dir)
     ds = load_dataset(dataset)
     step = counter(progress, "centroid-eval", len(ds))
@@ -188,8 +190,9 @@ def run_dataset_evaluation(
         for r in rows
     ]
     write_json(out / "score.json", Scorecard(str(dataset), score_rows(frames, seconds)).to_json())
+    names = [method_name(m) for m in methods]
     result = DatasetEvaluation(
-        str(dataset), len(ds), ("centroid_eval_dataset.csv", "score.json"), summarise_dataset(rows, methods),
+        str(dataset), len(ds), ("centroid_eval_dataset.csv", "score.json"), summarise_dataset(rows, names),
         machine_description(), tuple(rows),
     )  # fmt: skip
     write_json(out / "centroid_eval_dataset.json", result.to_json())

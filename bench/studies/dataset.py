@@ -44,8 +44,7 @@ from avubench.bench.output.files import atomic_path, ensure_dir, write_json
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.records import Record
 from avubench.bench.studies.dataset_folder import DatasetError, check_plan, folder_lock, plan_fingerprint
-from avubench.optics.forward import predict_spot
-from avubench.optics.units import ARCSEC
+from avubench.optics.forward import predict_spot, spot_response
 from avubench.scenes.lit import LitField, lit_field
 
 __all__ = [
@@ -209,16 +208,12 @@ def _lit(bench: BenchConfig, cache: dict[Any, LitField]) -> LitField:
 def offsets_for_spot(bench: BenchConfig, target_px: tuple[float, float]) -> tuple[float, float]:
     """Offsets (rad) of φ, ψ from the bench's attitude that put the analytic spot on ``target_px``."""
     geom, cam, ret, g0 = bench.geometry(), bench.camera_model(), bench.reticle_m(), bench.gimbal_angles()
-
-    def spot(d: np.ndarray) -> np.ndarray:
-        return np.array(predict_spot(geom, g0.offset(d[0], d[1], 0.0), cam, ret).spot_px)
-
     d = np.zeros(2)
     for _ in range(30):
-        r = spot(d) - np.asarray(target_px)
+        s, J = spot_response(geom, g0, cam, ret, (float(d[0]), float(d[1])))
+        r = s - np.asarray(target_px)
         if np.max(np.abs(r)) < 1e-9:
             break
-        J = np.column_stack([(spot(d + e) - spot(d)) / ARCSEC for e in np.eye(2) * ARCSEC])
         d = d - np.linalg.solve(J, r)
     return float(d[0]), float(d[1])
 

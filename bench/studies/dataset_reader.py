@@ -12,6 +12,7 @@ truth record's fields and the frame's seed; :meth:`Dataset.verify` checks the ha
 from __future__ import annotations
 
 import hashlib
+import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -43,6 +44,10 @@ class Dataset:
     def truth(self, i: int) -> dict[str, Any]:
         """Frame ``i``'s manifest row: truth fields, seed, file paths and hashes."""
         return self.rows[i]
+
+    def frame_bench(self, i: int) -> BenchConfig:
+        """The bench frame ``i`` was rendered with: the set's, with the frame's own overrides."""
+        return self.bench.with_overrides(json.loads(self.rows[i].get("overrides", "[]")))
 
     def image(self, i: int, kind: str = "dn") -> NDArray[np.float64]:
         """Frame ``i`` as float64 ``img[row, col]``: ``dn`` (DN), ``dn_png`` or ``irradiance`` (W m⁻²)."""

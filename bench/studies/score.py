@@ -17,7 +17,6 @@ the analytic spot of the frame's truth record.
 from __future__ import annotations
 
 import csv
-import json
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -114,7 +113,7 @@ def frame_row(
     failed = xy is None or not all(math.isfinite(v) for v in xy)
     ea = eg = math.nan
     if not failed:
-        inst = ds.bench.with_overrides(json.loads(t.get("overrides", "[]"))).instrument()
+        inst = ds.frame_bench(i).instrument()
         try:
             sol = solve_spot(inst, xy, gimbal=gimbal_of_truth(t)).solutions["exact"]  # type: ignore[arg-type]
             ea, eg = sol.alpha_error_arcsec, sol.gamma_error_arcsec
