@@ -315,6 +315,9 @@ def test_spots_are_placed_where_they_are_lit_unless_dark_frames_are_asked_for():
     assert len(specs) == 40 and len({s.target_px for s in specs}) == 40  # exactly N, all distinct
     assert min(lit(s.target_px) for s in specs) >= LIT_MIN_FRACTION - 0.02  # the mask is a 25² grid
     dark = plan_frames(bench, 40, "grid", seed=1, dark_frames=True)
+    from avubench.bench.cli import _parser
+
+    assert _parser().parse_args(["dataset", "--frames", "4", "--out", "D", "--dark-frames"]).dark_frames
     fractions = [lit(s.target_px) for s in dark]
     assert len(dark) == 40 and min(fractions) == 0.0 and max(fractions) > 0.9
     for sampling in ("random", "lhs"):
