@@ -22,7 +22,7 @@ from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import progress_bar
 from avubench.bench.output.tables import print_kv, print_rows, print_table
 from avubench.bench.studies import analysis
-from avubench.bench.studies.dataset import DatasetError
+from avubench.bench.studies.dataset import SAMPLINGS, DatasetError
 from avubench.bench.studies.methods import method_of
 from avubench.bench.threads import pin_threads
 from avubench.pipeline.centroids import METHODS
@@ -130,7 +130,14 @@ def _parser() -> argparse.ArgumentParser:
         "dataset", help="render a synthetic dataset on Dask: frames, truth, a Parquet manifest"
     )
     _common(ds, with_json=True)
-    ds.add_argument("--frames", type=int, required=True, help="spot positions (per sweep combination)")
+    ds.add_argument("--frames", type=int, default=None, help="spot positions (per sweep combination)")
+    ds.add_argument(
+        "--suite",
+        default=None,
+        metavar="NAME",
+        help="a named, versioned benchmark suite (nominal, low-snr, defocus-sweep, ghost-and-hot-pixels,"
+        " field-edge, saturation): its bench, frames and sampling; only --seed varies it",
+    )
     ds.add_argument("--out", required=True, metavar="DIR", help="the dataset's folder (created if needed)")
     ds.add_argument("--seed", type=int, default=1, help="seed of the plan and of every frame's seed")
     where = ds.add_mutually_exclusive_group()
@@ -138,8 +145,8 @@ def _parser() -> argparse.ArgumentParser:
     where.add_argument("--scheduler", metavar="ADDRESS", help="an existing dask.distributed scheduler")
     ds.add_argument(
         "--sampling",
-        choices=("grid", "random", "lhs", "campaign"),
-        default="grid",
+        choices=SAMPLINGS,
+        default=None,
         help="spots over the field, or the frames of the seed's launches ([campaign])",
     )
     ds.add_argument(
@@ -410,7 +417,24 @@ def _cmd_dataset(bench: BenchConfig, args: argparse.Namespace) -> None:
 
     if args.workers < 1:
         raise ValueError(f"--workers must be at least 1; got {args.workers}")
-    specs = plan_frames(bench, args.frames, args.sampling, args.seed, args.sweep, args.dark_frames)
+    suite = None
+    if args.suite is not None:
+        from avubench.bench.studies.suites import suite_plan
+
+        plan_flags = (
+            ("a bench file", args.bench), ("--set", args.overrides), ("--frames", args.frames is not None),
+            ("--sampling", args.sampling), ("--sweep", args.sweep), ("--dark-frames", args.dark_frames),
+        )  # fmt: skip
+        mixed = [flag for flag, given in plan_flags if given]
+        if mixed:
+            raise ValueError(f"--suite fixes the bench and the plan; drop {', '.join(mixed)}")
+        chosen, bench, specs = suite_plan(args.suite, args.seed)
+        suite = chosen.tag(args.seed)
+    elif args.frames is None:
+        raise ValueError("dataset needs --frames N, or a benchmark --suite NAME")
+    else:
+        sampling = args.sampling or "grid"
+        specs = plan_frames(bench, args.frames, sampling, args.seed, args.sweep, args.dark_frames)
     if len(specs) >= 1000:  # a long run: say what it will take before it starts
         gb = disk_estimate_bytes(bench, len(specs)) / 1e9
         print(
@@ -427,6 +451,7 @@ def _cmd_dataset(bench: BenchConfig, args: argparse.Namespace) -> None:
             scheduler=args.scheduler,
             progress=progress,
             overwrite=args.overwrite,
+            suite=suite,
         )
     if args.json:
         _dump(summary.to_json())

@@ -1,4 +1,5 @@
-"""Plots as PNG files: the centroid evaluation's S-curve and RMS over the Cramér–Rao bound."""
+"""Plots as PNG files: the centroid evaluation's S-curve and RMS over the Cramér–Rao bound, and a
+scorecard's S-curve and error against signal."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import numpy as np
 
 from avubench.bench.output.files import atomic_path
 
-__all__ = ["plot_evaluation", "save_png"]
+__all__ = ["plot_evaluation", "plot_score", "save_png"]
 
 
 def plot_evaluation(rows: list[dict[str, Any]], out_dir: str | Path) -> list[Path]:
@@ -51,6 +52,54 @@ def plot_evaluation(rows: list[dict[str, Any]], out_dir: str | Path) -> list[Pat
         ax.set_xlabel("signal, e⁻")
     axes[0][0].legend(fontsize=8)
     paths.append(save_png(fig, out / "centroid_rms_over_crb.png"))
+    return paths
+
+
+def plot_score(rows: list[dict[str, Any]], out_dir: str | Path, bins: int = 10) -> list[Path]:
+    """A scorecard's two PNG plots from its per-frame rows (``score_frames.csv``'s columns): each
+    method's mean error in x and in y against the spot's sub-pixel phase in that axis (the S-curve,
+    ``bins`` bins over −½ … ½ px), and its radial error per frame against the spot's signal, with
+    the Cramér–Rao bound of those frames."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out_dir)
+    ok = [r for r in rows if not r["failed"]]
+    methods = list(dict.fromkeys(r["method"] for r in rows))
+    edges = np.linspace(-0.5, 0.5, bins + 1)
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    fig, axes = plt.subplots(1, 2, figsize=(9.6, 3.6), sharey=True)
+    for ax, axis in zip(axes, "xy", strict=True):
+        for m in methods:
+            ph = np.array([r[f"phase_{axis}_px"] for r in ok if r["method"] == m])
+            err = np.array([r[f"error_{axis}_px"] for r in ok if r["method"] == m])
+            k = np.clip(np.digitize(ph, edges) - 1, 0, bins - 1)
+            mean = [err[k == b].mean() if np.any(k == b) else np.nan for b in range(bins)]
+            ax.plot(mid, mean, marker="o", ms=3, label=m)
+        ax.axhline(0.0, color="grey", lw=0.5)
+        ax.set_xlabel(f"sub-pixel phase in {axis}, px")
+        ax.set_title(f"bias in {axis} against phase")
+    axes[0].set_ylabel("mean error, px")
+    axes[0].legend(fontsize=8)
+    paths = [save_png(fig, out / "score_s_curve.png")]
+    fig, ax = plt.subplots(figsize=(9.6, 3.6))
+    for m in methods:
+        mine = [r for r in ok if r["method"] == m]
+        ax.plot([r["signal_e"] for r in mine], [np.hypot(r["error_x_px"], r["error_y_px"]) for r in mine],
+                ".", ms=4, alpha=0.7, label=m)  # fmt: skip
+    frames = list({r["stem"]: r for r in rows}.values())
+    pts = sorted((r["signal_e"], np.hypot(r["crb_x_px"], r["crb_y_px"])) for r in frames)
+    if pts:
+        ax.plot(*zip(*pts, strict=True), "k--", lw=0.9, label="Cramér–Rao bound")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("signal of the spot, e⁻")
+    ax.set_ylabel("radial error, px")
+    ax.set_title("error against signal, per frame")
+    ax.legend(fontsize=8)
+    paths.append(save_png(fig, out / "score_error_vs_signal.png"))
     return paths
 
 

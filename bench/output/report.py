@@ -176,6 +176,27 @@ def campaign_report(
     return html_page("avubench campaign", parts, path)
 
 
+def scorecard_report(
+    path: str | Path, table: Table, plots: Sequence[Path], dataset: str, suite: dict[str, Any] | None
+) -> Path:
+    """Write a scorecard's page (:mod:`avubench.bench.studies.score`) to ``path``: the methods side by
+    side (``table``) and its PNG ``plots``, embedded."""
+    what = "no suite"
+    if suite:
+        what = f"benchmark suite {suite['name']} v{suite['version']}, seed {suite['seed']}"
+    parts = [
+        "<h1>avubench scorecard</h1>",
+        f"<p>{html.escape(dataset)}: {html.escape(what)}. Errors are centroid minus the analytic spot of "
+        "each frame's truth; α, γ: each frame's centroid through the exact solver at its readings; CRB: "
+        "the Cramér–Rao bound of the same frames (Gaussian-equivalent, docs/PIPELINE.md).</p>",
+        html_table(table, "Methods side by side"),
+    ]
+    for p in plots:
+        uri = "data:image/png;base64," + base64.b64encode(Path(p).read_bytes()).decode("ascii")
+        parts.append(_img(Path(p).stem.replace("score_", "").replace("_", " "), uri))
+    return html_page("avubench scorecard", parts, path)
+
+
 def compare_report(path: str | Path, result: CompareResult) -> Path:
     """Write the method comparison (:func:`avubench.bench.studies.compare.run_compare`) to ``path``:
     its table, and the errors of the autocollimation frames and launches and of the stand's draws

@@ -28,10 +28,10 @@ from avubench.bench.output.table import Table
 from avubench.bench.output.tables_io import write_rows_csv
 from avubench.bench.studies.dataset_reader import Dataset, load_dataset
 from avubench.bench.studies.methods import method_name, method_of
-from avubench.bench.studies.score import FRAME_COLUMNS, Scorecard, score_rows
+from avubench.bench.studies.score import Scorecard, frame_bound, frame_row, score_rows, write_scorecard
 from avubench.pipeline.centroids import METHODS
 from avubench.pipeline.evaluate import COLUMNS, evaluate, summarise_sweep
-from avubench.pipeline.measure import gimbal_of_truth, measure
+from avubench.pipeline.measure import gimbal_of_truth, known_spot, measure
 from avubench.pipeline.plugins import Plugin
 
 __all__ = [
@@ -63,7 +63,9 @@ def evaluate_dataset(
 
     One row per (method, frame): the centroid and its σ, its error against the analytic spot,
     the flags, and the exact solver's α, γ errors at the frame's gimbal readings. ``seconds``,
-    if given, gathers each method's time (the whole pipeline on the frame).
+    if given, gathers each method's time (the whole pipeline on the frame). The spot is searched
+    for where the instrument expects it (:func:`avubench.pipeline.measure.known_spot`), never at
+    the truth.
     """
     methods = [method_of(m) if isinstance(m, str) else m for m in methods]
     rows = []
@@ -72,9 +74,10 @@ def evaluate_dataset(
         inst = ds.frame_bench(i).instrument()
         dn = ds.image(i, "dn")
         expected = (t["spot_x_px"], t["spot_y_px"])
+        gimbal = gimbal_of_truth(t)
         for m in methods:
             t0 = time.perf_counter()
-            r = measure(dn, inst, m, expected, gimbal_of_truth(t))
+            r = measure(dn, inst, m, known_spot(inst, gimbal), gimbal)
             if seconds is not None:
                 seconds[method_name(m)] = seconds.get(method_name(m), 0.0) + time.perf_counter() - t0
             c = r.centroid
@@ -173,7 +176,8 @@ def run_dataset_evaluation(
     methods: Iterable[str | Plugin],
     progress: Progress | None = None,
 ) -> DatasetEvaluation:
-    """Every method on the frames of ``dataset``; writes ``centroid_eval_dataset.csv``, ``.json``."""
+    """Every method on the frames of ``dataset``; writes ``centroid_eval_dataset.csv``, ``.json`` and
+    the scorecard (:func:`avubench.bench.studies.score.write_scorecard`)."""
     methods = [method_of(m) if isinstance(m, str) else m for m in methods]
     out = ensure_dir(out_dir)
     ds = load_dataset(dataset)
@@ -181,18 +185,18 @@ def run_dataset_evaluation(
     seconds: dict[str, float] = {}
     rows = evaluate_dataset(ds, methods, progress=lambda i, n: step(), seconds=seconds)
     write_rows_csv(rows, out / "centroid_eval_dataset.csv", DATASET_COLUMNS)
+    bounds = [frame_bound(ds, i) for i in range(len(ds))]
+    n = len(methods)
     frames = [
-        {
-            **{k: r[k] for k in FRAME_COLUMNS if k in r},
-            "sigma_px": r["sigma_x_px"],
-            "failed": not math.isfinite(r["x_px"]),
-        }
-        for r in rows
-    ]
-    write_json(out / "score.json", Scorecard(str(dataset), score_rows(frames, seconds)).to_json())
+        frame_row(ds, k // n, r["method"], (r["x_px"], r["y_px"]) if math.isfinite(r["x_px"]) else None,
+                  r["sigma_x_px"], bounds[k // n])
+        for k, r in enumerate(rows)
+    ]  # fmt: skip
+    card = Scorecard(str(dataset), ds.suite, score_rows(frames, seconds), tuple(frames))
+    files = write_scorecard(card, out)
     names = [method_name(m) for m in methods]
     result = DatasetEvaluation(
-        str(dataset), len(ds), ("centroid_eval_dataset.csv", "score.json"), summarise_dataset(rows, names),
+        str(dataset), len(ds), ("centroid_eval_dataset.csv", *files), summarise_dataset(rows, names),
         machine_description(), tuple(rows),
     )  # fmt: skip
     write_json(out / "centroid_eval_dataset.json", result.to_json())

@@ -1,10 +1,12 @@
 """Synthetic datasets at scale: many frames with exact ground truth, rendered on Dask.
 
 ``avubench dataset [BENCH] --frames N --out DIR [--seed S] [--workers K | --scheduler ADDRESS]
-[--sampling grid|random|lhs] [--sweep key=start:stop:n]``
+[--sampling grid|random|lhs|edge] [--suite NAME] [--sweep key=start:stop:n]``
 
 Plan: the spots are placed over the field (a grid, uniform random, or a Latin hypercube, 10 %
-in from the edges) by turning the gimbals φ, ψ off the bench's attitude until the analytic
+in from the edges; ``edge``: uniform random on the lit field's rim, where the pupil lets under
+:data:`EDGE_MAX_FRACTION` of the beam back, or with ``--dark-frames`` in the window's outer band,
+a tenth of its width and height deep) by turning the gimbals φ, ψ off the bench's attitude until the analytic
 spot lands on each target; each ``--sweep`` multiplies the plan by its values of a bench key.
 Each frame gets its own seed, drawn from ``(seed, index)``.
 
@@ -63,7 +65,10 @@ __all__ = [
     "run_dataset",
 ]
 
-SAMPLINGS = ("grid", "random", "lhs", "campaign")
+SAMPLINGS = ("grid", "random", "lhs", "edge", "campaign")
+
+#: ``edge`` sampling's rim of the lit field: where under this share of the beam comes back.
+EDGE_MAX_FRACTION = 0.3
 #: The most frames a set may hold (all sweep combinations together).
 MAX_FRAMES = 10_000_000
 #: The share of the beam that must come back for a spot position to count as lit.
@@ -170,18 +175,27 @@ def _targets(
             near = np.sort(np.argsort(np.hypot(*(kept - centre).T), kind="stable")[:n])
             kept = kept[near]
         pts = kept
-    elif sampling in ("random", "lhs"):
-        rng = np.random.default_rng([seed, 1 if sampling == "random" else 2])
+    elif sampling in ("random", "lhs", "edge"):
+        rng = np.random.default_rng([seed, {"random": 1, "lhs": 2, "edge": 3}[sampling]])
         found: list[NDArray[np.float64]] = []
-        got, m = 0, n
+        got, m, draws = 0, n, 0
         while got < n:
             if sampling == "random":
                 u = rng.uniform(size=(m, 2))
+            elif sampling == "edge" and lit is None:  # the window's outer band
+                u = rng.uniform(size=(m, 2))
+                u = u[np.any(np.abs(u - 0.5) > 0.4, axis=1)]
             else:  # a Latin hypercube: one point in each of m rows and each of m columns
                 u = (np.column_stack([rng.permutation(m), rng.permutation(m)]) + rng.uniform(size=(m, 2))) / m
-            found.append(keep(lo + u * span))
+            pts = keep(lo + u * span)
+            if sampling == "edge" and lit is not None:  # the lit field's rim
+                pts = pts[lit.at(pts[:, 0], pts[:, 1]) < EDGE_MAX_FRACTION]
+            found.append(pts)
             got += len(found[-1])
             m = max(16, 2 * (n - got))
+            draws += 1
+            if draws > 10_000:
+                raise BenchError(f"the lit field is too small for {n} {sampling} spots; use --dark-frames")
         pts = np.concatenate(found)[:n]
     else:
         raise BenchError(f"--sampling must be one of {', '.join(SAMPLINGS)}; got {sampling!r}")
@@ -418,6 +432,7 @@ def run_dataset(
     progress: Progress | None = None,
     overwrite: bool = False,
     connect_timeout_s: float = 10.0,
+    suite: dict[str, Any] | None = None,
 ) -> DatasetSummary:
     """Render ``specs`` into ``out_dir`` on Dask and write the set's files; a summary.
 
@@ -426,7 +441,8 @@ def run_dataset(
     at a time (:mod:`avubench.bench.studies.dataset_folder`): another plan is refused unless
     ``overwrite``. Interrupted (Ctrl-C), the run cancels its frames, writes the manifest of those
     done and raises ``KeyboardInterrupt``; the workers ignore the signal and print nothing.
-    ``progress`` hears of each finished frame, stage ``"dataset"``.
+    ``progress`` hears of each finished frame, stage ``"dataset"``. ``suite``: the benchmark suite
+    the plan is (:meth:`avubench.bench.studies.suites.Suite.tag`), recorded in ``plan.json``.
     """
     from avubench.scenes.variant import configure_llvm
 
@@ -434,7 +450,7 @@ def run_dataset(
     with _cluster(workers, scheduler, connect_timeout_s) as (client, threads):
         out = ensure_dir(out_dir)
         with folder_lock(out):
-            check_plan(out, plan_fingerprint(bench, specs), overwrite)
+            check_plan(out, plan_fingerprint(bench, specs, suite), overwrite)
             with atomic_path(out / "bench.toml") as tmp:
                 tmp.write_text(bench.to_toml(), encoding="utf-8")
             write_json(out / "versions.json", _versions())

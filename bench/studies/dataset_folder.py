@@ -40,18 +40,22 @@ class DatasetError(RuntimeError):
     """A dataset run that could not complete; its message is one line."""
 
 
-def plan_fingerprint(bench: BenchConfig, specs: Sequence[Any]) -> dict[str, Any]:
-    """What makes a plan: the resolved bench, the frames and a hash of their specs, the version."""
+def plan_fingerprint(
+    bench: BenchConfig, specs: Sequence[Any], suite: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """What makes a plan: the resolved bench, the frames and a hash of their specs, the version,
+    and the benchmark suite it is (:mod:`avubench.bench.studies.suites`; ``None``: none)."""
     h = hashlib.sha256()
     for s in specs:
         h.update(repr((s.stem, s.values, s.target_px, s.d_phi, s.d_psi, s.d_theta, s.seed)).encode())
-    return {
+    plan = {
         "schema": "avubench.plan/1",
         "avubench": __version__,
         "frames": len(specs),
         "specs_sha256": h.hexdigest(),
         "bench": bench.to_dict(),
     }
+    return plan if suite is None else {**plan, "suite": suite}
 
 
 def _difference(old: dict[str, Any], new: dict[str, Any]) -> str:
@@ -65,6 +69,8 @@ def _difference(old: dict[str, Any], new: dict[str, Any]) -> str:
             was = ob.get(section, {}).get(key)
             if was != value:
                 diffs.append(f"{section}.{key} {was!r} → {value!r}")
+    if old.get("suite") != new.get("suite"):
+        diffs.append(f"suite {old.get('suite')} → {new.get('suite')}")
     if old.get("avubench") != new["avubench"]:
         diffs.append(f"avubench {old.get('avubench')} → {new['avubench']}")
     if not diffs:

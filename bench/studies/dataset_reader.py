@@ -45,6 +45,15 @@ class Dataset:
         """Frame ``i``'s manifest row: truth fields, seed, file paths and hashes."""
         return self.rows[i]
 
+    @property
+    def suite(self) -> dict[str, Any] | None:
+        """The benchmark suite the set is (``{"name", "version", "seed"}``), from its ``plan.json``;
+        ``None`` for a set not made with ``--suite`` (or made before suites)."""
+        try:
+            return json.loads((self.root / "plan.json").read_text(encoding="utf-8")).get("suite")
+        except (OSError, ValueError, AttributeError):
+            return None
+
     def frame_bench(self, i: int) -> BenchConfig:
         """The bench frame ``i`` was rendered with: the set's, with the frame's own overrides."""
         return self.bench.with_overrides(json.loads(self.rows[i].get("overrides", "[]")))

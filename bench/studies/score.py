@@ -7,11 +7,25 @@ non-finite value, is a failure. Each frame's centroid is carried through the exa
 that frame's bench and gimbal readings, so the score says what the algorithm costs in α and γ.
 
 The scorecard (``score.json``, also written by ``centroid-eval --dataset``) holds
-``{"dataset": …, "methods": {NAME: {...}}}``; NAME is the method's name or the results file's
-stem; for each method: ``frames``, ``failures``, ``bias_x_px``, ``bias_y_px`` (mean error), ``rms_px``
-(radial), ``alpha_rms_arcsec``, ``gamma_rms_arcsec`` (RMS of the exact solver's errors) and
+``{"dataset": …, "suite": …, "methods": {NAME: {...}}}``; NAME is the method's name or the results
+file's stem; ``suite`` is the benchmark suite's name and version (``null`` for a set not made with
+``--suite``); for each method: ``frames``, ``failures``, ``bias_x_px``, ``bias_y_px`` (mean error),
+``rms_px`` (radial), ``crb_rms_px`` (the Cramér–Rao bound on the same frames, radial),
+``efficiency`` (``rms_px / crb_rms_px``: 1 is the best any unbiased algorithm can do),
+``alpha_rms_arcsec``, ``gamma_rms_arcsec`` (RMS of the exact solver's errors) and
 ``time_per_frame_s`` (``null`` for a results file: it was not run here). Errors are centroid minus
-the analytic spot of the frame's truth record.
+the analytic spot of the frame's truth record. Beside it: ``score_frames.csv`` (a row per method
+and frame), ``score_s_curve.png`` (bias against the spot's sub-pixel phase),
+``score_error_vs_signal.png`` and ``score.html``, the methods side by side.
+
+The bound of a frame (:func:`frame_bound`) is that of the pixel-integrated Gaussian
+(:func:`avubench.pipeline.crb.crb`, position, flux, width and background all unknown) with the
+frame's own noise-free spot: its photo-electrons (from the irradiance the frame was rendered
+with), its RMS width (second moments within ±8 px, less the pixel's 1/12 px²), its sub-pixel
+phase, and the sensor's dark background, read noise and rounding (``gain²/12``). It is a
+Gaussian-equivalent bound: the default spot is near-Gaussian (RMS 0.69 px), a flat-topped
+defocused one carries somewhat more information than its equivalent Gaussian, so an efficiency
+slightly under 1 is possible there. A sensor with its shot noise off has no bound here (NaN).
 """
 
 from __future__ import annotations
@@ -26,19 +40,32 @@ from typing import Any
 import numpy as np
 
 from avubench.bench.output.files import ensure_dir, write_json
+from avubench.bench.output.plots import plot_score
 from avubench.bench.output.records import Record
+from avubench.bench.output.report import scorecard_report
 from avubench.bench.output.table import Table
 from avubench.bench.output.tables_io import write_rows_csv
 from avubench.bench.studies.dataset_reader import Dataset, load_dataset
+from avubench.pipeline.crb import crb
 from avubench.pipeline.measure import gimbal_of_truth
 from avubench.pipeline.solve import solve_spot
+from avubench.scenes.detector import photo_electrons
 
-__all__ = ["FRAME_COLUMNS", "MethodScore", "Scorecard", "read_results", "score_results", "score_rows"]
+__all__ = [
+    "FRAME_COLUMNS", "SCORE_FILES", "FrameBound", "MethodScore", "Scorecard", "frame_bound", "frame_row",
+    "read_results", "score_results", "score_rows", "write_scorecard",
+]  # fmt: skip
 
 #: Columns of the per-frame CSV of a score.
 FRAME_COLUMNS = (
     "method", "stem", "truth_x_px", "truth_y_px", "x_px", "y_px", "sigma_px", "error_x_px", "error_y_px",
-    "alpha_error_arcsec", "gamma_error_arcsec", "failed",
+    "alpha_error_arcsec", "gamma_error_arcsec", "failed", "phase_x_px", "phase_y_px", "signal_e",
+    "crb_x_px", "crb_y_px",
+)  # fmt: skip
+
+#: The files a scorecard writes into its folder.
+SCORE_FILES = (
+    "score.json", "score_frames.csv", "score_s_curve.png", "score_error_vs_signal.png", "score.html"
 )  # fmt: skip
 
 
@@ -51,6 +78,8 @@ class MethodScore(Record):
     bias_x_px: float
     bias_y_px: float
     rms_px: float
+    crb_rms_px: float
+    efficiency: float
     alpha_rms_arcsec: float
     gamma_rms_arcsec: float
     time_per_frame_s: float | None = None
@@ -63,17 +92,58 @@ class Scorecard(Record):
     JSON_SKIP = ("rows",)
 
     dataset: str
+    suite: dict[str, Any] | None
     methods: dict[str, MethodScore]
     rows: tuple[dict[str, Any], ...] = ()
 
     def table(self) -> Table:
-        """The methods side by side: frames, failures, bias and RMS (px), α and γ RMS (arcsec)."""
+        """The methods side by side: frames, failures, bias, RMS and its bound (px), efficiency, α and
+        γ RMS (arcsec), time per frame (s)."""
+        suite = f" (suite {self.suite['name']} v{self.suite['version']})" if self.suite else ""
         return Table.of(
-            f"centroids scored against the truth of {self.dataset}",
-            ("method", "frames", "failures", "bias x px", "bias y px", "RMS px", "α RMS ″", "γ RMS ″"),
-            [(name, s.frames, s.failures, s.bias_x_px, s.bias_y_px, s.rms_px, s.alpha_rms_arcsec,
-              s.gamma_rms_arcsec) for name, s in self.methods.items()],
+            f"centroids scored against the truth of {self.dataset}{suite}",
+            ("method", "frames", "failures", "bias x px", "bias y px", "RMS px", "CRB px", "RMS/CRB",
+             "α RMS ″", "γ RMS ″", "s/frame"),
+            [(name, s.frames, s.failures, s.bias_x_px, s.bias_y_px, s.rms_px, s.crb_rms_px, s.efficiency,
+              s.alpha_rms_arcsec, s.gamma_rms_arcsec, s.time_per_frame_s)
+             for name, s in self.methods.items()],
         )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class FrameBound:
+    """What bounds any centroid on one frame (module docstring): its signal (e⁻), its spot's
+    Gaussian-equivalent RMS width and the Cramér–Rao bounds in x and y (px)."""
+
+    signal_e: float
+    width_px: float
+    crb_x_px: float
+    crb_y_px: float
+
+
+def frame_bound(ds: Dataset, i: int, half_px: int = 8) -> FrameBound:
+    """The Cramér–Rao bound of frame ``i`` of ``ds`` (module docstring)."""
+    t = ds.truth(i)
+    inst = ds.frame_bench(i).instrument()
+    s = inst.sensor
+    mean = photo_electrons(inst, ds.image(i, "irradiance"))
+    cx, cy = round(t["spot_x_px"]), round(t["spot_y_px"])
+    win = mean[max(0, cy - half_px) : cy + half_px + 1, max(0, cx - half_px) : cx + half_px + 1]
+    n = float(win.sum())
+    if n <= 0.0 or not s.on("shot_noise"):
+        return FrameBound(n, math.nan, math.nan, math.nan)
+    yy, xx = np.indices(win.shape)
+    var = [float((win * (v - (win * v).sum() / n) ** 2).sum() / n) for v in (xx, yy)]
+    width = math.sqrt(max(0.5 * (var[0] + var[1]) - 1.0 / 12.0, 0.01))
+    dark = s.dark_current_e_per_s * s.exposure_s if s.on("dark_current") else 0.0
+    step = s.gain_e_per_dn if s.on("adc") else 1.0  # electrons per DN: the read-out's rounding
+    read = math.sqrt(s.read_noise_counts**2 + step * step / 12.0)
+    px, py = t["spot_x_px"] - cx, t["spot_y_px"] - cy
+    try:
+        bx, by = crb(width, n, dark, read, x0=px, y0=py)
+    except np.linalg.LinAlgError:
+        bx = by = math.nan
+    return FrameBound(n, width, bx, by)
 
 
 def score_rows(
@@ -91,12 +161,16 @@ def score_rows(
     for name, mine in by.items():
         ok = [r for r in mine if not r["failed"]]
         ex, ey = [r["error_x_px"] for r in ok], [r["error_y_px"] for r in ok]
+        error = rms([math.hypot(a, b) for a, b in zip(ex, ey, strict=True)])
+        bound = rms([math.hypot(r["crb_x_px"], r["crb_y_px"]) for r in ok])
         out[name] = MethodScore(
             frames=len(mine),
             failures=len(mine) - len(ok),
             bias_x_px=float(np.mean(ex)) if ok else math.nan,
             bias_y_px=float(np.mean(ey)) if ok else math.nan,
-            rms_px=rms([math.hypot(a, b) for a, b in zip(ex, ey, strict=True)]),
+            rms_px=error,
+            crb_rms_px=bound,
+            efficiency=error / bound if bound > 0 else math.nan,
             alpha_rms_arcsec=rms([r["alpha_error_arcsec"] for r in ok]),
             gamma_rms_arcsec=rms([r["gamma_error_arcsec"] for r in ok]),
             time_per_frame_s=seconds[name] / len(mine) if seconds and name in seconds else None,
@@ -105,9 +179,10 @@ def score_rows(
 
 
 def frame_row(
-    ds: Dataset, i: int, method: str, xy: tuple[float, float] | None, sigma: float
+    ds: Dataset, i: int, method: str, xy: tuple[float, float] | None, sigma: float, bound: FrameBound
 ) -> dict[str, Any]:
-    """One frame's row: the centroid ``xy`` (``None``: failed) against frame ``i``'s truth, and α, γ."""
+    """One frame's row: the centroid ``xy`` (``None``: failed) against frame ``i``'s truth, α, γ, and
+    what bounds it (``bound``: :func:`frame_bound`)."""
     t = ds.truth(i)
     tx, ty = t["spot_x_px"], t["spot_y_px"]
     failed = xy is None or not all(math.isfinite(v) for v in xy)
@@ -124,6 +199,8 @@ def frame_row(
         "method": method, "stem": t["stem"], "truth_x_px": tx, "truth_y_px": ty, "x_px": x, "y_px": y,
         "sigma_px": sigma, "error_x_px": x - tx, "error_y_px": y - ty, "alpha_error_arcsec": ea,
         "gamma_error_arcsec": eg, "failed": failed,
+        "phase_x_px": tx - round(tx), "phase_y_px": ty - round(ty),
+        "signal_e": bound.signal_e, "crb_x_px": bound.crb_x_px, "crb_y_px": bound.crb_y_px,
     }  # fmt: skip
 
 
@@ -154,9 +231,20 @@ def read_results(path: str | Path) -> dict[str, tuple[float, float, float]]:
     return out
 
 
+def write_scorecard(card: Scorecard, out_dir: str | Path) -> tuple[str, ...]:
+    """Write :data:`SCORE_FILES` for ``card`` into ``out_dir``; their names."""
+    out = ensure_dir(out_dir)
+    rows = list(card.rows)
+    write_rows_csv(rows, out / "score_frames.csv", FRAME_COLUMNS)
+    plots = plot_score(rows, out)
+    write_json(out / "score.json", card.to_json())
+    scorecard_report(out / "score.html", card.table(), plots, card.dataset, card.suite)
+    return SCORE_FILES
+
+
 def score_results(dataset: str | Path, results: str | Path, out_dir: str | Path | None = None) -> Scorecard:
     """Score the results file ``results`` against ``dataset`` (module docstring); with ``out_dir``,
-    write ``score.json`` and ``score_frames.csv`` there."""
+    write :data:`SCORE_FILES` there."""
     ds = load_dataset(dataset)
     got = read_results(results)
     name = Path(results).stem
@@ -167,10 +255,9 @@ def score_results(dataset: str | Path, results: str | Path, out_dir: str | Path 
     rows = []
     for i in range(len(ds)):
         v = got.get(ds.truth(i)["stem"])
-        rows.append(frame_row(ds, i, name, (v[0], v[1]) if v else None, v[2] if v else math.nan))
-    card = Scorecard(str(dataset), score_rows(rows), tuple(rows))
+        xy, sigma = ((v[0], v[1]), v[2]) if v else (None, math.nan)
+        rows.append(frame_row(ds, i, name, xy, sigma, frame_bound(ds, i)))
+    card = Scorecard(str(dataset), ds.suite, score_rows(rows), tuple(rows))
     if out_dir is not None:
-        out = ensure_dir(out_dir)
-        write_rows_csv(rows, out / "score_frames.csv", FRAME_COLUMNS)
-        write_json(out / "score.json", card.to_json())
+        write_scorecard(card, out_dir)
     return card
