@@ -170,6 +170,33 @@ def _parser() -> argparse.ArgumentParser:
     cp.add_argument(
         "--no-budget", action="store_true", help="skip the error budget (one short run per error source)"
     )
+    cp.add_argument(
+        "--save-frames",
+        action="store_true",
+        help="also write the DN frames, launch.csv and the stand's bench.toml: a folder avubench replay reads",
+    )
+
+    rp = sub.add_parser(
+        "replay",
+        help="a stand's launch folder (launch.csv, frames, bench.toml) through the pipeline: statistics,"
+        " acceptance verdict, protocol (exit 1 on fail)",
+    )
+    rp.add_argument("folder", metavar="DIR", help="the launch folder: launch.csv and the frames (docs/REPLAY.md)")
+    _common(rp)
+    rp.add_argument("--out", required=True, metavar="OUT", help="output folder for replay.json, tables, protocol")
+    rp.add_argument("--method", default="mle", metavar="METHOD", help=f"centroid method; {METHOD_HELP}")
+    rp.add_argument(
+        "--simulate",
+        action="store_true",
+        help="also run a campaign of the same protocol on the bench and overlay its distributions",
+    )
+
+    hi = sub.add_parser(
+        "history", help="α, γ of many replays of one instrument over time, with control limits (exit 1 on drift)"
+    )
+    hi.add_argument("replays", nargs="+", metavar="DIR", help="replay output folders (each with replay.json)")
+    hi.add_argument("--out", required=True, metavar="OUT", help="output folder for history.json and the plot")
+    hi.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
     bu = sub.add_parser(
         "budget",
@@ -377,7 +404,9 @@ def _cmd_campaign(bench: BenchConfig, args: argparse.Namespace) -> None:
 
     with progress_bar(not args.json) as progress:
         method = method_of(args.method)
-        result = run_campaign(bench, args.launches, args.out, method, not args.no_budget, progress)
+        result = run_campaign(
+            bench, args.launches, args.out, method, not args.no_budget, progress, args.save_frames
+        )
     if args.json:
         _dump(result.to_json())
         return
@@ -390,6 +419,50 @@ def _print_campaign(result: Any, out_dir: Any) -> None:
     print_table(table.with_title(f"{table.title}, tables in {out_dir}"))
     if result.budget is not None:
         _print_budget(result.budget)
+
+
+def _replay_bench(args: argparse.Namespace) -> BenchConfig:
+    """The replay's bench: BENCH, else DIR/bench.toml; with the --set overrides."""
+    from avubench.bench.studies.launch_folder import BENCH_TOML
+
+    path = Path(args.bench) if args.bench else Path(args.folder) / BENCH_TOML
+    if not path.is_file():
+        raise ValueError(f"{path}: no bench file (give BENCH, or put {BENCH_TOML} in the launch folder)")
+    return load_bench(path, args.overrides)
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from avubench.bench.studies.replay import run_replay
+
+    bench = _replay_bench(args)
+    with progress_bar(not args.json, transient=True) as progress:
+        result = run_replay(bench, args.folder, args.out, method_of(args.method), args.simulate, progress)
+    if args.json:
+        _dump(result.to_json())
+    else:
+        table = result.statistics.table()
+        print_table(table.with_title(f"{table.title}, files in {args.out}"))
+        print_table(result.means_table())
+        if result.bad_rows:
+            print_table(result.bad_rows_table())
+        if result.simulated is not None:
+            print_table(result.simulated.statistics.table().with_title("simulated campaign, same protocol"))
+        v = result.verdict
+        print(f"verdict: {v.verdict.upper()}" + "".join(f"\n  - {r}" for r in v.reasons))
+        print(f"protocol: {Path(args.out) / result.files['protocol']}; machine: {result.machine}")
+    return 0 if result.verdict.passed else 1
+
+
+def _cmd_history(args: argparse.Namespace) -> int:
+    from avubench.bench.studies.history import run_history
+
+    hist = run_history(args.replays, args.out)
+    if args.json:
+        _dump(hist.to_json())
+    else:
+        print_table(hist.table())
+        print(f"drift: {'FLAGGED' if hist.drift else 'none'}; plot and history.json in {args.out}")
+    return 1 if hist.drift else 0
 
 
 def _cmd_compare(bench: BenchConfig, args: argparse.Namespace) -> None:
@@ -571,8 +644,8 @@ def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argpa
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit code: 0 done, 1 a measurement failed (no spot), 2 bad input,
-    130 interrupted."""
+    """Run the CLI; returns the exit code: 0 done, 1 a measurement failed (no spot), a replay failed
+    its acceptance or a history shows drift, 2 bad input, 130 interrupted."""
     pin_threads()  # one BLAS/OpenMP thread: the fits are small, the cores are busy elsewhere
     parser = _parser()
     try:  # argparse exits on bad arguments, --help and --version: its code is returned
@@ -584,6 +657,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_centroid(args)
         if args.command == "score":
             return _cmd_score(args)
+        if args.command == "replay":
+            return _cmd_replay(args)
+        if args.command == "history":
+            return _cmd_history(args)
         bench = (
             None if args.command == "solve" and args.spot is None else load_bench(args.bench, args.overrides)
         )

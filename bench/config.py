@@ -71,6 +71,8 @@ class Spec:
             return "one of " + ", ".join(repr(c) for c in self.choices)
         if self.unit == "bool":
             return "true or false"
+        if self.unit == "text":
+            return "any text"
         lo = "" if self.lo is None else f"{self.lo:g} {'<' if self.lo_open else '≤'} "
         hi = "" if self.hi is None else f" {'<' if self.hi_open else '≤'} {self.hi:g}"
         unit = f" {self.unit}" if self.unit not in ("", "1") else ""
@@ -338,6 +340,49 @@ class Legacy:
     seed: int = _p("1", "seed of the alignment draws, dimensionless", 0, (1 << 31) - 1)
 
 
+@dataclass(frozen=True)
+class Replay:
+    """How ``avubench replay`` reads a stand's launch folder (docs/REPLAY.md): raw frames, readings."""
+
+    raw_width_px: int = _p("px", "raw binary frames: columns (0: camera.width_px)", 0, 65536)
+    raw_height_px: int = _p("px", "raw binary frames: rows (0: camera.height_px)", 0, 65536)
+    raw_dtype: str = _p(
+        "",
+        "raw binary frames: the pixel type",
+        choices=("uint8", "uint16", "uint32", "int16", "int32", "float32", "float64"),
+    )
+    raw_byteorder: str = _p("", "raw binary frames: the byte order", choices=("little", "big"))
+    raw_offset_bytes: int = _p("bytes", "raw binary frames: header bytes before the pixels", 0, 1 << 30)
+    max_reading_offset_arcsec: float = _p(
+        "arcsec", "a row whose readings are farther than this from the design attitude is out of range",
+        0.0, 648000.0, lo_open=True,
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Acceptance:
+    """The acceptance test of a replayed calibration (``avubench replay``; docs/REPLAY.md)."""
+
+    alpha_tolerance_arcsec: float = _p(
+        "arcsec", "every launch's mean α within this of reference_alpha_arcsec", 0.0, 36000.0, lo_open=True
+    )
+    gamma_tolerance_arcsec: float = _p(
+        "arcsec", "every launch's mean γ within this of reference_gamma_arcsec", 0.0, 36000.0, lo_open=True
+    )
+    reference_alpha_arcsec: float = _p("arcsec", "the α accepted against (0: the nominal mounting)", **SMALL_ARCSEC)
+    reference_gamma_arcsec: float = _p("arcsec", "the γ accepted against (0: the nominal mounting)", **SMALL_ARCSEC)
+    within_sigma_limit_arcsec: float = _p(
+        "arcsec", "largest σ within a launch (exact solver), α and γ", 0.0, 36000.0, lo_open=True
+    )
+    between_sigma_limit_arcsec: float = _p(
+        "arcsec", "largest σ from launch to launch (exact solver), α and γ", 0.0, 36000.0, lo_open=True
+    )
+    min_good_frames: int = _p("1", "good rows a launch needs, dimensionless (fewer: flagged, fail)", 1, 1 << 24)
+    serial_number: str = _p("text", "the instrument's serial number, as the protocol prints it")
+    operator: str = _p("text", "who ran the test, as the protocol prints it")
+    test_date: str = _p("text", "the test's date, ISO 8601 (empty: the replay's time); history orders by it")
+
+
 SECTIONS: dict[str, type] = {
     "mounting": Mounting,
     "mirror": Mirror,
@@ -351,6 +396,8 @@ SECTIONS: dict[str, type] = {
     "campaign": Campaign,
     "budget": Budget,
     "legacy": Legacy,
+    "replay": Replay,
+    "acceptance": Acceptance,
 }
 
 
@@ -461,6 +508,8 @@ class BenchConfig:
     campaign: Campaign
     budget: Budget
     legacy: Legacy
+    replay: Replay
+    acceptance: Acceptance
     origin: str = "default"
 
     # --- serialisation ---------------------------------------------------------------

@@ -1,4 +1,9 @@
-"""Reading frames: EXR, PNG, 16-bit TIFF or .npy, into a float array plus their metadata.
+"""Reading frames: EXR, PNG, 16-bit TIFF, FITS, .npy or raw binary, into a float array plus metadata.
+
+FITS (``.fits``, ``.fit``, ``.fts``, astropy): the primary HDU's image, or else the first image
+extension's. Raw binary (``.raw``, ``.bin``): headerless pixels (after ``offset_bytes``) whose
+shape, dtype and byte order the caller gives as a :class:`RawLayout` (the bench's ``[replay]``
+section); the file's size must be exactly what the layout says.
 
 Anything that is not a usable single-channel frame raises :class:`ImageError` with a one-line
 message: a missing, empty or corrupt file, a colour image, a dtype that is not a number, an
@@ -22,9 +27,36 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["SUFFIXES", "ImageError", "LoadedImage", "load_image", "native_output_captured", "validate_array"]
+__all__ = [
+    "SUFFIXES",
+    "ImageError",
+    "LoadedImage",
+    "RawLayout",
+    "load_image",
+    "native_output_captured",
+    "validate_array",
+]
 
-SUFFIXES = (".exr", ".png", ".tif", ".tiff", ".npy")
+FITS_SUFFIXES = (".fits", ".fit", ".fts")
+RAW_SUFFIXES = (".raw", ".bin")
+SUFFIXES = (".exr", ".png", ".tif", ".tiff", ".npy", *FITS_SUFFIXES, *RAW_SUFFIXES)
+
+
+@dataclass(frozen=True)
+class RawLayout:
+    """How a headerless raw frame lies in its file: ``height_px`` rows of ``width_px`` pixels of
+    ``dtype`` (a numpy name: ``uint16``, ``float32`` …), ``byteorder`` ``"little"`` or ``"big"``,
+    after ``offset_bytes`` of header, rows first (``img[row, col]``)."""
+
+    width_px: int
+    height_px: int
+    dtype: str = "uint16"
+    byteorder: str = "little"
+    offset_bytes: int = 0
+
+    def numpy_dtype(self) -> np.dtype[Any]:
+        """The pixels' dtype with its byte order."""
+        return np.dtype(self.dtype).newbyteorder("<" if self.byteorder == "little" else ">")
 
 
 class ImageError(ValueError):
@@ -108,8 +140,10 @@ def _metadata(header: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def load_image(path: str | Path) -> LoadedImage:
-    """Read a frame (see the module docstring); :class:`ImageError` if it cannot be one."""
+def load_image(path: str | Path, raw: RawLayout | None = None) -> LoadedImage:
+    """Read a frame (see the module docstring); :class:`ImageError` if it cannot be one.
+
+    ``raw``: the layout of a raw binary frame (``.raw``, ``.bin``), which has none of its own."""
     p = Path(path)
     name = str(p)
     suffix = p.suffix.lower()
@@ -122,24 +156,55 @@ def load_image(path: str | Path) -> LoadedImage:
     chatter: list[str] = []
     try:
         with native_output_captured() as chatter:
-            raw, meta = _read(p, suffix)
+            pixels, meta = _read(p, suffix, raw)
     except ImageError:
         raise
     except Exception as e:  # the readers' own errors on a corrupt file
         first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         said = f"; the reader said: {chatter[-1][:200]}" if chatter else ""
         raise ImageError(f"{name}: cannot read the image, corrupt or truncated ({first}{said})") from None
-    if raw is None:
+    if pixels is None:
         said = f" ({chatter[0]})" if chatter else ""
         raise ImageError(f"{name}: not a readable {suffix[1:].upper()} image{said}")
-    return LoadedImage(validate_array(raw, name), str(np.asarray(raw).dtype), name, meta)
+    return LoadedImage(validate_array(pixels, name), str(np.asarray(pixels).dtype), name, meta)
 
 
-def _read(p: Path, suffix: str) -> tuple[Any, dict[str, Any]]:
+def _read_raw(p: Path, layout: RawLayout | None) -> Any:
+    """A raw binary frame's pixels, laid out as ``layout`` says (module docstring)."""
+    if layout is None:
+        raise ImageError(f"{p}: a raw frame needs its shape, dtype and byte order (the bench's [replay])")
+    dtype = layout.numpy_dtype()
+    want = layout.offset_bytes + layout.width_px * layout.height_px * dtype.itemsize
+    size = p.stat().st_size
+    if size != want:
+        raise ImageError(
+            f"{p}: {size} bytes, but {layout.height_px}×{layout.width_px} {layout.dtype} pixels after"
+            f" {layout.offset_bytes} header bytes take {want}"
+        )
+    flat = np.fromfile(p, dtype=dtype, offset=layout.offset_bytes)
+    return flat.reshape(layout.height_px, layout.width_px).astype(dtype.newbyteorder("="))
+
+
+def _read_fits(p: Path) -> Any:
+    """The primary HDU's image, else the first image extension's (astropy)."""
+    from astropy.io import fits
+
+    with fits.open(p, memmap=False) as hdus:
+        for hdu in hdus:
+            if isinstance(hdu, (fits.PrimaryHDU, fits.ImageHDU, fits.CompImageHDU)) and hdu.data is not None:
+                return np.array(hdu.data)
+    raise ImageError(f"{p}: a FITS file with no image HDU")
+
+
+def _read(p: Path, suffix: str, layout: RawLayout | None = None) -> tuple[Any, dict[str, Any]]:
     """The raw pixels (``None`` where OpenCV cannot decode the file) and the EXR header's records."""
     name = str(p)
     if suffix == ".npy":
         return np.load(p, allow_pickle=False), {}
+    if suffix in RAW_SUFFIXES:
+        return _read_raw(p, layout), {}
+    if suffix in FITS_SUFFIXES:
+        return _read_fits(p), {}
     if suffix == ".exr":
         import OpenEXR
 

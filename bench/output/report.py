@@ -3,6 +3,8 @@
 - :func:`campaign_report` (``avubench campaign``): the statistics beside the seed's table, a
   rendered spot, α and γ over the frames of each launch, the distributions of their errors, and
   the error budget with its sensitivities (:mod:`avubench.bench.studies.budget`);
+- :func:`replay_report` (``avubench replay``): the verdict, the campaign's table and plots against
+  the reference, the launch means, the rows left out, and simulated beside measured;
 - :func:`compare_report` (``avubench compare``): the autocollimation method beside the legacy
   stand, errors as a table and side by side as distributions, β included.
 
@@ -29,9 +31,21 @@ from avubench.bench.output.table import Table
 if TYPE_CHECKING:
     from avubench.bench.studies.budget import BudgetResult
     from avubench.bench.studies.campaign import CampaignResult
+    from avubench.bench.studies.acceptance import Verdict
     from avubench.bench.studies.compare import CompareResult
+    from avubench.bench.studies.replay import ReplayResult
 
-__all__ = ["budget_section", "campaign_report", "compare_report", "html_page", "html_table"]
+__all__ = [
+    "budget_section",
+    "campaign_report",
+    "compare_report",
+    "html_page",
+    "html_table",
+    "img_html",
+    "launch_figures",
+    "replay_report",
+    "verdict_html",
+]
 
 _STYLE = (
     "body{font-family:sans-serif;margin:2em;max-width:70em}table{border-collapse:collapse;margin:1em 0}"
@@ -68,17 +82,19 @@ def html_table(table: Table, heading: str | None = None, intro: str = "") -> str
     return f"<h2>{title}</h2>{intro}<table><tr>{head}</tr>{body}</table>{note}"
 
 
-def _img(title: str, uri: str) -> str:
+def img_html(title: str, uri: str) -> str:
+    """A plot (PNG data URI) under an ``h2`` of ``title``."""
     t = html.escape(title)
     return f"<h2>{t}</h2><img alt='{t}' src='{uri}'>"
 
 
-def html_page(title: str, parts: list[str], path: str | Path) -> Path:
-    """Write one self-contained page of ``parts`` (HTML fragments) atomically to ``path``."""
+def html_page(title: str, parts: list[str], path: str | Path, style: str = "") -> Path:
+    """Write one self-contained page of ``parts`` (HTML fragments) atomically to ``path``, with
+    ``style`` (CSS) after the house style."""
     text = "\n".join(
         [
             f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>",
-            f"<style>{_STYLE}</style></head><body>",
+            f"<style>{_STYLE}{style}</style></head><body>",
             *parts,
             "</body></html>",
         ]
@@ -120,19 +136,18 @@ def budget_section(budget: BudgetResult) -> list[str]:
     ax.invert_yaxis()
     ax.set_xlabel("arcsec (exact solver): contribution; RMS for the floor and all together")
     ax.legend(fontsize=8)
-    parts.append(_img("error budget, exact solver", _png(fig)))
+    parts.append(img_html("error budget, exact solver", _png(fig)))
     parts.append(html_table(budget.sensitivities.table()))
     return parts
 
 
-def campaign_report(
-    path: str | Path, result: CampaignResult, spots: Sequence[tuple[str, bytes]] = ()
-) -> Path:
-    """Write the report of a campaign (:func:`avubench.bench.studies.campaign.run_campaign`) to
-    ``path``, with spot previews ((title, PNG bytes) pairs)."""
+def launch_figures(
+    rows: Sequence[dict[str, Any]], reference: str = "true", label: str = "truth"
+) -> list[tuple[str, str]]:
+    """The campaign's plots of ``rows`` as (title, PNG data URI) pairs: α and γ frame by frame in
+    each launch beside the ``{reference}_{angle}_arcsec`` column (dashed, ``label``), and the
+    distributions of ``{solver}_{angle}_error_arcsec`` (the estimate minus it). Arcsec."""
     plt = _pyplot()
-    stats, rows, budget = result.statistics, result.rows, result.budget
-    ue = stats.ue_arcsec
     launches = sorted({r["launch"] for r in rows})
     figs = []
     for ang, sym in (("alpha", "α"), ("gamma", "γ")):
@@ -143,10 +158,10 @@ def campaign_report(
             ax.plot(
                 t, [r[f"exact_{ang}_arcsec"] for r in mine], ".-", ms=3, lw=0.7, label=f"launch {k}, exact"
             )
-            ax.plot(t, [r[f"true_{ang}_arcsec"] for r in mine], "k--", lw=0.7)
+            ax.plot(t, [r[f"{reference}_{ang}_arcsec"] for r in mine], "k--", lw=0.7)
         ax.set_xlabel("frame of the launch (segments in order)")
         ax.set_ylabel(f"{sym}, arcsec")
-        ax.set_title(f"{sym} solved frame by frame (dashed: truth)")
+        ax.set_title(f"{sym} solved frame by frame (dashed: {label})")
         ax.legend(fontsize=7, ncol=4)
         figs.append((f"{sym} over the launches", _png(fig)))
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.2))
@@ -154,9 +169,19 @@ def campaign_report(
         for name in ("paper", "exact"):
             e = np.array([r[f"{name}_{ang}_error_arcsec"] for r in rows], dtype=float)
             ax.hist(e[np.isfinite(e)], bins=30, alpha=0.6, label=name)
-        ax.set_xlabel(f"{sym} error, arcsec")
+        ax.set_xlabel(f"{sym} − {label}, arcsec")
         ax.legend(fontsize=8)
-    figs.append(("error distributions, per frame", _png(fig)))
+    figs.append((f"distributions of the estimate minus the {label}, per frame", _png(fig)))
+    return figs
+
+
+def campaign_report(
+    path: str | Path, result: CampaignResult, spots: Sequence[tuple[str, bytes]] = ()
+) -> Path:
+    """Write the report of a campaign (:func:`avubench.bench.studies.campaign.run_campaign`) to
+    ``path``, with spot previews ((title, PNG bytes) pairs)."""
+    stats, rows, budget = result.statistics, result.rows, result.budget
+    ue = stats.ue_arcsec
     parts = [
         f"<h1>avubench campaign</h1><p>{stats.launches} launches, {stats.frames} frames; "
         f"1 у.е. = {ue:g}″; machine: {html.escape(result.machine)}</p>",
@@ -169,11 +194,74 @@ def campaign_report(
         t = html.escape(title)
         parts.append(f"<figure style='display:inline-block'><img alt='{t}' src='{uri}' width='320'>"
                      f"<figcaption>{t}</figcaption></figure>")  # fmt: skip
-    for title, uri in figs:
-        parts.append(_img(title, uri))
+    for title, uri in launch_figures(rows):
+        parts.append(img_html(title, uri))
     if budget is not None:
         parts += budget_section(budget)
     return html_page("avubench campaign", parts, path)
+
+
+def verdict_html(verdict: Verdict) -> str:
+    """The verdict as an HTML block: PASS or FAIL, its reasons and notes."""
+    colour = "#1a7f37" if verdict.passed else "#c62828"
+    items = "".join(f"<li>{html.escape(r)}</li>" for r in verdict.reasons)
+    notes = "".join(f"<li>{html.escape(n)}</li>" for n in verdict.notes)
+    return (
+        f"<div class='verdict' style='border:3px solid {colour};padding:.5em 1em;margin:1em 0'>"
+        f"<h2 style='color:{colour};margin:.2em 0'>Verdict: {verdict.verdict.upper()}</h2>"
+        + (f"<ul>{items}</ul>" if items else "<p>every check of [acceptance] holds.</p>")
+        + (f"<p>Not judged:</p><ul>{notes}</ul>" if notes else "")
+        + "</div>"
+    )
+
+
+def replay_figures(result: ReplayResult) -> list[tuple[str, str]]:
+    """The replay's plots: the campaign's (against the reference), and with ``--simulate`` the
+    within-launch residuals (frame minus its launch's mean, exact solver) measured beside simulated."""
+    from avubench.bench.studies.replay import residual_rows
+
+    figs = launch_figures(result.rows, "reference", "reference")
+    if result.simulated is None:
+        return figs
+    plt = _pyplot()
+    measured, simulated = residual_rows(list(result.rows)), residual_rows(
+        [r | {"line": i, "frame": "", "expected_x_px": 0.0, "expected_y_px": 0.0}
+         for i, r in enumerate(result.simulated.rows)]
+    )  # fmt: skip
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.2))
+    for ax, (ang, sym) in zip(axes, (("alpha", "α"), ("gamma", "γ")), strict=True):
+        col = f"exact_{ang}_residual_arcsec"
+        for name, rs in (("measured", measured), ("simulated", simulated)):
+            v = np.array([r[col] for r in rs], dtype=float)
+            ax.hist(v[np.isfinite(v)], bins=30, alpha=0.6, density=True, label=f"{name} ({len(rs)} frames)")
+        ax.set_xlabel(f"{sym} − its launch's mean, arcsec (exact)")
+        ax.legend(fontsize=8)
+    figs.append(("simulated beside measured: frames about their launch's mean", _png(fig)))
+    return figs
+
+
+def replay_report(path: str | Path, result: ReplayResult) -> list[tuple[str, str]]:
+    """Write the replay's report (:func:`avubench.bench.studies.replay.run_replay`) to ``path``:
+    the verdict, the campaign's table and plots, the launch means, the rows left out, and with a
+    simulation its statistics beside; returns the plots (title, data URI) for the protocol."""
+    stats = result.statistics
+    figs = replay_figures(result)
+    parts = [
+        f"<h1>avubench replay</h1><p>{stats.launches} launches, {stats.frames} good rows, "
+        f"{len(result.bad_rows)} left out; bias: against the reference of [acceptance]; "
+        f"1 у.е. = {stats.ue_arcsec:g}″; machine: {html.escape(result.machine)}</p>",
+        verdict_html(result.verdict),
+        html_table(stats.table(), "Stability, у.е."),
+        html_table(result.means_table()),
+    ]
+    if result.simulated is not None:
+        t = result.simulated.statistics.table()
+        parts.append(html_table(t, "Simulated campaign, same protocol and bench, у.е."))
+    if result.bad_rows:
+        parts.append(html_table(result.bad_rows_table()))
+    parts += [img_html(title, uri) for title, uri in figs]
+    html_page("avubench replay", parts, path)
+    return figs
 
 
 def compare_report(path: str | Path, result: CompareResult) -> Path:
@@ -223,6 +311,6 @@ def compare_report(path: str | Path, result: CompareResult) -> Path:
         f"protocol; the legacy stand: {result.stand.draws} draws of its simulators' alignment. "
         f"1 у.е. = {ue:g}″; machine: {html.escape(result.machine)}</p>",
         html_table(result.table(), "Errors against truth, у.е."),
-        _img("error distributions side by side", _png(fig)),
+        img_html("error distributions side by side", _png(fig)),
     ]
     return html_page("avubench compare", parts, path)

@@ -5,7 +5,9 @@ error budget (:mod:`bench.budget`) unless told not to, and writes into its folde
 
 - ``frames.csv`` (every frame), ``campaign.json`` (the statistics, the seed's table, the budget);
 - ``budget.csv``, ``budget_frames.csv``, ``sensitivities.csv`` (the budget's tables);
-- ``report.html``, the self-contained report (:func:`bench.report.campaign_report`).
+- ``report.html``, the self-contained report (:func:`bench.report.campaign_report`);
+- with ``save_frames``: ``frames/`` (every DN frame, 16-bit PNG), ``launch.csv`` and ``bench.toml``,
+  a launch folder that ``avubench replay`` reads (:mod:`bench.studies.launch_folder`).
 
 ``avubench campaign`` and ``avubench demo`` both run it; it returns a :class:`CampaignResult`,
 whose tables (:meth:`LaunchStatistics.table`, :meth:`BudgetResult.table`) the CLI prints and the
@@ -89,6 +91,7 @@ def run_campaign(
     method: str | Plugin = "mle",
     with_budget: bool = True,
     progress: Progress | None = None,
+    save_frames: bool = False,
 ) -> CampaignResult:
     """Run the campaign and write its files (module docstring).
 
@@ -99,17 +102,21 @@ def run_campaign(
     from avubench.bench.output.tables_io import write_rows_csv
     from avubench.bench.studies.budget import error_budget
     from avubench.bench.studies.launch import launch_statistics, plan_launch, run_frame
+    from avubench.bench.studies.launch_folder import FolderWriter
 
     if launches < 1:
         raise ValueError(f"--launches must be at least 1; got {launches}")
     out = ensure_dir(out_dir)
     plans = [plan_launch(bench, k) for k in range(launches)]
     step = counter(progress, "campaign", sum(map(len, plans)))
+    writer = FolderWriter(out, bench) if save_frames else None
     rows = []
     for plan in plans:
         for d in plan:
-            rows.append(run_frame(bench, d, method))
+            rows.append(run_frame(bench, d, method, writer))
             step()
+    if writer is not None:
+        writer.finish()
     budget = error_budget(bench, method, progress) if with_budget else None
     write_rows_csv(rows, out / "frames.csv")
     result = CampaignResult(

@@ -23,6 +23,7 @@ into DN by the detector, and measured by the pipeline, which solves α, γ from 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -38,6 +39,7 @@ __all__ = [
     "SEED_TABLE",
     "AngleStatistics",
     "FrameDraw",
+    "LaunchMean",
     "LaunchStatistics",
     "launch_means",
     "launch_statistics",
@@ -128,8 +130,16 @@ def truth_bench(bench: BenchConfig, d: FrameDraw) -> BenchConfig:
     return bench.with_values(truth_values(bench, d))
 
 
-def run_frame(bench: BenchConfig, d: FrameDraw, method: str | Plugin = "mle") -> dict[str, Any]:
-    """Render, detect and measure frame ``d``; α, γ by both solvers against the launch's truth."""
+def run_frame(
+    bench: BenchConfig,
+    d: FrameDraw,
+    method: str | Plugin = "mle",
+    on_frame: Callable[[FrameDraw, np.ndarray], None] | None = None,
+) -> dict[str, Any]:
+    """Render, detect and measure frame ``d``; α, γ by both solvers against the launch's truth.
+
+    ``on_frame`` is handed the draw and the detector's DN frame (uint16, ``img[row, col]``) before
+    it is measured (``campaign --save-frames``)."""
     from avubench.pipeline.measure import known_spot, measure
     from avubench.scenes.detector import detect_frame
     from avubench.scenes.render import render_frame
@@ -138,6 +148,8 @@ def run_frame(bench: BenchConfig, d: FrameDraw, method: str | Plugin = "mle") ->
     truth = tb.instrument(d.true_gimbal)
     frame = render_frame(truth, tb.render_settings(), seed=d.seed)
     dn = detect_frame(truth, frame.irradiance, d.seed).dn
+    if on_frame is not None:
+        on_frame(d, dn)
     # The pipeline knows only the passport bench and the readings: it looks for the spot where
     # they put it, not where the truth does.
     known = bench.instrument(d.readings)
@@ -160,9 +172,14 @@ def run_frame(bench: BenchConfig, d: FrameDraw, method: str | Plugin = "mle") ->
 
 
 def launch_means(rows: list[dict[str, Any]], column: str) -> np.ndarray:
-    """Each launch's mean of ``column`` over its frames (NaN frames left out), in launch order."""
+    """Each launch's mean of ``column`` over its frames (NaN frames left out), in launch order
+    (NaN for a launch with none)."""
     launches = sorted({r["launch"] for r in rows})
-    return np.array([np.nanmean([r[column] for r in rows if r["launch"] == k]) for k in launches])
+    out = []
+    for k in launches:
+        v = np.array([r[column] for r in rows if r["launch"] == k], dtype=float)
+        out.append(float(np.mean(v[np.isfinite(v)])) if np.isfinite(v).any() else math.nan)
+    return np.array(out)
 
 
 @dataclass(frozen=True)
@@ -202,13 +219,28 @@ class AngleStatistics:
 
 
 @dataclass(frozen=True)
+class LaunchMean:
+    """One launch's mean α, γ over its frames (NaN frames left out), exact solver, arcsec."""
+
+    launch: Any
+    alpha_arcsec: float
+    gamma_arcsec: float
+
+    def to_json(self) -> dict[str, Any]:
+        """``{"launch", "alpha_arcsec", "gamma_arcsec"}``."""
+        return {"launch": self.launch, "alpha_arcsec": self.alpha_arcsec, "gamma_arcsec": self.gamma_arcsec}
+
+
+@dataclass(frozen=True)
 class LaunchStatistics:
-    """The launches' statistics per solver (``"paper"``, ``"exact"``) and angle (``"alpha"``, ``"gamma"``)."""
+    """The launches' statistics per solver (``"paper"``, ``"exact"``) and angle (``"alpha"``, ``"gamma"``),
+    and each launch's mean (exact solver)."""
 
     launches: int
     frames: int
     ue_arcsec: float
     solvers: dict[str, dict[str, AngleStatistics]]
+    means: tuple[LaunchMean, ...] = ()
 
     def __getitem__(self, solver: str) -> dict[str, AngleStatistics]:
         """The statistics of ``solver`` by angle."""
@@ -222,6 +254,7 @@ class LaunchStatistics:
             "ue_arcsec": self.ue_arcsec,
             **{s: {a: v.to_json() for a, v in by.items()} for s, by in self.solvers.items()},
             "seed_table_ue": SEED_TABLE,
+            "launch_means": [m.to_json() for m in self.means],
         }
 
     def table(self) -> Table:
@@ -274,4 +307,6 @@ def launch_statistics(rows: list[dict[str, Any]], ue_arcsec: float) -> LaunchSta
             bias = float(np.nanmean([np.nanmean(e) for e in err]))
             stats[ang] = AngleStatistics(within, between, bias, ue_arcsec)
         solvers[name] = stats
-    return LaunchStatistics(len(launches), len(rows), ue_arcsec, solvers)
+    alphas, gammas = launch_means(rows, "exact_alpha_arcsec"), launch_means(rows, "exact_gamma_arcsec")
+    means = tuple(LaunchMean(k, float(a), float(g)) for k, a, g in zip(launches, alphas, gammas, strict=True))
+    return LaunchStatistics(len(launches), len(rows), ue_arcsec, solvers, means)

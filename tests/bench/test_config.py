@@ -26,6 +26,7 @@ UNIT_SUFFIXES = (
     "_s",
     "_arcsec_per_s",
     "_nw_per_m2",
+    "_bytes",
 )
 
 
@@ -45,6 +46,8 @@ def test_every_key_carries_its_unit():
                 assert spec.unit == "", f"{section}.{key}"
             elif spec.unit == "1":  # dimensionless numbers, said so in their meaning
                 assert "dimensionless" in spec.doc, f"{section}.{key}"
+            elif spec.unit == "text":  # free text (a serial number, a name), printed as given
+                assert not spec.choices, f"{section}.{key}"
             elif spec.unit == "bool":  # an on/off switch
                 assert section == "effects" or spec.allowed() == "true or false", f"{section}.{key}"
             else:

@@ -1,0 +1,180 @@
+"""A stand's launch folder (docs/REPLAY.md): ``launch.csv`` and the bench the stand knows, read and written.
+
+``launch.csv`` has one row per frame, in any order, with the columns ``launch, segment, t_s,
+phi_deg, psi_deg, theta_deg`` (the angle sensors' *readings*, deg) and either ``frame`` (the
+frame's path relative to the folder: any format :func:`avubench.pipeline.images.load_image`
+reads) or ``spot_x_px, spot_y_px`` (the spot as the head reports it, METHOD.md §7 pixels).
+Other columns are kept as they are. Beside it, ``bench.toml``: the nominal mounting, passport,
+bores and camera, i.e. what the stand knows (its ``mounting.alpha_arcsec`` etc. are not used).
+
+:func:`read_launch_rows` turns the CSV into :class:`LaunchRow` s and :class:`BadRow` s (a row that
+cannot be used, with why); :class:`FolderWriter` writes a simulated campaign's frames as such a
+folder (``avubench campaign --save-frames``).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from avubench.bench.config import BenchConfig
+from avubench.bench.studies.launch import FrameDraw
+from avubench.optics.geometry import GimbalAngles
+from avubench.optics.units import DEG, to_deg
+
+__all__ = [
+    "BENCH_TOML",
+    "LAUNCH_CSV",
+    "READINGS",
+    "REQUIRED",
+    "BadRow",
+    "FolderWriter",
+    "LaunchRow",
+    "read_launch_rows",
+    "stand_bench",
+]
+
+LAUNCH_CSV = "launch.csv"
+BENCH_TOML = "bench.toml"
+#: The angle-sensor readings' columns, deg.
+READINGS = ("phi_deg", "psi_deg", "theta_deg")
+#: Columns every launch.csv has, besides ``frame`` or ``spot_x_px, spot_y_px``.
+REQUIRED = ("launch", "segment", "t_s", *READINGS)
+SPOT = ("spot_x_px", "spot_y_px")
+
+
+@dataclass(frozen=True)
+class LaunchRow:
+    """One usable row of ``launch.csv``: its line, launch, segment, time (s), readings (rad), and
+    the frame's path (relative to the folder) or the reported spot (px); ``values``: every column
+    as read."""
+
+    line: int
+    launch: Any
+    segment: Any
+    t_s: float
+    readings: GimbalAngles
+    frame: str | None
+    spot_px: tuple[float, float] | None
+    values: dict[str, str] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class BadRow:
+    """A row left out: its line in ``launch.csv``, its launch as written, why (a word) and the detail."""
+
+    line: int
+    launch: str
+    reason: str
+    detail: str
+
+    def to_json(self) -> dict[str, Any]:
+        """``line``, ``launch``, ``reason``, ``detail``."""
+        return {"line": self.line, "launch": self.launch, "reason": self.reason, "detail": self.detail}
+
+
+def _label(text: str) -> Any:
+    """A launch or segment label: an integer where it reads as one, else the text."""
+    try:
+        return int(text)
+    except ValueError:
+        return text.strip()
+
+
+def read_launch_rows(folder: str | Path) -> tuple[list[LaunchRow | BadRow], tuple[str, ...]]:
+    """The rows of ``folder/launch.csv`` (module docstring), in file order, and its columns.
+
+    A missing file, no header, or missing columns raise :class:`ValueError` (one line); a row
+    whose values cannot be read becomes a :class:`BadRow` (``bad_value``, ``missing_frame``)."""
+    path = Path(folder) / LAUNCH_CSV
+    if not path.is_file():
+        raise ValueError(f"{folder}: no {LAUNCH_CSV} (a launch folder holds launch.csv and bench.toml)")
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            reader = csv.DictReader(f)
+            columns = tuple(c.strip() for c in (reader.fieldnames or ()))
+            raw = [{(k or "").strip(): (v or "") for k, v in r.items()} for r in reader]
+    except (UnicodeDecodeError, csv.Error) as e:
+        raise ValueError(f"{path}: not a readable CSV file ({e})") from None
+    missing = [c for c in REQUIRED if c not in columns]
+    if missing:
+        raise ValueError(f"{path}: missing column(s) {', '.join(missing)}; needs {', '.join(REQUIRED)}")
+    has_frame, has_spot = "frame" in columns, all(c in columns for c in SPOT)
+    if not (has_frame or has_spot):
+        raise ValueError(f"{path}: needs a 'frame' column, or 'spot_x_px' and 'spot_y_px'")
+    ints = all(isinstance(_label(r["launch"]), int) for r in raw if r["launch"].strip())
+    out: list[LaunchRow | BadRow] = []
+    for i, r in enumerate(raw):
+        line = i + 2  # the header is line 1
+        launch = r["launch"].strip()
+        try:
+            if not launch:
+                raise ValueError("no launch")
+            t_s = float(r["t_s"])
+            deg = [float(r[c]) for c in READINGS]
+            if not all(math.isfinite(v) for v in (t_s, *deg)):
+                raise ValueError("a time or reading that is not finite")
+            frame = r.get("frame", "").strip() if has_frame else ""
+            spot = None
+            if not frame and has_spot and r["spot_x_px"].strip():
+                spot = (float(r["spot_x_px"]), float(r["spot_y_px"]))
+        except ValueError as e:
+            out.append(BadRow(line, launch, "bad_value", str(e)))
+            continue
+        if not frame and spot is None:
+            out.append(BadRow(line, launch, "missing_frame", "neither a frame nor a spot on this row"))
+            continue
+        readings = GimbalAngles(*(v * DEG for v in deg))
+        label = int(launch) if ints else launch
+        seg = _label(r["segment"])
+        out.append(LaunchRow(line, label, seg, t_s, readings, frame or None, spot, dict(r)))
+    return out, columns
+
+
+def stand_bench(bench: BenchConfig) -> BenchConfig:
+    """What the stand knows of ``bench``: everything but the actual mounting deviation, which is
+    set to the nominal (α = γ = β_f = 0), the unknown the calibration solves for."""
+    return bench.with_values(
+        {"mounting.alpha_arcsec": 0.0, "mounting.gamma_arcsec": 0.0, "mounting.beta_f_arcsec": 0.0}
+    )
+
+
+class FolderWriter:
+    """Writes a campaign's DN frames (16-bit PNG, the detector's DN as they are) under
+    ``out/frames/``, and, on :meth:`finish`, ``out/launch.csv`` (the readings as read, noise and
+    quantisation included) and ``out/bench.toml`` (:func:`stand_bench`)."""
+
+    def __init__(self, out: str | Path, bench: BenchConfig) -> None:
+        from avubench.bench.output.files import ensure_dir
+
+        self.out = Path(out)
+        self.bench = bench
+        ensure_dir(self.out / "frames")
+        self.rows: list[dict[str, Any]] = []
+
+    def __call__(self, d: FrameDraw, dn: np.ndarray) -> None:
+        """Write frame ``d``'s DN and remember its row."""
+        from avubench.bench.output.files import write_png
+
+        rel = f"frames/L{d.launch:03d}_S{d.segment:02d}_F{d.frame:04d}.png"
+        write_png(self.out / rel, np.asarray(dn, dtype=np.uint16))
+        g = d.readings
+        self.rows.append({
+            "launch": d.launch, "segment": d.segment, "t_s": d.t_s, "frame": rel,
+            "phi_deg": to_deg(g.phi), "psi_deg": to_deg(g.psi), "theta_deg": to_deg(g.theta),
+            "frame_index": d.frame, "seed": d.seed,
+        })  # fmt: skip
+
+    def finish(self) -> None:
+        """Write ``launch.csv`` and ``bench.toml``."""
+        from avubench.bench.output.files import atomic_path
+        from avubench.bench.output.tables_io import write_rows_csv
+
+        write_rows_csv(self.rows, self.out / LAUNCH_CSV)
+        with atomic_path(self.out / BENCH_TOML) as tmp:
+            tmp.write_text(stand_bench(self.bench).to_toml(), encoding="utf-8")

@@ -1,0 +1,310 @@
+"""The stand replay: a launch folder's frames (or reported spots) through the campaign's pipeline.
+
+:func:`run_replay` reads a launch folder (:mod:`bench.studies.launch_folder`), measures every
+row as a campaign measures its frames (the spot looked for where the stand expects it from
+what it knows, :func:`avubench.pipeline.measure.known_spot` at the row's readings; α, γ by both
+solvers at the readings and the passport), leaves out the rows it cannot use with the reason,
+and computes the campaign's statistics (:func:`bench.studies.launch.launch_statistics`) with
+"error" meaning *against the reference* of ``[acceptance]`` (there is no truth), then the
+verdict (:mod:`bench.studies.acceptance`). It writes into its folder:
+
+- ``replay.json`` (the campaign's schema, ``launch_means`` included, plus the verdict, the
+  bad rows, the flagged launches and the inputs' SHA-256);
+- ``frames.csv`` (every good row, the input's own columns kept), ``residuals.csv`` (each frame's
+  α, γ minus its launch's mean, per solver), ``bad_rows.csv``;
+- ``report.html`` (the campaign's report and the verdict) and ``protocol.html`` (printable;
+  ``protocol.pdf`` too where headless Chromium is installed);
+- with ``simulate``: ``simulated/``, a campaign of the same protocol on the same bench, whose
+  distributions the report overlays on the measured ones.
+
+Angles in arcsec; readings in deg in the files.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from avubench.bench.config import BenchConfig
+from avubench.bench.output.progress import Progress, counter
+from avubench.bench.output.table import Column, Table
+from avubench.bench.studies.acceptance import Verdict, judge
+from avubench.bench.studies.campaign import CampaignResult
+from avubench.bench.studies.launch import LaunchStatistics, launch_statistics
+from avubench.bench.studies.launch_folder import LAUNCH_CSV, BadRow, LaunchRow, read_launch_rows
+from avubench.optics.geometry import GimbalAngles
+from avubench.optics.units import to_arcsec
+from avubench.pipeline.images import ImageError, RawLayout, load_image
+from avubench.pipeline.plugins import Plugin
+
+__all__ = ["ReplayResult", "measure_row", "residual_rows", "run_replay", "sha256_of"]
+
+#: Our columns in a replay's rows; an input column of the same name is kept as ``input_NAME``.
+SOLVERS = ("paper", "exact")
+
+
+def sha256_of(path: str | Path) -> str:
+    """The SHA-256 of a file's bytes, hex."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+@dataclass(frozen=True)
+class ReplayResult:
+    """A replay: the statistics, the good rows, the bad ones, the verdict, the inputs, the machine."""
+
+    statistics: LaunchStatistics
+    rows: tuple[dict[str, Any], ...]
+    bad_rows: tuple[BadRow, ...]
+    good_rows: dict[Any, int]
+    verdict: Verdict
+    bench: BenchConfig
+    inputs: dict[str, str]
+    machine: str
+    simulated: CampaignResult | None = None
+    files: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def flagged_launches(self) -> list[dict[str, Any]]:
+        """The launches with fewer good rows than ``acceptance.min_good_frames``."""
+        need = self.bench.acceptance.min_good_frames
+        return [{"launch": k, "good_rows": n} for k, n in self.good_rows.items() if n < need]
+
+    def to_json(self) -> dict[str, Any]:
+        """``replay.json``: the campaign's keys, then the verdict, rows, inputs and instrument."""
+        acc = self.bench.acceptance
+        out = {**self.statistics.to_json(), "machine": self.machine, **self.verdict.to_json()}
+        out |= {
+            "rows_read": len(self.rows) + len(self.bad_rows),
+            "excluded_rows": len(self.bad_rows),
+            "bad_rows": [b.to_json() for b in self.bad_rows],
+            "good_rows": [{"launch": k, "good_rows": n} for k, n in self.good_rows.items()],
+            "flagged_launches": self.flagged_launches,
+            "acceptance": vars(acc).copy(),
+            "instrument": self.instrument(),
+            "inputs_sha256": self.inputs,
+            "files": self.files,
+        }
+        if self.simulated is not None:
+            out["simulated"] = self.simulated.statistics.to_json()
+        return out
+
+    def instrument(self) -> dict[str, Any]:
+        """What the stand knows of the instrument: serial number, nominal mounting, passport, bores, camera."""
+        b, acc = self.bench, self.bench.acceptance
+        return {
+            "serial_number": acc.serial_number, "operator": acc.operator, "test_date": acc.test_date,
+            "bench": b.origin,
+            "nominal_A_deg": b.mounting.nominal_A_deg, "nominal_h_deg": b.mounting.nominal_h_deg,
+            "nominal_beta_deg": b.mounting.nominal_beta_deg,
+            "ke_A_arcsec": b.mirror.ke_A_arcsec, "ke_h_arcsec": b.mirror.ke_h_arcsec,
+            "rho_psi_arcsec": b.gimbal.rho_psi_arcsec, "rho_theta_arcsec": b.gimbal.rho_theta_arcsec,
+            "focal_length_mm": b.camera.focal_length_mm, "pixel_pitch_um": b.camera.pixel_pitch_um,
+            "width_px": b.camera.width_px, "height_px": b.camera.height_px,
+        }  # fmt: skip
+
+    def means_table(self) -> Table:
+        """Each launch's good rows and mean α, γ (exact solver) against the reference, arcsec."""
+        acc = self.bench.acceptance
+        rows = [
+            (str(m.launch), self.good_rows.get(m.launch, 0), m.alpha_arcsec, m.gamma_arcsec,
+             m.alpha_arcsec - acc.reference_alpha_arcsec, m.gamma_arcsec - acc.reference_gamma_arcsec)
+            for m in self.statistics.means
+        ]  # fmt: skip
+        cols = (Column("launch"), Column("good rows"), Column("mean α", "arcsec"), Column("mean γ", "arcsec"),
+                Column("α − reference", "arcsec"), Column("γ − reference", "arcsec"))  # fmt: skip
+        note = (
+            f"exact solver; reference α {acc.reference_alpha_arcsec:g}″, γ {acc.reference_gamma_arcsec:g}″,"
+            f" tolerance ±{acc.alpha_tolerance_arcsec:g}″, ±{acc.gamma_tolerance_arcsec:g}″"
+        )
+        return Table("launch means", cols, tuple(rows), note)
+
+    def bad_rows_table(self) -> Table:
+        """The rows left out: line of launch.csv, launch, reason, detail."""
+        rows = tuple((b.line, b.launch, b.reason, b.detail) for b in self.bad_rows)
+        return Table.of(f"rows left out ({len(rows)})", ("line", "launch", "reason", "detail"), rows)
+
+    def instrument_table(self) -> Table:
+        """:meth:`instrument` as a two-column table."""
+        return Table.of("instrument", ("quantity", "value"), [(k, str(v)) for k, v in self.instrument().items()])
+
+    def inputs_table(self) -> Table:
+        """The inputs and their SHA-256."""
+        return Table.of("inputs, SHA-256", ("input", "SHA-256"), list(self.inputs.items()))
+
+
+def _wrap_arcsec(rad: float) -> float:
+    """An angle difference (rad) wrapped to (−180°, 180°], arcsec."""
+    return to_arcsec(math.remainder(rad, 2.0 * math.pi))
+
+
+def _reading_offset_arcsec(g: GimbalAngles, design: GimbalAngles) -> float:
+    return max(abs(_wrap_arcsec(getattr(g, k) - getattr(design, k))) for k in ("phi", "psi", "theta"))
+
+
+def measure_row(
+    bench: BenchConfig,
+    folder: Path,
+    row: LaunchRow,
+    method: str | Plugin = "mle",
+    raw: RawLayout | None = None,
+) -> dict[str, Any] | BadRow:
+    """One row measured as a campaign measures its frame (module docstring), or why it cannot be."""
+    from avubench.pipeline.measure import known_spot, measure
+    from avubench.pipeline.solve import solve_spot
+
+    def bad(reason: str, detail: str) -> BadRow:
+        return BadRow(row.line, str(row.launch), reason, detail)
+
+    off = _reading_offset_arcsec(row.readings, bench.design_gimbal())
+    top = bench.replay.max_reading_offset_arcsec
+    if off > top:
+        return bad("reading_out_of_range", f"readings {off:.1f}″ from the design attitude (at most {top:g}″)")
+    known = bench.instrument(row.readings)
+    expected = known_spot(known)
+    w, h = known.camera.width_px, known.camera.height_px
+    if not (-0.5 <= expected[0] <= w - 0.5 and -0.5 <= expected[1] <= h - 0.5):
+        return bad("reading_out_of_range", f"the readings put the spot off the CCD at {expected[0]:.1f}, "
+                   f"{expected[1]:.1f} px")  # fmt: skip
+    flags, digest = "", ""
+    if row.frame is not None:
+        path = folder / row.frame
+        if not path.is_file():
+            return bad("missing_frame", f"no file {row.frame}")
+        try:
+            img = load_image(path, raw)
+        except ImageError as e:
+            return bad("unreadable_image", str(e))
+        if img.data.shape != (h, w):
+            return bad("unreadable_image", f"{row.frame}: {img.data.shape[1]}×{img.data.shape[0]} px, the camera"
+                       f" is {w}×{h}")  # fmt: skip
+        meas = measure(img.data, known, method, expected)
+        flags = ",".join(meas.flags)
+        if meas.solution is None or meas.centroid is None:
+            return bad("no_spot", f"no spot measured (flags: {flags or 'none'})")
+        sol, spot = meas.solution, (meas.centroid.x, meas.centroid.y)
+        digest = sha256_of(path)
+    else:
+        assert row.spot_px is not None
+        try:
+            sol = solve_spot(known, row.spot_px)
+        except ValueError as e:
+            return bad("no_spot", str(e))
+        spot = row.spot_px
+    acc = bench.acceptance
+    ref = {"alpha": acc.reference_alpha_arcsec, "gamma": acc.reference_gamma_arcsec}
+    out: dict[str, Any] = {
+        "line": row.line, "launch": row.launch, "segment": row.segment, "t_s": row.t_s,
+        "frame": row.frame or "", "frame_sha256": digest, "flags": flags,
+        "x_px": float(spot[0]), "y_px": float(spot[1]),
+        "expected_x_px": float(expected[0]), "expected_y_px": float(expected[1]),
+        "reference_alpha_arcsec": ref["alpha"], "reference_gamma_arcsec": ref["gamma"],
+    }  # fmt: skip
+    for name in SOLVERS:
+        s = sol.solutions[name]
+        for ang in ("alpha", "gamma"):
+            v = getattr(s, f"{ang}_arcsec")
+            out[f"{name}_{ang}_arcsec"], out[f"{name}_{ang}_error_arcsec"] = v, v - ref[ang]
+    for k, v in row.values.items():
+        out[k if k not in out and k not in ("frame",) else f"input_{k}"] = v
+    return out
+
+
+def residual_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Each frame's α, γ minus its launch's mean, per solver, arcsec (``residuals.csv``)."""
+    means: dict[tuple[Any, str], float] = {}
+    for k in {r["launch"] for r in rows}:
+        mine = [r for r in rows if r["launch"] == k]
+        for name in SOLVERS:
+            for ang in ("alpha", "gamma"):
+                col = f"{name}_{ang}_arcsec"
+                means[(k, col)] = float(np.mean([r[col] for r in mine]))
+    out = []
+    for r in rows:
+        rec = {c: r[c] for c in ("line", "launch", "segment", "t_s", "frame", "x_px", "y_px",
+                                 "expected_x_px", "expected_y_px")}  # fmt: skip
+        for name in SOLVERS:
+            for ang in ("alpha", "gamma"):
+                col = f"{name}_{ang}_arcsec"
+                rec[col] = r[col]
+                rec[f"{name}_{ang}_residual_arcsec"] = r[col] - means[(r["launch"], col)]
+        out.append(rec)
+    return out
+
+
+def _sort_key(r: dict[str, Any]) -> tuple[Any, ...]:
+    seg = r["segment"]
+    return (r["launch"], (0, seg, "") if isinstance(seg, int) else (1, 0, str(seg)), r["t_s"], r["line"])
+
+
+def run_replay(
+    bench: BenchConfig,
+    folder: str | Path,
+    out_dir: str | Path,
+    method: str | Plugin = "mle",
+    simulate: bool = False,
+    progress: Progress | None = None,
+) -> ReplayResult:
+    """Replay the launch folder ``folder`` on ``bench`` (what the stand knows) into ``out_dir``.
+
+    Bad input (no launch.csv, missing columns, no good row at all) raises :class:`ValueError`
+    before anything is written. ``progress`` hears of each row (stage ``"replay"``)."""
+    from avubench.bench.output.files import ensure_dir, write_json
+    from avubench.bench.output.machine import machine_description
+    from avubench.bench.output.protocol import write_protocol
+    from avubench.bench.output.report import replay_report
+    from avubench.bench.output.tables_io import write_rows_csv
+    from avubench.bench.studies.campaign import run_campaign
+
+    src = Path(folder)
+    parsed, _ = read_launch_rows(src)
+    rp, cam = bench.replay, bench.camera
+    raw = RawLayout(rp.raw_width_px or cam.width_px, rp.raw_height_px or cam.height_px, rp.raw_dtype,
+                    rp.raw_byteorder, rp.raw_offset_bytes)  # fmt: skip
+    step = counter(progress, "replay", len(parsed))
+    rows, bad = [], []
+    for r in parsed:
+        res = measure_row(bench, src, r, method, raw) if isinstance(r, LaunchRow) else r
+        (bad if isinstance(res, BadRow) else rows).append(res)
+        step()
+    if not rows:
+        why = Counter(b.reason for b in bad).most_common()
+        raise ValueError(f"{src / LAUNCH_CSV}: no usable row ({', '.join(f'{n} {w}' for w, n in why) or 'empty'})")
+    rows.sort(key=_sort_key)
+    counts = Counter(r["launch"] for r in rows)
+    good = {k: counts.get(k, 0) for k in sorted({r.launch for r in parsed if isinstance(r, LaunchRow)})}
+    stats = launch_statistics(rows, bench.campaign.ue_arcsec)
+    verdict = judge(stats, good, bench.acceptance)
+    inputs = {LAUNCH_CSV: sha256_of(src / LAUNCH_CSV)}
+    if Path(bench.origin).is_file():
+        inputs[Path(bench.origin).name] = sha256_of(bench.origin)
+    frames = [f"{r['frame_sha256']}  {r['frame']}" for r in sorted(rows, key=lambda r: r["frame"]) if r["frame"]]
+    if frames:
+        inputs[f"frames ({len(frames)}, SHA-256 of their sorted 'hash  path' lines)"] = hashlib.sha256(
+            "\n".join(frames).encode("utf-8")
+        ).hexdigest()
+    out = ensure_dir(out_dir)
+    sim = None
+    if simulate:
+        sim = run_campaign(bench, len(good), out / "simulated", method, with_budget=False, progress=progress)
+    names = {"json": "replay.json", "frames": "frames.csv", "residuals": "residuals.csv",
+             "bad_rows": "bad_rows.csv", "report": "report.html", "protocol": "protocol.html"}  # fmt: skip
+    result = ReplayResult(stats, tuple(rows), tuple(bad), good, verdict, bench, inputs, machine_description(),
+                          sim, names)  # fmt: skip
+    write_rows_csv(rows, out / names["frames"])
+    write_rows_csv(residual_rows(rows), out / names["residuals"])
+    write_rows_csv([b.to_json() for b in bad], out / names["bad_rows"], ("line", "launch", "reason", "detail"))
+    figures = replay_report(out / names["report"], result)
+    if write_protocol(out / names["protocol"], result, figures):
+        names["protocol_pdf"] = "protocol.pdf"
+    write_json(out / names["json"], result.to_json())
+    return result
