@@ -10,6 +10,7 @@ The resolved bench converts to the internal SI objects of :mod:`optics` (radians
 from __future__ import annotations
 
 import dataclasses
+import datetime
 import math
 import sys
 from dataclasses import dataclass, field
@@ -404,6 +405,8 @@ SECTIONS: dict[str, type] = {
 def _check_value(key: str, typ: type, spec: Spec, value: Any) -> Any:
     """``value`` coerced to ``typ`` and range-checked, or a :class:`BenchError` naming ``key``."""
     if typ is str:
+        if spec.unit == "text" and isinstance(value, (int, datetime.date, datetime.time)):
+            value = value.isoformat() if not isinstance(value, int) else str(value)  # TOML's dates, numbers
         if not isinstance(value, str) or (spec.choices and value not in spec.choices):
             raise BenchError(f"{key} = {value!r} is not allowed; allowed: {spec.allowed()}")
         return value

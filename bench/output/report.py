@@ -42,6 +42,7 @@ __all__ = [
     "html_page",
     "html_table",
     "img_html",
+    "pyplot",
     "launch_figures",
     "replay_report",
     "verdict_html",
@@ -104,7 +105,8 @@ def html_page(title: str, parts: list[str], path: str | Path, style: str = "") -
     return Path(path)
 
 
-def _pyplot() -> Any:
+def pyplot() -> Any:
+    """matplotlib.pyplot on the Agg backend (no display)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -115,7 +117,7 @@ def _pyplot() -> Any:
 
 def budget_section(budget: BudgetResult) -> list[str]:
     """The error budget as HTML fragments: its table, a bar plot, and the sensitivities."""
-    plt = _pyplot()
+    plt = pyplot()
     pr = budget.protocol
     run = [e for e in budget.sources if e.run]
     intro = (
@@ -147,7 +149,7 @@ def launch_figures(
     """The campaign's plots of ``rows`` as (title, PNG data URI) pairs: α and γ frame by frame in
     each launch beside the ``{reference}_{angle}_arcsec`` column (dashed, ``label``), and the
     distributions of ``{solver}_{angle}_error_arcsec`` (the estimate minus it). Arcsec."""
-    plt = _pyplot()
+    plt = pyplot()
     launches = sorted({r["launch"] for r in rows})
     figs = []
     for ang, sym in (("alpha", "α"), ("gamma", "γ")):
@@ -223,7 +225,7 @@ def replay_figures(result: ReplayResult) -> list[tuple[str, str]]:
     figs = launch_figures(result.rows, "reference", "reference")
     if result.simulated is None:
         return figs
-    plt = _pyplot()
+    plt = pyplot()
     measured, simulated = residual_rows(list(result.rows)), residual_rows(
         [r | {"line": i, "frame": "", "expected_x_px": 0.0, "expected_y_px": 0.0}
          for i, r in enumerate(result.simulated.rows)]
@@ -270,7 +272,7 @@ def compare_report(path: str | Path, result: CompareResult) -> Path:
     side by side. Errors against truth, у.е."""
     from avubench.bench.studies.launch import launch_means
 
-    plt = _pyplot()
+    plt = pyplot()
     ue = result.ue_arcsec
     auto_rows, stand_rows = result.rows, result.stand.rows
     fig, axes = plt.subplots(1, 3, figsize=(10, 3.4))
