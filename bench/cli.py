@@ -173,7 +173,7 @@ def _parser() -> argparse.ArgumentParser:
     cp.add_argument(
         "--save-frames",
         action="store_true",
-        help="also write the DN frames, launch.csv and the stand's bench.toml: a folder avubench replay reads",
+        help="also write the DN frames, launch.csv and the stand's bench.toml (a folder replay reads)",
     )
 
     rp = sub.add_parser(
@@ -181,9 +181,13 @@ def _parser() -> argparse.ArgumentParser:
         help="a stand's launch folder (launch.csv, frames, bench.toml) through the pipeline: statistics,"
         " acceptance verdict, protocol (exit 1 on fail)",
     )
-    rp.add_argument("folder", metavar="DIR", help="the launch folder: launch.csv and the frames (docs/REPLAY.md)")
+    rp.add_argument(
+        "folder", metavar="DIR", help="the launch folder: launch.csv and the frames (docs/REPLAY.md)"
+    )
     _common(rp)
-    rp.add_argument("--out", required=True, metavar="OUT", help="output folder for replay.json, tables, protocol")
+    rp.add_argument(
+        "--out", required=True, metavar="OUT", help="output folder for replay.json, tables, protocol"
+    )
     rp.add_argument("--method", default="mle", metavar="METHOD", help=f"centroid method; {METHOD_HELP}")
     rp.add_argument(
         "--simulate",
@@ -192,7 +196,8 @@ def _parser() -> argparse.ArgumentParser:
     )
 
     hi = sub.add_parser(
-        "history", help="α, γ of many replays of one instrument over time, with control limits (exit 1 on drift)"
+        "history",
+        help="α, γ of many replays of one instrument over time, with control limits (exit 1 on drift)",
     )
     hi.add_argument("replays", nargs="+", metavar="DIR", help="replay output folders (each with replay.json)")
     hi.add_argument("--out", required=True, metavar="OUT", help="output folder for history.json and the plot")

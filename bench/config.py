@@ -370,15 +370,21 @@ class Acceptance:
     gamma_tolerance_arcsec: float = _p(
         "arcsec", "every launch's mean γ within this of reference_gamma_arcsec", 0.0, 36000.0, lo_open=True
     )
-    reference_alpha_arcsec: float = _p("arcsec", "the α accepted against (0: the nominal mounting)", **SMALL_ARCSEC)
-    reference_gamma_arcsec: float = _p("arcsec", "the γ accepted against (0: the nominal mounting)", **SMALL_ARCSEC)
+    reference_alpha_arcsec: float = _p(
+        "arcsec", "the α accepted against (0: the nominal mounting)", **SMALL_ARCSEC
+    )
+    reference_gamma_arcsec: float = _p(
+        "arcsec", "the γ accepted against (0: the nominal mounting)", **SMALL_ARCSEC
+    )
     within_sigma_limit_arcsec: float = _p(
         "arcsec", "largest σ within a launch (exact solver), α and γ", 0.0, 36000.0, lo_open=True
     )
     between_sigma_limit_arcsec: float = _p(
         "arcsec", "largest σ from launch to launch (exact solver), α and γ", 0.0, 36000.0, lo_open=True
     )
-    min_good_frames: int = _p("1", "good rows a launch needs, dimensionless (fewer: flagged, fail)", 1, 1 << 24)
+    min_good_frames: int = _p(
+        "1", "good rows a launch needs, dimensionless (fewer: flagged, fail)", 1, 1 << 24
+    )
     serial_number: str = _p("text", "the instrument's serial number, as the protocol prints it")
     operator: str = _p("text", "who ran the test, as the protocol prints it")
     test_date: str = _p("text", "the test's date, ISO 8601 (empty: the replay's time); history orders by it")

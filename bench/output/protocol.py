@@ -45,9 +45,20 @@ def print_pdf(page: str | Path, pdf: str | Path, timeout_s: float = 120.0) -> bo
     if exe is None:
         return False
     with tempfile.TemporaryDirectory(prefix="avubench-chromium-") as profile, atomic_path(pdf) as tmp:
-        cmd = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-               "--disable-component-update", "--disable-sync", "--no-first-run", "--no-pdf-header-footer",
-               f"--user-data-dir={profile}", f"--print-to-pdf={tmp}", Path(page).resolve().as_uri()]  # fmt: skip
+        cmd = [
+            exe,
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--no-first-run",
+            "--no-pdf-header-footer",
+            f"--user-data-dir={profile}",
+            f"--print-to-pdf={tmp}",
+            Path(page).resolve().as_uri(),
+        ]
         try:
             subprocess.run(cmd, capture_output=True, timeout=timeout_s, check=False)
         except (OSError, subprocess.TimeoutExpired):

@@ -29,9 +29,9 @@ from avubench.bench.output.files import atomic_path
 from avubench.bench.output.table import Table
 
 if TYPE_CHECKING:
+    from avubench.bench.studies.acceptance import Verdict
     from avubench.bench.studies.budget import BudgetResult
     from avubench.bench.studies.campaign import CampaignResult
-    from avubench.bench.studies.acceptance import Verdict
     from avubench.bench.studies.compare import CompareResult
     from avubench.bench.studies.replay import ReplayResult
 
@@ -42,8 +42,8 @@ __all__ = [
     "html_page",
     "html_table",
     "img_html",
-    "pyplot",
     "launch_figures",
+    "pyplot",
     "replay_report",
     "verdict_html",
 ]

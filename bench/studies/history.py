@@ -53,10 +53,15 @@ class ControlChart:
     def to_json(self) -> dict[str, Any]:
         """The chart's numbers and flags."""
         return {
-            "values_arcsec": list(self.values), "centre_arcsec": self.centre, "sigma_arcsec": self.sigma,
-            "lower_limit_arcsec": self.lower, "upper_limit_arcsec": self.upper,
-            "beyond_limits": list(self.beyond), "run_on_one_side": list(self.run), "drift": self.drift,
-        }  # fmt: skip
+            "values_arcsec": list(self.values),
+            "centre_arcsec": self.centre,
+            "sigma_arcsec": self.sigma,
+            "lower_limit_arcsec": self.lower,
+            "upper_limit_arcsec": self.upper,
+            "beyond_limits": list(self.beyond),
+            "run_on_one_side": list(self.run),
+            "drift": self.drift,
+        }
 
 
 def control_chart(values: list[float]) -> ControlChart:
@@ -94,24 +99,43 @@ class HistoryResult:
     def to_json(self) -> dict[str, Any]:
         """``history.json``."""
         return {
-            "serial_number": self.serial_number, "replays": list(self.entries),
-            "alpha": self.alpha.to_json(), "gamma": self.gamma.to_json(), "drift": self.drift,
+            "serial_number": self.serial_number,
+            "replays": list(self.entries),
+            "alpha": self.alpha.to_json(),
+            "gamma": self.gamma.to_json(),
+            "drift": self.drift,
             "chart": f"Shewhart individuals, centre ± 3·MR̄/{D2}; run rule: {RUN} points on one side",
-        }  # fmt: skip
+        }
 
     def table(self) -> Table:
         """The replays with their α, γ and flags."""
-        flagged = {"alpha": set(self.alpha.beyond) | set(self.alpha.run),
-                   "gamma": set(self.gamma.beyond) | set(self.gamma.run)}  # fmt: skip
+        flagged = {
+            "alpha": set(self.alpha.beyond) | set(self.alpha.run),
+            "gamma": set(self.gamma.beyond) | set(self.gamma.run),
+        }
         rows = [
-            (e["date"], e["folder"], e["verdict"], e["alpha_arcsec"], e["gamma_arcsec"],
-             ", ".join(a for a in ("alpha", "gamma") if i in flagged[a]) or "")
+            (
+                e["date"],
+                e["folder"],
+                e["verdict"],
+                e["alpha_arcsec"],
+                e["gamma_arcsec"],
+                ", ".join(a for a in ("alpha", "gamma") if i in flagged[a]) or "",
+            )
             for i, e in enumerate(self.entries)
-        ]  # fmt: skip
-        cols = (Column("date"), Column("replay"), Column("verdict"), Column("α", "arcsec"),
-                Column("γ", "arcsec"), Column("out of control"))  # fmt: skip
-        note = (f"α limits {self.alpha.lower:.3f}…{self.alpha.upper:.3f}″, γ limits {self.gamma.lower:.3f}…"
-                f"{self.gamma.upper:.3f}″ (centre ± 3σ, σ from the moving range)")  # fmt: skip
+        ]
+        cols = (
+            Column("date"),
+            Column("replay"),
+            Column("verdict"),
+            Column("α", "arcsec"),
+            Column("γ", "arcsec"),
+            Column("out of control"),
+        )
+        note = (
+            f"α limits {self.alpha.lower:.3f}…{self.alpha.upper:.3f}″, γ limits {self.gamma.lower:.3f}…"
+            f"{self.gamma.upper:.3f}″ (centre ± 3σ, σ from the moving range)"
+        )
         return Table(f"history of {self.serial_number or 'the instrument'}", cols, tuple(rows), note)
 
 
@@ -127,9 +151,15 @@ def _entry(folder: Path, order: int) -> dict[str, Any]:
         raise ValueError(f"{path}: not a replay's replay.json ({type(e).__name__}: {e})") from None
     if not (math.isfinite(alpha) and math.isfinite(gamma)):
         raise ValueError(f"{path}: its launch means are not finite")
-    return {"folder": str(folder), "date": inst.get("test_date") or "", "order": order,
-            "serial_number": inst.get("serial_number") or "", "verdict": rep.get("verdict", ""),
-            "alpha_arcsec": alpha, "gamma_arcsec": gamma}  # fmt: skip
+    return {
+        "folder": str(folder),
+        "date": inst.get("test_date") or "",
+        "order": order,
+        "serial_number": inst.get("serial_number") or "",
+        "verdict": rep.get("verdict", ""),
+        "alpha_arcsec": alpha,
+        "gamma_arcsec": gamma,
+    }
 
 
 def run_history(folders: list[str], out_dir: str | Path) -> HistoryResult:
@@ -141,7 +171,9 @@ def run_history(folders: list[str], out_dir: str | Path) -> HistoryResult:
     entries = [_entry(Path(f), i) for i, f in enumerate(folders)]
     serials = {e["serial_number"] for e in entries if e["serial_number"]}
     if len(serials) > 1:
-        raise ValueError(f"the replays are of different instruments: serial numbers {', '.join(sorted(serials))}")
+        raise ValueError(
+            f"the replays are of different instruments: serial numbers {', '.join(sorted(serials))}"
+        )
     entries.sort(key=lambda e: (e["date"], e["order"]))
     result = HistoryResult(
         tuple(entries),
@@ -156,7 +188,9 @@ def run_history(folders: list[str], out_dir: str | Path) -> HistoryResult:
     for ax, chart, sym in zip(axes, (result.alpha, result.gamma), ("α", "γ"), strict=True):
         ax.plot(x, chart.values, "o-", ms=4, lw=0.8)
         bad = sorted(set(chart.beyond) | set(chart.run))
-        ax.plot(x[bad], np.asarray(chart.values)[bad], "o", ms=7, mfc="none", color="C3", label="out of control")
+        ax.plot(
+            x[bad], np.asarray(chart.values)[bad], "o", ms=7, mfc="none", color="C3", label="out of control"
+        )
         ax.axhline(chart.centre, color="k", lw=0.8)
         for lim in (chart.lower, chart.upper):
             ax.axhline(lim, color="C3", ls="--", lw=0.8)

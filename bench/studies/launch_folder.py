@@ -164,11 +164,19 @@ class FolderWriter:
         rel = f"frames/L{d.launch:03d}_S{d.segment:02d}_F{d.frame:04d}.png"
         write_png(self.out / rel, np.asarray(dn, dtype=np.uint16))
         g = d.readings
-        self.rows.append({
-            "launch": d.launch, "segment": d.segment, "t_s": d.t_s, "frame": rel,
-            "phi_deg": to_deg(g.phi), "psi_deg": to_deg(g.psi), "theta_deg": to_deg(g.theta),
-            "frame_index": d.frame, "seed": d.seed,
-        })  # fmt: skip
+        self.rows.append(
+            {
+                "launch": d.launch,
+                "segment": d.segment,
+                "t_s": d.t_s,
+                "frame": rel,
+                "phi_deg": to_deg(g.phi),
+                "psi_deg": to_deg(g.psi),
+                "theta_deg": to_deg(g.theta),
+                "frame_index": d.frame,
+                "seed": d.seed,
+            }
+        )
 
     def finish(self) -> None:
         """Write ``launch.csv`` and ``bench.toml``."""

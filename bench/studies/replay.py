@@ -99,29 +99,48 @@ class ReplayResult:
         return out
 
     def instrument(self) -> dict[str, Any]:
-        """What the stand knows of the instrument: serial number, nominal mounting, passport, bores, camera."""
+        """What the stand knows of the instrument: serial, nominal mounting, passport, bores, camera."""
         b, acc = self.bench, self.bench.acceptance
         return {
-            "serial_number": acc.serial_number, "operator": acc.operator, "test_date": acc.test_date,
+            "serial_number": acc.serial_number,
+            "operator": acc.operator,
+            "test_date": acc.test_date,
             "bench": b.origin,
-            "nominal_A_deg": b.mounting.nominal_A_deg, "nominal_h_deg": b.mounting.nominal_h_deg,
+            "nominal_A_deg": b.mounting.nominal_A_deg,
+            "nominal_h_deg": b.mounting.nominal_h_deg,
             "nominal_beta_deg": b.mounting.nominal_beta_deg,
-            "ke_A_arcsec": b.mirror.ke_A_arcsec, "ke_h_arcsec": b.mirror.ke_h_arcsec,
-            "rho_psi_arcsec": b.gimbal.rho_psi_arcsec, "rho_theta_arcsec": b.gimbal.rho_theta_arcsec,
-            "focal_length_mm": b.camera.focal_length_mm, "pixel_pitch_um": b.camera.pixel_pitch_um,
-            "width_px": b.camera.width_px, "height_px": b.camera.height_px,
-        }  # fmt: skip
+            "ke_A_arcsec": b.mirror.ke_A_arcsec,
+            "ke_h_arcsec": b.mirror.ke_h_arcsec,
+            "rho_psi_arcsec": b.gimbal.rho_psi_arcsec,
+            "rho_theta_arcsec": b.gimbal.rho_theta_arcsec,
+            "focal_length_mm": b.camera.focal_length_mm,
+            "pixel_pitch_um": b.camera.pixel_pitch_um,
+            "width_px": b.camera.width_px,
+            "height_px": b.camera.height_px,
+        }
 
     def means_table(self) -> Table:
         """Each launch's good rows and mean α, γ (exact solver) against the reference, arcsec."""
         acc = self.bench.acceptance
         rows = [
-            (str(m.launch), self.good_rows.get(m.launch, 0), m.alpha_arcsec, m.gamma_arcsec,
-             m.alpha_arcsec - acc.reference_alpha_arcsec, m.gamma_arcsec - acc.reference_gamma_arcsec)
+            (
+                str(m.launch),
+                self.good_rows.get(m.launch, 0),
+                m.alpha_arcsec,
+                m.gamma_arcsec,
+                m.alpha_arcsec - acc.reference_alpha_arcsec,
+                m.gamma_arcsec - acc.reference_gamma_arcsec,
+            )
             for m in self.statistics.means
-        ]  # fmt: skip
-        cols = (Column("launch"), Column("good rows"), Column("mean α", "arcsec"), Column("mean γ", "arcsec"),
-                Column("α − reference", "arcsec"), Column("γ − reference", "arcsec"))  # fmt: skip
+        ]
+        cols = (
+            Column("launch"),
+            Column("good rows"),
+            Column("mean α", "arcsec"),
+            Column("mean γ", "arcsec"),
+            Column("α − reference", "arcsec"),
+            Column("γ − reference", "arcsec"),
+        )
         note = (
             f"exact solver; reference α {acc.reference_alpha_arcsec:g}″, γ {acc.reference_gamma_arcsec:g}″,"
             f" tolerance ±{acc.alpha_tolerance_arcsec:g}″, ±{acc.gamma_tolerance_arcsec:g}″"
@@ -135,7 +154,9 @@ class ReplayResult:
 
     def instrument_table(self) -> Table:
         """:meth:`instrument` as a two-column table."""
-        return Table.of("instrument", ("quantity", "value"), [(k, str(v)) for k, v in self.instrument().items()])
+        return Table.of(
+            "instrument", ("quantity", "value"), [(k, str(v)) for k, v in self.instrument().items()]
+        )
 
     def inputs_table(self) -> Table:
         """The inputs and their SHA-256."""
@@ -173,8 +194,10 @@ def measure_row(
     expected = known_spot(known)
     w, h = known.camera.width_px, known.camera.height_px
     if not (-0.5 <= expected[0] <= w - 0.5 and -0.5 <= expected[1] <= h - 0.5):
-        return bad("reading_out_of_range", f"the readings put the spot off the CCD at {expected[0]:.1f}, "
-                   f"{expected[1]:.1f} px")  # fmt: skip
+        return bad(
+            "reading_out_of_range",
+            f"the readings put the spot off the CCD at {expected[0]:.1f}, {expected[1]:.1f} px",
+        )
     flags, digest = "", ""
     if row.frame is not None:
         path = folder / row.frame
@@ -185,8 +208,10 @@ def measure_row(
         except ImageError as e:
             return bad("unreadable_image", str(e))
         if img.data.shape != (h, w):
-            return bad("unreadable_image", f"{row.frame}: {img.data.shape[1]}×{img.data.shape[0]} px, the camera"
-                       f" is {w}×{h}")  # fmt: skip
+            return bad(
+                "unreadable_image",
+                f"{row.frame}: {img.data.shape[1]}×{img.data.shape[0]} px, the camera is {w}×{h}",
+            )
         meas = measure(img.data, known, method, expected)
         flags = ",".join(meas.flags)
         if meas.solution is None or meas.centroid is None:
@@ -203,12 +228,20 @@ def measure_row(
     acc = bench.acceptance
     ref = {"alpha": acc.reference_alpha_arcsec, "gamma": acc.reference_gamma_arcsec}
     out: dict[str, Any] = {
-        "line": row.line, "launch": row.launch, "segment": row.segment, "t_s": row.t_s,
-        "frame": row.frame or "", "frame_sha256": digest, "flags": flags,
-        "x_px": float(spot[0]), "y_px": float(spot[1]),
-        "expected_x_px": float(expected[0]), "expected_y_px": float(expected[1]),
-        "reference_alpha_arcsec": ref["alpha"], "reference_gamma_arcsec": ref["gamma"],
-    }  # fmt: skip
+        "line": row.line,
+        "launch": row.launch,
+        "segment": row.segment,
+        "t_s": row.t_s,
+        "frame": row.frame or "",
+        "frame_sha256": digest,
+        "flags": flags,
+        "x_px": float(spot[0]),
+        "y_px": float(spot[1]),
+        "expected_x_px": float(expected[0]),
+        "expected_y_px": float(expected[1]),
+        "reference_alpha_arcsec": ref["alpha"],
+        "reference_gamma_arcsec": ref["gamma"],
+    }
     for name in SOLVERS:
         s = sol.solutions[name]
         for ang in ("alpha", "gamma"):
@@ -230,8 +263,20 @@ def residual_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
                 means[(k, col)] = float(np.mean([r[col] for r in mine]))
     out = []
     for r in rows:
-        rec = {c: r[c] for c in ("line", "launch", "segment", "t_s", "frame", "x_px", "y_px",
-                                 "expected_x_px", "expected_y_px")}  # fmt: skip
+        rec = {
+            c: r[c]
+            for c in (
+                "line",
+                "launch",
+                "segment",
+                "t_s",
+                "frame",
+                "x_px",
+                "y_px",
+                "expected_x_px",
+                "expected_y_px",
+            )
+        }
         for name in SOLVERS:
             for ang in ("alpha", "gamma"):
                 col = f"{name}_{ang}_arcsec"
@@ -268,8 +313,13 @@ def run_replay(
     src = Path(folder)
     parsed, _ = read_launch_rows(src)
     rp, cam = bench.replay, bench.camera
-    raw = RawLayout(rp.raw_width_px or cam.width_px, rp.raw_height_px or cam.height_px, rp.raw_dtype,
-                    rp.raw_byteorder, rp.raw_offset_bytes)  # fmt: skip
+    raw = RawLayout(
+        rp.raw_width_px or cam.width_px,
+        rp.raw_height_px or cam.height_px,
+        rp.raw_dtype,
+        rp.raw_byteorder,
+        rp.raw_offset_bytes,
+    )
     step = counter(progress, "replay", len(parsed))
     rows, bad = [], []
     for r in parsed:
@@ -278,7 +328,9 @@ def run_replay(
         step()
     if not rows:
         why = Counter(b.reason for b in bad).most_common()
-        raise ValueError(f"{src / LAUNCH_CSV}: no usable row ({', '.join(f'{n} {w}' for w, n in why) or 'empty'})")
+        raise ValueError(
+            f"{src / LAUNCH_CSV}: no usable row ({', '.join(f'{n} {w}' for w, n in why) or 'empty'})"
+        )
     rows.sort(key=_sort_key)
     counts = Counter(r["launch"] for r in rows)
     good = {k: counts.get(k, 0) for k in sorted({r.launch for r in parsed if isinstance(r, LaunchRow)})}
@@ -287,7 +339,9 @@ def run_replay(
     inputs = {LAUNCH_CSV: sha256_of(src / LAUNCH_CSV)}
     if Path(bench.origin).is_file():
         inputs[Path(bench.origin).name] = sha256_of(bench.origin)
-    frames = [f"{r['frame_sha256']}  {r['frame']}" for r in sorted(rows, key=lambda r: r["frame"]) if r["frame"]]
+    frames = [
+        f"{r['frame_sha256']}  {r['frame']}" for r in sorted(rows, key=lambda r: r["frame"]) if r["frame"]
+    ]
     if frames:
         inputs[f"frames ({len(frames)}, SHA-256 of their sorted 'hash  path' lines)"] = hashlib.sha256(
             "\n".join(frames).encode("utf-8")
@@ -296,13 +350,22 @@ def run_replay(
     sim = None
     if simulate:
         sim = run_campaign(bench, len(good), out / "simulated", method, with_budget=False, progress=progress)
-    names = {"json": "replay.json", "frames": "frames.csv", "residuals": "residuals.csv",
-             "bad_rows": "bad_rows.csv", "report": "report.html", "protocol": "protocol.html"}  # fmt: skip
-    result = ReplayResult(stats, tuple(rows), tuple(bad), good, verdict, bench, inputs, machine_description(),
-                          sim, names)  # fmt: skip
+    names = {
+        "json": "replay.json",
+        "frames": "frames.csv",
+        "residuals": "residuals.csv",
+        "bad_rows": "bad_rows.csv",
+        "report": "report.html",
+        "protocol": "protocol.html",
+    }
+    result = ReplayResult(
+        stats, tuple(rows), tuple(bad), good, verdict, bench, inputs, machine_description(), sim, names
+    )
     write_rows_csv(rows, out / names["frames"])
     write_rows_csv(residual_rows(rows), out / names["residuals"])
-    write_rows_csv([b.to_json() for b in bad], out / names["bad_rows"], ("line", "launch", "reason", "detail"))
+    write_rows_csv(
+        [b.to_json() for b in bad], out / names["bad_rows"], ("line", "launch", "reason", "detail")
+    )
     figures = replay_report(out / names["report"], result)
     if write_protocol(out / names["protocol"], result, figures):
         names["protocol_pdf"] = "protocol.pdf"

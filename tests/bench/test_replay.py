@@ -23,11 +23,19 @@ from avubench.bench.studies.replay import run_replay
 from avubench.pipeline.images import ImageError, RawLayout, load_image
 
 #: 2 launches × 2 segments × 2 frames on a 128² CCD: 8 frames, about a second.
-TINY = ["camera.width_px=128", "camera.height_px=128", "campaign.segments=2", "campaign.frames_per_segment=2",
-        "render.spp=1369"]  # fmt: skip
+TINY = [
+    "camera.width_px=128",
+    "camera.height_px=128",
+    "campaign.segments=2",
+    "campaign.frames_per_segment=2",
+    "render.spp=1369",
+]
 #: Acceptance that this campaign passes: its truth as the reference, 2 good rows a launch.
-PASS = ["acceptance.reference_alpha_arcsec=60", "acceptance.reference_gamma_arcsec=-40",
-        "acceptance.min_good_frames=2"]  # fmt: skip
+PASS = [
+    "acceptance.reference_alpha_arcsec=60",
+    "acceptance.reference_gamma_arcsec=-40",
+    "acceptance.min_good_frames=2",
+]
 
 
 @pytest.fixture(scope="module")
@@ -143,7 +151,9 @@ def test_bad_rows_are_left_out_with_their_reason_and_a_thin_launch_is_flagged(sa
     reasons = sorted(b.reason for b in result.bad_rows)
     assert reasons == ["bad_value", "missing_frame", "no_spot", "reading_out_of_range", "unreadable_image"]
     assert {b.line for b in result.bad_rows} == set(range(10, 15))
-    assert result.good_rows == {0: 4, 1: 4, 2: 1} and result.flagged_launches == [{"launch": 2, "good_rows": 1}]
+    assert result.good_rows == {0: 4, 1: 4, 2: 1} and result.flagged_launches == [
+        {"launch": 2, "good_rows": 1}
+    ]
     rep = json.loads((tmp_path / "out" / "replay.json").read_text())
     assert rep["excluded_rows"] == 5 and rep["rows_read"] == 14 and rep["verdict"] == "fail"
     assert any("launch 2: 1 good rows, fewer than the 2" in r for r in rep["reasons"])
@@ -161,7 +171,9 @@ def test_a_head_that_reports_spots_replays_to_the_same_means(saved, tmp_path, no
     rows = []
     for r in _read(src):
         s = spots[(r["launch"], r["segment"], r["frame_index"])]
-        rows.append({k: v for k, v in r.items() if k != "frame"} | {"spot_x_px": s["x_px"], "spot_y_px": s["y_px"]})
+        rows.append(
+            {k: v for k, v in r.items() if k != "frame"} | {"spot_x_px": s["x_px"], "spot_y_px": s["y_px"]}
+        )
     _write(folder, rows)
     result = run_replay(load_bench(src / "bench.toml"), folder, tmp_path / "out")
     for got, want in zip(result.statistics.means, camp["launch_means"], strict=True):
@@ -173,10 +185,15 @@ def test_a_head_that_reports_spots_replays_to_the_same_means(saved, tmp_path, no
     ("edit", "message"),
     [
         (lambda f: (f / "launch.csv").unlink(), "no launch.csv"),
-        (lambda f: (f / "launch.csv").write_text("launch,segment,t_s,frame\n0,0,0,x.png\n"), "missing column"),
+        (
+            lambda f: (f / "launch.csv").write_text("launch,segment,t_s,frame\n0,0,0,x.png\n"),
+            "missing column",
+        ),
         (lambda f: (f / "bench.toml").unlink(), "no bench file"),
-        (lambda f: (f / "launch.csv").write_text("launch,segment,t_s,frame,phi_deg,psi_deg,theta_deg\n"),
-         "no usable row"),
+        (
+            lambda f: (f / "launch.csv").write_text("launch,segment,t_s,frame,phi_deg,psi_deg,theta_deg\n"),
+            "no usable row",
+        ),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(saved, tmp_path, capsys, edit, message):
@@ -202,8 +219,9 @@ def test_frames_in_fits_extensions_and_raw_binary(tmp_path):
         load_image(tmp_path / "f.raw", RawLayout(4, 4, "uint16", "big"))
     with pytest.raises(ImageError, match="needs its shape"):
         load_image(tmp_path / "f.raw")
-    fits.HDUList([fits.PrimaryHDU(), fits.BinTableHDU.from_columns([fits.Column("x", "E", array=[1.0])])]
-                 ).writeto(tmp_path / "table.fits")  # fmt: skip
+    fits.HDUList(
+        [fits.PrimaryHDU(), fits.BinTableHDU.from_columns([fits.Column("x", "E", array=[1.0])])]
+    ).writeto(tmp_path / "table.fits")
     with pytest.raises(ImageError, match="no image HDU"):
         load_image(tmp_path / "table.fits")
 
@@ -212,18 +230,29 @@ def test_the_verdict_follows_each_limit():
     rows = []
     for launch, mean in ((0, 10.0), (1, 14.0)):
         for v in (mean - 1.0, mean + 1.0):
-            rows.append({"launch": launch, **{f"{s}_{a}_arcsec": v for s in ("paper", "exact") for a in ("alpha", "gamma")},
-                         **{f"{s}_{a}_error_arcsec": v for s in ("paper", "exact") for a in ("alpha", "gamma")}})  # fmt: skip
+            rows.append(
+                {
+                    "launch": launch,
+                    **{f"{s}_{a}_arcsec": v for s in ("paper", "exact") for a in ("alpha", "gamma")},
+                    **{f"{s}_{a}_error_arcsec": v for s in ("paper", "exact") for a in ("alpha", "gamma")},
+                }
+            )
     stats = launch_statistics(rows, 1.0)  # within √2, between 2√2, means 10 and 14
     acc = load_bench(overrides=["acceptance.min_good_frames=2"]).acceptance
-    base = {"alpha_tolerance_arcsec": 15.0, "gamma_tolerance_arcsec": 15.0, "within_sigma_limit_arcsec": 1.5,
-            "between_sigma_limit_arcsec": 2.9}  # fmt: skip
+    base = {
+        "alpha_tolerance_arcsec": 15.0,
+        "gamma_tolerance_arcsec": 15.0,
+        "within_sigma_limit_arcsec": 1.5,
+        "between_sigma_limit_arcsec": 2.9,
+    }
     import dataclasses
 
     assert judge(stats, {0: 2, 1: 2}, dataclasses.replace(acc, **base)).verdict == "pass"
-    for key, value, words in [("alpha_tolerance_arcsec", 13.0, "launch 1: mean α 14.000″"),
-                              ("within_sigma_limit_arcsec", 1.4, "σ within a launch of α 1.414″"),
-                              ("between_sigma_limit_arcsec", 2.8, "σ from launch to launch of γ 2.828″")]:  # fmt: skip
+    for key, value, words in [
+        ("alpha_tolerance_arcsec", 13.0, "launch 1: mean α 14.000″"),
+        ("within_sigma_limit_arcsec", 1.4, "σ within a launch of α 1.414″"),
+        ("between_sigma_limit_arcsec", 2.8, "σ from launch to launch of γ 2.828″"),
+    ]:
         v = judge(stats, {0: 2, 1: 2}, dataclasses.replace(acc, **(base | {key: value})))
         assert v.verdict == "fail" and any(words in r for r in v.reasons), v.reasons
     v = judge(stats, {0: 2, 1: 1}, dataclasses.replace(acc, **base))
@@ -248,19 +277,30 @@ def test_history_over_replays_of_one_instrument(tmp_path, capsys):
         d = tmp_path / f"r{i}"
         d.mkdir()
         alpha = 60.0 + (0.2 if i % 2 else -0.2) + (5.0 if i == 11 else 0.0)
-        rep = {"launch_means": [{"launch": 0, "alpha_arcsec": alpha, "gamma_arcsec": -40.0}], "verdict": "pass",
-               "instrument": {"serial_number": "SN-7", "test_date": f"2026-{12 - i:02d}-01"}}  # fmt: skip
+        rep = {
+            "launch_means": [{"launch": 0, "alpha_arcsec": alpha, "gamma_arcsec": -40.0}],
+            "verdict": "pass",
+            "instrument": {"serial_number": "SN-7", "test_date": f"2026-{12 - i:02d}-01"},
+        }
         (d / "replay.json").write_text(json.dumps(rep))
         folders.append(str(d))
     assert main(["history", *folders, "--out", str(tmp_path / "h"), "--json"]) == 1
     hist = json.loads((tmp_path / "h" / "history.json").read_text())
     assert hist["drift"] and hist["alpha"]["beyond_limits"] == [0]  # r11 is the earliest date
-    assert hist["replays"][0]["folder"].endswith("r11") and (tmp_path / "h" / "history.png").stat().st_size > 0
+    assert (
+        hist["replays"][0]["folder"].endswith("r11") and (tmp_path / "h" / "history.png").stat().st_size > 0
+    )
     assert main(["history", *folders[:-1], "--out", str(tmp_path / "h2")]) == 0
     other = tmp_path / "other"
     other.mkdir()
-    (other / "replay.json").write_text(json.dumps({"launch_means": [{"launch": 0, "alpha_arcsec": 1.0,
-                                       "gamma_arcsec": 1.0}], "instrument": {"serial_number": "SN-8"}}))  # fmt: skip
+    (other / "replay.json").write_text(
+        json.dumps(
+            {
+                "launch_means": [{"launch": 0, "alpha_arcsec": 1.0, "gamma_arcsec": 1.0}],
+                "instrument": {"serial_number": "SN-8"},
+            }
+        )
+    )
     capsys.readouterr()
     assert main(["history", folders[0], str(other), "--out", str(tmp_path / "h3")]) == 2
     assert "different instruments" in capsys.readouterr().err
@@ -289,10 +329,21 @@ def test_the_protocol_opens_in_chromium_and_prints_to_pdf(saved, tmp_path):
     pdf = tmp_path / "out" / "protocol.pdf"
     assert pdf.read_bytes()[:5] == b"%PDF-" and pdf.stat().st_size > 20_000  # the plots are in it
     shot = tmp_path / "shot.png"
-    cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
-           "--disable-background-networking", "--disable-component-update", "--disable-sync",
-           f"--user-data-dir={tmp_path / 'profile'}", "--hide-scrollbars", "--window-size=1000,1400",
-           f"--screenshot={shot}", (tmp_path / "out" / "protocol.html").resolve().as_uri()]  # fmt: skip
+    cmd = [
+        CHROMIUM,
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        f"--user-data-dir={tmp_path / 'profile'}",
+        "--hide-scrollbars",
+        "--window-size=1000,1400",
+        f"--screenshot={shot}",
+        (tmp_path / "out" / "protocol.html").resolve().as_uri(),
+    ]
     subprocess.run(cmd, capture_output=True, timeout=120, check=False)
     img = cv2.imread(str(shot))
     assert img is not None and img.shape[:2] == (1400, 1000)
