@@ -120,9 +120,9 @@ def _parser() -> argparse.ArgumentParser:
     )
 
     c = sub.add_parser(
-        "centroid", help="find the spot in an image (EXR, PNG, 16-bit TIFF, .npy) and centroid it"
+        "centroid", help="find the spot in an image (EXR, PNG, 16-bit TIFF, FITS, .npy) and centroid it"
     )
-    c.add_argument("image", metavar="IMAGE", help="the frame: EXR, PNG, 16-bit TIFF or .npy")
+    c.add_argument("image", metavar="IMAGE", help="the frame: EXR, PNG, 16-bit TIFF, FITS or .npy")
     c.add_argument("--method", default="mle", metavar="METHOD", help=f"centroid method; {METHOD_HELP}")
     c.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
