@@ -82,6 +82,7 @@ def write_protocol(path: str | Path, result: ReplayResult, figures: Sequence[tup
         f"<p>Autocollimation calibration of the mounting α, γ (avubench replay). Date: {html.escape(date)}. "
         f"Operator: {html.escape(acc.operator or '—')}. Machine: {html.escape(result.machine)}.</p>",
         verdict_html(result.verdict),
+        html_table(result.acceptance_table(), "Acceptance criteria (exact solver)"),
         html_table(result.instrument_table(), "Instrument (what the stand knows)"),
         html_table(result.inputs_table(), "Inputs"),
         html_table(result.statistics.table(), "Stability, у.е."),

@@ -158,6 +158,18 @@ class ReplayResult:
             "instrument", ("quantity", "value"), [(k, str(v)) for k, v in self.instrument().items()]
         )
 
+    def acceptance_table(self) -> Table:
+        """The ``[acceptance]`` criteria the verdict was reached by (arcsec, rows)."""
+        a = self.bench.acceptance
+        rows = [
+            ("launch mean α within", f"{a.reference_alpha_arcsec:g} ± {a.alpha_tolerance_arcsec:g}″"),
+            ("launch mean γ within", f"{a.reference_gamma_arcsec:g} ± {a.gamma_tolerance_arcsec:g}″"),
+            ("σ within a launch, α and γ, at most", f"{a.within_sigma_limit_arcsec:g}″"),
+            ("σ launch to launch, α and γ, at most", f"{a.between_sigma_limit_arcsec:g}″"),
+            ("good rows per launch, at least", str(a.min_good_frames)),
+        ]
+        return Table.of("acceptance criteria (exact solver)", ("criterion", "limit"), rows)
+
     def inputs_table(self) -> Table:
         """The inputs and their SHA-256."""
         return Table.of("inputs, SHA-256", ("input", "SHA-256"), list(self.inputs.items()))

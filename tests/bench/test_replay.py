@@ -120,6 +120,7 @@ def test_a_saved_campaign_handed_over_as_a_stand_would_replays_to_its_means(save
         assert all(r["operator_note"].startswith("row ") for r in csv.DictReader(f))
     page = (tmp_path / "ok" / "protocol.html").read_text()
     assert "Verdict: PASS" in page and rep["inputs_sha256"]["launch.csv"] in page and "@media print" in page
+    assert "60 ± 20″" in page and "σ launch to launch, α and γ, at most" in page
     # Tolerances tighter than the launches' scatter about the truth: fail, exit 1, with the reasons.
     tight = [*sets, "--set", "acceptance.alpha_tolerance_arcsec=0.001"]
     assert main(["replay", str(stand), "--out", str(tmp_path / "no"), *tight, "--json"]) == 1
