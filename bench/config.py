@@ -10,6 +10,7 @@ The resolved bench converts to the internal SI objects of :mod:`optics` (radians
 from __future__ import annotations
 
 import dataclasses
+import datetime
 import math
 import sys
 from dataclasses import dataclass, field
@@ -71,6 +72,8 @@ class Spec:
             return "one of " + ", ".join(repr(c) for c in self.choices)
         if self.unit == "bool":
             return "true or false"
+        if self.unit == "text":
+            return "any text"
         lo = "" if self.lo is None else f"{self.lo:g} {'<' if self.lo_open else '≤'} "
         hi = "" if self.hi is None else f" {'<' if self.hi_open else '≤'} {self.hi:g}"
         unit = f" {self.unit}" if self.unit not in ("", "1") else ""
@@ -338,6 +341,55 @@ class Legacy:
     seed: int = _p("1", "seed of the alignment draws, dimensionless", 0, (1 << 31) - 1)
 
 
+@dataclass(frozen=True)
+class Replay:
+    """How ``avubench replay`` reads a stand's launch folder (docs/REPLAY.md): raw frames, readings."""
+
+    raw_width_px: int = _p("px", "raw binary frames: columns (0: camera.width_px)", 0, 65536)
+    raw_height_px: int = _p("px", "raw binary frames: rows (0: camera.height_px)", 0, 65536)
+    raw_dtype: str = _p(
+        "",
+        "raw binary frames: the pixel type",
+        choices=("uint8", "uint16", "uint32", "int16", "int32", "float32", "float64"),
+    )
+    raw_byteorder: str = _p("", "raw binary frames: the byte order", choices=("little", "big"))
+    raw_offset_bytes: int = _p("bytes", "raw binary frames: header bytes before the pixels", 0, 1 << 30)
+    max_reading_offset_arcsec: float = _p(
+        "arcsec", "a row whose readings are farther than this from the design attitude is out of range",
+        0.0, 648000.0, lo_open=True,
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Acceptance:
+    """The acceptance test of a replayed calibration (``avubench replay``; docs/REPLAY.md)."""
+
+    alpha_tolerance_arcsec: float = _p(
+        "arcsec", "every launch's mean α within this of reference_alpha_arcsec", 0.0, 36000.0, lo_open=True
+    )
+    gamma_tolerance_arcsec: float = _p(
+        "arcsec", "every launch's mean γ within this of reference_gamma_arcsec", 0.0, 36000.0, lo_open=True
+    )
+    reference_alpha_arcsec: float = _p(
+        "arcsec", "the α accepted against (0: the nominal mounting)", **SMALL_ARCSEC
+    )
+    reference_gamma_arcsec: float = _p(
+        "arcsec", "the γ accepted against (0: the nominal mounting)", **SMALL_ARCSEC
+    )
+    within_sigma_limit_arcsec: float = _p(
+        "arcsec", "largest σ within a launch (exact solver), α and γ", 0.0, 36000.0, lo_open=True
+    )
+    between_sigma_limit_arcsec: float = _p(
+        "arcsec", "largest σ from launch to launch (exact solver), α and γ", 0.0, 36000.0, lo_open=True
+    )
+    min_good_frames: int = _p(
+        "1", "good rows a launch needs, dimensionless (fewer: flagged, fail)", 1, 1 << 24
+    )
+    serial_number: str = _p("text", "the instrument's serial number, as the protocol prints it")
+    operator: str = _p("text", "who ran the test, as the protocol prints it")
+    test_date: str = _p("text", "the test's date, ISO 8601 (empty: the replay's time); history orders by it")
+
+
 SECTIONS: dict[str, type] = {
     "mounting": Mounting,
     "mirror": Mirror,
@@ -351,12 +403,16 @@ SECTIONS: dict[str, type] = {
     "campaign": Campaign,
     "budget": Budget,
     "legacy": Legacy,
+    "replay": Replay,
+    "acceptance": Acceptance,
 }
 
 
 def _check_value(key: str, typ: type, spec: Spec, value: Any) -> Any:
     """``value`` coerced to ``typ`` and range-checked, or a :class:`BenchError` naming ``key``."""
     if typ is str:
+        if spec.unit == "text" and isinstance(value, (int, datetime.date, datetime.time)):
+            value = value.isoformat() if not isinstance(value, int) else str(value)  # TOML's dates, numbers
         if not isinstance(value, str) or (spec.choices and value not in spec.choices):
             raise BenchError(f"{key} = {value!r} is not allowed; allowed: {spec.allowed()}")
         return value
@@ -461,6 +517,8 @@ class BenchConfig:
     campaign: Campaign
     budget: Budget
     legacy: Legacy
+    replay: Replay
+    acceptance: Acceptance
     origin: str = "default"
 
     # --- serialisation ---------------------------------------------------------------
