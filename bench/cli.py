@@ -249,7 +249,7 @@ def _parser() -> argparse.ArgumentParser:
         nargs="+",
         default=list(METHODS),
         metavar="METHOD",
-        help="centroid methods (default all built-in ones); with --dataset, plug-ins too: " + METHOD_HELP,
+        help="centroid methods (default all built-in ones); or plug-ins: " + METHOD_HELP,
     )
     ev.add_argument(
         "--dataset", metavar="DIR", help="evaluate on the DN frames of a dataset instead of a sweep"
@@ -541,14 +541,12 @@ def _cmd_centroid_eval(bench: BenchConfig, args: argparse.Namespace) -> None:
     from avubench.bench.studies.centroid_eval import run_dataset_evaluation, run_sweep_evaluation
 
     methods = [method_of(m) for m in args.methods]  # each named method must exist, before any work
-    if not args.dataset and any(m not in METHODS for m in args.methods):
-        raise ValueError("plug-in centroid methods run on frames: give them a dataset with --dataset DIR")
     with progress_bar(not args.json, transient=True) as progress:
         if args.dataset:
             result: Any = run_dataset_evaluation(args.dataset, args.out, methods, progress)
         else:
             result = run_sweep_evaluation(
-                bench, args.out, args.sigmas, args.signals, args.phases, args.trials, args.methods, progress
+                bench, args.out, args.sigmas, args.signals, args.phases, args.trials, methods, progress
             )
     if args.json:
         _dump(result.to_json())

@@ -7,6 +7,11 @@ width σ. At each point: the noise-free bias, and the bias and RMS over ``trials
 frames (Poisson shot noise of spot and background, Gaussian read noise, seeded), against
 the bound (:func:`pipeline.crb.crb`). Positions in pixels. The rows are returned; writing them
 (CSV, plots) is the bench's job (:mod:`avubench.bench.studies.centroid_eval`).
+
+A method is a built-in name or a :class:`~avubench.pipeline.plugins.Plugin`. A plug-in is handed
+each synthetic frame whole (electrons, background included: DN at a gain of 1 e⁻/DN and no
+offset) and the hint of its centre pixel, ``(h, h)`` in the frame's own pixel positions; a
+plug-in's failure on a frame is a NaN there, which makes that point's bias and RMS NaN.
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ import numpy as np
 
 from avubench.pipeline.centroids import METHODS, Cutout, centroid
 from avubench.pipeline.crb import crb
+from avubench.pipeline.plugins import Plugin
 from avubench.pipeline.psf import gaussian_pixels
 
 __all__ = ["COLUMNS", "evaluate", "summarise_sweep"]
@@ -37,7 +43,7 @@ def evaluate(
     background_e: float,
     read_noise_e: float,
     trials: int = 50,
-    methods: Iterable[str] = tuple(METHODS),
+    methods: Iterable[str | Plugin] = tuple(METHODS),
     seed: int = 1,
     progress: Callable[[int, int], None] | None = None,
 ) -> list[dict[str, Any]]:
@@ -55,12 +61,19 @@ def evaluate(
         rng = np.random.default_rng([seed, i])
         noisy = [rng.poisson(mu) + rng.normal(0.0, read_noise_e, mu.shape) for _ in range(trials)]
         for m in methods:
-            clean = centroid(Cutout(mu, -h, -h, background_e, noise), m).x - phase
-            err = np.array([centroid(Cutout(d, -h, -h, background_e, noise), m).x - phase for d in noisy])
+            name = m.name if isinstance(m, Plugin) else m
+
+            def x_of(d: np.ndarray, m: str | Plugin = m, h: int = h, noise: float = noise) -> float:
+                if isinstance(m, Plugin):
+                    return m.measure(d, (float(h), float(h)))[0].x - h
+                return centroid(Cutout(d, -h, -h, background_e, noise), m).x
+
+            clean = x_of(mu) - phase
+            err = np.array([x_of(d) - phase for d in noisy])
             rms = float(np.sqrt(np.mean(err**2))) if trials else math.nan
             rows.append(
                 {
-                    "method": m, "sigma_px": sigma, "signal_e": N, "phase_px": phase, "trials": trials,
+                    "method": name, "sigma_px": sigma, "signal_e": N, "phase_px": phase, "trials": trials,
                     "noise_free_bias_px": float(clean), "bias_px": float(err.mean()) if trials else math.nan,
                     "rms_px": rms, "crb_px": bound, "rms_over_crb": rms / bound,
                 }

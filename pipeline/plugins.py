@@ -13,12 +13,17 @@ A method is named by one of:
 - a built-in name (:data:`avubench.pipeline.centroids.METHODS`);
 - ``MODULE:FUNCTION``: ``FUNCTION`` imported from the module ``MODULE`` (on ``sys.path``, or in
   the current folder);
-- a name an installed package registers under the entry-point group ``avubench.centroiders``.
+- a name an installed package registers under the entry-point group ``avubench.centroiders``
+  (avubench itself registers the reference methods of :mod:`avubench.pipeline.peers` there).
+
+A callable may list the modules it needs in ``fn.__avubench_requires__``: a method whose modules
+are not installed is refused in one line when it is named, before any frame is measured.
 """
 
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import math
 import os
 import sys
@@ -105,4 +110,10 @@ def resolve_method(spec: str) -> str | Plugin:
         )
     if not callable(fn):
         raise ValueError(f"centroid method {spec!r} is not callable")
+    missing = [m for m in getattr(fn, "__avubench_requires__", ()) if importlib.util.find_spec(m) is None]
+    if missing:
+        raise ValueError(
+            f"centroid method {spec!r} needs {', '.join(missing)}, which is not installed"
+            " (pip install 'avubench[peers]' for avubench's reference methods)"
+        )
     return Plugin(spec, fn)

@@ -210,7 +210,7 @@ def run_sweep_evaluation(
     signals: Sequence[float],
     phases: int,
     trials: int,
-    methods: Iterable[str],
+    methods: Iterable[str | Plugin],
     progress: Progress | None = None,
 ) -> SweepEvaluation:
     """The synthetic sweep (:func:`avubench.pipeline.evaluate.evaluate`) on the bench's background and
@@ -219,7 +219,7 @@ def run_sweep_evaluation(
 
     if trials < 1 or phases < 1 or min(sigmas) <= 0 or min(signals) <= 0:
         raise ValueError("--trials and --phases must be at least 1, --sigmas and --signals positive")
-    methods = list(methods)
+    methods = [method_of(m) if isinstance(m, str) else m for m in methods]
     out = ensure_dir(out_dir)
     s, on = bench.sensor, bench.sensor_models
     background = s.dark_current_e_per_s * s.exposure_ms * 1e-3 if on.dark_current else 0.0
@@ -231,7 +231,7 @@ def run_sweep_evaluation(
     plots = plot_evaluation(rows, out)
     result = SweepEvaluation(
         background, read, trials, ("centroid_eval.csv", *(p.name for p in plots)),
-        summarise_sweep(rows, methods), machine_description(), tuple(rows),
+        summarise_sweep(rows, [method_name(m) for m in methods]), machine_description(), tuple(rows),
     )  # fmt: skip
     write_json(out / "centroid_eval.json", result.to_json())
     return result

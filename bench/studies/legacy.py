@@ -75,6 +75,9 @@ def stand_draw(bench: BenchConfig, draw: int, method: str = "mle") -> dict[str, 
     inst, settings = bench.instrument(), bench.render_settings()
     measured, flags = [], []
     for i, s_nom in enumerate(nominal):
+        # The stand looks for each star where its nominal direction and the nominal mounting put
+        # it, never where the truth does.
+        expected = tuple(float(v) for v in cam.direction_to_pixel(geom.C_NOM() @ s_nom))
         s_true = _small_rotation(rng.normal(0.0, lg.alignment_sigma_arcsec, 3) * ARCSEC) @ s_nom
         s_PO = C_PO_GSP @ s_true
         seed = int(rng.integers(0, 2**31 - 1))
@@ -84,7 +87,7 @@ def stand_draw(bench: BenchConfig, draw: int, method: str = "mle") -> dict[str, 
         dirs = []
         for k in range(lg.measurements):
             dn = detect_frame(inst, frame.irradiance, seed + 1 + k).dn
-            m = measure(dn, inst, method, frame.spots["main"], solve=False)
+            m = measure(dn, inst, method, expected, solve=False)
             flags.extend(m.flags)
             if m.centroid is not None and math.isfinite(m.centroid.x):
                 dirs.append(cam.pixel_to_direction((m.centroid.x, m.centroid.y)))

@@ -32,3 +32,17 @@ def test_centroid_eval_writes_csv_json_and_plots(tmp_path, capsys):
     assert summary["methods"]["com"]["max_abs_noise_free_bias_px"] == pytest.approx(com)
     assert summary["methods"]["mle"]["max_abs_noise_free_bias_px"] < 1e-6
     assert main(["centroid-eval", "--out", str(tmp_path), "--trials", "0"]) == 2
+
+
+def test_the_synthetic_sweep_takes_plug_ins(tmp_path, capsys):
+    # A plug-in that returns its hint (the synthetic frame's centre pixel) is biased by exactly
+    # minus the sub-pixel phase: it sees the frame in its own pixel positions.
+    argv = ["centroid-eval", "--out", str(tmp_path), "--trials", "2", "--sigmas", "1.0", "--signals",
+            "5000", "--phases", "3", "--methods", "mle", "tests.pipeline.plugin_examples:unbiased",
+            "--json"]  # fmt: skip
+    assert main(argv) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert set(summary["methods"]) == {"mle", "tests.pipeline.plugin_examples:unbiased"}
+    with open(tmp_path / "centroid_eval.csv", encoding="utf-8") as f:
+        mine = [r for r in csv.DictReader(f) if r["method"] == "tests.pipeline.plugin_examples:unbiased"]
+    assert [float(r["noise_free_bias_px"]) for r in mine] == [-float(r["phase_px"]) for r in mine]

@@ -155,3 +155,29 @@ def test_the_spot_is_looked_for_where_the_instrument_expects_it_not_at_the_truth
     ).spot_px
     assert np.hypot(seen[0][0] - truth_spot[0], seen[0][1] - truth_spot[1]) > 5.0  # not the truth ...
     assert np.hypot(row["x_px"] - truth_spot[0], row["y_px"] - truth_spot[1]) < 0.1  # ... yet found
+
+
+def test_a_brighter_ghost_where_the_instrument_expects_its_spot_is_taken_the_truth_is_not_used():
+    # Issue 14: a launch's frame is searched for where the instrument expects its spot (nominal
+    # mounting, passport, readings), not at the truth. With the head mounted 600″ off nominal,
+    # the real spot lies some 20 px from that expectation; a brighter copy of it (a ghost) put
+    # 2 px from the expectation is chosen, as a real instrument would choose it. A pipeline that
+    # looked at the truth would take the real spot, sitting exactly there.
+    from avubench.pipeline.measure import known_spot
+
+    bench = load_bench(overrides=[*TINY, *QUIET, "mounting.alpha_arcsec=600", "mounting.gamma_arcsec=-300"])
+    d = plan_launch(bench, 0)[0]
+    truth = predict_spot(bench.geometry(), d.true_gimbal, bench.camera_model(), bench.reticle_m()).spot_px
+    kx, ky = known_spot(bench.instrument(d.readings))
+    assert math.hypot(truth[0] - kx, truth[1] - ky) > 15
+    gx, gy = round(kx) + 2, round(ky)
+
+    def ghost(_, dn):
+        tx, ty = round(truth[0]), round(truth[1])
+        spot = dn[ty - 4 : ty + 5, tx - 4 : tx + 5].astype(float) - 500.0  # less the ADC's offset
+        dn[gy - 4 : gy + 5, gx - 4 : gx + 5] = np.clip(500.0 + 1.5 * spot, 0, 65535).astype(np.uint16)
+
+    row = run_frame(bench, d, "com", on_frame=ghost)
+    assert math.hypot(row["x_px"] - gx, row["y_px"] - gy) < 0.6  # the ghost, near the expectation
+    plain = run_frame(bench, d, "com")
+    assert math.hypot(plain["x_px"] - truth[0], plain["y_px"] - truth[1]) < 0.3  # no ghost: the spot

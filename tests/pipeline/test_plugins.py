@@ -136,3 +136,27 @@ def test_the_example_in_pipeline_md_runs_from_the_current_folder(frame, tmp_path
     rep = json.loads(capsys.readouterr().out)
     assert rep["method"] == "my_centroid:windowed_com"
     assert np.hypot(rep["centroid"]["x"] - rep["spot"]["x"], rep["centroid"]["y"] - rep["spot"]["y"]) < 0.2
+
+
+@pytest.mark.parametrize("name", ["photutils-2dg", "sep-windowed"])
+def test_the_reference_methods_are_registered_and_agree_with_the_mle(frame, name):
+    # photutils' and SEP's centroids, through the same entry points a user's package would use.
+    pytest.importorskip(name.split("-")[0])
+    _, inst, dn = frame
+    m = measure(dn, inst, resolve_method(name))
+    ref = measure(dn, inst, "mle")
+    assert not m.notes or "method_failed" not in " ".join(m.notes)
+    # Same pixel convention (an off-by-half would show as 0.5 px); photutils fits a Gaussian sampled at
+    # pixel centres, not integrated over them, so on this 0.6 px spot it keeps a phase bias of some 0.04 px.
+    assert (m.centroid.x, m.centroid.y) == pytest.approx((ref.centroid.x, ref.centroid.y), abs=0.08)
+
+
+def test_a_method_whose_modules_are_missing_is_refused_when_named(monkeypatch):
+    def needs(frame, hint):
+        return hint
+
+    needs.__avubench_requires__ = ("no_such_package_xyz",)
+    monkeypatch.setattr(plugins, "_registered", lambda: {"needy": EntryPoint("needy", "x:y", "g")})
+    monkeypatch.setattr(EntryPoint, "load", lambda self: needs)
+    with pytest.raises(ValueError, match=r"needs no_such_package_xyz, which is not installed \(pip install"):
+        resolve_method("needy")
