@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import shutil
+import subprocess
 import sys
 import textwrap
 from importlib.metadata import EntryPoint
@@ -116,8 +118,9 @@ def test_the_cli_takes_plug_ins(frame, tmp_path, capsys):
     assert "method_failed" in json.loads(out)["flags"] and err.count("\n") == 1
     assert main(["centroid", str(tmp_path / "f.npy"), "--method", "nonesuch"]) == 2
     assert "unknown centroid method 'nonesuch'" in capsys.readouterr().err
-    assert main(["centroid-eval", "--out", str(tmp_path / "ev"), "--methods", "com", f"{HERE}:biased"]) == 2
-    assert "give them a dataset with --dataset" in capsys.readouterr().err
+    # The synthetic sweep takes plug-ins too (tests/bench/test_centroid_eval.py); a bad name is one line.
+    assert main(["centroid-eval", "--out", str(tmp_path / "ev"), "--methods", "com", f"{HERE}:nothing"]) == 2
+    assert f"module '{HERE}' has no 'nothing'" in capsys.readouterr().err
 
 
 def test_the_example_in_pipeline_md_runs_from_the_current_folder(frame, tmp_path, monkeypatch, capsys):
@@ -160,3 +163,18 @@ def test_a_method_whose_modules_are_missing_is_refused_when_named(monkeypatch):
     monkeypatch.setattr(EntryPoint, "load", lambda self: needs)
     with pytest.raises(ValueError, match=r"needs no_such_package_xyz, which is not installed \(pip install"):
         resolve_method("needy")
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
+def test_the_c_example_in_pipeline_md_runs_behind_exec(frame, tmp_path):
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "PIPELINE.md").read_text(encoding="utf-8")
+    code = doc.split("## Bring your own centroid algorithm", 1)[1].split("```c\n", 1)[1].split("```", 1)[0]
+    (tmp_path / "com.c").write_text(code, encoding="utf-8")
+    subprocess.run(["cc", "-O2", "-o", str(tmp_path / "com"), str(tmp_path / "com.c"), "-lm"], check=True)
+    _, inst, dn = frame
+    c_side = measure(dn, inst, method_of(f"exec:{tmp_path / 'com'}"))
+    assert not c_side.notes or "method_failed" not in " ".join(c_side.notes)
+    ref = measure(dn, inst, "com")
+    assert (c_side.centroid.x, c_side.centroid.y) == pytest.approx((ref.centroid.x, ref.centroid.y), abs=0.05)
