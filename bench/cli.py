@@ -225,6 +225,24 @@ def _parser() -> argparse.ArgumentParser:
     cm.add_argument("--out", required=True, metavar="DIR", help="output folder for the tables and report")
     cm.add_argument("--launches", type=int, default=3, help="autocollimation launches (default 3)")
     cm.add_argument("--draws", type=int, default=None, help="stand draws (default legacy.draws)")
+    cm.add_argument(
+        "--instruments", type=int, default=1, help="autocollimation instruments, each with its fixed errors (default 1)"
+    )
+
+    ft = sub.add_parser(
+        "fit-table", help="the error-source magnitudes that reproduce a measured σ table (within, between)"
+    )
+    ft.add_argument("inputs", nargs="*", metavar="TABLE [BENCH]", help="the σ table (TOML), then the bench")
+    ft.add_argument("--seed-table", action="store_true", help="fit the seed's own table (METHOD.md §8); give no TABLE")
+    ft.add_argument("--out", required=True, metavar="DIR", help="output folder for fit.json, the benches, fit.html")
+    ft.add_argument("--sources", default=None, metavar="KEY,KEY", help="the bench keys to fit (default: all six)")
+    ft.add_argument(
+        "--mc-launches", type=int, default=0, metavar="N",
+        help="refine once by a Monte Carlo campaign of N launches through the whole chain (default 0: none)",
+    )  # fmt: skip
+    ft.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                    help="override a bench key (repeatable)")  # fmt: skip
+    ft.add_argument("--json", action="store_true", help="print JSON instead of tables")
 
     ev = sub.add_parser(
         "centroid-eval", help="bias (S-curve) and RMS of every centroid method beside the Cramér–Rao bound"
@@ -481,13 +499,36 @@ def _cmd_compare(bench: BenchConfig, args: argparse.Namespace) -> None:
     from avubench.bench.studies.compare import run_compare
 
     with progress_bar(not args.json, transient=True) as progress:
-        result = run_compare(bench, args.out, args.launches, args.draws, progress=progress)
+        result = run_compare(
+            bench, args.out, args.launches, args.draws, progress=progress, instruments=args.instruments
+        )
     if args.json:
         _dump(result.to_json())
         return
     table = result.table()
     print_table(table.with_title(f"{table.title}, files in {args.out}"))
     print(f"machine: {result.machine}")
+
+
+def _cmd_fit_table(args: argparse.Namespace) -> None:
+    from avubench.bench.studies.fit_table import DEFAULT_SOURCES, SEED_TABLE_FILE, run_fit_table
+
+    if args.seed_table and len(args.inputs) > 1:
+        raise ValueError("fit-table: with --seed-table, give at most one BENCH")
+    if not args.seed_table and not 1 <= len(args.inputs) <= 2:
+        raise ValueError("fit-table: give TABLE [BENCH], or --seed-table [BENCH]")
+    table = SEED_TABLE_FILE if args.seed_table else Path(args.inputs[0])
+    rest = args.inputs if args.seed_table else args.inputs[1:]
+    bench = load_bench(rest[0] if rest else None, args.overrides)
+    keys = tuple(k.strip() for k in args.sources.split(",")) if args.sources else DEFAULT_SOURCES
+    with progress_bar(not args.json, transient=True) as progress:
+        result = run_fit_table(bench, table, args.out, keys, args.mc_launches, progress)
+    if args.json:
+        _dump(result.to_json())
+        return
+    for f in result.instruments:
+        print_table(f.table())
+    print(f"fit.json, bench_<name>.toml and fit.html in {args.out}; machine: {result.machine}")
 
 
 def _cmd_dataset(bench: BenchConfig, args: argparse.Namespace) -> None:
@@ -645,7 +686,8 @@ def _cmd_demo(bench: BenchConfig, args: argparse.Namespace) -> None:
 LIMITS: dict[str, dict[str, int]] = {
     "dataset": {"frames": 10_000_000},
     "campaign": {"launches": 10_000},
-    "compare": {"launches": 10_000, "draws": 100_000},
+    "compare": {"launches": 10_000, "draws": 100_000, "instruments": 10_000},
+    "fit-table": {"mc_launches": 10_000},
     "method-error": {"draws": 1_000_000},
     "centroid-eval": {"trials": 100_000, "phases": 1_000},
 }
@@ -657,7 +699,7 @@ def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argpa
     for dest, top in LIMITS.get(args.command, {}).items():
         value = getattr(args, dest, None)
         if value is not None and value > top:
-            parser.error(f"--{dest} {value} is more than the {top:,} that avubench {args.command} takes")
+            parser.error(f"--{dest.replace('_', '-')} {value} is more than the {top:,} that avubench {args.command} takes")
     if getattr(args, "seed", None) is not None and args.seed < 0:
         parser.error(f"--seed must be 0 or more; got {args.seed}")
     if not math.isfinite(getattr(args, "beta_f_arcsec", 0.0)):
@@ -689,6 +731,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_replay(args)
         if args.command == "history":
             return _cmd_history(args)
+        if args.command == "fit-table":
+            _cmd_fit_table(args)
+            return 0
         bench = (
             None if args.command == "solve" and args.spot is None else load_bench(args.bench, args.overrides)
         )

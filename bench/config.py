@@ -293,20 +293,63 @@ class Campaign:
     )
     jitter_arcsec: float = _p("arcsec", "platform stabilisation jitter, σ per axis and frame", 0.0, 3600.0)
     drift_arcsec_per_s: float = _p("arcsec/s", "platform drift rate, σ per axis and segment", 0.0, 3600.0)
-    sensor_noise_arcsec: float = _p("arcsec", "angle-sensor noise, σ per axis and frame", 0.0, 3600.0)
+    sensor_noise_arcsec: float = _p(
+        "arcsec", "angle-sensor noise, σ per frame, of φ and θ (and of ψ unless sensor_noise_psi_arcsec ≥ 0)",
+        0.0, 3600.0,
+    )  # fmt: skip
+    sensor_noise_psi_arcsec: float = _p(
+        "arcsec", "angle-sensor noise of ψ, σ per frame (negative: as sensor_noise_arcsec)", -1.0, 3600.0
+    )
     sensor_quantum_arcsec: float = _p("arcsec", "angle-sensor quantisation step (0: none)", 0.0, 3600.0)
+    sensor_zero_arcsec: float = _p(
+        "arcsec", "angle-sensor zero offset, σ per axis, drawn once per instrument", 0.0, 3600.0
+    )
+    sensor_scale_ppm: float = _p(
+        "ppm", "angle-sensor scale error, σ per axis, drawn once per instrument", 0.0, 1e5
+    )
+    sensor_harmonic_arcsec: float = _p(
+        "arcsec", "angle-sensor harmonic error: amplitude σ per axis, random phase, once per instrument",
+        0.0, 3600.0,
+    )  # fmt: skip
+    sensor_harmonic_order: int = _p(
+        "1", "the harmonic error's order (periods per revolution), dimensionless", 1, 1 << 20
+    )
+    bore_knowledge_arcsec: float = _p(
+        "arcsec", "knowledge error of ρψ, ρθ (truth − gimbal section), σ per bore, once per instrument",
+        0.0, 600.0,
+    )  # fmt: skip
+    wander_alpha_arcsec: float = _p(
+        "arcsec", "real wander of the mounting α on its seats, σ per frame (truth moves)", 0.0, 3600.0
+    )
+    wander_gamma_arcsec: float = _p(
+        "arcsec", "real wander of the mounting γ on its seats, σ per frame (truth moves)", 0.0, 3600.0
+    )
     flicker_percent: float = _p("%", "source flicker, σ of the power per frame", 0.0, 100.0)
     restab_arcsec: float = _p("arcsec", "re-stabilisation offset, σ per axis and launch", 0.0, 36000.0)
     thermal_arcsec: float = _p(
-        "arcsec", "thermal change of the actual mounting α, γ, σ per launch", 0.0, 3600.0
+        "arcsec", "thermal change of the actual mounting α (and γ unless thermal_gamma_arcsec ≥ 0), σ per launch",
+        0.0, 3600.0,
+    )  # fmt: skip
+    thermal_gamma_arcsec: float = _p(
+        "arcsec", "thermal change of the actual γ, σ per launch (negative: as thermal_arcsec)", -1.0, 3600.0
     )
     passport_sigma_arcsec: float = _p(
-        "arcsec", "error of the mirror's passport angles, σ, drawn per launch (0: exact)", 0.0, 3600.0
-    )
+        "arcsec", "error of the mirror's passport A_KE (and h_KE unless passport_h_sigma_arcsec ≥ 0), σ, "
+        "drawn once per instrument (0: exact)", 0.0, 3600.0,
+    )  # fmt: skip
+    passport_h_sigma_arcsec: float = _p(
+        "arcsec", "error of the passport h_KE, σ, once per instrument (negative: as passport_sigma_arcsec)",
+        -1.0, 3600.0,
+    )  # fmt: skip
     ue_arcsec: float = _p(
         "arcsec", "the size of one у.е. (conventional unit) of the seed's table", 0.0, 1e6, lo_open=True
     )
     seed: int = _p("1", "seed of the launches' draws, dimensionless", 0, (1 << 31) - 1)
+
+    def per_axis(self, key: str, fallback: str) -> float:
+        """``key``'s value, or ``fallback``'s where ``key`` is negative (the per-axis keys)."""
+        v = getattr(self, key)
+        return getattr(self, fallback) if v < 0 else v
 
 
 @dataclass(frozen=True)
@@ -328,7 +371,10 @@ class Legacy:
         "deg", "angular radius of the ring of simulators about the line of sight", 0.0, 45.0
     )
     alignment_sigma_arcsec: float = _p(
-        "arcsec", "alignment error of each simulator to the seats, σ per axis", 0.0, 3600.0
+        "arcsec",
+        "alignment error of each simulator to the seats, σ per axis, fixed per stand (one draw)",
+        0.0,
+        3600.0,
     )
     star_radius_arcsec: float = _p(
         "arcsec", "angular radius of a simulator's star", 0.0, 3600.0, lo_open=True

@@ -31,6 +31,7 @@ __all__ = [
     "write_exr",
     "write_json",
     "write_png",
+    "write_text",
 ]
 
 
@@ -119,6 +120,11 @@ def json_text(obj: Any, indent: int | None = 2, ascii_only: bool = False) -> str
 def write_json(path: str | Path, obj: Any) -> Path:
     """``obj`` as indented UTF-8 strict JSON (:func:`json_text`)."""
     text = json_text(obj) + "\n"
+    return _write(path, lambda p: p.write_text(text, encoding="utf-8"))
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """``text`` as a UTF-8 file, atomically."""
     return _write(path, lambda p: p.write_text(text, encoding="utf-8"))
 
 

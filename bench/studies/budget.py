@@ -106,8 +106,28 @@ SOURCES: tuple[ErrorSource, ...] = (
     ErrorSource(
         "angle_sensor_noise",
         "angle-sensor noise",
-        ("campaign.sensor_noise_arcsec",),
+        ("campaign.sensor_noise_arcsec", "campaign.sensor_noise_psi_arcsec"),
         tuple((p, "campaign.sensor_noise_arcsec") for p in _READINGS),
+    ),
+    ErrorSource(
+        "angle_sensor_fixed",
+        "angle-sensor zero, scale and harmonic errors (fixed per instrument)",
+        ("campaign.sensor_zero_arcsec", "campaign.sensor_scale_ppm", "campaign.sensor_harmonic_arcsec"),
+        tuple((p, "campaign.sensor_zero_arcsec") for p in _READINGS),
+    ),
+    ErrorSource(
+        "bore_knowledge",
+        "knowledge error of the bores ρψ, ρθ (fixed per instrument)",
+        ("campaign.bore_knowledge_arcsec",),
+        (
+            ("bore_rho_psi", "campaign.bore_knowledge_arcsec"),
+            ("bore_rho_theta", "campaign.bore_knowledge_arcsec"),
+        ),
+    ),
+    ErrorSource(
+        "wander",
+        "wander of the mounting on its seats",
+        ("campaign.wander_alpha_arcsec", "campaign.wander_gamma_arcsec"),
     ),
     ErrorSource(
         "angle_sensor_quantum",
@@ -119,11 +139,15 @@ SOURCES: tuple[ErrorSource, ...] = (
     ErrorSource("jitter", "platform stabilisation jitter", ("campaign.jitter_arcsec",)),
     ErrorSource("drift", "platform drift", ("campaign.drift_arcsec_per_s",)),
     ErrorSource("restab", "re-stabilisation offset", ("campaign.restab_arcsec",)),
-    ErrorSource("thermal", "thermal change of the mounting", ("campaign.thermal_arcsec",)),
+    ErrorSource(
+        "thermal",
+        "thermal change of the mounting",
+        ("campaign.thermal_arcsec", "campaign.thermal_gamma_arcsec"),
+    ),
     ErrorSource(
         "passport",
-        "mirror passport error",
-        ("campaign.passport_sigma_arcsec",),
+        "mirror passport error (fixed per instrument)",
+        ("campaign.passport_sigma_arcsec", "campaign.passport_h_sigma_arcsec"),
         (("passport_A", "campaign.passport_sigma_arcsec"), ("passport_h", "campaign.passport_sigma_arcsec")),
     ),
     ErrorSource("flicker", "source flicker", ("campaign.flicker_percent",)),

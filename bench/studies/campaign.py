@@ -4,6 +4,7 @@
 error budget (:mod:`bench.budget`) unless told not to, and writes into its folder:
 
 - ``frames.csv`` (every frame), ``campaign.json`` (the statistics, the seed's table, the budget);
+- ``table.toml``: the measured σ table (exact solver) that ``avubench fit-table`` reads;
 - ``budget.csv``, ``budget_frames.csv``, ``sensitivities.csv`` (the budget's tables);
 - ``report.html``, the self-contained report (:func:`bench.report.campaign_report`);
 - with ``save_frames``: ``frames/`` (every DN frame, 16-bit PNG), ``launch.csv`` and ``bench.toml``,
@@ -27,7 +28,7 @@ from avubench.bench.studies.budget import BudgetResult
 from avubench.bench.studies.launch import FrameDraw, LaunchStatistics
 from avubench.pipeline.plugins import Plugin
 
-__all__ = ["CampaignResult", "run_campaign", "spot_pngs", "write_budget_files"]
+__all__ = ["CampaignResult", "run_campaign", "spot_pngs", "table_toml", "write_budget_files"]
 
 
 @dataclass(frozen=True)
@@ -97,7 +98,7 @@ def run_campaign(
 
     ``progress`` hears of each frame, stage ``"campaign"``, then of the budget's (``"budget"``).
     """
-    from avubench.bench.output.files import ensure_dir, write_json
+    from avubench.bench.output.files import ensure_dir, write_json, write_text
     from avubench.bench.output.report import campaign_report
     from avubench.bench.output.tables_io import write_rows_csv
     from avubench.bench.studies.budget import error_budget
@@ -129,4 +130,27 @@ def run_campaign(
             (out / name).unlink(missing_ok=True)
     campaign_report(out / "report.html", result, spot_pngs(bench, plans[0][0]))
     write_json(out / "campaign.json", result.to_json())
+    write_text(out / "table.toml", table_toml(result.statistics, bench))
     return result
+
+
+def table_toml(stats: LaunchStatistics, bench: BenchConfig, name: str = "campaign") -> str:
+    """The campaign's measured σ table (exact solver, у.е.) in ``avubench fit-table``'s input format:
+    ``ue_arcsec``, the protocol's counts, one ``[[instrument]]``; the segment-level σ within a
+    launch beside it (``within_segment_*``, which fit-table does not read)."""
+    ex = stats["exact"]
+    c = bench.campaign
+    lines = [
+        "# avubench campaign: the measured σ table, exact solver, у.е. (avubench fit-table reads it)",
+        f"ue_arcsec = {stats.ue_arcsec!r}",
+        f"launches = {stats.launches}",
+        f"frames_per_launch = {c.segments * c.frames_per_segment}",
+        "",
+        "[[instrument]]",
+        f'name = "{name}"',
+    ]
+    for kind in ("within", "between", "within_segment"):
+        for ang in ("alpha", "gamma"):
+            v = getattr(ex[ang], f"{kind}_ue")
+            lines.append(f"{kind}_{ang} = {v!r}" if v == v else f"# {kind}_{ang}: not defined here")
+    return "\n".join(lines) + "\n"

@@ -47,12 +47,14 @@ class CompareResult:
     ue_arcsec: float
     machine: str
     rows: tuple[dict[str, Any], ...]
+    instruments: int = 1
 
     def to_json(self) -> dict[str, Any]:
         """``compare.json``: ``autocollimation``, ``legacy_stand``, ``ue_arcsec`` and ``machine``."""
         return {
             "autocollimation": {
                 "launches": self.launches,
+                "instruments": self.instruments,
                 "errors": {a: e.to_json() for a, e in self.errors.items()} | {"beta": None},
                 "errors_paper_solver": {a: e.to_json() for a, e in self.errors_paper_solver.items()},
                 "statistics": self.statistics.to_json(),
@@ -68,22 +70,25 @@ class CompareResult:
         }
 
     def table(self) -> Table:
-        """RMS, mean and max |error| of both methods per angle, у.е."""
+        """RMS, mean, max |error| and the limiting error |mean| + 3σ of both methods per angle, у.е."""
         ue = self.ue_arcsec
         rows: list[tuple[Any, ...]] = []
+        per = f"per launch, {self.instruments} instrument{'s' if self.instruments > 1 else ''}"
         for name, errors in (
-            ("autocollimation (exact solver, per launch)", self.errors),
+            (f"autocollimation (exact solver, {per})", self.errors),
             ("legacy stand (per draw)", self.stand.errors),
         ):
             for ang in ANGLES:
                 e = errors.get(ang)
                 if e is None:
-                    rows.append((name, ang, None, None, None, "not observable"))
+                    rows.append((name, ang, None, None, None, None, "not observable"))
                 else:
-                    rows.append((name, ang, e.rms_arcsec / ue, e.mean_arcsec / ue, e.max_abs_arcsec / ue, ""))
+                    vals = (e.rms_arcsec, e.mean_arcsec, e.max_abs_arcsec, e.limit_arcsec)
+                    rows.append((name, ang, *(v / ue for v in vals), ""))
         return Table.of(
-            f"error against truth, у.е. (1 у.е. = {ue:g}″; the seed quotes 10…20 у.е. for the stand)",
-            ("method", "angle", "RMS", "mean", "max |error|", "note"),
+            f"error against truth, у.е. (1 у.е. = {ue:g}″; limiting error = |mean| + 3σ; "
+            "the seed quotes a limiting error of 10…20 у.е. for the stand)",
+            ("method", "angle", "RMS", "mean", "max |error|", "limiting", "note"),
             rows,
         )
 
@@ -95,16 +100,21 @@ def run_compare(
     draws: int | None = None,
     method: str | Plugin = "mle",
     progress: Progress | None = None,
+    instruments: int = 1,
 ) -> CompareResult:
-    """Run both methods on ``bench`` and write the comparison's files into ``out_dir`` (module docstring)."""
+    """Run both methods on ``bench`` and write the comparison's files into ``out_dir`` (module docstring).
+
+    ``instruments`` autocollimation trials of ``launches`` launches each: every instrument has its
+    own fixed errors (passport, bores, sensors' zero, scale, harmonic), so the errors over all
+    their launches are the method's accuracy, as the stand's draws are its."""
     from avubench.bench.output.files import ensure_dir, write_json
     from avubench.bench.output.report import compare_report
     from avubench.bench.output.tables_io import write_rows_csv
 
-    if launches < 1 or (draws is not None and draws < 1):
-        raise ValueError("--launches and --draws must be at least 1")
+    if launches < 1 or instruments < 1 or (draws is not None and draws < 1):
+        raise ValueError("--launches, --instruments and --draws must be at least 1")
     out = ensure_dir(out_dir)
-    plans = [d for k in range(launches) for d in plan_launch(bench, k)]
+    plans = [d for i in range(instruments) for k in range(launches) for d in plan_launch(bench, k, i)]
     step = counter(progress, "autocollimation", len(plans))
     rows = []
     for d in plans:
@@ -121,11 +131,12 @@ def run_compare(
         launches=launches,
         errors=launch_errors("exact"),
         errors_paper_solver=launch_errors("paper"),
-        statistics=launch_statistics(rows, bench.campaign.ue_arcsec),
+        statistics=launch_statistics([r for r in rows if r["instrument"] == 0], bench.campaign.ue_arcsec),
         stand=stand,
         ue_arcsec=bench.campaign.ue_arcsec,
         machine=machine_description(),
         rows=tuple(rows),
+        instruments=instruments,
     )
     write_json(out / "compare.json", result.to_json())
     compare_report(out / "compare.html", result)

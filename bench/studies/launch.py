@@ -5,15 +5,22 @@ A launch is ``campaign.segments`` segments of ``frames_per_segment`` frames, one
 ``segment_offset_arcsec`` on φ and ψ, at the angle 2πk/segments (one segment: at the design
 attitude). Draws, all from ``numpy.random.default_rng([campaign.seed, launch])``:
 
+- per instrument (one Monte Carlo trial; :func:`instrument_draw`, its own stream, shared by all
+  the instrument's launches): the error of the mirror's passport angles (σ
+  ``passport_sigma_arcsec``, ``passport_h_sigma_arcsec``: the mirror's true normal differs from
+  the passport that the solvers use), the knowledge error of the bores ρψ, ρθ (σ
+  ``bore_knowledge_arcsec``: the truth differs from the gimbal section), and the angle sensors'
+  zero offsets, scale errors and harmonic errors per axis;
 - per launch: a re-stabilisation offset of the platform (σ ``restab_arcsec`` per axis), a
-  thermal change of the actual mounting α, γ (σ ``thermal_arcsec``), and an error of the
-  mirror's passport angles (σ ``passport_sigma_arcsec``: the mirror's true normal differs from
-  the passport that the solvers use);
+  thermal change of the actual mounting α, γ (σ ``thermal_arcsec``, ``thermal_gamma_arcsec``);
 - per segment: a platform drift rate (σ ``drift_arcsec_per_s`` per axis);
 - per frame: stabilisation jitter (σ ``jitter_arcsec`` per axis), angle-sensor noise (σ
-  ``sensor_noise_arcsec``) and quantisation (``sensor_quantum_arcsec``) of the readings, source
-  flicker (σ ``flicker_percent`` of the power), and the frame's own seed for the render and the
-  detector.
+  ``sensor_noise_arcsec``, ψ: ``sensor_noise_psi_arcsec``) and quantisation
+  (``sensor_quantum_arcsec``) of the readings, the mounting's wander on its seats (σ
+  ``wander_alpha_arcsec``, ``wander_gamma_arcsec``: the truth moves), source flicker (σ
+  ``flicker_percent`` of the power), and the frame's own seed for the render and the detector.
+
+A negative per-axis key means "as its shared key" (:meth:`Campaign.per_axis`).
 
 Each frame is rendered at the platform's true angles with the true mounting and mirror, turned
 into DN by the detector, and measured by the pipeline, which solves α, γ from the gimbal
@@ -39,9 +46,11 @@ __all__ = [
     "SEED_TABLE",
     "AngleStatistics",
     "FrameDraw",
+    "InstrumentDraw",
     "LaunchMean",
     "LaunchStatistics",
     "launch_means",
+    "instrument_draw",
     "launch_statistics",
     "plan_launch",
     "run_frame",
@@ -72,21 +81,79 @@ class FrameDraw:
     ke_A_arcsec: float
     ke_h_arcsec: float
     seed: int
+    rho_psi_error_arcsec: float = 0.0
+    rho_theta_error_arcsec: float = 0.0
+    instrument: int = 0
 
 
 def _quantise(v: float, q: float) -> float:
     return round(v / q) * q if q > 0 else v
 
 
-def plan_launch(bench: BenchConfig, launch: int) -> list[FrameDraw]:
-    """The frames of launch number ``launch`` (module docstring)."""
+@dataclass(frozen=True)
+class InstrumentDraw:
+    """What is fixed for one instrument (one Monte Carlo trial), shared by all its launches, arcsec.
+
+    ``passport``: (A_KE, h_KE) true minus passport; ``bore``: (ρψ, ρθ) true minus the gimbal
+    section's; per gimbal axis (φ, ψ, θ): the angle sensors' ``zero`` offsets, ``scale`` errors
+    (dimensionless), ``harmonic`` amplitudes and ``phase`` (rad) of the harmonic error."""
+
+    instrument: int
+    passport: tuple[float, float]
+    bore: tuple[float, float]
+    zero: tuple[float, float, float]
+    scale: tuple[float, float, float]
+    harmonic: tuple[float, float, float]
+    phase: tuple[float, float, float]
+
+    def reading_error(self, true: GimbalAngles, order: int) -> tuple[float, float, float]:
+        """The fixed part of the sensors' reading error at the true angles ``true`` (rad), rad."""
+        angles = (true.phi, true.psi, true.theta)
+        return tuple(
+            z * ARCSEC + s * a + h * ARCSEC * math.sin(order * a + p)
+            for a, z, s, h, p in zip(angles, self.zero, self.scale, self.harmonic, self.phase, strict=True)
+        )  # type: ignore[return-value]
+
+
+def instrument_draw(bench: BenchConfig, instrument: int = 0) -> InstrumentDraw:
+    """The fixed errors of instrument number ``instrument``, from
+    ``default_rng([campaign.seed, 2**32 − 1, instrument])`` (a stream no launch uses)."""
+    c = bench.campaign
+    rng = np.random.default_rng([c.seed, 0xFFFFFFFF, instrument])
+
+    def three(sigma: float) -> tuple[float, float, float]:
+        a, b, d = rng.normal(0.0, sigma, 3)
+        return float(a), float(b), float(d)
+
+    passport = (
+        float(rng.normal(0.0, c.passport_sigma_arcsec)),
+        float(rng.normal(0.0, c.per_axis("passport_h_sigma_arcsec", "passport_sigma_arcsec"))),
+    )
+    bore_a, bore_b, _ = three(c.bore_knowledge_arcsec)
+    zero = three(c.sensor_zero_arcsec)
+    scale = tuple(v * 1e-6 for v in three(c.sensor_scale_ppm))
+    harmonic = three(c.sensor_harmonic_arcsec)
+    phase = tuple(float(v) for v in rng.uniform(0.0, 2 * math.pi, 3))
+    return InstrumentDraw(instrument, passport, (bore_a, bore_b), zero, scale, harmonic, phase)  # type: ignore[arg-type]
+
+
+def plan_launch(bench: BenchConfig, launch: int, instrument: int = 0) -> list[FrameDraw]:
+    """The frames of launch number ``launch`` of instrument number ``instrument`` (module docstring),
+    from ``default_rng([campaign.seed, launch])`` (instrument 0) or ``[seed, launch, instrument]``."""
     c, m, k = bench.campaign, bench.mounting, bench.mirror
-    rng = np.random.default_rng([c.seed, launch])
+    fixed = instrument_draw(bench, instrument)
+    rng = np.random.default_rng([c.seed, launch] + ([instrument] if instrument else []))
     restab = rng.normal(0.0, c.restab_arcsec, 3) * ARCSEC
-    thermal = [float(v) for v in rng.normal(0.0, c.thermal_arcsec, 2)]
-    passport_err = [float(v) for v in rng.normal(0.0, c.passport_sigma_arcsec, 2)]
+    thermal = [
+        float(rng.normal(0.0, c.thermal_arcsec)),
+        float(rng.normal(0.0, c.per_axis("thermal_gamma_arcsec", "thermal_arcsec"))),
+    ]
+    noise_sigma = np.array([c.sensor_noise_arcsec, c.per_axis("sensor_noise_psi_arcsec", "sensor_noise_arcsec"),
+                            c.sensor_noise_arcsec])  # fmt: skip
+    wander_sigma = np.array([c.wander_alpha_arcsec, c.wander_gamma_arcsec])
     design = bench.design_gimbal()
     q = c.sensor_quantum_arcsec * ARCSEC
+    ke_A, ke_h = k.ke_A_arcsec + fixed.passport[0], k.ke_h_arcsec + fixed.passport[1]
     draws = []
     for seg in range(c.segments):
         if c.segments == 1:
@@ -100,17 +167,20 @@ def plan_launch(bench: BenchConfig, launch: int) -> list[FrameDraw]:
             t = f * c.frame_period_s
             jit = rng.normal(0.0, c.jitter_arcsec, 3) * ARCSEC
             true = base.offset(*(drift * t + jit))
-            noise = rng.normal(0.0, c.sensor_noise_arcsec, 3) * ARCSEC
+            noise = rng.normal(0.0, 1.0, 3) * noise_sigma * ARCSEC
+            sys_err = fixed.reading_error(true, c.sensor_harmonic_order)
             read = GimbalAngles(
-                _quantise(true.phi + noise[0], q),
-                _quantise(true.psi + noise[1], q),
-                _quantise(true.theta + noise[2], q),
+                _quantise(true.phi + noise[0] + sys_err[0], q),
+                _quantise(true.psi + noise[1] + sys_err[1], q),
+                _quantise(true.theta + noise[2] + sys_err[2], q),
             )
             flicker = max(0.0, 1.0 + float(rng.normal(0.0, c.flicker_percent / 100.0)))
             seed = int(rng.integers(0, 2**31 - 1))
-            alpha, gamma = m.alpha_arcsec + thermal[0], m.gamma_arcsec + thermal[1]
-            ke_A, ke_h = k.ke_A_arcsec + passport_err[0], k.ke_h_arcsec + passport_err[1]
-            draws.append(FrameDraw(launch, seg, f, t, true, read, flicker, alpha, gamma, ke_A, ke_h, seed))
+            wander = rng.normal(0.0, 1.0, 2) * wander_sigma
+            alpha = m.alpha_arcsec + thermal[0] + float(wander[0])
+            gamma = m.gamma_arcsec + thermal[1] + float(wander[1])
+            draws.append(FrameDraw(launch, seg, f, t, true, read, flicker, alpha, gamma, ke_A, ke_h, seed,
+                                   fixed.bore[0], fixed.bore[1], instrument))  # fmt: skip
     return draws
 
 
@@ -122,6 +192,8 @@ def truth_values(bench: BenchConfig, d: FrameDraw) -> dict[str, float]:
         "mirror.ke_A_arcsec": d.ke_A_arcsec,
         "mirror.ke_h_arcsec": d.ke_h_arcsec,
         "source.power_nw": bench.source.power_nw * d.flicker,
+        "gimbal.rho_psi_arcsec": bench.gimbal.rho_psi_arcsec + d.rho_psi_error_arcsec,
+        "gimbal.rho_theta_arcsec": bench.gimbal.rho_theta_arcsec + d.rho_theta_error_arcsec,
     }
 
 
@@ -155,7 +227,7 @@ def run_frame(
     known = bench.instrument(d.readings)
     meas = measure(dn, known, method, known_spot(known))
     row: dict[str, Any] = {
-        "launch": d.launch, "segment": d.segment, "frame": d.frame, "t_s": d.t_s, "seed": d.seed,
+        "instrument": d.instrument, "launch": d.launch, "segment": d.segment, "frame": d.frame, "t_s": d.t_s, "seed": d.seed,
         "true_alpha_arcsec": d.alpha_arcsec, "true_gamma_arcsec": d.gamma_arcsec,
         "flags": ",".join(meas.flags),
         "x_px": meas.centroid.x if meas.centroid else math.nan,
@@ -171,13 +243,17 @@ def run_frame(
     return row
 
 
+def _launch_key(r: dict[str, Any]) -> tuple[Any, Any]:
+    return (r.get("instrument", 0), r["launch"])
+
+
 def launch_means(rows: list[dict[str, Any]], column: str) -> np.ndarray:
-    """Each launch's mean of ``column`` over its frames (NaN frames left out), in launch order
-    (NaN for a launch with none)."""
-    launches = sorted({r["launch"] for r in rows})
+    """Each launch's mean of ``column`` over its frames (NaN frames left out), in (instrument,
+    launch) order (NaN for a launch with none)."""
+    launches = sorted({_launch_key(r) for r in rows})
     out = []
     for k in launches:
-        v = np.array([r[column] for r in rows if r["launch"] == k], dtype=float)
+        v = np.array([r[column] for r in rows if _launch_key(r) == k], dtype=float)
         out.append(float(np.mean(v[np.isfinite(v)])) if np.isfinite(v).any() else math.nan)
     return np.array(out)
 
@@ -190,6 +266,12 @@ class AngleStatistics:
     between_arcsec: float
     bias_arcsec: float
     ue_arcsec: float
+    within_segment_arcsec: float = math.nan
+
+    @property
+    def within_segment_ue(self) -> float:
+        """σ within a launch at segment level (the spread of its segments' means), у.е."""
+        return self.within_segment_arcsec / self.ue_arcsec
 
     @property
     def within_ue(self) -> float:
@@ -215,6 +297,8 @@ class AngleStatistics:
             "within_ue": self.within_ue,
             "between_ue": self.between_ue,
             "bias_ue": self.bias_ue,
+            "within_segment_arcsec": self.within_segment_arcsec,
+            "within_segment_ue": self.within_segment_ue,
         }
 
 
@@ -254,6 +338,7 @@ class LaunchStatistics:
             "ue_arcsec": self.ue_arcsec,
             **{s: {a: v.to_json() for a, v in by.items()} for s, by in self.solvers.items()},
             "seed_table_ue": SEED_TABLE,
+            "seed_like_within": "within",
             "launch_means": [m.to_json() for m in self.means],
         }
 
@@ -263,15 +348,17 @@ class LaunchStatistics:
         for name in ("paper", "exact"):
             for ang in ("alpha", "gamma"):
                 st = self.solvers[name][ang]
-                rows.append((f"{name} {ang}", st.within_ue, st.between_ue, st.bias_ue))
+                rows.append((f"{name} {ang}", st.within_ue, st.within_segment_ue, st.between_ue, st.bias_ue))
         for inst, v in SEED_TABLE.items():
-            rows.append((f"seed, instrument {inst}: α", v["within_alpha"], v["between_alpha"], math.nan))
-            rows.append((f"seed, instrument {inst}: γ", v["within_gamma"], v["between_gamma"], math.nan))
+            for ang, sym in (("alpha", "α"), ("gamma", "γ")):
+                rows.append((f"seed, instrument {inst}: {sym}", v[f"within_{ang}"], math.nan,
+                             v[f"between_{ang}"], math.nan))  # fmt: skip
         return Table.of(
             f"{self.launches} launches, {self.frames} frames (1 у.е. = {self.ue_arcsec:g}″)",
             (
                 "",
-                Column("σ within a launch", "у.е."),
+                Column("σ within a launch (frames; seed-like)", "у.е."),
+                Column("σ within a launch (segments)", "у.е."),
                 Column("σ launch to launch", "у.е."),
                 Column("bias", "у.е."),
             ),
@@ -279,22 +366,40 @@ class LaunchStatistics:
         )
 
 
+def _segment_spread(rows: list[dict[str, Any]], column: str) -> float:
+    """The RMS over launches of the sample σ of each launch's segment means of ``column`` (NaN
+    frames left out); NaN with fewer than two segments."""
+    var = []
+    for k in sorted({_launch_key(r) for r in rows}):
+        segs: dict[Any, list[float]] = {}
+        for r in rows:
+            if _launch_key(r) == k and math.isfinite(r[column]):
+                segs.setdefault(r.get("segment", 0), []).append(r[column])
+        if len(segs) > 1:
+            var.append(float(np.var([np.mean(v) for v in segs.values()], ddof=1)))
+    return float(np.sqrt(np.mean(var))) if var else math.nan
+
+
 def launch_statistics(rows: list[dict[str, Any]], ue_arcsec: float) -> LaunchStatistics:
     """σ within a launch and from launch to launch, and the bias against truth, per solver.
 
-    Within: the RMS over launches of each launch's standard deviation of its frames' estimates.
+    Within (seed-like, the one the tables and ``table.toml`` use): the RMS over launches of each
+    launch's standard deviation of its frames' estimates. Within at segment level: the RMS over
+    launches of the standard deviation of each launch's segment means.
     Launch to launch: the standard deviation of the launches' mean estimates (it includes the
     real launch-to-launch change of the mounting, as the seed's figure does). Bias: the mean over
     launches of (launch mean − launch truth). Arcseconds, and in у.е. of ``ue_arcsec``.
     """
-    launches = sorted({r["launch"] for r in rows})
+    launches = sorted({_launch_key(r) for r in rows})
     solvers: dict[str, dict[str, AngleStatistics]] = {}
     for name in ("paper", "exact"):
         stats = {}
         for ang in ("alpha", "gamma"):
-            per = [np.array([r[f"{name}_{ang}_arcsec"] for r in rows if r["launch"] == k]) for k in launches]
+            per = [
+                np.array([r[f"{name}_{ang}_arcsec"] for r in rows if _launch_key(r) == k]) for k in launches
+            ]
             err = [
-                np.array([r[f"{name}_{ang}_error_arcsec"] for r in rows if r["launch"] == k])
+                np.array([r[f"{name}_{ang}_error_arcsec"] for r in rows if _launch_key(r) == k])
                 for k in launches
             ]
             within = (
@@ -305,8 +410,12 @@ def launch_statistics(rows: list[dict[str, Any]], ue_arcsec: float) -> LaunchSta
             means = launch_means(rows, f"{name}_{ang}_arcsec")
             between = float(np.std(means, ddof=1)) if len(means) > 1 else math.nan
             bias = float(np.nanmean([np.nanmean(e) for e in err]))
-            stats[ang] = AngleStatistics(within, between, bias, ue_arcsec)
+            stats[ang] = AngleStatistics(
+                within, between, bias, ue_arcsec, _segment_spread(rows, f"{name}_{ang}_arcsec")
+            )
         solvers[name] = stats
     alphas, gammas = launch_means(rows, "exact_alpha_arcsec"), launch_means(rows, "exact_gamma_arcsec")
-    means = tuple(LaunchMean(k, float(a), float(g)) for k, a, g in zip(launches, alphas, gammas, strict=True))
+    means = tuple(
+        LaunchMean(k[1], float(a), float(g)) for k, a, g in zip(launches, alphas, gammas, strict=True)
+    )
     return LaunchStatistics(len(launches), len(rows), ue_arcsec, solvers, means)

@@ -5,7 +5,8 @@ frame GSP. Its simulators (collimators) present stars at the nominal directions
 ``s_i = C_NOMᵀ · normalize(tan r·cos φ_i, tan r·sin φ_i, 1)``: one on the nominal line of
 sight (r = 0) and the rest on a ring of radius ``legacy.ring_radius_deg``. Each simulator is
 really off its nominal direction by its alignment error (a small rotation of σ
-``alignment_sigma_arcsec`` per axis, one draw of the stand). The ПО renders each real star
+``alignment_sigma_arcsec`` per axis, fixed for one stand: one draw of the stand is one Monte
+Carlo trial, as one instrument is for autocollimation's fixed errors). The ПО renders each real star
 (:func:`scenes.star.render_star`) through its actual mounting ``C_FAK·C_NOM``, the detector
 reads it ``measurements`` times, the pipeline measures each, and the mean directions are fitted
 to the nominal ones by Wahba's problem (SVD): ``C_PO_GSP``, whence ``C_FAK = C_PO_GSP·C_NOMᵀ``
@@ -117,17 +118,23 @@ def stand_draw(bench: BenchConfig, draw: int, method: str = "mle") -> dict[str, 
 
 @dataclass(frozen=True)
 class ErrorStatistics(Record):
-    """Errors against truth of a set of estimates, arcsec: RMS, mean and largest |error|."""
+    """Errors against truth of a set of estimates, arcsec: RMS, mean, largest |error| and the
+    *limiting* error ``|mean| + 3·σ`` (σ the sample standard deviation of the errors, ddof 1;
+    0 for one error): the bound that 99.7 % of a normal error distribution stays within, the
+    seed's kind of figure (its stand's "limiting error 10…20 у.е.")."""
 
     rms_arcsec: float
     mean_arcsec: float
     max_abs_arcsec: float
+    limit_arcsec: float
 
     @classmethod
     def of(cls, errors: Sequence[float] | NDArray[np.float64]) -> ErrorStatistics:
         """The statistics of ``errors`` (arcsec)."""
         e = np.asarray(errors, dtype=float)
-        return cls(float(np.sqrt(np.mean(e**2))), float(e.mean()), float(np.abs(e).max()))
+        sd = float(np.std(e, ddof=1)) if e.size > 1 else 0.0
+        mean = float(e.mean())
+        return cls(float(np.sqrt(np.mean(e**2))), mean, float(np.abs(e).max()), abs(mean) + 3.0 * sd)
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ import pytest
 from avubench.bench.cli import main
 from avubench.bench.config import load_bench
 from avubench.bench.studies.budget import SOURCES, BudgetResult, _budget_bench
-from avubench.bench.studies.launch import plan_launch
+from avubench.bench.studies.launch import instrument_draw, plan_launch
 from avubench.optics.units import to_arcsec
 from tests.bench.conftest import BUDGET_TINY as TINY
 
@@ -38,11 +38,17 @@ def test_a_run_switches_on_only_its_source() -> None:
 def test_budget_runs_each_source_that_is_on(budget: BudgetResult) -> None:
     names = [e.source for e in budget.sources]
     assert names[0] == "floor" and names[-1] == "all" and len(names) == len(SOURCES) + 2
-    passport = budget.entry("passport")
-    assert not passport.run and passport.note == "off in this bench"  # σ 0 in the default bench
+    wander = budget.entry("wander")
+    assert not wander.run and wander.note == "off in this bench"  # σ 0 in the default bench
     assert budget.protocol.frames_per_run == 2 * 3 * 2
     off = {e.source for e in budget.sources if not e.run}
-    assert off == {"passport", "optics_second_surface", "optics_figure_error", "optics_stray_light"}
+    assert off == {"wander", "optics_second_surface", "optics_figure_error", "optics_stray_light"}
+    # The passport error is fixed per instrument: every frame of the run carries the one draw,
+    # one to one (A_KE into α, h_KE into γ), so its contribution is that draw's size.
+    drawn = instrument_draw(load_bench(overrides=TINY)).passport
+    passport = budget.entry("passport").contribution_arcsec["exact"]
+    assert passport["alpha"] == pytest.approx(abs(drawn[0]), abs=0.02)
+    assert passport["gamma"] == pytest.approx(abs(drawn[1]), abs=0.02)
     assert budget.protocol.runs == len(SOURCES) + 2 - len(off)
     floor = budget.entry("floor")
     assert floor.contribution_arcsec["exact"]["alpha"] == 0.0

@@ -16,7 +16,8 @@ from avubench.optics.solvers import method_error
 from avubench.optics.units import to_arcsec
 
 TINY = ["camera.width_px=128", "camera.height_px=128", "campaign.frames_per_segment=3", "render.spp=1369"]
-_NOISE = ("jitter_arcsec", "drift_arcsec_per_s", "sensor_noise_arcsec", "sensor_quantum_arcsec",
+_NOISE = ("jitter_arcsec", "drift_arcsec_per_s", "sensor_noise_arcsec", "sensor_quantum_arcsec", "sensor_zero_arcsec",
+          "bore_knowledge_arcsec", "passport_sigma_arcsec",
           "flicker_percent", "restab_arcsec", "thermal_arcsec")  # fmt: skip
 QUIET = [f"campaign.{k}=0" for k in _NOISE]
 
@@ -47,8 +48,8 @@ def test_a_quiet_plan_sits_on_its_segment_attitudes():
 def test_statistics_of_known_rows():
     rows = []
     for launch, (mean, spread) in enumerate([(10.0, 1.0), (12.0, 1.0), (14.0, 1.0)]):
-        for v in (mean - spread, mean + spread):
-            r = {"launch": launch}
+        for seg, v in enumerate((mean - spread, mean + spread)):
+            r = {"launch": launch, "segment": seg}
             for s in ("paper", "exact"):
                 r |= {f"{s}_alpha_arcsec": v, f"{s}_gamma_arcsec": 0.0}
                 r |= {f"{s}_alpha_error_arcsec": v - 11.0, f"{s}_gamma_error_arcsec": 0.0}
@@ -61,10 +62,12 @@ def test_statistics_of_known_rows():
     assert st.to_json()["exact"]["alpha"] == {
         "within_arcsec": a.within_arcsec, "between_arcsec": 2.0, "bias_arcsec": 1.0,
         "within_ue": a.within_arcsec / 2.0, "between_ue": 1.0, "bias_ue": 0.5,
+        "within_segment_arcsec": a.within_arcsec, "within_segment_ue": a.within_arcsec / 2.0,
     }  # fmt: skip
+    assert a.within_segment_arcsec == pytest.approx(math.sqrt(2.0))  # one frame a segment: the same
     # One table for the terminal and the report: the four solver rows, then the seed's.
     table = st.table()
-    assert table.rows[3] == ("exact gamma", 0.0, 0.0, 0.0) and table.rows[4][:3] == (
+    assert table.rows[3] == ("exact gamma", 0.0, 0.0, 0.0, 0.0) and table.rows[4][:2] + table.rows[4][3:4] == (
         "seed, instrument 1: α",
         0.82,
         1.59,

@@ -78,7 +78,7 @@ def test_comparison_renders_both_methods_side_by_side(tmp_path):
     stand = [
         {f"{a}_error_arcsec": float(rng.normal(0, 15)) for a in ("alpha", "gamma", "beta")} for _ in range(8)
     ]
-    err = ErrorStatistics(1.0, 0.1, 2.0)
+    err = ErrorStatistics(1.0, 0.1, 2.0, 2.5)
     report = CompareResult(
         launches=3,
         errors={"alpha": err, "gamma": err},

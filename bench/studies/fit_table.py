@@ -1,0 +1,310 @@
+"""The error sources that explain a measured σ table (``avubench fit-table``; docs/CAMPAIGN.md).
+
+A table (TOML: ``ue_arcsec``, optional ``launches`` and ``frames_per_launch``, one
+``[[instrument]]`` per instrument with ``name``, ``within_alpha``, ``within_gamma``,
+``between_alpha``, ``between_gamma`` in у.е.) is the seed's kind of result: σ within a launch
+(frame level) and from launch to launch, exact solver. For each instrument, the magnitudes of
+the :data:`FIT_SOURCES` named (bench keys, arcsec) are fitted to it by a variance model
+
+    σ²_c = Σ_k A_ck m_k² + F_c,     c ∈ (within α, within γ, between α, between γ),
+
+where ``A_ck`` comes from the autodiff sensitivities of the exact solver at the bench's attitude
+(:func:`bench.studies.budget.sensitivities`): a per-frame source (angle-sensor noise, the
+mounting's wander) feeds "within" by its sensitivity squared and "between" by that over the
+frames of a launch; a per-launch source (the thermal change) feeds "between" only. ``F_c`` is
+what the bench's other sources give (quantisation, q²/12 through the same sensitivities, and the
+fit sources not fitted, at their bench values). The fit is non-negative least squares on
+``m_k²``, each cell weighted by its σ²'s sampling uncertainty ``σ²·√(2/n)`` (n, the degrees of freedom:
+launches × (frames − 1) within, launches − 1 between). A source is *identifiable* when no direction of the model's null space
+touches it; else it is reported with the sources it cannot be told from, and only their
+combination (what they add to each cell) is identified: the bench written gets one split of
+it, marked as such. ``mc_launches`` > 0 refines the fit once by a Monte Carlo campaign of that
+many launches through the whole chain (render, detector, pipeline) at the fitted bench: the
+difference between the simulated and the modelled σ² (the render's floor, segment-to-segment
+offsets) is added to ``F`` and the fit is repeated. Angles in arcsec, or у.е. where named.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from avubench.bench.config import BenchConfig
+from avubench.bench.output.progress import Progress, counter
+from avubench.bench.output.table import Table
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = [
+    "CELLS",
+    "DEFAULT_SOURCES",
+    "FIT_SOURCES",
+    "SEED_TABLE_FILE",
+    "FitResult",
+    "InstrumentFit",
+    "MeasuredTable",
+    "fit_instrument",
+    "read_table",
+    "run_fit_table",
+]
+
+CELLS = ("within_alpha", "within_gamma", "between_alpha", "between_gamma")
+#: The seed's own table, shipped with the package.
+SEED_TABLE_FILE = Path(__file__).parents[1] / "seed_table.toml"
+#: The sources fit-table can fit, bench key → meaning.
+FIT_SOURCES = {
+    "campaign.sensor_noise_arcsec": "angle-sensor noise of φ, θ (and ψ where its own key is not fitted), per frame",
+    "campaign.sensor_noise_psi_arcsec": "angle-sensor noise of ψ, per frame",
+    "campaign.wander_alpha_arcsec": "wander of the mounting α on its seats, per frame",
+    "campaign.wander_gamma_arcsec": "wander of the mounting γ on its seats, per frame",
+    "campaign.thermal_arcsec": "thermal change of α (and γ where its own key is not fitted), per launch",
+    "campaign.thermal_gamma_arcsec": "thermal change of γ, per launch",
+}
+DEFAULT_SOURCES = tuple(FIT_SOURCES)
+_NULL_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class MeasuredTable:
+    """A σ table: у.е. in arcsec, the protocol's counts, (name, cell → у.е.) per instrument."""
+
+    ue_arcsec: float
+    launches: int
+    frames_per_launch: int
+    instruments: tuple[tuple[str, dict[str, float]], ...]
+
+
+def read_table(path: str | Path) -> MeasuredTable:
+    """The table in ``path`` (module docstring); a ``ValueError`` with one line if it is not one."""
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as e:
+        raise ValueError(f"{p}: cannot read the table ({e.__class__.__name__})") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ValueError(f"{p}: not TOML ({str(e).splitlines()[0]})") from None
+
+    def positive(where: dict[str, Any], key: str, what: str, default: Any = None, integer: bool = False) -> Any:
+        v = where.get(key, default)
+        ok = isinstance(v, int) if integer else isinstance(v, (int, float))
+        if v is None or isinstance(v, bool) or not ok or not math.isfinite(v) or v <= 0:
+            raise ValueError(f"{p}: {what}{key} must be a positive {'integer' if integer else 'number'}; got {v!r}")
+        return v
+
+    ue = float(positive(data, "ue_arcsec", ""))
+    launches = positive(data, "launches", "", 10, integer=True)
+    if launches < 2:
+        raise ValueError(f"{p}: launches must be at least 2 (σ from launch to launch needs two)")
+    frames = positive(data, "frames_per_launch", "", 75, integer=True)
+    insts = data.get("instrument")
+    if not isinstance(insts, list) or not insts:
+        raise ValueError(f"{p}: no [[instrument]] tables")
+    out, names = [], set()
+    for i, inst in enumerate(insts):
+        name = inst.get("name")
+        if not isinstance(name, str) or not name or not all(ch.isalnum() or ch in "-_." for ch in name):
+            raise ValueError(f"{p}: instrument {i + 1}: name must be letters, digits, '-', '_' or '.'; got {name!r}")
+        if name in names:
+            raise ValueError(f"{p}: instrument name {name!r} given twice")
+        names.add(name)
+        out.append((name, {c: float(positive(inst, c, f"instrument {name!r}: ")) for c in CELLS}))
+    return MeasuredTable(ue, launches, frames, tuple(out))
+
+
+def _model(bench: BenchConfig, keys: tuple[str, ...], frames: int) -> tuple[np.ndarray, np.ndarray]:
+    """``A`` (4 × len(keys), arcsec² per arcsec² of each key) and ``F`` (4, arcsec²) (module docstring)."""
+    from avubench.bench.studies.budget import sensitivities
+
+    jac = sensitivities(bench)["exact"].best
+    c = bench.campaign
+    s2 = np.array([[jac[a][f"reading_{ax}"] ** 2 for ax in ("phi", "psi", "theta")] for a in ("alpha", "gamma")])
+    psi_shared = "campaign.sensor_noise_psi_arcsec" not in keys and c.sensor_noise_psi_arcsec < 0
+    tg_shared = "campaign.thermal_gamma_arcsec" not in keys and c.thermal_gamma_arcsec < 0
+
+    def frame_level(within: np.ndarray) -> np.ndarray:
+        return np.concatenate([within, within / frames])
+
+    cols = {
+        "campaign.sensor_noise_arcsec": frame_level(s2 @ np.array([1.0, float(psi_shared), 1.0])),
+        "campaign.sensor_noise_psi_arcsec": frame_level(s2 @ np.array([0.0, 1.0, 0.0])),
+        "campaign.wander_alpha_arcsec": frame_level(np.array([1.0, 0.0])),
+        "campaign.wander_gamma_arcsec": frame_level(np.array([0.0, 1.0])),
+        "campaign.thermal_arcsec": np.array([0.0, 0.0, 1.0, float(tg_shared)]),
+        "campaign.thermal_gamma_arcsec": np.array([0.0, 0.0, 0.0, 1.0]),
+    }
+    shared = {"campaign.sensor_noise_psi_arcsec": psi_shared, "campaign.thermal_gamma_arcsec": tg_shared}
+    fixed = frame_level(s2 @ np.full(3, c.sensor_quantum_arcsec**2 / 12.0))
+    for k, col in cols.items():
+        if k not in keys and not shared.get(k, False):
+            fixed = fixed + max(_value(bench, k), 0.0) ** 2 * col
+    return np.column_stack([cols[k] for k in keys]), fixed
+
+
+def _value(bench: BenchConfig, key: str) -> float:
+    section, name = key.split(".")
+    return float(getattr(getattr(bench, section), name))
+
+
+@dataclass(frozen=True)
+class InstrumentFit:
+    """One instrument's fit: measured and predicted cells (у.е.), each source's fitted magnitude."""
+
+    name: str
+    measured: dict[str, float]
+    predicted: dict[str, float]
+    sources: dict[str, dict[str, Any]]
+    simulated: dict[str, float] | None
+    bench: BenchConfig
+
+    def to_json(self) -> dict[str, Any]:
+        """``name``, ``measured``, ``predicted``, ``sources`` (and ``simulated`` after a refinement)."""
+        out = {"name": self.name, "measured": self.measured, "predicted": self.predicted, "sources": self.sources}
+        return out | ({"simulated": self.simulated} if self.simulated is not None else {})
+
+    def table(self) -> Table:
+        """Each source's fitted magnitude and σ, or the sources it cannot be told from."""
+        rows = []
+        for k, s in self.sources.items():
+            note = "" if s["identifiable"] else "not identifiable alone; with " + ", ".join(s["combined_with"])
+            rows.append((k, s["value"], s["sigma"], note))
+        cells = ", ".join(f"{c} {self.measured[c]:.3g}→{self.predicted[c]:.3g}" for c in CELLS)
+        return Table.of(f"instrument {self.name}: measured → predicted, у.е.: {cells}",
+                        ("source", "value, arcsec", "σ, arcsec", "note"), rows)  # fmt: skip
+
+
+def fit_instrument(
+    bench: BenchConfig,
+    table: MeasuredTable,
+    name: str,
+    measured: dict[str, float],
+    keys: tuple[str, ...] = DEFAULT_SOURCES,
+    extra_fixed: np.ndarray | None = None,
+) -> tuple[dict[str, dict[str, Any]], np.ndarray, BenchConfig]:
+    """The fitted sources (``{key: {value, sigma, identifiable, …}}``), the predicted σ (arcsec, per
+    cell) and the fitted bench, for one instrument's ``measured`` cells (у.е.)."""
+    from scipy.optimize import nnls
+
+    A, fixed = _model(bench, keys, table.frames_per_launch)
+    if extra_fixed is not None:
+        fixed = fixed + extra_fixed
+    sig = np.array([measured[c] for c in CELLS]) * table.ue_arcsec
+    n = np.array([table.launches * (table.frames_per_launch - 1)] * 2 + [table.launches - 1] * 2, dtype=float)
+    u = sig**2 * np.sqrt(2.0 / n)  # the sampling σ of a sample variance with n degrees of freedom
+    W = 1.0 / u
+    v, _ = nnls(A * W[:, None], (sig**2 - fixed) * W)
+    _, sv, Vt = np.linalg.svd(A * W[:, None], full_matrices=True)
+    rank = int(np.sum(sv > _NULL_TOL * sv.max())) if sv.size else 0
+    null = Vt[rank:]  # rows: null-space directions
+    rng_v = Vt[:rank]
+    cov = rng_v.T @ np.diag(1.0 / sv[:rank] ** 2) @ rng_v
+    sources: dict[str, dict[str, Any]] = {}
+    touched = np.abs(null) > 1e-6
+    for i, k in enumerate(keys):
+        m = math.sqrt(max(v[i], 0.0))
+        if not touched[:, i].any():
+            sv_k = math.sqrt(max(cov[i, i], 0.0))
+            sigma = sv_k / (2.0 * m) if m > 0 and sv_k < v[i] else math.sqrt(sv_k)
+            sources[k] = {"value": m, "sigma": sigma, "identifiable": True}
+        else:
+            group = sorted({keys[j] for row in null if abs(row[i]) > 1e-6 for j in np.flatnonzero(np.abs(row) > 1e-6)} - {k})
+            contrib = {
+                c: float(np.sqrt(max(sum(A[ci, keys.index(g)] * v[keys.index(g)] for g in [k, *group]), 0.0)))
+                / table.ue_arcsec
+                for ci, c in enumerate(CELLS)
+            }
+            sources[k] = {"value": None, "sigma": None, "identifiable": False, "combined_with": group,
+                          "combination_ue": contrib, "bench_value": m}  # fmt: skip
+    values = {k: (s["value"] if s["identifiable"] else s["bench_value"]) for k, s in sources.items()}
+    fitted = bench.with_values(values)
+    predicted = np.sqrt(np.maximum(A @ v + fixed, 0.0))
+    return sources, predicted, fitted
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """Every instrument's fit, the sources fitted, the machine."""
+
+    instruments: tuple[InstrumentFit, ...]
+    keys: tuple[str, ...]
+    ue_arcsec: float
+    machine: str
+
+    def to_json(self) -> dict[str, Any]:
+        """``fit.json``: ``instruments``, ``fitted_sources``, ``ue_arcsec``, ``machine``."""
+        return {
+            "instruments": [f.to_json() for f in self.instruments],
+            "fitted_sources": {k: FIT_SOURCES[k] for k in self.keys},
+            "ue_arcsec": self.ue_arcsec,
+            "machine": self.machine,
+        }
+
+
+def _simulate(bench: BenchConfig, launches: int, progress: Progress | None) -> np.ndarray:
+    """σ per cell (arcsec) of a campaign of ``launches`` launches at ``bench``, exact solver."""
+    from avubench.bench.studies.launch import launch_statistics, plan_launch, run_frame
+
+    plans = [d for k in range(launches) for d in plan_launch(bench, k)]
+    step = counter(progress, "fit-table: Monte Carlo", len(plans))
+    rows = []
+    for d in plans:
+        rows.append(run_frame(bench, d))
+        step()
+    ex = launch_statistics(rows, bench.campaign.ue_arcsec)["exact"]
+    return np.array([ex["alpha"].within_arcsec, ex["gamma"].within_arcsec,
+                     ex["alpha"].between_arcsec, ex["gamma"].between_arcsec])  # fmt: skip
+
+
+def run_fit_table(
+    bench: BenchConfig,
+    table_path: str | Path,
+    out_dir: str | Path,
+    keys: tuple[str, ...] = DEFAULT_SOURCES,
+    mc_launches: int = 0,
+    progress: Progress | None = None,
+) -> FitResult:
+    """Fit every instrument of the table, write ``fit.json``, ``bench_<name>.toml``, ``fit.html``."""
+    from avubench.bench.output.files import ensure_dir, write_json, write_text
+    from avubench.bench.output.machine import machine_description
+    from avubench.bench.output.report import html_page, html_table
+
+    bad = [k for k in keys if k not in FIT_SOURCES]
+    if bad or not keys or len(set(keys)) != len(keys):
+        raise ValueError(f"--sources: {', '.join(bad) or 'repeated or empty'}; allowed: {', '.join(FIT_SOURCES)}")
+    if mc_launches == 1 or mc_launches < 0:
+        raise ValueError(f"--mc-launches must be 0 (no refinement) or at least 2; got {mc_launches}")
+    table = read_table(table_path)
+    fits = []
+    for name, measured in table.instruments:
+        sources, pred, fitted = fit_instrument(bench, table, name, measured, keys)
+        simulated = None
+        if mc_launches:
+            sim = _simulate(fitted, mc_launches, progress)
+            A, fixed = _model(fitted, keys, table.frames_per_launch)
+            vals = np.array([_value(fitted, k) for k in keys])
+            extra = np.nan_to_num(sim**2 - (A @ vals**2 + fixed))
+            sources, pred, fitted = fit_instrument(bench, table, name, measured, keys, extra)
+            simulated = {c: float(s) / table.ue_arcsec for c, s in zip(CELLS, sim, strict=True)}
+        predicted = {c: float(p) / table.ue_arcsec for c, p in zip(CELLS, pred, strict=True)}
+        fits.append(InstrumentFit(name, measured, predicted, sources, simulated, fitted))
+    result = FitResult(tuple(fits), keys, table.ue_arcsec, machine_description())
+    out = ensure_dir(out_dir)
+    for f in fits:
+        write_text(out / f"bench_{f.name}.toml", f.bench.to_toml())
+    write_json(out / "fit.json", result.to_json())
+    parts = [f"<h1>fit-table: {Path(table_path).name}</h1>",
+             "<p>Error-source magnitudes that reproduce the measured σ table (docs/CAMPAIGN.md). "
+             "A source marked not identifiable cannot be told from the ones named beside it: only "
+             "their combination is determined.</p>"]  # fmt: skip
+    for f in fits:
+        parts.append(html_table(f.table()))
+    parts.append(f"<p>machine: {result.machine}</p>")
+    html_page("fit-table", parts, out / "fit.html")
+    return result

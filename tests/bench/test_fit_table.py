@@ -1,0 +1,103 @@
+"""fit-table: error-source magnitudes recovered from a campaign's σ table; the seed's table fitted;
+the passport error, fixed per instrument, in autocollimation's accuracy, not in its σ."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from avubench.bench.cli import main
+from avubench.bench.config import load_bench
+from avubench.bench.studies.launch import instrument_draw
+from tests.bench.test_launch import QUIET, TINY
+
+CELLS = ("within_alpha", "within_gamma", "between_alpha", "between_gamma")
+
+
+def test_fit_table_recovers_the_magnitudes_a_campaign_was_run_with(tmp_path, capsys):
+    # Magnitudes of the test's choosing (not the defaults): 2″ of angle-sensor noise, a thermal
+    # change of 3″ in α and 1.5″ in γ; everything else quiet.
+    chosen = {"campaign.sensor_noise_arcsec": 2.0, "campaign.thermal_arcsec": 3.0, "campaign.thermal_gamma_arcsec": 1.5}
+    sets = [*TINY, *QUIET, "campaign.segments=1", "campaign.frames_per_segment=4",
+            *(f"{k}={v}" for k, v in chosen.items())]  # fmt: skip
+    camp = tmp_path / "camp"
+    args = ["campaign", "--launches", "16", "--no-budget", "--out", str(camp)]
+    assert main([*args, *(a for s in sets for a in ("--set", s))]) == 0
+    table = camp / "table.toml"
+    assert "[[instrument]]" in table.read_text() and "within_segment_alpha" in table.read_text()
+    fit = tmp_path / "fit"
+    fit_args = ["fit-table", str(table), "--out", str(fit), "--sources", ",".join(chosen)]
+    assert main([*fit_args, *(a for s in sets for a in ("--set", s))]) == 0
+    out = json.loads((fit / "fit.json").read_text())
+    (inst,) = out["instruments"]
+    assert (fit / f"bench_{inst['name']}.toml").is_file() and (fit / "fit.html").is_file()
+    for key, truth in chosen.items():
+        s = inst["sources"][key]
+        assert s["identifiable"], key
+        # Within two of its reported σ (the campaign is one draw of 16 launches).
+        assert abs(s["value"] - truth) < 2 * s["sigma"], (key, s, truth)
+        assert s["sigma"] < truth  # and the table does constrain it
+    assert inst["predicted"] == pytest.approx(inst["measured"], rel=0.25)
+    capsys.readouterr()
+
+
+def test_the_seeds_table_is_fitted_and_its_unseparable_sources_are_named(tmp_path, capsys):
+    assert main(["fit-table", "--seed-table", "--out", str(tmp_path)]) == 0
+    out = json.loads((tmp_path / "fit.json").read_text())
+    assert [i["name"] for i in out["instruments"]] == ["1", "2"]
+    for inst in out["instruments"]:
+        for c in CELLS:
+            assert inst["predicted"][c] == pytest.approx(inst["measured"][c], rel=0.15), (inst["name"], c)
+        src = inst["sources"]
+        assert src["campaign.thermal_arcsec"]["identifiable"] and src["campaign.thermal_gamma_arcsec"]["identifiable"]
+        # Four per-frame sources, two within cells: never silently split.
+        noise = src["campaign.sensor_noise_arcsec"]
+        assert not noise["identifiable"] and noise["value"] is None
+        assert "campaign.wander_alpha_arcsec" in noise["combined_with"]
+    # Instrument 1's γ much steadier than α within a launch: the angle sensors alone cannot do it
+    # through this bench's sensitivities (their α:γ ratio is fixed), the mounting's wander can.
+    one = out["instruments"][0]["sources"]
+    assert one["campaign.wander_alpha_arcsec"]["bench_value"] > 0.5
+    fitted = load_bench(tmp_path / "bench_1.toml")
+    assert fitted.campaign.thermal_gamma_arcsec == pytest.approx(out["instruments"][0]["sources"][
+        "campaign.thermal_gamma_arcsec"]["value"])  # fmt: skip
+    capsys.readouterr()
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("ue_arcsec = 1\n", "no [[instrument]]"),
+        ('ue_arcsec = 1\n[[instrument]]\nname = "a"\nwithin_alpha = 1\n', "within_gamma must be a positive"),
+        ("ue_arcsec = [", "not TOML"),
+    ],
+)
+def test_a_bad_table_is_one_line_and_exit_2(tmp_path, capsys, text, message):
+    path = tmp_path / "t.toml"
+    path.write_text(text)
+    assert main(["fit-table", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()
+
+
+def test_compare_shows_the_passport_error_in_accuracy_not_in_sigma(tmp_path, capsys):
+    sets = [*TINY, *QUIET, "legacy.draws=1", "legacy.measurements=1"]
+    res = {}
+    for sigma in (0.0, 5.0):
+        out = tmp_path / f"p{sigma}"
+        s = [*sets, f"campaign.passport_sigma_arcsec={sigma}"]
+        assert main(["compare", "--launches", "2", "--out", str(out), *(a for x in s for a in ("--set", x))]) == 0
+        res[sigma] = json.loads((out / "compare.json").read_text())["autocollimation"]
+    drawn = instrument_draw(load_bench(overrides=[*sets, "campaign.passport_sigma_arcsec=5"])).passport
+    assert math.hypot(*drawn) > 2.0  # a draw that shows
+    for ang, d in zip(("alpha", "gamma"), drawn, strict=True):
+        shift = res[5.0]["errors"][ang]["mean_arcsec"] - res[0.0]["errors"][ang]["mean_arcsec"]
+        assert shift == pytest.approx(d, abs=0.05)  # one to one, into every launch alike
+        assert res[5.0]["errors"][ang]["limit_arcsec"] >= abs(res[5.0]["errors"][ang]["mean_arcsec"])
+        st0, st5 = res[0.0]["statistics"]["exact"][ang], res[5.0]["statistics"]["exact"][ang]
+        assert st5["within_arcsec"] == pytest.approx(st0["within_arcsec"], abs=0.05)
+        assert st5["between_arcsec"] == pytest.approx(st0["between_arcsec"], abs=0.05)
+    capsys.readouterr()
