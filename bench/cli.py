@@ -226,16 +226,25 @@ def _parser() -> argparse.ArgumentParser:
     cm.add_argument("--launches", type=int, default=3, help="autocollimation launches (default 3)")
     cm.add_argument("--draws", type=int, default=None, help="stand draws (default legacy.draws)")
     cm.add_argument(
-        "--instruments", type=int, default=1, help="autocollimation instruments, each with its fixed errors (default 1)"
+        "--instruments",
+        type=int,
+        default=1,
+        help="autocollimation instruments, each with its fixed errors (default 1)",
     )
 
     ft = sub.add_parser(
         "fit-table", help="the error-source magnitudes that reproduce a measured σ table (within, between)"
     )
     ft.add_argument("inputs", nargs="*", metavar="TABLE [BENCH]", help="the σ table (TOML), then the bench")
-    ft.add_argument("--seed-table", action="store_true", help="fit the seed's own table (METHOD.md §8); give no TABLE")
-    ft.add_argument("--out", required=True, metavar="DIR", help="output folder for fit.json, the benches, fit.html")
-    ft.add_argument("--sources", default=None, metavar="KEY,KEY", help="the bench keys to fit (default: all six)")
+    ft.add_argument(
+        "--seed-table", action="store_true", help="fit the seed's own table (METHOD.md §8); give no TABLE"
+    )
+    ft.add_argument(
+        "--out", required=True, metavar="DIR", help="output folder for fit.json, the benches, fit.html"
+    )
+    ft.add_argument(
+        "--sources", default=None, metavar="KEY,KEY", help="the bench keys to fit (default: all six)"
+    )
     ft.add_argument(
         "--mc-launches", type=int, default=0, metavar="N",
         help="refine once by a Monte Carlo campaign of N launches through the whole chain (default 0: none)",
@@ -699,7 +708,9 @@ def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argpa
     for dest, top in LIMITS.get(args.command, {}).items():
         value = getattr(args, dest, None)
         if value is not None and value > top:
-            parser.error(f"--{dest.replace('_', '-')} {value} is more than the {top:,} that avubench {args.command} takes")
+            parser.error(
+                f"--{dest.replace('_', '-')} {value} is more than the {top:,} that avubench {args.command} takes"
+            )
     if getattr(args, "seed", None) is not None and args.seed < 0:
         parser.error(f"--seed must be 0 or more; got {args.seed}")
     if not math.isfinite(getattr(args, "beta_f_arcsec", 0.0)):

@@ -92,11 +92,15 @@ def read_table(path: str | Path) -> MeasuredTable:
     except tomllib.TOMLDecodeError as e:
         raise ValueError(f"{p}: not TOML ({str(e).splitlines()[0]})") from None
 
-    def positive(where: dict[str, Any], key: str, what: str, default: Any = None, integer: bool = False) -> Any:
+    def positive(
+        where: dict[str, Any], key: str, what: str, default: Any = None, integer: bool = False
+    ) -> Any:
         v = where.get(key, default)
         ok = isinstance(v, int) if integer else isinstance(v, (int, float))
         if v is None or isinstance(v, bool) or not ok or not math.isfinite(v) or v <= 0:
-            raise ValueError(f"{p}: {what}{key} must be a positive {'integer' if integer else 'number'}; got {v!r}")
+            raise ValueError(
+                f"{p}: {what}{key} must be a positive {'integer' if integer else 'number'}; got {v!r}"
+            )
         return v
 
     ue = float(positive(data, "ue_arcsec", ""))
@@ -111,7 +115,9 @@ def read_table(path: str | Path) -> MeasuredTable:
     for i, inst in enumerate(insts):
         name = inst.get("name")
         if not isinstance(name, str) or not name or not all(ch.isalnum() or ch in "-_." for ch in name):
-            raise ValueError(f"{p}: instrument {i + 1}: name must be letters, digits, '-', '_' or '.'; got {name!r}")
+            raise ValueError(
+                f"{p}: instrument {i + 1}: name must be letters, digits, '-', '_' or '.'; got {name!r}"
+            )
         if name in names:
             raise ValueError(f"{p}: instrument name {name!r} given twice")
         names.add(name)
@@ -125,7 +131,9 @@ def _model(bench: BenchConfig, keys: tuple[str, ...], frames: int) -> tuple[np.n
 
     jac = sensitivities(bench)["exact"].best
     c = bench.campaign
-    s2 = np.array([[jac[a][f"reading_{ax}"] ** 2 for ax in ("phi", "psi", "theta")] for a in ("alpha", "gamma")])
+    s2 = np.array(
+        [[jac[a][f"reading_{ax}"] ** 2 for ax in ("phi", "psi", "theta")] for a in ("alpha", "gamma")]
+    )
     psi_shared = "campaign.sensor_noise_psi_arcsec" not in keys and c.sensor_noise_psi_arcsec < 0
     tg_shared = "campaign.thermal_gamma_arcsec" not in keys and c.thermal_gamma_arcsec < 0
 
@@ -166,14 +174,21 @@ class InstrumentFit:
 
     def to_json(self) -> dict[str, Any]:
         """``name``, ``measured``, ``predicted``, ``sources`` (and ``simulated`` after a refinement)."""
-        out = {"name": self.name, "measured": self.measured, "predicted": self.predicted, "sources": self.sources}
+        out = {
+            "name": self.name,
+            "measured": self.measured,
+            "predicted": self.predicted,
+            "sources": self.sources,
+        }
         return out | ({"simulated": self.simulated} if self.simulated is not None else {})
 
     def table(self) -> Table:
         """Each source's fitted magnitude and σ, or the sources it cannot be told from."""
         rows = []
         for k, s in self.sources.items():
-            note = "" if s["identifiable"] else "not identifiable alone; with " + ", ".join(s["combined_with"])
+            note = (
+                "" if s["identifiable"] else "not identifiable alone; with " + ", ".join(s["combined_with"])
+            )
             rows.append((k, s["value"], s["sigma"], note))
         cells = ", ".join(f"{c} {self.measured[c]:.3g}→{self.predicted[c]:.3g}" for c in CELLS)
         return Table.of(f"instrument {self.name}: measured → predicted, у.е.: {cells}",
@@ -214,7 +229,10 @@ def fit_instrument(
             sigma = sv_k / (2.0 * m) if m > 0 and sv_k < v[i] else math.sqrt(sv_k)
             sources[k] = {"value": m, "sigma": sigma, "identifiable": True}
         else:
-            group = sorted({keys[j] for row in null if abs(row[i]) > 1e-6 for j in np.flatnonzero(np.abs(row) > 1e-6)} - {k})
+            group = sorted(
+                {keys[j] for row in null if abs(row[i]) > 1e-6 for j in np.flatnonzero(np.abs(row) > 1e-6)}
+                - {k}
+            )
             contrib = {
                 c: float(np.sqrt(max(sum(A[ci, keys.index(g)] * v[keys.index(g)] for g in [k, *group]), 0.0)))
                 / table.ue_arcsec
@@ -277,7 +295,9 @@ def run_fit_table(
 
     bad = [k for k in keys if k not in FIT_SOURCES]
     if bad or not keys or len(set(keys)) != len(keys):
-        raise ValueError(f"--sources: {', '.join(bad) or 'repeated or empty'}; allowed: {', '.join(FIT_SOURCES)}")
+        raise ValueError(
+            f"--sources: {', '.join(bad) or 'repeated or empty'}; allowed: {', '.join(FIT_SOURCES)}"
+        )
     if mc_launches == 1 or mc_launches < 0:
         raise ValueError(f"--mc-launches must be 0 (no refinement) or at least 2; got {mc_launches}")
     table = read_table(table_path)

@@ -148,6 +148,7 @@ def plan_launch(bench: BenchConfig, launch: int, instrument: int = 0) -> list[Fr
         float(rng.normal(0.0, c.thermal_arcsec)),
         float(rng.normal(0.0, c.per_axis("thermal_gamma_arcsec", "thermal_arcsec"))),
     ]
+    rng.normal(0.0, 1.0, 2)  # where the per-launch passport error was drawn: kept, so seeds stay as they were
     noise_sigma = np.array([c.sensor_noise_arcsec, c.per_axis("sensor_noise_psi_arcsec", "sensor_noise_arcsec"),
                             c.sensor_noise_arcsec])  # fmt: skip
     wander_sigma = np.array([c.wander_alpha_arcsec, c.wander_gamma_arcsec])
@@ -176,7 +177,8 @@ def plan_launch(bench: BenchConfig, launch: int, instrument: int = 0) -> list[Fr
             )
             flicker = max(0.0, 1.0 + float(rng.normal(0.0, c.flicker_percent / 100.0)))
             seed = int(rng.integers(0, 2**31 - 1))
-            wander = rng.normal(0.0, 1.0, 2) * wander_sigma
+            # drawn only when on, so that a bench without wander keeps its seeds as they were
+            wander = rng.normal(0.0, 1.0, 2) * wander_sigma if wander_sigma.any() else np.zeros(2)
             alpha = m.alpha_arcsec + thermal[0] + float(wander[0])
             gamma = m.gamma_arcsec + thermal[1] + float(wander[1])
             draws.append(FrameDraw(launch, seg, f, t, true, read, flicker, alpha, gamma, ke_A, ke_h, seed,

@@ -19,7 +19,11 @@ CELLS = ("within_alpha", "within_gamma", "between_alpha", "between_gamma")
 def test_fit_table_recovers_the_magnitudes_a_campaign_was_run_with(tmp_path, capsys):
     # Magnitudes of the test's choosing (not the defaults): 2″ of angle-sensor noise, a thermal
     # change of 3″ in α and 1.5″ in γ; everything else quiet.
-    chosen = {"campaign.sensor_noise_arcsec": 2.0, "campaign.thermal_arcsec": 3.0, "campaign.thermal_gamma_arcsec": 1.5}
+    chosen = {
+        "campaign.sensor_noise_arcsec": 2.0,
+        "campaign.thermal_arcsec": 3.0,
+        "campaign.thermal_gamma_arcsec": 1.5,
+    }
     sets = [*TINY, *QUIET, "campaign.segments=1", "campaign.frames_per_segment=4",
             *(f"{k}={v}" for k, v in chosen.items())]  # fmt: skip
     camp = tmp_path / "camp"
@@ -51,7 +55,10 @@ def test_the_seeds_table_is_fitted_and_its_unseparable_sources_are_named(tmp_pat
         for c in CELLS:
             assert inst["predicted"][c] == pytest.approx(inst["measured"][c], rel=0.15), (inst["name"], c)
         src = inst["sources"]
-        assert src["campaign.thermal_arcsec"]["identifiable"] and src["campaign.thermal_gamma_arcsec"]["identifiable"]
+        assert (
+            src["campaign.thermal_arcsec"]["identifiable"]
+            and src["campaign.thermal_gamma_arcsec"]["identifiable"]
+        )
         # Four per-frame sources, two within cells: never silently split.
         noise = src["campaign.sensor_noise_arcsec"]
         assert not noise["identifiable"] and noise["value"] is None
@@ -84,20 +91,30 @@ def test_a_bad_table_is_one_line_and_exit_2(tmp_path, capsys, text, message):
 
 
 def test_compare_shows_the_passport_error_in_accuracy_not_in_sigma(tmp_path, capsys):
-    sets = [*TINY, *QUIET, "legacy.draws=1", "legacy.measurements=1"]
+    sets = [*TINY, *QUIET, "legacy.draws=1", "legacy.measurements=1", "legacy.ring_radius_deg=0.2"]
+    # an instrument whose passport error shows (the first campaign seed whose 5″ draw is over 2″)
+    seed = next(k for k in range(100) if math.hypot(*instrument_draw(load_bench(
+        overrides=[*sets, f"campaign.seed={k}", "campaign.passport_sigma_arcsec=5"])).passport) > 2.0)  # fmt: skip
+    sets.append(f"campaign.seed={seed}")
     res = {}
     for sigma in (0.0, 5.0):
         out = tmp_path / f"p{sigma}"
         s = [*sets, f"campaign.passport_sigma_arcsec={sigma}"]
-        assert main(["compare", "--launches", "2", "--out", str(out), *(a for x in s for a in ("--set", x))]) == 0
+        assert (
+            main(["compare", "--launches", "2", "--out", str(out), *(a for x in s for a in ("--set", x))])
+            == 0
+        )
         res[sigma] = json.loads((out / "compare.json").read_text())["autocollimation"]
     drawn = instrument_draw(load_bench(overrides=[*sets, "campaign.passport_sigma_arcsec=5"])).passport
     assert math.hypot(*drawn) > 2.0  # a draw that shows
     for ang, d in zip(("alpha", "gamma"), drawn, strict=True):
         shift = res[5.0]["errors"][ang]["mean_arcsec"] - res[0.0]["errors"][ang]["mean_arcsec"]
-        assert shift == pytest.approx(d, abs=0.05)  # one to one, into every launch alike
+        # One to one, into every launch alike: the mirror really is at passport + d, the solver
+        # believes the passport, so the estimate is off by −d (to the small CCD's pixel phase).
+        assert shift == pytest.approx(-d, abs=0.1)
         assert res[5.0]["errors"][ang]["limit_arcsec"] >= abs(res[5.0]["errors"][ang]["mean_arcsec"])
         st0, st5 = res[0.0]["statistics"]["exact"][ang], res[5.0]["statistics"]["exact"][ang]
-        assert st5["within_arcsec"] == pytest.approx(st0["within_arcsec"], abs=0.05)
-        assert st5["between_arcsec"] == pytest.approx(st0["between_arcsec"], abs=0.05)
+        # The spreads move by far less than the shift (only by the moved spot's pixel phase).
+        for kind in ("within_arcsec", "between_arcsec"):
+            assert abs(st5[kind] - st0[kind]) < 0.25 * abs(d), (ang, kind)
     capsys.readouterr()

@@ -67,7 +67,9 @@ def test_statistics_of_known_rows():
     assert a.within_segment_arcsec == pytest.approx(math.sqrt(2.0))  # one frame a segment: the same
     # One table for the terminal and the report: the four solver rows, then the seed's.
     table = st.table()
-    assert table.rows[3] == ("exact gamma", 0.0, 0.0, 0.0, 0.0) and table.rows[4][:2] + table.rows[4][3:4] == (
+    assert table.rows[3] == ("exact gamma", 0.0, 0.0, 0.0, 0.0) and table.rows[4][:2] + table.rows[4][
+        3:4
+    ] == (
         "seed, instrument 1: α",
         0.82,
         1.59,
