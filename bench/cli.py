@@ -709,7 +709,7 @@ def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argpa
         value = getattr(args, dest, None)
         if value is not None and value > top:
             parser.error(
-                f"--{dest.replace('_', '-')} {value} is more than the {top:,} that avubench {args.command} takes"
+                f"--{dest.replace('_', '-')} {value} is more than the {top:,} that avubench {args.command} takes"  # noqa: E501
             )
     if getattr(args, "seed", None) is not None and args.seed < 0:
         parser.error(f"--seed must be 0 or more; got {args.seed}")

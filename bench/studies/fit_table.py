@@ -15,7 +15,7 @@ frames of a launch; a per-launch source (the thermal change) feeds "between" onl
 what the bench's other sources give (quantisation, q²/12 through the same sensitivities, and the
 fit sources not fitted, at their bench values). The fit is non-negative least squares on
 ``m_k²``, each cell weighted by its σ²'s sampling uncertainty ``σ²·√(2/n)`` (n, the degrees of freedom:
-launches × (frames − 1) within, launches − 1 between). A source is *identifiable* when no direction of the model's null space
+launches × (frames − 1) within, launches − 1 between). A source is *identifiable* when no direction of the model's null space  # noqa: E501
 touches it; else it is reported with the sources it cannot be told from, and only their
 combination (what they add to each cell) is identified: the bench written gets one split of
 it, marked as such. ``mc_launches`` > 0 refines the fit once by a Monte Carlo campaign of that
@@ -61,7 +61,7 @@ CELLS = ("within_alpha", "within_gamma", "between_alpha", "between_gamma")
 SEED_TABLE_FILE = Path(__file__).parents[1] / "seed_table.toml"
 #: The sources fit-table can fit, bench key → meaning.
 FIT_SOURCES = {
-    "campaign.sensor_noise_arcsec": "angle-sensor noise of φ, θ (and ψ where its own key is not fitted), per frame",
+    "campaign.sensor_noise_arcsec": "angle-sensor noise of φ, θ (and ψ where its own key is not fitted), per frame",  # noqa: E501
     "campaign.sensor_noise_psi_arcsec": "angle-sensor noise of ψ, per frame",
     "campaign.wander_alpha_arcsec": "wander of the mounting α on its seats, per frame",
     "campaign.wander_gamma_arcsec": "wander of the mounting γ on its seats, per frame",

@@ -94,7 +94,7 @@ def test_compare_shows_the_passport_error_in_accuracy_not_in_sigma(tmp_path, cap
     sets = [*TINY, *QUIET, "legacy.draws=1", "legacy.measurements=1", "legacy.ring_radius_deg=0.2"]
     # an instrument whose passport error shows (the first campaign seed whose 5″ draw is over 2″)
     seed = next(k for k in range(100) if math.hypot(*instrument_draw(load_bench(
-        overrides=[*sets, f"campaign.seed={k}", "campaign.passport_sigma_arcsec=5"])).passport) > 2.0)  # fmt: skip
+        overrides=[*sets, f"campaign.seed={k}", "campaign.passport_sigma_arcsec=5"])).passport) > 2.0)  # fmt: skip  # noqa: E501
     sets.append(f"campaign.seed={seed}")
     res = {}
     for sigma in (0.0, 5.0):
