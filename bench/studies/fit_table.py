@@ -15,7 +15,8 @@ frames of a launch; a per-launch source (the thermal change) feeds "between" onl
 what the bench's other sources give (quantisation, q²/12 through the same sensitivities, and the
 fit sources not fitted, at their bench values). The fit is non-negative least squares on
 ``m_k²``, each cell weighted by its σ²'s sampling uncertainty ``σ²·√(2/n)`` (n, the degrees of freedom:
-launches × (frames − 1) within, launches − 1 between). A source is *identifiable* when no direction of the model's null space  # noqa: E501
+launches × (frames − 1) within, launches − 1 between).
+A source is *identifiable* when no direction of the model's null space
 touches it; else it is reported with the sources it cannot be told from, and only their
 combination (what they add to each cell) is identified: the bench written gets one split of
 it, marked as such. ``mc_launches`` > 0 refines the fit once by a Monte Carlo campaign of that
