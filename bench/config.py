@@ -338,6 +338,48 @@ class Legacy:
     seed: int = _p("1", "seed of the alignment draws, dimensionless", 0, (1 << 31) - 1)
 
 
+@dataclass(frozen=True)
+class Selfcal:
+    """Self-calibration (:mod:`avubench.bench.studies.selfcal`): what it estimates, its attitudes and
+    noise model, and the angle sensors' zero offsets (truth, reading − true angle)."""
+
+    estimate: tuple[str, ...] = _p(
+        "",
+        "parameters to estimate",
+        choices=(
+            "alpha", "gamma", "beta_f", "rho_psi", "rho_theta",
+            "zero_phi", "zero_psi", "zero_theta", "focal_length", "cx", "cy",
+        ),
+    )  # fmt: skip
+    raster_size: int = _p("1", "raster of n × n attitudes on φ, ψ about each family point, dimensionless", 1, 51)
+    raster_step_arcsec: float = _p("arcsec", "raster step on φ and ψ", 0.0, 36000.0, lo_open=True)
+    family_points: int = _p(
+        "1", "points along the family of autocollimation attitudes (θ turned), dimensionless", 1, 73
+    )
+    family_step_deg: float = _p("deg", "θ step between the family's points", 0.0, 180.0)
+    frames_per_attitude: int = _p("1", "frames at each attitude, dimensionless", 1, 100000)
+    centroid_sigma_px: float = _p("px", "centroid noise the estimator assumes, σ per axis", 0.0, 10.0, lo_open=True)
+    min_lit_fraction: float = _p("1", "least share of the beam an attitude must return, dimensionless", 0.0, 1.0)
+    phi_limit_deg: float = _p("deg", "gimbal limit: |φ reading| at most this", 0.0, 360.0, lo_open=True)
+    psi_limit_deg: float = _p("deg", "gimbal limit: |ψ reading| at most this", 0.0, 90.0, lo_open=True)
+    optimise: bool = _p("bool", "choose the attitudes D-optimally from a candidate grid (else the raster)")
+    candidate_size: int = _p("1", "D-optimal: candidate grid of n × n over the raster's extent, dimensionless", 2, 101)
+    attitudes: int = _p("1", "D-optimal: attitudes chosen per family point, dimensionless", 1, 10000)
+    zero_phi_arcsec: float = _p("arcsec", "zero offset of the φ angle sensor (truth)", **SMALL_ARCSEC)
+    zero_psi_arcsec: float = _p("arcsec", "zero offset of the ψ angle sensor (truth)", **SMALL_ARCSEC)
+    zero_theta_arcsec: float = _p("arcsec", "zero offset of the θ angle sensor (truth)", **SMALL_ARCSEC)
+    identifiable_sigma_arcsec: float = _p(
+        "arcsec", "an angle is called identifiable when its σ is at most this", 0.0, 1e6, lo_open=True
+    )
+    identifiable_sigma_um: float = _p(
+        "um", "the focal length is called identifiable when its σ is at most this", 0.0, 1e6, lo_open=True
+    )
+    identifiable_sigma_px: float = _p(
+        "px", "the principal point is called identifiable when its σ is at most this", 0.0, 1e6, lo_open=True
+    )
+    seed: int = _p("1", "seed of the frames' draws, dimensionless", 0, (1 << 31) - 1)
+
+
 SECTIONS: dict[str, type] = {
     "mounting": Mounting,
     "mirror": Mirror,
@@ -351,11 +393,21 @@ SECTIONS: dict[str, type] = {
     "campaign": Campaign,
     "budget": Budget,
     "legacy": Legacy,
+    "selfcal": Selfcal,
 }
 
 
 def _check_value(key: str, typ: type, spec: Spec, value: Any) -> Any:
     """``value`` coerced to ``typ`` and range-checked, or a :class:`BenchError` naming ``key``."""
+    if typ == tuple[str, ...]:
+        if (
+            not isinstance(value, (list, tuple))
+            or not value
+            or any(v not in spec.choices for v in value)
+            or len(set(value)) != len(value)
+        ):
+            raise BenchError(f"{key} = {value!r} must be a list of distinct names, each {spec.allowed()}")
+        return tuple(value)
     if typ is str:
         if not isinstance(value, str) or (spec.choices and value not in spec.choices):
             raise BenchError(f"{key} = {value!r} is not allowed; allowed: {spec.allowed()}")
@@ -461,6 +513,7 @@ class BenchConfig:
     campaign: Campaign
     budget: Budget
     legacy: Legacy
+    selfcal: Selfcal
     origin: str = "default"
 
     # --- serialisation ---------------------------------------------------------------
@@ -664,6 +717,8 @@ class BenchConfig:
 
 
 def _toml_value(value: Any) -> str:
+    if isinstance(value, (tuple, list)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):
