@@ -187,6 +187,17 @@ def _parser() -> argparse.ArgumentParser:
     cm.add_argument("--launches", type=int, default=3, help="autocollimation launches (default 3)")
     cm.add_argument("--draws", type=int, default=None, help="stand draws (default legacy.draws)")
 
+    sf = sub.add_parser(
+        "selfcal",
+        help="self-calibration: α, γ, β_f (and more) from a designed set of attitudes, every frame rendered",
+    )
+    _common(sf)
+    sf.add_argument("--out", metavar="DIR", help="output folder for selfcal.json, the frames' CSV and report")
+    sf.add_argument("--method", default="mle", metavar="METHOD", help=f"centroid method; {METHOD_HELP}")
+    sf.add_argument(
+        "--plan-only", action="store_true", help="print the attitudes' expected σ of each parameter; render nothing"
+    )
+
     ev = sub.add_parser(
         "centroid-eval", help="bias (S-curve) and RMS of every centroid method beside the Cramér–Rao bound"
     )
@@ -405,6 +416,27 @@ def _cmd_compare(bench: BenchConfig, args: argparse.Namespace) -> None:
     print(f"machine: {result.machine}")
 
 
+def _cmd_selfcal(bench: BenchConfig, args: argparse.Namespace) -> None:
+    from avubench.bench.studies.selfcal import plan_selfcal, run_selfcal
+
+    if args.plan_only:
+        plan = plan_selfcal(bench)
+        if args.json:
+            _dump(plan.to_json())
+        else:
+            print_table(plan.table())
+        return
+    if not args.out:
+        raise ValueError("selfcal: give --out DIR (or --plan-only)")
+    with progress_bar(not args.json, transient=True) as progress:
+        result = run_selfcal(bench, args.out, method_of(args.method), progress)
+    if args.json:
+        _dump(result.to_json())
+        return
+    print_table(result.table())
+    print(f"selfcal.json, selfcal_frames.csv and selfcal.html in {args.out}; machine: {result.machine}")
+
+
 def _cmd_dataset(bench: BenchConfig, args: argparse.Namespace) -> None:
     from avubench.bench.studies.dataset import disk_estimate_bytes, plan_frames, run_dataset
 
@@ -599,6 +631,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "campaign": _cmd_campaign,
                 "budget": _cmd_budget,
                 "compare": _cmd_compare,
+                "selfcal": _cmd_selfcal,
                 "render": _cmd_render,
                 "demo": _cmd_demo,
             }[args.command](bench, args)

@@ -30,8 +30,9 @@ if TYPE_CHECKING:
     from avubench.bench.studies.budget import BudgetResult
     from avubench.bench.studies.campaign import CampaignResult
     from avubench.bench.studies.compare import CompareResult
+    from avubench.bench.studies.selfcal import SelfcalResult
 
-__all__ = ["budget_section", "campaign_report", "compare_report", "html_page", "html_table"]
+__all__ = ["budget_section", "campaign_report", "compare_report", "html_page", "html_table", "selfcal_report"]
 
 _STYLE = (
     "body{font-family:sans-serif;margin:2em;max-width:70em}table{border-collapse:collapse;margin:1em 0}"
@@ -226,3 +227,74 @@ def compare_report(path: str | Path, result: CompareResult) -> Path:
         _img("error distributions side by side", _png(fig)),
     ]
     return html_page("avubench compare", parts, path)
+
+
+def _ellipse(ax: Any, mean: np.ndarray, cov: np.ndarray, k: float, **kw: Any) -> None:
+    """The ``k``-σ ellipse of 2 × 2 covariance ``cov`` about ``mean`` on ``ax``."""
+    lam, V = np.linalg.eigh(cov)
+    t = np.linspace(0.0, 2.0 * math.pi, 100)
+    pts = V @ (k * np.sqrt(np.clip(lam, 0.0, None))[:, None] * np.vstack([np.cos(t), np.sin(t)]))
+    ax.plot(mean[0] + pts[0], mean[1] + pts[1], **kw)
+
+
+def selfcal_report(path: str | Path, result: SelfcalResult) -> Path:
+    """Write the self-calibration report (:func:`avubench.bench.studies.selfcal.run_selfcal`) to ``path``:
+    the estimates beside the truth, the expected σ of the plan, the attitudes' spots on the CCD with
+    their lit share, the frames' normalised residuals, and the covariance ellipses of the estimates."""
+    from avubench.optics.selfcal import PARAMETERS
+
+    plt = _pyplot()
+    plan, fit, rows = result.plan, result.fit, result.rows
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
+    ax = axes[0]
+    xs = np.array([a.spot_px[0] for a in plan.attitudes])
+    ys = np.array([a.spot_px[1] for a in plan.attitudes])
+    sc = ax.scatter(xs, ys, c=[a.lit_fraction for a in plan.attitudes], cmap="viridis", vmin=0, vmax=1, s=60)
+    fig.colorbar(sc, ax=ax, label="share of the beam returned")
+    mx = np.array([r["x_px"] for r in rows], dtype=float)
+    my = np.array([r["y_px"] for r in rows], dtype=float)
+    ax.plot(mx, my, "k.", ms=2, label="measured spots")
+    ax.set_xlabel("x_px (column)")
+    ax.set_ylabel("y_px (row)")
+    ax.invert_yaxis()
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(fontsize=8)
+    ax.set_title("attitudes: expected spots on the CCD")
+    ax = axes[1]
+    zx = np.array([r["normalised_x"] for r in rows], dtype=float)
+    zy = np.array([r["normalised_y"] for r in rows], dtype=float)
+    ax.plot(zx, ".", ms=3, label="whitened residual 1")
+    ax.plot(zy, ".", ms=3, label="whitened residual 2")
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set_xlabel("frame")
+    ax.set_ylabel("residual / σ")
+    ax.legend(fontsize=8)
+    ax.set_title(f"residuals (χ²/dof = {fit.chi2_reduced:.3f})")
+    parts = [
+        "<h1>avubench: self-calibration</h1>",
+        f"<p>{len(plan.attitudes)} attitudes × {plan.frames_per_attitude} frames, each rendered, read by "
+        f"the detector and measured by the pipeline; {result.failed_frames} frames failed. "
+        f"{html.escape(result.sensitivities)}. Machine: {html.escape(result.machine)}</p>",
+        html_table(result.table(), "Estimates against truth"),
+        html_table(plan.table(), "The plan's expected σ (before rendering)"),
+        _img("attitudes and residuals", _png(fig)),
+    ]
+    names = fit.names
+    pairs = [(i, j) for i in range(len(names)) for j in range(i + 1, len(names))][:3]
+    sigma = fit.sigma
+    pairs = [(i, j) for i, j in pairs if sigma[names[i]] is not None and sigma[names[j]] is not None]
+    if pairs:
+        fig, axes = plt.subplots(1, len(pairs), figsize=(3.6 * len(pairs), 3.4), squeeze=False)
+        for ax, (i, j) in zip(axes[0], pairs, strict=True):
+            idx = [i, j]
+            m = fit.values[idx]
+            cov = fit.covariance[np.ix_(idx, idx)]
+            for k, ls in ((1.0, "-"), (2.0, "--"), (3.0, ":")):
+                _ellipse(ax, m, cov, k, color="C0", ls=ls, lw=1)
+            ax.plot(*m, "C0o", ms=4, label="estimate")
+            ax.plot(result.truth[names[i]], result.truth[names[j]], "rx", ms=8, label="truth")
+            ax.set_xlabel(PARAMETERS[names[i]].key)
+            ax.set_ylabel(PARAMETERS[names[j]].key)
+            ax.legend(fontsize=7)
+        parts.append(_img("covariance ellipses (1, 2, 3 σ) about the estimates", _png(fig)))
+    return html_page("avubench selfcal", parts, path)
