@@ -17,12 +17,12 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["returned_fraction"]
+__all__ = ["returned_footprint", "returned_fraction"]
 
 Vec = NDArray[np.float64]
 
 
-def returned_fraction(
+def returned_footprint(
     pupil_O: Vec,
     axis_O: Vec,
     pupil_x_O: Vec,
@@ -38,7 +38,9 @@ def returned_fraction(
     reticle_m: tuple[float, float] = (0.0, 0.0),
     n_grid: int = 1201,
 ) -> float:
-    """Fraction (0–1) of the beam's power that re-enters the pupil (see the module docstring).
+    """``(fraction, x_m, y_m)``: the share (0–1) of the beam's power that re-enters the pupil (see
+    the module docstring), and the power-weighted mean of where it re-enters, metres, along the
+    pupil's axes ``pupil_x_O`` and ``axis_O × pupil_x_O`` (NaN when nothing returns).
 
     ``focal_length_m`` and ``reticle_m`` (pupil axes, metres) set the cos⁴ profile of the beam;
     without a focal length the beam is taken as uniform.
@@ -71,4 +73,15 @@ def returned_fraction(
     else:
         ax, ay = gx[inside] - reticle_m[0], gy[inside] - reticle_m[1]
         weight = focal_length_m**4 / (ax * ax + ay * ay + focal_length_m**2) ** 2
-    return float(weight[on_mirror & in_pupil].sum() / weight.sum())
+    back_in = on_mirror & in_pupil
+    w = weight[back_in]
+    total = float(w.sum())
+    if total == 0.0:
+        return 0.0, float("nan"), float("nan")
+    return total / float(weight.sum()), float(w @ rx[back_in]) / total, float(w @ ry[back_in]) / total
+
+
+def returned_fraction(*args: object, **kwargs: object) -> float:
+    """Fraction (0–1) of the beam's power that re-enters the pupil: :func:`returned_footprint`'s first
+    value, with its arguments."""
+    return returned_footprint(*args, **kwargs)[0]  # type: ignore[arg-type]

@@ -19,19 +19,39 @@ from numpy.typing import NDArray
 from avubench.optics.forward import source_direction, spot_response
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.instrument import Instrument
-from avubench.optics.vignetting import returned_fraction
+from avubench.optics.vignetting import returned_footprint
 from avubench.scenes.layout import layout
 
-__all__ = ["LitField", "geometric_fraction", "lit_field", "returned_fraction_at"]
+__all__ = ["LitField", "geometric_footprint", "geometric_fraction", "lit_field", "returned_fraction_at", "vignetting_shift_px"]
 
 
 def geometric_fraction(inst: Instrument, n_grid: int = 1201) -> float:
     """Share (0–1) of the beam's power that returns into the pupil at ``inst``'s readings, by the
     beam's geometric overlap on an ``n_grid``² grid over the pupil (vignetting as if on)."""
+    return geometric_footprint(inst, n_grid)[0]
+
+
+def vignetting_shift_px(inst: Instrument, gimbal: GimbalAngles | None = None, n_grid: int = 201) -> tuple[float, float]:
+    """How far (px, column and row) the clipping of the returned beam moves the defocused spot's centroid
+    off its chief ray, at ``gimbal`` (default ``inst``'s readings): the rays that come back re-enter
+    the pupil about their mean point ``a`` (pupil axes X_PO, Y_PO, m), and a ray through ``a`` meets
+    the CCD, ``δ`` behind the focus, ``−a·δ/f`` from the chief ray. 0 without vignetting or defocus,
+    NaN when nothing comes back."""
+    cam = inst.camera
+    if not inst.effects.vignetting or cam.defocus_m == 0.0:
+        return 0.0, 0.0
+    _, ax, ay = geometric_footprint(inst if gimbal is None else inst.replace(gimbal=gimbal), n_grid)
+    k = -cam.defocus_m / cam.focal_length_m / cam.pixel_pitch_m
+    return k * ax, k * ay
+
+
+def geometric_footprint(inst: Instrument, n_grid: int = 1201) -> tuple[float, float, float]:
+    """:func:`avubench.optics.vignetting.returned_footprint` at ``inst``'s readings: the returned share
+    (0–1) and the mean point (m, pupil axes X_PO, Y_PO) where it re-enters the pupil (vignetting as if on)."""
     lay, cam = layout(inst), inst.camera
     C, face = lay.C_PO_O, lay.reflector
     s_O = C.T @ source_direction(cam, inst.reticle_m)
-    return returned_fraction(
+    return returned_footprint(
         lay.pupil_O,
         C[2],
         C[0],

@@ -8,7 +8,10 @@
 ``attitudes`` per family point from a ``candidate_size``² grid over the raster's extent. An attitude
 is kept when its readings are inside the gimbal limits, its spot on the CCD and the share of the
 beam that comes back (:func:`avubench.scenes.lit.returned_fraction_at`) at least
-``min_lit_fraction``. The plan's expected σ comes from the Fisher information at the nominal
+``min_lit_fraction``. There the clipping of the defocused beam moves the spot's centroid off its
+chief ray by up to 0.2 px on the default bench; the plan predicts that shift from the known geometry
+(:func:`avubench.scenes.lit.vignetting_shift_px`) and the fit takes it off the measured centroids.
+The plan's expected σ comes from the Fisher information at the nominal
 values, before anything is rendered.
 
 :func:`run_selfcal` then renders, detects and measures ``frames_per_attitude`` frames at each
@@ -91,7 +94,9 @@ def _named(bench: BenchConfig, info: Identifiability, sigma: dict[str, float | N
 
 @dataclass(frozen=True)
 class Attitude:
-    """A planned attitude: readings (rad), offsets from the design (arcsec), expected spot (px), lit share."""
+    """A planned attitude: readings (rad), offsets from the design (arcsec), expected spot (px), lit share,
+    and the shift (px) of the spot's centroid that the clipping of the defocused beam makes there
+    (:func:`avubench.scenes.lit.vignetting_shift_px`, from the known geometry)."""
 
     index: int
     family: int
@@ -99,6 +104,7 @@ class Attitude:
     offset_arcsec: tuple[float, float, float]
     spot_px: tuple[float, float]
     lit_fraction: float
+    shift_px: tuple[float, float]
 
     def row(self) -> dict[str, Any]:
         """The attitude as a CSV/JSON row."""
@@ -107,6 +113,7 @@ class Attitude:
             "d_phi_arcsec": self.offset_arcsec[0], "d_psi_arcsec": self.offset_arcsec[1],
             "d_theta_arcsec": self.offset_arcsec[2],
             "expected_x_px": self.spot_px[0], "expected_y_px": self.spot_px[1], "lit_fraction": self.lit_fraction,
+            "vignetting_shift_x_px": self.shift_px[0], "vignetting_shift_y_px": self.shift_px[1],
         }  # fmt: skip
 
 
@@ -172,7 +179,7 @@ def _candidates(bench: BenchConfig, model: SelfcalModel) -> list[tuple[int, Gimb
 
 def plan_selfcal(bench: BenchConfig) -> SelfcalPlan:
     """The attitudes and their expected σ (module docstring); no frame is rendered."""
-    from avubench.scenes.lit import returned_fraction_at
+    from avubench.scenes.lit import returned_fraction_at, vignetting_shift_px
 
     s = bench.selfcal
     model = selfcal_model(bench)
@@ -196,7 +203,8 @@ def plan_selfcal(bench: BenchConfig) -> SelfcalPlan:
         if why is not None:
             rejected[why] = rejected.get(why, 0) + 1
             continue
-        kept.append(Attitude(len(kept), fam, g, off, spot, lit))  # type: ignore[arg-type]
+        shift = vignetting_shift_px(nominal_inst, g)
+        kept.append(Attitude(len(kept), fam, g, off, spot, lit, shift))  # type: ignore[arg-type]
     if not kept:
         raise ValueError("selfcal: no candidate attitude is inside the gimbal limits, on the CCD and lit")
     sig = reading_sigma_rad(bench)
@@ -338,14 +346,20 @@ def run_selfcal(
         rows.append({"attitude": d.segment, "frame": d.frame, "seed": d.seed,
                      "reading_phi_deg": d.readings.phi / DEG, "reading_psi_deg": d.readings.psi / DEG,
                      "reading_theta_deg": d.readings.theta / DEG,
-                     "flags": r["flags"], "x_px": r["x_px"], "y_px": r["y_px"]})  # fmt: skip
+                     "flags": r["flags"], "x_px": r["x_px"], "y_px": r["y_px"],
+                     "vignetting_shift_x_px": plan.attitudes[d.segment].shift_px[0],
+                     "vignetting_shift_y_px": plan.attitudes[d.segment].shift_px[1]})  # fmt: skip
         step()
     good = [i for i, r in enumerate(rows) if math.isfinite(r["x_px"]) and math.isfinite(r["y_px"])]
     if len(good) < 2:
         raise ValueError(f"selfcal: only {len(good)} of {len(rows)} frames were measured; nothing to fit")
     model = selfcal_model(bench)
     readings = [draws[i].readings for i in good]
-    measured = np.array([[rows[i]["x_px"], rows[i]["y_px"]] for i in good])
+    shift = {a.index: a.shift_px for a in plan.attitudes}
+    # The centroid less the shift the known geometry's clipping predicts: the model's chief ray.
+    measured = np.array([[rows[i]["x_px"], rows[i]["y_px"]] for i in good]) - np.array(
+        [shift[draws[i].segment] for i in good]
+    )
     s = bench.selfcal
     result_fit = fit(model, readings, measured, s.centroid_sigma_px, reading_sigma_rad(bench))
     fitted = model.spots(result_fit.values, readings)
