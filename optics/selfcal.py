@@ -15,7 +15,7 @@ estimator, pure functions on numpy (drjit for the autodiff check):
   readings' noise carried through the spot's response to φ, ψ, θ;
 - :func:`fit`: weighted nonlinear least squares (``scipy.optimize.least_squares``) from the
   nominal values, never the truth; its :class:`SelfcalFit` holds the covariance from the
-  Jacobian (scaled by the reduced χ²), correlations and the identifiability of each parameter;
+  Jacobian (scaled by the reduced χ² where it is above 1), correlations and the identifiability of each parameter;
 - :func:`identifiability`: the Fisher information's rank, condition number and unobservable
   combinations, named by parameter; :func:`d_optimal` chooses attitudes greedily for the largest
   ``det`` of the Fisher information.
@@ -330,8 +330,9 @@ class SelfcalFit:
     """The least-squares result, in the parameters' units (:data:`PARAMETERS`).
 
     values, covariance
-        the estimates and their covariance: ``(JᵀWJ)⁺`` at the solution times the reduced χ² (the
-        weights' scale checked by the data).
+        the estimates and their covariance: ``(JᵀWJ)⁺`` at the solution, times the reduced χ² where
+        that is above 1 (the data say the weights' noise is too small: the scale factor; never
+        below 1, where the stated noise model is kept).
     chi2, dof
         the weighted residuals' χ² and its degrees of freedom ``2N − rank``.
     residuals_px
@@ -356,10 +357,14 @@ class SelfcalFit:
         return self.chi2 / self.dof if self.dof > 0 else math.nan
 
     @property
+    def scale(self) -> float:
+        """The σ's scale factor ``√max(1, χ²/dof)``."""
+        return math.sqrt(max(self.chi2_reduced, 1.0)) if self.dof > 0 else 1.0
+
+    @property
     def sigma(self) -> dict[str, float | None]:
-        """σ of each parameter, scaled by the reduced χ² (``None`` where not identifiable)."""
-        s = math.sqrt(max(self.chi2_reduced, 0.0)) if self.dof > 0 else 1.0
-        return {n: (v * s if v is not None else None) for n, v in self.info.sigma.items()}
+        """σ of each parameter, times :attr:`scale` (``None`` where not identifiable)."""
+        return {n: (v * self.scale if v is not None else None) for n, v in self.info.sigma.items()}
 
 
 def fit(
@@ -373,8 +378,9 @@ def fit(
     """Weighted nonlinear least squares on the measured spots ``(N, 2)`` px at gimbal ``readings`` (rad).
 
     Starts at ``x0`` (default :meth:`SelfcalModel.nominal`: never the truth). Each frame is weighted
-    by the inverse of :func:`frame_covariances` (taken at the start, then once more at the
-    solution, where the fit is repeated); the residuals are whitened by :func:`whitening`.
+    by the inverse of :func:`frame_covariances` taken at the start (the spot's response to the
+    readings changes by parts in 10⁴ between the start and the solution); the residuals are
+    whitened by :func:`whitening`; the covariance is taken again at the solution.
     Trust-region reflective (``trf``) with the Jacobian by central differences, ``x_scale="jac"``.
     Parameters along a null direction of the Fisher information stay where the minimum-norm step
     leaves them and are reported unidentifiable.
@@ -384,21 +390,17 @@ def fit(
     measured = np.asarray(measured_px, dtype=float)
     if measured.shape != (len(readings), 2) or not np.all(np.isfinite(measured)):
         raise ValueError(f"measured spots must be finite, one (x, y) per reading; got shape {measured.shape}")
-    x = model.nominal() if x0 is None else np.asarray(x0, dtype=float)
-    start = x.copy()
-    nfev = 0
-    success = False
-    for _ in range(2):
-        W = whitening(frame_covariances(model, x, readings, centroid_sigma_px, reading_sigma_rad))
+    start = model.nominal() if x0 is None else np.asarray(x0, dtype=float)
+    W = whitening(frame_covariances(model, start, readings, centroid_sigma_px, reading_sigma_rad))
 
-        def resid(p: Array, W: Array = W) -> Array:
-            return np.einsum("nij,nj->ni", W, measured - model.spots(p, readings)).ravel()
+    def resid(p: Array) -> Array:
+        return np.einsum("nij,nj->ni", W, measured - model.spots(p, readings)).ravel()
 
-        def jac(p: Array, W: Array = W) -> Array:
-            return -np.einsum("nij,njp->nip", W, model.jacobian(p, readings)).reshape(-1, len(p))
+    def jac(p: Array) -> Array:
+        return -np.einsum("nij,njp->nip", W, model.jacobian(p, readings)).reshape(-1, len(p))
 
-        sol = least_squares(resid, x, jac=jac, method="trf", x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-12)
-        x, nfev, success = sol.x, nfev + sol.nfev, bool(sol.success)
+    sol = least_squares(resid, start, jac=jac, method="lm", x_scale="jac", xtol=1e-10, ftol=1e-10, gtol=1e-10)
+    x, nfev, success = sol.x, int(sol.nfev), bool(sol.success)
     cov = frame_covariances(model, x, readings, centroid_sigma_px, reading_sigma_rad)
     J = model.jacobian(x, readings)
     info = identifiability(model.names, fisher_information(J, cov))
@@ -407,7 +409,7 @@ def fit(
     chi2 = float(np.sum(z**2))
     dof = 2 * len(readings) - info.rank
     return SelfcalFit(
-        model.names, start, x, info.covariance * (chi2 / dof if dof > 0 else 1.0), chi2, dof, r, z, info,
+        model.names, start, x, info.covariance * max(chi2 / dof if dof > 0 else 1.0, 1.0), chi2, dof, r, z, info,
         nfev, success,
     )  # fmt: skip
 
