@@ -195,7 +195,9 @@ def _parser() -> argparse.ArgumentParser:
     sf.add_argument("--out", metavar="DIR", help="output folder for selfcal.json, the frames' CSV and report")
     sf.add_argument("--method", default="mle", metavar="METHOD", help=f"centroid method; {METHOD_HELP}")
     sf.add_argument(
-        "--plan-only", action="store_true", help="print the attitudes' expected σ of each parameter; render nothing"
+        "--plan-only",
+        action="store_true",
+        help="print the attitudes' expected σ of each parameter; render nothing",
     )
 
     ev = sub.add_parser(

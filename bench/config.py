@@ -351,19 +351,27 @@ class Selfcal:
             "zero_phi", "zero_psi", "zero_theta", "focal_length", "cx", "cy",
         ),
     )  # fmt: skip
-    raster_size: int = _p("1", "raster of n × n attitudes on φ, ψ about each family point, dimensionless", 1, 51)
+    raster_size: int = _p(
+        "1", "raster of n × n attitudes on φ, ψ about each family point, dimensionless", 1, 51
+    )
     raster_step_arcsec: float = _p("arcsec", "raster step on φ and ψ", 0.0, 36000.0, lo_open=True)
     family_points: int = _p(
         "1", "points along the family of autocollimation attitudes (θ turned), dimensionless", 1, 73
     )
     family_step_deg: float = _p("deg", "θ step between the family's points", 0.0, 180.0)
     frames_per_attitude: int = _p("1", "frames at each attitude, dimensionless", 1, 100000)
-    centroid_sigma_px: float = _p("px", "centroid noise the estimator assumes, σ per axis", 0.0, 10.0, lo_open=True)
-    min_lit_fraction: float = _p("1", "least share of the beam an attitude must return, dimensionless", 0.0, 1.0)
+    centroid_sigma_px: float = _p(
+        "px", "centroid noise the estimator assumes, σ per axis", 0.0, 10.0, lo_open=True
+    )
+    min_lit_fraction: float = _p(
+        "1", "least share of the beam an attitude must return, dimensionless", 0.0, 1.0
+    )
     phi_limit_deg: float = _p("deg", "gimbal limit: |φ reading| at most this", 0.0, 360.0, lo_open=True)
     psi_limit_deg: float = _p("deg", "gimbal limit: |ψ reading| at most this", 0.0, 90.0, lo_open=True)
     optimise: bool = _p("bool", "choose the attitudes D-optimally from a candidate grid (else the raster)")
-    candidate_size: int = _p("1", "D-optimal: candidate grid of n × n over the raster's extent, dimensionless", 2, 101)
+    candidate_size: int = _p(
+        "1", "D-optimal: candidate grid of n × n over the raster's extent, dimensionless", 2, 101
+    )
     attitudes: int = _p("1", "D-optimal: attitudes chosen per family point, dimensionless", 1, 10000)
     zero_phi_arcsec: float = _p("arcsec", "zero offset of the φ angle sensor (truth)", **SMALL_ARCSEC)
     zero_psi_arcsec: float = _p("arcsec", "zero offset of the ψ angle sensor (truth)", **SMALL_ARCSEC)

@@ -15,7 +15,8 @@ estimator, pure functions on numpy (drjit for the autodiff check):
   readings' noise carried through the spot's response to φ, ψ, θ;
 - :func:`fit`: weighted nonlinear least squares (``scipy.optimize.least_squares``) from the
   nominal values, never the truth; its :class:`SelfcalFit` holds the covariance from the
-  Jacobian (scaled by the reduced χ² where it is above 1), correlations and the identifiability of each parameter;
+  Jacobian (scaled by the reduced χ² where it is above 1), correlations and the identifiability of
+  each parameter;
 - :func:`identifiability`: the Fisher information's rank, condition number and unobservable
   combinations, named by parameter; :func:`d_optimal` chooses attitudes greedily for the largest
   ``det`` of the Fisher information.
@@ -121,7 +122,8 @@ class SelfcalModel:
         unknown = [n for n in self.names if n not in PARAMETERS]
         if unknown or not self.names or len(set(self.names)) != len(self.names):
             raise ValueError(
-                f"selfcal parameters must be distinct names among {', '.join(PARAMETERS)}; got {list(self.names)}"
+                f"selfcal parameters must be distinct names among {', '.join(PARAMETERS)}; "
+                f"got {list(self.names)}"
             )
 
     @property
@@ -162,10 +164,7 @@ class SelfcalModel:
         :func:`predict_spot` at the true angles ``reading − zero offset``."""
         geom, cam, z = self.state(x)
         return np.array(
-            [
-                predict_spot(geom, g.offset(-z[0], -z[1], -z[2]), cam, self.reticle_m).spot_px
-                for g in readings
-            ]
+            [predict_spot(geom, g.offset(-z[0], -z[1], -z[2]), cam, self.reticle_m).spot_px for g in readings]
         )
 
     def jacobian(self, x: Sequence[float], readings: Sequence[GimbalAngles]) -> Array:
@@ -209,7 +208,8 @@ def frame_covariances(
 
 
 def whitening(cov: Array) -> Array:
-    """``(N, 2, 2)`` matrices ``W`` with ``W Σ Wᵀ = I`` for each frame's covariance ``Σ`` (inverse Cholesky)."""
+    """``(N, 2, 2)`` matrices ``W`` with ``W Σ Wᵀ = I`` for each frame's covariance ``Σ`` (inverse
+    Cholesky)."""
     return np.linalg.inv(np.linalg.cholesky(cov))
 
 
@@ -409,7 +409,8 @@ def fit(
     chi2 = float(np.sum(z**2))
     dof = 2 * len(readings) - info.rank
     return SelfcalFit(
-        model.names, start, x, info.covariance * max(chi2 / dof if dof > 0 else 1.0, 1.0), chi2, dof, r, z, info,
+        model.names, start, x, info.covariance * max(chi2 / dof if dof > 0 else 1.0, 1.0),
+        chi2, dof, r, z, info,
         nfev, success,
     )  # fmt: skip
 

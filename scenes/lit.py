@@ -22,7 +22,14 @@ from avubench.optics.instrument import Instrument
 from avubench.optics.vignetting import returned_footprint
 from avubench.scenes.layout import layout
 
-__all__ = ["LitField", "geometric_footprint", "geometric_fraction", "lit_field", "returned_fraction_at", "vignetting_shift_px"]
+__all__ = [
+    "LitField",
+    "geometric_footprint",
+    "geometric_fraction",
+    "lit_field",
+    "returned_fraction_at",
+    "vignetting_shift_px",
+]
 
 
 def geometric_fraction(inst: Instrument, n_grid: int = 1201) -> float:
@@ -31,7 +38,9 @@ def geometric_fraction(inst: Instrument, n_grid: int = 1201) -> float:
     return geometric_footprint(inst, n_grid)[0]
 
 
-def vignetting_shift_px(inst: Instrument, gimbal: GimbalAngles | None = None, n_grid: int = 201) -> tuple[float, float]:
+def vignetting_shift_px(
+    inst: Instrument, gimbal: GimbalAngles | None = None, n_grid: int = 201
+) -> tuple[float, float]:
     """How far (px, column and row) the clipping of the returned beam moves the defocused spot's centroid
     off its chief ray, at ``gimbal`` (default ``inst``'s readings): the rays that come back re-enter
     the pupil about their mean point ``a`` (pupil axes X_PO, Y_PO, m), and a ray through ``a`` meets

@@ -4,7 +4,9 @@ The same ПО, camera and sensor, on the same bench: ``launches`` launches of th
 (:mod:`avubench.bench.studies.launch`), every frame rendered and measured, against ``draws`` draws
 of the stand's simulators' alignment (:mod:`avubench.bench.studies.legacy`). Autocollimation's
 errors are per launch (its result is the launch mean), the stand's per draw; the roll β is
-not observable by autocollimation. :func:`run_compare` writes into its folder
+not observable by autocollimation at one attitude; beside the stand's β stands self-calibration's
+σ(β_f), predicted from the Fisher information of its plan (:func:`selfcal_beta_sigma`).
+:func:`run_compare` writes into its folder
 ``autocollimation_frames.csv``, ``legacy_stand_draws.csv``, ``compare.json`` and the
 self-contained ``compare.html``. Arcseconds, and у.е. where named.
 """
@@ -29,7 +31,7 @@ from avubench.bench.studies.launch import (
 from avubench.bench.studies.legacy import ErrorStatistics, StandResult, stand_monte_carlo
 from avubench.pipeline.plugins import Plugin
 
-__all__ = ["CompareResult", "run_compare"]
+__all__ = ["CompareResult", "run_compare", "selfcal_beta_sigma"]
 
 ANGLES = ("alpha", "gamma", "beta")
 
@@ -47,6 +49,9 @@ class CompareResult:
     ue_arcsec: float
     machine: str
     rows: tuple[dict[str, Any], ...]
+    #: self-calibration's σ of β_f on this bench, predicted from the Fisher information of its plan
+    #: (:func:`avubench.bench.studies.selfcal.plan_selfcal`), arcsec: nothing is rendered for it.
+    selfcal_beta_f_sigma_arcsec: float | None = None
 
     def to_json(self) -> dict[str, Any]:
         """``compare.json``: ``autocollimation``, ``legacy_stand``, ``ue_arcsec`` and ``machine``."""
@@ -63,6 +68,7 @@ class CompareResult:
                 "errors": {a: e.to_json() for a, e in self.stand.errors.items()},
                 "sees_beta": True,
             },
+            "selfcal": {"beta_f_sigma_arcsec": self.selfcal_beta_f_sigma_arcsec, "predicted": True},
             "ue_arcsec": self.ue_arcsec,
             "machine": self.machine,
         }
@@ -81,11 +87,28 @@ class CompareResult:
                     rows.append((name, ang, None, None, None, "not observable"))
                 else:
                     rows.append((name, ang, e.rms_arcsec / ue, e.mean_arcsec / ue, e.max_abs_arcsec / ue, ""))
+        if self.selfcal_beta_f_sigma_arcsec is not None:
+            note = "σ(β_f) predicted from the Fisher information, not rendered"
+            sigma = self.selfcal_beta_f_sigma_arcsec / ue
+            rows.append(("self-calibration (avubench selfcal)", "beta", sigma, None, None, note))
         return Table.of(
             f"error against truth, у.е. (1 у.е. = {ue:g}″; the seed quotes 10…20 у.е. for the stand)",
             ("method", "angle", "RMS", "mean", "max |error|", "note"),
             rows,
         )
+
+
+def selfcal_beta_sigma(bench: BenchConfig) -> float | None:
+    """Self-calibration's expected σ of β_f (arcsec) on ``bench``: its ``[selfcal]`` plan, β_f added to
+    what it estimates if need be, from the Fisher information at the nominal values (cheap: the lit
+    field and the Jacobian of the analytic chain, no frame rendered); ``None`` where β_f is not
+    identifiable there."""
+    from avubench.bench.studies.selfcal import plan_selfcal
+
+    est = bench.selfcal.estimate
+    if "beta_f" not in est:
+        bench = bench.with_values({"selfcal.estimate": [*est, "beta_f"]})
+    return plan_selfcal(bench).expected.sigma["beta_f"]
 
 
 def run_compare(
@@ -126,6 +149,7 @@ def run_compare(
         ue_arcsec=bench.campaign.ue_arcsec,
         machine=machine_description(),
         rows=tuple(rows),
+        selfcal_beta_f_sigma_arcsec=selfcal_beta_sigma(bench),
     )
     write_json(out / "compare.json", result.to_json())
     compare_report(out / "compare.html", result)

@@ -63,7 +63,7 @@ def selfcal_model(bench: BenchConfig) -> SelfcalModel:
 
 
 def truth_of(bench: BenchConfig) -> dict[str, float]:
-    """The bench's true value of every parameter of :data:`PARAMETERS`, in its unit (the bench is the truth)."""
+    """The bench's true value of each of :data:`PARAMETERS`, in its unit (the bench is the truth)."""
     m, g, s, cam = bench.mounting, bench.gimbal, bench.selfcal, bench.camera_model()
     cx, cy = cam.c_px
     return {
@@ -82,10 +82,16 @@ def reading_sigma_rad(bench: BenchConfig) -> list[float]:
 
 def _limits(bench: BenchConfig) -> dict[str, float]:
     s = bench.selfcal
-    return {"arcsec": s.identifiable_sigma_arcsec, "um": s.identifiable_sigma_um, "px": s.identifiable_sigma_px}
+    return {
+        "arcsec": s.identifiable_sigma_arcsec,
+        "um": s.identifiable_sigma_um,
+        "px": s.identifiable_sigma_px,
+    }
 
 
-def _named(bench: BenchConfig, info: Identifiability, sigma: dict[str, float | None]) -> tuple[list[str], list[str]]:
+def _named(
+    bench: BenchConfig, info: Identifiability, sigma: dict[str, float | None]
+) -> tuple[list[str], list[str]]:
     """Identifiable: estimable and its σ within ``identifiable_sigma_*`` of its unit; else not."""
     lim = _limits(bench)
     ok = [n for n in info.identifiable if (sigma[n] or math.inf) <= lim[PARAMETERS[n].unit]]
@@ -112,7 +118,8 @@ class Attitude:
             "attitude": self.index, "family": self.family,
             "d_phi_arcsec": self.offset_arcsec[0], "d_psi_arcsec": self.offset_arcsec[1],
             "d_theta_arcsec": self.offset_arcsec[2],
-            "expected_x_px": self.spot_px[0], "expected_y_px": self.spot_px[1], "lit_fraction": self.lit_fraction,
+            "expected_x_px": self.spot_px[0], "expected_y_px": self.spot_px[1],
+            "lit_fraction": self.lit_fraction,
             "vignetting_shift_x_px": self.shift_px[0], "vignetting_shift_y_px": self.shift_px[1],
         }  # fmt: skip
 
@@ -159,7 +166,9 @@ class SelfcalPlan:
         )
 
 
-def _candidates(bench: BenchConfig, model: SelfcalModel) -> list[tuple[int, GimbalAngles, tuple[float, float, float]]]:
+def _candidates(
+    bench: BenchConfig, model: SelfcalModel
+) -> list[tuple[int, GimbalAngles, tuple[float, float, float]]]:
     s = bench.selfcal
     design = bench.design_gimbal()
     n = s.candidate_size if s.optimise else s.raster_size
@@ -172,7 +181,11 @@ def _candidates(bench: BenchConfig, model: SelfcalModel) -> list[tuple[int, Gimb
         for dp in steps:
             for ds in steps:
                 g = centre.offset(float(dp) * ARCSEC, float(ds) * ARCSEC, 0.0)
-                off = ((g.phi - design.phi) / ARCSEC, (g.psi - design.psi) / ARCSEC, (g.theta - design.theta) / ARCSEC)
+                off = (
+                    (g.phi - design.phi) / ARCSEC,
+                    (g.psi - design.psi) / ARCSEC,
+                    (g.theta - design.theta) / ARCSEC,
+                )
                 out.append((k, g, off))
     return out
 
@@ -213,7 +226,9 @@ def plan_selfcal(bench: BenchConfig) -> SelfcalPlan:
         reads = [a.readings for a in atts]
         J = model.jacobian(x0, reads)
         cov = frame_covariances(model, x0, reads, s.centroid_sigma_px, sig)
-        return [s.frames_per_attitude * fisher_information(J[i : i + 1], cov[i : i + 1]) for i in range(len(atts))]
+        return [
+            s.frames_per_attitude * fisher_information(J[i : i + 1], cov[i : i + 1]) for i in range(len(atts))
+        ]
 
     per = info_of(kept)
     if s.optimise:
@@ -248,7 +263,8 @@ class SelfcalResult:
         f, sigma = self.fit, self.fit.sigma
         est = {
             PARAMETERS[n].key: {"value": float(v), "sigma": sigma[n], "truth": self.truth[n],
-                                "start": float(s0), "z": (float(v) - self.truth[n]) / sigma[n] if sigma[n] else None}
+                                "start": float(s0),
+                                "z": (float(v) - self.truth[n]) / sigma[n] if sigma[n] else None}
             for n, v, s0 in zip(f.names, f.values, f.start, strict=True)
         }  # fmt: skip
         return {
@@ -277,10 +293,12 @@ class SelfcalResult:
         rows = []
         for n, v in zip(self.fit.names, self.fit.values, strict=True):
             s = sigma[n]
-            rows.append((PARAMETERS[n].key, float(v), s, self.truth[n], (v - self.truth[n]) / s if s else None,
+            z = (v - self.truth[n]) / s if s else None
+            rows.append((PARAMETERS[n].key, float(v), s, self.truth[n], z,
                          "yes" if n in self.identifiable else "no"))  # fmt: skip
         return Table.of(
-            f"self-calibration: {len(self.plan.attitudes)} attitudes, {len(self.rows) - self.failed_frames} frames",
+            f"self-calibration: {len(self.plan.attitudes)} attitudes, "
+            f"{len(self.rows) - self.failed_frames} frames",
             ("parameter", "estimate", "σ", "truth", "z = (est − truth)/σ", "identifiable"),
             rows,
             note=f"χ²/dof = {self.fit.chi2_reduced:.3f} ({self.fit.dof} dof); condition number "
@@ -301,11 +319,14 @@ def _frame_draws(bench: BenchConfig, plan: SelfcalPlan) -> list[Any]:
         for f in range(s.frames_per_attitude):
             true = a.readings.offset(*(rng.normal(0.0, c.jitter_arcsec, 3) * ARCSEC))
             noise = rng.normal(0.0, c.sensor_noise_arcsec, 3) * ARCSEC + zero
-            read = GimbalAngles(*(_quantise(t + e, q) for t, e in zip((true.phi, true.psi, true.theta), noise)))
+            read = GimbalAngles(
+                *(_quantise(t + e, q) for t, e in zip((true.phi, true.psi, true.theta), noise, strict=True))
+            )
             flicker = max(0.0, 1.0 + float(rng.normal(0.0, c.flicker_percent / 100.0)))
             seed = int(rng.integers(0, 2**31 - 1))
             draws.append(FrameDraw(0, a.index, f, f * c.frame_period_s, true, read, flicker,
-                                   m.alpha_arcsec, m.gamma_arcsec, k.ke_A_arcsec, k.ke_h_arcsec, seed))  # fmt: skip
+                                   m.alpha_arcsec, m.gamma_arcsec, k.ke_A_arcsec, k.ke_h_arcsec,
+                                   seed))  # fmt: skip
     return draws
 
 
@@ -365,8 +386,10 @@ def run_selfcal(
     fitted = model.spots(result_fit.values, readings)
     for k, i in enumerate(good):
         rows[i] |= {"fit_x_px": fitted[k, 0], "fit_y_px": fitted[k, 1],
-                    "residual_x_px": result_fit.residuals_px[k, 0], "residual_y_px": result_fit.residuals_px[k, 1],
-                    "normalised_x": result_fit.normalised[k, 0], "normalised_y": result_fit.normalised[k, 1]}  # fmt: skip
+                    "residual_x_px": result_fit.residuals_px[k, 0],
+                    "residual_y_px": result_fit.residuals_px[k, 1],
+                    "normalised_x": result_fit.normalised[k, 0],
+                    "normalised_y": result_fit.normalised[k, 1]}  # fmt: skip
     for i in set(range(len(rows))) - set(good):
         rows[i] |= {k: math.nan for k in ("fit_x_px", "fit_y_px", "residual_x_px", "residual_y_px",
                                           "normalised_x", "normalised_y")}  # fmt: skip

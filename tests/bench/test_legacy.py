@@ -46,6 +46,8 @@ def test_compare_writes_both_methods(tmp_path, capsys):
     rep = json.loads(capsys.readouterr().out)
     assert set(rep) >= {"autocollimation", "legacy_stand"}
     assert rep["autocollimation"]["errors"]["beta"] is None and rep["legacy_stand"]["sees_beta"]
+    # self-calibration's β_f beside the stand's: the plan's σ, a few arcseconds on this bench
+    assert 0.0 < rep["selfcal"]["beta_f_sigma_arcsec"] <= 20.0 and rep["selfcal"]["predicted"]
     assert json.loads((tmp_path / "compare.json").read_text())["legacy_stand"]["draws"] == 2
     page = (tmp_path / "compare.html").read_text(encoding="utf-8")
     assert "not observable" in page and page.count("data:image/png;base64,") == 1 and "<script" not in page

@@ -80,7 +80,9 @@ def test_bore_errors_are_not_identifiable_on_the_raster():
     x = model.nominal()
     info = identifiability(
         model.names,
-        fisher_information(model.jacobian(x, reads), frame_covariances(model, x, reads, SIGMA_C, [SIGMA_G] * 3)),
+        fisher_information(
+            model.jacobian(x, reads), frame_covariances(model, x, reads, SIGMA_C, [SIGMA_G] * 3)
+        ),
     )
     assert info.condition_number > 1e8
     assert min(info.sigma[n] for n in ("rho_psi", "rho_theta")) > 100.0
@@ -131,14 +133,16 @@ def _monte_carlo(seeds, frames):
         sig.append([f.sigma[n] for n in names])
     est, sig = np.array(est), np.array(sig)
     x0 = model.nominal()
-    F = fisher_information(model.jacobian(x0, atts), frame_covariances(model, x0, atts, SIGMA_C, [SIGMA_G] * 3))
+    F = fisher_information(
+        model.jacobian(x0, atts), frame_covariances(model, x0, atts, SIGMA_C, [SIGMA_G] * 3)
+    )
     return est, sig, (est - x_true) / sig, identifiability(names, F).sigma["beta_f"]
 
 
 def _check_monte_carlo(seeds, frames):
     from scipy.stats import binom, chi2
 
-    est, sig, z, planned = _monte_carlo(seeds, frames)
+    _, sig, z, planned = _monte_carlo(seeds, frames)
     n = z.size
     # every estimate within its 3σ of the truth, or, over many seeds, no more of them outside than
     # 0.27 % of n allows (a binomial tail of 1e-3)

@@ -1,0 +1,77 @@
+"""``avubench selfcal``: the plan before rendering, the whole chain on a small raster, files, errors."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+from avubench.bench.cli import main
+from avubench.bench.config import load_bench
+from avubench.bench.studies.selfcal import plan_selfcal
+
+#: Truth the test chooses (α, γ, β_f), set on the bench with --set (BenchConfig.with_values underneath).
+TRUTH = {"alpha_arcsec": 75.0, "gamma_arcsec": -55.0, "beta_f_arcsec": 90.0}
+
+
+def test_plan_only_prints_the_expected_sigma_and_renders_nothing(capsys, tmp_path):
+    assert main(["selfcal", "--plan-only", "--json", "--set", "selfcal.frames_per_attitude=25"]) == 0
+    plan = json.loads(capsys.readouterr().out)
+    assert len(plan["attitudes"]) == 9 and plan["rejected"] == {}
+    sigma = plan["expected"]["sigma"]
+    # the issue's figure on the default bench: σ(β_f) ≤ 20″, α and γ to a tenth of an arcsecond
+    assert sigma["beta_f"] <= 20.0 and max(sigma["alpha"], sigma["gamma"]) < 0.1
+    assert set(plan["identifiable"]) == {"alpha", "gamma", "beta_f"}
+    assert not list(tmp_path.iterdir())
+
+
+def test_plan_respects_the_lit_field_and_d_optimal_choice():
+    bench = load_bench().with_values({"selfcal.raster_size": 5, "selfcal.raster_step_arcsec": 2500.0})
+    plan = plan_selfcal(bench)
+    # ±5000″ corners return too little of the beam: the lit field rejects them
+    assert plan.rejected.get("not lit", 0) > 0
+    assert all(a.lit_fraction >= bench.selfcal.min_lit_fraction for a in plan.attitudes)
+    opt = plan_selfcal(bench.with_values({"selfcal.optimise": True, "selfcal.attitudes": 6}))
+    assert len(opt.attitudes) == 6 and opt.optimised
+    assert opt.expected.sigma["beta_f"] < plan.expected.sigma["beta_f"] * (len(plan.attitudes) / 6) ** 0.5
+
+
+def test_selfcal_recovers_the_chosen_truth_through_the_whole_chain(capsys, tmp_path):
+    out = tmp_path / "sc"
+    argv = ["selfcal", "--out", str(out), "--json", "--set", "selfcal.raster_size=2",
+            "--set", "selfcal.frames_per_attitude=1"]  # fmt: skip
+    for k, v in TRUTH.items():
+        argv += ["--set", f"mounting.{k}={v}"]
+    assert main(argv) == 0
+    rep = json.loads(capsys.readouterr().out)
+    on_disk = json.loads((out / "selfcal.json").read_text())
+    assert on_disk["estimates"] == rep["estimates"]
+    assert {"estimates", "attitudes", "frames", "condition_number", "correlations", "identifiable",
+            "unidentifiable"} <= set(rep)  # fmt: skip
+    assert rep["attitudes"] == 4 and rep["frames"] == 4
+    for key, truth in TRUTH.items():
+        e = rep["estimates"][key]
+        assert e["truth"] == truth and e["sigma"] > 0
+        assert abs(e["value"] - truth) <= 3.0 * e["sigma"], (key, e)
+    # the fit started from the nominal mounting, not from the truth
+    assert all(rep["estimates"][k]["start"] == 0.0 for k in TRUTH)
+    with open(out / "selfcal_frames.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 4 and {"x_px", "residual_x_px", "vignetting_shift_x_px"} <= set(rows[0])
+    html = (out / "selfcal.html").read_text()
+    assert html.count("data:image/png;base64,") >= 2
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["selfcal"], "give --out DIR"),
+        (["selfcal", "--plan-only", "--set", "selfcal.estimate=['alpha','alpha']"], "distinct names"),
+        (["selfcal", "--plan-only", "--set", "selfcal.min_lit_fraction=1.0"], "no candidate attitude"),
+    ],
+)
+def test_bad_input_is_one_line(capsys, tmp_path, argv, message):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
