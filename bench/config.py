@@ -526,8 +526,15 @@ class BenchConfig:
 
     # --- serialisation ---------------------------------------------------------------
     def to_dict(self) -> dict[str, dict[str, Any]]:
-        """Section → key → value, in the keys' units (a valid bench file's content)."""
-        return {name: dataclasses.asdict(getattr(self, name)) for name in SECTIONS}
+        """Section → key → value, in the keys' units (a valid bench file's content; lists as lists,
+        as JSON and TOML read them back)."""
+        return {
+            name: {
+                k: list(v) if isinstance(v, tuple) else v
+                for k, v in dataclasses.asdict(getattr(self, name)).items()
+            }
+            for name in SECTIONS
+        }
 
     def to_toml(self) -> str:
         """The resolved bench as a TOML file that :func:`load_bench` reads back unchanged."""

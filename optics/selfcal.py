@@ -381,9 +381,9 @@ def fit(
     by the inverse of :func:`frame_covariances` taken at the start (the spot's response to the
     readings changes by parts in 10⁴ between the start and the solution); the residuals are
     whitened by :func:`whitening`; the covariance is taken again at the solution.
-    Trust-region reflective (``trf``) with the Jacobian by central differences, ``x_scale="jac"``.
-    Parameters along a null direction of the Fisher information stay where the minimum-norm step
-    leaves them and are reported unidentifiable.
+    Levenberg–Marquardt (``lm``) with the Jacobian by central differences, ``x_scale="jac"``.
+    Parameters along a null direction of the Fisher information end wherever the damped steps take
+    them along it; they are reported unidentifiable (σ ``None``).
     """
     from scipy.optimize import least_squares
 
