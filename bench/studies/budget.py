@@ -14,7 +14,10 @@ sets to zero is not run. Each run is summarised per solver and
 angle by its bias, σ within a launch, σ launch to launch (as :func:`bench.launch.launch_statistics`)
 and RMS error against truth. A source's *contribution* is the RMS over the frames of its error
 minus the floor run's error on the same frame: the frames are paired (same seeds), so the render
-and detector noise that both share cancel, and what is left is what the source adds.
+and detector noise that both share cancel, and what is left is what the source adds. Floor and
+sources combined: the means of the sources' paired differences summed with their signs (a source
+fixed per instrument, the passport, the bores' knowledge, the sensors' zero, is one signed draw
+per run, shared by its frames), their scatters in quadrature; beside the all-together run.
 
 Sensitivities. ∂(α̂, γ̂)/∂p for the errors of :data:`optics.sensitivity.PARAMETERS`, at the
 bench's attitude, by drjit autodiff and by central differences side by side. Where a source is
@@ -424,10 +427,25 @@ def _setting(settings: dict[str, Any]) -> str:
     return ", ".join(values + ([f"on: {', '.join(switches)}"] if switches else [])) or "—"
 
 
+def _combined(floor: np.ndarray, alone: list[np.ndarray]) -> float:
+    """The floor and the sources together, arcsec, from their paired frames: each source's error
+    minus the floor's on the same frame splits into its mean over the run and its scatter about
+    it. The means add with their signs (a source fixed per instrument is one signed draw that
+    every frame shares: two of them add or cancel, not in quadrature), to the floor's mean; the
+    scatters add in quadrature, to the floor's. √(mean² + scatter²) is the RMS all together would
+    have if the sources add and their scatters are independent."""
+    ok = np.isfinite(floor)
+    diffs = [d - floor for d in alone]
+    mean = float(np.mean(floor[ok])) + sum(float(np.nanmean(d)) for d in diffs)
+    var = float(np.var(floor[ok])) + sum(float(np.nanvar(d)) for d in diffs)
+    return math.sqrt(mean**2 + var)
+
+
 @dataclass(frozen=True)
 class BudgetResult:
-    """The error budget (module docstring): its protocol, one entry per source, the root sum of
-    squares of floor and sources, the sensitivities, and every frame's row (``frames``, written to
+    """The error budget (module docstring): its protocol, one entry per source, floor and sources
+    combined (``floor_plus_sources_rss_arcsec``: means summed with their signs, scatters in
+    quadrature; :func:`_combined`), the sensitivities, and every frame's row (``frames``, written to
     ``budget_frames.csv``, not to JSON). ``machine`` is set where the budget ran alone."""
 
     protocol: BudgetProtocol
@@ -487,7 +505,7 @@ class BudgetResult:
 
     def table(self) -> Table:
         """Each source's contribution (the floor's and all together's RMS) per solver, with the
-        linear prediction and the root sum of squares; arcsec."""
+        linear prediction and floor and sources combined (means signed, scatter in quadrature); arcsec."""
         rows: list[tuple[Any, ...]] = []
         for e in self.sources:
             setting = _setting(e.settings)
@@ -500,7 +518,7 @@ class BudgetResult:
             rows.append((e.label, setting, c["exact"]["alpha"], c["exact"]["gamma"], c["paper"]["alpha"],
                          c["paper"]["gamma"], *linear))  # fmt: skip
         ex, pa = self.floor_plus_sources_rss_arcsec["exact"], self.floor_plus_sources_rss_arcsec["paper"]
-        rows.append(("floor and sources, root sum of squares", "—", ex["alpha"], ex["gamma"], pa["alpha"],
+        rows.append(("floor and sources: means signed, scatter in quadrature", "—", ex["alpha"], ex["gamma"], pa["alpha"],
                      pa["gamma"], None, None))  # fmt: skip
         pr = self.protocol
         note = f"saturated frames in: {', '.join(self.saturated_runs)}" if self.saturated_runs else ""
@@ -550,7 +568,6 @@ def error_budget(
             for ang in ANGLES
         }
     jac = sensitivities(bench)
-    floor = summaries["floor"]
     table = []
     for name, label, on in runs:
         s = on[0] if len(on) == 1 else None
@@ -581,17 +598,12 @@ def error_budget(
                 s.name, s.label, {k: _value(bench, k) for k in s.keys}, False, note="off in this bench"
             ),
         )
-    alone = [e for e in table if e.run and e.source not in ("floor", "all")]
+    alone = [name for name, _, on in runs if len(on) == 1]
     rss = {
-        solver: {
-            ang: math.sqrt(
-                floor[solver][ang].rms_arcsec ** 2
-                + sum(e.contribution_arcsec[solver][ang] ** 2 for e in alone)  # type: ignore[index]
-            )
-            for ang in ANGLES
-        }
+        solver: {ang: _combined(errors["floor"][solver, ang], [errors[n][solver, ang] for n in alone])
+                 for ang in ANGLES}
         for solver in SOLVERS
-    }
+    }  # fmt: skip
     protocol = BudgetProtocol(
         launches=n_launch,
         segments=bench.campaign.segments,

@@ -85,13 +85,30 @@ def test_sensor_noise_contribution_is_the_sensitivities_times_the_drawn_noise(bu
         np.testing.assert_allclose(got, want, atol=0.01)
 
 
-def test_all_together_is_about_the_floor_and_the_sources_in_quadrature(budget: BudgetResult) -> None:
+def test_all_together_is_the_floor_and_the_sources_means_signed_scatter_in_quadrature(
+    budget: BudgetResult,
+) -> None:
+    # The sources fixed per instrument (passport, bore knowledge, sensor zero) are one signed
+    # draw per run, shared by every frame: they add to the mean with their signs, and only the
+    # scatter about the mean adds in quadrature.
     every = budget.entry("all")
+    alone = [e.source for e in budget.sources if e.run and e.source not in ("floor", "all")]
+
+    def err(run: str, solver: str, ang: str) -> np.ndarray:
+        return np.array([r[f"{solver}_{ang}_error_arcsec"] for r in budget.frames if r["run"] == run])
+
     for solver in ("paper", "exact"):
         for ang in ("alpha", "gamma"):
-            rss = budget.floor_plus_sources_rss_arcsec[solver][ang]
+            combined = budget.floor_plus_sources_rss_arcsec[solver][ang]
             rms = every.summary[solver][ang].rms_arcsec
-            assert rms == pytest.approx(rss, rel=0.35), (solver, ang)  # 12 frames: loose, but not blind
+            assert rms == pytest.approx(combined, rel=0.35), (solver, ang)  # 12 frames: loose, but not blind
+            # The means add: the all-together run's mean error is the floor's plus each source's
+            # paired mean difference (to the sources' interaction, ≈ 0.1″ here).
+            floor = err("floor", solver, ang)
+            signed = floor.mean() + sum((err(n, solver, ang) - floor).mean() for n in alone)
+            assert err("all", solver, ang).mean() == pytest.approx(signed, abs=0.25), (solver, ang)
+    # The fixed draws are not small here: γ's mean error all together is far from zero.
+    assert abs(err("all", "exact", "gamma").mean()) > 0.5
 
 
 def test_tables_are_flat(budget: BudgetResult) -> None:
@@ -115,7 +132,7 @@ def test_one_table_serves_the_terminal_and_the_report(budget: BudgetResult) -> N
     from avubench.bench.output.report import html_table
 
     table = budget.table()
-    assert len(table.rows) == len(budget.sources) + 1  # every source, and the root sum of squares
+    assert len(table.rows) == len(budget.sources) + 1  # every source, and floor and sources combined
     floor = table.rows[0]
     assert floor[0] == "none (the floor)" and floor[2] == floor_rms(budget)
     page = html_table(table)

@@ -27,6 +27,7 @@ UNIT_SUFFIXES = (
     "_arcsec_per_s",
     "_nw_per_m2",
     "_bytes",
+    "_ppm",
 )
 
 
