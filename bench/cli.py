@@ -742,9 +742,8 @@ def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argpa
     for dest, top in LIMITS.get(args.command, {}).items():
         value = getattr(args, dest, None)
         if value is not None and value > top:
-            parser.error(
-                f"--{dest.replace('_', '-')} {value} is more than the {top:,} that avubench {args.command} takes"  # noqa: E501
-            )
+            flag = "--" + dest.replace("_", "-")
+            parser.error(f"{flag} {value} is more than the {top:,} that avubench {args.command} takes")
     if getattr(args, "seed", None) is not None and args.seed < 0:
         parser.error(f"--seed must be 0 or more; got {args.seed}")
     if not math.isfinite(getattr(args, "beta_f_arcsec", 0.0)):

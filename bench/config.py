@@ -327,7 +327,8 @@ class Campaign:
     flicker_percent: float = _p("%", "source flicker, σ of the power per frame", 0.0, 100.0)
     restab_arcsec: float = _p("arcsec", "re-stabilisation offset, σ per axis and launch", 0.0, 36000.0)
     thermal_arcsec: float = _p(
-        "arcsec", "thermal change of the actual mounting α (and γ unless thermal_gamma_arcsec ≥ 0), σ per launch",  # noqa: E501
+        "arcsec",
+        "thermal change of the actual mounting α (and γ unless thermal_gamma_arcsec ≥ 0), σ per launch",
         0.0, 3600.0,
     )  # fmt: skip
     thermal_gamma_arcsec: float = _p(

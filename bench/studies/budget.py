@@ -518,8 +518,8 @@ class BudgetResult:
             rows.append((e.label, setting, c["exact"]["alpha"], c["exact"]["gamma"], c["paper"]["alpha"],
                          c["paper"]["gamma"], *linear))  # fmt: skip
         ex, pa = self.floor_plus_sources_rss_arcsec["exact"], self.floor_plus_sources_rss_arcsec["paper"]
-        rows.append(("floor and sources: means signed, scatter in quadrature", "—", ex["alpha"], ex["gamma"], pa["alpha"],
-                     pa["gamma"], None, None))  # fmt: skip
+        rows.append(("floor and sources: means signed, scatter in quadrature", "—",
+                     ex["alpha"], ex["gamma"], pa["alpha"], pa["gamma"], None, None))  # fmt: skip
         pr = self.protocol
         note = f"saturated frames in: {', '.join(self.saturated_runs)}" if self.saturated_runs else ""
         return Table.of(

@@ -62,7 +62,9 @@ CELLS = ("within_alpha", "within_gamma", "between_alpha", "between_gamma")
 SEED_TABLE_FILE = Path(__file__).parents[1] / "seed_table.toml"
 #: The sources fit-table can fit, bench key → meaning.
 FIT_SOURCES = {
-    "campaign.sensor_noise_arcsec": "angle-sensor noise of φ, θ (and ψ where its own key is not fitted), per frame",  # noqa: E501
+    "campaign.sensor_noise_arcsec": (
+        "angle-sensor noise of φ, θ (and ψ where its own key is not fitted), per frame"
+    ),
     "campaign.sensor_noise_psi_arcsec": "angle-sensor noise of ψ, per frame",
     "campaign.wander_alpha_arcsec": "wander of the mounting α on its seats, per frame",
     "campaign.wander_gamma_arcsec": "wander of the mounting γ on its seats, per frame",

@@ -149,8 +149,8 @@ def plan_launch(bench: BenchConfig, launch: int, instrument: int = 0) -> list[Fr
         float(rng.normal(0.0, c.per_axis("thermal_gamma_arcsec", "thermal_arcsec"))),
     ]
     rng.normal(0.0, 1.0, 2)  # where the per-launch passport error was drawn: kept, so seeds stay as they were
-    noise_sigma = np.array([c.sensor_noise_arcsec, c.per_axis("sensor_noise_psi_arcsec", "sensor_noise_arcsec"),  # noqa: E501
-                            c.sensor_noise_arcsec])  # fmt: skip
+    noise_psi = c.per_axis("sensor_noise_psi_arcsec", "sensor_noise_arcsec")
+    noise_sigma = np.array([c.sensor_noise_arcsec, noise_psi, c.sensor_noise_arcsec])
     wander_sigma = np.array([c.wander_alpha_arcsec, c.wander_gamma_arcsec])
     design = bench.design_gimbal()
     q = c.sensor_quantum_arcsec * ARCSEC
@@ -229,7 +229,8 @@ def run_frame(
     known = bench.instrument(d.readings)
     meas = measure(dn, known, method, known_spot(known))
     row: dict[str, Any] = {
-        "instrument": d.instrument, "launch": d.launch, "segment": d.segment, "frame": d.frame, "t_s": d.t_s, "seed": d.seed,  # noqa: E501
+        "instrument": d.instrument, "launch": d.launch, "segment": d.segment, "frame": d.frame,
+        "t_s": d.t_s, "seed": d.seed,
         "true_alpha_arcsec": d.alpha_arcsec, "true_gamma_arcsec": d.gamma_arcsec,
         "flags": ",".join(meas.flags),
         "x_px": meas.centroid.x if meas.centroid else math.nan,

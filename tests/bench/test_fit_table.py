@@ -92,9 +92,13 @@ def test_a_bad_table_is_one_line_and_exit_2(tmp_path, capsys, text, message):
 
 def test_compare_shows_the_passport_error_in_accuracy_not_in_sigma(tmp_path, capsys):
     sets = [*TINY, *QUIET, "legacy.draws=1", "legacy.measurements=1", "legacy.ring_radius_deg=0.2"]
+
     # an instrument whose passport error shows (the first campaign seed whose 5″ draw is over 2″)
-    seed = next(k for k in range(100) if math.hypot(*instrument_draw(load_bench(
-        overrides=[*sets, f"campaign.seed={k}", "campaign.passport_sigma_arcsec=5"])).passport) > 2.0)  # fmt: skip  # noqa: E501
+    def passport(k: int) -> float:
+        bench = load_bench(overrides=[*sets, f"campaign.seed={k}", "campaign.passport_sigma_arcsec=5"])
+        return math.hypot(*instrument_draw(bench).passport)
+
+    seed = next(k for k in range(100) if passport(k) > 2.0)
     sets.append(f"campaign.seed={seed}")
     res = {}
     for sigma in (0.0, 5.0):

@@ -16,8 +16,8 @@ from avubench.optics.solvers import method_error
 from avubench.optics.units import to_arcsec
 
 TINY = ["camera.width_px=128", "camera.height_px=128", "campaign.frames_per_segment=3", "render.spp=1369"]
-_NOISE = ("jitter_arcsec", "drift_arcsec_per_s", "sensor_noise_arcsec", "sensor_quantum_arcsec", "sensor_zero_arcsec",  # noqa: E501
-          "bore_knowledge_arcsec", "passport_sigma_arcsec",
+_NOISE = ("jitter_arcsec", "drift_arcsec_per_s", "sensor_noise_arcsec", "sensor_quantum_arcsec",
+          "sensor_zero_arcsec", "bore_knowledge_arcsec", "passport_sigma_arcsec",
           "flicker_percent", "restab_arcsec", "thermal_arcsec")  # fmt: skip
 QUIET = [f"campaign.{k}=0" for k in _NOISE]
 
