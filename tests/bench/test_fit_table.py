@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 import math
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -13,31 +15,67 @@ from avubench.bench.config import load_bench
 from avubench.bench.studies.launch import instrument_draw
 from tests.bench.test_launch import QUIET, TINY
 
-CELLS = ("within_alpha", "within_gamma", "between_alpha", "between_gamma")
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+from avubench.bench.studies.fit_table import CELLS
+
+#: Magnitudes of the tests' choosing (not the defaults): 2″ of angle-sensor noise, a thermal
+#: change of 3″ in α and 1.5″ in γ; everything else quiet.
+CHOSEN = {
+    "campaign.sensor_noise_arcsec": 2.0,
+    "campaign.thermal_arcsec": 3.0,
+    "campaign.thermal_gamma_arcsec": 1.5,
+}
+#: One segment of four frames; 361 = 19² samples per pixel (the render's own noise stays far
+#: below the chosen sources').
+SETS = [*TINY, *QUIET, "campaign.segments=1", "campaign.frames_per_segment=4", "render.spp=361"]
+#: Where the fit starts: the chosen sources far from their truth, so a fitted bench that
+#: reproduces the table does so by the fit's values.
+START = [f"{k}={v}" for k, v in zip(CHOSEN, (0.3, 0.2, 8.0), strict=True)]
+LAUNCHES = 16
+#: The campaigns' centroid: a least-squares Gaussian, ten times faster than the MLE; the
+#: statistics, not the centroid, are under test (both campaigns use it).
+FAST = ["--method", "gauss"]
 
 
-def test_fit_table_recovers_the_magnitudes_a_campaign_was_run_with(tmp_path, capsys):
-    # Magnitudes of the test's choosing (not the defaults): 2″ of angle-sensor noise, a thermal
-    # change of 3″ in α and 1.5″ in γ; everything else quiet.
-    chosen = {
-        "campaign.sensor_noise_arcsec": 2.0,
-        "campaign.thermal_arcsec": 3.0,
-        "campaign.thermal_gamma_arcsec": 1.5,
-    }
-    sets = [*TINY, *QUIET, "campaign.segments=1", "campaign.frames_per_segment=4",
-            *(f"{k}={v}" for k, v in chosen.items())]  # fmt: skip
-    camp = tmp_path / "camp"
-    args = ["campaign", "--launches", "16", "--no-budget", "--out", str(camp)]
-    assert main([*args, *(a for s in sets for a in ("--set", s))]) == 0
-    table = camp / "table.toml"
-    assert "[[instrument]]" in table.read_text() and "within_segment_alpha" in table.read_text()
-    fit = tmp_path / "fit"
-    fit_args = ["fit-table", str(table), "--out", str(fit), "--sources", ",".join(chosen)]
-    assert main([*fit_args, *(a for s in sets for a in ("--set", s))]) == 0
-    out = json.loads((fit / "fit.json").read_text())
-    (inst,) = out["instruments"]
+def _sets(values: list[str]) -> list[str]:
+    return [a for s in values for a in ("--set", s)]
+
+
+def _cells(table_toml: Path) -> dict[str, float]:
+    data = tomllib.loads(table_toml.read_text())
+    (inst,) = data["instrument"]
+    return {c: inst[c] for c in CELLS}
+
+
+@pytest.fixture(scope="module")
+def measured(tmp_path_factory) -> Path:
+    """The table.toml of a campaign of :data:`LAUNCHES` launches at the chosen magnitudes."""
+    camp = tmp_path_factory.mktemp("measured")
+    args = ["campaign", "--launches", str(LAUNCHES), "--no-budget", *FAST, "--out", str(camp)]
+    assert main([*args, *_sets([*SETS, *(f"{k}={v}" for k, v in CHOSEN.items())])]) == 0
+    return camp / "table.toml"
+
+
+@pytest.fixture(scope="module")
+def fitted(measured: Path, tmp_path_factory) -> tuple[Path, dict]:
+    """fit-table's folder and its fit.json's one instrument, from :data:`START`."""
+    fit = tmp_path_factory.mktemp("fit")
+    args = ["fit-table", str(measured), "--out", str(fit), "--sources", ",".join(CHOSEN)]
+    assert main([*args, *_sets([*SETS, *START])]) == 0
+    (inst,) = json.loads((fit / "fit.json").read_text())["instruments"]
+    return fit, inst
+
+
+def test_fit_table_recovers_the_magnitudes_a_campaign_was_run_with(measured, fitted, capsys):
+    text = measured.read_text()
+    assert "[[instrument]]" in text and "within_segment_alpha" in text
+    fit, inst = fitted
     assert (fit / f"bench_{inst['name']}.toml").is_file() and (fit / "fit.html").is_file()
-    for key, truth in chosen.items():
+    for key, truth in CHOSEN.items():
         s = inst["sources"][key]
         assert s["identifiable"], key
         # Within two of its reported σ (the campaign is one draw of 16 launches).
@@ -45,6 +83,50 @@ def test_fit_table_recovers_the_magnitudes_a_campaign_was_run_with(tmp_path, cap
         assert s["sigma"] < truth  # and the table does constrain it
     assert inst["predicted"] == pytest.approx(inst["measured"], rel=0.25)
     capsys.readouterr()
+
+
+def test_a_campaign_with_the_fitted_bench_reproduces_the_table(measured, fitted, tmp_path, capsys):
+    fit, inst = fitted
+    bench = fit / f"bench_{inst['name']}.toml"
+    start = load_bench(overrides=[*SETS, *START]).campaign
+    got = load_bench(bench).campaign
+    for key in CHOSEN:  # the fit moved every chosen source far from where it started
+        name = key.split(".")[1]
+        assert abs(getattr(got, name) - getattr(start, name)) > 0.5 * CHOSEN[key], key
+    # Another seed: draws independent of the measured campaign's.
+    out = tmp_path / "again"
+    args = ["campaign", str(bench), "--launches", str(LAUNCHES), "--no-budget", *FAST, "--out", str(out)]
+    assert main([*args, "--set", "campaign.seed=7919"]) == 0
+    want, again = _cells(measured), _cells(out / "table.toml")
+    frames = got.segments * got.frames_per_segment
+    for c in CELLS:
+        # Each table's σ is a sample σ with n degrees of freedom, its own Monte Carlo σ σ/√(2n);
+        # the two tables are independent: within three of their difference's σ.
+        n = LAUNCHES * (frames - 1) if c.startswith("within") else LAUNCHES - 1
+        mc = math.sqrt(want[c] ** 2 / (2 * n) + again[c] ** 2 / (2 * n))
+        assert abs(again[c] - want[c]) < 3 * mc, (c, want[c], again[c], mc)
+    capsys.readouterr()
+
+
+def test_mc_launches_refines_by_a_campaign_of_the_fitted_bench(measured, fitted, tmp_path, capsys):
+    fit, inst = fitted
+    mc = 2
+    out = tmp_path / "mc"
+    args = ["fit-table", str(measured), "--out", str(out), "--sources", ",".join(CHOSEN)]
+    assert main([*args, "--mc-launches", str(mc), *_sets([*SETS, *START])]) == 0
+    (refined,) = json.loads((out / "fit.json").read_text())["instruments"]
+    # Its Monte Carlo is a campaign of mc launches through the whole chain at the first fit's
+    # bench: the same table, to the last digit.
+    camp = tmp_path / "camp"
+    bench = fit / f"bench_{inst['name']}.toml"
+    assert main(["campaign", str(bench), "--launches", str(mc), "--no-budget", "--out", str(camp)]) == 0
+    assert refined["simulated"] == pytest.approx(_cells(camp / "table.toml"), rel=1e-9)
+    assert "simulated" not in inst
+    # The refined fit still reproduces the table, and the chosen sources stay identified.
+    assert refined["predicted"] == pytest.approx(refined["measured"], rel=0.25)
+    assert all(refined["sources"][k]["identifiable"] for k in CHOSEN)
+    assert main([*args, "--mc-launches", "1"]) == 2
+    assert "--mc-launches must be 0" in capsys.readouterr().err
 
 
 def test_the_seeds_table_is_fitted_and_its_unseparable_sources_are_named(tmp_path, capsys):
@@ -91,7 +173,8 @@ def test_a_bad_table_is_one_line_and_exit_2(tmp_path, capsys, text, message):
 
 
 def test_compare_shows_the_passport_error_in_accuracy_not_in_sigma(tmp_path, capsys):
-    sets = [*TINY, *QUIET, "legacy.draws=1", "legacy.measurements=1", "legacy.ring_radius_deg=0.2"]
+    sets = [*TINY, *QUIET, "campaign.segments=1", "legacy.draws=1", "legacy.measurements=1",
+            "legacy.ring_radius_deg=0.2"]  # fmt: skip
 
     # an instrument whose passport error shows (the first campaign seed whose 5″ draw is over 2″)
     def passport(k: int) -> float:
