@@ -225,12 +225,8 @@ def _parser() -> argparse.ArgumentParser:
     cm.add_argument("--out", required=True, metavar="DIR", help="output folder for the tables and report")
     cm.add_argument("--launches", type=int, default=3, help="autocollimation launches (default 3)")
     cm.add_argument("--draws", type=int, default=None, help="stand draws (default legacy.draws)")
-    cm.add_argument(
-        "--instruments",
-        type=int,
-        default=1,
-        help="autocollimation instruments, each with its fixed errors (default 1)",
-    )
+    cm.add_argument("--instruments", type=int, default=1,
+                    help="autocollimation instruments, each with its fixed errors (default 1)")  # fmt: skip
 
     ft = sub.add_parser(
         "fit-table", help="the error-source magnitudes that reproduce a measured σ table (within, between)"

@@ -285,7 +285,12 @@ class SensorModels:
 class Campaign:
     """The launch protocol of the seed's trials (METHOD.md §8) and its error sources."""
 
-    segments: int = _p("1", "segments per launch, each at its own attitude, dimensionless", 1, 100)
+    segments: int = _p(
+        "1",
+        "segments per launch (each at its own attitude if segment_offset_arcsec > 0), dimensionless",
+        1,
+        100,
+    )
     frames_per_segment: int = _p("1", "frames per segment, dimensionless", 1, 100000)
     frame_period_s: float = _p("s", "time between frames", 0.0, 3600.0, lo_open=True)
     segment_offset_arcsec: float = _p(

@@ -9,9 +9,11 @@ import pytest
 from avubench.bench.config import load_bench
 from avubench.bench.studies.budget import BudgetResult, error_budget
 
-#: A small bench for the budget: 128² CCD, few samples, 2 launches × 3 segments × 2 frames per run.
+#: A small bench for the budget: 128² CCD, few samples, 2 launches × 3 segments × 2 frames per run,
+#: the segments 300″ off the design attitude (the paper solver's method error in the floor).
 BUDGET_TINY = ["camera.width_px=128", "camera.height_px=128", "render.spp=1369",
-               "budget.launches=2", "budget.frames_per_segment=2"]  # fmt: skip
+               "budget.launches=2", "budget.frames_per_segment=2",
+               "campaign.segment_offset_arcsec=300"]  # fmt: skip
 
 _cache: dict[str, Any] = {}
 

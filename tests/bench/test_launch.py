@@ -36,7 +36,7 @@ def test_plan_follows_the_protocol():
 
 
 def test_a_quiet_plan_sits_on_its_segment_attitudes():
-    bench = load_bench(overrides=[*TINY, *QUIET])
+    bench = load_bench(overrides=[*TINY, *QUIET, "campaign.segment_offset_arcsec=300"])
     design = bench.design_gimbal()
     for d in plan_launch(bench, 3):
         assert d.readings == d.true_gimbal and d.flicker == 1.0 and d.alpha_arcsec == 60.0
