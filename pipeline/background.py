@@ -2,9 +2,12 @@
 
 The level is the median of the frame, the noise its median absolute deviation scaled to a
 Gaussian σ (×1.4826), both after clipping pixels beyond 5σ three times, so a spot, its ghosts,
-hot pixels and smear barely move them. :func:`column_offsets` gives each column's own level
-above it: the frame-transfer smear (and any column-wise bias), which a column median measures
-because a spot covers only a few of its rows. Units are those of the image (DN or counts).
+hot pixels and smear barely move them. Frames larger than 2¹⁸ pixels give them from a regular
+subsample of 2¹⁸ pixels, as robust and faster. A ``uint8``/``uint16`` frame is read in DN: its
+median and MAD come from the histogram of its DN values, exactly the figures of its float64
+counts. Each column's own level above the frame's (the frame-transfer smear) is
+:meth:`avubench.pipeline.frame.Frame.column_offsets`. Units are counts (the image's own, or
+photo-electrons through a :class:`~avubench.pipeline.frame.DnScale`).
 
 A frame clipped at zero (a detector without a bias offset) has more than half its pixels at the
 level, and a MAD of 0; then, if at least a fifth of the pixels lie above the level, the noise is
@@ -20,25 +23,43 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Background", "column_offsets", "estimate_background"]
+from avubench.pipeline.frame import DnScale, integer_dn
+
+__all__ = ["Background", "estimate_background"]
 
 
 @dataclass(frozen=True)
 class Background:
-    """Background ``level`` and pixel noise ``sigma``, in the image's units."""
+    """Background ``level`` and pixel noise ``sigma``, in counts."""
 
     level: float
     sigma: float
 
 
-def estimate_background(img: NDArray[np.floating], clip: float = 5.0, rounds: int = 3) -> Background:
-    """Sigma-clipped median and MAD of ``img`` (finite pixels only)."""
-    v = np.asarray(img, dtype=np.float64).ravel()
-    v = v[np.isfinite(v)]
+def estimate_background(
+    img: NDArray, clip: float = 5.0, rounds: int = 3, scale: DnScale | None = None
+) -> Background:
+    """Sigma-clipped median and MAD of ``img`` (finite pixels only), in counts.
+
+    A ``uint8``/``uint16`` frame is read in DN through ``scale`` (default: its values are the
+    counts); a float frame is taken as counts, ``scale`` unused.
+    """
+    a = np.asarray(img)
+    if integer_dn(a):
+        return _dn_background(_subsample(a.ravel()), scale or DnScale(), clip, rounds)
+    v = np.asarray(a, dtype=np.float64).ravel()
+    return _float_background(_subsample(v[np.isfinite(v)]), clip, rounds)
+
+
+def _subsample(v: NDArray) -> NDArray:
+    """Every ``(n // 2¹⁸ + 1)``-th pixel of more than 2¹⁸."""
+    return v[:: v.size // (1 << 18) + 1] if v.size > 1 << 18 else v
+
+
+def _float_background(v: NDArray[np.float64], clip: float, rounds: int) -> Background:
+    """Sigma-clipped median and MAD of the counts ``v`` (the module docstring)."""
     if v.size == 0:
         return Background(0.0, 0.0)
-    if v.size > 1 << 18:  # a regular subsample of 2¹⁸ pixels is as robust, and faster
-        v = v[:: v.size // (1 << 18) + 1]
     level, sigma = float(np.median(v)), 0.0
     for _ in range(rounds):
         sigma = 1.4826 * float(np.median(np.abs(v - level)))
@@ -51,14 +72,39 @@ def estimate_background(img: NDArray[np.floating], clip: float = 5.0, rounds: in
     return Background(level, sigma)
 
 
-def column_offsets(img: NDArray[np.floating], bg: Background) -> NDArray[np.float64]:
-    """Each column's median minus the frame's level: the smear of a frame-transfer CCD.
+def _dn_background(dn: NDArray[np.unsignedinteger], scale: DnScale, clip: float, rounds: int) -> Background:
+    """:func:`_float_background` of ``scale.counts(dn)`` from the DN values' histogram: the same floats."""
+    hist = np.bincount(dn)
+    values = np.flatnonzero(hist)
+    if values.size == 0:
+        return Background(0.0, 0.0)
+    n = hist[values]
+    counts = scale.counts(values)  # ascending, as the gain is positive
+    level, sigma = _weighted_median(counts, n), 0.0
+    for _ in range(rounds):
+        dev = np.abs(counts - level)
+        order = np.argsort(dev, kind="stable")
+        sigma = 1.4826 * _weighted_median(dev[order], n[order])
+        if sigma == 0.0:  # a frame clipped at its level: the kept pixels themselves, in their order
+            kept = np.zeros(hist.size, dtype=bool)
+            kept[values] = True
+            sigma = _clipped_sigma(scale.counts(dn[kept[dn]]) - level, clip)
+            break
+        keep = dev <= clip * sigma
+        counts, n, values = counts[keep], n[keep], values[keep]
+        level = _weighted_median(counts, n)
+    return Background(level, sigma)
 
-    Tall frames use every ``H // 256``-th row: 256 rows of a column give its median as well.
-    """
-    a = np.asarray(img, dtype=np.float64)
-    step = max(1, a.shape[0] // 256)
-    return np.median(a[::step], axis=0) - bg.level
+
+def _weighted_median(ascending: NDArray[np.float64], n: NDArray[np.intp]) -> float:
+    """``np.median`` of ``n[i]`` copies of each ``ascending[i]``: the middle one, or the middle two's mean."""
+    ends = np.cumsum(n)
+    total = int(ends[-1])
+    hi = float(ascending[np.searchsorted(ends, total // 2, side="right")])
+    if total % 2:
+        return hi
+    lo = float(ascending[np.searchsorted(ends, total // 2 - 1, side="right")])
+    return (lo + hi) / 2.0
 
 
 def _clipped_sigma(d: NDArray[np.float64], clip: float, rounds: int = 3) -> float:

@@ -1,11 +1,13 @@
 """Finding the autocollimation spot: candidates by threshold, then the right one among them.
 
-Candidates are the connected components (OpenCV, 8-connected) of the pixels above
-``background + k·σ``. The autocollimation spot is chosen among them by its expected
-position and flux: hot pixels (a component of one or two pixels holding nearly all of its
-signal in one) are set aside, then ghosts and stray light are the candidates well below the
-brightest's flux; of the rest the one nearest the expected position wins (the brightest when
-none is expected). Positions are pixel positions (METHOD.md §7: column, row).
+Candidates are the connected components (OpenCV, 8-connected, 16-bit labels where they fit) of
+the pixels above ``background + k·σ`` (a DN frame is thresholded in DN, column by column); each
+candidate's flux and centre come from its block in counts. The autocollimation spot is chosen
+among them by its expected position and flux: hot pixels (a component of one or two pixels
+holding nearly all of its signal in one) are set aside, then ghosts and stray light are the
+candidates well below the brightest's flux; of the rest the one nearest the expected position
+wins (the brightest when none is expected). Positions are pixel positions (METHOD.md §7:
+column, row).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from avubench.pipeline.background import Background
+from avubench.pipeline.frame import Frame
 
 __all__ = ["Candidate", "choose_spot", "find_candidates"]
 
@@ -41,21 +44,25 @@ class Candidate:
         return self.area <= 2 and self.peak >= 0.8 * self.flux
 
 
-def find_candidates(img: NDArray[np.floating], bg: Background, k: float = 5.0) -> list[Candidate]:
-    """Connected components of ``img > level + k·σ``, brightest first."""
+def find_candidates(img: NDArray | Frame, bg: Background, k: float = 5.0) -> list[Candidate]:
+    """Connected components of the pixels above ``level + k·σ``, brightest first.
+
+    ``img``: a :class:`~avubench.pipeline.frame.Frame` (a DN frame thresholded in DN, its
+    candidates' blocks read in counts less their columns' smear), or an array of counts.
+    """
     import cv2
 
-    a = np.asarray(img, dtype=np.float64)
+    frame = img if isinstance(img, Frame) else Frame(img)
     thr = bg.level + k * max(bg.sigma, 1e-12)
-    mask = (a > thr).astype(np.uint8)
+    mask = frame.mask_above(thr)
     # 16-bit labels are several times faster; they hold every component while the pixels above
     # threshold (an upper bound of the components) fit in them.
-    ltype = cv2.CV_16U if np.count_nonzero(mask) < 65535 else cv2.CV_32S
+    ltype = cv2.CV_16U if cv2.countNonZero(mask) < 65535 else cv2.CV_32S
     n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8, ltype=ltype)
     out = []
     for i in range(1, n):
         x0, y0, w, h, area = (int(v) for v in stats[i])
-        block = a[y0 : y0 + h, x0 : x0 + w]
+        block = frame.block(y0, y0 + h, x0, x0 + w)
         sel = labels[y0 : y0 + h, x0 : x0 + w] == i
         sig = np.where(sel, block - bg.level, 0.0)
         flux = float(sig.sum())

@@ -1,10 +1,13 @@
 """Image → spot → centroid → normal → α/γ: the whole pipeline on one frame.
 
 1. counts: DN to photo-electrons with the sensor's gain and offset when the detector digitised
-   it (the ``adc`` model on), else the pixel values as they are; non-finite pixels are masked
-   (set to the background) and flagged;
+   it (the ``adc`` model on), else the pixel values as they are. A ``uint8``/``uint16`` frame
+   stays in DN (:class:`avubench.pipeline.frame.Frame`): its background comes from a histogram,
+   its threshold is one per column in DN, and only the candidates' blocks and the cutout are
+   converted, each to the float64 counts the whole frame would have given. Any other frame is
+   converted whole; its non-finite pixels are masked (set to the background) and flagged;
 2. background (:mod:`pipeline.background`): the frame's level and noise, and each column's
-   offset above it (frame-transfer smear), which is subtracted;
+   offset above it (frame-transfer smear), which every pixel read is taken less;
 3. candidates and the choice of the spot (:mod:`pipeline.detect`), near the expected spot
    when one is known;
 4. flags: ``no_spot``, ``saturated`` (a pixel of the spot at the ADC's top or the full well),
@@ -35,13 +38,14 @@ from avubench.optics.forward import predict_spot
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.instrument import Instrument, SensorSpec
 from avubench.optics.units import DEG
-from avubench.pipeline.background import column_offsets, estimate_background
+from avubench.pipeline.background import Background, estimate_background
 from avubench.pipeline.centroids import Centroid, Cutout, centroid
 from avubench.pipeline.detect import Candidate, choose_spot, find_candidates
+from avubench.pipeline.frame import DnScale, Frame, integer_dn
 from avubench.pipeline.plugins import Plugin
 from avubench.pipeline.solve import SpotSolution, solve_spot
 
-__all__ = ["Measurement", "known_spot", "measure", "to_counts"]
+__all__ = ["Measurement", "dn_scale", "known_spot", "measure", "to_counts"]
 
 
 @dataclass(frozen=True)
@@ -73,17 +77,44 @@ class Measurement:
         }
 
 
+def dn_scale(sensor: SensorSpec | None) -> DnScale:
+    """DN → counts: electrons ``(dn − offset)·gain`` with the ``adc`` model on, else DN as they are."""
+    if sensor is not None and sensor.on("adc"):
+        return DnScale(sensor.offset_dn, sensor.gain_e_per_dn)
+    return DnScale()  # DN = electrons, rounded and clipped to 16 bits (scenes.detector)
+
+
 def to_counts(
     dn: NDArray[np.floating], sensor: SensorSpec | None
 ) -> tuple[NDArray[np.float64], float, float]:
     """``(counts, read_noise_counts, saturation_counts)``: DN → photo-electrons when the sensor says how."""
-    a = np.asarray(dn, dtype=np.float64)
+    counts = dn_scale(sensor).counts(dn)
     if sensor is None:
-        return a, 0.0, math.inf
-    read, saturation = sensor.read_noise_counts, sensor.saturation_e
-    if sensor.on("adc"):
-        return (a - sensor.offset_dn) * sensor.gain_e_per_dn, read, saturation
-    return a, read, saturation  # DN = electrons, rounded and clipped to 16 bits (scenes.detector)
+        return counts, 0.0, math.inf
+    return counts, sensor.read_noise_counts, sensor.saturation_e
+
+
+def _frame(
+    dn: NDArray, sensor: SensorSpec | None, flags: list[str]
+) -> tuple[Frame, Background, float, float]:
+    """The frame to read, its background, the read noise and the saturation (counts).
+
+    A DN frame (``uint8``/``uint16``) is read in DN; any other is converted to float64 counts,
+    its non-finite pixels set to the background level and flagged ``nonfinite_masked``.
+    """
+    a = np.asarray(dn)
+    read, saturation = (0.0, math.inf) if sensor is None else (sensor.read_noise_counts, sensor.saturation_e)
+    if integer_dn(a):
+        scale = dn_scale(sensor)
+        bg = estimate_background(a, scale=scale)
+        return Frame(a, scale, smear_level=bg.level), bg, read, saturation
+    counts, _, _ = to_counts(a, sensor)
+    bad = ~np.isfinite(counts)
+    bg = estimate_background(counts)
+    if bad.any():
+        counts = np.where(bad, bg.level, counts)
+        flags.append("nonfinite_masked")
+    return Frame(counts, smear_level=bg.level), bg, read, saturation
 
 
 def measure(
@@ -102,23 +133,17 @@ def measure(
     ``method`` is a built-in centroid's name or a :class:`~avubench.pipeline.plugins.Plugin`, which
     is handed the whole frame in DN and the detected candidate's position.
     """
-    counts, read, saturation = to_counts(dn, inst.sensor if inst is not None else None)
     flags: list[str] = []
-    bad = ~np.isfinite(counts)
-    bg = estimate_background(counts)
-    if bad.any():
-        counts = np.where(bad, bg.level, counts)
-        flags.append("nonfinite_masked")
-    counts = counts - column_offsets(counts, bg)[None, :]
-    if bg.sigma == 0.0 and read == 0.0 and float(np.max(counts)) == bg.level:
+    frame, bg, read, saturation = _frame(dn, inst.sensor if inst is not None else None, flags)
+    if bg.sigma == 0.0 and read == 0.0 and frame.max_counts() == bg.level:
         flags.append("no_spot")
         return Measurement(tuple(flags), bg.level, 0.0, 0, None, None)
     # The threshold's noise: the frame's own, but never below the read noise the bench knows.
-    cands = find_candidates(counts, replace(bg, sigma=max(bg.sigma, read)), k_sigma)
+    cands = find_candidates(frame, replace(bg, sigma=max(bg.sigma, read)), k_sigma)
     spot, notes = choose_spot(cands, expected_px)
     if spot is None:
         return Measurement((*flags, "no_spot"), bg.level, bg.sigma, len(cands), None, None, tuple(notes))
-    h, w = counts.shape
+    h, w = frame.shape
     half = max(4, math.ceil(1.5 * max(spot.width, spot.height))) + 2
     if half > max_half_px:
         half = max_half_px
@@ -127,7 +152,7 @@ def measure(
     x1, y1 = min(w, round(spot.x) + half + 1), min(h, round(spot.y) + half + 1)
     if spot.x0 == 0 or spot.y0 == 0 or spot.x0 + spot.width == w or spot.y0 + spot.height == h:
         flags.append("truncated")
-    block = counts[y0:y1, x0:x1]
+    block = frame.block(y0, y1, x0, x1)
     if np.any(block >= saturation):
         flags.append("saturated")
     noise = max(read, math.sqrt(max(bg.sigma**2 - max(bg.level, 0.0), 0.0))) if inst is not None else bg.sigma
