@@ -49,9 +49,13 @@ class Cutout:
     noise: float = 0.0
 
     def grid(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Frame pixel positions ``(x, y)`` of every cutout pixel."""
-        rows, cols = np.mgrid[0 : self.data.shape[0], 0 : self.data.shape[1]]
-        return cols + float(self.x0), rows + float(self.y0)
+        """Frame pixel positions ``(x, y)`` of the cutout's pixels: a row ``x[0, col]`` and a column
+        ``y[row, 0]``, which broadcast to every pixel (a separable model is evaluated once a column
+        and once a row, each pixel's figure the same float as on the whole grid)."""
+        h, w = self.data.shape
+        return np.arange(w, dtype=np.float64)[None, :] + float(self.x0), np.arange(h, dtype=np.float64)[
+            :, None
+        ] + float(self.y0)
 
     def variance(self) -> NDArray[np.float64]:
         """Per-pixel noise variance: the spot's (non-negative) counts plus the background's σ²."""
