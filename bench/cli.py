@@ -22,6 +22,7 @@ from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import progress_bar
 from avubench.bench.output.tables import print_kv, print_rows, print_table
 from avubench.bench.studies import analysis
+from avubench.bench.studies.cluster import ClusterError
 from avubench.bench.studies.dataset import DatasetError
 from avubench.bench.studies.methods import method_of
 from avubench.bench.threads import pin_threads
@@ -170,6 +171,7 @@ def _parser() -> argparse.ArgumentParser:
     cp.add_argument(
         "--no-budget", action="store_true", help="skip the error budget (one short run per error source)"
     )
+    _tasks_where(cp)
 
     bu = sub.add_parser(
         "budget",
@@ -178,6 +180,7 @@ def _parser() -> argparse.ArgumentParser:
     _common(bu)
     bu.add_argument("--out", required=True, metavar="DIR", help="output folder for the tables and report")
     bu.add_argument("--method", default="mle", metavar="METHOD", help=f"centroid method; {METHOD_HELP}")
+    _tasks_where(bu)
 
     cm = sub.add_parser(
         "compare", help="autocollimation against the legacy star-simulator stand, same ПО and sensor"
@@ -355,11 +358,18 @@ def _cmd_solve(bench: BenchConfig | None, args: argparse.Namespace) -> int:
     return 0
 
 
+def _tasks_where(p: argparse.ArgumentParser) -> None:
+    """``--workers K | --scheduler ADDRESS`` of the studies whose launches and runs are tasks."""
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=1, help="local worker processes (default 1: this one)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="an existing dask.distributed scheduler")
+
+
 def _cmd_budget(bench: BenchConfig, args: argparse.Namespace) -> None:
     from avubench.bench.studies.budget import run_budget
 
     with progress_bar(not args.json, transient=True) as progress:
-        budget = run_budget(bench, args.out, method_of(args.method), progress)
+        budget = run_budget(bench, args.out, method_of(args.method), progress, args.workers, args.scheduler)
     if args.json:
         _dump(budget.to_json())
         return
@@ -377,7 +387,9 @@ def _cmd_campaign(bench: BenchConfig, args: argparse.Namespace) -> None:
 
     with progress_bar(not args.json) as progress:
         method = method_of(args.method)
-        result = run_campaign(bench, args.launches, args.out, method, not args.no_budget, progress)
+        result = run_campaign(
+            bench, args.launches, args.out, method, not args.no_budget, progress, args.workers, args.scheduler
+        )
     if args.json:
         _dump(result.to_json())
         return
@@ -604,7 +616,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             }[args.command](bench, args)
             if rc:
                 return int(rc)
-    except (BenchError, OutputError, ValueError, DatasetError) as e:
+    except (BenchError, OutputError, ValueError, DatasetError, ClusterError) as e:
         if os.environ.get("AVUBENCH_DEBUG"):
             raise
         print(f"avubench: error: {e}", file=sys.stderr)

@@ -24,6 +24,7 @@ Angles in arcseconds throughout.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 from dataclasses import dataclass
@@ -36,7 +37,8 @@ from avubench.bench.config import BenchConfig
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.records import Record
 from avubench.bench.output.table import Table
-from avubench.bench.studies.launch import launch_statistics, plan_launch, run_frame
+from avubench.bench.studies.cluster import Tasks
+from avubench.bench.studies.launch import launch_statistics, plan_launch, run_frames
 from avubench.bench.studies.methods import method_name
 from avubench.optics.sensitivity import (
     PARAMETERS,
@@ -490,12 +492,16 @@ class BudgetResult:
 
 
 def error_budget(
-    bench: BenchConfig, method: str | Plugin = "mle", progress: Progress | None = None
+    bench: BenchConfig,
+    method: str | Plugin = "mle",
+    progress: Progress | None = None,
+    tasks: Tasks | None = None,
 ) -> BudgetResult:
     """The budget of ``bench`` (module docstring); ``progress("budget", done, total)`` per frame.
 
     ``frames`` holds every frame's row (:func:`bench.launch.run_frame`, with its ``run``: floor,
-    a source's name, or all); the rest summarises them.
+    a source's name, or all); the rest summarises them. Each run is one task of ``tasks``
+    (default: one after another in this process); the result is the same wherever they ran.
     """
     runs: list[tuple[str, str, tuple[ErrorSource, ...]]] = [("floor", "none (the floor)", ())]
     skipped = []
@@ -506,18 +512,19 @@ def error_budget(
             skipped.append(s)
     runs.append(("all", "all together", SOURCES))
     n_launch = bench.budget.launches
-    plans = {}
-    for name, _, on in runs:
-        b = _budget_bench(bench, on)
-        plans[name] = (b, [d for k in range(n_launch) for d in plan_launch(b, k)])
-    step = counter(progress, "budget", sum(len(p) for _, p in plans.values()))
-    summaries, errors, frames = {}, {}, []
-    for name, _, _ in runs:
-        b, plan = plans[name]
-        rows = []
-        for d in plan:
-            rows.append(run_frame(b, d, method))
+    benches = [_budget_bench(bench, on) for _, _, on in runs]
+    per_run = sum(len(plan_launch(benches[0], k)) for k in range(n_launch))
+    step = counter(progress, "budget", per_run * len(runs))
+
+    def done(rows: list[dict[str, Any]]) -> None:
+        for _ in rows:
             step()
+
+    with contextlib.nullcontext(tasks) if tasks is not None else Tasks() as t:
+        plans = [[d for k in range(n_launch) for d in plan_launch(b, k)] for b in benches]
+        results = t.map(run_frames, [(b, p, method) for b, p in zip(benches, plans, strict=True)], done)
+    summaries, errors, frames = {}, {}, []
+    for (name, _, _), rows in zip(runs, results, strict=True):
         summaries[name] = run_summary(rows)
         frames += [{"run": name, **r} for r in rows]
         errors[name] = {
@@ -572,7 +579,7 @@ def error_budget(
         launches=n_launch,
         segments=bench.campaign.segments,
         frames_per_segment=bench.budget.frames_per_segment,
-        frames_per_run=len(plans["floor"][1]),
+        frames_per_run=per_run,
         runs=len(runs),
         centroid_method=method_name(method),
     )
@@ -580,16 +587,26 @@ def error_budget(
 
 
 def run_budget(
-    bench: BenchConfig, out_dir: str | Path, method: str | Plugin = "mle", progress: Progress | None = None
+    bench: BenchConfig,
+    out_dir: str | Path,
+    method: str | Plugin = "mle",
+    progress: Progress | None = None,
+    workers: int = 1,
+    scheduler: str | None = None,
 ) -> BudgetResult:
-    """The budget alone (``avubench budget``): ``budget.json``, its CSV tables and ``budget.html``."""
+    """The budget alone (``avubench budget``): ``budget.json``, its CSV tables and ``budget.html``.
+
+    Its runs are tasks on ``workers`` local processes (1: this process) or at ``scheduler``.
+    """
     from avubench.bench.output.files import ensure_dir, write_json
     from avubench.bench.output.machine import machine_description
     from avubench.bench.output.report import budget_section, html_page
     from avubench.bench.studies.campaign import write_budget_files
 
-    out = ensure_dir(out_dir)
-    budget = dataclasses.replace(error_budget(bench, method, progress), machine=machine_description())
+    with Tasks(workers, scheduler) as tasks:
+        out = ensure_dir(out_dir)
+        budget = error_budget(bench, method, progress, tasks)
+    budget = dataclasses.replace(budget, machine=machine_description())
     write_budget_files(out, budget)
     write_json(out / "budget.json", budget.to_json())
     html_page(

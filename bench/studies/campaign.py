@@ -89,28 +89,37 @@ def run_campaign(
     method: str | Plugin = "mle",
     with_budget: bool = True,
     progress: Progress | None = None,
+    workers: int = 1,
+    scheduler: str | None = None,
 ) -> CampaignResult:
     """Run the campaign and write its files (module docstring).
 
     ``progress`` hears of each frame, stage ``"campaign"``, then of the budget's (``"budget"``).
+    Each launch and each budget run is one task on ``workers`` local processes (1: one after
+    another in this process) or at ``scheduler`` (:mod:`avubench.bench.studies.cluster`); the
+    results are the same.
     """
     from avubench.bench.output.files import ensure_dir, write_json
     from avubench.bench.output.report import campaign_report
     from avubench.bench.output.tables_io import write_rows_csv
     from avubench.bench.studies.budget import error_budget
-    from avubench.bench.studies.launch import launch_statistics, plan_launch, run_frame
+    from avubench.bench.studies.cluster import Tasks
+    from avubench.bench.studies.launch import launch_statistics, plan_launch, run_frames
 
     if launches < 1:
         raise ValueError(f"--launches must be at least 1; got {launches}")
-    out = ensure_dir(out_dir)
     plans = [plan_launch(bench, k) for k in range(launches)]
     step = counter(progress, "campaign", sum(map(len, plans)))
-    rows = []
-    for plan in plans:
-        for d in plan:
-            rows.append(run_frame(bench, d, method))
+
+    def done(launch_rows: list[dict[str, Any]]) -> None:
+        for _ in launch_rows:
             step()
-    budget = error_budget(bench, method, progress) if with_budget else None
+
+    with Tasks(workers, scheduler) as tasks:
+        out = ensure_dir(out_dir)
+        per_launch = tasks.map(run_frames, [(bench, plan, method) for plan in plans], done)
+        budget = error_budget(bench, method, progress, tasks) if with_budget else None
+    rows = [r for launch_rows in per_launch for r in launch_rows]
     write_rows_csv(rows, out / "frames.csv")
     result = CampaignResult(
         launch_statistics(rows, bench.campaign.ue_arcsec), tuple(rows), budget, machine_description()

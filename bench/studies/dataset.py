@@ -24,14 +24,12 @@ JSON record; ``manifest.parquet`` with one row per frame (paths, truth, SHA-256 
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import itertools
 import json
-import logging
 import math
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -43,6 +41,7 @@ from avubench.bench.config import BenchConfig, BenchError, bench_from_toml, form
 from avubench.bench.output.files import atomic_path, ensure_dir, write_json
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.records import Record
+from avubench.bench.studies.cluster import dask_cluster, first_line, worker_setup
 from avubench.bench.studies.dataset_folder import DatasetError, check_plan, folder_lock, plan_fingerprint
 from avubench.optics.forward import predict_spot, spot_response
 from avubench.scenes.lit import LitField, lit_field
@@ -352,13 +351,8 @@ def _row(out: Path, spec: FrameSpec, record: dict[str, Any], timing: dict[str, f
 
 def render_task(bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0) -> dict[str, Any]:
     """Render and write one frame (in a worker): its manifest row. Plain data in, plain data out."""
-    from avubench.scenes.variant import configure_llvm
-
-    configure_llvm()  # first: a worker of an outside cluster has not inherited the LLVM path
+    worker_setup(threads)  # first: the LLVM path, one BLAS thread, the worker's drjit threads
     from avubench.bench.studies.render_job import render_to_files
-    from avubench.bench.threads import pin_threads
-
-    pin_threads()  # one BLAS/OpenMP thread per worker process
 
     out = Path(out_dir)
     record_path = out / f"{spec.stem}.json"
@@ -367,10 +361,6 @@ def render_task(bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0
         same_plan = record.get("render", {}).get("seed") == spec.seed  # ... and of this plan
         if same_plan and all((out / record["files"][k]).exists() for k in FILE_KEYS):
             return _row(out, spec, record, {"resumed": 1.0})
-    if threads:
-        import drjit as dr
-
-        dr.set_thread_count(threads)
     t0 = time.perf_counter()
     bench = bench_from_toml(bench_toml, "dataset").with_values(dict(spec.values))
     d_phi, d_psi = (
@@ -431,7 +421,7 @@ def run_dataset(
     from avubench.scenes.variant import configure_llvm
 
     configure_llvm()  # before any worker starts: they inherit DRJIT_LIBLLVM_PATH
-    with _cluster(workers, scheduler, connect_timeout_s) as (client, threads):
+    with dask_cluster(workers, scheduler, connect_timeout_s, DatasetError) as (client, threads):
         out = ensure_dir(out_dir)
         with folder_lock(out):
             check_plan(out, plan_fingerprint(bench, specs), overwrite)
@@ -451,50 +441,6 @@ def run_dataset(
         workers=workers if not scheduler else None,
         scheduler=scheduler,
     )
-
-
-@contextlib.contextmanager
-def _cluster(workers: int, scheduler: str | None, timeout_s: float) -> Iterator[tuple[Any, int]]:
-    """``(client, drjit threads per task)``: of the scheduler at ``scheduler``, or of a local cluster
-    of ``workers`` processes that ignore Ctrl-C (the run, not each worker, answers it)."""
-    import os
-    import signal
-
-    from dask.distributed import Client, LocalCluster
-
-    cluster = None
-    try:
-        if scheduler:
-            client, threads = Client(scheduler, timeout=timeout_s), 0
-        else:
-            # Workers inherit an ignored SIGINT (and Python keeps it ignored): no tracebacks from them.
-            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-            try:
-                cluster = LocalCluster(
-                    n_workers=workers,
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=None,
-                    silence_logs=logging.CRITICAL,  # a failed frame is reported once, in one line
-                )
-            finally:
-                signal.signal(signal.SIGINT, previous)
-            client = Client(cluster)
-            threads = max(1, (os.cpu_count() or 1) // workers)
-    except (OSError, TimeoutError) as e:
-        if cluster is not None:
-            cluster.close()
-        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        where = f"the Dask scheduler at {scheduler}" if scheduler else "a local Dask cluster"
-        raise DatasetError(f"cannot start on {where}: {first}") from None
-    try:
-        yield client, threads
-    finally:
-        with contextlib.suppress(Exception):
-            client.close()
-        if cluster is not None:
-            with contextlib.suppress(Exception):
-                cluster.close()
 
 
 def _render_all(
@@ -518,9 +464,8 @@ def _render_all(
             try:
                 rows.append(fut.result())
             except Exception as e:  # a frame failed even after its retries
-                first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
                 raise DatasetError(
-                    f"a frame failed after {retries} retries ({type(e).__name__}: {first}); "
+                    f"a frame failed after {retries} retries ({type(e).__name__}: {first_line(e)}); "
                     f"{len(rows)} frames are complete in {out}, and a rerun completes the set"
                 ) from None
             step()

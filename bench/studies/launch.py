@@ -43,6 +43,7 @@ __all__ = [
     "launch_statistics",
     "plan_launch",
     "run_frame",
+    "run_frames",
     "truth_bench",
     "truth_values",
 ]
@@ -126,6 +127,13 @@ def truth_values(bench: BenchConfig, d: FrameDraw) -> dict[str, float]:
 def truth_bench(bench: BenchConfig, d: FrameDraw) -> BenchConfig:
     """The bench as it really is during frame ``d``: mounting, mirror and source power."""
     return bench.with_values(truth_values(bench, d))
+
+
+def run_frames(
+    bench: BenchConfig, draws: list[FrameDraw], method: str | Plugin = "mle"
+) -> list[dict[str, Any]]:
+    """:func:`run_frame` of each of ``draws``, in order (a launch: one task)."""
+    return [run_frame(bench, d, method) for d in draws]
 
 
 def run_frame(bench: BenchConfig, d: FrameDraw, method: str | Plugin = "mle") -> dict[str, Any]:

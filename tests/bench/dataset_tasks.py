@@ -23,3 +23,11 @@ def always_fail(bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0
     if spec.index == 2:
         raise RuntimeError("the CCD caught fire")
     return render_task(bench_toml, spec, out_dir, threads)
+
+
+def worker_state(k: int) -> tuple[int, int, int, str]:
+    """``(k, k², this process's BLAS threads, its pid)``: what a task of :class:`Tasks` saw."""
+    from threadpoolctl import threadpool_info
+
+    blas = max((p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"), default=1)
+    return k, k * k, blas, str(os.getpid())

@@ -1,0 +1,52 @@
+"""Tasks in this process or on Dask: the same results in order, one BLAS thread per worker."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import pytest
+
+from avubench.bench.config import load_bench
+from avubench.bench.studies.budget import error_budget
+from avubench.bench.studies.cluster import ClusterError, Tasks
+from tests.bench.dataset_tasks import worker_state
+
+
+def test_tasks_map_in_order_here_and_on_two_workers():
+    items = [(k,) for k in range(7)]
+    seen: list[int] = []
+    with Tasks(1) as here:
+        local = here.map(worker_state, items, lambda r: seen.append(r[0]))
+    assert seen == list(range(7)) and {r[3] for r in local} == {str(os.getpid())}
+    finished: list[int] = []
+    with Tasks(2) as two:
+        remote = two.map(worker_state, items, lambda r: finished.append(r[0]))
+    assert [r[:2] for r in remote] == [r[:2] for r in local] == [(k, k * k) for k in range(7)]
+    assert sorted(finished) == list(range(7))
+    assert str(os.getpid()) not in {r[3] for r in remote}
+    assert {r[2] for r in remote} == {1}  # BLAS pinned to one thread in every worker
+
+
+def test_tasks_refuse_no_workers_and_an_unreachable_scheduler():
+    with pytest.raises(ValueError, match="--workers must be at least 1; got 0"):
+        Tasks(0)
+    unreachable = pytest.raises(
+        ClusterError, match=r"cannot start on the Dask scheduler at tcp://127\.0\.0\.1:1"
+    )
+    with unreachable, Tasks(scheduler="tcp://127.0.0.1:1", timeout_s=1.0):
+        pass
+
+
+@pytest.mark.slow
+def test_a_budget_on_two_workers_is_the_serial_budget():
+    # Each run (the floor, each source, all) is one task; a frame depends only on its plan, so
+    # the whole result — every frame's row, the summaries, the sensitivities — is the same JSON.
+    sets = ["budget.launches=2", "budget.frames_per_segment=2", "campaign.segments=1"]
+    bench = load_bench(overrides=["camera.width_px=128", "camera.height_px=128", "render.spp=1369", *sets])
+    serial = error_budget(bench)
+    with Tasks(2) as tasks:
+        distributed = error_budget(bench, tasks=tasks)
+    assert json.dumps(distributed.to_json(), sort_keys=True) == json.dumps(serial.to_json(), sort_keys=True)
+    assert json.dumps(distributed.frames, sort_keys=True) == json.dumps(serial.frames, sort_keys=True)
+    assert len(serial.frames) == serial.protocol.runs * 4
