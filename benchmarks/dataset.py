@@ -6,12 +6,15 @@ The same plan (N frames of the default bench, 1024² CCD, a grid of spots over t
 rendered twice in one run, into fresh folders, with 1 and with 2 worker processes; the
 cluster's start is counted. The stage costs are the medians over the frames of the times each
 task measured: scene build, trace (render and diffraction), sensor models, file writing. It
-also times planning 10⁵ frames of each sampling (the target is under a second).
+also times planning 10⁵ frames of each sampling (the target is under a second). Each worker
+process renders whole frames, one at a time, with its share of the cores for drjit's LLVM
+thread pool (``dr.set_thread_count(cores // workers)``) and one BLAS thread.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import tempfile
 import time
@@ -60,7 +63,13 @@ def main() -> int:
             f"{w:>8} {fps[w]:>9.2f} {st['scene_s']:>8.3f} {st['trace_s']:>8.3f} {st['sensor_s']:>9.3f}"
             f" {st['write_s']:>8.3f} {st['task_s']:>7.3f}"
         )
-    print(f"\nscaling, 2 workers / 1 worker: {fps[2] / fps[1]:.2f}×")
+    cores = os.cpu_count() or 1
+    print(
+        f"\nwork split: one frame a task, one task at a time a worker process; drjit's LLVM pool"
+        f" {max(1, cores // 1)} thread(s) with 1 worker, {max(1, cores // 2)} each with 2"
+        f" ({cores} cores); BLAS 1 thread a worker"
+    )
+    print(f"scaling, 2 workers / 1 worker: {fps[2] / fps[1]:.2f}× (target ≥ 1.8×)")
     return 0
 
 

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import least_squares, minimize
 
-from avubench.pipeline.psf import gaussian_pixels, gaussian_pixels_grad
+from avubench.pipeline.psf import gaussian_pixels, gaussian_pixels_and_grad, gaussian_pixels_grad
 
 __all__ = ["METHODS", "Centroid", "Cutout", "centroid"]
 
@@ -195,8 +195,8 @@ def mle(c: Cutout) -> Centroid:
     d = np.maximum(c.data - c.background + r2, 0.0).ravel()
 
     def nll(p: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
-        mu = np.maximum(gaussian_pixels(x, y, *p).ravel() + r2, 1e-12)
-        g = gaussian_pixels_grad(x, y, *p[:4])
+        model, g = gaussian_pixels_and_grad(x, y, *p)
+        mu = np.maximum(model.ravel() + r2, 1e-12)
         dmu = np.stack([g[n].ravel() for n in ("x0", "y0", "sigma", "N", "b")])
         w = 1.0 - d / mu
         return float((mu - d * np.log(mu)).sum()), dmu @ w

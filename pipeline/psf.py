@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.special import erf
 
-__all__ = ["gaussian_pixels", "gaussian_pixels_grad"]
+__all__ = ["gaussian_pixels", "gaussian_pixels_and_grad", "gaussian_pixels_grad"]
 
 _SQRT2 = np.sqrt(2.0)
 _SQRT2PI = np.sqrt(2.0 * np.pi)
@@ -23,14 +23,20 @@ def _edges(c: NDArray[np.float64], c0: float, sigma: float) -> tuple[NDArray, ND
     return (c - 0.5 - c0) / sigma, (c + 0.5 - c0) / sigma
 
 
-def gaussian_pixels(
-    x: NDArray[np.float64], y: NDArray[np.float64], x0: float, y0: float, sigma: float, N: float, b: float
-) -> NDArray[np.float64]:
-    """Mean counts ``μ`` at pixel positions ``x``, ``y`` (arrays that broadcast), see the module docstring."""
+def _factors(x: NDArray[np.float64], y: NDArray[np.float64], x0: float, y0: float, sigma: float) -> tuple:
+    """The pixel edges in σ and the Gaussian's share of each column and row, ``ΔE_x``, ``ΔE_y``."""
     ax, bx = _edges(x, x0, sigma)
     ay, by = _edges(y, y0, sigma)
     ex = 0.5 * (erf(bx / _SQRT2) - erf(ax / _SQRT2))
     ey = 0.5 * (erf(by / _SQRT2) - erf(ay / _SQRT2))
+    return ax, bx, ay, by, ex, ey
+
+
+def gaussian_pixels(
+    x: NDArray[np.float64], y: NDArray[np.float64], x0: float, y0: float, sigma: float, N: float, b: float
+) -> NDArray[np.float64]:
+    """Mean counts ``μ`` at pixel positions ``x``, ``y`` (arrays that broadcast), see the module docstring."""
+    *_, ex, ey = _factors(x, y, x0, y0, sigma)
     return N * ex * ey + b
 
 
@@ -38,10 +44,19 @@ def gaussian_pixels_grad(
     x: NDArray[np.float64], y: NDArray[np.float64], x0: float, y0: float, sigma: float, N: float
 ) -> dict[str, NDArray[np.float64]]:
     """``∂μ/∂x0``, ``∂μ/∂y0``, ``∂μ/∂σ``, ``∂μ/∂N`` and ``∂μ/∂b`` at the pixels, in closed form."""
-    ax, bx = _edges(x, x0, sigma)
-    ay, by = _edges(y, y0, sigma)
-    ex = 0.5 * (erf(bx / _SQRT2) - erf(ax / _SQRT2))
-    ey = 0.5 * (erf(by / _SQRT2) - erf(ay / _SQRT2))
+    return _grad(_factors(x, y, x0, y0, sigma), sigma, N)
+
+
+def gaussian_pixels_and_grad(
+    x: NDArray[np.float64], y: NDArray[np.float64], x0: float, y0: float, sigma: float, N: float, b: float
+) -> tuple[NDArray[np.float64], dict[str, NDArray[np.float64]]]:
+    """:func:`gaussian_pixels` and :func:`gaussian_pixels_grad` together, the same floats, the erf once."""
+    f = _factors(x, y, x0, y0, sigma)
+    return N * f[4] * f[5] + b, _grad(f, sigma, N)
+
+
+def _grad(f: tuple, sigma: float, N: float) -> dict[str, NDArray[np.float64]]:
+    ax, bx, ay, by, ex, ey = f
     gx_a, gx_b = np.exp(-0.5 * ax * ax) / _SQRT2PI, np.exp(-0.5 * bx * bx) / _SQRT2PI
     gy_a, gy_b = np.exp(-0.5 * ay * ay) / _SQRT2PI, np.exp(-0.5 * by * by) / _SQRT2PI
     dex_dx0 = (gx_a - gx_b) / sigma
