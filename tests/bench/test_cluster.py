@@ -50,3 +50,13 @@ def test_a_budget_on_two_workers_is_the_serial_budget():
     assert json.dumps(distributed.to_json(), sort_keys=True) == json.dumps(serial.to_json(), sort_keys=True)
     assert json.dumps(distributed.frames, sort_keys=True) == json.dumps(serial.frames, sort_keys=True)
     assert len(serial.frames) == serial.protocol.runs * 4
+
+
+@pytest.mark.parametrize("command", [["budget"], ["campaign", "--launches", "2"]])
+def test_campaign_and_budget_refuse_no_workers_in_one_line(command, tmp_path, capsys):
+    from avubench.bench.cli import main
+
+    out = tmp_path / "out"
+    assert main([*command, "--out", str(out), "--workers", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err == "avubench: error: --workers must be at least 1; got 0\n" and not out.exists()
