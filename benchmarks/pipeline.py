@@ -1,11 +1,13 @@
 """Pipeline speed: ``measure()`` on 1024² 16-bit frames beside a bare OpenCV floor and SEP + photutils.
 
 Run: ``.venv/bin/python -m pip install sep photutils`` (for this benchmark only; without them
-its line is skipped with a message), then ``.venv/bin/python benchmarks/pipeline.py [--frames K]``.
+its line is skipped with a message), then
+``.venv/bin/python benchmarks/pipeline.py [--frames K] [--repeats R]``.
 
 The default bench's spot is rendered once and turned into K DN frames by the detector (every
-model on, each frame its own seed). Each line is timed per frame (the median, after one
-warm-up), side by side in one run, BLAS and OpenMP pinned to one thread as the CLI does:
+model on, each frame its own seed). Each line is timed per frame (the median over
+``--repeats`` passes, after one warm-up), the lines interleaved frame by frame in one run, BLAS
+and OpenMP pinned to one thread as the CLI does:
 
 - the floor: what any pipeline must do, in bare NumPy/OpenCV on the uint16 frame: median
   and MAD (whole DN, no clipping) from histograms of a regular 2¹⁸-pixel subsample,
@@ -42,15 +44,22 @@ from avubench.scenes.render import render_frame
 HALF = 8  # the 17 × 17 cutout of the floor and of photutils
 
 
-def timed(fn, frames):
-    """``(results, median seconds per frame)`` after one warm-up."""
-    fn(frames[0])
-    out, t = [], []
-    for f in frames:
-        t0 = time.perf_counter()
-        out.append(fn(f))
-        t.append(time.perf_counter() - t0)
-    return out, float(np.median(t))
+def side_by_side(fns, frames, repeats):
+    """``{name: (median seconds per call, results on frames)}``, the lines interleaved frame by frame
+    (after one warm-up each), so that a shared machine's load falls on all of them alike."""
+    for fn in fns.values():
+        fn(frames[0])
+    times = {name: [] for name in fns}
+    results = {name: [] for name in fns}
+    for r in range(repeats):
+        for f in frames:
+            for name, fn in fns.items():
+                t0 = time.perf_counter()
+                out = fn(f)
+                times[name].append(time.perf_counter() - t0)
+                if r == 0:
+                    results[name].append(out)
+    return {name: (float(np.median(times[name])), np.array(results[name], dtype=float)) for name in fns}
 
 
 def floor(dn: np.ndarray) -> tuple[float, float]:
@@ -91,6 +100,7 @@ def sep_photutils(dn: np.ndarray) -> tuple[float, float]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=20)
+    ap.add_argument("--repeats", type=int, default=3, help="passes over the frames")
     args = ap.parse_args()
     pin_threads()
     bench = load_bench()
@@ -102,22 +112,17 @@ def main() -> int:
     h, w = frames[0].shape
     print(f"frames: {len(frames)} × {w}×{h} {frames[0].dtype}, default bench")
     print()
-    results: dict[str, tuple[float, np.ndarray]] = {}
-
-    def add(name, fn):
-        res, s = timed(fn, frames)
-        results[name] = (s, np.array(res, dtype=float))
-
-    add("floor (bare OpenCV)", floor)
+    fns = {"floor (bare OpenCV)": floor}
     for method in ("com", "mle"):
-        add(f"measure {method}", lambda f, m=method: (lambda c: (c.x, c.y))(measure(f, inst, m).centroid))
+        fns[f"measure {method}"] = lambda f, m=method: (lambda c: (c.x, c.y))(measure(f, inst, m).centroid)
     try:
         import photutils  # noqa: F401
         import sep  # noqa: F401
     except ImportError:
         print("SEP + photutils skipped: not installed (.venv/bin/python -m pip install sep photutils)")
     else:
-        add("SEP extract + photutils centroid_com", sep_photutils)
+        fns["SEP extract + photutils centroid_com"] = sep_photutils
+    results = side_by_side(fns, frames, args.repeats)
 
     print(f"{'':38} {'ms/frame':>9} {'frames/s':>9} {'RMS vs spot px':>15}")
     for name, (s, xy) in results.items():
