@@ -188,7 +188,10 @@ def test_an_existing_scheduler_of_two_workers(bench, tmp_path):
     from dask.distributed import LocalCluster
 
     specs = plan_frames(bench, 3, "random", seed=9)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    free_port = {"dashboard_address": ":0"}  # the HTTP server: 8787 may be another cluster's on this machine
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, scheduler_kwargs=free_port
+    ) as cluster:
         s = run_dataset(bench, tmp_path / "remote", specs, scheduler=cluster.scheduler_address)
     assert s.scheduler == cluster.scheduler_address and s.frames == 3
     run_dataset(bench, tmp_path / "local", specs, workers=1)
