@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import least_squares, minimize
 
-from avubench.pipeline.psf import gaussian_pixels, gaussian_pixels_grad
+from avubench.pipeline.psf import gaussian_pixels, gaussian_pixels_and_grad, gaussian_pixels_grad
 
 __all__ = ["METHODS", "Centroid", "Cutout", "centroid"]
 
@@ -49,9 +49,13 @@ class Cutout:
     noise: float = 0.0
 
     def grid(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Frame pixel positions ``(x, y)`` of every cutout pixel."""
-        rows, cols = np.mgrid[0 : self.data.shape[0], 0 : self.data.shape[1]]
-        return cols + float(self.x0), rows + float(self.y0)
+        """Frame pixel positions ``(x, y)`` of the cutout's pixels: a row ``x[0, col]`` and a column
+        ``y[row, 0]``, which broadcast to every pixel (a separable model is evaluated once a column
+        and once a row, each pixel's figure the same float as on the whole grid)."""
+        h, w = self.data.shape
+        return np.arange(w, dtype=np.float64)[None, :] + float(self.x0), np.arange(h, dtype=np.float64)[
+            :, None
+        ] + float(self.y0)
 
     def variance(self) -> NDArray[np.float64]:
         """Per-pixel noise variance: the spot's (non-negative) counts plus the background's σ²."""
@@ -191,8 +195,8 @@ def mle(c: Cutout) -> Centroid:
     d = np.maximum(c.data - c.background + r2, 0.0).ravel()
 
     def nll(p: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
-        mu = np.maximum(gaussian_pixels(x, y, *p).ravel() + r2, 1e-12)
-        g = gaussian_pixels_grad(x, y, *p[:4])
+        model, g = gaussian_pixels_and_grad(x, y, *p)
+        mu = np.maximum(model.ravel() + r2, 1e-12)
         dmu = np.stack([g[n].ravel() for n in ("x0", "y0", "sigma", "N", "b")])
         w = 1.0 - d / mu
         return float((mu - d * np.log(mu)).sum()), dmu @ w

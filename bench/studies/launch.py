@@ -22,6 +22,7 @@ into DN by the detector, and measured by the pipeline, which solves α, γ from 
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -45,6 +46,7 @@ __all__ = [
     "launch_statistics",
     "plan_launch",
     "run_frame",
+    "run_frames",
     "truth_bench",
     "truth_values",
 ]
@@ -128,6 +130,19 @@ def truth_values(bench: BenchConfig, d: FrameDraw) -> dict[str, float]:
 def truth_bench(bench: BenchConfig, d: FrameDraw) -> BenchConfig:
     """The bench as it really is during frame ``d``: mounting, mirror and source power."""
     return bench.with_values(truth_values(bench, d))
+
+
+def run_frames(
+    bench: BenchConfig, draws: list[FrameDraw], method: str | Plugin = "mle", save_to: str | None = None
+) -> list[dict[str, Any]]:
+    """:func:`run_frame` of each of ``draws``, in order (a launch: one task); with ``save_to``, each
+    frame's DN is also written under that folder (:func:`avubench.bench.studies.launch_folder.save_frame`)."""
+    on_frame = None
+    if save_to is not None:
+        from avubench.bench.studies.launch_folder import save_frame
+
+        on_frame = functools.partial(save_frame, save_to)
+    return [run_frame(bench, d, method, on_frame) for d in draws]
 
 
 def run_frame(

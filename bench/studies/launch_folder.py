@@ -8,8 +8,8 @@ Other columns are kept as they are. Beside it, ``bench.toml``: the nominal mount
 bores and camera, i.e. what the stand knows (its ``mounting.alpha_arcsec`` etc. are not used).
 
 :func:`read_launch_rows` turns the CSV into :class:`LaunchRow` s and :class:`BadRow` s (a row that
-cannot be used, with why); :class:`FolderWriter` writes a simulated campaign's frames as such a
-folder (``avubench campaign --save-frames``).
+cannot be used, with why); :func:`save_frame` and :func:`write_launch_folder` write a simulated
+campaign's frames as such a folder (``avubench campaign --save-frames``).
 """
 
 from __future__ import annotations
@@ -33,10 +33,12 @@ __all__ = [
     "READINGS",
     "REQUIRED",
     "BadRow",
-    "FolderWriter",
     "LaunchRow",
+    "frame_file",
     "read_launch_rows",
+    "save_frame",
     "stand_bench",
+    "write_launch_folder",
 ]
 
 LAUNCH_CSV = "launch.csv"
@@ -144,45 +146,33 @@ def stand_bench(bench: BenchConfig) -> BenchConfig:
     )
 
 
-class FolderWriter:
-    """Writes a campaign's DN frames (16-bit PNG, the detector's DN as they are) under
-    ``out/frames/``, and, on :meth:`finish`, ``out/launch.csv`` (the readings as read, noise and
-    quantisation included) and ``out/bench.toml`` (:func:`stand_bench`)."""
+def frame_file(d: FrameDraw) -> str:
+    """Where ``campaign --save-frames`` writes frame ``d``, relative to the folder."""
+    return f"frames/L{d.launch:03d}_S{d.segment:02d}_F{d.frame:04d}.png"
 
-    def __init__(self, out: str | Path, bench: BenchConfig) -> None:
-        from avubench.bench.output.files import ensure_dir
 
-        self.out = Path(out)
-        self.bench = bench
-        ensure_dir(self.out / "frames")
-        self.rows: list[dict[str, Any]] = []
+def save_frame(out: str | Path, d: FrameDraw, dn: np.ndarray) -> None:
+    """Write frame ``d``'s DN (uint16, ``img[row, col]``) as a 16-bit PNG under ``out`` (in whichever
+    process measures it: a campaign's launches run as tasks)."""
+    from avubench.bench.output.files import write_png
 
-    def __call__(self, d: FrameDraw, dn: np.ndarray) -> None:
-        """Write frame ``d``'s DN and remember its row."""
-        from avubench.bench.output.files import write_png
+    write_png(Path(out) / frame_file(d), np.asarray(dn, dtype=np.uint16))
 
-        rel = f"frames/L{d.launch:03d}_S{d.segment:02d}_F{d.frame:04d}.png"
-        write_png(self.out / rel, np.asarray(dn, dtype=np.uint16))
-        g = d.readings
-        self.rows.append(
-            {
-                "launch": d.launch,
-                "segment": d.segment,
-                "t_s": d.t_s,
-                "frame": rel,
-                "phi_deg": to_deg(g.phi),
-                "psi_deg": to_deg(g.psi),
-                "theta_deg": to_deg(g.theta),
-                "frame_index": d.frame,
-                "seed": d.seed,
-            }
-        )
 
-    def finish(self) -> None:
-        """Write ``launch.csv`` and ``bench.toml``."""
-        from avubench.bench.output.files import atomic_path
-        from avubench.bench.output.tables_io import write_rows_csv
+def write_launch_folder(out: str | Path, bench: BenchConfig, draws: list[FrameDraw]) -> None:
+    """Write ``out/launch.csv`` (the readings as read, noise and quantisation included) for the saved
+    frames of ``draws`` and ``out/bench.toml`` (:func:`stand_bench`)."""
+    from avubench.bench.output.files import atomic_path
+    from avubench.bench.output.tables_io import write_rows_csv
 
-        write_rows_csv(self.rows, self.out / LAUNCH_CSV)
-        with atomic_path(self.out / BENCH_TOML) as tmp:
-            tmp.write_text(stand_bench(self.bench).to_toml(), encoding="utf-8")
+    rows = [
+        {
+            "launch": d.launch, "segment": d.segment, "t_s": d.t_s, "frame": frame_file(d),
+            "phi_deg": to_deg(d.readings.phi), "psi_deg": to_deg(d.readings.psi),
+            "theta_deg": to_deg(d.readings.theta), "frame_index": d.frame, "seed": d.seed,
+        }
+        for d in draws
+    ]  # fmt: skip
+    write_rows_csv(rows, Path(out) / LAUNCH_CSV)
+    with atomic_path(Path(out) / BENCH_TOML) as tmp:
+        tmp.write_text(stand_bench(bench).to_toml(), encoding="utf-8")
