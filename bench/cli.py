@@ -440,9 +440,9 @@ def _cmd_campaign(bench: BenchConfig, args: argparse.Namespace) -> None:
     with progress_bar(not args.json) as progress:
         method = method_of(args.method)
         result = run_campaign(
-            bench, args.launches, args.out, method, not args.no_budget, progress, args.save_frames,
-            args.workers, args.scheduler,
-        )
+            bench, args.launches, args.out, method, not args.no_budget, progress,
+            save_frames=args.save_frames, workers=args.workers, scheduler=args.scheduler,
+        )  # fmt: skip
     if args.json:
         _dump(result.to_json())
         return
