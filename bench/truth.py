@@ -6,6 +6,12 @@ METHOD.md §7 (column, row; integer at pixel centres). ``returned_fraction`` is 
 source's beam that the mirror and the pupil send back (:mod:`avubench.scenes.lit`; 1 with
 vignetting off), and ``spot_lit`` says whether any of it lands on the CCD: a spot can be in the
 frame (``spot_in_frame``) and dark.
+
+The record reproduces its own spot: the camera is ``focal_length_mm`` (f, which also places
+the reticle's collimating plane), ``image_distance_mm`` (the lens-to-CCD distance ``f + δ``,
+the plate scale of METHOD.md §7; ``f`` when ``defocus_on`` is false), ``pixel_pitch_um``, the
+principal point and the distortion; ``defocus_um`` is the bench's CCD defocus δ, applied only
+when ``defocus_on``.
 """
 
 from __future__ import annotations
@@ -15,7 +21,7 @@ from typing import Any
 from avubench.bench.config import BenchConfig
 from avubench.optics.forward import SpotPrediction, predict_spot
 from avubench.optics.geometry import GimbalAngles
-from avubench.optics.units import to_arcsec, to_deg
+from avubench.optics.units import MM, to_arcsec, to_deg
 from avubench.scenes.lit import returned_fraction_at
 
 __all__ = ["TRUTH_SCHEMA", "truth_record"]
@@ -56,6 +62,9 @@ def truth_record(
         "gimbal_psi_deg": to_deg(g.psi),
         "gimbal_theta_deg": to_deg(g.theta),
         "focal_length_mm": c.focal_length_mm,
+        "defocus_um": c.defocus_um,
+        "defocus_on": bool(bench.effects.defocus),
+        "image_distance_mm": cam.image_distance_m / MM,
         "entrance_pupil_mm": c.entrance_pupil_mm,
         "pixel_pitch_um": c.pixel_pitch_um,
         "width_px": c.width_px,
