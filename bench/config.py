@@ -229,6 +229,12 @@ class Render:
     seed: int = _p("1", "seed of the frame's sampler, dimensionless", 0, (1 << 31) - 1)
     max_bounces: int = _p("1", "longest light path, in surface interactions, dimensionless", 1, 64)
     spectral: bool = _p("bool", "use a spectral variant, monochromatic at source.wavelength_nm")
+    trace: str = _p(
+        "",
+        "footprint: trace only the pixels the spots can light, per-sample diffraction; "
+        "roi: the legacy path (every ROI pixel, max_bounces, truncated Airy kernel)",
+        choices=("footprint", "roi"),
+    )
 
 
 @dataclass(frozen=True)
@@ -696,6 +702,7 @@ class BenchConfig:
             seed=r.seed,
             max_bounces=r.max_bounces,
             spectral=r.spectral,
+            trace=r.trace,
         )
 
     def render_inputs(self) -> tuple[Instrument, RenderSettings]:

@@ -50,30 +50,31 @@ class ThinLensCCD:
     camera: Camera
     pupil_radius_m: float
 
-    def reverse_rays(
-        self, mi: Any, dr: Any, sampler: Any, roi: ROI, first_pixel: int, n_pixels: int, spp: int
-    ) -> tuple[Any, Any, Any, Any]:
-        """Rays for ``spp`` samples of each of the pixels ``first_pixel … + n_pixels − 1`` of ``roi``.
+    def rays_at(
+        self, mi: Any, dr: Any, sampler: Any, corner_x_px: Any, corner_y_px: Any, spp: int
+    ) -> tuple[Any, Any, Any, Any, Any]:
+        """Rays for ``spp`` samples of each of the pixels whose lower corners are ``corner_*_px``.
 
-        Pixels are numbered row-major within ``roi``; ``sampler`` is seeded for a wavefront of
-        ``n_pixels · spp``. Returns ``(pixel, o_PO, d_PO, weight)``: each sample's pixel index
-        in ``roi``, ray origin on the lens and unit direction (actual PO frame, metres), and
-        irradiance weight (dimensionless solid-angle factor, see the module docstring).
+        ``corner_x_px``, ``corner_y_px``: numpy arrays, each pixel's ``(col − ½, row − ½)``;
+        ``sampler`` is seeded for a wavefront of ``len(corner_x_px) · spp``, pixel-major. Returns
+        ``(x_px, y_px, o_PO, d_PO, weight)``: each sample's pixel position, then as
+        :meth:`ray_through`.
         """
-        idx = dr.arange(mi.UInt32, n_pixels * spp) // spp + dr.opaque(mi.UInt32, first_pixel)
-        col, row = idx % roi.width, idx // roi.width
+        n = len(corner_x_px)
+        idx = dr.arange(mi.UInt32, n * spp) // spp
         pos = sampler.next_2d()
-        # Pixel i covers [i − ½, i + ½) in METHOD.md's convention (integer at the centre).
-        x_px = mi.Float(col) + dr.opaque(mi.Float, roi.x0 - 0.5) + pos.x
-        y_px = mi.Float(row) + dr.opaque(mi.Float, roi.y0 - 0.5) + pos.y
+        x_px = dr.gather(mi.Float, mi.Float(corner_x_px), idx) + pos.x
+        y_px = dr.gather(mi.Float, mi.Float(corner_y_px), idx) + pos.y
         o, d, weight = self.ray_through(mi, dr, x_px, y_px, sampler.next_2d())
-        return idx, o, d, weight
+        return x_px, y_px, o, d, weight
 
     def ray_through(self, mi: Any, dr: Any, x_px: Any, y_px: Any, lens_sample: Any) -> tuple[Any, Any, Any]:
         """The reverse ray from pixel position ``(x_px, y_px)`` through the lens point of ``lens_sample``.
 
         ``lens_sample`` is a point of the unit square, mapped uniformly onto the pupil. Returns
-        ``(o_PO, d_PO, weight)`` as :meth:`reverse_rays` does; scalars or drjit arrays alike.
+        ``(o_PO, d_PO, weight)``: ray origin on the lens and unit direction (actual PO frame,
+        metres), and irradiance weight (dimensionless solid-angle factor, see the module
+        docstring); scalars or drjit arrays alike.
         """
         px, py = self.camera.pixel_to_ccd_xy(x_px, y_px)
         R = self.pupil_radius_m

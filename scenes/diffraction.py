@@ -1,20 +1,35 @@
-"""Diffraction by the circular entrance pupil: the Airy pattern, applied to a supersampled render.
+"""Diffraction by the circular entrance pupil: the Airy pattern.
 
-The geometric irradiance is rendered on pixels split ``k × k`` and convolved with the Airy
-point-spread function of the pupil, ``[2 J₁(v)/v]²`` with ``v = π D r / (λ z_i)`` (pupil
-diameter D, image distance ``z_i``, radius ``r`` on the CCD), integrated over each fine pixel;
-then the fine pixels are summed back into the CCD's (:func:`bin_pixels`). Flux is kept: the
-kernel reaches out to ``rings`` dark rings and is normalised to one.
+Two ways of applying it. The render's own (:func:`airy_deviations`): each traced sample's CCD
+position is moved by a deviation drawn from the Airy pattern, ``r`` from the inverse of its
+encircled energy ``EE(v) = 1 − J₀(v)² − J₁(v)²``, untruncated, so sub-pixel positions and the
+wings' flux are kept exactly. The legacy one (``render.trace = "roi"``): the geometric
+irradiance is rendered on pixels split ``k × k`` and convolved with the Airy point-spread
+function of the pupil, ``[2 J₁(v)/v]²`` with ``v = π D r / (λ z_i)`` (pupil diameter D, image
+distance ``z_i``, radius ``r`` on the CCD), integrated over each fine pixel; then the fine
+pixels are summed back into the CCD's (:func:`bin_pixels`). That kernel reaches out to
+``rings`` dark rings and is normalised to one: the wings' flux goes back into the core, and the
+fine grid snaps a resolved spot's sub-pixel position.
 """
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy.signal import fftconvolve
-from scipy.special import j1
+from scipy.special import j0, j1
 
-__all__ = ["airy_kernel", "bin_pixels", "diffract"]
+__all__ = [
+    "airy_deviations",
+    "airy_kernel",
+    "airy_radius_px",
+    "airy_scale_px",
+    "airy_v_quantile",
+    "bin_pixels",
+    "diffract",
+]
 
 
 def airy_kernel(
@@ -51,3 +66,52 @@ def diffract(fine: NDArray[np.floating], kernel: NDArray[np.float64]) -> NDArray
     block is lost, so the block should reach a few Airy radii beyond the spot."""
     # An FFT's round-off leaves tiny negative values where there is no light: clip them.
     return np.maximum(fftconvolve(np.asarray(fine, dtype=np.float64), kernel, mode="same"), 0.0)
+
+
+# --- per-sample diffraction: each traced sample deviated by a draw from the Airy pattern ---------
+
+#: The tabulated radial CDF reaches this far in v; beyond it ``1 − EE = 2/(π v)`` (to O(v⁻³)).
+_V_TABLE = 5000.0
+
+
+@functools.lru_cache(maxsize=1)
+def _ee_table() -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``(v, EE(v))``: the Airy encircled energy ``1 − J₀(v)² − J₁(v)²`` on a fine grid of v."""
+    v = np.linspace(0.0, _V_TABLE, 1_000_001)
+    ee = np.maximum.accumulate(1.0 - j0(v) ** 2 - j1(v) ** 2)
+    return v, ee
+
+
+def airy_v_quantile(u: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The v whose encircled energy is ``u`` (0 ≤ u < 1): the inverse of ``1 − J₀² − J₁²``, untruncated."""
+    v, ee = _ee_table()
+    u = np.asarray(u, dtype=np.float64)
+    tail = u > ee[-1]
+    out = np.interp(u, ee, v)
+    out[tail] = 2.0 / (np.pi * np.maximum(1.0 - u[tail], 1e-300))
+    return out
+
+
+def airy_scale_px(
+    pixel_pitch_m: float, wavelength_m: float, pupil_diameter_m: float, image_distance_m: float
+) -> float:
+    """CCD pixels per unit of ``v = π D r / (λ z_i)``: ``λ z_i / (π D p)``."""
+    return wavelength_m * image_distance_m / (np.pi * pupil_diameter_m * pixel_pitch_m)
+
+
+def airy_radius_px(fraction: float, scale_px: float) -> float:
+    """Radius (px) of the circle that holds ``fraction`` of the Airy pattern's flux."""
+    return float(airy_v_quantile(np.array([fraction]))[0]) * scale_px
+
+
+def airy_deviations(
+    rng: np.random.Generator, n: int, scale_px: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``n`` deviations ``(dx, dy)`` (px) drawn from the Airy PSF, wings untruncated.
+
+    The radius is the inverse of the encircled energy ``EE(v) = 1 − J₀(v)² − J₁(v)²``; the
+    azimuth uniform. ``scale_px``: :func:`airy_scale_px`.
+    """
+    r = airy_v_quantile(rng.random(n)) * scale_px
+    phi = rng.random(n) * (2.0 * np.pi)
+    return r * np.cos(phi), r * np.sin(phi)

@@ -30,7 +30,14 @@ from avubench.optics.forward import predict_spot, source_direction
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.instrument import Instrument
 from avubench.scenes.ccd import ROI, ThinLensCCD
-from avubench.scenes.diffraction import airy_kernel, bin_pixels, diffract
+from avubench.scenes.diffraction import (
+    airy_deviations,
+    airy_kernel,
+    airy_radius_px,
+    airy_scale_px,
+    bin_pixels,
+    diffract,
+)
 from avubench.scenes.layout import Layout, layout
 from avubench.scenes.materials import conductor_ior, normal_reflectance
 from avubench.scenes.mirror import mirror_shapes
@@ -43,6 +50,8 @@ __all__ = ["IRRADIANCE_UNIT", "RenderedFrame", "auto_roi", "predicted_spots", "r
 
 #: Physical unit of the rendered image.
 IRRADIANCE_UNIT = "W/m^2"
+#: Traced samples: ``(x_px, y_px, L · weight)`` arrays.
+Samples = tuple[np.ndarray, np.ndarray, np.ndarray]
 #: Samples per drjit launch, to bound memory on full frames.
 _BATCH_SAMPLES = 1 << 22
 
@@ -191,35 +200,78 @@ def _sub_seed(seed: int, part: int) -> int:
     return int(np.random.SeedSequence([seed, part]).generate_state(1)[0])
 
 
-def _trace_wavefronts(mi, dr, scene, lay, source, ccd, sampler, roi, spp, seed, bounces, wl) -> np.ndarray:  # noqa: ANN001
-    """Sum of ``L · weight`` over each pixel's samples, traced in drjit wavefronts of ≤ 2²² samples."""
-    image = np.zeros(roi.size, dtype=np.float64)
+def _trace_wavefronts(mi, dr, scene, lay, source, ccd, sampler, corners, spp, seed, bounces, wl) -> Samples:  # noqa: ANN001
+    """Per-sample ``(x_px, y_px, L · weight)`` of ``spp`` samples of each pixel of ``corners``
+    (its lower corners ``(col − ½, row − ½)``), traced in drjit wavefronts of ≤ 2²² samples."""
+    cx, cy = corners
+    parts = []
     per_batch = max(1, _BATCH_SAMPLES // spp)
-    for batch, first in enumerate(range(0, roi.size, per_batch)):
-        n_pix = min(per_batch, roi.size - first)
+    for batch, first in enumerate(range(0, len(cx), per_batch)):
+        n_pix = min(per_batch, len(cx) - first)
         sampler.set_samples_per_wavefront(spp)
         sampler.seed(_sub_seed(seed, batch), n_pix * spp)
-        _, o, d, weight = ccd.reverse_rays(mi, dr, sampler, roi, first, n_pix, spp)
+        x, y, o, d, weight = ccd.rays_at(
+            mi, dr, sampler, cx[first : first + n_pix], cy[first : first + n_pix], spp
+        )
         L = trace(mi, dr, scene, lay, source, o, d, sampler, bounces, wl)
-        # Samples are pixel-major, spp to a pixel: summing them in numpy, in a fixed order,
-        # keeps frames bit-identical (threaded atomic adds would not).
-        values = np.asarray(L * weight, dtype=np.float64).reshape(n_pix, spp)
-        image[first : first + n_pix] = values.sum(axis=1)
-    return image
+        parts.append(tuple(np.asarray(a, dtype=np.float64) for a in (x, y, L * weight)))
+    return tuple(np.concatenate([p[i] for p in parts]) for i in range(3))
 
 
-def _trace_scalar(mi, dr, scene, lay, source, ccd, sampler, roi, spp, seed, bounces, wl) -> np.ndarray:  # noqa: ANN001
-    """The same sum, one sample at a time: the ``scalar_*`` fallback (slow, but the same physics)."""
-    image = np.zeros(roi.size, dtype=np.float64)
-    for i in range(roi.size):
+def _trace_scalar(mi, dr, scene, lay, source, ccd, sampler, corners, spp, seed, bounces, wl) -> Samples:  # noqa: ANN001
+    """The same samples, one at a time: the ``scalar_*`` fallback (slow, but the same physics)."""
+    out = np.zeros((3, len(corners[0]) * spp))
+    for i, (x0, y0) in enumerate(zip(*corners, strict=True)):
         sampler.seed(_sub_seed(seed, i))
-        x0, y0 = roi.x0 + i % roi.width - 0.5, roi.y0 + i // roi.width - 0.5
-        for _ in range(spp):
+        for j in range(spp):
             pos = sampler.next_2d()
-            o, d, weight = ccd.ray_through(mi, dr, x0 + pos.x, y0 + pos.y, sampler.next_2d())
-            image[i] += float(trace(mi, dr, scene, lay, source, o, d, sampler, bounces, wl)) * float(weight)
+            x, y = x0 + pos.x, y0 + pos.y
+            o, d, weight = ccd.ray_through(mi, dr, x, y, sampler.next_2d())
+            L = float(trace(mi, dr, scene, lay, source, o, d, sampler, bounces, wl)) * float(weight)
+            out[:, i * spp + j] = (x, y, L)
             sampler.advance()
-    return image
+    return out[0], out[1], out[2]
+
+
+def footprint_corners(
+    roi: ROI, spots: dict[str, tuple[float, float]] | None, radius_px: float | None, k: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Lower corners (fine px) of the fine pixels of ``roi`` (split ``k × k``) that the
+    geometric spots can light: those whose centre lies within ``radius_px`` (CCD px) plus a
+    fine pixel's half-diagonal of a spot; all of ``roi`` when ``spots`` is None."""
+    cols, rows = np.meshgrid(
+        np.arange(roi.x0 * k, (roi.x0 + roi.width) * k), np.arange(roi.y0 * k, (roi.y0 + roi.height) * k)
+    )
+    cols, rows = cols.ravel(), rows.ravel()
+    if spots is not None and radius_px is not None:
+        reach = radius_px * k + math.sqrt(0.5)
+        keep = np.zeros(cols.shape, dtype=bool)
+        for x, y in spots.values():
+            fx, fy = k * x + (k - 1) / 2.0, k * y + (k - 1) / 2.0
+            keep |= (cols - fx) ** 2 + (rows - fy) ** 2 <= reach * reach
+        cols, rows = cols[keep], rows[keep]
+    return cols - 0.5, rows - 0.5
+
+
+def _deposit(shape: tuple[int, int], x: np.ndarray, y: np.ndarray, value: np.ndarray) -> np.ndarray:
+    """Sum of ``value`` over the pixels (``img[row, col]``) that the positions ``(x, y)`` px fall in."""
+    h, w = shape
+    ix, iy = np.floor(x + 0.5).astype(np.int64), np.floor(y + 0.5).astype(np.int64)
+    ok = (ix >= 0) & (ix < w) & (iy >= 0) & (iy < h)
+    return np.bincount(iy[ok] * w + ix[ok], weights=value[ok], minlength=h * w).reshape(h, w)
+
+
+def grow_roi(roi: ROI, camera: Camera, px: float) -> ROI:
+    """``roi`` grown by ``px`` pixels on every side, within the frame."""
+    g = math.ceil(px)
+    x0, y0 = max(0, roi.x0 - g), max(0, roi.y0 - g)
+    x1 = min(camera.width_px, roi.x0 + roi.width + g)
+    y1 = min(camera.height_px, roi.y0 + roi.height + g)
+    return ROI(x0, y0, x1 - x0, y1 - y0)
+
+
+#: Share of the Airy pattern's flux that the reported ROI holds (the rest is still deposited).
+DIFFRACTION_ROI_FRACTION = 0.999
 
 
 def trace_image(
@@ -233,15 +285,29 @@ def trace_image(
     roi: ROI,
     spp: int,
     seed: int,
-) -> tuple[np.ndarray, int]:
-    """The CCD irradiance (W m⁻², full frame, zero outside ``roi``) of ``scene`` lit by ``source``.
+    spots: dict[str, tuple[float, float]] | None = None,
+    radius_px: float | None = None,
+) -> tuple[np.ndarray, int, ROI]:
+    """The CCD irradiance (W m⁻², full frame) of ``scene`` lit by ``source``.
 
-    Traces ``spp`` samples per CCD pixel of ``roi``; with diffraction on, on pixels split k × k
-    (``inst.sensor.supersample``), convolved with the Airy pattern and binned back. Returns the
-    frame and the samples per CCD pixel actually taken.
+    Traces ``spp`` samples per CCD pixel of ``roi``, on pixels split k × k
+    (``inst.sensor.supersample``) when diffraction is on. ``settings.trace``:
+
+    - ``"footprint"`` (default): only the fine pixels within ``radius_px`` of a spot of
+      ``spots`` (every pixel of ``roi`` without them), and only the bounces the scene needs (one
+      for a first-surface mirror); each sample lands where it was traced, or, with diffraction,
+      moved by a draw from the Airy pattern (:func:`scenes.diffraction.airy_deviations`, taken
+      four times, turned by quarter turns, so that the draws move no centroid).
+    - ``"roi"``: the legacy path, every fine pixel of ``roi``, ``settings.max_bounces``, the
+      fine image convolved with the Airy kernel and binned back.
+
+    Returns the frame, the samples per CCD pixel actually taken, and the ROI that holds the
+    light (grown by the radius holding :data:`DIFFRACTION_ROI_FRACTION` of the Airy flux).
     """
     r = settings
-    k = inst.sensor.supersample if inst.sensor.on("diffraction") else 1
+    diffraction = inst.sensor.on("diffraction")
+    k = inst.sensor.supersample if diffraction else 1
+    legacy = r.trace == "roi"
     cam = inst.camera
     if k > 1:  # k × k finer pixels over the same area: fine pixel j = k·i … k·i + k − 1
         cx, cy = cam.c_px
@@ -253,37 +319,41 @@ def trace_image(
             cx_px=k * cx + (k - 1) / 2.0,
             cy_px=k * cy + (k - 1) / 2.0,
         )
-    fine = ROI(roi.x0 * k, roi.y0 * k, roi.width * k, roi.height * k)
     sampler = mi.load_dict(
         {"type": r.sampler, "sample_count": sampler_spp(r.sampler, max(1, spp // (k * k)))}
     )
     n = sampler.sample_count()
     ccd = ThinLensCCD(cam, lay.pupil_radius_m)
-    args = (
-        mi,
-        dr,
-        scene,
-        lay,
-        source,
-        ccd,
-        sampler,
-        fine,
-        n,
-        seed,
-        r.max_bounces,
-        inst.source.wavelength_nm,
-    )
-    image = _trace_wavefronts(*args) if dr.is_jit_v(mi.Float) else _trace_scalar(*args)
-    image = (image / n).reshape(fine.height, fine.width)
-    if k > 1:
-        kernel = airy_kernel(
-            cam.pixel_pitch_m, inst.source.wavelength_m, 2 * lay.pupil_radius_m, cam.image_distance_m
-        )
-        image = bin_pixels(diffract(image, kernel), k)
-    frame = np.zeros((inst.camera.height_px, inst.camera.width_px), dtype=np.float32)
-    frame[roi.slices()] = image
-    spp = n * k * k  # samples per CCD pixel
-    return frame, spp
+    corners = footprint_corners(roi, None if legacy else spots, radius_px, k)
+    bounces = r.max_bounces if legacy or lay.front is not None else min(r.max_bounces, 1)
+    args = (mi, dr, scene, lay, source, ccd, sampler, corners, n, seed, bounces, inst.source.wavelength_nm)
+    x, y, value = _trace_wavefronts(*args) if dr.is_jit_v(mi.Float) else _trace_scalar(*args)
+    shape = (inst.camera.height_px, inst.camera.width_px)
+    D, zi = 2 * lay.pupil_radius_m, inst.camera.image_distance_m
+    scale = airy_scale_px(inst.camera.pixel_pitch_m, inst.source.wavelength_m, D, zi)
+    if legacy:
+        fine = ROI(roi.x0 * k, roi.y0 * k, roi.width * k, roi.height * k)
+        # Samples are pixel-major, n to a pixel: summing them in numpy, in a fixed order,
+        # keeps frames bit-identical (threaded atomic adds would not).
+        image = (value.reshape(-1, n).sum(axis=1) / n).reshape(fine.height, fine.width)
+        if k > 1:
+            kernel = airy_kernel(cam.pixel_pitch_m, inst.source.wavelength_m, D, zi)
+            image = bin_pixels(diffract(image, kernel), k)
+        frame = np.zeros(shape, dtype=np.float32)
+        frame[roi.slices()] = image
+        return frame, n * k * k, roi
+    lit = value != 0.0
+    x, y, value = x[lit], y[lit], value[lit] / (n * k * k)
+    if k > 1:  # fine pixel positions → CCD pixel positions
+        x, y = (x - (k - 1) / 2.0) / k, (y - (k - 1) / 2.0) / k
+    if diffraction:
+        rng = np.random.default_rng(np.random.SeedSequence([seed, 0xD1FF]))
+        dx, dy = airy_deviations(rng, len(value), scale)
+        x = np.concatenate([x + dx, x - dy, x - dx, x + dy])
+        y = np.concatenate([y + dy, y + dx, y - dy, y - dx])
+        value = np.tile(value / 4.0, 4)
+        roi = grow_roi(roi, inst.camera, airy_radius_px(DIFFRACTION_ROI_FRACTION, scale))
+    return _deposit(shape, x, y, value).astype(np.float32), n * k * k, roi
 
 
 def render_frame(
@@ -315,11 +385,8 @@ def render_frame(
         source = dataclasses.replace(source, housing=housing_glow(inst, lay))
     spots = predicted_spots(inst, lay, g)
     c = inst.camera
-    roi = (
-        ROI(0, 0, c.width_px, c.height_px)
-        if full
-        else auto_roi(c, r, spots, spot_radius_px(inst, lay, source))
-    )
+    radius = spot_radius_px(inst, lay, source)
+    roi = ROI(0, 0, c.width_px, c.height_px) if full else auto_roi(c, r, spots, radius)
     scene = mi.load_dict({"type": "scene", **mirror_shapes(mi, inst, lay, spectral=mi.is_spectral)})
     t_scene = time.perf_counter() - t0
     # Irradiance is linear in the source's radiance: trace a unit source and scale the image,
@@ -333,7 +400,10 @@ def render_frame(
                 unit.housing, beam_irradiance_W_m2=unit.housing.beam_irradiance_W_m2 / peak
             ),
         )
-    frame, spp = trace_image(mi, dr, inst, r, scene, lay, unit, roi, spp, seed)
+    # The housing's glow lands far from the spots: with stray light, or a full frame, every
+    # pixel of the ROI is traced.
+    reach = None if full or unit.housing is not None else spots
+    frame, spp, roi = trace_image(mi, dr, inst, r, scene, lay, unit, roi, spp, seed, reach, radius)
     frame *= np.float32(peak)
     total = time.perf_counter() - t0
     timings = {"scene_s": t_scene, "trace_s": total - t_scene}

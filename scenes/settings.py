@@ -25,6 +25,10 @@ class RenderSettings:
         longest light path, in surface interactions.
     spectral
         use a spectral variant, monochromatic at the source's wavelength.
+    trace
+        ``"footprint"``: trace only what the spots can light and the bounces the scene needs,
+        diffraction per sample; ``"roi"``: the legacy path (every ROI pixel, ``max_bounces``,
+        the fine image convolved with a truncated Airy kernel).
     """
 
     spp: int = 8464
@@ -34,3 +38,4 @@ class RenderSettings:
     seed: int = 1
     max_bounces: int = 8
     spectral: bool = False
+    trace: str = "footprint"

@@ -69,5 +69,5 @@ def render_star(
     blur_px = lay.pupil_radius_m * abs(cam.defocus_m) / cam.focal_length_m / cam.pixel_pitch_m
     roi: ROI = auto_roi(cam, settings, {"main": spot}, radius_px + blur_px + 1.0)
     scene = mi.load_dict({"type": "scene"})
-    frame, spp = trace_image(mi, dr, inst, settings, scene, lay, source, roi, settings.spp, seed)
+    frame, spp, roi = trace_image(mi, dr, inst, settings, scene, lay, source, roi, settings.spp, seed)
     return RenderedFrame(frame, roi, spp, seed, mi.variant(), 0.0, {"main": spot})

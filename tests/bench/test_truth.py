@@ -48,7 +48,11 @@ def spot_from_record(t: dict) -> tuple[float, float]:
 @pytest.mark.parametrize("defocus", [True, False])
 def test_the_record_alone_reproduces_its_spot_at_the_field_edge(defocus):
     bench = load_bench(
-        overrides=[f"effects.defocus={str(defocus).lower()}", "camera.defocus_um=400", "source.reticle_x_um=90"]
+        overrides=[
+            f"effects.defocus={str(defocus).lower()}",
+            "camera.defocus_um=400",
+            "source.reticle_x_um=90",
+        ]
     )
     d_phi, d_psi = offsets_for_spot(bench, (1010.0, 15.0))  # near the corner of the 1024² CCD
     t = json.loads(json.dumps(truth_record(bench, bench.gimbal_angles().offset(d_phi, d_psi, 0.0))))

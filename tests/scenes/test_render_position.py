@@ -33,8 +33,10 @@ def test_position_over_the_field_at_three_defocus_values():
 @pytest.mark.parametrize("defocus_um", POSITION_GRID["defocus_um"])
 def test_position_of_the_default_pinhole(defocus_um):
     # A sharp-edged disk: its reference needs a finer quadrature in the pixel (32²; 16² is
-    # still 0.005 px off at focus).
+    # still 0.005 px off at focus). Its render noise at 67² samples a pixel is about 0.003 px;
+    # tracing only the lit pixels makes 4 × the samples cheap: 134², about 0.0015 px.
     bench = small_bench(
+        "render.spp=17956",
         "effects.vignetting=false",
         f"camera.defocus_um={defocus_um}",
         "gimbal.offset_phi_arcsec=800",
