@@ -270,6 +270,8 @@ def grow_roi(roi: ROI, camera: Camera, px: float) -> ROI:
     return ROI(x0, y0, x1 - x0, y1 - y0)
 
 
+#: Fewest draws of the Airy pattern in a frame (:func:`trace_image`).
+DIFFRACTION_DRAWS = 1 << 19
 #: Share of the Airy pattern's flux that the reported ROI holds (the rest is still deposited).
 DIFFRACTION_ROI_FRACTION = 0.999
 
@@ -297,7 +299,8 @@ def trace_image(
       ``spots`` (every pixel of ``roi`` without them), and only the bounces the scene needs (one
       for a first-surface mirror); each sample lands where it was traced, or, with diffraction,
       moved by a draw from the Airy pattern (:func:`scenes.diffraction.airy_deviations`, taken
-      four times, turned by quarter turns, so that the draws move no centroid).
+      four times, turned by quarter turns, so that the draws move no centroid; a sample takes
+      several draws where few samples are lit, :data:`DIFFRACTION_DRAWS` in all at least).
     - ``"roi"``: the legacy path, every fine pixel of ``roi``, ``settings.max_bounces``, the
       fine image convolved with the Airy kernel and binned back.
 
@@ -347,11 +350,15 @@ def trace_image(
     if k > 1:  # fine pixel positions → CCD pixel positions
         x, y = (x - (k - 1) / 2.0) / k, (y - (k - 1) / 2.0) / k
     if diffraction:
+        # A sharp point source lights few samples: each takes m draws, so that the pattern
+        # is drawn at least DIFFRACTION_DRAWS times.
+        m = max(1, -(-DIFFRACTION_DRAWS // (4 * max(1, len(value)))))
         rng = np.random.default_rng(np.random.SeedSequence([seed, 0xD1FF]))
-        dx, dy = airy_deviations(rng, len(value), scale)
+        dx, dy = airy_deviations(rng, m * len(value), scale)
+        x, y, value = np.tile(x, m), np.tile(y, m), np.tile(value / (4.0 * m), m)
         x = np.concatenate([x + dx, x - dy, x - dx, x + dy])
         y = np.concatenate([y + dy, y + dx, y - dy, y - dx])
-        value = np.tile(value / 4.0, 4)
+        value = np.tile(value, 4)
         roi = grow_roi(roi, inst.camera, airy_radius_px(DIFFRACTION_ROI_FRACTION, scale))
     return _deposit(shape, x, y, value).astype(np.float32), n * k * k, roi
 
