@@ -13,11 +13,16 @@ Run: ``.venv/bin/python benchmarks/render.py [--frames K] [--size N] [--skip-ful
    times is the ROI's speed-up at equal accuracy.
 
 Target (issue "Render"): an ROI frame with render noise ≤ 0.002 px in ≤ 0.2 s on 2 cores.
+
+3. ``--compare``: the default frame on the legacy path (``render.trace = "roi"``: every ROI
+   pixel, 8 bounces, the fine image convolved with the truncated Airy kernel) and on the
+   footprint path, alternating frame by frame in one run, and their ratio (issue 12: ≤ 0.25×).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -38,15 +43,16 @@ def centroid(frame) -> np.ndarray:
     return np.array([(img * cols).sum() / t + frame.roi.x0, (img * rows).sum() / t + frame.roi.y0])
 
 
-def roi_runs(bench, spp: int, frames: int) -> tuple[float, float]:
+def roi_runs(bench, spp: int, frames: int, trace: str | None = None) -> tuple[float, float]:
     """(seconds per frame, RMS centroid spread in px) over ``frames`` seeds."""
-    render_frame(
-        *bench.render_inputs(), spp=spp, seed=10_000
-    )  # warm-up: compiles this sample count's kernels
+    inst, settings = bench.render_inputs()
+    if trace is not None:
+        settings = dataclasses.replace(settings, trace=trace)
+    render_frame(inst, settings, spp=spp, seed=10_000)  # warm-up: compiles this sample count's kernels
     c, t = [], []
     for seed in range(frames):
         t0 = time.perf_counter()
-        f = render_frame(*bench.render_inputs(), spp=spp, seed=seed + 1)
+        f = render_frame(inst, settings, spp=spp, seed=seed + 1)
         t.append(time.perf_counter() - t0)
         c.append(centroid(f))
     c = np.array(c)
@@ -59,12 +65,15 @@ def main() -> int:
     ap.add_argument("--frames", type=int, default=20, help="seeds per sample count (default 20)")
     ap.add_argument("--size", type=int, default=256, help="CCD of N × N pixels (default 256)")
     ap.add_argument("--skip-full", action="store_true", help="skip the (slow) full frame")
+    ap.add_argument("--compare", action="store_true", help="only the legacy against the footprint path")
     args = ap.parse_args()
     bench = load_bench(overrides=[f"camera.width_px={args.size}", f"camera.height_px={args.size}"])
     c, r = bench.camera, bench.render
     print(f"machine: {machine_description()}")
     print(f"bench: default, {c.width_px}×{c.height_px} CCD, sampler {r.sampler}, default spp {r.spp}")
     print()
+    if args.compare:
+        return compare(bench, r.spp, args.frames)
     print(f"{'spp':>7} {'s/frame':>9} {'centroid noise px':>18} {'ROI px':>8}")
     results = {}
     for spp in (1369, 4489, 8464, 16129):
@@ -87,6 +96,22 @@ def main() -> int:
         print(f"full frame at spp {spp}: {s_full:.2f} s, {full.roi.width}×{full.roi.height} px")
         print(f"ROI speed-up at equal accuracy: {s_full / s_roi:.0f}×")
         print(f"(same seed, full minus ROI centroid: {d:.2e} px)")
+    return 0
+
+
+def compare(bench, spp: int, frames: int) -> int:
+    """The legacy and the footprint path, side by side, rounds alternating (a shared machine)."""
+    rows = {"roi": [], "footprint": []}
+    for _ in range(3):
+        for trace in rows:
+            rows[trace].append(roi_runs(bench, spp, frames, trace))
+    print(f"{'path':>10} {'s/frame':>9} {'centroid noise px':>18}  (median of 3 rounds of {frames} seeds)")
+    med = {}
+    for trace, runs in rows.items():
+        s, noise = (float(np.median([r[i] for r in runs])) for i in (0, 1))
+        med[trace] = s
+        print(f"{trace:>10} {s:>9.4f} {noise:>18.5f}")
+    print(f"footprint / roi time: {med['footprint'] / med['roi']:.3f}× (target ≤ 0.25×)")
     return 0
 
 
