@@ -70,7 +70,10 @@ def test_the_frame_bound_is_what_the_maximum_likelihood_fit_reaches(dataset):
     xy = np.array([(c.x, c.y) for c in (measure(detect_frame(inst, irr, seed).dn, inst, "mle", solve=False)
                                          .centroid for seed in range(60))])  # fmt: skip
     b = frame_bound(ds, 0)
-    assert b.signal_e == pytest.approx(ds.truth(0)["spot_mean_electrons_e"], rel=1e-3)
+    # The bound's window (±8 px) holds the spot but for the Airy wings beyond it: less than what lies
+    # outside the circle it holds (r = 8.5 px, 0.24 % at f/2, 650 nm, 13 µm pixels), yet some.
+    held = b.signal_e / ds.truth(0)["spot_mean_electrons_e"]
+    assert 1 - 0.0024 < held < 0.9995
     assert 0.55 < b.width_px < 0.75  # the default spot's Gaussian-equivalent RMS width
     scatter = np.std(xy, axis=0, ddof=1)
     assert scatter / np.array([b.crb_x_px, b.crb_y_px]) == pytest.approx([1.0, 1.0], abs=0.25)
