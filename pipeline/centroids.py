@@ -15,7 +15,10 @@ Fisher information.
 - ``gauss``: least-squares fit of the pixel-integrated Gaussian (:mod:`pipeline.psf`);
 - ``mle``: Poisson maximum-likelihood fit of the same model to the background-subtracted
   counts, the background's noise σ folded in by the shifted-Poisson approximation
-  (counts − background + σ² ~ Poisson(μ + σ²)); it reaches the Cramér–Rao bound
+  (counts − background + σ² ~ Poisson(μ + σ²)), started from the moments and maximised by
+  Newton's method in NumPy (the exact Hessian of the likelihood, Levenberg–Marquardt damping by
+  the Fisher information, the bounds σ > 0.1 px, N > 0 kept by an active set) to the maximum
+  itself (the gradient within 1e-5 of the parameters' own σ); it reaches the Cramér–Rao bound
   (:mod:`pipeline.crb`).
 """
 
@@ -27,9 +30,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import least_squares, minimize
+from scipy.optimize import least_squares
 
-from avubench.pipeline.psf import gaussian_pixels, gaussian_pixels_and_grad, gaussian_pixels_grad
+from avubench.pipeline.psf import gaussian_pixels, gaussian_pixels_derivatives, gaussian_pixels_grad
 
 __all__ = ["METHODS", "Centroid", "Cutout", "centroid"]
 
@@ -188,34 +191,102 @@ def gauss(c: Cutout) -> Centroid:
     )
 
 
+_NAMES = ("x0", "y0", "sigma", "N", "b")
+
+
+def _poisson_terms(
+    x: NDArray[np.float64], y: NDArray[np.float64], d: NDArray[np.float64], r2: float, p: NDArray[np.float64]
+) -> tuple[float, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The shifted-Poisson negative log-likelihood ``Σ μ' − d·ln μ'`` (``μ' = μ + r2``, ``d`` the
+    shifted counts) at ``p`` = (x0 px, y0 px, σ px, N counts, b counts), its gradient, its Hessian
+    and its Fisher information (the expected Hessian, 5 × 5), from one separable evaluation of the
+    model and its derivatives."""
+    model, g, h = gaussian_pixels_derivatives(x, y, *p)
+    mu = np.maximum(model.ravel() + r2, 1e-12)
+    J = np.stack([g[n].ravel() for n in _NAMES])
+    w = 1.0 - d / mu
+    hess = (J * (d / (mu * mu))) @ J.T
+    for (a, b), v in h.items():
+        i, j = _NAMES.index(a), _NAMES.index(b)
+        hess[i, j] += float(w @ v.ravel())
+        hess[j, i] = hess[i, j]
+    return float((mu - d * np.log(mu)).sum()), J @ w, hess, (J / mu) @ J.T
+
+
+def _newton(
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    d: NDArray[np.float64],
+    r2: float,
+    p: NDArray[np.float64],
+    lo: NDArray[np.float64],
+    hi: NDArray[np.float64],
+    max_iter: int = 200,
+) -> tuple[NDArray[np.float64], bool]:
+    """Minimise :func:`_poisson_terms`'s likelihood from ``p`` inside the box ``[lo, hi]``: the fitted
+    parameters and whether they converged.
+
+    Levenberg–Marquardt on Newton's step: each step solves ``(H + λ·diag F) δ = −∇`` (``H`` the
+    Hessian, ``F`` the Fisher information) on the parameters that are free (one on its bound whose
+    gradient pushes it out stays there); it moves the centre at most one spot width (σ, at least
+    ½ px) and σ and N at most by half, and is clipped to the box. A step that lowers the likelihood
+    is taken and λ falls tenfold; one that does not (or that climbs) is refused and λ rises tenfold.
+    Converged when the gradient, measured by the Fisher information (``∇·F⁻¹·∇``), is below 1e-10
+    (every parameter within about 1e-5 of its own σ of the maximum), and when no step lowers the
+    likelihood any more, even at λ = 1e16 (its rounding reached: a spot much narrower than a
+    pixel, whose position inside the pixel the likelihood barely sees, ends so); not converged
+    after ``max_iter`` steps."""
+    f, grad, hess, info = _poisson_terms(x, y, d, r2, p)
+    lam = 1e-3
+    for _ in range(max_iter):
+        free = ~(((p <= lo) & (grad > 0.0)) | ((p >= hi) & (grad < 0.0)))
+        sub = np.ix_(free, free)
+        gf = grad[free]
+        try:
+            measure = float(gf @ np.linalg.solve(info[sub], gf))
+        except np.linalg.LinAlgError:
+            measure = math.inf
+        if measure < 1e-10:
+            return p, True
+        while True:
+            try:
+                step = np.linalg.solve(hess[sub] + lam * np.diag(np.diag(info[sub])), -gf)
+            except np.linalg.LinAlgError:
+                step = None
+            if step is not None and float(gf @ step) < 0.0:
+                delta = np.zeros_like(p)
+                delta[free] = step
+                limit = np.array([max(p[2], 0.5), max(p[2], 0.5), 0.5 * p[2], 0.5 * p[3], np.inf])
+                trial = np.clip(
+                    p + delta * min(1.0, float(np.min(limit / np.maximum(np.abs(delta), 1e-300)))), lo, hi
+                )
+                f_t, grad_t, hess_t, info_t = _poisson_terms(x, y, d, r2, trial)
+                if f_t < f:
+                    p, f, grad, hess, info = trial, f_t, grad_t, hess_t, info_t
+                    lam = max(lam / 10.0, 1e-12)
+                    break
+            lam *= 10.0
+            if lam > 1e16:
+                return p, True
+    return p, False
+
+
 def mle(c: Cutout) -> Centroid:
-    """Poisson maximum-likelihood fit of the pixel-integrated Gaussian (shifted Poisson for read noise)."""
+    """Poisson maximum-likelihood fit of the pixel-integrated Gaussian (shifted Poisson for read noise).
+
+    Started from the moments (:func:`com`, the second-moment width, the summed counts), fitted by
+    :func:`_newton`; flagged ``no_convergence`` when it did not converge."""
     x, y = c.grid()
     r2 = max(c.noise**2, 1e-12)
     d = np.maximum(c.data - c.background + r2, 0.0).ravel()
-
-    def nll(p: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
-        model, g = gaussian_pixels_and_grad(x, y, *p)
-        mu = np.maximum(model.ravel() + r2, 1e-12)
-        dmu = np.stack([g[n].ravel() for n in ("x0", "y0", "sigma", "N", "b")])
-        w = 1.0 - d / mu
-        return float((mu - d * np.log(mu)).sum()), dmu @ w
-
-    start = gauss(c)
     p0 = _start(c)
     p0[4] = 0.0  # the fitted background is what is left after subtracting c.background
-    if math.isfinite(start.x):
-        p0[:4] = [start.x, start.y, start.extra["sigma_px"], max(start.extra["flux"], 1.0)]
     lo, hi = _bounds(c)
     lo[4], hi[4] = -r2 + 1e-9, np.inf
-    p0 = np.clip(p0, lo, hi)
-    fit = minimize(nll, p0, jac=True, method="L-BFGS-B", bounds=list(zip(lo, hi, strict=True)),
-                   options={"ftol": 1e-13, "gtol": 1e-9, "maxiter": 2000})  # fmt: skip
-    # L-BFGS-B ends "abnormally" when its line search cannot improve an optimum already met
-    # at these tolerances: that is convergence, not failure.
-    flags = () if fit.success or "ABNORMAL" in str(fit.message) else ("no_convergence",)
-    sx, sy = _fisher_sigmas(c, fit.x)  # the variance model ignores c.background: p is above it
-    p = fit.x
+    lo_a, hi_a = np.array(lo), np.array(hi)
+    p, converged = _newton(x, y, d, r2, np.clip(p0, lo_a, hi_a), lo_a, hi_a)
+    flags = () if converged else ("no_convergence",)
+    sx, sy = _fisher_sigmas(c, p)  # the variance model ignores c.background: p is above it
     return Centroid(
         "mle", float(p[0]), float(p[1]), sx, sy, flags, {"sigma_px": float(p[2]), "flux": float(p[3])}
     )

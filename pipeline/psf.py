@@ -13,7 +13,12 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.special import erf
 
-__all__ = ["gaussian_pixels", "gaussian_pixels_and_grad", "gaussian_pixels_grad"]
+__all__ = [
+    "gaussian_pixels",
+    "gaussian_pixels_and_grad",
+    "gaussian_pixels_derivatives",
+    "gaussian_pixels_grad",
+]
 
 _SQRT2 = np.sqrt(2.0)
 _SQRT2PI = np.sqrt(2.0 * np.pi)
@@ -70,3 +75,42 @@ def _grad(f: tuple, sigma: float, N: float) -> dict[str, NDArray[np.float64]]:
         "N": ex * ey,
         "b": np.ones_like(ex * ey),
     }
+
+
+def gaussian_pixels_derivatives(
+    x: NDArray[np.float64], y: NDArray[np.float64], x0: float, y0: float, sigma: float, N: float, b: float
+) -> tuple[NDArray[np.float64], dict[str, NDArray[np.float64]], dict[tuple[str, str], NDArray[np.float64]]]:
+    """:func:`gaussian_pixels_and_grad` (the same floats) and the second derivatives of ``μ``: a dict
+    ``{(p, q): ∂²μ/∂p∂q}`` over ``p, q`` in ``x0, y0, sigma, N`` (``p`` before ``q`` in that order;
+    every pair with ``b``, and ``(N, N)``, is zero and left out). Px and counts as the parameters."""
+    f = _factors(x, y, x0, y0, sigma)
+    ax, bx, ay, by, ex, ey = f
+    g = _grad(f, sigma, N)
+    x1, xs, xxx, xxs, xss = _edge_terms(ax, bx, sigma)
+    y1, ys, yyy, yys, yss = _edge_terms(ay, by, sigma)
+    h = {
+        ("x0", "x0"): N * xxx * ey,
+        ("x0", "y0"): N * x1 * y1,
+        ("x0", "sigma"): N * (xxs * ey + x1 * ys),
+        ("x0", "N"): x1 * ey,
+        ("y0", "y0"): N * ex * yyy,
+        ("y0", "sigma"): N * (xs * y1 + ex * yys),
+        ("y0", "N"): ex * y1,
+        ("sigma", "sigma"): N * (xss * ey + 2.0 * xs * ys + ex * yss),
+        ("sigma", "N"): xs * ey + ex * ys,
+    }
+    return N * ex * ey + b, g, h
+
+
+def _edge_terms(a: NDArray[np.float64], b: NDArray[np.float64], sigma: float) -> tuple[NDArray, ...]:
+    """One axis' share ``ΔE = Φ(b) − Φ(a)`` (edges ``a``, ``b`` in σ): ``∂ΔE/∂c0``, ``∂ΔE/∂σ``,
+    ``∂²ΔE/∂c0²``, ``∂²ΔE/∂c0∂σ``, ``∂²ΔE/∂σ²`` (``c0`` the centre, px)."""
+    pa, pb = np.exp(-0.5 * a * a) / _SQRT2PI, np.exp(-0.5 * b * b) / _SQRT2PI
+    s2 = sigma * sigma
+    return (
+        (pa - pb) / sigma,
+        (a * pa - b * pb) / sigma,
+        (a * pa - b * pb) / s2,
+        ((a * a - 1.0) * pa - (b * b - 1.0) * pb) / s2,
+        ((a**3 - 2.0 * a) * pa - (b**3 - 2.0 * b) * pb) / s2,
+    )

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.optimize import minimize
 
 from avubench.pipeline.centroids import METHODS, Cutout, centroid
 from avubench.pipeline.crb import crb
-from avubench.pipeline.psf import gaussian_pixels
+from avubench.pipeline.psf import gaussian_pixels, gaussian_pixels_and_grad, gaussian_pixels_derivatives
 
 H = 8
 GRID = np.meshgrid(np.arange(-H, H + 1.0), np.arange(-H, H + 1.0))
@@ -66,3 +67,58 @@ def test_every_method_finds_a_clean_spot(method):
 def test_unknown_method_is_refused():
     with pytest.raises(ValueError, match="centroid method must be one of com, tcom, iwcog, gauss, mle"):
         centroid(Cutout(np.zeros((3, 3)), 0, 0, 0.0), "fancy")
+
+
+def test_the_second_derivatives_match_finite_differences_of_the_first():
+    x, y = np.arange(-6, 7.0)[None, :], np.arange(-6, 7.0)[:, None]
+    p = np.array([0.31, -0.42, 1.17, 1234.5, 3.0])
+    names = ("x0", "y0", "sigma", "N", "b")
+    mu, g, h = gaussian_pixels_derivatives(x, y, *p)
+    mu1, g1 = gaussian_pixels_and_grad(x, y, *p)
+    assert np.array_equal(mu, mu1) and all(np.array_equal(g[n], g1[n]) for n in names)
+    for i, a in enumerate(names):
+        for j in range(i, 5):
+            e = np.zeros(5)
+            e[j] = 1e-5 * max(1.0, abs(p[j]))
+            num = (
+                gaussian_pixels_and_grad(x, y, *(p + e))[1][a]
+                - gaussian_pixels_and_grad(x, y, *(p - e))[1][a]
+            ) / (2 * e[j])
+            ana = h.get((a, names[j]), np.zeros_like(mu))
+            assert np.abs(ana - num).max() <= 1e-8 * max(np.abs(num).max(), 1e-3), (a, names[j])
+
+
+def _reference_mle(c: Cutout, p0: np.ndarray) -> np.ndarray:
+    """An independent fit of the same likelihood: scipy's L-BFGS-B on the parameters in units of
+    their own spread, from ``p0`` (x0, y0, σ px, N counts, b counts above ``c.background``)."""
+    x, y = c.grid()
+    r2 = c.noise**2
+    d = np.maximum(c.data - c.background + r2, 0.0).ravel()
+    scale = np.array([0.01, 0.01, 0.01, np.sqrt(p0[3]), 1.0])
+
+    def nll(u):
+        p = p0 + scale * u
+        model, g = gaussian_pixels_and_grad(x, y, *p)
+        mu = model.ravel() + r2
+        J = np.stack([g[n].ravel() for n in ("x0", "y0", "sigma", "N", "b")])
+        return float((mu - d * np.log(mu)).sum()), scale * (J @ (1.0 - d / mu))
+
+    fit = minimize(
+        nll, np.zeros(5), jac=True, method="L-BFGS-B", options={"ftol": 0.0, "gtol": 1e-10, "maxiter": 5000}
+    )
+    return p0 + scale * fit.x
+
+
+def test_mle_is_the_maximum_an_independent_optimiser_finds():
+    rng = np.random.default_rng(13)
+    worst = 0.0
+    for _ in range(20):
+        x0, y0 = rng.uniform(-0.5, 0.5, 2)
+        sigma, N, b, r = rng.uniform(0.5, 2.0), 10 ** rng.uniform(3, 5), rng.uniform(0, 30), 3.0
+        d = rng.poisson(_spot(x0, y0, sigma, N, b)) + rng.normal(0.0, r, GRID[0].shape)
+        c = Cutout(d, -H, -H, b, np.sqrt(b + r * r))
+        fit = centroid(c, "mle")
+        ref = _reference_mle(c, np.array([x0, y0, sigma, N, 0.0]))
+        assert not fit.flags
+        worst = max(worst, abs(fit.x - ref[0]), abs(fit.y - ref[1]))
+    assert worst <= 1e-6
