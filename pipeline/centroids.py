@@ -247,7 +247,12 @@ def _newton(
         except np.linalg.LinAlgError:
             measure = math.inf
         if measure < 1e-10:
-            return p, True
+            # One more undamped step (Newton's convergence is quadratic): the maximum to rounding.
+            step = np.linalg.solve(hess[sub], -gf) if np.all(np.linalg.eigvalsh(hess[sub]) > 0) else 0.0
+            trial = p.copy()
+            trial[free] += step
+            trial = np.clip(trial, lo, hi)
+            return (trial if _poisson_terms(x, y, d, r2, trial)[0] <= f else p), True
         while True:
             try:
                 step = np.linalg.solve(hess[sub] + lam * np.diag(np.diag(info[sub])), -gf)
