@@ -1,11 +1,12 @@
 """Threads per process: BLAS and OpenMP pools pinned once, so per-frame fits never oversubscribe.
 
-The pipeline's ``mle`` and ``gauss`` centroids fit small models with scipy (L-BFGS-B), whose BLAS
-calls are far too small to gain from threads; with OpenBLAS's default of one thread per core in
-each of several busy processes (the CLI beside Dask workers, two workers on two cores) the fits
-ran 20× slower under load. :func:`pin_threads` limits every BLAS and OpenMP pool of the process to
-``n`` threads (threadpoolctl) for the rest of its life; the CLI calls it at start and each Dask
-task in its worker. drjit's own thread pool (the render) is set apart, per worker.
+The pipeline's ``mle`` (Newton's method in NumPy) and ``gauss`` (scipy's least squares) centroids
+fit small models whose BLAS calls are far too small to gain from threads; with OpenBLAS's
+default of one thread per core in each of several busy processes (the CLI beside Dask workers,
+two workers on two cores) the fits ran 20× slower under load. :func:`pin_threads` limits every
+BLAS and OpenMP pool of the process to ``n`` threads (threadpoolctl) for the rest of its life;
+the CLI calls it at start and each Dask task in its worker. drjit's own thread pool (the
+render) is set apart, per worker.
 """
 
 from __future__ import annotations
