@@ -3,12 +3,15 @@
 Run: ``.venv/bin/python benchmarks/dataset.py [--frames N]``
 
 The same plan (N frames of the default bench, 1024² CCD, a grid of spots over the field) is
-rendered twice in one run, into fresh folders, with 1 and with 2 worker processes; the
-cluster's start is counted. The stage costs are the medians over the frames of the times each
-task measured: scene build, trace (render and diffraction), sensor models, file writing. It
-also times planning 10⁵ frames of each sampling (the target is under a second). Each worker
-process renders whole frames, one at a time, with its share of the cores for drjit's LLVM
-thread pool (``dr.set_thread_count(cores // workers)``) and one BLAS thread.
+rendered three times in one run, into fresh folders: 1 worker process with one LLVM thread,
+2 workers with one each (the scaling with workers), and 1 worker with every core (what
+``--workers 1`` does); the cluster's start is counted. The stage costs are the medians over
+the frames of the times each task measured: scene build, trace (render and diffraction),
+sensor models, file writing. It also times planning 10⁵ frames of each sampling (the target
+is under a second). Each worker
+process renders whole frames, one at a time, with the threads given for drjit's LLVM thread
+pool (``dr.set_thread_count``; by default the cores shared out, ``cores // workers``) and one
+BLAS thread.
 """
 
 from __future__ import annotations
@@ -42,34 +45,37 @@ def main() -> int:
         t0 = time.perf_counter()
         plan_frames(bench, 100_000, sampling, seed=1)
         print(f"planning 100000 frames, {sampling}: {time.perf_counter() - t0:.2f} s")
+    cores = os.cpu_count() or 1
+    # (workers, drjit threads a worker): per-core scaling, and the default one worker with both cores.
+    configs = ((1, 1), (2, 1), (1, cores))
     fps, stages = {}, {}
     with tempfile.TemporaryDirectory() as tmp:
-        for workers in (1, 2):
-            out = Path(tmp) / f"w{workers}"
+        for workers, threads in configs:
+            out = Path(tmp) / f"w{workers}t{threads}"
             t0 = time.perf_counter()
-            run_dataset(bench, out, specs, workers=workers)
-            fps[workers] = len(specs) / (time.perf_counter() - t0)
+            run_dataset(bench, out, specs, workers=workers, llvm_threads=threads)
+            fps[workers, threads] = len(specs) / (time.perf_counter() - t0)
             rows = load_dataset(out).rows
-            stages[workers] = {
+            stages[workers, threads] = {
                 k: float(np.median([r[f"time_{k}"] for r in rows]))
                 for k in ("scene_s", "trace_s", "sensor_s", "write_s", "task_s")
             }
     print()
-    head = ("workers", "frames/s", "scene s", "trace s", "sensor s", "write s", "task s")
-    print(" ".join(f"{h:>{w}}" for h, w in zip(head, (8, 9, 8, 8, 9, 8, 7), strict=True)))
-    for w in (1, 2):
-        st = stages[w]
+    head = ("workers", "threads", "frames/s", "scene s", "trace s", "sensor s", "write s", "task s")
+    print(" ".join(f"{h:>{w}}" for h, w in zip(head, (8, 8, 9, 8, 8, 9, 8, 7), strict=True)))
+    for w, t in configs:
+        st = stages[w, t]
         print(
-            f"{w:>8} {fps[w]:>9.2f} {st['scene_s']:>8.3f} {st['trace_s']:>8.3f} {st['sensor_s']:>9.3f}"
-            f" {st['write_s']:>8.3f} {st['task_s']:>7.3f}"
+            f"{w:>8} {t:>8} {fps[w, t]:>9.2f} {st['scene_s']:>8.3f} {st['trace_s']:>8.3f}"
+            f" {st['sensor_s']:>9.3f} {st['write_s']:>8.3f} {st['task_s']:>7.3f}"
         )
-    cores = os.cpu_count() or 1
     print(
-        f"\nwork split: one frame a task, one task at a time a worker process; drjit's LLVM pool"
-        f" {max(1, cores // 1)} thread(s) with 1 worker, {max(1, cores // 2)} each with 2"
-        f" ({cores} cores); BLAS 1 thread a worker"
+        f"\nwork split: one frame a task, one task at a time a worker process, one BLAS thread a worker;"
+        f" drjit's LLVM pool as the threads column says ({cores} cores)"
     )
-    print(f"scaling, 2 workers / 1 worker: {fps[2] / fps[1]:.2f}× (target ≥ 1.8×)")
+    scaling = fps[2, 1] / fps[1, 1]
+    print(f"scaling, 2 workers / 1 worker at one LLVM thread each: {scaling:.2f}× (target ≥ 1.8×)")
+    print(f"2 workers (one thread each) / 1 worker with {cores} threads: {fps[2, 1] / fps[1, cores]:.2f}×")
     return 0
 
 

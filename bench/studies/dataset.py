@@ -423,6 +423,7 @@ def run_dataset(
     overwrite: bool = False,
     connect_timeout_s: float = 10.0,
     suite: dict[str, Any] | None = None,
+    llvm_threads: int | None = None,
 ) -> DatasetSummary:
     """Render ``specs`` into ``out_dir`` on Dask and write the set's files; a summary.
 
@@ -433,11 +434,14 @@ def run_dataset(
     done and raises ``KeyboardInterrupt``; the workers ignore the signal and print nothing.
     ``progress`` hears of each finished frame, stage ``"dataset"``. ``suite``: the benchmark suite
     the plan is (:meth:`avubench.bench.studies.suites.Suite.tag`), recorded in ``plan.json``.
+    ``llvm_threads``: drjit's threads in each worker (default: the cores shared out among the
+    local workers; a scheduler's workers keep drjit's own default).
     """
     from avubench.scenes.variant import configure_llvm
 
     configure_llvm()  # before any worker starts: they inherit DRJIT_LIBLLVM_PATH
     with dask_cluster(workers, scheduler, connect_timeout_s, DatasetError) as (client, threads):
+        threads = threads if llvm_threads is None else llvm_threads
         out = ensure_dir(out_dir)
         with folder_lock(out):
             check_plan(out, plan_fingerprint(bench, specs, suite), overwrite)
