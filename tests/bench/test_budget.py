@@ -21,6 +21,10 @@ def budget(tiny_budget: BudgetResult) -> BudgetResult:
     return tiny_budget
 
 
+def _run(budget: BudgetResult, run: str) -> list[dict]:
+    return [r for r in budget.frames if r["run"] == run]
+
+
 def test_a_run_switches_on_only_its_source() -> None:
     bench = load_bench(overrides=TINY)
     noise = next(s for s in SOURCES if s.name == "angle_sensor_noise")
@@ -44,11 +48,15 @@ def test_budget_runs_each_source_that_is_on(budget: BudgetResult) -> None:
     off = {e.source for e in budget.sources if not e.run}
     assert off == {"wander", "optics_second_surface", "optics_figure_error", "optics_stray_light"}
     # The passport error is fixed per instrument: every frame of the run carries the one draw,
-    # one to one (A_KE into α, h_KE into γ), so its contribution is that draw's size.
+    # one to one (A_KE into α, h_KE into γ) and with its sign (the solver believes the passport,
+    # so the estimate is off by −d): the mean of the run's paired difference from the floor is −d.
+    # (Its RMS also holds the render's own noise, which a spot moved by a few hundredths of an
+    # arcsecond samples anew: ≈ 0.04″ here.)
     drawn = instrument_draw(load_bench(overrides=TINY)).passport
-    passport = budget.entry("passport").contribution_arcsec["exact"]
-    assert passport["alpha"] == pytest.approx(abs(drawn[0]), abs=0.02)
-    assert passport["gamma"] == pytest.approx(abs(drawn[1]), abs=0.02)
+    for ang, d in zip(("alpha", "gamma"), drawn, strict=True):
+        diff = [p[f"exact_{ang}_error_arcsec"] - f[f"exact_{ang}_error_arcsec"]
+                for p, f in zip(_run(budget, "passport"), _run(budget, "floor"), strict=True)]  # fmt: skip
+        assert np.mean(diff) == pytest.approx(-d, abs=0.02), ang
     assert budget.protocol.runs == len(SOURCES) + 2 - len(off)
     floor = budget.entry("floor")
     assert floor.contribution_arcsec["exact"]["alpha"] == 0.0
