@@ -26,6 +26,7 @@ __all__ = [
     "airy_kernel",
     "airy_radius_px",
     "airy_scale_px",
+    "airy_v_draws",
     "airy_v_quantile",
     "bin_pixels",
     "diffract",
@@ -70,7 +71,8 @@ def diffract(fine: NDArray[np.floating], kernel: NDArray[np.float64]) -> NDArray
 
 # --- per-sample diffraction: each traced sample deviated by a draw from the Airy pattern ---------
 
-#: The tabulated radial CDF reaches this far in v; beyond it ``1 − EE = 2/(π v)`` (to O(v⁻³)).
+#: The tabulated radial CDF reaches this far in v; beyond it ``1 − EE = 2/(π v)``
+#: (to O(v⁻²): 10⁻⁴ of the tail there).
 _V_TABLE = 5000.0
 
 
@@ -92,6 +94,52 @@ def airy_v_quantile(u: NDArray[np.float64]) -> NDArray[np.float64]:
     return out
 
 
+#: Below this encircled energy the draws' table is uniform in √u; above it, in 1/(1 − u).
+_U_CORE = 0.99
+#: Intervals of each of the two tables.
+_N_TABLE = 1 << 18
+
+
+@functools.lru_cache(maxsize=1)
+def _inverse_tables() -> tuple[NDArray[np.float64], NDArray[np.float64], float, float]:
+    """``(core, tail, s0, s1)``: :func:`airy_v_quantile` on uniform grids, for lookup by index.
+
+    ``core[i]`` at ``√u = i·√0.99 / N`` (v ≈ 2√u near the centre: smooth in √u); ``tail[i]``
+    at ``s = 1/(1 − u) = s0 + i·(s1 − s0)/N`` from u = 0.99 to the end of the EE table (there
+    v ≈ 2s/π: nearly linear in s). Linear interpolation between neighbours stays between two
+    exact quantiles, so a draw's encircled energy is off by at most one interval (≤ 8·10⁻⁶ in u).
+    """
+    q = np.linspace(0.0, np.sqrt(_U_CORE), _N_TABLE + 1)
+    s0, s1 = 1.0 / (1.0 - _U_CORE), 1.0 / (1.0 - _ee_table()[1][-1])
+    s = np.linspace(s0, s1, _N_TABLE + 1)
+    return airy_v_quantile(q * q), airy_v_quantile(1.0 - 1.0 / s), s0, s1
+
+
+def _lookup(table: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``table`` linearly interpolated at the fractional indices ``x`` (0 ≤ x ≤ len − 1)."""
+    i = np.minimum(x.astype(np.int64), len(table) - 2)
+    lo = table[i]
+    return lo + (x - i) * (table[i + 1] - lo)
+
+
+def airy_v_draws(u: NDArray[np.float64]) -> NDArray[np.float64]:
+    """:func:`airy_v_quantile` by index into :func:`_inverse_tables` (no search): the draws' fast path.
+
+    Beyond the tables (u above the EE table's end) the tail ``v = 2/(π(1 − u))``, as there.
+    """
+    core, tail, s0, s1 = _inverse_tables()
+    u = np.asarray(u, dtype=np.float64)
+    out = np.empty_like(u)
+    inner = u < _U_CORE
+    out[inner] = _lookup(core, np.sqrt(u[inner]) * (_N_TABLE / np.sqrt(_U_CORE)))
+    s = 1.0 / (1.0 - u[~inner])
+    far = s >= s1
+    v = _lookup(tail, (np.minimum(s, s1) - s0) * (_N_TABLE / (s1 - s0)))
+    v[far] = 2.0 * s[far] / np.pi
+    out[~inner] = v
+    return out
+
+
 def airy_scale_px(
     pixel_pitch_m: float, wavelength_m: float, pupil_diameter_m: float, image_distance_m: float
 ) -> float:
@@ -109,9 +157,9 @@ def airy_deviations(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``n`` deviations ``(dx, dy)`` (px) drawn from the Airy PSF, wings untruncated.
 
-    The radius is the inverse of the encircled energy ``EE(v) = 1 − J₀(v)² − J₁(v)²``; the
-    azimuth uniform. ``scale_px``: :func:`airy_scale_px`.
+    The radius is the inverse of the encircled energy ``EE(v) = 1 − J₀(v)² − J₁(v)²``
+    (:func:`airy_v_draws`); the azimuth uniform. ``scale_px``: :func:`airy_scale_px`.
     """
-    r = airy_v_quantile(rng.random(n)) * scale_px
+    r = airy_v_draws(rng.random(n)) * scale_px
     phi = rng.random(n) * (2.0 * np.pi)
     return r * np.cos(phi), r * np.sin(phi)

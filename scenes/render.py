@@ -108,11 +108,20 @@ def predicted_spots(inst: Instrument, lay: Layout, gimbal: GimbalAngles) -> dict
     return spots
 
 
-def spot_radius_px(inst: Instrument, lay: Layout, source: CollimatedSource) -> float:
+def spot_radius_px(
+    inst: Instrument,
+    lay: Layout,
+    source: CollimatedSource,
+    spots: dict[str, tuple[float, float]] | None = None,
+) -> float:
     """Radius (px) of a circle about each analytic spot that holds all of its light.
 
     The reticle's image (scaled by ``(f + δ)/f``), plus the defocus blur ``R·|δ|/f``, plus the
-    figure error's blur over the beam, plus one pixel for the image's projective distortion.
+    figure error's blur over the beam. Without ``spots`` (the ROI's bound) plus one pixel for
+    the image's projective distortion. With them (the footprint's, tight), stretched by
+    ``1/cos³θ`` of the farthest spot's field angle θ instead, plus a quarter pixel: the CCD is
+    parallel to the pupil, so the blur is the pupil's image, unstretched, and the reticle's
+    image stretches by ``1/cos²θ`` radially, ``1/cosθ`` across.
     """
     cam = inst.camera
     f, zi, p = cam.focal_length_m, cam.image_distance_m, cam.pixel_pitch_m
@@ -121,7 +130,11 @@ def spot_radius_px(inst: Instrument, lay: Layout, source: CollimatedSource) -> f
         fig = lay.figure
         slope = 2.0 * (abs(fig.power_m) + abs(fig.astig_m)) * lay.pupil_radius_m / fig.radius_m**2
         r += 2.0 * slope * zi
-    return r / p + 1.0
+    if spots is None:
+        return r / p + 1.0
+    cx, cy = cam.c_px
+    tan = max(math.hypot(x - cx, y - cy) for x, y in spots.values()) * p / zi
+    return r / p * (1.0 + tan * tan) ** 1.5 + 0.25
 
 
 def auto_roi(
@@ -213,8 +226,9 @@ def _trace_wavefronts(mi, dr, scene, lay, source, ccd, sampler, corners, spp, se
         x, y, o, d, weight = ccd.rays_at(
             mi, dr, sampler, cx[first : first + n_pix], cy[first : first + n_pix], spp
         )
-        L = trace(mi, dr, scene, lay, source, o, d, sampler, bounces, wl)
-        parts.append(tuple(np.asarray(a, dtype=np.float64) for a in (x, y, L * weight)))
+        L = trace(mi, dr, scene, lay, source, o, d, sampler, bounces, wl) * weight
+        dr.eval(x, y, L)  # one kernel for the three (read one by one, each would be its own)
+        parts.append(tuple(np.asarray(a, dtype=np.float64) for a in (x, y, L)))
     return tuple(np.concatenate([p[i] for p in parts]) for i in range(3))
 
 
@@ -254,11 +268,21 @@ def footprint_corners(
 
 
 def _deposit(shape: tuple[int, int], x: np.ndarray, y: np.ndarray, value: np.ndarray) -> np.ndarray:
-    """Sum of ``value`` over the pixels (``img[row, col]``) that the positions ``(x, y)`` px fall in."""
+    """Sum of ``value`` over the pixels (``img[row, col]``) that the positions ``(x, y)`` px fall in.
+
+    Pixel ``col`` spans ``col − ½ ≤ x < col + ½``; positions off the frame are clipped into a
+    one-pixel border, which is dropped (no masks: one pass less over the samples).
+    """
     h, w = shape
-    ix, iy = np.floor(x + 0.5).astype(np.int64), np.floor(y + 0.5).astype(np.int64)
-    ok = (ix >= 0) & (ix < w) & (iy >= 0) & (iy < h)
-    return np.bincount(iy[ok] * w + ix[ok], weights=value[ok], minlength=h * w).reshape(h, w)
+    ix = x + 1.5
+    iy = y + 1.5
+    np.clip(ix, 0.0, w + 1.0, out=ix)
+    np.clip(iy, 0.0, h + 1.0, out=iy)
+    flat = iy.astype(np.int64)
+    flat *= w + 2
+    flat += ix.astype(np.int64)
+    border = np.bincount(flat, weights=value, minlength=(h + 2) * (w + 2)).reshape(h + 2, w + 2)
+    return border[1:-1, 1:-1]
 
 
 def grow_roi(roi: ROI, camera: Camera, px: float) -> ROI:
@@ -354,11 +378,14 @@ def trace_image(
         # is drawn at least DIFFRACTION_DRAWS times.
         m = max(1, -(-DIFFRACTION_DRAWS // (4 * max(1, len(value)))))
         rng = np.random.default_rng(np.random.SeedSequence([seed, 0xD1FF]))
-        dx, dy = airy_deviations(rng, m * len(value), scale)
-        x, y, value = np.tile(x, m), np.tile(y, m), np.tile(value / (4.0 * m), m)
-        x = np.concatenate([x + dx, x - dy, x - dx, x + dy])
-        y = np.concatenate([y + dy, y + dx, y - dy, y - dx])
-        value = np.tile(value, 4)
+        dx, dy = (d.reshape(m, len(value)) for d in airy_deviations(rng, m * len(value), scale))
+        # Turn t of draw j of sample i at [t, j, i]: (dx, dy) turned by t quarter turns.
+        turned = np.empty((2, 4, m, len(value)))
+        for t, (ex, ey) in enumerate(((dx, dy), (-dy, dx), (-dx, -dy), (dy, -dx))):
+            np.add(x, ex, out=turned[0, t])
+            np.add(y, ey, out=turned[1, t])
+        x, y = turned[0].ravel(), turned[1].ravel()
+        value = np.broadcast_to(value / (4.0 * m), (4, m, len(value))).ravel()
         roi = grow_roi(roi, inst.camera, airy_radius_px(DIFFRACTION_ROI_FRACTION, scale))
     return _deposit(shape, x, y, value).astype(np.float32), n * k * k, roi
 
@@ -410,7 +437,8 @@ def render_frame(
     # The housing's glow lands far from the spots: with stray light, or a full frame, every
     # pixel of the ROI is traced.
     reach = None if full or unit.housing is not None else spots
-    frame, spp, roi = trace_image(mi, dr, inst, r, scene, lay, unit, roi, spp, seed, reach, radius)
+    tight = spot_radius_px(inst, lay, source, spots)
+    frame, spp, roi = trace_image(mi, dr, inst, r, scene, lay, unit, roi, spp, seed, reach, tight)
     frame *= np.float32(peak)
     total = time.perf_counter() - t0
     timings = {"scene_s": t_scene, "trace_s": total - t_scene}

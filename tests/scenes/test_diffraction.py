@@ -8,7 +8,7 @@ from scipy.special import j0, j1
 
 from avubench.bench.config import load_bench
 from avubench.optics.units import ARCSEC
-from avubench.scenes.diffraction import airy_deviations, airy_v_quantile
+from avubench.scenes.diffraction import airy_deviations, airy_v_draws, airy_v_quantile
 from avubench.scenes.render import render_frame
 
 galsim = pytest.importorskip("galsim")
@@ -58,6 +58,19 @@ def test_airy_draws_follow_the_encircled_energy_untruncated():
     assert v[4] == pytest.approx(2.0 / (np.pi * 1e-3), rel=0.01) and v[5] > 6e4  # wings kept
     dx, dy = airy_deviations(np.random.default_rng(1), 200_000, 1.0)
     assert np.mean(np.hypot(dx, dy) <= 3.8317) == pytest.approx(0.8378, abs=0.003)
+
+
+def test_the_draws_table_keeps_the_exact_quantiles():
+    # By index instead of a search: each draw's encircled energy within one table interval
+    # (8e-6) of its uniform number, the tail beyond the tables analytic.
+    u = np.random.default_rng(2).random(200_000)
+    u = np.concatenate([u, [0.0, 0.99, 1 - 1e-4, 1 - 1e-6]])
+    v = airy_v_draws(u)
+    assert np.all(np.abs(1 - j0(v) ** 2 - j1(v) ** 2 - u) <= 8e-6)
+    assert v[-1] == pytest.approx(2.0 / (np.pi * 1e-6), rel=1e-6)
+    exact = airy_v_quantile(u)
+    # Off by more than 0.1 % only in the cells where the dark rings make v(u) steep.
+    assert np.median(np.abs(v - exact)) < 1e-6 and np.mean(np.abs(v - exact) > 1e-3 * exact) < 1e-3
 
 
 def test_encircled_energy_and_second_moments_match_galsim():

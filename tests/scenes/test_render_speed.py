@@ -31,19 +31,41 @@ def test_one_bounce_is_exact_for_a_first_surface_mirror():
     assert one.irradiance.tobytes() == eight.irradiance.tobytes()
 
 
+def _lit_outside_footprint(frame, inst) -> tuple[int, int, int]:
+    """(lit pixels, pixels in the footprint, lit pixels outside it) of a legacy frame."""
+    radius = spot_radius_px(inst, layout(inst), CollimatedSource.of(inst), frame.spots)
+    cx, cy = footprint_corners(frame.roi, frame.spots, radius, 1)
+    mask = np.zeros(frame.irradiance.shape, dtype=bool)
+    mask[(cy + 0.5).astype(int), (cx + 0.5).astype(int)] = True
+    lit = frame.irradiance > 0
+    return int(lit.sum()), int(mask.sum()), int(lit[~mask].sum())
+
+
 def test_the_footprint_holds_every_lit_pixel_and_the_same_spot():
     inst, s, f = _frames()
     legacy, new = f["roi"], f["footprint"]
-    radius = spot_radius_px(inst, layout(inst), CollimatedSource.of(inst))
-    cx, cy = footprint_corners(legacy.roi, legacy.spots, radius, 1)
-    mask = np.zeros(legacy.irradiance.shape, dtype=bool)
-    mask[(cy + 0.5).astype(int), (cx + 0.5).astype(int)] = True
-    assert (legacy.irradiance > 0).sum() > 5 and not (legacy.irradiance[~mask] > 0).any()
-    assert mask.sum() < 0.5 * legacy.roi.size  # the point: most of the ROI is not traced
+    lit, inside, outside = _lit_outside_footprint(legacy, inst)
+    assert lit > 5 and outside == 0
+    assert inside < 0.3 * legacy.roi.size  # the point: most of the ROI is not traced
     a, b = centroid(legacy.irradiance), centroid(new.irradiance)
     assert b[2] == pytest.approx(a[2], rel=3e-3)  # flux, within render noise
     assert np.hypot(a[0] - b[0], a[1] - b[1]) < 0.012  # 67² samples: about 0.003 px of noise each
     assert new.irradiance.tobytes() == render_frame(inst, s, spp=4489).irradiance.tobytes()  # seeded
+
+
+def test_the_tight_footprint_holds_a_field_edge_spot():
+    # 5.3° off the axis (355 px on the default 1024² CCD, the pupil not clipped): the
+    # reticle's image stretches by 1/cos²θ, the footprint by 1/cos³θ.
+    inst, s = small_bench(
+        "camera.width_px=1024",
+        "camera.height_px=1024",
+        "gimbal.offset_phi_arcsec=12000",
+        "effects.vignetting=false",
+    ).render_inputs()
+    legacy = render_frame(inst, dataclasses.replace(s, trace="roi"), spp=400)
+    assert np.hypot(*np.subtract(legacy.spots["main"], inst.camera.c_px)) > 300
+    lit, inside, outside = _lit_outside_footprint(legacy, inst)
+    assert lit > 5 and outside == 0 and inside < 0.3 * legacy.roi.size
 
 
 def test_a_second_surface_mirror_keeps_its_ghosts():
