@@ -200,6 +200,18 @@ class Source:
     )
     wavelength_nm: float = _p("nm", "source wavelength", 200.0, 2000.0)
     power_nw: float = _p("nW", "beam power leaving the entrance pupil", 0.0, 1e9, lo_open=True)
+    reticle_plane: str = _p(
+        "",
+        "where the reticle sits: the true focal plane (the return defocused like a star) or "
+        "conjugate to the CCD through the lens, the mirror and back (the return sharp)",
+        choices=("focal", "ccd_conjugate"),
+    )
+    objective_transmission: float = _p(
+        "1", "objective's transmission on the way back to the CCD, dimensionless", 0.0, 1.0
+    )
+    beam_splitter_transmission: float = _p(
+        "1", "beam splitter's transmission (or reflectance) towards the CCD, dimensionless", 0.0, 1.0
+    )
 
 
 @dataclass(frozen=True)
@@ -268,6 +280,10 @@ class Sensor:
     sensor_seed: int = _p(
         "1", "seed of the fixed patterns (DSNU, PRNU, hot pixels), dimensionless", 0, (1 << 31) - 1
     )
+    charge_diffusion_um: float = _p("um", "charge diffusion: σ of its Gaussian kernel", 0.0, 1e3)
+    intra_pixel_edge_loss: float = _p(
+        "1", "intra-pixel response: sensitivity lost at a pixel's edge, dimensionless", 0.0, 1.0, hi_open=True
+    )
 
 
 @dataclass(frozen=True)
@@ -285,6 +301,8 @@ class SensorModels:
     read_noise: bool = _p("bool", "read noise")
     adc: bool = _p("bool", "gain, offset and ADC quantisation (off: DN = electrons)")
     hot_pixels: bool = _p("bool", "hot pixels")
+    charge_diffusion: bool = _p("bool", "charge diffusion: a Gaussian blur of the collected charge")
+    intra_pixel: bool = _p("bool", "intra-pixel response: sensitivity falling towards each pixel's edges")
 
 
 @dataclass(frozen=True)
@@ -734,6 +752,8 @@ class BenchConfig:
             hot_pixel_count=s.hot_pixel_count,
             hot_pixel_e_per_s=s.hot_pixel_e_per_s,
             pattern_seed=s.sensor_seed,
+            charge_diffusion_m=s.charge_diffusion_um * UM,
+            intra_pixel_edge_loss=s.intra_pixel_edge_loss,
             models=frozenset(m for m in SENSOR_MODELS if getattr(self.sensor_models, m)),
         )
 
@@ -750,7 +770,13 @@ class BenchConfig:
             design_gimbal=design,
             camera=self.camera_model(),
             entrance_pupil_m=c.entrance_pupil_mm * MM,
-            source=SourceSpec(self.reticle(), self.wavelength_m, self.source.power_nw * NW),
+            source=SourceSpec(
+                self.reticle(),
+                self.wavelength_m,
+                self.source.power_nw * NW,
+                self.source.reticle_plane,
+                self.source.objective_transmission * self.source.beam_splitter_transmission,
+            ),
             mirror=self.mirror_spec(),
             housing=Housing(c.housing_diameter_mm * MM, c.housing_reflectance),
             effects=OpticalEffects(

@@ -11,7 +11,12 @@ The record reproduces its own spot: the camera is ``focal_length_mm`` (f, which 
 the reticle's collimating plane), ``image_distance_mm`` (the lens-to-CCD distance ``f + δ``,
 the plate scale of METHOD.md §7; ``f`` when ``defocus_on`` is false), ``pixel_pitch_um``, the
 principal point and the distortion; ``defocus_um`` is the bench's CCD defocus δ, applied only
-when ``defocus_on``.
+when ``defocus_on``. ``reticle_plane`` says where the reticle sits (``source.reticle_plane``),
+``reticle_distance_mm`` its distance behind the lens (``f`` in the focal plane, about ``f − δ``
+conjugate to the CCD); ``return_shift_x_px``, ``return_shift_y_px`` how far the return's
+geometry moves the spot's centroid off ``spot_x_px, spot_y_px`` (the chief ray): the clipping's
+bias for a focal reticle, the sharp image's offset ``k·h`` for a conjugate one
+(:func:`avubench.scenes.lit.vignetting_shift_px`; NaN when nothing comes back).
 """
 
 from __future__ import annotations
@@ -22,7 +27,9 @@ from avubench.bench.config import BenchConfig
 from avubench.optics.forward import SpotPrediction, predict_spot
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.units import MM, to_arcsec, to_deg
-from avubench.scenes.lit import returned_fraction_at
+from avubench.scenes.layout import layout
+from avubench.scenes.lit import returned_fraction_at, vignetting_shift_px
+from avubench.scenes.source import CollimatedSource
 
 __all__ = ["TRUTH_SCHEMA", "truth_record"]
 
@@ -43,7 +50,11 @@ def truth_record(
         spot = predict_spot(bench.geometry(), g, cam, bench.reticle_m())
     m, k, gs, c, s = bench.mounting, bench.mirror, bench.gimbal, bench.camera, bench.source
     cx, cy = cam.c_px
-    lit = returned_fraction_at(bench.instrument(g))
+    inst = bench.instrument(g)
+    lit = returned_fraction_at(inst)
+    source = CollimatedSource.of(inst, layout(inst))
+    reticle_mm = (source.reticle_distance_m or inst.source.reticle.focal_length_m) / MM
+    shift = vignetting_shift_px(inst)
     return {
         "schema": TRUTH_SCHEMA,
         "alpha_arcsec": m.alpha_arcsec,
@@ -76,6 +87,10 @@ def truth_record(
         "reticle_y_um": s.reticle_y_um,
         "reticle_diameter_um": s.reticle_diameter_um,
         "wavelength_nm": s.wavelength_nm,
+        "reticle_plane": s.reticle_plane,
+        "reticle_distance_mm": reticle_mm,
+        "return_shift_x_px": shift[0],
+        "return_shift_y_px": shift[1],
         "phi_pzs_arcsec": to_arcsec(spot.phi_pzs),
         "psi_pzs_arcsec": to_arcsec(spot.psi_pzs),
         "spot_x_px": spot.spot_px[0],

@@ -30,7 +30,8 @@ __all__ = [
     "SourceSpec",
 ]
 
-#: The detector's models in the order physics applies them (:mod:`avubench.scenes.detector`).
+#: The detector's models; each one's index seeds its random streams, so new ones go last (the
+#: order physics applies them is :mod:`avubench.scenes.detector`'s docstring's).
 SENSOR_MODELS = (
     "diffraction",
     "shot_noise",
@@ -41,16 +42,27 @@ SENSOR_MODELS = (
     "read_noise",
     "adc",
     "hot_pixels",
+    "charge_diffusion",
+    "intra_pixel",
 )
 
 
 @dataclass(frozen=True)
 class SourceSpec:
-    """The built-in source: its lit reticle (metres, focal plane), wavelength (m), beam power (W)."""
+    """The built-in source: its lit reticle (metres), wavelength (m), beam power (W) leaving the pupil.
+
+    ``reticle_plane``: ``"focal"``, the reticle in the objective's focal plane (a collimated
+    beam); ``"ccd_conjugate"``, where the objective, the mirror and the objective again image
+    it onto the CCD (:func:`avubench.optics.thinlens.conjugate_reticle_distance`).
+    ``return_transmission``: the objective's and the beam splitter's transmission on the way
+    back (0–1; ``power_W`` leaves the pupil, the way out is in it already).
+    """
 
     reticle: Reticle
     wavelength_m: float
     power_W: float
+    reticle_plane: str = "focal"
+    return_transmission: float = 1.0
 
     @property
     def wavelength_nm(self) -> float:
@@ -109,6 +121,8 @@ class SensorSpec:
     Times in seconds, charges in electrons, ``dsnu`` and ``prnu`` relative σ (fractions),
     ``gain_e_per_dn`` e⁻/DN, ``offset_dn`` DN. ``pattern_seed`` seeds the fixed patterns (DSNU,
     PRNU, hot pixels). ``supersample`` splits render pixels k × k for diffraction.
+    ``charge_diffusion_m``: σ (m) of the charge's Gaussian spread; ``intra_pixel_edge_loss``:
+    the share of the sensitivity lost at a pixel's edge (:mod:`avubench.scenes.detector`).
     """
 
     supersample: int
@@ -129,6 +143,8 @@ class SensorSpec:
     hot_pixel_e_per_s: float
     pattern_seed: int
     models: frozenset[str]
+    charge_diffusion_m: float = 0.0
+    intra_pixel_edge_loss: float = 0.0
 
     def __post_init__(self) -> None:
         unknown = set(self.models) - set(SENSOR_MODELS)

@@ -37,13 +37,17 @@ def returned_footprint(
     focal_length_m: float | None = None,
     reticle_m: tuple[float, float] = (0.0, 0.0),
     n_grid: int = 1201,
-) -> float:
+    ccd_point: tuple[float, float, float] | None = None,
+) -> tuple[float, float, float]:
     """``(fraction, x_m, y_m)``: the share (0–1) of the beam's power that re-enters the pupil (see
     the module docstring), and the power-weighted mean of where it re-enters, metres, along the
     pupil's axes ``pupil_x_O`` and ``axis_O × pupil_x_O`` (NaN when nothing returns).
 
     ``focal_length_m`` and ``reticle_m`` (pupil axes, metres) set the cos⁴ profile of the beam;
-    without a focal length the beam is taken as uniform.
+    without a focal length the beam is taken as uniform. ``ccd_point`` ``(x_m, y_m, z_i)``
+    weights each ray by ``z_i⁴ / (|a − P|² + z_i²)²`` at its *return* point ``a`` instead, about
+    the CCD point ``P`` (PO axes, metres) ``z_i`` behind the lens: the render's radiometry
+    (:mod:`avubench.optics.thinlens`), where the CCD sees the returned beam through the lens.
     """
     axis = axis_O / np.linalg.norm(axis_O)
     ex = pupil_x_O - np.dot(pupil_x_O, axis) * axis
@@ -68,7 +72,10 @@ def returned_footprint(
     ret = hit + t2[:, None] * back - pupil_O
     rx, ry = ret @ ex, ret @ ey
     in_pupil = rx * rx + ry * ry <= pupil_radius_m**2
-    if focal_length_m is None:
+    if ccd_point is not None:
+        px, py, zi = ccd_point
+        weight = zi**4 / ((rx - px) ** 2 + (ry - py) ** 2 + zi**2) ** 2
+    elif focal_length_m is None:
         weight = np.ones(len(pts))
     else:
         ax, ay = gx[inside] - reticle_m[0], gy[inside] - reticle_m[1]

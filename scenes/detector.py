@@ -8,15 +8,30 @@ frames while its noise changes. Diffraction, the first model, acts on the supers
 (:mod:`scenes.diffraction`). Frames are ``img[row, col]`` (METHOD.md §7); columns are read out
 along the rows' index, so charge blooms and smears along a column.
 
+0. intra-pixel response (``intra_pixel``, in the render, before the samples are binned:
+   :func:`intra_pixel_response`): a pixel's sensitivity falls as a parabola towards its edges,
+   separably in x and y, ``s(u) = (1 − d·(2u − 1)²) / (1 − d/3)`` at the position ``u ∈ [0, 1)``
+   across the pixel, mean 1 (a flat field reads the same), ``1 − d`` of the centre's at the edge
+   (``d = intra_pixel_edge_loss``). Only the footprint path (``render.trace = "footprint"``)
+   applies it; a frame without it is unchanged.
 1. photo-electrons: ``E · A_pix · t · QE · λ/(hc)``, or the whole frame scaled so that the
-   spot holds ``spot_electrons_e`` (``photometry = "electrons"``);
+   spot holds ``spot_electrons_e`` (``photometry = "electrons"``); the optics' transmission on
+   the way back (``source.objective_transmission · beam_splitter_transmission``) is in ``E``
+   already (the render scales the return by it);
+1b. charge diffusion (``charge_diffusion``): the mean electrons convolved, along each axis, with
+   a discrete Gaussian kernel whose variance is exactly ``(σ/p)²`` px² (σ =
+   ``charge_diffusion_um``; for σ ≳ 0.7 px the sampled Gaussian, below it a sampled Gaussian of
+   the width that gives that variance: :func:`diffusion_kernel`); charge that diffuses off the
+   array is lost. Before the shot noise, which it does not change;
 2. photon shot noise: Poisson;
 3. dark current ``D`` e⁻/s with DSNU (a log-normal pattern of relative σ ``dsnu``), Poisson;
 4. PRNU: a Gaussian gain pattern of relative σ ``prnu``;
 5. full well: charge over the well spills, half each way, into the next pixels of its column
    that have room (what runs past the array's end is lost);
 6. frame-transfer smear: while the image crosses the array in ``transfer`` time, each pixel
-   collects ``transfer/(H·t)`` of every pixel of its column;
+   collects ``transfer/(H·t)`` of the mean photo-electrons of every pixel of its column, with
+   its own Poisson shot noise (when ``shot_noise`` is on): photons that arrived during the
+   transfer;
 7. read noise: Gaussian, σ in e⁻;
 8. gain, offset and ADC: ``DN = round(e⁻/gain + offset)``, clipped to ``[0, 2^bits − 1]``;
 9. hot pixels: ``hot_pixel_count`` pixels with a dark current of ``hot_pixel_e_per_s``,
@@ -34,7 +49,16 @@ from numpy.typing import NDArray
 
 from avubench.optics.instrument import SENSOR_MODELS, Instrument, SensorSpec
 
-__all__ = ["MODELS", "DetectorFrame", "detect_frame", "fixed_patterns", "photo_electrons"]
+__all__ = [
+    "MODELS",
+    "DetectorFrame",
+    "detect_frame",
+    "diffuse_charge",
+    "diffusion_kernel",
+    "fixed_patterns",
+    "intra_pixel_response",
+    "photo_electrons",
+]
 
 #: The models in the order they are applied; the index seeds each model's random streams.
 MODELS = SENSOR_MODELS
@@ -73,6 +97,52 @@ def photo_electrons(inst: Instrument, irradiance_W_m2: NDArray[np.floating]) -> 
     pitch = inst.camera.pixel_pitch_m
     photons_per_joule = inst.source.wavelength_m / (_H * _C)
     return E * pitch * pitch * s.exposure_s * s.quantum_efficiency * photons_per_joule
+
+
+def intra_pixel_response(
+    x_px: NDArray[np.float64], y_px: NDArray[np.float64], edge_loss: float
+) -> NDArray[np.float64]:
+    """The relative sensitivity (mean 1 over a pixel) at positions ``(x_px, y_px)`` (METHOD.md §7:
+    pixel ``col`` spans ``col − ½ … col + ½``): ``s(u)·s(v)``, ``s(u) = (1 − d·(2u − 1)²)/(1 − d/3)``."""
+
+    def s(p: NDArray[np.float64]) -> NDArray[np.float64]:
+        w = 2.0 * (p + 0.5 - np.floor(p + 0.5)) - 1.0  # −1 … 1 across the pixel
+        return (1.0 - edge_loss * w * w) / (1.0 - edge_loss / 3.0)
+
+    return s(x_px) * s(y_px)
+
+
+@functools.lru_cache(maxsize=8)
+def diffusion_kernel(sigma_px: float) -> NDArray[np.float64]:
+    """A symmetric discrete kernel (sum 1) of variance exactly ``sigma_px²``: a sampled Gaussian,
+    its width solved for where sampling would change the variance (below about 0.7 px)."""
+    if sigma_px <= 0.0:
+        return np.ones(1)
+    half = int(np.ceil(5.0 * sigma_px)) + 1
+    i = np.arange(-half, half + 1, dtype=np.float64)
+
+    def kernel(w: float) -> NDArray[np.float64]:
+        k = np.exp(-0.5 * (i / w) ** 2)
+        return k / k.sum()
+
+    def excess(w: float) -> float:
+        return float(kernel(w) @ (i * i)) - sigma_px**2
+
+    w = sigma_px
+    if abs(excess(w)) > 1e-12 * max(sigma_px**2, 1e-30):
+        from scipy.optimize import brentq
+
+        w = brentq(excess, 1e-3 * sigma_px, sigma_px + 1.0, xtol=1e-14)
+    return kernel(w)
+
+
+def diffuse_charge(mean_e: NDArray[np.float64], sigma_px: float) -> NDArray[np.float64]:
+    """``mean_e`` convolved along rows and columns with :func:`diffusion_kernel` (zero off the array)."""
+    from scipy.ndimage import convolve1d
+
+    k = diffusion_kernel(float(sigma_px))
+    out = convolve1d(np.asarray(mean_e, dtype=np.float64), k, axis=0, mode="constant")
+    return convolve1d(out, k, axis=1, mode="constant")
 
 
 def _spill(col: NDArray[np.float64], start: int, step: int, charge: float, well: float) -> None:
@@ -147,6 +217,8 @@ def detect_frame(inst: Instrument, irradiance_W_m2: NDArray[np.floating], seed: 
     spot_electrons = float(mean.sum())  # before PRNU: the light that arrived
     shape = mean.shape
     gain, dark_rate, hot = fixed_patterns(s, shape)
+    if s.on("charge_diffusion") and s.charge_diffusion_m > 0.0:
+        mean = diffuse_charge(mean, s.charge_diffusion_m / inst.camera.pixel_pitch_m)
     if gain is not None:
         mean = mean * gain
     e = _rng(seed, "shot_noise", 1).poisson(mean).astype(np.float64) if s.on("shot_noise") else mean.copy()
@@ -158,8 +230,10 @@ def detect_frame(inst: Instrument, irradiance_W_m2: NDArray[np.floating], seed: 
     if s.on("full_well"):
         e, saturated = _bloom(e, s.full_well_e)
     if s.on("smear") and s.transfer_s > 0:
-        # Each pixel of a column passes under every other during the transfer.
-        e = e + e.sum(axis=0, keepdims=True) * s.transfer_s / (shape[0] * t)
+        # Each pixel of a column passes under every other during the transfer, collecting the
+        # photons that arrive meanwhile: a mean of its own, with its own shot noise.
+        smear = np.broadcast_to(mean.sum(axis=0, keepdims=True) * s.transfer_s / (shape[0] * t), shape)
+        e = e + (_rng(seed, "smear", 1).poisson(smear) if s.on("shot_noise") else smear)
     if s.on("read_noise"):
         e = e + _rng(seed, "read_noise", 1).normal(0.0, s.read_noise_e, shape)
     top = s.adc_top_dn

@@ -99,6 +99,18 @@ class Layout:
         paths["ghost2"] = _refract(_reflect(_reflect(v, -nf), nb), -nf, ng, 1.0)
         return {k: _unit(s_O - v) for k, v in paths.items()}
 
+    def chief_return(self, s_O: Vec) -> tuple[float, float, float]:
+        """``(path_m, x_m, y_m)``: the ray leaving the pupil's centre along ``s_O`` (unit, frame O),
+        reflected by the coated face's plane back to the lens plane: its path (m) and the point
+        where it re-enters (m, pupil axes X_PO, Y_PO, from the pupil's centre)."""
+        s_O = _unit(np.asarray(s_O, dtype=float))
+        n, axis = self.reflector.normal_O, self.C_PO_O[2]
+        t1 = float(np.dot(self.reflector.centre_O - self.pupil_O, n) / np.dot(s_O, n))
+        back = _reflect(s_O, n)
+        t2 = float(-t1 * np.dot(s_O, axis) / np.dot(back, axis))
+        h = self.C_PO_O @ (t1 * s_O + t2 * back)
+        return t1 + t2, float(h[0]), float(h[1])
+
 
 def _unit(v: Vec) -> Vec:
     return v / np.linalg.norm(v)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from avubench.optics.forward import source_direction, spot_response
+from avubench.optics.forward import predict_spot, source_direction, spot_response
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.instrument import Instrument
 from avubench.optics.vignetting import returned_footprint
@@ -39,24 +39,50 @@ def geometric_fraction(inst: Instrument, n_grid: int = 1201) -> float:
 
 
 def vignetting_shift_px(
-    inst: Instrument, gimbal: GimbalAngles | None = None, n_grid: int = 201
+    inst: Instrument, gimbal: GimbalAngles | None = None, n_grid: int = 201, at_ccd: bool = False
 ) -> tuple[float, float]:
-    """How far (px, column and row) the clipping of the returned beam moves the defocused spot's centroid
-    off its chief ray, at ``gimbal`` (default ``inst``'s readings): the rays that come back re-enter
-    the pupil about their mean point ``a`` (pupil axes X_PO, Y_PO, m), and a ray through ``a`` meets
-    the CCD, ``δ`` behind the focus, ``−a·δ/f`` from the chief ray. 0 without vignetting or defocus,
-    NaN when nothing comes back."""
+    """How far (px, column and row) the returned beam's geometry moves the defocused spot's centroid
+    off its chief ray (:func:`avubench.optics.forward.predict_spot`), at ``gimbal`` (default
+    ``inst``'s readings). Pupil axes X_PO, Y_PO, m; ``k = −δ/(f·p)`` px per metre.
+
+    ``source.reticle_plane = "focal"``: the clipping. The rays that come back re-enter the pupil
+    about their mean point ``a``, and a ray through ``a`` meets the CCD, ``δ`` behind the focus,
+    ``k·a`` from the chief ray; 0 without vignetting or defocus, NaN when nothing comes back. The
+    rays are weighted by the beam's cos⁴ profile where they leave the pupil, or with ``at_ccd`` as
+    the render weights them, by the CCD's cos⁴ view of the point where they re-enter
+    (:func:`avubench.optics.vignetting.returned_footprint`'s ``ccd_point``): the two differ by a
+    few per cent of the shift where the shear is large.
+
+    ``"ccd_conjugate"``: the return is a sharp image, where every ray of the returned beam lands,
+    clipped or not: ``k·h`` from the chief ray's spot, ``h`` the point where the chief ray
+    (leaving the pupil's centre) re-enters the pupil (:meth:`scenes.layout.Layout.chief_return`).
+    """
     cam = inst.camera
-    if not inst.effects.vignetting or cam.defocus_m == 0.0:
-        return 0.0, 0.0
-    _, ax, ay = geometric_footprint(inst if gimbal is None else inst.replace(gimbal=gimbal), n_grid)
+    g = inst.gimbal if gimbal is None else gimbal
     k = -cam.defocus_m / cam.focal_length_m / cam.pixel_pitch_m
+    if cam.defocus_m == 0.0:
+        return 0.0, 0.0
+    if inst.source.reticle_plane == "ccd_conjugate":
+        lay = layout(inst, g)
+        _, hx, hy = lay.chief_return(lay.C_PO_O.T @ source_direction(cam, inst.reticle_m))
+        return k * hx, k * hy
+    if not inst.effects.vignetting:
+        return 0.0, 0.0
+    at = inst.replace(gimbal=g)
+    ccd = None
+    if at_ccd:
+        x, y = cam.pixel_to_ccd_xy(*predict_spot(at.geometry, g, cam, at.reticle_m).spot_px)
+        ccd = (float(x), float(y), cam.image_distance_m)
+    _, ax, ay = geometric_footprint(at, n_grid, ccd)
     return k * ax, k * ay
 
 
-def geometric_footprint(inst: Instrument, n_grid: int = 1201) -> tuple[float, float, float]:
+def geometric_footprint(
+    inst: Instrument, n_grid: int = 1201, ccd_point: tuple[float, float, float] | None = None
+) -> tuple[float, float, float]:
     """:func:`avubench.optics.vignetting.returned_footprint` at ``inst``'s readings: the returned share
-    (0–1) and the mean point (m, pupil axes X_PO, Y_PO) where it re-enters the pupil (vignetting as if on)."""
+    (0–1) and the mean point (m, pupil axes X_PO, Y_PO) where it re-enters the pupil (vignetting as if on).
+    ``ccd_point``: weight the rays as the CCD at that point sees them (see there)."""
     lay, cam = layout(inst), inst.camera
     C, face = lay.C_PO_O, lay.reflector
     s_O = C.T @ source_direction(cam, inst.reticle_m)
@@ -75,6 +101,7 @@ def geometric_footprint(inst: Instrument, n_grid: int = 1201) -> tuple[float, fl
         cam.focal_length_m,
         inst.reticle_m,
         n_grid=n_grid,
+        ccd_point=ccd_point,
     )
 
 

@@ -30,6 +30,7 @@ from avubench.optics.forward import predict_spot, source_direction
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.instrument import Instrument
 from avubench.scenes.ccd import ROI, ThinLensCCD
+from avubench.scenes.detector import intra_pixel_response
 from avubench.scenes.diffraction import (
     airy_deviations,
     airy_kernel,
@@ -39,6 +40,7 @@ from avubench.scenes.diffraction import (
     diffract,
 )
 from avubench.scenes.layout import Layout, layout
+from avubench.scenes.lit import vignetting_shift_px
 from avubench.scenes.materials import conductor_ior, normal_reflectance
 from avubench.scenes.mirror import mirror_shapes
 from avubench.scenes.settings import RenderSettings
@@ -217,6 +219,8 @@ def _trace_wavefronts(mi, dr, scene, lay, source, ccd, sampler, corners, spp, se
     """Per-sample ``(x_px, y_px, L · weight)`` of ``spp`` samples of each pixel of ``corners``
     (its lower corners ``(col − ½, row − ½)``), traced in drjit wavefronts of ≤ 2²² samples."""
     cx, cy = corners
+    if len(cx) == 0:  # no pixel of the frame can be lit
+        return np.zeros(0), np.zeros(0), np.zeros(0)
     parts = []
     per_batch = max(1, _BATCH_SAMPLES // spp)
     for batch, first in enumerate(range(0, len(cx), per_batch)):
@@ -387,6 +391,8 @@ def trace_image(
         x, y = turned[0].ravel(), turned[1].ravel()
         value = np.broadcast_to(value / (4.0 * m), (4, m, len(value))).ravel()
         roi = grow_roi(roi, inst.camera, airy_radius_px(DIFFRACTION_ROI_FRACTION, scale))
+    if inst.sensor.on("intra_pixel"):
+        value = value * intra_pixel_response(x, y, inst.sensor.intra_pixel_edge_loss)
     return _deposit(shape, x, y, value).astype(np.float32), n * k * k, roi
 
 
@@ -414,13 +420,18 @@ def render_frame(
     import drjit as dr
 
     lay = layout(inst, g)
-    source = CollimatedSource.of(inst)
+    source = CollimatedSource.of(inst, lay)
     if inst.effects.stray_light and inst.effects.vignetting:
         source = dataclasses.replace(source, housing=housing_glow(inst, lay))
     spots = predicted_spots(inst, lay, g)
     c = inst.camera
     radius = spot_radius_px(inst, lay, source)
-    roi = ROI(0, 0, c.width_px, c.height_px) if full else auto_roi(c, r, spots, radius)
+    # Where the light lands: a conjugate reticle's sharp return lies k·h off the chief ray.
+    centres = spots
+    if inst.source.reticle_plane == "ccd_conjugate":
+        dx, dy = vignetting_shift_px(inst, g)
+        centres = {name: (x + dx, y + dy) for name, (x, y) in spots.items()}
+    roi = ROI(0, 0, c.width_px, c.height_px) if full else auto_roi(c, r, centres, radius)
     scene = mi.load_dict({"type": "scene", **mirror_shapes(mi, inst, lay, spectral=mi.is_spectral)})
     t_scene = time.perf_counter() - t0
     # Irradiance is linear in the source's radiance: trace a unit source and scale the image,
@@ -436,10 +447,10 @@ def render_frame(
         )
     # The housing's glow lands far from the spots: with stray light, or a full frame, every
     # pixel of the ROI is traced.
-    reach = None if full or unit.housing is not None else spots
-    tight = spot_radius_px(inst, lay, source, spots)
+    reach = None if full or unit.housing is not None else centres
+    tight = spot_radius_px(inst, lay, source, centres)
     frame, spp, roi = trace_image(mi, dr, inst, r, scene, lay, unit, roi, spp, seed, reach, tight)
-    frame *= np.float32(peak)
+    frame *= np.float32(peak * inst.source.return_transmission)
     total = time.perf_counter() - t0
     timings = {"scene_s": t_scene, "trace_s": total - t_scene}
     return RenderedFrame(frame, roi, spp, seed, mi.variant(), total, spots, timings)

@@ -17,9 +17,21 @@ point: next-event estimation through the (flat, first-surface) mirror, in closed
 plane, which must lie in the pupil (:class:`HousingGlow`). The glow reaches the CCD through
 the mirror, far out of focus.
 
+Where the reticle sits (``source.reticle_plane``): ``"focal"``, in the focal plane, so each
+point sends a collimated beam and a reverse ray's direction alone names its reticle point; the
+return focuses at f, the CCD sits at ``f + δ``, and the spot is as defocused as a star's
+(clipping by the pupil moves its centroid, :func:`avubench.scenes.lit.vignetting_shift_px`).
+``"ccd_conjugate"``: at ``z_r`` behind the lens (:func:`avubench.optics.thinlens.conjugate_reticle_distance`,
+about ``f − δ``), so the beam is not quite collimated and the lens, the mirror and the lens
+again image the reticle sharply onto the CCD: a reverse ray's reticle point is
+``q = a·(1 − z_r/f) − z_r·t`` from its slope ``t`` and its pupil point ``a``
+(:mod:`avubench.optics.thinlens`). The housing's glow (stray light) keeps the collimated
+model in both.
+
 Radiometry: the reticle's peak radiance ``L`` gives the beam power ``P = L · A · π sin²θ``
-leaving the pupil, with ``A = ∫ profile dA`` and ``sin²θ = R² / (R² + f²)`` (pupil radius R),
-so ``L = P / (A · π sin²θ)``, W m⁻² sr⁻¹.
+leaving the pupil, with ``A = ∫ profile dA`` and ``sin²θ = R² / (R² + z_r²)`` (pupil radius R,
+reticle distance ``z_r``, f in the focal plane), so ``L = P / (A · π sin²θ)``, W m⁻² sr⁻¹: the
+stated power leaves the pupil in both planes.
 """
 
 from __future__ import annotations
@@ -28,8 +40,11 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from avubench.optics.forward import source_direction
 from avubench.optics.instrument import Instrument
 from avubench.optics.reticle import Reticle
+from avubench.optics.thinlens import conjugate_reticle_distance
+from avubench.scenes.layout import Layout
 
 __all__ = ["CollimatedSource", "HousingGlow"]
 
@@ -90,15 +105,29 @@ class CollimatedSource:
     clip_at_pupil: bool
     peak_radiance_W_m2_sr: float
     housing: HousingGlow | None = None
+    #: The reticle plane's distance behind the lens (m) when it is not the focal plane.
+    reticle_distance_m: float | None = None
 
     @classmethod
-    def of(cls, inst: Instrument) -> CollimatedSource:
-        """The instrument's source, its radiance set by the beam power ``inst.source.power_W``."""
+    def of(cls, inst: Instrument, lay: Layout | None = None) -> CollimatedSource:
+        """The instrument's source, its radiance set by the beam power ``inst.source.power_W``.
+
+        ``lay``: the bench state's layout, whose chief ray's path lens → mirror → lens places a
+        ``"ccd_conjugate"`` reticle (:meth:`scenes.layout.Layout.chief_return`); without it the
+        path is twice the mirror's distance.
+        """
         ret = inst.source.reticle
         f, R = ret.focal_length_m, inst.pupil_radius_m
-        sin2 = R * R / (R * R + f * f)
+        z = None
+        if inst.source.reticle_plane == "ccd_conjugate":
+            d = 2.0 * inst.mirror.distance_m
+            if lay is not None:
+                d = lay.chief_return(lay.C_PO_O.T @ source_direction(inst.camera, inst.reticle_m))[0]
+            z = conjugate_reticle_distance(f, inst.camera.image_distance_m, d)
+        zr = f if z is None else z
+        sin2 = R * R / (R * R + zr * zr)
         L = inst.source.power_W / (ret.area_m2 * math.pi * sin2)
-        return cls(ret, R, inst.effects.vignetting, L)
+        return cls(ret, R, inst.effects.vignetting, L, reticle_distance_m=z)
 
     def radiance(self, xp: Any, o_PO: Any, d_PO: Any) -> Any:
         """Radiance (W m⁻² sr⁻¹) seen by reverse rays leaving the scene from ``o_PO`` along unit ``d_PO``.
@@ -109,10 +138,14 @@ class CollimatedSource:
         into = d_PO.z < 0.0
         sz = xp.maximum(-d_PO.z, 1e-30)
         rx, ry = self.reticle.point_of(-d_PO.x, -d_PO.y, sz)
+        # Where the ray crosses the lens plane (a point of the pupil when it is lit).
+        t = -o_PO.z / xp.select(into, d_PO.z, -1.0)
+        px, py = o_PO.x + t * d_PO.x, o_PO.y + t * d_PO.y
+        if self.reticle_distance_m is not None:  # q = a·(1 − z_r/f) − z_r·t, t = −point_of/f
+            m = self.reticle_distance_m / self.reticle.focal_length_m
+            rx, ry = m * rx + (1.0 - m) * px, m * ry + (1.0 - m) * py
         L = xp.select(into, self.reticle.profile(xp, rx, ry), 0.0) * self.peak_radiance_W_m2_sr
         if self.clip_at_pupil:
-            t = -o_PO.z / xp.select(into, d_PO.z, -1.0)
-            px, py = o_PO.x + t * d_PO.x, o_PO.y + t * d_PO.y
             r2 = px * px + py * py
             ahead = t > 0.0
             L = xp.select(ahead & (r2 <= self.pupil_radius_m**2), L, 0.0)

@@ -65,3 +65,16 @@ def test_the_record_alone_reproduces_its_spot_at_the_field_edge(defocus):
         t_f = {**t, "image_distance_mm": t["focal_length_mm"]}
         x_f, _ = spot_from_record(t_f)
         assert abs(x_f - t["spot_x_px"]) > 1.0  # 400 µm / 50 mm × 500 px = 4 px
+
+
+def test_the_record_says_where_the_reticle_sits():
+    common = ["gimbal.offset_phi_arcsec=3000", "camera.defocus_um=200"]
+    focal = truth_record(load_bench(overrides=common))
+    conj = truth_record(load_bench(overrides=[*common, "source.reticle_plane=ccd_conjugate"]))
+    f = focal["focal_length_mm"]
+    assert focal["reticle_plane"] == "focal" and focal["reticle_distance_mm"] == f
+    assert conj["reticle_plane"] == "ccd_conjugate"
+    assert f - 0.21 < conj["reticle_distance_mm"] < f - 0.2  # f − δ, less the return path's share
+    # The sharp return's offset k·h is larger than the defocused one's clipping bias k·a.
+    assert abs(conj["return_shift_x_px"]) > abs(focal["return_shift_x_px"]) > 0.1
+    json.dumps(conj, allow_nan=False)
