@@ -87,7 +87,17 @@ _READINGS = ("reading_phi", "reading_psi", "reading_theta")
 #: The detector models that are sources. The read-out (gain, offset, ADC) stays on in every run:
 #: a frame needs one, and without it the DN would be electrons clipped at 16 bits, which a floor
 #: without vignetting and with a perfect mirror saturates. Its quantisation is in the floor.
-_DETECTOR = ("shot_noise", "dark_current", "prnu", "full_well", "smear", "read_noise", "hot_pixels")
+_DETECTOR = (
+    "charge_diffusion",
+    "intra_pixel",
+    "shot_noise",
+    "dark_current",
+    "prnu",
+    "full_well",
+    "smear",
+    "read_noise",
+    "hot_pixels",
+)
 #: The optical effects that are errors of the image, not design choices (defocus is one).
 _OPTICS = (
     ("vignetting", "vignetting by the mirror aperture and the pupil"),

@@ -42,7 +42,14 @@ def test_budget_runs_each_source_that_is_on(budget: BudgetResult) -> None:
     assert not passport.run and passport.note == "off in this bench"  # σ 0 in the default bench
     assert budget.protocol.frames_per_run == 2 * 3 * 2
     off = {e.source for e in budget.sources if not e.run}
-    assert off == {"passport", "optics_second_surface", "optics_figure_error", "optics_stray_light"}
+    assert off == {
+        "passport",
+        "optics_second_surface",
+        "optics_figure_error",
+        "optics_stray_light",
+        "detector_charge_diffusion",  # off in the default bench
+        "detector_intra_pixel",
+    }
     assert budget.protocol.runs == len(SOURCES) + 2 - len(off)
     floor = budget.entry("floor")
     assert floor.contribution_arcsec["exact"]["alpha"] == 0.0

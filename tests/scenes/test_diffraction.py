@@ -24,7 +24,7 @@ POINT = [
 ]
 
 
-def _render_and_galsim(overrides: list[str]) -> tuple[np.ndarray, np.ndarray, tuple[float, float]]:
+def render_and_galsim(overrides: list[str]) -> tuple[np.ndarray, np.ndarray, tuple[float, float]]:
     """(render, GalSim image, truth spot px): both normalised to sum 1 on the same CCD."""
     bench = load_bench(overrides=[*POINT, *overrides])
     inst, settings = bench.render_inputs()
@@ -41,13 +41,37 @@ def _render_and_galsim(overrides: list[str]) -> tuple[np.ndarray, np.ndarray, tu
     return img / img.sum(), ref / ref.sum(), (x, y)
 
 
-def _ee_and_moments(img: np.ndarray, c: tuple[float, float]) -> tuple[list[float], tuple[float, float]]:
+def ee_and_moments(img: np.ndarray, c: tuple[float, float]) -> tuple[list[float], tuple[float, float]]:
     rows, cols = np.mgrid[0 : img.shape[0], 0 : img.shape[1]]
     dx, dy = cols - c[0], rows - c[1]
     r = np.hypot(dx, dy)
     ee = [float(img[r <= k].sum()) for k in (1.0, 2.0, 3.0)]
     win = (np.abs(dx) <= 5.5) & (np.abs(dy) <= 5.5)
     return ee, (float((img * dx * dx)[win].sum()), float((img * dy * dy)[win].sum()))
+
+
+def phase_overrides(j: int) -> list[str]:
+    """A resolved point source (f/50, 4 µm pixels) at sub-pixel phase ``j`` of six."""
+    return [
+        "camera.entrance_pupil_mm=1.0",
+        "camera.pixel_pitch_um=4.0",
+        "camera.width_px=256",
+        "camera.height_px=256",
+        "render.spp=33856",  # 46² a fine pixel: the 0.5 µm pinhole lights few samples
+        "mounting.alpha_arcsec=0",
+        "mounting.gamma_arcsec=0",
+        f"camera.principal_offset_x_px={j / 6:.6f}",
+        f"camera.principal_offset_y_px={-j / 12:.6f}",
+    ]
+
+
+def phase_error(j: int) -> float:
+    """The whole frame's centre of mass, render against GalSim on the same frame (px), at phase ``j``."""
+    img, ref, _ = render_and_galsim(phase_overrides(j))
+    rows, cols = np.mgrid[0 : img.shape[0], 0 : img.shape[1]]
+    got = np.array([(img * cols).sum(), (img * rows).sum()])
+    want = np.array([(ref * cols).sum(), (ref * rows).sum()])  # the same frame's truncation
+    return float(np.hypot(*(got - want)))
 
 
 def test_airy_draws_follow_the_encircled_energy_untruncated():
@@ -76,8 +100,8 @@ def test_the_draws_table_keeps_the_exact_quantiles():
 def test_encircled_energy_and_second_moments_match_galsim():
     # The default f/2 objective and 13 µm pixels: the Airy core is a tenth of a pixel, the
     # wings hold 0.5 % beyond 3 px (the truncated kernel had 0.02 %).
-    img, ref, c = _render_and_galsim(["camera.width_px=96", "camera.height_px=96"])
-    (ee, m), (ee_ref, m_ref) = _ee_and_moments(img, c), _ee_and_moments(ref, c)
+    img, ref, c = render_and_galsim(["camera.width_px=96", "camera.height_px=96"])
+    (ee, m), (ee_ref, m_ref) = ee_and_moments(img, c), ee_and_moments(ref, c)
     for got, want in zip(ee, ee_ref, strict=True):
         assert got == pytest.approx(want, rel=0.01) and (1 - got) == pytest.approx(1 - want, rel=0.15)
     for got, want in zip(m, m_ref, strict=True):
@@ -87,23 +111,5 @@ def test_encircled_energy_and_second_moments_match_galsim():
 def test_a_resolved_point_source_keeps_its_sub_pixel_position():
     # f/50, 4 µm pixels: the Airy core spans 20 px; the old fine-grid convolution snapped the
     # centroid by up to 0.09 px. Six sub-pixel phases, the whole frame's centre of mass.
-    errors = []
-    for j in range(6):
-        img, ref, _ = _render_and_galsim(
-            [
-                "camera.entrance_pupil_mm=1.0",
-                "camera.pixel_pitch_um=4.0",
-                "camera.width_px=256",
-                "camera.height_px=256",
-                "render.spp=33856",  # 46² a fine pixel: the 0.5 µm pinhole lights few samples
-                "mounting.alpha_arcsec=0",
-                "mounting.gamma_arcsec=0",
-                f"camera.principal_offset_x_px={j / 6:.6f}",
-                f"camera.principal_offset_y_px={-j / 12:.6f}",
-            ]
-        )
-        rows, cols = np.mgrid[0 : img.shape[0], 0 : img.shape[1]]
-        got = np.array([(img * cols).sum(), (img * rows).sum()])
-        want = np.array([(ref * cols).sum(), (ref * rows).sum()])  # the same frame's truncation
-        errors.append(float(np.hypot(*(got - want))))
+    errors = [phase_error(j) for j in range(6)]
     assert max(errors) <= 0.002, errors

@@ -23,7 +23,7 @@ SHEARED = [
 ]
 
 
-def _offsets(plane: str) -> tuple[dict[str, np.ndarray], object]:
+def offsets(plane: str) -> tuple[dict[str, np.ndarray], object]:
     """The render's centroid minus the chief ray's spot (px), vignetting on and off."""
     out = {}
     for vig in (True, False):
@@ -48,7 +48,7 @@ def test_the_conjugate_plane_mirrors_the_focal_plane():
 
 
 def test_focal_reticle_vignetting_moves_the_centroid_as_the_lit_pupil_says():
-    off, inst = _offsets("focal")
+    off, inst = offsets("focal")
     shift = np.array(vignetting_shift_px(inst, at_ccd=True))
     assert np.hypot(*shift) > 0.8  # a large bias, to tell the two planes apart
     assert np.hypot(*off[False]) < 0.03  # unclipped: on the chief ray (cos⁴ and noise)
@@ -56,7 +56,7 @@ def test_focal_reticle_vignetting_moves_the_centroid_as_the_lit_pupil_says():
 
 
 def test_conjugate_reticle_return_is_sharp_and_unbiased_by_vignetting():
-    off, inst = _offsets("ccd_conjugate")
+    off, inst = offsets("ccd_conjugate")
     shift = np.array(vignetting_shift_px(inst))  # k·h: the chief ray's re-entry, clipped or not
     assert np.hypot(*(off[False] - shift)) < 0.003
     # The clipping weights the reticle's points a little differently: about 1 % of the focal bias.
