@@ -178,6 +178,36 @@ class Camera:
         r = namespace(xn, yn).sqrt(xn * xn + yn * yn + 1.0)
         return -xn / r, -yn / r, 1.0 / r
 
+    def ideal_pixel_xy(self, x_px: Any, y_px: Any, iterations: int = 20) -> tuple[Any, Any, Any]:
+        """The undistorted pixel position of a distorted one, any array type (numpy, drjit), and
+        the area ratio ``|∂ideal/∂distorted|`` there (dimensionless): the render's objective.
+
+        OpenCV's model on the normalised coordinates ``((x − c_x)/(f/p), (y − c_y)/(f/p))``,
+        inverted by its own fixed-point iteration (``iterations`` steps: for the coefficients
+        of a real objective the 20 default converge to float32 round-off); the area ratio is
+        ``1/det`` of the forward model's Jacobian at the undistorted point. No distortion:
+        the position itself and 1.
+        """
+        if not self.has_distortion:
+            return x_px, y_px, 1.0
+        k1, k2, p1, p2, k3 = (float(k) for k in self.distortion)
+        cx, cy = self.c_px
+        fp = self.focal_px
+        xd, yd = (x_px - cx) / fp, (y_px - cy) / fp
+        x, y = xd, yd
+        for _ in range(iterations):
+            r2 = x * x + y * y
+            radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
+            x = (xd - (2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x))) / radial
+            y = (yd - (p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y)) / radial
+        r2 = x * x + y * y
+        radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
+        dradial = k1 + r2 * (2.0 * k2 + 3.0 * k3 * r2)  # d radial / d r²
+        a = radial + 2.0 * x * x * dradial + 2.0 * p1 * y + 6.0 * p2 * x
+        b = 2.0 * x * y * dradial + 2.0 * p1 * x + 2.0 * p2 * y
+        d = radial + 2.0 * y * y * dradial + 6.0 * p1 * y + 2.0 * p2 * x
+        return cx + fp * x, cy + fp * y, 1.0 / (a * d - b * b)
+
     def _closed_form_only(self, what: str) -> None:
         if self.has_distortion:
             raise ValueError(f"{what}: lens distortion is modelled through OpenCV, on numpy arrays only")

@@ -76,10 +76,12 @@ class ThinLensCCD:
         metres), and irradiance weight (dimensionless solid-angle factor, see the module
         docstring); scalars or drjit arrays alike.
         """
+        # A distorted objective: the sample's undistorted place, and its area ratio.
+        x_px, y_px, area = self.camera.ideal_pixel_xy(x_px, y_px)
         px, py = self.camera.pixel_to_ccd_xy(x_px, y_px)
         R = self.pupil_radius_m
         a = mi.warp.square_to_uniform_disk_concentric(lens_sample) * R
         zi, f = self.camera.image_distance_m, self.camera.focal_length_m
         tx, ty = object_slope(px, py, a.x, a.y, f, zi)
         d = dr.normalize(mi.Vector3f(tx, ty, 1.0))
-        return mi.Vector3f(a.x, a.y, 0.0), d, irradiance_weight(px, py, a.x, a.y, zi, R)
+        return mi.Vector3f(a.x, a.y, 0.0), d, irradiance_weight(px, py, a.x, a.y, zi, R) * area
