@@ -288,7 +288,8 @@ class Sensor:
 
 @dataclass(frozen=True)
 class SensorModels:
-    """The detector's models, each on or off, in the order physics applies them."""
+    """The detector's models, each on or off (:mod:`avubench.scenes.detector` says in which order
+    physics applies them; the new ones come last here, so that each keeps its random stream)."""
 
     diffraction: bool = _p(
         "bool", "Airy diffraction of the circular pupil (render supersampled, then binned)"

@@ -129,5 +129,6 @@ def test_the_scorecard_page_opens_in_chromium_with_its_plots(dataset, tmp_path, 
                  "com", "mle"]) == 0  # fmt: skip
     capsys.readouterr()
     img = _screenshot(tmp_path, out / "score.html")
-    # Both methods' S-curves and error points are drawn, in matplotlib's first two colours.
-    assert _colour(img, BLUE) > 300 and _colour(img, ORANGE) > 300
+    # Both methods' S-curves and error points are drawn, in matplotlib's first two colours (how
+    # many pixels each keeps depends on how the four frames' points overlap: 277 to 400 here).
+    assert _colour(img, BLUE) > 200 and _colour(img, ORANGE) > 200
