@@ -1,9 +1,10 @@
 """The pipeline reproduces its recorded outputs on a fixed set of frames, to the bit.
 
 ``tests/pipeline/data/measure_fixture.json`` was written by ``python -m tests.pipeline.measure_frames``
-with the pipeline as it was before it learnt to work in DN on integer frames; every field
-(centroids of every method, their σ, flags, notes, background, noise, candidates, the chosen
-candidate) must come out the same float.
+with the pipeline as it was before it learnt to work in DN on integer frames (rewritten, by the
+pipeline that reproduced it to the bit, when the detector's smear got its own shot noise and
+so its DN frames changed); every field (centroids of every method, their σ, flags, notes,
+background, noise, candidates, the chosen candidate) must come out the same float.
 """
 
 from __future__ import annotations
