@@ -161,5 +161,7 @@ def airy_deviations(
     (:func:`airy_v_draws`); the azimuth uniform. ``scale_px``: :func:`airy_scale_px`.
     """
     r = airy_v_draws(rng.random(n)) * scale_px
-    phi = rng.random(n) * (2.0 * np.pi)
+    # The azimuth's sine and cosine in float32 (2⁻²⁴ of a turn): numpy's float64 ones are
+    # unvectorised, 25 times slower.
+    phi = (rng.random(n) * (2.0 * np.pi)).astype(np.float32)
     return r * np.cos(phi), r * np.sin(phi)

@@ -282,9 +282,11 @@ def _deposit(shape: tuple[int, int], x: np.ndarray, y: np.ndarray, value: np.nda
     iy = y + 1.5
     np.clip(ix, 0.0, w + 1.0, out=ix)
     np.clip(iy, 0.0, h + 1.0, out=iy)
+    np.floor(ix, out=ix)
+    np.floor(iy, out=iy)
+    iy *= w + 2
+    iy += ix  # an exact integer in float64: one conversion
     flat = iy.astype(np.int64)
-    flat *= w + 2
-    flat += ix.astype(np.int64)
     border = np.bincount(flat, weights=value, minlength=(h + 2) * (w + 2)).reshape(h + 2, w + 2)
     return border[1:-1, 1:-1]
 
