@@ -46,7 +46,14 @@ def test_budget_runs_each_source_that_is_on(budget: BudgetResult) -> None:
     assert not wander.run and wander.note == "off in this bench"  # σ 0 in the default bench
     assert budget.protocol.frames_per_run == 2 * 3 * 2
     off = {e.source for e in budget.sources if not e.run}
-    assert off == {"wander", "optics_second_surface", "optics_figure_error", "optics_stray_light"}
+    assert off == {
+        "wander",
+        "optics_second_surface",
+        "optics_figure_error",
+        "optics_stray_light",
+        "detector_charge_diffusion",  # off in the default bench
+        "detector_intra_pixel",
+    }
     # The passport error is fixed per instrument: every frame of the run carries the one draw,
     # one to one (A_KE into α, h_KE into γ) and with its sign (the solver believes the passport,
     # so the estimate is off by −d): the mean of the run's paired difference from the floor is −d.
