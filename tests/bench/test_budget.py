@@ -118,9 +118,12 @@ def test_all_together_is_the_floor_and_the_sources_means_signed_scatter_in_quadr
             rms = every.summary[solver][ang].rms_arcsec
             assert rms == pytest.approx(combined, rel=0.35), (solver, ang)  # 12 frames: loose, but not blind
             # The means add: the all-together run's mean error is the floor's plus each source's
-            # paired mean difference (to the sources' interaction, ≈ 0.1″ here).
+            # paired mean difference (to the sources' interaction, ≈ 0.1″ here), but for the
+            # quantisation: alone its error is one fixed offset per frame, with the 1″ sensor noise
+            # it is dithered to zero mean (0.5″ step), so it adds no mean all together.
             floor = err("floor", solver, ang)
-            signed = floor.mean() + sum((err(n, solver, ang) - floor).mean() for n in alone)
+            linear = [n for n in alone if n != "angle_sensor_quantum"]
+            signed = floor.mean() + sum((err(n, solver, ang) - floor).mean() for n in linear)
             assert err("all", solver, ang).mean() == pytest.approx(signed, abs=0.25), (solver, ang)
     # The fixed draws are not small here: γ's mean error all together is far from zero.
     assert abs(err("all", "exact", "gamma").mean()) > 0.5
