@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import shutil
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -362,6 +363,8 @@ def run_replay(
     sim = None
     if simulate:
         sim = run_campaign(bench, len(good), out / "simulated", method, with_budget=False, progress=progress)
+    elif (out / "simulated" / "campaign.json").is_file():  # an earlier --simulate's, not this replay's
+        shutil.rmtree(out / "simulated")
     names = {
         "json": "replay.json",
         "frames": "frames.csv",

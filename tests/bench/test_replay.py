@@ -66,10 +66,12 @@ def _write(folder, rows, columns=None):
 
 
 def _as_stand(saved, dest):
-    """The saved campaign as a stand hands it over: rows shuffled, frames as 16-bit TIFF and FITS,
-    an extra column, the bench beside it."""
+    """The saved campaign as a stand hands it over: rows shuffled, frames as 16-bit TIFF, FITS,
+    EXR (float32) and .npy in turn, an extra column, the bench beside it."""
     import cv2
     from astropy.io import fits
+
+    from avubench.bench.output.files import write_exr
 
     src, _ = saved
     (dest / "img").mkdir(parents=True)
@@ -77,11 +79,16 @@ def _as_stand(saved, dest):
     for i, r in enumerate(rows):
         dn = cv2.imread(str(src / r["frame"]), cv2.IMREAD_UNCHANGED)
         assert dn.dtype == np.uint16
-        name = f"img/frame_{i:03d}." + ("tif" if i % 2 else "fits")
-        if i % 2:
+        kind = ("tif", "fits", "exr", "npy")[i % 4]
+        name = f"img/frame_{i:03d}.{kind}"
+        if kind == "tif":
             assert cv2.imwrite(str(dest / name), dn)
-        else:
+        elif kind == "fits":
             fits.PrimaryHDU(dn).writeto(dest / name)
+        elif kind == "exr":
+            write_exr(dest / name, dn.astype(np.float32), {"units": "DN"})
+        else:
+            np.save(dest / name, dn)
         r["frame"], r["operator_note"] = name, f"row {i}"
     random.Random(4).shuffle(rows)
     _write(dest, rows)
@@ -316,6 +323,10 @@ def test_simulate_overlays_a_campaign_of_the_same_protocol(saved, tmp_path, no_p
     assert rep["simulated"]["launches"] == 2 and len(rep["simulated"]["launch_means"]) == 2
     page = (tmp_path / "out" / "report.html").read_text()
     assert "simulated beside measured" in page and "Simulated campaign" in page
+    # A replay without --simulate into the same folder leaves no earlier simulation beside it.
+    again = run_replay(load_bench(src / "bench.toml", PASS), src, tmp_path / "out")
+    assert again.simulated is None and not (tmp_path / "out" / "simulated").exists()
+    assert "simulated" not in json.loads((tmp_path / "out" / "replay.json").read_text())
 
 
 CHROMIUM = protocol.chromium()
