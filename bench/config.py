@@ -247,6 +247,9 @@ class Render:
         "roi: the legacy path (every ROI pixel, max_bounces, truncated Airy kernel)",
         choices=("footprint", "roi"),
     )
+    diffraction_draws: int = _p(
+        "1", "fewest draws of the Airy pattern in a frame (footprint path), dimensionless", 1024, 1 << 26
+    )
 
 
 @dataclass(frozen=True)
@@ -850,6 +853,7 @@ class BenchConfig:
             max_bounces=r.max_bounces,
             spectral=r.spectral,
             trace=r.trace,
+            diffraction_draws=r.diffraction_draws,
         )
 
     def render_inputs(self) -> tuple[Instrument, RenderSettings]:

@@ -300,8 +300,6 @@ def grow_roi(roi: ROI, camera: Camera, px: float) -> ROI:
     return ROI(x0, y0, x1 - x0, y1 - y0)
 
 
-#: Fewest draws of the Airy pattern in a frame (:func:`trace_image`).
-DIFFRACTION_DRAWS = 1 << 19
 #: Share of the Airy pattern's flux that the reported ROI holds (the rest is still deposited).
 DIFFRACTION_ROI_FRACTION = 0.999
 
@@ -330,7 +328,7 @@ def trace_image(
       for a first-surface mirror); each sample lands where it was traced, or, with diffraction,
       moved by a draw from the Airy pattern (:func:`scenes.diffraction.airy_deviations`, taken
       four times, turned by quarter turns, so that the draws move no centroid; a sample takes
-      several draws where few samples are lit, :data:`DIFFRACTION_DRAWS` in all at least).
+      several draws where few samples are lit, ``settings.diffraction_draws`` in all at least).
     - ``"roi"``: the legacy path, every fine pixel of ``roi``, ``settings.max_bounces``, the
       fine image convolved with the Airy kernel and binned back.
 
@@ -381,8 +379,8 @@ def trace_image(
         x, y = (x - (k - 1) / 2.0) / k, (y - (k - 1) / 2.0) / k
     if diffraction:
         # A sharp point source lights few samples: each takes m draws, so that the pattern
-        # is drawn at least DIFFRACTION_DRAWS times.
-        m = max(1, -(-DIFFRACTION_DRAWS // (4 * max(1, len(value)))))
+        # is drawn at least settings.diffraction_draws times.
+        m = max(1, -(-settings.diffraction_draws // (4 * max(1, len(value)))))
         rng = np.random.default_rng(np.random.SeedSequence([seed, 0xD1FF]))
         dx, dy = (d.reshape(m, len(value)) for d in airy_deviations(rng, m * len(value), scale))
         # Turn t of draw j of sample i at [t, j, i]: (dx, dy) turned by t quarter turns.

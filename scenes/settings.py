@@ -29,6 +29,9 @@ class RenderSettings:
         ``"footprint"``: trace only what the spots can light and the bounces the scene needs,
         diffraction per sample; ``"roi"``: the legacy path (every ROI pixel, ``max_bounces``,
         the fine image convolved with a truncated Airy kernel).
+    diffraction_draws
+        fewest draws of the Airy pattern in a frame on the footprint path (a sharp spot's second
+        moments scatter as ``1/√draws``; its centroid does not move: the draws are symmetrised).
     """
 
     spp: int = 8464
@@ -39,3 +42,4 @@ class RenderSettings:
     max_bounces: int = 8
     spectral: bool = False
     trace: str = "footprint"
+    diffraction_draws: int = 1 << 19

@@ -99,13 +99,23 @@ def test_the_draws_table_keeps_the_exact_quantiles():
 
 def test_encircled_energy_and_second_moments_match_galsim():
     # The default f/2 objective and 13 µm pixels: the Airy core is a tenth of a pixel, the
-    # wings hold 0.5 % beyond 3 px (the truncated kernel had 0.02 %).
-    img, ref, c = render_and_galsim(["camera.width_px=96", "camera.height_px=96"])
-    (ee, m), (ee_ref, m_ref) = ee_and_moments(img, c), ee_and_moments(ref, c)
-    for got, want in zip(ee, ee_ref, strict=True):
-        assert got == pytest.approx(want, rel=0.01) and (1 - got) == pytest.approx(1 - want, rel=0.15)
-    for got, want in zip(m, m_ref, strict=True):
-        assert got == pytest.approx(want, rel=0.01)
+    # wings hold 0.5 % beyond 3 px (the truncated kernel had 0.02 %). A sharp spot's second
+    # moments in the ±5.5 px window are carried by the few draws that land in the wings: at the
+    # default 2¹⁹ draws they scatter by 1–3 % from seed to seed, at 2²³ by a quarter of that, so
+    # the physics is checked there, on the mean of three seeds.
+    runs = [
+        render_and_galsim(["camera.width_px=96", "camera.height_px=96", f"render.seed={seed}",
+                           "render.diffraction_draws=8388608"])
+        for seed in (1, 2, 3)
+    ]  # fmt: skip
+    got = [ee_and_moments(img, c) for img, _, c in runs]
+    want = [ee_and_moments(ref, c) for _, ref, c in runs]
+    for (ee, _), (ee_ref, _) in zip(got, want, strict=True):
+        for g, w in zip(ee, ee_ref, strict=True):
+            assert g == pytest.approx(w, rel=0.01) and (1 - g) == pytest.approx(1 - w, rel=0.15)
+    for axis in (0, 1):
+        ratio = np.mean([m[axis] / m_ref[axis] for (_, m), (_, m_ref) in zip(got, want, strict=True)])
+        assert ratio == pytest.approx(1.0, abs=0.01), axis
 
 
 def test_a_resolved_point_source_keeps_its_sub_pixel_position():
