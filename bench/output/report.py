@@ -58,6 +58,11 @@ _STYLE = (
 )
 
 
+def _data_uri(png: bytes) -> str:
+    """PNG bytes as a data URI, for an image embedded in a self-contained page."""
+    return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+
+
 def _png(fig: Any) -> str:
     import matplotlib.pyplot as plt
 
@@ -65,7 +70,7 @@ def _png(fig: Any) -> str:
     fig.tight_layout()
     fig.savefig(buf, format="png", dpi=100)
     plt.close(fig)
-    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+    return _data_uri(buf.getvalue())
 
 
 def html_table(table: Table, heading: str | None = None, intro: str = "") -> str:
@@ -195,7 +200,7 @@ def campaign_report(
     if spots:
         parts.append("<h2>The spot</h2>")
     for title, png in spots:
-        uri = "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+        uri = _data_uri(png)
         t = html.escape(title)
         parts.append(f"<figure style='display:inline-block'><img alt='{t}' src='{uri}' width='320'>"
                      f"<figcaption>{t}</figcaption></figure>")  # fmt: skip
@@ -222,7 +227,7 @@ def scorecard_report(
         html_table(table, "Methods side by side"),
     ]
     for p in plots:
-        uri = "data:image/png;base64," + base64.b64encode(Path(p).read_bytes()).decode("ascii")
+        uri = _data_uri(Path(p).read_bytes())
         parts.append(img_html(Path(p).stem.replace("score_", "").replace("_", " "), uri))
     return html_page("avubench scorecard", parts, path)
 

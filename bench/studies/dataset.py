@@ -159,7 +159,14 @@ def _targets(
     lo, span = _window(bench)
 
     def keep(pts: NDArray[np.float64]) -> NDArray[np.float64]:
-        return pts if lit is None else pts[lit.at(pts[:, 0], pts[:, 1]) >= LIT_MIN_FRACTION]
+        """The points lit enough; for ``edge``, only those on the lit field's rim."""
+        if lit is None:
+            return pts
+        f = lit.at(pts[:, 0], pts[:, 1])
+        ok = f >= LIT_MIN_FRACTION
+        if sampling == "edge":
+            ok &= f < EDGE_MAX_FRACTION
+        return pts[ok]
 
     if sampling == "grid":
         k = math.ceil(math.sqrt(n))
@@ -186,10 +193,7 @@ def _targets(
                 u = u[np.any(np.abs(u - 0.5) > 0.4, axis=1)]
             else:  # a Latin hypercube: one point in each of m rows and each of m columns
                 u = (np.column_stack([rng.permutation(m), rng.permutation(m)]) + rng.uniform(size=(m, 2))) / m
-            pts = keep(lo + u * span)
-            if sampling == "edge" and lit is not None:  # the lit field's rim
-                pts = pts[lit.at(pts[:, 0], pts[:, 1]) < EDGE_MAX_FRACTION]
-            found.append(pts)
+            found.append(keep(lo + u * span))
             got += len(found[-1])
             m = max(16, 2 * (n - got))
             draws += 1
