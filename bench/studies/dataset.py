@@ -186,11 +186,10 @@ def _targets(
         found: list[NDArray[np.float64]] = []
         got, m, draws = 0, n, 0
         while got < n:
-            if sampling == "random":
+            if sampling in ("random", "edge"):
                 u = rng.uniform(size=(m, 2))
-            elif sampling == "edge" and lit is None:  # the window's outer band
-                u = rng.uniform(size=(m, 2))
-                u = u[np.any(np.abs(u - 0.5) > 0.4, axis=1)]
+                if sampling == "edge" and lit is None:  # the window's outer band
+                    u = u[np.any(np.abs(u - 0.5) > 0.4, axis=1)]
             else:  # a Latin hypercube: one point in each of m rows and each of m columns
                 u = (np.column_stack([rng.permutation(m), rng.permutation(m)]) + rng.uniform(size=(m, 2))) / m
             found.append(keep(lo + u * span))

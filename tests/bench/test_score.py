@@ -13,7 +13,7 @@ import pytest
 from avubench.bench.cli import main
 from avubench.bench.config import load_bench
 from avubench.bench.studies import suites
-from avubench.bench.studies.dataset import plan_frames, run_dataset
+from avubench.bench.studies.dataset import EDGE_MAX_FRACTION, LIT_MIN_FRACTION, _lit, plan_frames, run_dataset
 from avubench.bench.studies.dataset_reader import load_dataset
 from avubench.bench.studies.score import frame_bound
 from avubench.pipeline.measure import measure
@@ -81,8 +81,12 @@ def test_the_frame_bound_is_what_the_maximum_likelihood_fit_reaches(dataset):
 
 def test_suites_are_fixed_plans_named_in_the_set_and_in_its_score(dataset, tmp_path, capsys, monkeypatch):
     # A suite's plan depends on its seed alone (every suite is planned in the slow test below).
-    edge = suites.suite_plan("field-edge", 2)[2]
+    _, bench, edge = suites.suite_plan("field-edge", 2)
     assert edge == suites.suite_plan("field-edge", 2)[2] != suites.suite_plan("field-edge", 1)[2]
+    # field-edge's spots lie on the lit field's rim (the plan's own lit field): lit, but under
+    # 30 % of the beam back.
+    back = _lit(bench, {}).at(*np.array([s.target_px for s in edge]).T)
+    assert np.all((back >= LIT_MIN_FRACTION) & (back < EDGE_MAX_FRACTION))
     # A suite fixes its bench and plan: other plan flags are refused in one line.
     for extra in (["--frames", "4"], ["--set", "render.spp=49"], ["--sampling", "grid"]):
         assert main(["dataset", "--suite", "nominal", "--out", str(tmp_path / "x"), *extra]) == 2
