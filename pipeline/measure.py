@@ -17,7 +17,8 @@
 5. the centroid (:mod:`pipeline.centroids`);
 6. with an instrument: the mirror normal in the PO frame, φ_PZS, ψ_PZS and α, γ by both
    solvers (:func:`avubench.pipeline.solve.solve_spot`), at the gimbal readings given (those of
-   the frame's truth record when it has one).
+   the frame's truth record when it has one); a centroid off the CCD (a plug-in's) is flagged
+   ``centroid_off_ccd`` and not solved.
 
 The instrument (:class:`avubench.optics.instrument.Instrument`) is optional: without it the
 pixel values are taken as counts and nothing is solved.
@@ -164,7 +165,10 @@ def measure(
     flags.extend(c.flags)
     solution = None
     if solve and inst is not None and math.isfinite(c.x):
-        solution = solve_spot(inst, (c.x, c.y), gimbal=gimbal)
+        if inst.camera.in_frame((c.x, c.y)):
+            solution = solve_spot(inst, (c.x, c.y), gimbal=gimbal)
+        else:  # a plug-in's answer off the CCD: that frame's failure, nothing to solve
+            flags.append("centroid_off_ccd")
     return Measurement(
         tuple(dict.fromkeys(flags)), bg.level, bg.sigma, len(cands), spot, c, tuple(notes), solution
     )

@@ -80,7 +80,7 @@ def solve_spot(
     if not all(math.isfinite(v) for v in spot_px):
         raise ValueError(f"spot position must be finite numbers; got {tuple(spot_px)}")
     w, h = inst.camera.width_px, inst.camera.height_px
-    if not (-0.5 <= spot_px[0] <= w - 0.5 and -0.5 <= spot_px[1] <= h - 0.5):
+    if not inst.camera.in_frame(spot_px):
         raise ValueError(
             f"the spot ({spot_px[0]:g}, {spot_px[1]:g}) px is off the {w}×{h} CCD"
             f" (x from -0.5 to {w - 0.5:g}, y from -0.5 to {h - 0.5:g})"

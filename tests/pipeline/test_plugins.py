@@ -178,3 +178,9 @@ def test_the_c_example_in_pipeline_md_runs_behind_exec(frame, tmp_path):
     assert not c_side.notes or "method_failed" not in " ".join(c_side.notes)
     ref = measure(dn, inst, "com")
     assert (c_side.centroid.x, c_side.centroid.y) == pytest.approx((ref.centroid.x, ref.centroid.y), abs=0.05)
+
+
+def test_a_plug_in_answer_off_the_ccd_is_a_flagged_frame_not_a_crash(frame):
+    _, inst, dn = frame
+    m = measure(dn, inst, Plugin("off", lambda f, hint: (5000.0, hint[1])))
+    assert "centroid_off_ccd" in m.flags and m.solution is None and m.centroid.x == 5000.0
