@@ -187,9 +187,13 @@ def run_dataset_evaluation(
     write_rows_csv(rows, out / "centroid_eval_dataset.csv", DATASET_COLUMNS)
     bounds = [frame_bound(ds, i) for i in range(len(ds))]
     n = len(methods)
+    # Each measurement solved its centroid already (exact solver, the frame's readings): its
+    # errors are the row's; no solution (no centroid, or one off the CCD) is a failed frame.
     frames = [
         frame_row(ds, k // n, r["method"], (r["x_px"], r["y_px"]) if math.isfinite(r["x_px"]) else None,
-                  r["sigma_x_px"], bounds[k // n])
+                  r["sigma_x_px"], bounds[k // n],
+                  (r["alpha_error_arcsec"], r["gamma_error_arcsec"]) if math.isfinite(r["alpha_error_arcsec"])
+                  else None)
         for k, r in enumerate(rows)
     ]  # fmt: skip
     card = Scorecard(str(dataset), ds.suite, score_rows(frames, seconds), tuple(frames))

@@ -53,7 +53,7 @@ from avubench.scenes.detector import photo_electrons
 
 __all__ = [
     "FRAME_COLUMNS", "SCORE_FILES", "FrameBound", "MethodScore", "Scorecard", "frame_bound", "frame_row",
-    "read_results", "score_results", "score_rows", "write_scorecard",
+    "read_results", "score_results", "score_rows", "solved_errors", "write_scorecard",
 ]  # fmt: skip
 
 #: Columns of the per-frame CSV of a score.
@@ -178,27 +178,38 @@ def score_rows(
     return out
 
 
+def solved_errors(ds: Dataset, i: int, xy: tuple[float, float] | None) -> tuple[float, float] | None:
+    """The exact solver's α, γ errors (arcsec) of centroid ``xy`` at frame ``i``'s bench and
+    readings; ``None`` for no centroid, a non-finite one or one off the CCD."""
+    if xy is None or not all(math.isfinite(v) for v in xy):
+        return None
+    inst = ds.frame_bench(i).instrument()
+    if not inst.camera.in_frame(xy):
+        return None
+    sol = solve_spot(inst, xy, gimbal=gimbal_of_truth(ds.truth(i))).solutions["exact"]
+    return sol.alpha_error_arcsec, sol.gamma_error_arcsec
+
+
 def frame_row(
-    ds: Dataset, i: int, method: str, xy: tuple[float, float] | None, sigma: float, bound: FrameBound
+    ds: Dataset,
+    i: int,
+    method: str,
+    xy: tuple[float, float] | None,
+    sigma: float,
+    bound: FrameBound,
+    errors: tuple[float, float] | None,
 ) -> dict[str, Any]:
-    """One frame's row: the centroid ``xy`` (``None``: failed) against frame ``i``'s truth, α, γ, and
-    what bounds it (``bound``: :func:`frame_bound`)."""
+    """One frame's row: the centroid ``xy`` (``None``: none) against frame ``i``'s truth, its α, γ
+    errors (``errors``: :func:`solved_errors`; ``None``: the frame failed), and what bounds it
+    (``bound``: :func:`frame_bound`)."""
     t = ds.truth(i)
     tx, ty = t["spot_x_px"], t["spot_y_px"]
-    failed = xy is None or not all(math.isfinite(v) for v in xy)
-    ea = eg = math.nan
-    if not failed:
-        inst = ds.frame_bench(i).instrument()
-        try:
-            sol = solve_spot(inst, xy, gimbal=gimbal_of_truth(t)).solutions["exact"]  # type: ignore[arg-type]
-            ea, eg = sol.alpha_error_arcsec, sol.gamma_error_arcsec
-        except ValueError:  # a centroid off the CCD
-            failed = True
     x, y = xy if xy is not None else (math.nan, math.nan)
+    ea, eg = errors if errors is not None else (math.nan, math.nan)
     return {
         "method": method, "stem": t["stem"], "truth_x_px": tx, "truth_y_px": ty, "x_px": x, "y_px": y,
         "sigma_px": sigma, "error_x_px": x - tx, "error_y_px": y - ty, "alpha_error_arcsec": ea,
-        "gamma_error_arcsec": eg, "failed": failed,
+        "gamma_error_arcsec": eg, "failed": errors is None,
         "phase_x_px": tx - round(tx), "phase_y_px": ty - round(ty),
         "signal_e": bound.signal_e, "crb_x_px": bound.crb_x_px, "crb_y_px": bound.crb_y_px,
     }  # fmt: skip
@@ -256,7 +267,7 @@ def score_results(dataset: str | Path, results: str | Path, out_dir: str | Path 
     for i in range(len(ds)):
         v = got.get(ds.truth(i)["stem"])
         xy, sigma = ((v[0], v[1]), v[2]) if v else (None, math.nan)
-        rows.append(frame_row(ds, i, name, xy, sigma, frame_bound(ds, i)))
+        rows.append(frame_row(ds, i, name, xy, sigma, frame_bound(ds, i), solved_errors(ds, i, xy)))
     card = Scorecard(str(dataset), ds.suite, score_rows(rows), tuple(rows))
     if out_dir is not None:
         write_scorecard(card, out_dir)
