@@ -62,14 +62,8 @@ def evaluate(
         noisy = [rng.poisson(mu) + rng.normal(0.0, read_noise_e, mu.shape) for _ in range(trials)]
         for m in methods:
             name = m.name if isinstance(m, Plugin) else m
-
-            def x_of(d: np.ndarray, m: str | Plugin = m, h: int = h, noise: float = noise) -> float:
-                if isinstance(m, Plugin):
-                    return m.measure(d, (float(h), float(h)))[0].x - h
-                return centroid(Cutout(d, -h, -h, background_e, noise), m).x
-
-            clean = x_of(mu) - phase
-            err = np.array([x_of(d) - phase for d in noisy])
+            clean = _x(m, Cutout(mu, -h, -h, background_e, noise)) - phase
+            err = np.array([_x(m, Cutout(d, -h, -h, background_e, noise)) - phase for d in noisy])
             rms = float(np.sqrt(np.mean(err**2))) if trials else math.nan
             rows.append(
                 {
@@ -81,6 +75,15 @@ def evaluate(
         if progress is not None:
             progress(i + 1, len(grid))
     return rows
+
+
+def _x(method: str | Plugin, c: Cutout) -> float:
+    """The x position (px, the window's own frame: its centre pixel at 0) that ``method`` gives on
+    the synthetic window ``c``; a plug-in is handed the whole window and its centre pixel."""
+    if isinstance(method, Plugin):
+        h = -c.x0
+        return method.measure(c.data, (float(h), float(h)))[0].x - h
+    return centroid(c, method).x
 
 
 def summarise_sweep(rows: list[dict[str, Any]], methods: Iterable[str]) -> dict[str, dict[str, float]]:

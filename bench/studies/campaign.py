@@ -122,7 +122,9 @@ def run_campaign(
 
     with Tasks(workers, scheduler) as tasks:
         out = ensure_dir(out_dir)
-        save_to = str(ensure_dir(out / "frames").resolve().parent) if save_frames else None  # for any worker
+        if save_frames:
+            ensure_dir(out / "frames")
+        save_to = str(out.resolve()) if save_frames else None  # an absolute path, for any worker
         per_launch = tasks.map(run_frames, [(bench, plan, method, save_to) for plan in plans], done)
         budget = error_budget(bench, method, progress, tasks) if with_budget else None
     rows = [r for launch_rows in per_launch for r in launch_rows]

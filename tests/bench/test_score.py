@@ -121,9 +121,8 @@ def test_every_suite_plans_on_the_shipped_bench():
     for name, suite in suites.SUITES.items():
         s, bench, specs = suites.suite_plan(name, seed=1)
         assert s is suite and s.version >= 1 and len(specs) >= 50
-        assert all(bench.to_dict() == s.bench().to_dict() for _ in range(1))
-        lit = [spec for spec in specs if spec.target_px is not None]
-        assert len(lit) == len(specs)
+        assert bench.to_dict() == s.bench().to_dict()
+        assert all(spec.target_px is not None for spec in specs)
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed")
