@@ -38,6 +38,21 @@ def main() -> int:
     for axis, got, want in zip("xy", m, m_ref, strict=True):
         print(f"  <d{axis}²> (11 × 11 px)  {got:.5f} / {want:.5f} px²  ({got / want - 1:+.2%})")
     print()
+    print("the same spot's second moments against GalSim's over render seeds (the draws' Monte Carlo noise)")
+    for draws, seeds in ((1 << 19, range(1, 9)), (1 << 23, range(1, 5))):
+        ratios = []
+        for seed in seeds:
+            sets = ["camera.width_px=96", "camera.height_px=96", f"render.seed={seed}",
+                    f"render.diffraction_draws={draws}"]  # fmt: skip
+            img, ref, c = render_and_galsim(sets)
+            ratios.append([g / w - 1 for g, w in zip(ee_and_moments(img, c)[1], ee_and_moments(ref, c)[1],
+                                                     strict=True)])  # fmt: skip
+        r = np.array(ratios)
+        print(f"  2^{draws.bit_length() - 1} draws, seeds {seeds.start}–{seeds.stop - 1}:"
+              f"  <dx²> {r[:, 0].min():+.1%} … {r[:, 0].max():+.1%},"
+              f"  <dy²> {r[:, 1].min():+.1%} … {r[:, 1].max():+.1%},"
+              f"  mean {r[:, 0].mean():+.2%}, {r[:, 1].mean():+.2%}")  # fmt: skip
+    print()
     print("resolved point source, f/50, 4 µm pixels: |centroid − GalSim's| per sub-pixel phase (px)")
     errors = [phase_error(j) for j in range(6)]
     print("  " + "  ".join(f"{e:.5f}" for e in errors) + f"   max {max(errors):.5f} (≤ 0.002)")
