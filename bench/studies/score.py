@@ -23,9 +23,10 @@ The bound of a frame (:func:`frame_bound`) is that of the pixel-integrated Gauss
 frame's own noise-free spot: its photo-electrons (from the irradiance the frame was rendered
 with), its RMS width (second moments within ±8 px, less the pixel's 1/12 px²), its sub-pixel
 phase, and the sensor's dark background, read noise and rounding (``gain²/12``). It is a
-Gaussian-equivalent bound: the default spot is near-Gaussian (RMS 0.69 px), a flat-topped
-defocused one carries somewhat more information than its equivalent Gaussian, so an efficiency
-slightly under 1 is possible there. A sensor with its shot noise off has no bound here (NaN).
+Gaussian-equivalent bound: the default spot is near-Gaussian (its equivalent width between 0.55
+and 0.75 px, ``tests/bench/test_score.py``), a flat-topped defocused one carries somewhat more
+information than its equivalent Gaussian, so an efficiency slightly under 1 is possible there.
+A sensor with its shot noise off has no bound here (NaN).
 """
 
 from __future__ import annotations

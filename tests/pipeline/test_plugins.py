@@ -141,8 +141,8 @@ def test_the_example_in_pipeline_md_runs_from_the_current_folder(frame, tmp_path
     assert np.hypot(rep["centroid"]["x"] - rep["spot"]["x"], rep["centroid"]["y"] - rep["spot"]["y"]) < 0.2
 
 
-@pytest.mark.parametrize("name", ["photutils-2dg", "sep-windowed"])
-def test_the_reference_methods_are_registered_and_agree_with_the_mle(frame, name):
+@pytest.mark.parametrize(("name", "within_px"), [("photutils-2dg", 0.08), ("sep-windowed", 0.03)])
+def test_the_reference_methods_are_registered_and_agree_with_the_mle(frame, name, within_px):
     # photutils' and SEP's centroids, through the same entry points a user's package would use.
     pytest.importorskip(name.split("-")[0])
     _, inst, dn = frame
@@ -150,8 +150,8 @@ def test_the_reference_methods_are_registered_and_agree_with_the_mle(frame, name
     ref = measure(dn, inst, "mle")
     assert not m.notes or "method_failed" not in " ".join(m.notes)
     # Same pixel convention (an off-by-half would show as 0.5 px); photutils fits a Gaussian sampled at
-    # pixel centres, not integrated over them, so on this 0.6 px spot it keeps a phase bias of some 0.04 px.
-    assert (m.centroid.x, m.centroid.y) == pytest.approx((ref.centroid.x, ref.centroid.y), abs=0.08)
+    # pixel centres, not integrated over them, so on this narrow spot it keeps a phase bias (0.04 px in x).
+    assert (m.centroid.x, m.centroid.y) == pytest.approx((ref.centroid.x, ref.centroid.y), abs=within_px)
 
 
 def test_a_method_whose_modules_are_missing_is_refused_when_named(monkeypatch):
