@@ -250,6 +250,13 @@ class Render:
     diffraction_draws: int = _p(
         "1", "fewest draws of the Airy pattern in a frame (footprint path), dimensionless", 1024, 1 << 26
     )
+    clipped_pupil_min_px: float = _p(
+        "px",
+        "draw the clipped pupil's own far field where the clipping's lost share × λz_i/(D·p) exceeds "
+        "this (footprint path; 0: wherever anything is clipped)",
+        0.0,
+        1e3,
+    )
 
 
 @dataclass(frozen=True)
@@ -854,6 +861,7 @@ class BenchConfig:
             spectral=r.spectral,
             trace=r.trace,
             diffraction_draws=r.diffraction_draws,
+            clipped_pupil_min_px=r.clipped_pupil_min_px,
         )
 
     def render_inputs(self) -> tuple[Instrument, RenderSettings]:

@@ -17,6 +17,10 @@ Target (issue "Render"): an ROI frame with render noise ≤ 0.002 px in ≤ 0.2 
 3. ``--compare``: the default frame on the legacy path (``render.trace = "roi"``: every ROI
    pixel, 8 bounces, the fine image convolved with the truncated Airy kernel) and on the
    footprint path, alternating frame by frame in one run, and their ratio (issue 12: ≤ 0.25×).
+4. ``--clipped``: the default bench with the return sheared off a part of the pupil
+   (``gimbal.offset_psi_arcsec``, default 1000″: 9 % of the pupil lost), its diffraction drawn
+   from the full pupil's Airy pattern and from the lit pupil's own far field
+   (``render.clipped_pupil_min_px``), alternating in one run: what the lit pupil costs.
 """
 
 from __future__ import annotations
@@ -43,11 +47,12 @@ def centroid(frame) -> np.ndarray:
     return np.array([(img * cols).sum() / t + frame.roi.x0, (img * rows).sum() / t + frame.roi.y0])
 
 
-def roi_runs(bench, spp: int, frames: int, trace: str | None = None) -> tuple[float, float]:
-    """(seconds per frame, RMS centroid spread in px) over ``frames`` seeds."""
+def roi_runs(bench, spp: int, frames: int, trace: str | None = None, **changes) -> tuple[float, float]:
+    """(seconds per frame, RMS centroid spread in px) over ``frames`` seeds; ``changes``: render settings."""
     inst, settings = bench.render_inputs()
     if trace is not None:
         settings = dataclasses.replace(settings, trace=trace)
+    settings = dataclasses.replace(settings, **changes)
     render_frame(inst, settings, spp=spp, seed=10_000)  # warm-up: compiles this sample count's kernels
     c, t = [], []
     for seed in range(frames):
@@ -66,14 +71,23 @@ def main() -> int:
     ap.add_argument("--size", type=int, default=256, help="CCD of N × N pixels (default 256)")
     ap.add_argument("--skip-full", action="store_true", help="skip the (slow) full frame")
     ap.add_argument("--compare", action="store_true", help="only the legacy against the footprint path")
+    ap.add_argument(
+        "--clipped", type=float, nargs="?", const=1000.0, metavar="ARCSEC",
+        help="only the Airy against the lit pupil's draws, return sheared by ψ offset ARCSEC (default 1000)",
+    )  # fmt: skip
     args = ap.parse_args()
-    bench = load_bench(overrides=[f"camera.width_px={args.size}", f"camera.height_px={args.size}"])
+    sizes = [f"camera.width_px={args.size}", f"camera.height_px={args.size}"]
+    bench = load_bench(overrides=sizes)
     c, r = bench.camera, bench.render
     print(f"machine: {machine_description()}")
     print(f"bench: default, {c.width_px}×{c.height_px} CCD, sampler {r.sampler}, default spp {r.spp}")
     print()
     if args.compare:
         return compare(bench, r.spp, args.frames)
+    if args.clipped is not None:
+        return clipped(
+            load_bench(overrides=[*sizes, f"gimbal.offset_psi_arcsec={args.clipped}"]), r.spp, args.frames
+        )
     print(f"{'spp':>7} {'s/frame':>9} {'centroid noise px':>18} {'ROI px':>8}")
     results = {}
     for spp in (1369, 4489, 8464, 16129):
@@ -112,6 +126,30 @@ def compare(bench, spp: int, frames: int) -> int:
         med[trace] = s
         print(f"{trace:>10} {s:>9.4f} {noise:>18.5f}")
     print(f"footprint / roi time: {med['footprint'] / med['roi']:.3f}× (target ≤ 0.25×)")
+    return 0
+
+
+def clipped(bench, spp: int, frames: int) -> int:
+    """The sheared return's frame, diffraction from the full pupil's and from the lit pupil's far
+    field, rounds alternating."""
+    inst, settings = bench.render_inputs()
+    f = render_frame(inst, settings)
+    print(
+        f"return sheared: {f.lit_pupil_lost_share:.1%} of the pupil lost;"
+        f" default draws: {f.diffraction_pupil!r}"
+    )
+    rows = {"full (Airy)": [], "lit pupil": []}
+    limits = {"full (Airy)": 1e6, "lit pupil": 0.0}
+    for _ in range(3):
+        for name in rows:
+            rows[name].append(roi_runs(bench, spp, frames, clipped_pupil_min_px=limits[name]))
+    print(f"{'draws':>12} {'s/frame':>9} {'centroid noise px':>18}  (median of 3 rounds of {frames} seeds)")
+    med = {}
+    for name, runs in rows.items():
+        s, noise = (float(np.median([r[i] for r in runs])) for i in (0, 1))
+        med[name] = s
+        print(f"{name:>12} {s:>9.4f} {noise:>18.5f}")
+    print(f"lit pupil − Airy: {1e3 * (med['lit pupil'] - med['full (Airy)']):+.1f} ms a frame")
     return 0
 
 

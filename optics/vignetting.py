@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["returned_footprint", "returned_fraction"]
+__all__ = ["returned_footprint", "returned_fraction", "returned_pupil"]
 
 Vec = NDArray[np.float64]
 
@@ -92,3 +92,57 @@ def returned_fraction(*args: object, **kwargs: object) -> float:
     """Fraction (0–1) of the beam's power that re-enters the pupil: :func:`returned_footprint`'s first
     value, with its arguments."""
     return returned_footprint(*args, **kwargs)[0]  # type: ignore[arg-type]
+
+
+def returned_pupil(
+    pupil_O: Vec,
+    axis_O: Vec,
+    pupil_x_O: Vec,
+    pupil_radius_m: float,
+    s_O: Vec,
+    mirror_O: Vec,
+    normal_O: Vec,
+    mirror_x_O: Vec,
+    mirror_y_O: Vec,
+    half_size_m: float,
+    shape: str = "disk",
+    n_grid: int = 256,
+    subsample: int = 4,
+) -> NDArray[np.float64]:
+    """The lit share (0–1) of each cell of an ``n_grid`` × ``n_grid`` grid over the pupil's square
+    ``[−R, R]²``: the pupil points where the returned beam re-enters (row ``j`` along
+    ``axis_O × pupil_x_O``, column ``i`` along ``pupil_x_O``, cell centres at
+    ``(i − (n − 1)/2)·2R/n``). Arguments as :func:`returned_footprint`'s.
+
+    Each cell is ``subsample`` × ``subsample`` points, traced backwards: from the return point
+    against the returned beam to the mirror (inside its aperture?), reflected, along ``−s_O`` to
+    the lens plane (the point the ray left from: inside the pupil?). A cell's share is the
+    fraction of its points lit: the clipped edge resolved to ``2R/(n·subsample)``.
+    """
+    axis = axis_O / np.linalg.norm(axis_O)
+    ex = pupil_x_O - np.dot(pupil_x_O, axis) * axis
+    ex /= np.linalg.norm(ex)
+    ey = np.cross(axis, ex)
+    m = n_grid * subsample
+    u = ((np.arange(m) + 0.5) / m * 2.0 - 1.0) * pupil_radius_m
+    gx, gy = np.meshgrid(u, u)
+    n = normal_O / np.linalg.norm(normal_O)
+    back = s_O - 2.0 * np.dot(s_O, n) * n
+    # Return point a + t·(−back) on the mirror's plane, then + t2·(−s) back on the lens plane.
+    t = (np.dot(mirror_O - pupil_O, n) - (gx * np.dot(ex, n) + gy * np.dot(ey, n))) / -np.dot(back, n)
+    hit_x = gx * np.dot(ex, mirror_x_O) + gy * np.dot(ey, mirror_x_O) - t * np.dot(back, mirror_x_O)
+    hit_y = gx * np.dot(ex, mirror_y_O) + gy * np.dot(ey, mirror_y_O) - t * np.dot(back, mirror_y_O)
+    off = pupil_O - mirror_O
+    mx, my = hit_x + np.dot(off, mirror_x_O), hit_y + np.dot(off, mirror_y_O)
+    on_mirror = (
+        (mx * mx + my * my <= half_size_m**2)
+        if shape == "disk"
+        else ((np.abs(mx) <= half_size_m) & (np.abs(my) <= half_size_m))
+    )
+    # Along −s from the mirror point to the lens plane: the total offset in the plane is
+    # −t·back − t2·s with t2 = −t·(back·axis)/(s·axis) (both legs end on the plane).
+    t2 = -t * np.dot(back, axis) / np.dot(s_O, axis)
+    ox = gx - t * np.dot(back, ex) - t2 * np.dot(s_O, ex)
+    oy = gy - t * np.dot(back, ey) - t2 * np.dot(s_O, ey)
+    lit = (gx * gx + gy * gy <= pupil_radius_m**2) & on_mirror & (ox * ox + oy * oy <= pupil_radius_m**2)
+    return lit.reshape(n_grid, subsample, n_grid, subsample).mean(axis=(1, 3))

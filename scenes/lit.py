@@ -19,14 +19,15 @@ from numpy.typing import NDArray
 from avubench.optics.forward import predict_spot, source_direction, spot_response
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.instrument import Instrument
-from avubench.optics.vignetting import returned_footprint
-from avubench.scenes.layout import layout
+from avubench.optics.vignetting import returned_footprint, returned_pupil
+from avubench.scenes.layout import Layout, layout
 
 __all__ = [
     "LitField",
     "geometric_footprint",
     "geometric_fraction",
     "lit_field",
+    "lit_pupil",
     "returned_fraction_at",
     "vignetting_shift_px",
 ]
@@ -103,6 +104,20 @@ def geometric_footprint(
         n_grid=n_grid,
         ccd_point=ccd_point,
     )
+
+
+def lit_pupil(inst: Instrument, lay: Layout, n_grid: int = 256, subsample: int = 2) -> NDArray[np.float64]:
+    """The main return's lit pupil at the readings of ``lay`` (:func:`scenes.layout.layout`): the
+    lit share of each cell of an ``n_grid``² grid over the pupil's square, rows along Y_PO,
+    columns along X_PO, each cell ``subsample``² points (:func:`avubench.optics.vignetting.returned_pupil`),
+    vignetting as if on."""
+    cam, face = inst.camera, lay.reflector
+    C = lay.C_PO_O
+    s_O = C.T @ source_direction(cam, inst.reticle_m)
+    return returned_pupil(
+        lay.pupil_O, C[2], C[0], lay.pupil_radius_m, s_O, face.centre_O, face.normal_O,
+        face.x_O, face.y_O, lay.mirror_half_size_m, lay.mirror_shape, n_grid=n_grid, subsample=subsample,
+    )  # fmt: skip
 
 
 def returned_fraction_at(inst: Instrument, gimbal: GimbalAngles | None = None, n_grid: int = 201) -> float:

@@ -39,8 +39,9 @@ from avubench.scenes.diffraction import (
     bin_pixels,
     diffract,
 )
+from avubench.scenes.farfield import FarField, far_field, lost_share
 from avubench.scenes.layout import Layout, layout
-from avubench.scenes.lit import vignetting_shift_px
+from avubench.scenes.lit import lit_pupil, vignetting_shift_px
 from avubench.scenes.materials import conductor_ior, normal_reflectance
 from avubench.scenes.mirror import mirror_shapes
 from avubench.scenes.settings import RenderSettings
@@ -71,6 +72,13 @@ class RenderedFrame:
     spots
         analytic spot positions ``(x_px, y_px)`` by name: ``"main"``, and ``"ghost"``,
         ``"ghost2"`` for a second-surface mirror.
+    diffraction_pupil
+        whose far field the diffraction drew from: ``"full"`` (the full pupil's Airy pattern),
+        ``"lit"`` (the clipped pupil's own, :mod:`scenes.farfield`), ``"none"`` (diffraction off,
+        or the legacy path's kernel: ``"full"`` there).
+    lit_pupil_lost_share
+        the share of the pupil's area that vignetting clips off the main return (0 without
+        vignetting or diffraction; to about 10⁻³, :func:`clipped_far_field`).
     """
 
     irradiance: np.ndarray
@@ -81,6 +89,8 @@ class RenderedFrame:
     seconds: float
     spots: dict[str, tuple[float, float]] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
+    diffraction_pupil: str = "none"
+    lit_pupil_lost_share: float = 0.0
 
     def metadata(self) -> dict[str, Any]:
         """How the frame was rendered, as JSON-ready fields (no timing: files stay byte-identical)."""
@@ -93,6 +103,8 @@ class RenderedFrame:
             "spp": self.spp,
             "seed": self.seed,
             "mitsuba_variant": self.variant,
+            "diffraction_pupil": self.diffraction_pupil,
+            "lit_pupil_lost_share": self.lit_pupil_lost_share,
             **{f"{k}_spot_x_px": v[0] for k, v in self.spots.items()},
             **{f"{k}_spot_y_px": v[1] for k, v in self.spots.items()},
         }
@@ -317,6 +329,7 @@ def trace_image(
     seed: int,
     spots: dict[str, tuple[float, float]] | None = None,
     radius_px: float | None = None,
+    pupil: FarField | None = None,
 ) -> tuple[np.ndarray, int, ROI]:
     """The CCD irradiance (W m⁻², full frame) of ``scene`` lit by ``source``.
 
@@ -328,7 +341,9 @@ def trace_image(
       for a first-surface mirror); each sample lands where it was traced, or, with diffraction,
       moved by a draw from the Airy pattern (:func:`scenes.diffraction.airy_deviations`, taken
       four times, turned by quarter turns, so that the draws move no centroid; a sample takes
-      several draws where few samples are lit, ``settings.diffraction_draws`` in all at least).
+      several draws where few samples are lit, ``settings.diffraction_draws`` in all at least);
+      or, given ``pupil`` (the clipped pupil's far field, :func:`clipped_far_field`), by a draw
+      from that, taken twice, ``±(dx, dy)`` (the pattern is point-symmetric).
     - ``"roi"``: the legacy path, every fine pixel of ``roi``, ``settings.max_bounces``, the
       fine image convolved with the Airy kernel and binned back.
 
@@ -379,21 +394,60 @@ def trace_image(
         x, y = (x - (k - 1) / 2.0) / k, (y - (k - 1) / 2.0) / k
     if diffraction:
         # A sharp point source lights few samples: each takes m draws, so that the pattern
-        # is drawn at least settings.diffraction_draws times.
-        m = max(1, -(-settings.diffraction_draws // (4 * max(1, len(value)))))
+        # is drawn at least settings.diffraction_draws times (each draw used `copies` times).
+        copies = 4 if pupil is None else 2
+        m = max(1, -(-settings.diffraction_draws // (copies * max(1, len(value)))))
         rng = np.random.default_rng(np.random.SeedSequence([seed, 0xD1FF]))
-        dx, dy = (d.reshape(m, len(value)) for d in airy_deviations(rng, m * len(value), scale))
-        # Turn t of draw j of sample i at [t, j, i]: (dx, dy) turned by t quarter turns.
-        turned = np.empty((2, 4, m, len(value)))
-        for t, (ex, ey) in enumerate(((dx, dy), (-dy, dx), (-dx, -dy), (dy, -dx))):
+        if pupil is None:
+            draws = airy_deviations(rng, m * len(value), scale)
+            reach = airy_radius_px(DIFFRACTION_ROI_FRACTION, scale)
+        else:
+            draws = pupil.deviations(rng, m * len(value))
+            reach = pupil.radius_px(DIFFRACTION_ROI_FRACTION)
+        dx, dy = (d.reshape(m, len(value)) for d in draws)
+        # Copy t of draw j of sample i at [t, j, i]: (dx, dy) turned by t quarter turns (the
+        # Airy pattern), or by t half turns (a clipped pupil's point-symmetric one).
+        turns = ((dx, dy), (-dy, dx), (-dx, -dy), (dy, -dx)) if pupil is None else ((dx, dy), (-dx, -dy))
+        turned = np.empty((2, copies, m, len(value)))
+        for t, (ex, ey) in enumerate(turns):
             np.add(x, ex, out=turned[0, t])
             np.add(y, ey, out=turned[1, t])
         x, y = turned[0].ravel(), turned[1].ravel()
-        value = np.broadcast_to(value / (4.0 * m), (4, m, len(value))).ravel()
-        roi = grow_roi(roi, inst.camera, airy_radius_px(DIFFRACTION_ROI_FRACTION, scale))
+        value = np.broadcast_to(value / (copies * m), (copies, m, len(value))).ravel()
+        roi = grow_roi(roi, inst.camera, reach)
     if inst.sensor.on("intra_pixel"):
         value = value * intra_pixel_response(x, y, inst.sensor.intra_pixel_edge_loss)
     return _deposit(shape, x, y, value).astype(np.float32), n * k * k, roi
+
+
+#: Cells across the pupil of the grid whose far field is drawn, each 2 × 2 points
+#: (:func:`scenes.lit.lit_pupil`): the full circle's encircled energy to 3·10⁻⁴.
+_PUPIL_GRID = 128
+#: That grid's resolution of the clipped share: below it, nothing counts as clipped.
+_LOST_FLOOR = 1e-3
+
+
+def clipped_far_field(
+    inst: Instrument, settings: RenderSettings, lay: Layout
+) -> tuple[FarField | None, float]:
+    """``(far field, lost share)``: the share of the pupil that vignetting clips off the main
+    return at the readings of ``lay``, and the lit pupil's far field
+    (:func:`scenes.farfield.far_field`) where diffraction should draw from it rather than from
+    the full pupil's Airy pattern, else None.
+
+    Only with diffraction and vignetting on, on the footprint path. The far field is drawn where
+    the share lost (above 10⁻³, the grid's resolution) times the diffraction unit
+    ``λ z_i / (D p)`` (px) exceeds ``settings.clipped_pupil_min_px``.
+    """
+    if not (inst.sensor.on("diffraction") and inst.effects.vignetting and settings.trace == "footprint"):
+        return None, 0.0
+    cam = inst.camera
+    unit_px = inst.source.wavelength_m * cam.image_distance_m / (2.0 * lay.pupil_radius_m * cam.pixel_pitch_m)
+    mask = lit_pupil(inst, lay, _PUPIL_GRID, subsample=2)
+    lost = max(0.0, lost_share(mask))
+    if lost < _LOST_FLOOR or lost * unit_px <= settings.clipped_pupil_min_px:
+        return None, lost
+    return far_field(mask, unit_px), lost
 
 
 def render_frame(
@@ -449,8 +503,10 @@ def render_frame(
     # pixel of the ROI is traced.
     reach = None if full or unit.housing is not None else centres
     tight = spot_radius_px(inst, lay, source, centres)
-    frame, spp, roi = trace_image(mi, dr, inst, r, scene, lay, unit, roi, spp, seed, reach, tight)
+    pupil, lost = clipped_far_field(inst, r, lay)
+    frame, spp, roi = trace_image(mi, dr, inst, r, scene, lay, unit, roi, spp, seed, reach, tight, pupil)
     frame *= np.float32(peak * inst.source.return_transmission)
     total = time.perf_counter() - t0
     timings = {"scene_s": t_scene, "trace_s": total - t_scene}
-    return RenderedFrame(frame, roi, spp, seed, mi.variant(), total, spots, timings)
+    drawn = "none" if not inst.sensor.on("diffraction") else ("full" if pupil is None else "lit")
+    return RenderedFrame(frame, roi, spp, seed, mi.variant(), total, spots, timings, drawn, round(lost, 6))

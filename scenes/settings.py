@@ -32,6 +32,11 @@ class RenderSettings:
     diffraction_draws
         fewest draws of the Airy pattern in a frame on the footprint path (a sharp spot's second
         moments scatter as ``1/√draws``; its centroid does not move: the draws are symmetrised).
+    clipped_pupil_min_px
+        where vignetting clips the return, the draws come from the lit pupil's own far field
+        (:mod:`avubench.scenes.farfield`) when the share of the pupil lost times the diffraction
+        unit ``λ z_i / (D p)`` exceeds this, px (0: wherever anything is lost); else from the
+        full pupil's Airy pattern.
     """
 
     spp: int = 8464
@@ -43,3 +48,4 @@ class RenderSettings:
     spectral: bool = False
     trace: str = "footprint"
     diffraction_draws: int = 1 << 19
+    clipped_pupil_min_px: float = 1e-3

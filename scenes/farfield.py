@@ -1,0 +1,197 @@
+"""Diffraction by the lit part of the pupil, where vignetting clips the return: its far field.
+
+Where the returned beam is clipped (by the pupil on its sheared way back, by the mirror's edge),
+light re-enters only part of the entrance pupil (:func:`avubench.scenes.lit.lit_pupil`) and
+diffracts by that part, not by the full circle of :mod:`avubench.scenes.diffraction`. On the
+CCD (a plane ``z_i`` behind the lens) its far field, normalised to unit flux (Parseval), is
+
+    I(r) = |M̂(r / (λ z_i))|² / ((λ z_i)² A),    M̂(f) = ∫ m(ρ) exp(−2πi f·ρ) d²ρ,
+
+``m`` the lit share over the pupil (area ``A = ∫ m``), ``ρ`` and ``r`` in metres along the same
+axes (X_PO, Y_PO: the CCD's columns and rows, METHOD.md §7). The mask is real, so
+``I(−r) = I(r)``: the pattern moves no centroid, and every draw is taken twice, ``(dx, dy)`` and
+``(−dx, −dy)``. In units of ``λ z_i / D`` (``unit_px`` CCD pixels, D the pupil's diameter) the
+full circle gives the Airy pattern; a clipped one is wider across the clipped edge.
+
+The table (:func:`far_field`). ``M̂`` on a K × K grid of cells by a matrix Fourier transform
+(two matrix products, no periodic wrap-around: the pupil grid's replicas lie ``N`` units away,
+far beyond the table), cells ``1/q`` of a unit wide (``q ≥ 8``, and at most half a CCD pixel).
+A draw lands uniformly in its cell; a cell's mass is ``I`` at its centre times its area, less
+the blur that uniform draw adds (``h²∇²I/24``, taken back to second order), kept within the
+circle of radius ``Θ`` (16 units, or less when K would exceed :data:`MAX_CELLS`). A guide
+table finds most draws' cells without a search.
+
+Beyond ``Θ``, the wings' share ``τ = 1 − Σ cells`` (exact by Parseval, whatever the table's
+reach) is drawn from the edge-diffraction asymptote: for an aperture with edges the share
+beyond radius r falls as ``1/r`` (the circle's ``1 − EE = 2/(πv)``; a straight edge's streak
+alike), so the radius from ``P(> r) = τ Θ / r``, untruncated, and the azimuth from the
+table's outermost ring, where the edges throw their streaks. The rings beyond Θ are smoothed;
+the flux and its fall are kept (:mod:`tests.scenes.test_farfield`: the full circle's encircled
+energy to 2·10⁻⁴ from 0.6 to 100 units).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["MAX_CELLS", "FarField", "far_field", "lost_share"]
+
+#: Widest table, cells along an axis.
+MAX_CELLS = 512
+#: The table's reach, units of ``λ z_i / D``, where K allows.
+_REACH = 16
+#: Guide entries per cell of the table: a draw searches only where its entry's interval spans
+#: cells (at most one draw in this many of the table's lit cells' share).
+_GUIDE = 8
+#: Azimuth bins of the wings beyond the table.
+_AZIMUTH_BINS = 360
+
+
+@dataclass(frozen=True)
+class FarField:
+    """A lit pupil's far field, tabulated for draws (see the module docstring). CCD pixels.
+
+    cdf
+        cumulative cell masses, the K × K cells flattened row-major (rows along Y_PO, the CCD's
+        rows); it ends at ``1 − tail_fraction``.
+    centres_px
+        the cells' centres along either axis, px from the spot.
+    cell_px
+        a cell's width, px.
+    tail_radius_px
+        ``Θ``: beyond it the wings, ``P(> r) = τ Θ / r``.
+    azimuth_cdf
+        cumulative share of the wings' azimuth over :data:`_AZIMUTH_BINS` bins of ``[0, 2π)``,
+        from the table's outermost ring.
+    guide
+        for ``j = 0 … G − 1`` (``G = len(guide) − 1``), the one cell that holds all of
+        ``j/G ≤ u < (j + 1)/G`` (K² for the wings), or −1 where that interval spans cells
+        (a draw searches then): most draws need no search.
+    corner_x_px, corner_y_px
+        each cell's lower corner (flattened as ``cdf``; a last entry 0 for the wings), px.
+    radial_cdf
+        the table's share within ``(i + 1)·cell_px`` of the centre, ``i = 0, 1, …`` (by cell centres).
+    """
+
+    cdf: NDArray[np.float64]
+    centres_px: NDArray[np.float64]
+    cell_px: float
+    tail_radius_px: float
+    azimuth_cdf: NDArray[np.float64]
+    guide: NDArray[np.int32]
+    radial_cdf: NDArray[np.float64]
+    corner_x_px: NDArray[np.float64]
+    corner_y_px: NDArray[np.float64]
+
+    @property
+    def tail_fraction(self) -> float:
+        """``τ``: the share of the flux beyond :attr:`tail_radius_px`."""
+        return 1.0 - float(self.cdf[-1])
+
+    def radius_px(self, fraction: float) -> float:
+        """The radius (px) of the circle that holds ``fraction`` (0–1) of the flux: from the table
+        by its cells' centres, or beyond it from the wings' ``τ Θ / r``."""
+        if fraction >= self.radial_cdf[-1]:
+            return self.tail_radius_px * self.tail_fraction / max(1.0 - fraction, 1e-300)
+        i = int(np.searchsorted(self.radial_cdf, fraction, side="left"))
+        return (i + 1) * self.cell_px
+
+    def deviations(self, rng: np.random.Generator, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``n`` deviations ``(dx, dy)`` (px, along the CCD's columns and rows) drawn from the
+        pattern: a cell by its mass and a point uniform in it, or in the wings beyond Θ."""
+        u = rng.random(n)
+        jitter = rng.random((2, n))
+        cdf = self.cdf
+        cell = self.guide[(u * (len(self.guide) - 1)).astype(np.int64)]
+        open_ = np.flatnonzero(cell < 0)  # the guide's interval spans cells: search there
+        cell[open_] = np.searchsorted(cdf, u[open_], side="right")
+        jitter *= self.cell_px
+        dx = self.corner_x_px[cell] + jitter[0]
+        dy = self.corner_y_px[cell] + jitter[1]
+        wings = cell == len(cdf)
+        if wings.any():
+            tau = self.tail_fraction
+            w = np.minimum((u[wings] - cdf[-1]) / tau, 1.0 - 1e-16)
+            r = self.tail_radius_px / (1.0 - w)
+            j = jitter[:, wings] / self.cell_px
+            b = np.searchsorted(self.azimuth_cdf, j[0] * self.azimuth_cdf[-1], side="right")
+            # The bin's own share of the azimuth, by the second jitter (the first chose the bin).
+            phi = (np.minimum(b, _AZIMUTH_BINS - 1) + j[1]) * (2.0 * np.pi / _AZIMUTH_BINS)
+            dx[wings], dy[wings] = r * np.cos(phi), r * np.sin(phi)
+        return dx, dy
+
+
+def lost_share(mask: NDArray[np.floating]) -> float:
+    """The share of the full pupil's area that a lit-share grid over the pupil's square misses:
+    ``1 − Σ m · (2/N)² / π`` (the square spans ``[−1, 1]²`` pupil radii, N cells a side)."""
+    n = mask.shape[0]
+    return 1.0 - float(np.sum(mask, dtype=np.float64)) * (2.0 / n) ** 2 / math.pi
+
+
+def far_field(mask: NDArray[np.floating], unit_px: float) -> FarField:
+    """The far field of the lit-share grid ``mask`` (N × N over the pupil's square of side D,
+    rows along Y_PO, columns along X_PO: :func:`avubench.scenes.lit.lit_pupil`), tabulated in
+    CCD pixels; ``unit_px = λ z_i / (D p)``, px."""
+    m = np.asarray(mask, dtype=np.float64)
+    n = m.shape[0]
+    area = float(m.sum())
+    if area <= 0.0:
+        raise ValueError("the lit pupil is empty: nothing returns to diffract")
+    # Cells per unit: at least 8, and none wider than half a pixel (a power of two).
+    q = 8
+    while unit_px / q > 0.5:
+        q *= 2
+    k = min(MAX_CELLS, 2 * q * _REACH)
+    rho = (np.arange(n) - (n - 1) / 2.0) / n  # cell centres, units of D
+    f = (np.arange(k) - (k - 1) / 2.0) / q  # units of 1/D
+    a = np.exp(-2j * np.pi * np.outer(f, rho))
+    spectrum = a @ m @ a.T
+    # |M̂|² dρ⁴ df² / (A dρ²), dρ = 1/N, df = 1/q (in units of D): each cell's share of the flux.
+    # A cell's lit share is the mask averaged over the cell: the true mask convolved with the
+    # cell's box, whose transform sinc(π f/N) per axis is divided out here.
+    box = np.sinc(f / n) ** 2
+    density = (spectrum.real**2 + spectrum.imag**2) / (n * n * q * q * area) / np.outer(box, box)
+    # A draw lands uniformly in its cell: that blurs the pattern by the cell's box, which adds
+    # h²∇²I/24 (h the cell). Each cell's mass takes it back beforehand, to second order: its
+    # centre's value less 1/24 of the 5-point Laplacian (in cells), never below 0.
+    padded = np.pad(density, 1)
+    lap = padded[:-2, 1:-1] + padded[2:, 1:-1] + padded[1:-1, :-2] + padded[1:-1, 2:] - 4.0 * density
+    mass = np.maximum(density - lap / 24.0, 0.0)
+    fr = np.hypot(f[None, :], f[:, None])
+    edge = k / (2.0 * q) - 1.0 / q  # the last cell centres wholly inside the square
+    mass[fr > edge] = 0.0
+    ring = (fr > 0.8 * edge) & (fr <= edge)
+    fy, fx = np.broadcast_to(f[:, None], fr.shape), np.broadcast_to(f[None, :], fr.shape)
+    az = np.mod(np.arctan2(fy[ring], fx[ring]), 2.0 * np.pi)
+    hist = np.histogram(az, bins=_AZIMUTH_BINS, range=(0.0, 2.0 * np.pi), weights=mass[ring])[0]
+    cdf = np.cumsum(mass.ravel())
+    if cdf[-1] > 1.0:  # round-off of a table that holds (nearly) everything
+        mass /= cdf[-1]
+        cdf /= cdf[-1]
+    radial = np.cumsum(np.bincount((fr * q).astype(np.int64).ravel(), weights=mass.ravel()))
+    # The guide by counting: point j/G lies in cell i where cdf[i − 1] ≤ j/G < cdf[i]; past the
+    # table's end, in the wings (index K²). Interval j is one cell's when j/G and (j + 1)/G are.
+    g = _GUIDE * k * k
+    first = np.ceil(np.concatenate([[0.0], cdf]) * g).astype(np.int64)
+    counts = np.diff(np.minimum(np.append(first, g + 1), g + 1))
+    at = np.repeat(np.arange(k * k + 1, dtype=np.int32), counts)
+    guide = np.where(at[:-1] == at[1:], at[:-1], np.int32(-1)).astype(np.int32)
+    guide = np.append(guide, np.int32(-1))
+    corner = (f - 0.5 / q) * unit_px
+    corner_x = np.append(np.broadcast_to(corner[None, :], (k, k)).ravel(), 0.0)
+    corner_y = np.append(np.broadcast_to(corner[:, None], (k, k)).ravel(), 0.0)
+    return FarField(
+        cdf=cdf,
+        centres_px=f * unit_px,
+        cell_px=unit_px / q,
+        tail_radius_px=(edge + 0.5 / q) * unit_px,
+        azimuth_cdf=np.cumsum(hist),
+        guide=guide,
+        radial_cdf=radial,
+        corner_x_px=corner_x,
+        corner_y_px=corner_y,
+    )

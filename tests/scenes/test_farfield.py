@@ -1,0 +1,203 @@
+"""The clipped pupil's own far field (issue 12: "the diffraction of the actual (clipped) pupil").
+
+Checked against the exact Airy pattern (the full circle through the same table), against an
+independent forward trace and the closed-form overlap of two disks (the lit pupil), against the
+traced geometric blur (the mask's axes), and against GalSim's optical PSF of the same lit pupil
+(``galsim.OpticalPSF`` with ``pupil_plane_im``: its own FFT of the pupil image).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from scipy.special import j0, j1
+
+from avubench.bench.config import load_bench
+from avubench.optics.forward import source_direction
+from avubench.optics.units import ARCSEC
+from avubench.optics.vignetting import returned_footprint
+from avubench.scenes.farfield import far_field, lost_share
+from avubench.scenes.layout import layout
+from avubench.scenes.lit import lit_pupil
+from avubench.scenes.render import render_frame
+from tests.scenes.conftest import small_bench
+from tests.scenes.test_diffraction import POINT, ee_and_moments
+
+#: Gimbal offsets that shear the return across the pupil (along −Y_PO): with the 1 mm pupil of
+#: :data:`RESOLVED`, a quarter of its diameter (27 % of its area lost).
+SHEAR = ["effects.vignetting=true", "gimbal.offset_psi_arcsec=70", "gimbal.offset_phi_arcsec=70"]
+#: A resolved point source at focus (f/50, 4 µm pixels: the Airy unit λz/D is 8 px).
+RESOLVED = [
+    *POINT,
+    "camera.entrance_pupil_mm=1.0",
+    "camera.pixel_pitch_um=4.0",
+    "camera.width_px=256",
+    "camera.height_px=256",
+    "render.spp=33856",
+    "mounting.alpha_arcsec=0",
+    "mounting.gamma_arcsec=0",
+    *SHEAR,
+]
+
+
+def disk(n: int) -> np.ndarray:
+    """The full circle's lit share on an n² grid over its square (2 × 2 points a cell)."""
+    u = (np.arange(2 * n) + 0.5) / n - 1.0
+    inside = (u[None, :] ** 2 + u[:, None] ** 2 <= 1.0).astype(float)
+    return inside.reshape(n, 2, n, 2).mean(axis=(1, 3))
+
+
+@pytest.mark.parametrize("unit_px", [0.1, 8.0])
+def test_the_full_circle_gives_the_airy_encircled_energy(unit_px):
+    # Table (8 or 32 cells a unit), Laplacian and box corrections, guide and wings together:
+    # the draws' encircled energy against 1 − J0² − J1², from the core to 100 units (the wings
+    # beyond the table's 16 or 8 units). Monte Carlo noise at 2²² draws: 2.4e-4 at most.
+    ff = far_field(disk(128), unit_px)
+    dx, dy = ff.deviations(np.random.default_rng(5), 1 << 22)
+    r = np.hypot(dx, dy) / unit_px
+    for radius in (0.3, 0.61, 1.0, 1.5, 2.0, 5.0, 10.0, 15.0, 20.0, 30.0, 100.0):
+        v = math.pi * radius
+        assert np.mean(r <= radius) == pytest.approx(1 - j0(v) ** 2 - j1(v) ** 2, abs=6e-4), radius
+    assert lost_share(disk(128)) == pytest.approx(0.0, abs=1e-4)
+    # The radius of the ROI's 99.9 %: the wings' 1/r law, as the Airy's 2/(πv).
+    assert ff.radius_px(0.999) == pytest.approx(2.0 / (math.pi**2 * 1e-3) * unit_px, rel=0.05)
+
+
+def test_the_lit_pupil_agrees_with_the_forward_trace_and_two_disks():
+    bench = load_bench(overrides=RESOLVED)
+    inst = bench.instrument()
+    lay = layout(inst)
+    lost = lost_share(lit_pupil(inst, lay, 256))
+    # The forward trace (pupil → mirror → lens plane, uniform beam) of optics.vignetting.
+    C, face = lay.C_PO_O, lay.reflector
+    s_O = C.T @ source_direction(inst.camera, inst.reticle_m)
+    fraction = returned_footprint(
+        lay.pupil_O, C[2], C[0], lay.pupil_radius_m, s_O, face.centre_O, face.normal_O, face.x_O,
+        face.y_O, lay.mirror_half_size_m, lay.mirror_shape, n_grid=1201,
+    )[0]  # fmt: skip
+    assert lost == pytest.approx(1.0 - fraction, abs=2e-3)
+    # Two disks of diameter D sheared by h (the chief ray's return point): the lens between them.
+    _, hx, hy = lay.chief_return(s_O)
+    t = math.hypot(hx, hy) / (2.0 * lay.pupil_radius_m)
+    lens = 2.0 / math.pi * (math.acos(t) - t * math.sqrt(1.0 - t * t))
+    assert 0.2 < 1.0 - lens < 0.35
+    assert lost == pytest.approx(1.0 - lens, abs=2e-3)
+
+
+def test_the_lit_pupil_lies_on_the_ccd_as_the_traced_blur_does():
+    # The mask's axes against the tracer's: a defocused spot, no diffraction, is the lit pupil's
+    # shadow scaled by δ/f (inverted: the covariance keeps its sign). A diagonal shear gives the
+    # blur an off-diagonal moment whose sign a flipped axis would reverse (ψ alone shears the
+    # return along (−1, −0.85) of X_PO, Y_PO here; 20 % of the pupil lost).
+    bench = small_bench(
+        "camera.entrance_pupil_mm=5", "camera.defocus_um=2000",
+        "gimbal.offset_psi_arcsec=400", "effects.vignetting=true",
+    )  # fmt: skip
+    inst, settings = bench.render_inputs()
+    img = render_frame(inst, settings).irradiance.astype(float)
+    rows, cols = np.mgrid[0 : img.shape[0], 0 : img.shape[1]]
+    w = img / img.sum()
+    cx, cy = (w * cols).sum(), (w * rows).sum()
+    blur = np.array([[(w * (cols - cx) ** 2).sum(), (w * (cols - cx) * (rows - cy)).sum()],
+                     [(w * (cols - cx) * (rows - cy)).sum(), (w * (rows - cy) ** 2).sum()]])  # fmt: skip
+    mask = lit_pupil(inst, layout(inst), 256)
+    n, R = mask.shape[0], inst.pupil_radius_m
+    u = (np.arange(n) - (n - 1) / 2.0) * 2.0 * R / n
+    m = mask / mask.sum()
+    mx, my = (m * u[None, :]).sum(), (m * u[:, None]).sum()
+    X, Y = u[None, :] - mx, u[:, None] - my
+    cam = inst.camera
+    k2 = (cam.defocus_m / cam.focal_length_m / cam.pixel_pitch_m) ** 2
+    pupil = k2 * np.array([[(m * X * X).sum(), (m * X * Y).sum()], [(m * X * Y).sum(), (m * Y * Y).sum()]])
+    assert abs(pupil[0, 1]) > 0.1 * pupil[0, 0]  # the shear is diagonal: the test can tell
+    # The blur adds the pixel's 1/12 px² and the cos⁴ weighting across the pupil: within 6 %.
+    assert blur[0, 1] == pytest.approx(pupil[0, 1], rel=0.06)
+    assert blur[0, 0] - 1 / 12 == pytest.approx(pupil[0, 0], rel=0.06)
+    assert blur[1, 1] - 1 / 12 == pytest.approx(pupil[1, 1], rel=0.06)
+
+
+def galsim_reference(inst, frame) -> np.ndarray:
+    """GalSim's image of the frame's spot: the optical PSF of the lit pupil (a 512² binary image
+    of it), with the pinhole's disk, drawn with its pixel on the same CCD; normalised to sum 1."""
+    galsim = pytest.importorskip("galsim")
+    cam = inst.camera
+    n = 512
+    mask = (lit_pupil(inst, layout(inst), n, subsample=1) > 0.5).astype(float)
+    D = inst.entrance_pupil_m
+    psf = galsim.OpticalPSF(
+        lam=inst.source.wavelength_m * 1e9, diam=D, pupil_plane_im=galsim.Image(mask, scale=D / n),
+        pupil_plane_size=8 * D, oversampling=2.0, pad_factor=4.0, scale_unit=galsim.arcsec,
+    )  # fmt: skip
+    pin = inst.source.reticle.diameter_m / 2.0 / cam.focal_length_m / ARCSEC
+    scale = cam.pixel_pitch_m / cam.image_distance_m / ARCSEC
+    x, y = frame.spots["main"]
+    h, w = frame.irradiance.shape
+    offset = (x - (w - 1) / 2.0, y - (h - 1) / 2.0)
+    prof = galsim.Convolve(psf, galsim.TopHat(radius=pin))
+    ref = prof.drawImage(nx=w, ny=h, scale=scale, offset=offset).array
+    return ref / ref.sum()
+
+
+def test_a_clipped_point_source_matches_galsim():
+    # 27 % of the pupil sheared off: the pattern widens across the clipped edge. Encircled
+    # energy at 1, 2, 3 px and the second moments in the ±5.5 px window within 1 % of GalSim's
+    # (2²² draws: the moments' Monte Carlo noise 0.3 %); the full pupil's Airy draws miss by 30 %.
+    pytest.importorskip("galsim")
+    inst, settings = load_bench(overrides=[*RESOLVED, "render.diffraction_draws=4194304"]).render_inputs()
+    frame = render_frame(inst, settings)
+    assert frame.diffraction_pupil == "lit" and 0.25 < frame.lit_pupil_lost_share < 0.3
+    ref = galsim_reference(inst, frame)
+    img = frame.irradiance.astype(np.float64)
+    c = frame.spots["main"]
+    (ee, mom), (ee_ref, mom_ref) = ee_and_moments(img / img.sum(), c), ee_and_moments(ref, c)
+    for got, want in (*zip(ee, ee_ref, strict=True), *zip(mom, mom_ref, strict=True)):
+        assert got == pytest.approx(want, rel=0.01)
+    airy = render_frame(inst, dataclasses.replace(settings, clipped_pupil_min_px=1e6))
+    assert airy.diffraction_pupil == "full"
+    ee_airy = ee_and_moments(airy.irradiance / airy.irradiance.sum(), c)[0]
+    assert ee_airy[0] > 1.2 * ee_ref[0]
+
+
+@pytest.mark.parametrize("phase", [0, 2])
+def test_a_clipped_point_source_keeps_its_sub_pixel_position(phase):
+    # The clipped pattern is point-symmetric and each draw is taken ±: with the spot at the
+    # frame's centre (the principal point moved under it) plus a sub-pixel phase, the whole
+    # frame's centre of mass is GalSim's on the same frame to 0.002 px (the frame's edges cut
+    # the wings unevenly: 0.005 px off the truth at phase 2). A frame's own render noise is
+    # 0.001 px here (fewer samples lit, and the wings' draws): the mean of three seeds is held.
+    pytest.importorskip("galsim")
+    inst = load_bench(overrides=RESOLVED).instrument()
+    x, y = render_frame(inst, load_bench(overrides=RESOLVED).render_settings(), spp=16).spots["main"]
+    c = (inst.camera.width_px - 1) / 2.0
+    bench = load_bench(
+        overrides=[*RESOLVED, f"camera.principal_offset_x_px={c - x + phase / 3:.6f}",
+                   f"camera.principal_offset_y_px={c - y - phase / 6:.6f}"]
+    )  # fmt: skip
+    inst, settings = bench.render_inputs()
+    rows, cols = np.mgrid[0 : inst.camera.height_px, 0 : inst.camera.width_px]
+    got = []
+    for seed in (1, 2, 3):
+        frame = render_frame(inst, settings, seed=seed)
+        img = frame.irradiance.astype(np.float64)
+        img /= img.sum()
+        got.append([(img * cols).sum(), (img * rows).sum()])
+        assert frame.diffraction_pupil == "lit"
+    assert abs(frame.spots["main"][0] - c - phase / 3) < 1e-3
+    ref = galsim_reference(inst, frame)
+    want = np.array([(ref * cols).sum(), (ref * rows).sum()])
+    assert math.hypot(*(np.mean(got, axis=0) - want)) <= 0.002
+
+
+def test_the_frame_says_whose_far_field_it_drew():
+    # The default bench: 0.9 % of the pupil sheared off at f/2 (0.1 px a unit) is below the
+    # threshold; diffraction off draws nothing.
+    inst, settings = load_bench(overrides=["camera.width_px=128", "camera.height_px=128"]).render_inputs()
+    frame = render_frame(inst, settings)
+    assert frame.diffraction_pupil == "full" and 0.005 < frame.lit_pupil_lost_share < 0.013
+    assert frame.metadata()["diffraction_pupil"] == "full"
+    sensor = dataclasses.replace(inst.sensor, models=inst.sensor.models - {"diffraction"})
+    off = render_frame(dataclasses.replace(inst, sensor=sensor), settings)
+    assert off.diffraction_pupil == "none"
