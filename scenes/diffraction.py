@@ -1,4 +1,5 @@
-"""Diffraction by the circular entrance pupil: the Airy pattern.
+"""Diffraction by the circular entrance pupil: the Airy pattern (a clipped pupil's own pattern:
+:mod:`avubench.scenes.farfield`).
 
 Two ways of applying it. The render's own (:func:`airy_deviations`): each traced sample's CCD
 position is moved by a deviation drawn from the Airy pattern, ``r`` from the inverse of its

@@ -26,8 +26,8 @@ reach) is drawn from the edge-diffraction asymptote: for an aperture with edges 
 beyond radius r falls as ``1/r`` (the circle's ``1 − EE = 2/(πv)``; a straight edge's streak
 alike), so the radius from ``P(> r) = τ Θ / r``, untruncated, and the azimuth from the
 table's outermost ring, where the edges throw their streaks. The rings beyond Θ are smoothed;
-the flux and its fall are kept (:mod:`tests.scenes.test_farfield`: the full circle's encircled
-energy to 2·10⁻⁴ from 0.6 to 100 units).
+the flux and its fall are kept (``tests/scenes/test_farfield.py``: the full circle's encircled
+energy to the Airy's within 6·10⁻⁴ from 0.3 to 100 units; docs/RENDER.md).
 """
 
 from __future__ import annotations
