@@ -445,7 +445,8 @@ def clipped_far_field(
     unit_px = inst.source.wavelength_m * cam.image_distance_m / (2.0 * lay.pupil_radius_m * cam.pixel_pitch_m)
     mask = lit_pupil(inst, lay, _PUPIL_GRID, subsample=2)
     lost = max(0.0, lost_share(mask))
-    if lost < _LOST_FLOOR or lost * unit_px <= settings.clipped_pupil_min_px:
+    # Nothing back (a dark spot): nothing to diffract.
+    if not mask.any() or lost < _LOST_FLOOR or lost * unit_px <= settings.clipped_pupil_min_px:
         return None, lost
     return far_field(mask, unit_px), lost
 

@@ -201,3 +201,16 @@ def test_the_frame_says_whose_far_field_it_drew():
     sensor = dataclasses.replace(inst.sensor, models=inst.sensor.models - {"diffraction"})
     off = render_frame(dataclasses.replace(inst, sensor=sensor), settings)
     assert off.diffraction_pupil == "none"
+
+
+def test_a_sliver_of_a_return_and_none_at_all_both_render():
+    # Sheared by nearly the 1 mm pupil: a sliver comes back (0.4 % of the pupil), widely diffracted;
+    # sheared by more: nothing comes back, nothing is drawn, and no error either way.
+    inst, settings = load_bench(overrides=[*RESOLVED, "gimbal.offset_psi_arcsec=400"]).render_inputs()
+    sliver = render_frame(inst, settings)
+    assert sliver.diffraction_pupil == "lit" and 0.99 < sliver.lit_pupil_lost_share < 1.0
+    assert float(sliver.irradiance.sum()) > 0.0 and np.isfinite(sliver.irradiance).all()
+    inst, settings = load_bench(overrides=[*RESOLVED, "gimbal.offset_psi_arcsec=1000"]).render_inputs()
+    dark = render_frame(inst, settings, spp=64)
+    assert dark.lit_pupil_lost_share == 1.0 and dark.diffraction_pupil == "full"
+    assert float(dark.irradiance.sum()) == 0.0
