@@ -148,13 +148,20 @@ def far_field(mask: NDArray[np.floating], unit_px: float) -> FarField:
     k = min(MAX_CELLS, 2 * q * _REACH)
     rho = (np.arange(n) - (n - 1) / 2.0) / n  # cell centres, units of D
     f = (np.arange(k) - (k - 1) / 2.0) / q  # units of 1/D
-    a = np.exp(-2j * np.pi * np.outer(f, rho))
-    spectrum = a @ m @ a.T
+    # M̂ = A m Aᵀ with A = exp(−2πi f ρ) = cos − i sin: the real mask by two real products first,
+    # then only the rows f_y ≥ 0, the pattern being point-symmetric (I(−f) = I(f)).
+    phase = 2.0 * np.pi * np.outer(f, rho)
+    cos, sin = np.cos(phase), np.sin(phase)
+    row = m @ cos.T - 1j * (m @ sin.T)  # Σ_x m(y, x) e^{−2πi f_x x}: (N, K)
+    half = (cos[k // 2 :] - 1j * sin[k // 2 :]) @ row  # rows f_y > 0 (K even): (K/2, K)
+    power = np.empty((k, k))
+    power[k // 2 :] = half.real**2 + half.imag**2
+    power[: k // 2] = power[k // 2 :][::-1, ::-1]  # f_y < 0: I(−f_y, −f_x) = I(f_y, f_x)
     # |M̂|² dρ⁴ df² / (A dρ²), dρ = 1/N, df = 1/q (in units of D): each cell's share of the flux.
     # A cell's lit share is the mask averaged over the cell: the true mask convolved with the
     # cell's box, whose transform sinc(π f/N) per axis is divided out here.
     box = np.sinc(f / n) ** 2
-    density = (spectrum.real**2 + spectrum.imag**2) / (n * n * q * q * area) / np.outer(box, box)
+    density = power / (n * n * q * q * area) / np.outer(box, box)
     # A draw lands uniformly in its cell: that blurs the pattern by the cell's box, which adds
     # h²∇²I/24 (h the cell). Each cell's mass takes it back beforehand, to second order: its
     # centre's value less 1/24 of the 5-point Laplacian (in cells), never below 0.
