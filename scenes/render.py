@@ -73,12 +73,13 @@ class RenderedFrame:
         analytic spot positions ``(x_px, y_px)`` by name: ``"main"``, and ``"ghost"``,
         ``"ghost2"`` for a second-surface mirror.
     diffraction_pupil
-        whose far field the diffraction drew from: ``"full"`` (the full pupil's Airy pattern),
-        ``"lit"`` (the clipped pupil's own, :mod:`scenes.farfield`), ``"none"`` (diffraction off,
-        or the legacy path's kernel: ``"full"`` there).
+        whose far field the diffraction drew from: ``"full"`` (the full pupil's Airy pattern, also
+        the legacy path's kernel), ``"lit"`` (the clipped pupil's own, :mod:`scenes.farfield`),
+        ``"none"`` (diffraction off).
     lit_pupil_lost_share
-        the share of the pupil's area that vignetting clips off the main return (0 without
-        vignetting or diffraction; to about 10⁻³, :func:`clipped_far_field`).
+        the share of the pupil's area that vignetting clips off the main return, to about 10⁻³
+        (:func:`clipped_far_field`); 0 where that is not asked: without vignetting or
+        diffraction, or on the legacy path.
     """
 
     irradiance: np.ndarray
