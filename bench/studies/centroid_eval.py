@@ -71,7 +71,7 @@ def evaluate_dataset(
     rows = []
     for i in range(len(ds)):
         t = ds.truth(i)
-        inst = ds.frame_bench(i).instrument()
+        inst = ds.frame_instrument(i)
         dn = ds.image(i, "dn")
         expected = (t["spot_x_px"], t["spot_y_px"])
         gimbal = gimbal_of_truth(t)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from avubench.bench.config import BenchConfig, bench_from_toml
 from avubench.bench.output.files import temporaries
+from avubench.optics.instrument import Instrument
 from avubench.pipeline.images import ImageError, load_image
 
 __all__ = ["KINDS", "Dataset", "load_dataset"]
@@ -37,6 +38,7 @@ class Dataset:
     root: Path
     rows: list[dict[str, Any]]
     bench: BenchConfig
+    _instruments: dict[int, Instrument] = field(default_factory=dict, repr=False, compare=False)
 
     def __len__(self) -> int:
         return len(self.rows)
@@ -57,6 +59,12 @@ class Dataset:
     def frame_bench(self, i: int) -> BenchConfig:
         """The bench frame ``i`` was rendered with: the set's, with the frame's own overrides."""
         return self.bench.with_overrides(json.loads(self.rows[i].get("overrides", "[]")))
+
+    def frame_instrument(self, i: int) -> Instrument:
+        """:meth:`frame_bench`'s instrument, built once a frame (every reader of the frame shares it)."""
+        if i not in self._instruments:
+            self._instruments[i] = self.frame_bench(i).instrument()
+        return self._instruments[i]
 
     def image(self, i: int, kind: str = "dn") -> NDArray[np.float64]:
         """Frame ``i`` as float64 ``img[row, col]``: ``dn`` (DN), ``dn_png`` or ``irradiance`` (W m⁻²)."""

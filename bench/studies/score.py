@@ -125,7 +125,7 @@ class FrameBound:
 def frame_bound(ds: Dataset, i: int, half_px: int = 8) -> FrameBound:
     """The Cramér–Rao bound of frame ``i`` of ``ds`` (module docstring)."""
     t = ds.truth(i)
-    inst = ds.frame_bench(i).instrument()
+    inst = ds.frame_instrument(i)
     s = inst.sensor
     mean = photo_electrons(inst, ds.image(i, "irradiance"))
     cx, cy = round(t["spot_x_px"]), round(t["spot_y_px"])
@@ -184,7 +184,7 @@ def solved_errors(ds: Dataset, i: int, xy: tuple[float, float] | None) -> tuple[
     readings; ``None`` for no centroid, a non-finite one or one off the CCD."""
     if xy is None or not all(math.isfinite(v) for v in xy):
         return None
-    inst = ds.frame_bench(i).instrument()
+    inst = ds.frame_instrument(i)
     if not inst.camera.in_frame(xy):
         return None
     sol = solve_spot(inst, xy, gimbal=gimbal_of_truth(ds.truth(i))).solutions["exact"]
