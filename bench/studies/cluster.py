@@ -6,7 +6,8 @@ dask.distributed scheduler at an address (``tcp://host:8786``: workers started b
 ``dask worker ADDRESS --nthreads 1``, or by dask-jobqueue). Every task first calls
 :func:`worker_setup`: the LLVM path (a worker of an outside cluster has not inherited it), BLAS
 and OpenMP pinned to one thread, and drjit's pool to the worker's share of the cores (the
-tracing, two workers on two cores: one LLVM thread each).
+tracing, two workers on two cores: one LLVM thread each; on a scheduler's workers, their
+machine's cores over the Dask threads on it, :func:`shared_threads`).
 
 :class:`Tasks` maps a function over independent items — a dataset's frames, a campaign's
 launches, a budget's runs — in order, in this process (``workers = 1``, no scheduler: no
@@ -17,29 +18,63 @@ item, so the results are the same wherever they ran.
 from __future__ import annotations
 
 import contextlib
+import functools
 import logging
 import os
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
-__all__ = ["ClusterError", "Tasks", "dask_cluster", "first_line", "worker_setup"]
+__all__ = [
+    "SHARE_CORES",
+    "ClusterError",
+    "Tasks",
+    "dask_cluster",
+    "first_line",
+    "shared_threads",
+    "worker_setup",
+]
 
 
 class ClusterError(RuntimeError):
     """The cluster could not be started or reached (one line)."""
 
 
+#: ``threads`` for a scheduler's workers: each shares its machine's cores among the Dask
+#: threads there (:func:`shared_threads`).
+SHARE_CORES = -1
+
+
 def worker_setup(threads: int = 0) -> None:
-    """A task's first call in its worker: the LLVM path, one BLAS thread, ``threads`` drjit threads."""
+    """A task's first call in its worker: the LLVM path, one BLAS thread, ``threads`` drjit threads
+    (0: drjit's own default; :data:`SHARE_CORES`: :func:`shared_threads`)."""
     from avubench.bench.threads import pin_threads
     from avubench.scenes.variant import configure_llvm
 
     configure_llvm()
     pin_threads()
+    if threads == SHARE_CORES:
+        threads = shared_threads()
     if threads:
         import drjit as dr
 
-        dr.set_thread_count(threads)
+        if dr.thread_count() != threads:
+            dr.set_thread_count(threads)
+
+
+@functools.lru_cache(maxsize=1)
+def shared_threads() -> int:
+    """drjit threads for a task in this Dask worker: its machine's cores over the Dask threads of
+    every worker on that host (as the scheduler lists them when first asked), at least 1. A worker
+    process started by hand (``dask worker --nworkers 4 --nthreads 1`` on 16 cores: 4 each) does
+    not oversubscribe its machine the way drjit's default, every core a worker, would."""
+    from dask.distributed import get_client, get_worker
+
+    worker = get_worker()
+    listed = get_client().scheduler_info(n_workers=-1)["workers"]
+    me = listed.get(worker.address, {})
+    host = me.get("host")
+    on_host = sum(w.get("nthreads", 1) for w in listed.values() if w.get("host") == host) if host else 0
+    return max(1, (os.cpu_count() or 1) // max(on_host, worker.state.nthreads, 1))
 
 
 def first_line(e: BaseException) -> str:
@@ -62,7 +97,7 @@ def dask_cluster(
     cluster = None
     try:
         if scheduler:
-            client, threads = Client(scheduler, timeout=timeout_s), 0
+            client, threads = Client(scheduler, timeout=timeout_s), SHARE_CORES
         else:
             # Workers inherit an ignored SIGINT (and Python keeps it ignored): no tracebacks from them.
             previous = signal.signal(signal.SIGINT, signal.SIG_IGN)

@@ -438,7 +438,7 @@ def run_dataset(
     ``progress`` hears of each finished frame, stage ``"dataset"``. ``suite``: the benchmark suite
     the plan is (:meth:`avubench.bench.studies.suites.Suite.tag`), recorded in ``plan.json``.
     ``llvm_threads``: drjit's threads in each worker (default: the cores shared out among the
-    local workers; a scheduler's workers keep drjit's own default).
+    local workers; on a scheduler's, each machine's cores over the Dask threads on it).
     """
     from avubench.scenes.variant import configure_llvm
 

@@ -31,3 +31,10 @@ def worker_state(k: int) -> tuple[int, int, int, str]:
 
     blas = max((p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"), default=1)
     return k, k * k, blas, str(os.getpid())
+
+
+def drjit_threads(k: int) -> tuple[int, int]:
+    """``(k, drjit's thread count)`` in the worker that ran the task (after :func:`worker_setup`)."""
+    import drjit as dr
+
+    return k, dr.thread_count()

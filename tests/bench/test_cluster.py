@@ -10,7 +10,7 @@ import pytest
 from avubench.bench.config import load_bench
 from avubench.bench.studies.budget import error_budget
 from avubench.bench.studies.cluster import ClusterError, Tasks
-from tests.bench.dataset_tasks import worker_state
+from tests.bench.dataset_tasks import drjit_threads, worker_state
 
 
 def test_tasks_map_in_order_here_and_on_two_workers():
@@ -36,6 +36,23 @@ def test_tasks_refuse_no_workers_and_an_unreachable_scheduler():
     )
     with unreachable, Tasks(scheduler="tcp://127.0.0.1:1", timeout_s=1.0):
         pass
+
+
+def test_a_schedulers_workers_share_their_machines_cores():
+    # Workers started apart from the run (here a local cluster reached by its address): each
+    # task's drjit pool is the machine's cores over the Dask threads on it (two here), not
+    # drjit's default of every core a worker.
+    import logging
+
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+        scheduler_kwargs={"dashboard_address": ":0"}, silence_logs=logging.CRITICAL,
+    ) as cluster, Tasks(scheduler=cluster.scheduler_address) as tasks:  # fmt: skip
+        seen = tasks.map(drjit_threads, [(k,) for k in range(4)])
+    assert [k for k, _ in seen] == list(range(4))
+    assert {n for _, n in seen} == {max(1, (os.cpu_count() or 1) // 2)}
 
 
 @pytest.mark.slow
