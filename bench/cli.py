@@ -248,6 +248,7 @@ def _parser() -> argparse.ArgumentParser:
         "--mc-launches", type=int, default=0, metavar="N",
         help="refine once by a Monte Carlo campaign of N launches through the whole chain (default 0: none)",
     )  # fmt: skip
+    _tasks_where(ft)
     ft.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                     help="override a bench key (repeatable)")  # fmt: skip
     ft.add_argument("--json", action="store_true", help="print JSON instead of tables")
@@ -551,7 +552,9 @@ def _cmd_fit_table(args: argparse.Namespace) -> None:
     bench = load_bench(rest[0] if rest else None, args.overrides)
     keys = tuple(k.strip() for k in args.sources.split(",")) if args.sources else DEFAULT_SOURCES
     with progress_bar(not args.json, transient=True) as progress:
-        result = run_fit_table(bench, table, args.out, keys, args.mc_launches, progress)
+        result = run_fit_table(
+            bench, table, args.out, keys, args.mc_launches, progress, args.workers, args.scheduler
+        )
     if args.json:
         _dump(result.to_json())
         return

@@ -38,6 +38,7 @@ import numpy as np
 from avubench.bench.config import BenchConfig
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.table import Table
+from avubench.bench.studies.cluster import Tasks
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -268,19 +269,47 @@ class FitResult:
         }
 
 
-def _simulate(bench: BenchConfig, launches: int, progress: Progress | None) -> np.ndarray:
-    """σ per cell (arcsec) of a campaign of ``launches`` launches at ``bench``, exact solver."""
-    from avubench.bench.studies.launch import launch_statistics, plan_launch, run_frame
+def _simulate(bench: BenchConfig, launches: int, progress: Progress | None, tasks: Tasks) -> np.ndarray:
+    """σ per cell (arcsec) of a campaign of ``launches`` launches at ``bench``, exact solver; each
+    launch one task of ``tasks`` (:mod:`avubench.bench.studies.cluster`: the same result anywhere)."""
+    from avubench.bench.studies.launch import launch_statistics, plan_launch, run_frames
 
-    plans = [d for k in range(launches) for d in plan_launch(bench, k)]
-    step = counter(progress, "fit-table: Monte Carlo", len(plans))
-    rows = []
-    for d in plans:
-        rows.append(run_frame(bench, d))
-        step()
+    plans = [plan_launch(bench, k) for k in range(launches)]
+    step = counter(progress, "fit-table: Monte Carlo", sum(map(len, plans)))
+
+    def done(launch_rows: list[dict[str, Any]]) -> None:
+        for _ in launch_rows:
+            step()
+
+    per_launch = tasks.map(run_frames, [(bench, plan) for plan in plans], done)
+    rows = [r for launch_rows in per_launch for r in launch_rows]
     ex = launch_statistics(rows, bench.campaign.ue_arcsec)["exact"]
     return np.array([ex["alpha"].within_arcsec, ex["gamma"].within_arcsec,
                      ex["alpha"].between_arcsec, ex["gamma"].between_arcsec])  # fmt: skip
+
+
+def _fit_one(
+    bench: BenchConfig,
+    table: MeasuredTable,
+    name: str,
+    measured: dict[str, float],
+    keys: tuple[str, ...],
+    mc_launches: int,
+    progress: Progress | None,
+    tasks: Tasks,
+) -> InstrumentFit:
+    """One instrument's fit (:func:`fit_instrument`), refined once by ``mc_launches`` launches."""
+    sources, pred, fitted = fit_instrument(bench, table, name, measured, keys)
+    simulated = None
+    if mc_launches:
+        sim = _simulate(fitted, mc_launches, progress, tasks)
+        A, fixed = _model(fitted, keys, table.frames_per_launch)
+        vals = np.array([_value(fitted, k) for k in keys])
+        extra = np.nan_to_num(sim**2 - (A @ vals**2 + fixed))
+        sources, pred, fitted = fit_instrument(bench, table, name, measured, keys, extra)
+        simulated = {c: float(s) / table.ue_arcsec for c, s in zip(CELLS, sim, strict=True)}
+    predicted = {c: float(p) / table.ue_arcsec for c, p in zip(CELLS, pred, strict=True)}
+    return InstrumentFit(name, measured, predicted, sources, simulated, fitted)
 
 
 def run_fit_table(
@@ -290,8 +319,13 @@ def run_fit_table(
     keys: tuple[str, ...] = DEFAULT_SOURCES,
     mc_launches: int = 0,
     progress: Progress | None = None,
+    workers: int = 1,
+    scheduler: str | None = None,
 ) -> FitResult:
-    """Fit every instrument of the table, write ``fit.json``, ``bench_<name>.toml``, ``fit.html``."""
+    """Fit every instrument of the table, write ``fit.json``, ``bench_<name>.toml``, ``fit.html``.
+
+    The Monte Carlo refinement's launches run as tasks on ``workers`` local processes (1: one after
+    another in this process) or at ``scheduler``; the result is the same."""
     from avubench.bench.output.files import ensure_dir, write_json, write_text
     from avubench.bench.output.machine import machine_description
     from avubench.bench.output.report import html_page, html_table
@@ -303,20 +337,15 @@ def run_fit_table(
         )
     if mc_launches == 1 or mc_launches < 0:
         raise ValueError(f"--mc-launches must be 0 (no refinement) or at least 2; got {mc_launches}")
+    if workers < 1:
+        raise ValueError(f"--workers must be at least 1; got {workers}")
     table = read_table(table_path)
-    fits = []
-    for name, measured in table.instruments:
-        sources, pred, fitted = fit_instrument(bench, table, name, measured, keys)
-        simulated = None
-        if mc_launches:
-            sim = _simulate(fitted, mc_launches, progress)
-            A, fixed = _model(fitted, keys, table.frames_per_launch)
-            vals = np.array([_value(fitted, k) for k in keys])
-            extra = np.nan_to_num(sim**2 - (A @ vals**2 + fixed))
-            sources, pred, fitted = fit_instrument(bench, table, name, measured, keys, extra)
-            simulated = {c: float(s) / table.ue_arcsec for c, s in zip(CELLS, sim, strict=True)}
-        predicted = {c: float(p) / table.ue_arcsec for c, p in zip(CELLS, pred, strict=True)}
-        fits.append(InstrumentFit(name, measured, predicted, sources, simulated, fitted))
+    # Without a refinement there is nothing to run: no cluster is started or reached.
+    with Tasks(workers, scheduler) if mc_launches else Tasks() as tasks:
+        fits = [
+            _fit_one(bench, table, name, measured, keys, mc_launches, progress, tasks)
+            for name, measured in table.instruments
+        ]
     result = FitResult(tuple(fits), keys, table.ue_arcsec, machine_description())
     out = ensure_dir(out_dir)
     for f in fits:

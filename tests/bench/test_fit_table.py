@@ -122,11 +122,19 @@ def test_mc_launches_refines_by_a_campaign_of_the_fitted_bench(measured, fitted,
     assert main(["campaign", str(bench), "--launches", str(mc), "--no-budget", "--out", str(camp)]) == 0
     assert refined["simulated"] == pytest.approx(_cells(camp / "table.toml"), rel=1e-9)
     assert "simulated" not in inst
+    # Its launches as tasks on two worker processes: the same fit, to the last digit.
+    two = tmp_path / "mc2"
+    args2 = ["fit-table", str(measured), "--out", str(two), "--sources", ",".join(CHOSEN), "--workers", "2"]
+    assert main([*args2, "--mc-launches", str(mc), *_sets([*SETS, *START])]) == 0
+    (on_two,) = json.loads((two / "fit.json").read_text())["instruments"]
+    assert json.dumps(on_two, sort_keys=True) == json.dumps(refined, sort_keys=True)
     # The refined fit still reproduces the table, and the chosen sources stay identified.
     assert refined["predicted"] == pytest.approx(refined["measured"], rel=0.25)
     assert all(refined["sources"][k]["identifiable"] for k in CHOSEN)
     assert main([*args, "--mc-launches", "1"]) == 2
     assert "--mc-launches must be 0" in capsys.readouterr().err
+    assert main([*args, "--mc-launches", "2", "--workers", "0"]) == 2
+    assert "--workers must be at least 1; got 0" in capsys.readouterr().err
 
 
 def test_the_seeds_table_is_fitted_and_its_unseparable_sources_are_named(tmp_path, capsys):
