@@ -14,18 +14,20 @@ axes (X_PO, Y_PO: the CCD's columns and rows, METHOD.md §7). The mask is real, 
 full circle gives the Airy pattern; a clipped one is wider across the clipped edge.
 
 The table (:func:`far_field`). ``M̂`` on a K × K grid of cells by a matrix Fourier transform
-(two matrix products, no periodic wrap-around: the pupil grid's replicas lie ``N`` units away,
-far beyond the table), cells ``1/q`` of a unit wide (``q ≥ 8``, and at most half a CCD pixel).
-A draw lands uniformly in its cell; a cell's mass is ``I`` at its centre times its area, less
-the blur that uniform draw adds (``h²∇²I/24``, taken back to second order), kept within the
-circle of radius ``Θ`` (16 units, or less when K would exceed :data:`MAX_CELLS`). A guide
-table finds most draws' cells without a search.
+(matrix products, no periodic wrap-around: the pupil grid's replicas lie ``N`` units away, far
+beyond the table), cells ``1/q`` of a unit wide (``q ≥ 8``, and at most half a CCD pixel); the
+mask's own cells average it over a box, whose transform is divided out. A draw lands uniformly
+in its cell; a cell's mass is ``I`` at its centre times its area, less the blur that uniform
+draw adds (``h²∇²I/24``, taken back to second order), kept within the circle of radius ``Θ``
+(16 units, or less when K would exceed :data:`MAX_CELLS`). A guide table finds most draws'
+cells without a search.
 
-Beyond ``Θ``, the wings' share ``τ = 1 − Σ cells`` (exact by Parseval, whatever the table's
-reach) is drawn from the edge-diffraction asymptote: for an aperture with edges the share
-beyond radius r falls as ``1/r`` (the circle's ``1 − EE = 2/(πv)``; a straight edge's streak
-alike), so the radius from ``P(> r) = τ Θ / r``, untruncated, and the azimuth from the
-table's outermost ring, where the edges throw their streaks. The rings beyond Θ are smoothed;
+Beyond ``Θ``, the wings' share ``τ = 1 − Σ cells`` (the whole pattern's flux being 1 by
+Parseval, whatever the table's reach) is drawn from the edge-diffraction asymptote: for an
+aperture with edges the share beyond radius r falls as ``1/r`` (the circle's
+``1 − EE = 2/(πv)``; a straight edge's streak alike), so the radius from ``P(> r) = τ Θ / r``,
+untruncated, and the azimuth from the table's outermost ring, where the edges throw their
+streaks. The rings beyond Θ are smoothed;
 the flux and its fall are kept (``tests/scenes/test_farfield.py``: the full circle's encircled
 energy to the Airy's within 6·10⁻⁴ from 0.3 to 100 units; docs/RENDER.md).
 """
@@ -96,7 +98,8 @@ class FarField:
         """The radius (px) of the circle that holds ``fraction`` (0–1) of the flux: from the table
         by its cells' centres, or beyond it from the wings' ``τ Θ / r``."""
         if fraction >= self.radial_cdf[-1]:
-            return self.tail_radius_px * self.tail_fraction / max(1.0 - fraction, 1e-300)
+            wings = self.tail_radius_px * self.tail_fraction / max(1.0 - fraction, 1e-300)
+            return max(self.tail_radius_px, wings)
         i = int(np.searchsorted(self.radial_cdf, fraction, side="left"))
         return (i + 1) * self.cell_px
 
