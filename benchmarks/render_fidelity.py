@@ -1,6 +1,8 @@
 """The render's fidelity figures of issue 12, as docs/RENDER.md quotes them.
 
-Run: ``.venv/bin/python benchmarks/render_fidelity.py`` (GalSim needed: the ``test`` extra)
+Run: ``.venv/bin/python benchmarks/render_fidelity.py [--plot DIR]`` (GalSim needed: the ``test``
+extra; ``--plot`` also writes ``DIR/clipped_pupil.png``: the lit pupil, the render's and GalSim's
+spot on a log scale, and cuts through it beside the full pupil's Airy draws)
 
 1. Diffraction against GalSim (``galsim.Airy`` ⊗ ``galsim.TopHat``, drawn with its pixel):
    encircled energy at 1, 2, 3 px and the second moments, default f/2 objective and 13 µm
@@ -44,8 +46,47 @@ from tests.scenes.test_farfield import RESOLVED, disk, galsim_reference
 from tests.scenes.test_reticle_plane import offsets
 
 
-def clipped_pupil() -> None:
-    """Section 2 of the module docstring, printed."""
+def plot_clipped(path: Path, mask: np.ndarray, img: np.ndarray, ref: np.ndarray, airy: np.ndarray, c) -> None:
+    """The clipped point source: its lit pupil, the render and GalSim (log scale), and cuts."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x, y = round(c[0]), round(c[1])
+    h = 40
+    box = (slice(y - h, y + h + 1), slice(x - h, x + h + 1))
+    fig, ax = plt.subplots(1, 4, figsize=(17, 4))
+    ax[0].imshow(mask, origin="upper", cmap="gray", extent=(-1, 1, 1, -1))
+    ax[0].set_title("lit pupil (X_PO →, Y_PO ↓), pupil radii")
+    lo = 1e-6
+    for a, im, title in ((ax[1], img, "render, lit pupil's draws"), (ax[2], ref, "GalSim OpticalPSF")):
+        shown = a.imshow(np.log10(np.maximum(im[box], lo)), origin="upper", vmin=-6, vmax=-1.5,
+                         extent=(-h - 0.5, h + 0.5, h + 0.5, -h - 0.5))  # fmt: skip
+        a.set_title(f"{title}: log10 flux/px", fontsize=10)
+        a.set_xlabel("column − spot, px")
+    fig.colorbar(shown, ax=ax[2])
+    d = np.arange(-h, h + 1)
+    for im, style, label in (
+        (img, "-", "render, lit pupil"),
+        (ref, "--", "GalSim"),
+        (airy, ":", "render, full pupil's Airy"),
+    ):
+        ax[3].semilogy(d, np.maximum(im[y, x - h : x + h + 1], lo), style, label=f"{label}: row")
+        ax[3].semilogy(
+            d, np.maximum(im[y - h : y + h + 1, x], lo), style, label=f"{label}: column", alpha=0.6
+        )
+    ax[3].set_xlabel("px from the spot")
+    ax[3].set_title("cuts through the spot")
+    ax[3].legend(fontsize=7)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def clipped_pupil(plot: Path | None = None) -> None:
+    """Section 2 of the module docstring, printed (and plotted into ``plot``)."""
     print("clipped pupil: the full circle through the table, draws' EE − Airy's (2^22 draws)")
     radii = (0.3, 0.61, 1.0, 2.0, 5.0, 10.0, 15.0, 30.0, 100.0)
     print("  radius (λz/D)  " + "  ".join(f"{r:>8g}" for r in radii))
@@ -83,6 +124,10 @@ def clipped_pupil() -> None:
     c = frame.spots["main"]
     got, want = ee_and_moments(frame.irradiance / frame.irradiance.sum(), c), ee_and_moments(ref, c)
     full = ee_and_moments(airy.irradiance / airy.irradiance.sum(), c)
+    if plot is not None:
+        mask = lit_pupil(inst, layout(inst), 256)
+        img = frame.irradiance / frame.irradiance.sum()
+        plot_clipped(plot / "clipped_pupil.png", mask, img, ref, airy.irradiance / airy.irradiance.sum(), c)
     for i, r in enumerate((1, 2, 3)):
         g, w, a = got[0][i], want[0][i], full[0][i]
         print(
@@ -125,6 +170,11 @@ def clipped_pupil() -> None:
 
 
 def main() -> int:
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--plot", type=Path, metavar="DIR", help="also write DIR/clipped_pupil.png")
+    args = ap.parse_args()
     print(f"machine: {machine_description()}")
     print()
     img, ref, c = render_and_galsim(["camera.width_px=96", "camera.height_px=96"])
@@ -154,7 +204,7 @@ def main() -> int:
     errors = [phase_error(j) for j in range(6)]
     print("  " + "  ".join(f"{e:.5f}" for e in errors) + f"   max {max(errors):.5f} (≤ 0.002)")
     print()
-    clipped_pupil()
+    clipped_pupil(args.plot)
     print()
     print("reticle plane, 3000″ off, δ = 200 µm: centroid − chief-ray spot (px), vignetting on / off")
     for plane in ("focal", "ccd_conjugate"):
