@@ -60,8 +60,6 @@ class FarField:
     cdf
         cumulative cell masses, the K × K cells flattened row-major (rows along Y_PO, the CCD's
         rows); it ends at ``1 − tail_fraction``.
-    centres_px
-        the cells' centres along either axis, px from the spot.
     cell_px
         a cell's width, px.
     tail_radius_px
@@ -80,7 +78,6 @@ class FarField:
     """
 
     cdf: NDArray[np.float64]
-    centres_px: NDArray[np.float64]
     cell_px: float
     tail_radius_px: float
     azimuth_cdf: NDArray[np.float64]
@@ -196,7 +193,6 @@ def far_field(mask: NDArray[np.floating], unit_px: float) -> FarField:
     corner_y = np.append(np.broadcast_to(corner[:, None], (k, k)).ravel(), 0.0)
     return FarField(
         cdf=cdf,
-        centres_px=f * unit_px,
         cell_px=unit_px / q,
         tail_radius_px=(edge + 0.5 / q) * unit_px,
         azimuth_cdf=np.cumsum(hist),
