@@ -28,21 +28,21 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import dataclasses
 import math
-
-from scipy.special import j0, j1
 
 from avubench.bench.config import load_bench
 from avubench.bench.output.machine import machine_description
-from avubench.optics.forward import source_direction
-from avubench.optics.vignetting import returned_footprint
-from avubench.scenes.farfield import far_field, lost_share
 from avubench.scenes.layout import layout
 from avubench.scenes.lit import lit_pupil, vignetting_shift_px
-from avubench.scenes.render import render_frame
 from tests.scenes.test_diffraction import ee_and_moments, phase_error, render_and_galsim
-from tests.scenes.test_farfield import RESOLVED, disk, galsim_reference
+from tests.scenes.test_farfield import (
+    RADII,
+    RESOLVED,
+    centred_centroids,
+    clipped_point_source,
+    full_circle_errors,
+    lit_pupil_shares,
+)
 from tests.scenes.test_reticle_plane import offsets
 
 
@@ -88,54 +88,34 @@ def plot_clipped(path: Path, mask: np.ndarray, img: np.ndarray, ref: np.ndarray,
 def clipped_pupil(plot: Path | None = None) -> None:
     """Section 2 of the module docstring, printed (and plotted into ``plot``)."""
     print("clipped pupil: the full circle through the table, draws' EE − Airy's (2^22 draws)")
-    radii = (0.3, 0.61, 1.0, 2.0, 5.0, 10.0, 15.0, 30.0, 100.0)
-    print("  radius (λz/D)  " + "  ".join(f"{r:>8g}" for r in radii))
+    print("  radius (λz/D)  " + "  ".join(f"{r:>8g}" for r in RADII))
     for unit in (0.1, 8.0):
-        ff = far_field(disk(128), unit)
-        dx, dy = ff.deviations(np.random.default_rng(5), 1 << 22)
-        r = np.hypot(dx, dy) / unit
-        errs = [np.mean(r <= x) - (1 - j0(math.pi * x) ** 2 - j1(math.pi * x) ** 2) for x in radii]
+        errs, ff = full_circle_errors(unit)
         print(
             f"  unit {unit:>4} px    "
             + "  ".join(f"{e:+.1e}" for e in errs)
             + f"   (τ = {ff.tail_fraction:.5f})"
         )
-    inst = load_bench(overrides=RESOLVED).instrument()
-    lay = layout(inst)
-    C, face = lay.C_PO_O, lay.reflector
-    s_O = C.T @ source_direction(inst.camera, inst.reticle_m)
-    fwd = returned_footprint(
-        lay.pupil_O, C[2], C[0], lay.pupil_radius_m, s_O, face.centre_O, face.normal_O, face.x_O,
-        face.y_O, lay.mirror_half_size_m, lay.mirror_shape, n_grid=1201,
-    )[0]  # fmt: skip
-    _, hx, hy = lay.chief_return(s_O)
-    t = math.hypot(hx, hy) / (2.0 * lay.pupil_radius_m)
-    lens = 2.0 / math.pi * (math.acos(t) - t * math.sqrt(1.0 - t * t))
+    lost, forward, disks = lit_pupil_shares()
     print(
-        f"  lost share of the sheared 1 mm pupil: lit_pupil {lost_share(lit_pupil(inst, lay, 256)):.4f},"
-        f" forward trace {1 - fwd:.4f}, two disks {1 - lens:.4f}"
+        f"  lost share of the sheared 1 mm pupil: lit_pupil {lost:.4f}, forward trace {forward:.4f},"
+        f" two disks {disks:.4f}"
     )
     print()
     print("clipped point source (f/50, 4 µm pixels, 27 % sheared off), 2^22 draws: render / GalSim")
-    inst, settings = load_bench(overrides=[*RESOLVED, "render.diffraction_draws=4194304"]).render_inputs()
-    frame = render_frame(inst, settings)
-    airy = render_frame(inst, dataclasses.replace(settings, clipped_pupil_min_px=1e6))
-    ref = galsim_reference(inst, frame)
-    c = frame.spots["main"]
-    got, want = ee_and_moments(frame.irradiance / frame.irradiance.sum(), c), ee_and_moments(ref, c)
-    full = ee_and_moments(airy.irradiance / airy.irradiance.sum(), c)
+    (_, img), ref, (_, full), c = clipped_point_source()
+    got, want, airy = ee_and_moments(img, c), ee_and_moments(ref, c), ee_and_moments(full, c)
     if plot is not None:
-        mask = lit_pupil(inst, layout(inst), 256)
-        img = frame.irradiance / frame.irradiance.sum()
-        plot_clipped(plot / "clipped_pupil.png", mask, img, ref, airy.irradiance / airy.irradiance.sum(), c)
+        inst = load_bench(overrides=RESOLVED).instrument()
+        plot_clipped(plot / "clipped_pupil.png", lit_pupil(inst, layout(inst), 256), img, ref, full, c)
     for i, r in enumerate((1, 2, 3)):
-        g, w, a = got[0][i], want[0][i], full[0][i]
+        g, w, a = got[0][i], want[0][i], airy[0][i]
         print(
             f"  EE({r} px)  {g:.5f} / {w:.5f}  ({g / w - 1:+.2%});"
             f"  full pupil's Airy draws {a:.5f} ({a / w - 1:+.1%})"
         )
     for i, axis in enumerate("xy"):
-        g, w, a = got[1][i], want[1][i], full[1][i]
+        g, w, a = got[1][i], want[1][i], airy[1][i]
         print(
             f"  <d{axis}²> (11 × 11 px)  {g:.4f} / {w:.4f} px²  ({g / w - 1:+.2%});"
             f"  full pupil's Airy draws {a:.4f} ({a / w - 1:+.1%})"
@@ -145,23 +125,9 @@ def clipped_pupil(plot: Path | None = None) -> None:
         "the same spot at the frame's centre: whole-frame centroid − GalSim's (px), seeds 1–3 and their mean"
     )
     for phase in (0, 2):
-        x, y = render_frame(inst, settings, spp=16).spots["main"]
-        cc = (inst.camera.width_px - 1) / 2.0
-        bench = load_bench(
-            overrides=[*RESOLVED, f"camera.principal_offset_x_px={cc - x + phase / 3:.6f}",
-                       f"camera.principal_offset_y_px={cc - y - phase / 6:.6f}"]
-        )  # fmt: skip
-        inst2, settings2 = bench.render_inputs()
-        rows, cols = np.mgrid[0 : inst2.camera.height_px, 0 : inst2.camera.width_px]
-        cents = []
-        for seed in (1, 2, 3):
-            f = render_frame(inst2, settings2, seed=seed)
-            img = f.irradiance.astype(np.float64) / f.irradiance.sum()
-            cents.append([(img * cols).sum(), (img * rows).sum()])
-        ref = galsim_reference(inst2, f)
-        want_c = np.array([(ref * cols).sum(), (ref * rows).sum()])
-        errs = [math.hypot(*(np.array(cc_) - want_c)) for cc_ in cents]
-        mean = math.hypot(*(np.mean(cents, axis=0) - want_c))
+        cents, want_c, f = centred_centroids(phase)
+        errs = [math.hypot(*(cc - want_c)) for cc in cents]
+        mean = math.hypot(*(cents.mean(axis=0) - want_c))
         truth = math.hypot(*(want_c - np.array(f.spots["main"])))
         print(
             f"  phase ({phase / 3:.3f}, {-phase / 6:.3f}) px:  " + "  ".join(f"{e:.5f}" for e in errs)

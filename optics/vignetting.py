@@ -22,6 +22,25 @@ __all__ = ["returned_footprint", "returned_fraction", "returned_pupil"]
 Vec = NDArray[np.float64]
 
 
+def _pupil_axes(axis_O: Vec, pupil_x_O: Vec) -> tuple[Vec, Vec, Vec]:
+    """``(axis, ex, ey)``: the lens plane's unit normal, and its in-plane axes (``pupil_x_O`` made
+    normal to the axis, then ``axis × ex``), frame O."""
+    axis = axis_O / np.linalg.norm(axis_O)
+    ex = pupil_x_O - np.dot(pupil_x_O, axis) * axis
+    ex /= np.linalg.norm(ex)
+    return axis, ex, np.cross(axis, ex)
+
+
+def _on_mirror(
+    mx: NDArray[np.float64], my: NDArray[np.float64], half_size_m: float, shape: str
+) -> NDArray[np.bool_]:
+    """Whether mirror-plane points ``(mx, my)`` (m, along its in-plane axes from its centre) lie in
+    its aperture: a disk of radius, or a square of half-side, ``half_size_m``."""
+    if shape == "disk":
+        return mx * mx + my * my <= half_size_m**2
+    return (np.abs(mx) <= half_size_m) & (np.abs(my) <= half_size_m)
+
+
 def returned_footprint(
     pupil_O: Vec,
     axis_O: Vec,
@@ -49,10 +68,7 @@ def returned_footprint(
     the CCD point ``P`` (PO axes, metres) ``z_i`` behind the lens: the render's radiometry
     (:mod:`avubench.optics.thinlens`), where the CCD sees the returned beam through the lens.
     """
-    axis = axis_O / np.linalg.norm(axis_O)
-    ex = pupil_x_O - np.dot(pupil_x_O, axis) * axis
-    ex /= np.linalg.norm(ex)
-    ey = np.cross(axis, ex)
+    axis, ex, ey = _pupil_axes(axis_O, pupil_x_O)
     u = np.linspace(-1.0, 1.0, n_grid) * pupil_radius_m
     gx, gy = np.meshgrid(u, u)
     inside = gx * gx + gy * gy <= pupil_radius_m**2
@@ -62,11 +78,7 @@ def returned_footprint(
     hit = pts + t[:, None] * s_O
     rel = hit - mirror_O
     mx, my = rel @ mirror_x_O, rel @ mirror_y_O
-    on_mirror = (
-        (mx * mx + my * my <= half_size_m**2)
-        if shape == "disk"
-        else ((np.abs(mx) <= half_size_m) & (np.abs(my) <= half_size_m))
-    )
+    on_mirror = _on_mirror(mx, my, half_size_m, shape)
     back = s_O - 2.0 * np.dot(s_O, n) * n
     t2 = np.dot(pupil_O - hit, axis) / np.dot(back, axis)
     ret = hit + t2[:, None] * back - pupil_O
@@ -119,10 +131,7 @@ def returned_pupil(
     the lens plane (the point the ray left from: inside the pupil?). A cell's share is the
     fraction of its points lit: the clipped edge resolved to ``2R/(n·subsample)``.
     """
-    axis = axis_O / np.linalg.norm(axis_O)
-    ex = pupil_x_O - np.dot(pupil_x_O, axis) * axis
-    ex /= np.linalg.norm(ex)
-    ey = np.cross(axis, ex)
+    axis, ex, ey = _pupil_axes(axis_O, pupil_x_O)
     m = n_grid * subsample
     u = ((np.arange(m) + 0.5) / m * 2.0 - 1.0) * pupil_radius_m
     gx, gy = np.meshgrid(u, u)
@@ -134,11 +143,7 @@ def returned_pupil(
     hit_y = gx * np.dot(ex, mirror_y_O) + gy * np.dot(ey, mirror_y_O) - t * np.dot(back, mirror_y_O)
     off = pupil_O - mirror_O
     mx, my = hit_x + np.dot(off, mirror_x_O), hit_y + np.dot(off, mirror_y_O)
-    on_mirror = (
-        (mx * mx + my * my <= half_size_m**2)
-        if shape == "disk"
-        else ((np.abs(mx) <= half_size_m) & (np.abs(my) <= half_size_m))
-    )
+    on_mirror = _on_mirror(mx, my, half_size_m, shape)
     # Along −s from the mirror point to the lens plane: the total offset in the plane is
     # −t·back − t2·s with t2 = −t·(back·axis)/(s·axis) (both legs end on the plane).
     t2 = -t * np.dot(back, axis) / np.dot(s_O, axis)

@@ -12,6 +12,7 @@ are lit. Spot positions in pixels (METHOD.md §7), angles in rad.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,6 +29,7 @@ __all__ = [
     "geometric_fraction",
     "lit_field",
     "lit_pupil",
+    "return_geometry",
     "returned_fraction_at",
     "vignetting_shift_px",
 ]
@@ -78,31 +80,30 @@ def vignetting_shift_px(
     return k * ax, k * ay
 
 
+def return_geometry(inst: Instrument, lay: Layout) -> tuple[Any, ...]:
+    """The beam's and the mirror's geometry at the readings of ``lay``, as the first eleven
+    arguments of :func:`avubench.optics.vignetting.returned_footprint` and
+    :func:`~avubench.optics.vignetting.returned_pupil` take it: the pupil (centre, axis, X_PO,
+    radius), the beam leaving it (the reticle centre's direction), the coated face (centre,
+    normal, in-plane axes) and its aperture (half-size, shape). Frame O, metres."""
+    C, face = lay.C_PO_O, lay.reflector
+    s_O = C.T @ source_direction(inst.camera, inst.reticle_m)
+    return (
+        lay.pupil_O, C[2], C[0], lay.pupil_radius_m, s_O, face.centre_O, face.normal_O, face.x_O,
+        face.y_O, lay.mirror_half_size_m, lay.mirror_shape,
+    )  # fmt: skip
+
+
 def geometric_footprint(
     inst: Instrument, n_grid: int = 1201, ccd_point: tuple[float, float, float] | None = None
 ) -> tuple[float, float, float]:
     """:func:`avubench.optics.vignetting.returned_footprint` at ``inst``'s readings: the returned share
     (0–1) and the mean point (m, pupil axes X_PO, Y_PO) where it re-enters the pupil (vignetting as if on).
     ``ccd_point``: weight the rays as the CCD at that point sees them (see there)."""
-    lay, cam = layout(inst), inst.camera
-    C, face = lay.C_PO_O, lay.reflector
-    s_O = C.T @ source_direction(cam, inst.reticle_m)
+    geometry = return_geometry(inst, layout(inst))
+    cam = inst.camera
     return returned_footprint(
-        lay.pupil_O,
-        C[2],
-        C[0],
-        lay.pupil_radius_m,
-        s_O,
-        face.centre_O,
-        face.normal_O,
-        face.x_O,
-        face.y_O,
-        lay.mirror_half_size_m,
-        lay.mirror_shape,
-        cam.focal_length_m,
-        inst.reticle_m,
-        n_grid=n_grid,
-        ccd_point=ccd_point,
+        *geometry, cam.focal_length_m, inst.reticle_m, n_grid=n_grid, ccd_point=ccd_point
     )
 
 
@@ -111,13 +112,7 @@ def lit_pupil(inst: Instrument, lay: Layout, n_grid: int = 256, subsample: int =
     lit share of each cell of an ``n_grid``² grid over the pupil's square, rows along Y_PO,
     columns along X_PO, each cell ``subsample``² points (:func:`avubench.optics.vignetting.returned_pupil`),
     vignetting as if on."""
-    cam, face = inst.camera, lay.reflector
-    C = lay.C_PO_O
-    s_O = C.T @ source_direction(cam, inst.reticle_m)
-    return returned_pupil(
-        lay.pupil_O, C[2], C[0], lay.pupil_radius_m, s_O, face.centre_O, face.normal_O,
-        face.x_O, face.y_O, lay.mirror_half_size_m, lay.mirror_shape, n_grid=n_grid, subsample=subsample,
-    )  # fmt: skip
+    return returned_pupil(*return_geometry(inst, lay), n_grid=n_grid, subsample=subsample)
 
 
 def returned_fraction_at(inst: Instrument, gimbal: GimbalAngles | None = None, n_grid: int = 201) -> float:

@@ -16,12 +16,11 @@ import pytest
 from scipy.special import j0, j1
 
 from avubench.bench.config import load_bench
-from avubench.optics.forward import source_direction
 from avubench.optics.units import ARCSEC
 from avubench.optics.vignetting import returned_footprint
 from avubench.scenes.farfield import far_field, lost_share
 from avubench.scenes.layout import layout
-from avubench.scenes.lit import lit_pupil
+from avubench.scenes.lit import lit_pupil, return_geometry
 from avubench.scenes.render import render_frame
 from tests.scenes.conftest import small_bench
 from tests.scenes.test_diffraction import POINT, ee_and_moments
@@ -50,41 +49,51 @@ def disk(n: int) -> np.ndarray:
     return inside.reshape(n, 2, n, 2).mean(axis=(1, 3))
 
 
+#: Radii (units of λz/D) where the full circle's encircled energy is checked: core to far wings.
+RADII = (0.3, 0.61, 1.0, 1.5, 2.0, 5.0, 10.0, 15.0, 20.0, 30.0, 100.0)
+
+
+def full_circle_errors(unit_px: float, draws: int = 1 << 22):
+    """``(errors, table)``: the draws' encircled energy less the Airy's ``1 − J0² − J1²`` at
+    :data:`RADII`, for the full circle through :func:`far_field` at ``unit_px``."""
+    ff = far_field(disk(128), unit_px)
+    dx, dy = ff.deviations(np.random.default_rng(5), draws)
+    r = np.hypot(dx, dy) / unit_px
+    return [float(np.mean(r <= x)) - (1 - j0(math.pi * x) ** 2 - j1(math.pi * x) ** 2) for x in RADII], ff
+
+
 @pytest.mark.parametrize("unit_px", [0.1, 8.0])
 def test_the_full_circle_gives_the_airy_encircled_energy(unit_px):
     # Table (8 or 32 cells a unit), Laplacian and box corrections, guide and wings together:
     # the draws' encircled energy against 1 − J0² − J1², from the core to 100 units (the wings
     # beyond the table's 16 or 8 units). Monte Carlo noise at 2²² draws: 2.4e-4 at most.
-    ff = far_field(disk(128), unit_px)
-    dx, dy = ff.deviations(np.random.default_rng(5), 1 << 22)
-    r = np.hypot(dx, dy) / unit_px
-    for radius in (0.3, 0.61, 1.0, 1.5, 2.0, 5.0, 10.0, 15.0, 20.0, 30.0, 100.0):
-        v = math.pi * radius
-        assert np.mean(r <= radius) == pytest.approx(1 - j0(v) ** 2 - j1(v) ** 2, abs=6e-4), radius
+    errors, ff = full_circle_errors(unit_px)
+    for radius, error in zip(RADII, errors, strict=True):
+        assert abs(error) <= 6e-4, radius
     assert lost_share(disk(128)) == pytest.approx(0.0, abs=1e-4)
     # The radius of the ROI's 99.9 %: the wings' 1/r law, as the Airy's 2/(πv).
     assert ff.radius_px(0.999) == pytest.approx(2.0 / (math.pi**2 * 1e-3) * unit_px, rel=0.05)
 
 
-def test_the_lit_pupil_agrees_with_the_forward_trace_and_two_disks():
-    bench = load_bench(overrides=RESOLVED)
-    inst = bench.instrument()
+def lit_pupil_shares() -> tuple[float, float, float]:
+    """The share of :data:`RESOLVED`'s sheared pupil lost: by :func:`lit_pupil` (256²), by the
+    forward trace of optics.vignetting (pupil → mirror → lens plane, uniform beam), and by two
+    disks of diameter D sheared by the chief ray's return point (the lens between them)."""
+    inst = load_bench(overrides=RESOLVED).instrument()
     lay = layout(inst)
-    lost = lost_share(lit_pupil(inst, lay, 256))
-    # The forward trace (pupil → mirror → lens plane, uniform beam) of optics.vignetting.
-    C, face = lay.C_PO_O, lay.reflector
-    s_O = C.T @ source_direction(inst.camera, inst.reticle_m)
-    fraction = returned_footprint(
-        lay.pupil_O, C[2], C[0], lay.pupil_radius_m, s_O, face.centre_O, face.normal_O, face.x_O,
-        face.y_O, lay.mirror_half_size_m, lay.mirror_shape, n_grid=1201,
-    )[0]  # fmt: skip
-    assert lost == pytest.approx(1.0 - fraction, abs=2e-3)
-    # Two disks of diameter D sheared by h (the chief ray's return point): the lens between them.
-    _, hx, hy = lay.chief_return(s_O)
+    geometry = return_geometry(inst, lay)
+    forward = returned_footprint(*geometry, n_grid=1201)[0]
+    _, hx, hy = lay.chief_return(geometry[4])
     t = math.hypot(hx, hy) / (2.0 * lay.pupil_radius_m)
     lens = 2.0 / math.pi * (math.acos(t) - t * math.sqrt(1.0 - t * t))
-    assert 0.2 < 1.0 - lens < 0.35
-    assert lost == pytest.approx(1.0 - lens, abs=2e-3)
+    return lost_share(lit_pupil(inst, lay, 256)), 1.0 - forward, 1.0 - lens
+
+
+def test_the_lit_pupil_agrees_with_the_forward_trace_and_two_disks():
+    lost, forward, disks = lit_pupil_shares()
+    assert lost == pytest.approx(forward, abs=2e-3)
+    assert 0.2 < disks < 0.35
+    assert lost == pytest.approx(disks, abs=2e-3)
 
 
 def test_the_lit_pupil_lies_on_the_ccd_as_the_traced_blur_does():
@@ -141,34 +150,35 @@ def galsim_reference(inst, frame) -> np.ndarray:
     return ref / ref.sum()
 
 
+def clipped_point_source():
+    """:data:`RESOLVED` at 2²² draws: ``(frame, its GalSim reference, the same frame drawn from the
+    full pupil's Airy pattern)``, each image normalised to sum 1, and the spot ``(x, y)`` px."""
+    inst, settings = load_bench(overrides=[*RESOLVED, "render.diffraction_draws=4194304"]).render_inputs()
+    frame = render_frame(inst, settings)
+    airy = render_frame(inst, dataclasses.replace(settings, clipped_pupil_min_px=1e6))
+    ref = galsim_reference(inst, frame)
+    img, full = (f.irradiance.astype(np.float64) / f.irradiance.sum() for f in (frame, airy))
+    return (frame, img), ref, (airy, full), frame.spots["main"]
+
+
 def test_a_clipped_point_source_matches_galsim():
     # 27 % of the pupil sheared off: the pattern widens across the clipped edge. Encircled
     # energy at 1, 2, 3 px and the second moments in the ±5.5 px window within 1 % of GalSim's
     # (2²² draws: the moments' Monte Carlo noise 0.3 %); the full pupil's Airy draws miss by 30 %.
     pytest.importorskip("galsim")
-    inst, settings = load_bench(overrides=[*RESOLVED, "render.diffraction_draws=4194304"]).render_inputs()
-    frame = render_frame(inst, settings)
+    (frame, img), ref, (airy, full), c = clipped_point_source()
     assert frame.diffraction_pupil == "lit" and 0.25 < frame.lit_pupil_lost_share < 0.3
-    ref = galsim_reference(inst, frame)
-    img = frame.irradiance.astype(np.float64)
-    c = frame.spots["main"]
-    (ee, mom), (ee_ref, mom_ref) = ee_and_moments(img / img.sum(), c), ee_and_moments(ref, c)
+    (ee, mom), (ee_ref, mom_ref) = ee_and_moments(img, c), ee_and_moments(ref, c)
     for got, want in (*zip(ee, ee_ref, strict=True), *zip(mom, mom_ref, strict=True)):
         assert got == pytest.approx(want, rel=0.01)
-    airy = render_frame(inst, dataclasses.replace(settings, clipped_pupil_min_px=1e6))
     assert airy.diffraction_pupil == "full"
-    ee_airy = ee_and_moments(airy.irradiance / airy.irradiance.sum(), c)[0]
-    assert ee_airy[0] > 1.2 * ee_ref[0]
+    assert ee_and_moments(full, c)[0][0] > 1.2 * ee_ref[0]
 
 
-@pytest.mark.parametrize("phase", [0, 2])
-def test_a_clipped_point_source_keeps_its_sub_pixel_position(phase):
-    # The clipped pattern is point-symmetric and each draw is taken ±: with the spot at the
-    # frame's centre (the principal point moved under it) plus a sub-pixel phase, the whole
-    # frame's centre of mass is GalSim's on the same frame to 0.002 px (the frame's edges cut
-    # the wings unevenly: 0.005 px off the truth at phase 2). A frame's own render noise is
-    # 0.001 px here (fewer samples lit, and the wings' draws): the mean of three seeds is held.
-    pytest.importorskip("galsim")
+def centred_centroids(phase: int, seeds: tuple[int, ...] = (1, 2, 3)):
+    """:data:`RESOLVED` with the spot at the frame's centre plus the sub-pixel phase
+    ``(phase/3, −phase/6)`` px (the principal point moved under it): ``(the whole frame's centre
+    of mass per seed, (len(seeds), 2) px; GalSim's on the same frame; the last frame)``."""
     inst = load_bench(overrides=RESOLVED).instrument()
     x, y = render_frame(inst, load_bench(overrides=RESOLVED).render_settings(), spp=16).spots["main"]
     c = (inst.camera.width_px - 1) / 2.0
@@ -179,16 +189,28 @@ def test_a_clipped_point_source_keeps_its_sub_pixel_position(phase):
     inst, settings = bench.render_inputs()
     rows, cols = np.mgrid[0 : inst.camera.height_px, 0 : inst.camera.width_px]
     got = []
-    for seed in (1, 2, 3):
+    for seed in seeds:
         frame = render_frame(inst, settings, seed=seed)
         img = frame.irradiance.astype(np.float64)
         img /= img.sum()
         got.append([(img * cols).sum(), (img * rows).sum()])
         assert frame.diffraction_pupil == "lit"
-    assert abs(frame.spots["main"][0] - c - phase / 3) < 1e-3
     ref = galsim_reference(inst, frame)
-    want = np.array([(ref * cols).sum(), (ref * rows).sum()])
-    assert math.hypot(*(np.mean(got, axis=0) - want)) <= 0.002
+    return np.array(got), np.array([(ref * cols).sum(), (ref * rows).sum()]), frame
+
+
+@pytest.mark.parametrize("phase", [0, 2])
+def test_a_clipped_point_source_keeps_its_sub_pixel_position(phase):
+    # The clipped pattern is point-symmetric and each draw is taken ±: with the spot at the
+    # frame's centre (the principal point moved under it) plus a sub-pixel phase, the whole
+    # frame's centre of mass is GalSim's on the same frame to 0.002 px (the frame's edges cut
+    # the wings unevenly: 0.005 px off the truth at phase 2). A frame's own render noise is
+    # 0.001 px here (fewer samples lit, and the wings' draws): the mean of three seeds is held.
+    pytest.importorskip("galsim")
+    got, want, frame = centred_centroids(phase)
+    c = (frame.irradiance.shape[1] - 1) / 2.0
+    assert abs(frame.spots["main"][0] - c - phase / 3) < 1e-3
+    assert math.hypot(*(got.mean(axis=0) - want)) <= 0.002
 
 
 def test_the_frame_says_whose_far_field_it_drew():
