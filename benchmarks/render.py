@@ -47,11 +47,9 @@ def centroid(frame) -> np.ndarray:
     return np.array([(img * cols).sum() / t + frame.roi.x0, (img * rows).sum() / t + frame.roi.y0])
 
 
-def roi_runs(bench, spp: int, frames: int, trace: str | None = None, **changes) -> tuple[float, float]:
+def roi_runs(bench, spp: int, frames: int, **changes) -> tuple[float, float]:
     """(seconds per frame, RMS centroid spread in px) over ``frames`` seeds; ``changes``: render settings."""
     inst, settings = bench.render_inputs()
-    if trace is not None:
-        settings = dataclasses.replace(settings, trace=trace)
     settings = dataclasses.replace(settings, **changes)
     render_frame(inst, settings, spp=spp, seed=10_000)  # warm-up: compiles this sample count's kernels
     c, t = [], []
@@ -113,42 +111,44 @@ def main() -> int:
     return 0
 
 
-def compare(bench, spp: int, frames: int) -> int:
-    """The legacy and the footprint path, side by side, rounds alternating (a shared machine)."""
-    rows = {"roi": [], "footprint": []}
+def side_by_side(bench, spp: int, frames: int, column: str, variants: dict[str, dict]) -> dict[str, float]:
+    """Each variant (render settings ``changes``) in rounds alternating (a shared machine): prints
+    its median seconds per frame and render noise over 3 rounds, returns the seconds by name."""
+    rows = {name: [] for name in variants}
     for _ in range(3):
-        for trace in rows:
-            rows[trace].append(roi_runs(bench, spp, frames, trace))
-    print(f"{'path':>10} {'s/frame':>9} {'centroid noise px':>18}  (median of 3 rounds of {frames} seeds)")
+        for name, changes in variants.items():
+            rows[name].append(roi_runs(bench, spp, frames, **changes))
+    width = max(10, *map(len, variants))
+    print(
+        f"{column:>{width}} {'s/frame':>9} {'centroid noise px':>18}  (median of 3 rounds of {frames} seeds)"
+    )
     med = {}
-    for trace, runs in rows.items():
+    for name, runs in rows.items():
         s, noise = (float(np.median([r[i] for r in runs])) for i in (0, 1))
-        med[trace] = s
-        print(f"{trace:>10} {s:>9.4f} {noise:>18.5f}")
+        med[name] = s
+        print(f"{name:>{width}} {s:>9.4f} {noise:>18.5f}")
+    return med
+
+
+def compare(bench, spp: int, frames: int) -> int:
+    """The legacy and the footprint path, side by side."""
+    med = side_by_side(
+        bench, spp, frames, "path", {"roi": {"trace": "roi"}, "footprint": {"trace": "footprint"}}
+    )
     print(f"footprint / roi time: {med['footprint'] / med['roi']:.3f}× (target ≤ 0.25×)")
     return 0
 
 
 def clipped(bench, spp: int, frames: int) -> int:
     """The sheared return's frame, diffraction from the full pupil's and from the lit pupil's far
-    field, rounds alternating."""
-    inst, settings = bench.render_inputs()
-    f = render_frame(inst, settings)
+    field, side by side."""
+    f = render_frame(*bench.render_inputs())
     print(
         f"return sheared: {f.lit_pupil_lost_share:.1%} of the pupil lost;"
         f" default draws: {f.diffraction_pupil!r}"
     )
-    rows = {"full (Airy)": [], "lit pupil": []}
-    limits = {"full (Airy)": 1e6, "lit pupil": 0.0}
-    for _ in range(3):
-        for name in rows:
-            rows[name].append(roi_runs(bench, spp, frames, clipped_pupil_min_px=limits[name]))
-    print(f"{'draws':>12} {'s/frame':>9} {'centroid noise px':>18}  (median of 3 rounds of {frames} seeds)")
-    med = {}
-    for name, runs in rows.items():
-        s, noise = (float(np.median([r[i] for r in runs])) for i in (0, 1))
-        med[name] = s
-        print(f"{name:>12} {s:>9.4f} {noise:>18.5f}")
+    variants = {"full (Airy)": {"clipped_pupil_min_px": 1e6}, "lit pupil": {"clipped_pupil_min_px": 0.0}}
+    med = side_by_side(bench, spp, frames, "draws", variants)
     print(f"lit pupil − Airy: {1e3 * (med['lit pupil'] - med['full (Airy)']):+.1f} ms a frame")
     return 0
 
