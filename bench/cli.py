@@ -107,9 +107,7 @@ def _parser() -> argparse.ArgumentParser:
         metavar=("X_PX", "Y_PX"),
         help="spot position: column, row (integer at pixel centres), instead of an image",
     )
-    s.add_argument(
-        "--method", default="mle", metavar="METHOD", help=f"centroid method for an image; {METHOD_HELP}"
-    )
+    _method_arg(s, " for an image")
     s.add_argument(
         "--solver", choices=("paper", "exact", "both"), default="both", help="which solver(s) (default both)"
     )
@@ -124,7 +122,7 @@ def _parser() -> argparse.ArgumentParser:
         "centroid", help="find the spot in an image (EXR, PNG, 16-bit TIFF, FITS, .npy) and centroid it"
     )
     c.add_argument("image", metavar="IMAGE", help="the frame: EXR, PNG, 16-bit TIFF, FITS or .npy")
-    c.add_argument("--method", default="mle", metavar="METHOD", help=f"centroid method; {METHOD_HELP}")
+    _method_arg(c)
     c.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
     ds = sub.add_parser(
@@ -174,7 +172,7 @@ def _parser() -> argparse.ArgumentParser:
     _common(cp)
     cp.add_argument("--launches", type=int, required=True, help="number of launches")
     cp.add_argument("--out", required=True, metavar="DIR", help="output folder for the tables")
-    cp.add_argument("--method", default="mle", metavar="METHOD", help=f"centroid method; {METHOD_HELP}")
+    _method_arg(cp)
     cp.add_argument(
         "--no-budget", action="store_true", help="skip the error budget (one short run per error source)"
     )
@@ -197,7 +195,7 @@ def _parser() -> argparse.ArgumentParser:
     rp.add_argument(
         "--out", required=True, metavar="OUT", help="output folder for replay.json, tables, protocol"
     )
-    rp.add_argument("--method", default="mle", metavar="METHOD", help=f"centroid method; {METHOD_HELP}")
+    _method_arg(rp)
     rp.add_argument(
         "--simulate",
         action="store_true",
@@ -218,7 +216,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     _common(bu)
     bu.add_argument("--out", required=True, metavar="DIR", help="output folder for the tables and report")
-    bu.add_argument("--method", default="mle", metavar="METHOD", help=f"centroid method; {METHOD_HELP}")
+    _method_arg(bu)
     _tasks_where(bu)
 
     cm = sub.add_parser(
@@ -259,7 +257,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     _common(sf)
     sf.add_argument("--out", metavar="DIR", help="output folder for selfcal.json, the frames' CSV and report")
-    sf.add_argument("--method", default="mle", metavar="METHOD", help=f"centroid method; {METHOD_HELP}")
+    _method_arg(sf)
     sf.add_argument(
         "--plan-only",
         action="store_true",
@@ -432,6 +430,11 @@ def _cmd_solve(bench: BenchConfig | None, args: argparse.Namespace) -> int:
     rows = [(k, *(rep["solutions"][name][k] for name in solvers)) for k in keys]
     print_rows("solution (errors against the bench's truth)", ("quantity", *solvers), rows)
     return 0
+
+
+def _method_arg(p: argparse.ArgumentParser, what: str = "") -> None:
+    """``--method METHOD`` (default ``mle``) of the commands that centroid a frame."""
+    p.add_argument("--method", default="mle", metavar="METHOD", help=f"centroid method{what}; {METHOD_HELP}")
 
 
 def _tasks_where(p: argparse.ArgumentParser) -> None:
