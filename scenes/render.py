@@ -443,7 +443,9 @@ def clipped_far_field(
     if not (inst.sensor.on("diffraction") and inst.effects.vignetting and settings.trace == "footprint"):
         return None, 0.0
     cam = inst.camera
-    unit_px = inst.source.wavelength_m * cam.image_distance_m / (2.0 * lay.pupil_radius_m * cam.pixel_pitch_m)
+    # λ z_i / (D p): the Airy draws' scale (px per unit of v = π D r / (λ z_i)) times π.
+    D = 2.0 * lay.pupil_radius_m
+    unit_px = math.pi * airy_scale_px(cam.pixel_pitch_m, inst.source.wavelength_m, D, cam.image_distance_m)
     mask = lit_pupil(inst, lay, _PUPIL_GRID, subsample=2)
     lost = max(0.0, lost_share(mask))
     # Nothing back (a dark spot): nothing to diffract.
