@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from avubench import __version__
-from avubench.bench.config import BenchConfig, BenchError, load_bench
+from avubench.bench.config import BenchConfig, BenchError, bench_table, load_bench
 from avubench.bench.output.files import OutputError, json_text
 from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import progress_bar
@@ -339,15 +339,9 @@ def _cmd_bench_show(bench: BenchConfig, args: argparse.Namespace) -> None:
         sys.stdout.write(bench.to_toml())
         return
     if args.json:
-        _dump(bench.to_dict())
+        _dump(bench.resolved_dict())
         return
-    specs = bench.specs()
-    rows = [
-        (f"{name}.{key}", value, specs[name][key].unit, specs[name][key].doc)
-        for name, table in bench.to_dict().items()
-        for key, value in table.items()
-    ]
-    print_rows(f"bench: {bench.origin}", ("key", "value", "unit", "meaning"), rows)
+    print_table(bench_table(bench))
 
 
 def _cmd_predict(bench: BenchConfig, args: argparse.Namespace) -> None:

@@ -37,12 +37,12 @@ def autocollimation_table() -> Table:
     c = bench.campaign
     jac = sensitivities(bench)["exact"].best
     frames = c.segments * c.frames_per_segment
-    noise = (c.sensor_noise_arcsec, c.per_axis("sensor_noise_psi_arcsec", "sensor_noise_arcsec"),
+    noise = (c.sensor_noise_arcsec, bench.resolved("campaign.sensor_noise_psi_arcsec"),
              c.sensor_noise_arcsec)  # fmt: skip
     sources = [  # (source, how it is drawn, [(parameter, σ)])
         ("mirror passport A_KE, h_KE", "fixed per instrument",
          [("passport_A", c.passport_sigma_arcsec),
-          ("passport_h", c.per_axis("passport_h_sigma_arcsec", "passport_sigma_arcsec"))]),
+          ("passport_h", bench.resolved("campaign.passport_h_sigma_arcsec"))]),
         ("knowledge of the bores ρψ, ρθ", "fixed per instrument",
          [("bore_rho_psi", c.bore_knowledge_arcsec), ("bore_rho_theta", c.bore_knowledge_arcsec)]),
         ("angle sensors' zero φ, ψ, θ", "fixed per instrument",

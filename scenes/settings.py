@@ -11,6 +11,10 @@ __all__ = ["RenderSettings"]
 class RenderSettings:
     """Samples, sampler, region and seed of a render.
 
+    Its defaults, units and ranges are declared once, in the bench's ``[render]`` section
+    (``avubench.bench.sections.Render``, whose ``settings()`` builds this object); this class
+    holds no second copy of them.
+
     spp
         samples per CCD pixel asked for (``orthogonal`` rounds up to a prime²).
     sampler
@@ -39,13 +43,13 @@ class RenderSettings:
         full pupil's Airy pattern.
     """
 
-    spp: int = 8464
-    sampler: str = "orthogonal"
-    full: bool = False
-    roi_margin_px: int = 3
-    seed: int = 1
-    max_bounces: int = 8
-    spectral: bool = False
-    trace: str = "footprint"
-    diffraction_draws: int = 1 << 19
-    clipped_pupil_min_px: float = 1e-3
+    spp: int
+    sampler: str
+    full: bool
+    roi_margin_px: int
+    seed: int
+    max_bounces: int
+    spectral: bool
+    trace: str
+    diffraction_draws: int
+    clipped_pupil_min_px: float

@@ -172,8 +172,8 @@ SOURCES: tuple[ErrorSource, ...] = (
 
 
 def _value(bench: BenchConfig, key: str) -> Any:
-    section, name = key.split(".")
-    return getattr(getattr(bench, section), name)
+    """The value ``key`` stands for (an absent per-axis key: its shared key's)."""
+    return bench.resolved(key)
 
 
 def _off(value: Any) -> Any:
@@ -181,6 +181,7 @@ def _off(value: Any) -> Any:
 
 
 def _is_on(bench: BenchConfig, source: ErrorSource) -> bool:
+    """Whether any of ``source``'s keys stands for a value other than off (0, false)."""
     return any(_value(bench, k) != _off(_value(bench, k)) for k in source.keys)
 
 

@@ -138,8 +138,8 @@ def _model(bench: BenchConfig, keys: tuple[str, ...], frames: int) -> tuple[np.n
     s2 = np.array(
         [[jac[a][f"reading_{ax}"] ** 2 for ax in ("phi", "psi", "theta")] for a in ("alpha", "gamma")]
     )
-    psi_shared = "campaign.sensor_noise_psi_arcsec" not in keys and c.sensor_noise_psi_arcsec < 0
-    tg_shared = "campaign.thermal_gamma_arcsec" not in keys and c.thermal_gamma_arcsec < 0
+    psi_shared = "campaign.sensor_noise_psi_arcsec" not in keys and c.sensor_noise_psi_arcsec is None
+    tg_shared = "campaign.thermal_gamma_arcsec" not in keys and c.thermal_gamma_arcsec is None
 
     def frame_level(within: np.ndarray) -> np.ndarray:
         return np.concatenate([within, within / frames])
@@ -161,8 +161,7 @@ def _model(bench: BenchConfig, keys: tuple[str, ...], frames: int) -> tuple[np.n
 
 
 def _value(bench: BenchConfig, key: str) -> float:
-    section, name = key.split(".")
-    return float(getattr(getattr(bench, section), name))
+    return float(bench.resolved(key))
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ attitude). Draws, all from ``numpy.random.default_rng([campaign.seed, launch])``
   ``wander_alpha_arcsec``, ``wander_gamma_arcsec``: the truth moves), source flicker (σ
   ``flicker_percent`` of the power), and the frame's own seed for the render and the detector.
 
-A negative per-axis key means "as its shared key" (:meth:`Campaign.per_axis`).
+An absent per-axis key means "as its shared key" (:meth:`~avubench.bench.config.Bench.resolved`).
 
 Each frame is rendered at the platform's true angles with the true mounting and mirror, turned
 into DN by the detector, and measured by the pipeline, which solves α, γ from the gimbal
@@ -129,7 +129,7 @@ def instrument_draw(bench: BenchConfig, instrument: int = 0) -> InstrumentDraw:
 
     passport = (
         float(rng.normal(0.0, c.passport_sigma_arcsec)),
-        float(rng.normal(0.0, c.per_axis("passport_h_sigma_arcsec", "passport_sigma_arcsec"))),
+        float(rng.normal(0.0, bench.resolved("campaign.passport_h_sigma_arcsec"))),
     )
     bore_a, bore_b, _ = three(c.bore_knowledge_arcsec)
     zero = three(c.sensor_zero_arcsec)
@@ -148,10 +148,10 @@ def plan_launch(bench: BenchConfig, launch: int, instrument: int = 0) -> list[Fr
     restab = rng.normal(0.0, c.restab_arcsec, 3) * ARCSEC
     thermal = [
         float(rng.normal(0.0, c.thermal_arcsec)),
-        float(rng.normal(0.0, c.per_axis("thermal_gamma_arcsec", "thermal_arcsec"))),
+        float(rng.normal(0.0, bench.resolved("campaign.thermal_gamma_arcsec"))),
     ]
     rng.normal(0.0, 1.0, 2)  # where the per-launch passport error was drawn: kept, so seeds stay as they were
-    noise_psi = c.per_axis("sensor_noise_psi_arcsec", "sensor_noise_arcsec")
+    noise_psi = bench.resolved("campaign.sensor_noise_psi_arcsec")
     noise_sigma = np.array([c.sensor_noise_arcsec, noise_psi, c.sensor_noise_arcsec])
     wander_sigma = np.array([c.wander_alpha_arcsec, c.wander_gamma_arcsec])
     design = bench.design_gimbal()

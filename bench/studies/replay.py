@@ -325,10 +325,10 @@ def run_replay(
 
     src = Path(folder)
     parsed, _ = read_launch_rows(src)
-    rp, cam = bench.replay, bench.camera
+    rp = bench.replay
     raw = RawLayout(
-        rp.raw_width_px or cam.width_px,
-        rp.raw_height_px or cam.height_px,
+        bench.resolved("replay.raw_width_px"),
+        bench.resolved("replay.raw_height_px"),
         rp.raw_dtype,
         rp.raw_byteorder,
         rp.raw_offset_bytes,

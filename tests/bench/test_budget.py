@@ -10,7 +10,7 @@ import pytest
 
 from avubench.bench.cli import main
 from avubench.bench.config import load_bench
-from avubench.bench.studies.budget import SOURCES, BudgetResult, _budget_bench
+from avubench.bench.studies.budget import SOURCES, BudgetResult, _budget_bench, _is_on
 from avubench.bench.studies.launch import instrument_draw, plan_launch
 from avubench.optics.units import to_arcsec
 from tests.bench.conftest import BUDGET_TINY as TINY
@@ -37,6 +37,35 @@ def test_a_run_switches_on_only_its_source() -> None:
     assert b.campaign.frames_per_segment == 2
     everything = _budget_bench(bench, SOURCES)
     assert everything.sensor_models == bench.sensor_models and everything.campaign.thermal_arcsec == 1.0
+
+
+@pytest.mark.parametrize(
+    ("shared", "per_axis", "source"),
+    [
+        ("campaign.sensor_noise_arcsec", "campaign.sensor_noise_psi_arcsec", "angle_sensor_noise"),
+        ("campaign.thermal_arcsec", "campaign.thermal_gamma_arcsec", "thermal"),
+        ("campaign.passport_sigma_arcsec", "campaign.passport_h_sigma_arcsec", "passport"),
+    ],
+)
+def test_a_source_whose_values_all_resolve_to_zero_is_not_run(shared, per_axis, source) -> None:
+    # The sources the budget runs are those _is_on (error_budget's loop); the per-axis key left
+    # absent takes the shared key's 0, so --set shared=0 runs no such source.
+    def runs(bench) -> set[str]:
+        return {s.name for s in SOURCES if _is_on(bench, s)}
+
+    default = load_bench()
+    assert source in runs(default)
+    zero = load_bench(overrides=[f"{shared}=0"])
+    assert zero.resolved(per_axis) == 0.0
+    assert runs(zero) == runs(default) - {source}
+    # Files of before: the per-axis key's −1 was "as the shared key", and is still.
+    assert source not in runs(load_bench(overrides=[f"{shared}=0", f"{per_axis}=-1"]))
+    # The per-axis key set on its own keeps the source on; both at 0 switch it off.
+    assert source in runs(zero.with_values({per_axis: 0.5}))
+    assert source not in runs(default.with_values({shared: 0.0, per_axis: 0.0}))
+    # The floor run (every source off) sets what the source stands for to 0 on both axes.
+    off = _budget_bench(default, ())
+    assert off.resolved(shared) == off.resolved(per_axis) == 0.0 and not runs(off)
 
 
 def test_budget_runs_each_source_that_is_on(budget: BudgetResult) -> None:

@@ -71,6 +71,23 @@ def test_bench_show_forms(capsys, tmp_path):
     assert main(["bench", "show"]) == 0
     out = capsys.readouterr().out
     assert "camera.focal_length_mm" in out and "arcsec" in out
+    assert "as campaign.sensor_noise_arcsec" in out and "0 ≤ value ≤ 3600 arcsec, or absent" in out
+
+
+def test_bench_show_json_holds_no_sentinel(capsys):
+    # Every key's resolved value: no −1 for "as the shared key", no 0 for "the camera's", no "".
+    data = _json(capsys, "bench", "show", "--json", "--set", "campaign.thermal_arcsec=2.5")
+    values = [(f"{s}.{k}", v) for s, table in data.items() for k, v in table.items()]
+    assert len(values) == sum(len(s) for s in load_bench().specs().values())
+    assert not [kv for kv in values if kv[1] in (-1, "")]
+    c = data["campaign"]
+    assert (
+        c["sensor_noise_psi_arcsec"] == c["sensor_noise_arcsec"] == 1.0 and c["thermal_gamma_arcsec"] == 2.5
+    )
+    assert data["replay"]["raw_width_px"] == data["camera"]["width_px"]
+    assert {k: v for k, v in values if v is None} == dict.fromkeys(
+        ("acceptance.serial_number", "acceptance.operator", "acceptance.test_date")
+    )
 
 
 def test_predict_table_is_readable(capsys):

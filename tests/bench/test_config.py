@@ -6,7 +6,15 @@ import re
 
 import pytest
 
-from avubench.bench.config import DEFAULT_BENCH, BenchConfig, BenchError, load_bench
+from avubench.bench.config import (
+    DEFAULT_BENCH,
+    BenchConfig,
+    BenchError,
+    bench_from_toml,
+    bench_table,
+    default_toml,
+    load_bench,
+)
 
 UNIT_SUFFIXES = (
     "_deg",
@@ -157,13 +165,115 @@ def test_missing_and_binary_files(tmp_path):
         load_bench(binary)
 
 
-def test_the_shipped_default_is_complete():
-    # Every schema key is in default.toml, so no user file can leave one undefined.
-    text = DEFAULT_BENCH.read_text()
+def test_the_shipped_default_is_generated_from_the_declarations():
+    # One place declares each value: default.toml is its printout (regenerate it with
+    # `python -m avubench.bench.config --write-default`), and reading it back gives the defaults.
+    text = DEFAULT_BENCH.read_text(encoding="utf-8")
+    assert text == default_toml(), (
+        "bench/default.toml is stale: python -m avubench.bench.config --write-default"
+    )
+    assert load_bench(DEFAULT_BENCH).to_dict() == load_bench().to_dict()
     for section, specs in BenchConfig.specs().items():
         assert f"[{section}]" in text
-        for key in specs:
-            assert re.search(rf"^{key} = ", text, re.M), f"{section}.{key}"
+        for key, spec in specs.items():
+            # every key is there: a value, or (an absent optional key) a comment saying what absence means
+            form = rf"^# {key} absent: {re.escape(spec.absence)} " if spec.optional else rf"^{key} = "
+            assert re.search(form, text, re.M), f"{section}.{key}"
+
+
+def test_no_sentinels_remain():
+    # No −1, 0 or "" that means something else: such keys are optional (absent), and what a 0 still
+    # says in a key's meaning is the natural value (no step, an exact passport, any lost share).
+    zeros = {
+        "render.clipped_pupil_min_px",
+        "campaign.sensor_quantum_arcsec",
+        "campaign.passport_sigma_arcsec",
+    }
+    for section, specs in BenchConfig.specs().items():
+        for key, spec in specs.items():
+            assert "negative" not in spec.doc and "empty" not in spec.doc, f"{section}.{key}"
+            assert ("(0:" in spec.doc or "; 0:" in spec.doc) == (f"{section}.{key}" in zeros), (
+                f"{section}.{key}"
+            )
+            if spec.optional:
+                assert spec.lo is None or spec.lo >= 0, f"{section}.{key}"  # no room left for a sentinel
+    text = DEFAULT_BENCH.read_text(encoding="utf-8")
+    assert '= ""' not in text and "= -1" not in text
+    shown = load_bench().resolved_dict()
+    assert shown["campaign"]["sensor_noise_psi_arcsec"] == shown["campaign"]["sensor_noise_arcsec"] == 1.0
+    assert shown["replay"]["raw_width_px"] == 1024 and shown["acceptance"]["test_date"] is None
+
+
+OLD_STYLE = """
+[campaign]
+sensor_noise_arcsec = 0.7
+sensor_noise_psi_arcsec = -1.0
+thermal_arcsec = 2.0
+thermal_gamma_arcsec = 0.25
+passport_sigma_arcsec = 3.0
+passport_h_sigma_arcsec = -1
+[replay]
+raw_width_px = 0
+raw_height_px = 480
+[acceptance]
+serial_number = ""
+operator = "I. Petrov"
+test_date = ""
+"""
+
+
+def test_an_old_style_file_loads_unchanged(tmp_path):
+    # Written when −1 meant "as the shared key", 0 "the camera's size" and "" "the replay's time".
+    path = tmp_path / "old.toml"
+    path.write_text(OLD_STYLE, encoding="utf-8")
+    for b in (load_bench(path), bench_from_toml(OLD_STYLE, "a frame's header")):
+        c = b.campaign
+        assert c.sensor_noise_psi_arcsec is None and b.resolved("campaign.sensor_noise_psi_arcsec") == 0.7
+        assert c.thermal_gamma_arcsec == 0.25 and b.resolved("campaign.thermal_gamma_arcsec") == 0.25
+        assert c.passport_h_sigma_arcsec is None and b.resolved("campaign.passport_h_sigma_arcsec") == 3.0
+        assert b.replay.raw_width_px is None and b.resolved("replay.raw_width_px") == b.camera.width_px
+        assert b.resolved("replay.raw_height_px") == 480
+        assert b.acceptance.test_date is None and b.acceptance.serial_number is None
+        assert b.acceptance.operator == "I. Petrov"
+        assert b.origin_of("campaign.sensor_noise_psi_arcsec") == "as campaign.sensor_noise_arcsec"
+        assert b.origin_of("campaign.thermal_gamma_arcsec") == "file"
+        assert b.origin_of("acceptance.test_date") == "absent: the replay's time"
+    # The old spelling still works from --set; out of the old range is still refused.
+    assert load_bench(overrides=["campaign.thermal_gamma_arcsec=-1"]).campaign.thermal_gamma_arcsec is None
+    with pytest.raises(BenchError, match=r"campaign\.thermal_gamma_arcsec = -2\.0 is out of range"):
+        load_bench(overrides=["campaign.thermal_gamma_arcsec=-2"])
+    # The resolved TOML leaves absent keys out and reads back the same.
+    b = load_bench(path)
+    assert "sensor_noise_psi_arcsec" not in b.to_toml() and "thermal_gamma_arcsec = 0.25" in b.to_toml()
+    assert bench_from_toml(b.to_toml(), "again").to_dict() == b.to_dict()
+
+
+def test_where_each_value_came_from(tmp_path):
+    path = tmp_path / "mine.toml"
+    path.write_text("[camera]\nfocal_length_mm = 80.0\n", encoding="utf-8")
+    b = load_bench(path, ["camera.width_px=640"], set={"campaign.sensor_noise_arcsec": 0.5})
+    assert [b.origin_of(k) for k in ("camera.focal_length_mm", "camera.width_px", "camera.height_px")] == [
+        "file",
+        "--set",
+        "default",
+    ]
+    assert b.origin_of("campaign.sensor_noise_arcsec") == "set"
+    assert b.resolved("campaign.sensor_noise_psi_arcsec") == 0.5
+    assert b.resolved("replay.raw_width_px") == 640
+    unset = b.with_values({"campaign.sensor_noise_psi_arcsec": 2.0}).with_values(
+        {"campaign.sensor_noise_psi_arcsec": None}
+    )
+    assert unset.campaign.sensor_noise_psi_arcsec is None
+    rows = {r[0]: r for r in bench_table(b).rows}
+    assert [c.name for c in bench_table(b).columns] == ["key", "value", "from", "unit", "allowed", "meaning"]
+    assert rows["campaign.sensor_noise_psi_arcsec"][1:5] == (
+        0.5,
+        "as campaign.sensor_noise_arcsec",
+        "arcsec",
+        "0 ≤ value ≤ 3600 arcsec, or absent",
+    )
+    assert rows["camera.focal_length_mm"][1:3] == (80.0, "file")
+    assert len(rows) == sum(len(s) for s in BenchConfig.specs().values())
 
 
 @pytest.mark.parametrize(
