@@ -43,15 +43,19 @@ from avubench.bench.schema import (
     BenchError,
     Spec,
     build_section,
+    check_value,
     format_override,
     keys_of,
     overlay,
     parse_override,
     section_defaults,
     section_toml,
+    toml_value,
 )
 from avubench.bench.sections import (
+    ANGLE_DEG,
     PHYSICAL_SECTIONS,
+    SMALL_ARCSEC,
     CameraSection,
     Effects,
     Gimbal,
@@ -65,11 +69,34 @@ from avubench.bench.sections import (
 )
 
 __all__ = [
+    "ANGLE_DEG",
     "DEFAULT_BENCH",
     "SECTIONS",
+    "SMALL_ARCSEC",
+    "Acceptance",
+    "AcceptanceParams",
     "Bench",
     "BenchConfig",
     "BenchError",
+    "Budget",
+    "BudgetParams",
+    "CameraSection",
+    "Campaign",
+    "CampaignParams",
+    "Effects",
+    "Gimbal",
+    "Legacy",
+    "LegacyParams",
+    "Mirror",
+    "Mounting",
+    "Render",
+    "Replay",
+    "ReplayParams",
+    "Selfcal",
+    "SelfcalParams",
+    "Sensor",
+    "SensorModels",
+    "Source",
     "Spec",
     "bench_from_toml",
     "bench_table",
@@ -84,14 +111,15 @@ DEFAULT_BENCH = Path(__file__).with_name("default.toml")
 #: Every section of a bench, in file order: name → section class.
 SECTIONS: dict[str, type] = {**PHYSICAL_SECTIONS, **STUDY_SECTIONS}
 
-# The study sections' earlier names (``Campaign``, …), and the physical ones, importable from here.
+# The study sections' earlier names (``Campaign``, …); the physical sections are importable from here too.
 Campaign = CampaignParams
 Budget = BudgetParams
 Legacy = LegacyParams
 Replay = ReplayParams
 Acceptance = AcceptanceParams
 Selfcal = SelfcalParams
-_PHYSICAL = (Mounting, Mirror, Gimbal, CameraSection, Source, Effects, Render, Sensor, SensorModels)
+# The engine's helpers under their earlier private names (other modules' imports of them keep working).
+_check_value, _build_section, _toml_value = check_value, build_section, toml_value
 
 #: ``default.toml``'s header comment.
 HEADER = """\
@@ -251,9 +279,11 @@ def _defaults() -> dict[str, dict[str, Any]]:
     return {name: section_defaults(cls) for name, cls in SECTIONS.items()}
 
 
-def _from_dict(data: dict[str, dict[str, Any]], origin: str, provenance: Mapping[str, str]) -> Bench:
+def _from_dict(
+    data: dict[str, dict[str, Any]], origin: str, provenance: Mapping[str, str] | None = None
+) -> Bench:
     sections = {name: build_section(name, cls, data[name]) for name, cls in SECTIONS.items()}
-    return Bench(**sections, origin=origin, provenance=dict(provenance))
+    return Bench(**sections, origin=origin, provenance=dict(provenance or {}))
 
 
 def default_toml() -> str:

@@ -294,3 +294,29 @@ def test_typed_values_are_validated_like_a_file():
         load_bench().with_values({"camera.pixel_pitch_um": -1.0})
     with pytest.raises(BenchError, match=r"unknown key 'camera\.pixel'"):
         load_bench().with_values({"camera.pixel": 1.0})
+
+
+def test_write_default_regenerates_the_shipped_file(tmp_path, monkeypatch, capsys):
+    from avubench.bench import config
+
+    target = tmp_path / "default.toml"
+    monkeypatch.setattr(config, "DEFAULT_BENCH", target)
+    assert config._main(["--write-default"]) == 0
+    assert target.read_text(encoding="utf-8") == default_toml() == DEFAULT_BENCH.read_text(encoding="utf-8")
+    capsys.readouterr()
+    assert config._main([]) == 0 and capsys.readouterr().out == default_toml()
+
+
+def test_render_settings_come_from_the_render_section_in_one_hop():
+    # RenderSettings carries no defaults of its own: every field is the [render] key of its name
+    # (roi as full), so a key is declared once, in bench/sections.py.
+    import dataclasses
+
+    from avubench.scenes.settings import RenderSettings
+
+    assert all(f.default is dataclasses.MISSING for f in dataclasses.fields(RenderSettings))
+    b = load_bench(set={"render.roi": "full", "render.clipped_pupil_min_px": 0.25, "render.spp": 400})
+    s = b.render_settings()
+    assert s.full and s.clipped_pupil_min_px == 0.25 and s.spp == 400
+    fields = {f.name for f in dataclasses.fields(RenderSettings)}
+    assert fields == set(BenchConfig.specs()["render"]) - {"roi"} | {"full"}
