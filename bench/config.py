@@ -56,6 +56,7 @@ from avubench.bench.sections import (
     ANGLE_DEG,
     PHYSICAL_SECTIONS,
     SMALL_ARCSEC,
+    SWITCHED,
     CameraSection,
     Effects,
     Gimbal,
@@ -350,14 +351,17 @@ def load_bench(
 
 def bench_table(bench: Bench) -> Table:
     """Every key of ``bench``: its resolved value, where it came from (:meth:`Bench.origin_of`), unit,
-    allowed range and meaning (``avubench bench show``)."""
-    rows = []
-    for name, cls in SECTIONS.items():
-        for k in keys_of(cls):
-            key = f"{name}.{k.name}"
-            rows.append(
-                (key, bench.resolved(key), bench.origin_of(key), k.spec.unit, k.spec.allowed(), k.spec.doc)
-            )
+    allowed range and meaning (``avubench bench show``). In file order, but for the parameters of
+    an on/off switch (:data:`~avubench.bench.sections.SWITCHED`), listed right after it."""
+    switched = {p for params in SWITCHED.values() for p in params}
+    order = [key for key in _SPECS if key not in switched]
+    order = [k for key in order for k in (key, *SWITCHED.get(key, ()))]
+
+    def row(key: str) -> tuple[Any, ...]:
+        spec = _SPECS[key]
+        return key, bench.resolved(key), bench.origin_of(key), spec.unit, spec.allowed(), spec.doc
+
+    rows = [row(key) for key in order]
     columns = ("key", "value", "from", "unit", "allowed", "meaning")
     return Table.of(f"bench: {bench.origin}", tuple(Column(c) for c in columns), rows)
 

@@ -32,6 +32,7 @@ __all__ = [
     "ANGLE_DEG",
     "PHYSICAL_SECTIONS",
     "SMALL_ARCSEC",
+    "SWITCHED",
     "CameraSection",
     "Effects",
     "Gimbal",
@@ -444,6 +445,35 @@ class SensorModels:
         False, "bool", "intra-pixel response: sensitivity falling towards each pixel's edges"
     )
 
+
+#: Each on/off switch and the parameters it applies (``bench show`` lists them together; the file
+#: keeps each key in its own section).
+SWITCHED: dict[str, tuple[str, ...]] = {
+    "effects.defocus": ("camera.defocus_um",),
+    "effects.reflectance": ("mirror.material",),
+    "effects.second_surface": (
+        "mirror.glass_thickness_mm",
+        "mirror.glass_ior",
+        "mirror.wedge_arcsec",
+        "mirror.wedge_azimuth_deg",
+    ),
+    "effects.figure_error": (
+        "mirror.figure_power_nm",
+        "mirror.figure_astig_nm",
+        "mirror.figure_astig_azimuth_deg",
+    ),
+    "effects.stray_light": ("camera.housing_diameter_mm", "camera.housing_reflectance"),
+    "sensor_models.diffraction": ("sensor.supersample",),
+    "sensor_models.dark_current": ("sensor.dark_current_e_per_s", "sensor.dsnu_percent"),
+    "sensor_models.prnu": ("sensor.prnu_percent",),
+    "sensor_models.full_well": ("sensor.full_well_e",),
+    "sensor_models.smear": ("sensor.transfer_ms",),
+    "sensor_models.read_noise": ("sensor.read_noise_e",),
+    "sensor_models.adc": ("sensor.gain_e_per_dn", "sensor.offset_dn", "sensor.adc_bits"),
+    "sensor_models.hot_pixels": ("sensor.hot_pixel_count", "sensor.hot_pixel_e_per_s"),
+    "sensor_models.charge_diffusion": ("sensor.charge_diffusion_um",),
+    "sensor_models.intra_pixel": ("sensor.intra_pixel_edge_loss",),
+}
 
 #: The physical sections of a bench, in file order: name → section class.
 PHYSICAL_SECTIONS: dict[str, type] = {

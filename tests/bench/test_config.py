@@ -320,3 +320,18 @@ def test_render_settings_come_from_the_render_section_in_one_hop():
     assert s.full and s.clipped_pupil_min_px == 0.25 and s.spp == 400
     fields = {f.name for f in dataclasses.fields(RenderSettings)}
     assert fields == set(BenchConfig.specs()["render"]) - {"roi"} | {"full"}
+
+
+def test_bench_show_lists_each_switch_with_its_parameters():
+    from avubench.bench.sections import SWITCHED
+
+    specs = {f"{s}.{k}": spec for s, table in BenchConfig.specs().items() for k, spec in table.items()}
+    keys = [r[0] for r in bench_table(load_bench()).rows]
+    assert sorted(keys) == sorted(specs)  # every key once
+    for switch, params in SWITCHED.items():
+        assert specs[switch].unit == "bool" and all(specs[p].unit != "bool" for p in params)
+        at = keys.index(switch)
+        assert keys[at + 1 : at + 1 + len(params)] == list(params)
+    # the rest keep the file's order
+    rest = [k for k in keys if k not in {p for ps in SWITCHED.values() for p in ps}]
+    assert rest == [k for k in specs if k in rest]
