@@ -17,7 +17,7 @@ from typing import Any, NoReturn
 
 from avubench import __version__
 from avubench.bench.config import BenchConfig, BenchError, load_bench
-from avubench.bench.output.files import OutputError, json_text
+from avubench.bench.output.files import OutputError, ensure_dir, json_text
 from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import progress_bar
 from avubench.bench.output.tables import print_kv, print_rows, print_table
@@ -350,43 +350,32 @@ def _cmd_bench_show(bench: BenchConfig, args: argparse.Namespace) -> None:
     print_rows(f"bench: {bench.origin}", ("key", "value", "unit", "meaning"), rows)
 
 
+def _print_tables(result: Any) -> None:
+    for table in result.tables():
+        print_table(table)
+
+
+def _print_or_dump(result: Any, as_json: bool) -> None:
+    if as_json:
+        _dump(result.to_json())
+    else:
+        _print_tables(result)
+
+
 def _cmd_predict(bench: BenchConfig, args: argparse.Namespace) -> None:
     rep = analysis.predict(bench)
     if args.json:
-        _dump(rep)
+        _dump(rep.to_json())
         return
-    print_kv("design autocollimation attitude", rep["design_attitude"])
-    print_kv("gimbal angles used", {**rep["gimbal"], **rep["gimbal_offset_from_design_arcsec"]})
-    print_kv("paper solver's method error at this state", rep["paper_method_error_arcsec"])
-    print_kv("truth record", rep["truth"])
+    _print_tables(rep)
 
 
-def _print_measurement(rep: dict[str, Any]) -> None:
-    c = rep.get("centroid")
-    rows = {
-        "image": rep["image"],
-        "shape, dtype": f"{rep['shape'][1]}×{rep['shape'][0]}, {rep['dtype']}",
-        "flags": ", ".join(rep["flags"]) or "none",
-        "notes": ", ".join(rep["notes"]) or "none",
-        "candidates": rep["candidates"],
-        f"background, {rep['counts_unit']}": rep["background_counts"],
-    }
-    if c is not None:
-        rows |= {
-            f"x_px ± σ ({c['method']})": f"{c['x']:.4f} ± {c['sigma_x']:.4f}",
-            f"y_px ± σ ({c['method']})": f"{c['y']:.4f} ± {c['sigma_y']:.4f}",
-        }
-    if "centroid_minus_truth_px" in rep:
-        rows["centroid − truth, px"] = rep["centroid_minus_truth_px"]
-    print_kv("spot", rows)
-
-
-def _measured(rep: dict[str, Any]) -> int:
+def _measured(rep: Any) -> int:
     """0 when the image's spot was found and centroided; else one line on stderr and 1."""
-    if rep.get("centroid") is not None and math.isfinite(rep["centroid"]["x"]):
+    if rep.measured:
         return 0
-    flags = ", ".join(rep["flags"]) or "none"
-    print(f"avubench: error: {rep['image']}: no spot was measured (flags: {flags})", file=sys.stderr)
+    flags = ", ".join(rep.measurement.flags) or "none"
+    print(f"avubench: error: {rep.image}: no spot was measured (flags: {flags})", file=sys.stderr)
     return 1
 
 
@@ -394,10 +383,7 @@ def _cmd_centroid(args: argparse.Namespace) -> int:
     from avubench.bench.studies.image_jobs import centroid_report
 
     rep = centroid_report(args.image, method_of(args.method))
-    if args.json:
-        _dump(rep)
-    else:
-        _print_measurement(rep)
+    _print_or_dump(rep, args.json)
     return _measured(rep)
 
 
@@ -408,27 +394,13 @@ def _cmd_solve(bench: BenchConfig | None, args: argparse.Namespace) -> int:
 
         image, bench_path = args.inputs[0], (args.inputs[1] if len(args.inputs) > 1 else None)
         rep = solve_image_report(image, bench_path, args.overrides, method_of(args.method))
-        if args.json:
-            _dump(rep)
-            return _measured(rep)
-        _print_measurement(rep)
-        sol = rep.get("solution")
-        if sol is not None:
-            keys = list(next(iter(sol["solutions"].values())))
-            rows = [(k, *(sol["solutions"][name][k] for name in ("paper", "exact"))) for k in keys]
-            print_rows("solution (errors against the bench's truth)", ("quantity", "paper", "exact"), rows)
+        _print_or_dump(rep, args.json)
         return _measured(rep)
     assert bench is not None
-    from avubench.pipeline.solve import solve_spot
+    from avubench.bench.studies.image_jobs import solve_report
 
-    rep = solve_spot(bench.instrument(), tuple(args.spot), solvers, args.beta_f_arcsec).to_dict()
-    if args.json:
-        _dump(rep)
-        return 0
-    print_kv("input", {"spot_x_px": rep["spot_x_px"], "spot_y_px": rep["spot_y_px"], **rep["gimbal"]})
-    keys = list(next(iter(rep["solutions"].values())))
-    rows = [(k, *(rep["solutions"][name][k] for name in solvers)) for k in keys]
-    print_rows("solution (errors against the bench's truth)", ("quantity", *solvers), rows)
+    spot = solve_report(bench, tuple(args.spot), solvers, args.beta_f_arcsec)
+    _print_or_dump(spot, args.json)
     return 0
 
 
@@ -448,7 +420,8 @@ def _cmd_budget(bench: BenchConfig, args: argparse.Namespace) -> None:
     from avubench.bench.studies.budget import run_budget
 
     with progress_bar(not args.json, transient=True) as progress:
-        budget = run_budget(bench, args.out, method_of(args.method), progress, args.workers, args.scheduler)
+        budget = run_budget(bench, method_of(args.method), progress, args.workers, args.scheduler)
+    budget.save(args.out)
     if args.json:
         _dump(budget.to_json())
         return
@@ -467,9 +440,10 @@ def _cmd_campaign(bench: BenchConfig, args: argparse.Namespace) -> None:
     with progress_bar(not args.json) as progress:
         method = method_of(args.method)
         result = run_campaign(
-            bench, args.launches, args.out, method, not args.no_budget, progress,
-            save_frames=args.save_frames, workers=args.workers, scheduler=args.scheduler,
+            bench, args.launches, method, not args.no_budget, progress,
+            frames_dir=args.out if args.save_frames else None, workers=args.workers, scheduler=args.scheduler,
         )  # fmt: skip
+    result.save(args.out)
     if args.json:
         _dump(result.to_json())
         return
@@ -499,7 +473,8 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
     bench = _replay_bench(args)
     with progress_bar(not args.json, transient=True) as progress:
-        result = run_replay(bench, args.folder, args.out, method_of(args.method), args.simulate, progress)
+        result = run_replay(bench, args.folder, method_of(args.method), args.simulate, progress)
+    result.save(args.out)
     if args.json:
         _dump(result.to_json())
     else:
@@ -512,14 +487,15 @@ def _cmd_replay(args: argparse.Namespace) -> int:
             print_table(result.simulated.statistics.table().with_title("simulated campaign, same protocol"))
         v = result.verdict
         print(f"verdict: {v.verdict.upper()}" + "".join(f"\n  - {r}" for r in v.reasons))
-        print(f"protocol: {Path(args.out) / result.files['protocol']}; machine: {result.machine}")
+        print(f"protocol: {Path(args.out) / result.outputs['protocol']}; machine: {result.machine}")
     return 0 if result.verdict.passed else 1
 
 
 def _cmd_history(args: argparse.Namespace) -> int:
     from avubench.bench.studies.history import run_history
 
-    hist = run_history(args.replays, args.out)
+    hist = run_history(args.replays)
+    hist.save(args.out)
     if args.json:
         _dump(hist.to_json())
     else:
@@ -533,8 +509,9 @@ def _cmd_compare(bench: BenchConfig, args: argparse.Namespace) -> None:
 
     with progress_bar(not args.json, transient=True) as progress:
         result = run_compare(
-            bench, args.out, args.launches, args.draws, progress=progress, instruments=args.instruments
+            bench, args.launches, args.draws, progress=progress, instruments=args.instruments
         )
+    result.save(args.out)
     if args.json:
         _dump(result.to_json())
         return
@@ -555,9 +532,8 @@ def _cmd_fit_table(args: argparse.Namespace) -> None:
     bench = load_bench(rest[0] if rest else None, args.overrides)
     keys = tuple(k.strip() for k in args.sources.split(",")) if args.sources else DEFAULT_SOURCES
     with progress_bar(not args.json, transient=True) as progress:
-        result = run_fit_table(
-            bench, table, args.out, keys, args.mc_launches, progress, args.workers, args.scheduler
-        )
+        result = run_fit_table(bench, table, keys, args.mc_launches, progress, args.workers, args.scheduler)
+    result.save(args.out)
     if args.json:
         _dump(result.to_json())
         return
@@ -579,7 +555,8 @@ def _cmd_selfcal(bench: BenchConfig, args: argparse.Namespace) -> None:
     if not args.out:
         raise ValueError("selfcal: give --out DIR (or --plan-only)")
     with progress_bar(not args.json, transient=True) as progress:
-        result = run_selfcal(bench, args.out, method_of(args.method), progress)
+        result = run_selfcal(bench, method_of(args.method), progress)
+    result.save(args.out)
     if args.json:
         _dump(result.to_json())
         return
@@ -640,11 +617,12 @@ def _cmd_centroid_eval(bench: BenchConfig, args: argparse.Namespace) -> None:
     methods = [method_of(m) for m in args.methods]  # each named method must exist, before any work
     with progress_bar(not args.json, transient=True) as progress:
         if args.dataset:
-            result: Any = run_dataset_evaluation(args.dataset, args.out, methods, progress)
+            result: Any = run_dataset_evaluation(args.dataset, methods, progress)
         else:
             result = run_sweep_evaluation(
-                bench, args.out, args.sigmas, args.signals, args.phases, args.trials, methods, progress
+                bench, args.sigmas, args.signals, args.phases, args.trials, methods, progress
             )
+    result.save(args.out)
     if args.json:
         _dump(result.to_json())
         return
@@ -656,7 +634,9 @@ def _cmd_centroid_eval(bench: BenchConfig, args: argparse.Namespace) -> None:
 def _cmd_score(args: argparse.Namespace) -> int:
     from avubench.bench.studies.score import score_results
 
-    card = score_results(args.dataset, args.results, args.out)
+    card = score_results(args.dataset, Path(args.results))
+    if args.out is not None:
+        card.save(args.out)
     if args.json:
         _dump(card.to_json())
     else:
@@ -665,62 +645,36 @@ def _cmd_score(args: argparse.Namespace) -> int:
 
 
 def _cmd_method_error(bench: BenchConfig, args: argparse.Namespace) -> None:
-    if args.draws < 1:
-        raise ValueError(f"--draws must be at least 1; got {args.draws}")
     rep = analysis.method_error_study(bench, args.draws, args.seed)
     if args.json:
-        _dump(rep)
+        _dump(rep.to_json())
         return
-    cols = ("min", "q25", "median", "q75", "max")
-    rows = [(label, *(c[k] for k in cols)) for label, c in rep["cases"].items()]
-    print_rows(
-        f"paper solver's method error max(|Δα|, |Δγ|), arcsec, over {rep['draws']} nominal geometries"
-        f" (seed {rep['seed']}; A ∈ [0°, 90°], h ∈ [−60°, 60°], β ∈ [−180°, 180°];"
-        " other angles from the bench)",
-        ("offset from design", *cols),
-        rows,
-    )
+    _print_tables(rep)
     print(f"machine: {machine_description()}")
 
 
 def _cmd_render(bench: BenchConfig, args: argparse.Namespace) -> None:
-    from avubench.bench.studies.render_job import render_to_files
+    from avubench.bench.studies.render_job import run_render
 
     if args.spp is not None and args.spp < 1:
         raise ValueError(f"--spp must be at least 1; got {args.spp}")
     extra: dict[str, Any] = {"render.roi": "full"} if args.full else {}
     extra |= {"render.spp": args.spp} if args.spp is not None else {}
     extra |= {"render.seed": args.seed} if args.seed is not None else {}
-    rec = render_to_files(bench.with_values(extra), args.out)
+    rec = run_render(bench.with_values(extra))
+    rec.save(args.out)
     if args.json:
-        _dump(rec)
+        _dump(rec.to_json())
         return
-    rend, truth = rec["render"], rec["truth"]
-    print_kv(
-        f"rendered into {args.out}",
-        {
-            **{k: v for k, v in rec["files"].items()},
-            "variant": rend["mitsuba_variant"],
-            "seconds": rec["timing"]["render_s"],
-            "spp": rend["spp"],
-            "roi (x0, y0, w, h) px": [
-                rend["roi_x0_px"],
-                rend["roi_y0_px"],
-                rend["roi_width_px"],
-                rend["roi_height_px"],
-            ],
-            "analytic spot (x, y) px": [truth["spot_x_px"], truth["spot_y_px"]],
-            "rendered centroid (x, y) px": [rend["centroid_x_px"], rend["centroid_y_px"]],
-            "flux, W": rend["flux_W"],
-        },
-    )
+    print_table(rec.tables()[0].with_title(f"rendered into {args.out}"))
 
 
 def _cmd_demo(bench: BenchConfig, args: argparse.Namespace) -> None:
     from avubench.bench.studies.demo import run_demo
 
     with progress_bar(not args.json, transient=True) as progress:
-        result = run_demo(bench, args.out, progress)
+        result = run_demo(bench, progress).located(args.out)
+    result.save(args.out)
     if args.json:
         _dump(result.to_json())
         return
@@ -747,6 +701,29 @@ LIMITS: dict[str, dict[str, int]] = {
     "method-error": {"draws": 1_000_000},
     "centroid-eval": {"trials": 100_000, "phases": 1_000},
 }
+
+
+#: The library's names of the parameters whose messages name them, and the flags they come from.
+_FLAGS = {
+    "launches": "--launches",
+    "instruments": "--instruments",
+    "draws": "--draws",
+    "mc_launches": "--mc-launches",
+    "sources": "--sources",
+    "workers": "--workers",
+    "trials": "--trials",
+    "phases": "--phases",
+    "sigmas and signals": "--sigmas and --signals",
+}
+
+
+def _flag_message(message: str) -> str:
+    """A library message that begins with a parameter's name (``launches must be …``), with the
+    CLI's flag instead (``--launches must be …``)."""
+    for name, flag in _FLAGS.items():
+        if message.startswith(f"{name} ") or message.startswith(f"{name}:"):
+            return flag + message[len(name) :]
+    return message
 
 
 def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argparse.Namespace:
@@ -780,6 +757,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as e:
         return e.code if isinstance(e.code, int) else 2
     try:
+        if getattr(args, "out", None) is not None and args.command != "dataset":
+            ensure_dir(args.out)  # a folder that cannot be written is said before any work
         if args.command == "centroid":
             return _cmd_centroid(args)
         if args.command == "score":
@@ -815,7 +794,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (BenchError, OutputError, ValueError, DatasetError, ClusterError) as e:
         if os.environ.get("AVUBENCH_DEBUG"):
             raise
-        print(f"avubench: error: {e}", file=sys.stderr)
+        print(f"avubench: error: {_flag_message(str(e))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("avubench: interrupted", file=sys.stderr)

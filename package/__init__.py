@@ -11,11 +11,42 @@ One import package, four layers, each in its own top-level folder of the reposit
 
 Layers: ``optics`` ← ``scenes``, ``pipeline`` ← ``bench``; a lower layer never imports a higher one
 (``tests/test_layers.py``).
+
+The Python API (:mod:`avubench.api`) is here too, loaded on first use so that ``import avubench``
+stays cheap: ``avubench.load_bench``, ``render``, ``detect``, ``measure``, ``campaign``, ``budget``,
+``compare``, ``selfcal``, ``fit_table``, ``replay``, ``predict``, ``method_error``, ``dataset``,
+``open_dataset``, ``score`` and ``PAPER_TABLE``.
 """
 
+from __future__ import annotations
+
 from importlib.metadata import PackageNotFoundError, version
+from typing import Any
 
 try:
     __version__ = version("avubench")
 except PackageNotFoundError:  # pragma: no cover - running from a bare source tree
     __version__ = "0+unknown"
+
+#: The names :mod:`avubench.api` gives, re-exported here on first use.
+_API = (
+    "PAPER_TABLE", "budget", "campaign", "compare", "dataset", "detect", "fit_table", "load_bench",
+    "measure", "method_error", "open_dataset", "predict", "render", "replay", "score", "selfcal",
+)  # fmt: skip
+
+__all__ = ["__version__", *_API]
+
+
+def __getattr__(name: str) -> Any:
+    """The API's functions, imported from :mod:`avubench.api` when first asked for."""
+    if name in _API:
+        from avubench import api
+
+        value = getattr(api, name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'avubench' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_API])

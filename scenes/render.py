@@ -80,6 +80,9 @@ class RenderedFrame:
         the share of the pupil's area that vignetting clips off the main return, to about 10⁻³
         (:func:`clipped_far_field`); 0 where that is not asked: without vignetting or
         diffraction, or on the legacy path.
+    truth
+        the frame's truth record (JSON-ready, :func:`avubench.bench.truth.truth_record`) where the
+        bench layer rendered it (:func:`avubench.render`); empty from :func:`render_frame`.
     """
 
     irradiance: np.ndarray
@@ -92,6 +95,7 @@ class RenderedFrame:
     timings: dict[str, float] = field(default_factory=dict)
     diffraction_pupil: str = "none"
     lit_pupil_lost_share: float = 0.0
+    truth: dict[str, Any] = field(default_factory=dict)
 
     def metadata(self) -> dict[str, Any]:
         """How the frame was rendered, as JSON-ready fields (no timing: files stay byte-identical)."""

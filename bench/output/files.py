@@ -11,8 +11,9 @@ import contextlib
 import json
 import math
 import os
+import shutil
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +32,7 @@ __all__ = [
     "write_exr",
     "write_json",
     "write_png",
+    "write_result_set",
     "write_text",
 ]
 
@@ -163,3 +165,34 @@ def write_png(path: str | Path, image: NDArray[Any]) -> Path:
             raise OSError(f"OpenCV could not encode '{p.name}'")
 
     return _write(path, writer)
+
+
+#: What a file of a result set holds: text (UTF-8), bytes, a writer of the temporary path it is
+#: given, or a mapping of names to contents (a sub-folder).
+FileContent = str | bytes | Callable[[Path], object] | Mapping[str, Any]
+
+
+def write_result_set(folder: str | Path, files: Mapping[str, Any], remove: Iterable[str] = ()) -> Path:
+    """Write a result's files into ``folder`` (created if needed): each of ``files`` (name →
+    :data:`FileContent`) atomically, in order; first the names in ``remove`` that are there (files
+    or folders an earlier result of the same kind left, which this one does not write). Returns the
+    folder. The one place where a result set reaches the disk (:meth:`Result.save
+    <avubench.bench.output.result.Result.save>`)."""
+    out = ensure_dir(folder)
+    for name in remove:
+        p = out / name
+        if p.is_dir():
+            shutil.rmtree(p)
+        else:
+            p.unlink(missing_ok=True)
+    for name, content in files.items():
+        p = out / name
+        if isinstance(content, Mapping):
+            write_result_set(p, content)
+        elif isinstance(content, str):
+            write_text(p, content)
+        elif isinstance(content, bytes):
+            _write(p, lambda t, b=content: t.write_bytes(b))
+        else:
+            _write(p, content)
+    return out

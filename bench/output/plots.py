@@ -1,26 +1,25 @@
-"""Plots as PNG files: the centroid evaluation's S-curve and RMS over the Cramér–Rao bound, and a
-scorecard's S-curve and error against signal."""
+"""Plots as PNG bytes, by the file name a result saves them under: the centroid evaluation's
+S-curve and RMS over the Cramér–Rao bound, and a scorecard's S-curve and error against signal."""
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from avubench.bench.output.files import atomic_path
+__all__ = ["plot_evaluation", "plot_score", "png"]
 
-__all__ = ["plot_evaluation", "plot_score", "save_png"]
+#: (file name, PNG bytes) of a plot.
+Plot = tuple[str, bytes]
 
 
-def plot_evaluation(rows: list[dict[str, Any]], out_dir: str | Path) -> list[Path]:
+def plot_evaluation(rows: list[dict[str, Any]]) -> list[Plot]:
     """Two PNG plots: the noise-free S-curve per method and σ, and RMS/CRB against signal."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    out = Path(out_dir)
     methods = list(dict.fromkeys(r["method"] for r in rows))
     sigmas = sorted({r["sigma_px"] for r in rows})
     signals = sorted({r["signal_e"] for r in rows})
@@ -38,7 +37,7 @@ def plot_evaluation(rows: list[dict[str, Any]], out_dir: str | Path) -> list[Pat
         ax.set_ylabel("bias, px")
         ax.axhline(0.0, color="grey", lw=0.5)
     axes[0][0].legend(fontsize=8)
-    paths.append(save_png(fig, out / "centroid_s_curve.png"))
+    paths.append(png(fig, "centroid_s_curve.png"))
     fig, axes = plt.subplots(1, len(sigmas), figsize=(4.2 * len(sigmas), 3.6), squeeze=False)
     for ax, s in zip(axes[0], sigmas, strict=True):
         for m in methods:
@@ -51,11 +50,11 @@ def plot_evaluation(rows: list[dict[str, Any]], out_dir: str | Path) -> list[Pat
         ax.set_title(f"RMS / Cramér–Rao bound, σ = {s:g} px")
         ax.set_xlabel("signal, e⁻")
     axes[0][0].legend(fontsize=8)
-    paths.append(save_png(fig, out / "centroid_rms_over_crb.png"))
+    paths.append(png(fig, "centroid_rms_over_crb.png"))
     return paths
 
 
-def plot_score(rows: list[dict[str, Any]], out_dir: str | Path, bins: int = 10) -> list[Path]:
+def plot_score(rows: list[dict[str, Any]], bins: int = 10) -> list[Plot]:
     """A scorecard's two PNG plots from its per-frame rows (``score_frames.csv``'s columns): each
     method's mean error in x and in y against the spot's sub-pixel phase in that axis (the S-curve,
     ``bins`` bins over −½ … ½ px), and its radial error per frame against the spot's signal, with
@@ -65,7 +64,6 @@ def plot_score(rows: list[dict[str, Any]], out_dir: str | Path, bins: int = 10) 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    out = Path(out_dir)
     ok = [r for r in rows if not r["failed"]]
     methods = list(dict.fromkeys(r["method"] for r in rows))
     edges = np.linspace(-0.5, 0.5, bins + 1)
@@ -83,7 +81,7 @@ def plot_score(rows: list[dict[str, Any]], out_dir: str | Path, bins: int = 10) 
         ax.set_title(f"bias in {axis} against phase")
     axes[0].set_ylabel("mean error, px")
     axes[0].legend(fontsize=8)
-    paths = [save_png(fig, out / "score_s_curve.png")]
+    paths = [png(fig, "score_s_curve.png")]
     fig, ax = plt.subplots(figsize=(9.6, 3.6))
     for m in methods:
         mine = [r for r in ok if r["method"] == m]
@@ -99,16 +97,12 @@ def plot_score(rows: list[dict[str, Any]], out_dir: str | Path, bins: int = 10) 
     ax.set_ylabel("radial error, px")
     ax.set_title("error against signal, per frame")
     ax.legend(fontsize=8)
-    paths.append(save_png(fig, out / "score_error_vs_signal.png"))
+    paths.append(png(fig, "score_error_vs_signal.png"))
     return paths
 
 
-def save_png(fig: Any, path: Path) -> Path:
-    """Write a matplotlib figure as PNG, atomically, and close it."""
-    import matplotlib.pyplot as plt
+def png(fig: Any, name: str) -> Plot:
+    """A matplotlib figure as ``(name, PNG bytes)`` at 110 dpi, the figure closed."""
+    from avubench.bench.output.report import figure_png
 
-    fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
-    return path
+    return name, figure_png(fig, dpi=110)

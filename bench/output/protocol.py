@@ -1,30 +1,24 @@
-"""The printable acceptance protocol of a replay: ``protocol.html`` (print CSS) and ``protocol.pdf``.
+"""Printable pages: an A4 page of HTML fragments (print CSS) and its PDF by headless Chromium.
 
-One A4 document: the instrument (serial number, operator, date, what the stand knows), the
-inputs' SHA-256, the verdict, the stability table beside the seed's, the launch means against
+The replay's acceptance protocol (``protocol.html``, ``protocol.pdf``;
+:meth:`avubench.bench.studies.replay.ReplayResult.protocol_html`) is one: the instrument, the
+inputs' SHA-256, the verdict, the stability table beside the paper's, the launch means against
 the tolerances, the rows left out, and the plots. The PDF is printed from the HTML by headless
 Chromium where one is installed (:func:`print_pdf`); without one, only the HTML is written.
-Angles in arcsec, or у.е. where the tables say so.
 """
 
 from __future__ import annotations
 
-import html
 import shutil
 import subprocess
 import tempfile
 from collections.abc import Sequence
-from datetime import datetime, timezone
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from avubench.bench.output.files import atomic_path
-from avubench.bench.output.report import html_page, html_table, img_html, verdict_html
+from avubench.bench.output.report import page_html
 
-if TYPE_CHECKING:
-    from avubench.bench.studies.replay import ReplayResult
-
-__all__ = ["chromium", "print_pdf", "write_protocol"]
+__all__ = ["chromium", "print_pdf", "printable_html"]
 
 _PRINT = (
     "@page{size:A4;margin:15mm}"
@@ -71,29 +65,6 @@ def print_pdf(page: str | Path, pdf: str | Path, timeout_s: float = 120.0) -> bo
     return ok
 
 
-def write_protocol(path: str | Path, result: ReplayResult, figures: Sequence[tuple[str, str]]) -> bool:
-    """Write the protocol of ``result`` to ``path`` (HTML) with ``figures`` ((title, data URI)
-    pairs), and beside it ``protocol.pdf`` where Chromium is present; whether the PDF was written."""
-    acc = result.bench.acceptance
-    date = acc.test_date or datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    serial = acc.serial_number or "(no serial number given)"
-    parts = [
-        f"<h1>Calibration protocol: ПО АВУ {html.escape(serial)}</h1>",
-        f"<p>Autocollimation calibration of the mounting α, γ (avubench replay). Date: {html.escape(date)}. "
-        f"Operator: {html.escape(acc.operator or '—')}. Machine: {html.escape(result.machine)}.</p>",
-        verdict_html(result.verdict),
-        html_table(result.acceptance_table(), "Acceptance criteria (exact solver)"),
-        html_table(result.instrument_table(), "Instrument (what the stand knows)"),
-        html_table(result.inputs_table(), "Inputs"),
-        html_table(result.statistics.table(), "Stability, у.е."),
-        html_table(result.means_table(), "Launch means against the tolerances"),
-    ]
-    if result.bad_rows:
-        parts.append(html_table(result.bad_rows_table()))
-    parts += [img_html(title, uri) for title, uri in figures]
-    parts.append("<p>Signature: ______________________</p>")
-    page = html_page(f"protocol {serial}", parts, path, _PRINT)
-    if print_pdf(page, page.with_suffix(".pdf")):
-        return True
-    page.with_suffix(".pdf").unlink(missing_ok=True)  # an earlier replay's PDF would not match
-    return False
+def printable_html(title: str, parts: Sequence[str]) -> str:
+    """A page of ``parts`` (HTML fragments) with the print style: A4, tables and plots unbroken."""
+    return page_html(title, parts, _PRINT)

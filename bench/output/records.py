@@ -24,15 +24,17 @@ def plain(value: Any) -> Any:
 class Record:
     """A mixin for a frozen dataclass: :meth:`to_json` gives its fields in order, as :func:`plain` data.
 
-    ``JSON_SKIP`` names fields that stay out of the JSON (per-frame rows, written as CSV instead).
+    ``JSON_SKIP`` names fields that stay out of the JSON (per-frame rows, written as CSV instead);
+    ``JSON_KEYS`` maps a field to another key (a field that cannot bear the JSON's name).
     """
 
     JSON_SKIP: ClassVar[tuple[str, ...]] = ()
+    JSON_KEYS: ClassVar[dict[str, str]] = {}
 
     def to_json(self) -> dict[str, Any]:
         """The fields (but ``JSON_SKIP``), in order, as JSON-ready data."""
         return {
-            f.name: plain(getattr(self, f.name))
+            self.JSON_KEYS.get(f.name, f.name): plain(getattr(self, f.name))
             for f in dataclasses.fields(self)  # type: ignore[arg-type]
             if f.name not in self.JSON_SKIP
         }

@@ -6,14 +6,13 @@ HTML report renders; :func:`print_rows` and :func:`print_kv` are its short forms
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 from rich.console import Console
 from rich.table import Table as RichTable
 
-from avubench.bench.output.table import Table
+from avubench.bench.output.table import Table, fmt
 
 __all__ = ["fmt", "print_kv", "print_rows", "print_table"]
 
@@ -22,31 +21,12 @@ if not _console.is_terminal:  # pipes and files: never wrap a table at 80 column
     _console = Console(highlight=False, soft_wrap=False, width=200)
 
 
-def fmt(value: Any) -> str:
-    """A value as table text: floats to 6 decimals (arcsec, px, deg read alike), lists joined."""
-    if value is None:
-        return ""
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "—"  # no figure, as the HTML report writes it
-        if value != 0.0 and (abs(value) < 1e-3 or abs(value) >= 1e6):
-            return f"{value:.3e}"
-        return f"{value:.6f}"
-    if isinstance(value, (list, tuple)):
-        return ", ".join(fmt(v) for v in value)
-    return str(value)
-
-
 def print_table(table: Table) -> None:
     """Print a titled table; numeric columns (empty cells aside) are right-aligned."""
     _console.print(f"[bold]{table.title}[/bold]")
     out = RichTable(show_edge=False, pad_edge=False)
     for i, h in enumerate(table.headers):
-        cells = [r[i] for r in table.rows if r[i] is not None]
-        numeric = bool(cells) and all(isinstance(v, (int, float)) for v in cells)
-        out.add_column(h, justify="right" if numeric else "left")
+        out.add_column(h, justify="right" if table.numeric(i) else "left")
     for r in table.rows:
         out.add_row(*(fmt(v) for v in r))
     _console.print(out)

@@ -15,6 +15,7 @@ Angles in arcsec.
 
 from __future__ import annotations
 
+import html
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -38,6 +39,19 @@ class Verdict:
     def passed(self) -> bool:
         """Whether the test passed."""
         return self.verdict == "pass"
+
+    def html(self) -> str:
+        """The verdict as an HTML block: PASS or FAIL, its reasons and notes."""
+        colour = "#1a7f37" if self.passed else "#c62828"
+        items = "".join(f"<li>{html.escape(r)}</li>" for r in self.reasons)
+        notes = "".join(f"<li>{html.escape(n)}</li>" for n in self.notes)
+        return (
+            f"<div class='verdict' style='border:3px solid {colour};padding:.5em 1em;margin:1em 0'>"
+            f"<h2 style='color:{colour};margin:.2em 0'>Verdict: {self.verdict.upper()}</h2>"
+            + (f"<ul>{items}</ul>" if items else "<p>every check of [acceptance] holds.</p>")
+            + (f"<p>Not judged:</p><ul>{notes}</ul>" if notes else "")
+            + "</div>"
+        )
 
     def to_json(self) -> dict[str, Any]:
         """``verdict``, ``reasons``, ``notes``."""

@@ -1,17 +1,20 @@
-"""The analytic chain as reports: predict a spot, solve α/γ from one (METHOD.md §5–§7).
+"""The analytic chain as reports: predict a spot, the paper solver's method error (METHOD.md §5–§7).
 
-Each function returns a plain JSON-ready dict whose keys carry their units; the CLI
-prints it as a table or as JSON.
+Each function returns a frozen result (:class:`Prediction`, :class:`MethodErrorStudy`) whose
+``to_json()`` keys carry their units and whose ``tables()`` the CLI prints.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from avubench.bench.config import BenchConfig
+from avubench.bench.output.result import Result
+from avubench.bench.output.table import Table
 from avubench.bench.truth import truth_record
 from avubench.optics.forward import predict_spot
 from avubench.optics.geometry import design_attitude
@@ -19,30 +22,77 @@ from avubench.optics.solvers import method_error
 from avubench.optics.units import ARCSEC, DEG, to_arcsec
 from avubench.pipeline.solve import gimbal_deg
 
-__all__ = ["STUDY_OFFSETS_ARCSEC", "method_error_study", "predict"]
+__all__ = ["STUDY_OFFSETS_ARCSEC", "MethodErrorStudy", "Prediction", "method_error_study", "predict"]
 
 
-def predict(bench: BenchConfig) -> dict[str, Any]:
+def _kv(title: str, values: dict[str, Any]) -> Table:
+    return Table.of(title, ("quantity", "value"), list(values.items()))
+
+
+@dataclass(frozen=True)
+class Prediction(Result):
+    """The design autocollimation attitude and the gimbal angles used (deg), the offset between them
+    and the paper solver's method error there (arcsec), and the truth record with the predicted spot."""
+
+    design_attitude: dict[str, float]
+    gimbal: dict[str, float]
+    gimbal_offset_from_design_arcsec: dict[str, float]
+    paper_method_error_arcsec: dict[str, float]
+    truth: dict[str, Any]
+
+    def tables(self) -> list[Table]:
+        """The four parts as key–value tables (what ``avubench predict`` prints)."""
+        return [
+            _kv("design autocollimation attitude", self.design_attitude),
+            _kv("gimbal angles used", {**self.gimbal, **self.gimbal_offset_from_design_arcsec}),
+            _kv("paper solver's method error at this state", self.paper_method_error_arcsec),
+            _kv("truth record", self.truth),
+        ]
+
+
+@dataclass(frozen=True)
+class MethodErrorStudy(Result):
+    """The paper solver's method error over ``draws`` random nominal geometries drawn with ``seed``:
+    per offset of :data:`STUDY_OFFSETS_ARCSEC`, the quantiles of max(|Δα|, |Δγ|) and every
+    geometry's value, arcsec."""
+
+    draws: int
+    seed: int
+    cases: dict[str, dict[str, Any]]
+
+    def tables(self) -> list[Table]:
+        """The quantiles per offset (what ``avubench method-error`` prints)."""
+        cols = ("min", "q25", "median", "q75", "max")
+        rows = [(label, *(c[k] for k in cols)) for label, c in self.cases.items()]
+        return [
+            Table.of(
+                f"paper solver's method error max(|Δα|, |Δγ|), arcsec, over {self.draws} nominal geometries"
+                f" (seed {self.seed}; A ∈ [0°, 90°], h ∈ [−60°, 60°], β ∈ [−180°, 180°];"
+                " other angles from the bench)",
+                ("offset from design", *cols),
+                rows,
+            )
+        ]
+
+
+def predict(bench: BenchConfig) -> Prediction:
     """Design attitude, gimbal angles used, the paper solver's method error and the truth record."""
     geom = bench.geometry()
     design = bench.design_gimbal()
     g = bench.gimbal_angles()
     spot = predict_spot(geom, g, bench.camera_model(), bench.reticle_m())
     d_alpha, d_gamma = method_error(geom, g)
-    return {
-        "design_attitude": gimbal_deg(design),
-        "gimbal": gimbal_deg(g),
-        "gimbal_offset_from_design_arcsec": {
+    return Prediction(
+        design_attitude=gimbal_deg(design),
+        gimbal=gimbal_deg(g),
+        gimbal_offset_from_design_arcsec={
             "phi_arcsec": to_arcsec(g.phi - design.phi),
             "psi_arcsec": to_arcsec(g.psi - design.psi),
             "theta_arcsec": to_arcsec(g.theta - design.theta),
         },
-        "paper_method_error_arcsec": {
-            "alpha_arcsec": to_arcsec(d_alpha),
-            "gamma_arcsec": to_arcsec(d_gamma),
-        },
-        "truth": truth_record(bench, g, spot),
-    }
+        paper_method_error_arcsec={"alpha_arcsec": to_arcsec(d_alpha), "gamma_arcsec": to_arcsec(d_gamma)},
+        truth=truth_record(bench, g, spot),
+    )
 
 
 #: Gimbal offsets from the design attitude (φ, ψ, θ), arcsec, of the method-error study.
@@ -56,7 +106,7 @@ STUDY_OFFSETS_ARCSEC: dict[str, tuple[float, float, float]] = {
 }
 
 
-def method_error_study(bench: BenchConfig, draws: int = 200, seed: int = 20261213) -> dict[str, Any]:
+def method_error_study(bench: BenchConfig, draws: int = 200, seed: int = 20261213) -> MethodErrorStudy:
     """The paper solver's method error over random nominal geometries (METHOD.md §6).
 
     Draws ``draws`` nominal mountings A ∈ [0°, 90°], h ∈ [−60°, 60°], β ∈ [−180°, 180°] from
@@ -64,6 +114,9 @@ def method_error_study(bench: BenchConfig, draws: int = 200, seed: int = 2026121
     :data:`STUDY_OFFSETS_ARCSEC` it reports quantiles of ``max(|Δα|, |Δγ|)``, arcsec, and the
     per-geometry errors themselves.
     """
+    from avubench.bench.limits import check_count
+
+    check_count("draws", draws, limit="method_error_draws")
     rng = np.random.default_rng(seed)
     base = bench.geometry()
     geoms = [
@@ -91,4 +144,4 @@ def method_error_study(bench: BenchConfig, draws: int = 200, seed: int = 2026121
             **{k: float(v) for k, v in zip(("min", "q25", "median", "q75", "max"), q, strict=True)},
             "errors_arcsec": errs.tolist(),
         }
-    return {"draws": draws, "seed": seed, "cases": cases}
+    return MethodErrorStudy(draws, seed, cases)

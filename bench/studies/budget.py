@@ -29,9 +29,9 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import html
 import math
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -39,6 +39,7 @@ import numpy as np
 from avubench.bench.config import BenchConfig
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.records import Record
+from avubench.bench.output.result import Result
 from avubench.bench.output.table import Table
 from avubench.bench.studies.cluster import Tasks
 from avubench.bench.studies.launch import launch_statistics, plan_launch, run_frames
@@ -52,6 +53,7 @@ from avubench.optics.sensitivity import (
 from avubench.pipeline.plugins import Plugin
 
 __all__ = [
+    "BUDGET_FILES",
     "SOURCES",
     "BudgetEntry",
     "BudgetProtocol",
@@ -454,11 +456,14 @@ def _combined(floor: np.ndarray, alone: list[np.ndarray]) -> float:
 
 
 @dataclass(frozen=True)
-class BudgetResult:
+class BudgetResult(Result):
     """The error budget (module docstring): its protocol, one entry per source, floor and sources
     combined (``floor_plus_sources_rss_arcsec``: means summed with their signs, scatters in
     quadrature; :func:`_combined`), the sensitivities, and every frame's row (``frames``, written to
-    ``budget_frames.csv``, not to JSON). ``machine`` is set where the budget ran alone."""
+    ``budget_frames.csv``, not to JSON). ``machine`` is set where the budget ran alone.
+
+    ``save(dir)`` writes :data:`BUDGET_FILES`, ``budget.json`` and ``budget.html``; a campaign's
+    folder holds its :meth:`table_files` only."""
 
     protocol: BudgetProtocol
     sources: tuple[BudgetEntry, ...]
@@ -541,6 +546,66 @@ class BudgetResult:
             rows,
             note=note,
         )
+
+    def tables(self) -> list[Table]:
+        """The budget's table and the sensitivities' (what ``avubench budget`` prints)."""
+        return [self.table(), self.sensitivities.table()]
+
+    def table_files(self) -> dict[str, str]:
+        """:data:`BUDGET_FILES`: every frame's row, the budget's rows and the sensitivities, as CSV."""
+        from avubench.bench.output.tables_io import csv_text
+
+        return {
+            "budget_frames.csv": csv_text(list(self.frames)),
+            "budget.csv": csv_text(self.rows()),
+            "sensitivities.csv": csv_text(self.sensitivities.rows()),
+        }
+
+    def files(self) -> dict[str, Any]:
+        """``avubench budget``'s folder: :meth:`table_files`, ``budget.json``, ``budget.html``."""
+        from avubench.bench.output.files import json_text
+        from avubench.bench.output.report import page_html
+
+        parts = ["<h1>avubench error budget</h1>", *self.report_parts()]
+        return {
+            **self.table_files(),
+            "budget.json": json_text(self.to_json()) + "\n",
+            "budget.html": page_html("avubench error budget", parts),
+        }
+
+    def report_parts(self) -> list[str]:
+        """The error budget as HTML fragments: its table, a bar plot, and the sensitivities."""
+        from avubench.bench.output.report import figure_uri, html_table, img_html, pyplot
+
+        plt = pyplot()
+        budget = self
+        pr = budget.protocol
+        run = [e for e in budget.sources if e.run]
+        intro = (
+            f"<p>Monte Carlo: each source alone, then all together; {pr.runs} runs of "
+            f"{pr.frames_per_run} frames ({pr.launches} launches × {pr.segments} segments × "
+            f"{pr.frames_per_segment} frames), "
+            f"every frame rendered and measured ({html.escape(pr.centroid_method)} centroid). "
+            "A source's contribution is the RMS of its error minus the floor's on the same frames "
+            "(same seeds); the floor and all-together rows give their RMS error. Linear σ: the "
+            "sensitivities below times the source's σ. Arcseconds.</p>"
+        )
+        parts = [html_table(budget.table(), "Error budget", intro)]
+        fig, ax = plt.subplots(figsize=(9, 0.35 * len(run) + 1.2))
+        y = np.arange(len(run))
+        for k, (ang, sym) in enumerate((("alpha", "α"), ("gamma", "γ"))):
+            ax.barh(y + (k - 0.5) * 0.38, [e.headline["exact"][ang] for e in run], height=0.38, label=sym)
+        ax.set_yticks(y, [e.label for e in run], fontsize=8)
+        ax.invert_yaxis()
+        ax.set_xlabel("arcsec (exact solver): contribution; RMS for the floor and all together")
+        ax.legend(fontsize=8)
+        parts.append(img_html("error budget, exact solver", figure_uri(fig)))
+        parts.append(html_table(budget.sensitivities.table()))
+        return parts
+
+
+#: The budget's files in a campaign's folder (:meth:`BudgetResult.table_files`).
+BUDGET_FILES = ("budget_frames.csv", "budget.csv", "sensitivities.csv")
 
 
 def error_budget(
@@ -634,30 +699,20 @@ def error_budget(
 
 def run_budget(
     bench: BenchConfig,
-    out_dir: str | Path,
     method: str | Plugin = "mle",
     progress: Progress | None = None,
     workers: int = 1,
     scheduler: str | None = None,
 ) -> BudgetResult:
-    """The budget alone (``avubench budget``): ``budget.json``, its CSV tables and ``budget.html``.
+    """The budget alone (``avubench budget``), with the machine it ran on; nothing is written
+    (:meth:`BudgetResult.save` writes ``budget.json``, its CSV tables and ``budget.html``).
 
     Its runs are tasks on ``workers`` local processes (1: this process) or at ``scheduler``.
     """
-    from avubench.bench.output.files import ensure_dir, write_json
+    from avubench.bench.limits import check_count
     from avubench.bench.output.machine import machine_description
-    from avubench.bench.output.report import budget_section, html_page
-    from avubench.bench.studies.campaign import write_budget_files
 
+    check_count("workers", workers)
     with Tasks(workers, scheduler) as tasks:
-        out = ensure_dir(out_dir)
         budget = error_budget(bench, method, progress, tasks)
-    budget = dataclasses.replace(budget, machine=machine_description())
-    write_budget_files(out, budget)
-    write_json(out / "budget.json", budget.to_json())
-    html_page(
-        "avubench error budget",
-        ["<h1>avubench error budget</h1>", *budget_section(budget)],
-        out / "budget.html",
-    )
-    return budget
+    return dataclasses.replace(budget, machine=machine_description())

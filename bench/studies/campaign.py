@@ -1,22 +1,26 @@
-"""The campaign job: launches of the seed's protocol, the error budget, their files and tables.
+"""The campaign job: launches of the paper's protocol, and the error budget if asked.
 
 :func:`run_campaign` runs ``launches`` launches (:mod:`bench.launch`), frame by frame, then the
-error budget (:mod:`bench.budget`) unless told not to, and writes into its folder:
+error budget (:mod:`bench.budget`) if asked, and returns a :class:`CampaignResult`; nothing is
+written but, with ``frames_dir``, the DN frames. :meth:`CampaignResult.save` writes into a folder:
 
-- ``frames.csv`` (every frame), ``campaign.json`` (the statistics, the seed's table, the budget);
-- ``table.toml``: the measured σ table (exact solver) that ``avubench fit-table`` reads;
-- ``budget.csv``, ``budget_frames.csv``, ``sensitivities.csv`` (the budget's tables);
-- ``report.html``, the self-contained report (:func:`bench.report.campaign_report`);
-- with ``save_frames``: ``frames/`` (every DN frame, 16-bit PNG), ``launch.csv`` and ``bench.toml``,
-  a launch folder that ``avubench replay`` reads (:mod:`bench.studies.launch_folder`).
+- ``frames.csv`` (every frame), ``campaign.json`` (the statistics, the paper's table, the budget);
+- ``table.toml``: the measured σ table (exact solver) that ``avubench fit-table`` reads
+  (:func:`avubench.bench.studies.fit_table.measured_table_toml`);
+- with the budget: ``budget.csv``, ``budget_frames.csv``, ``sensitivities.csv`` (the budget's
+  tables, :meth:`BudgetResult.table_files`);
+- ``report.html``, the self-contained report (:meth:`CampaignResult.report_html`).
 
-``avubench campaign`` and ``avubench demo`` both run it; it returns a :class:`CampaignResult`,
-whose tables (:meth:`LaunchStatistics.table`, :meth:`BudgetResult.table`) the CLI prints and the
-report renders. Angles in arcsec, or у.е. where named.
+With ``frames_dir`` the campaign writes there, as it runs, ``frames/`` (every DN frame, 16-bit
+PNG), ``launch.csv`` and ``bench.toml``: a launch folder that ``avubench replay`` reads
+(:mod:`bench.studies.launch_folder`). ``avubench campaign`` and ``avubench demo`` both run it; its
+tables (:meth:`LaunchStatistics.table`, :meth:`BudgetResult.table`) the CLI prints and the report
+renders. Angles in arcsec, or у.е. where named.
 """
 
 from __future__ import annotations
 
+import html
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -24,26 +28,80 @@ from typing import Any
 from avubench.bench.config import BenchConfig
 from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import Progress, counter
-from avubench.bench.studies.budget import BudgetResult
+from avubench.bench.output.result import Result
+from avubench.bench.output.table import Table
+from avubench.bench.studies.budget import BUDGET_FILES, BudgetResult
 from avubench.bench.studies.launch import FrameDraw, LaunchStatistics
 from avubench.pipeline.plugins import Plugin
 
-__all__ = ["CampaignResult", "run_campaign", "spot_pngs", "table_toml", "write_budget_files"]
+__all__ = ["CampaignResult", "run_campaign", "spot_pngs"]
 
 
 @dataclass(frozen=True)
-class CampaignResult:
-    """A campaign: the launches' statistics, every frame's row, the budget (unless skipped), the machine."""
+class CampaignResult(Result):
+    """A campaign: the launches' statistics, every frame's row, the budget (unless skipped), the
+    machine, the first frame's previews for the report ((title, PNG bytes) pairs) and the
+    protocol's frames per launch (for ``table.toml``)."""
 
     statistics: LaunchStatistics
     rows: tuple[dict[str, Any], ...]
     budget: BudgetResult | None
     machine: str
+    frames_per_launch: int
+    previews: tuple[tuple[str, bytes], ...] = ()
 
     def to_json(self) -> dict[str, Any]:
-        """``campaign.json``: the statistics, the seed's table, the machine and the budget."""
+        """``campaign.json``: the statistics, the paper's table, the machine and the budget."""
         out = {**self.statistics.to_json(), "machine": self.machine}
         return out | ({"budget": self.budget.to_json()} if self.budget is not None else {})
+
+    def tables(self) -> list[Table]:
+        """The statistics beside the paper's table, then the budget's tables (where it ran)."""
+        return [self.statistics.table(), *(self.budget.tables() if self.budget is not None else [])]
+
+    def files(self) -> dict[str, Any]:
+        """``frames.csv``, the budget's CSV tables, ``report.html``, ``campaign.json``, ``table.toml``."""
+        from avubench.bench.output.files import json_text
+        from avubench.bench.output.tables_io import csv_text
+        from avubench.bench.studies.fit_table import measured_table_toml
+
+        return {
+            "frames.csv": csv_text(list(self.rows)),
+            **(self.budget.table_files() if self.budget is not None else {}),
+            "report.html": self.report_html(),
+            "campaign.json": json_text(self.to_json()) + "\n",
+            "table.toml": measured_table_toml(self.statistics, self.frames_per_launch),
+        }
+
+    def stale_files(self) -> tuple[str, ...]:
+        """Without a budget: an earlier campaign's budget files would stand beside a report without one."""
+        return BUDGET_FILES if self.budget is None else ()
+
+    def report_html(self) -> str:
+        """The campaign's report: the statistics beside the paper's table, the first frame's previews,
+        α and γ over the frames of each launch, the distributions of their errors, and the error
+        budget with its sensitivities."""
+        from avubench.bench.output.report import data_uri, html_table, img_html, launch_figures, page_html
+
+        stats, rows, budget = self.statistics, self.rows, self.budget
+        ue = stats.ue_arcsec
+        parts = [
+            f"<h1>avubench campaign</h1><p>{stats.launches} launches, {stats.frames} frames; "
+            f"1 у.е. = {ue:g}″; machine: {html.escape(self.machine)}</p>",
+            html_table(stats.table(), "Stability, у.е."),
+        ]
+        if self.previews:
+            parts.append("<h2>The spot</h2>")
+        for title, png in self.previews:
+            uri = data_uri(png)
+            t = html.escape(title)
+            parts.append(f"<figure style='display:inline-block'><img alt='{t}' src='{uri}' width='320'>"
+                         f"<figcaption>{t}</figcaption></figure>")  # fmt: skip
+        for title, uri in launch_figures(rows):
+            parts.append(img_html(title, uri))
+        if budget is not None:
+            parts += budget.report_parts()
+        return page_html("avubench campaign", parts)
 
 
 def spot_pngs(bench: BenchConfig, draw: FrameDraw) -> list[tuple[str, bytes]]:
@@ -72,47 +130,33 @@ def spot_pngs(bench: BenchConfig, draw: FrameDraw) -> list[tuple[str, bytes]]:
     return out
 
 
-#: The budget's files in a campaign's folder.
-BUDGET_FILES = ("budget_frames.csv", "budget.csv", "sensitivities.csv")
-
-
-def write_budget_files(out: Path, budget: BudgetResult) -> None:
-    """budget_frames.csv, budget.csv and sensitivities.csv into ``out``."""
-    from avubench.bench.output.tables_io import write_rows_csv
-
-    write_rows_csv(list(budget.frames), out / "budget_frames.csv")
-    write_rows_csv(budget.rows(), out / "budget.csv")
-    write_rows_csv(budget.sensitivities.rows(), out / "sensitivities.csv")
-
-
 def run_campaign(
     bench: BenchConfig,
     launches: int,
-    out_dir: str | Path,
     method: str | Plugin = "mle",
-    with_budget: bool = True,
+    budget: bool = False,
     progress: Progress | None = None,
-    save_frames: bool = False,
+    frames_dir: str | Path | None = None,
     workers: int = 1,
     scheduler: str | None = None,
 ) -> CampaignResult:
-    """Run the campaign and write its files (module docstring).
+    """Run the campaign (module docstring) and return it; :meth:`CampaignResult.save` writes its files.
 
-    ``progress`` hears of each frame, stage ``"campaign"``, then of the budget's (``"budget"``).
-    Each launch and each budget run is one task on ``workers`` local processes (1: one after
-    another in this process) or at ``scheduler`` (:mod:`avubench.bench.studies.cluster`); the
-    results are the same.
+    ``budget``: also run the error budget (about 20 short runs). ``frames_dir``: write the DN
+    frames, ``launch.csv`` and ``bench.toml`` there (a launch folder). ``progress`` hears of each
+    frame, stage ``"campaign"``, then of the budget's (``"budget"``). Each launch and each budget
+    run is one task on ``workers`` local processes (1: one after another in this process) or at
+    ``scheduler`` (:mod:`avubench.bench.studies.cluster`); the results are the same.
     """
-    from avubench.bench.output.files import ensure_dir, write_json, write_text
-    from avubench.bench.output.report import campaign_report
-    from avubench.bench.output.tables_io import write_rows_csv
+    from avubench.bench.limits import check_count
+    from avubench.bench.output.files import ensure_dir
     from avubench.bench.studies.budget import error_budget
     from avubench.bench.studies.cluster import Tasks
     from avubench.bench.studies.launch import launch_statistics, plan_launch, run_frames
     from avubench.bench.studies.launch_folder import write_launch_folder
 
-    if launches < 1:
-        raise ValueError(f"--launches must be at least 1; got {launches}")
+    check_count("launches", launches)
+    check_count("workers", workers)
     plans = [plan_launch(bench, k) for k in range(launches)]
     step = counter(progress, "campaign", sum(map(len, plans)))
 
@@ -121,47 +165,22 @@ def run_campaign(
             step()
 
     with Tasks(workers, scheduler) as tasks:
-        out = ensure_dir(out_dir)
-        if save_frames:
-            ensure_dir(out / "frames")
-        save_to = str(out.resolve()) if save_frames else None  # an absolute path, for any worker
+        save_to = None
+        if frames_dir is not None:
+            save_to = str(
+                ensure_dir(Path(frames_dir) / "frames").parent.resolve()
+            )  # absolute, for any worker
         per_launch = tasks.map(run_frames, [(bench, plan, method, save_to) for plan in plans], done)
-        budget = error_budget(bench, method, progress, tasks) if with_budget else None
+        result_budget = error_budget(bench, method, progress, tasks) if budget else None
     rows = [r for launch_rows in per_launch for r in launch_rows]
-    if save_frames:
-        write_launch_folder(out, bench, [d for plan in plans for d in plan])
-    write_rows_csv(rows, out / "frames.csv")
-    result = CampaignResult(
-        launch_statistics(rows, bench.campaign.ue_arcsec), tuple(rows), budget, machine_description()
-    )
-    if budget is not None:
-        write_budget_files(out, budget)
-    else:  # an earlier campaign's budget in this folder would stand beside a report without one
-        for name in BUDGET_FILES:
-            (out / name).unlink(missing_ok=True)
-    campaign_report(out / "report.html", result, spot_pngs(bench, plans[0][0]))
-    write_json(out / "campaign.json", result.to_json())
-    write_text(out / "table.toml", table_toml(result.statistics, bench))
-    return result
-
-
-def table_toml(stats: LaunchStatistics, bench: BenchConfig, name: str = "campaign") -> str:
-    """The campaign's measured σ table (exact solver, у.е.) in ``avubench fit-table``'s input format:
-    ``ue_arcsec``, the protocol's counts, one ``[[instrument]]``; the segment-level σ within a
-    launch beside it (``within_segment_*``, which fit-table does not read)."""
-    ex = stats["exact"]
+    if frames_dir is not None:
+        write_launch_folder(frames_dir, bench, [d for plan in plans for d in plan])
     c = bench.campaign
-    lines = [
-        "# avubench campaign: the measured σ table, exact solver, у.е. (avubench fit-table reads it)",
-        f"ue_arcsec = {stats.ue_arcsec!r}",
-        f"launches = {stats.launches}",
-        f"frames_per_launch = {c.segments * c.frames_per_segment}",
-        "",
-        "[[instrument]]",
-        f'name = "{name}"',
-    ]
-    for kind in ("within", "between", "within_segment"):
-        for ang in ("alpha", "gamma"):
-            v = getattr(ex[ang], f"{kind}_ue")
-            lines.append(f"{kind}_{ang} = {v!r}" if v == v else f"# {kind}_{ang}: not defined here")
-    return "\n".join(lines) + "\n"
+    return CampaignResult(
+        launch_statistics(rows, c.ue_arcsec),
+        tuple(rows),
+        result_budget,
+        machine_description(),
+        c.segments * c.frames_per_segment,
+        tuple(spot_pngs(bench, plans[0][0])),
+    )

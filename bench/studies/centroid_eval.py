@@ -15,20 +15,18 @@ import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from avubench.bench.config import BenchConfig
-from avubench.bench.output.files import ensure_dir, write_json
 from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import Progress, counter, report
-from avubench.bench.output.records import Record
+from avubench.bench.output.result import Result
 from avubench.bench.output.table import Table
-from avubench.bench.output.tables_io import write_rows_csv
 from avubench.bench.studies.dataset_reader import Dataset, load_dataset
 from avubench.bench.studies.methods import method_name, method_of
-from avubench.bench.studies.score import Scorecard, frame_bound, frame_row, score_rows, write_scorecard
+from avubench.bench.studies.score import SCORE_FILES, Scorecard, frame_bound, frame_row, score_rows
 from avubench.pipeline.centroids import METHODS
 from avubench.pipeline.evaluate import COLUMNS, evaluate, summarise_sweep
 from avubench.pipeline.measure import gimbal_of_truth, known_spot, measure
@@ -38,6 +36,7 @@ __all__ = [
     "DATASET_COLUMNS",
     "DatasetEvaluation",
     "SweepEvaluation",
+    "dataset_scorecard",
     "evaluate_dataset",
     "load_dataset",
     "run_dataset_evaluation",
@@ -121,18 +120,37 @@ def summarise_dataset(rows: list[dict[str, Any]], methods: Iterable[str]) -> dic
 
 
 @dataclass(frozen=True)
-class DatasetEvaluation(Record):
-    """Every method on a dataset's frames: the per-method summary (px and arcsec) and the rows
-    (``to_json()``: ``centroid_eval_dataset.json``, the rows being in its CSV)."""
+class DatasetEvaluation(Result):
+    """Every method on a dataset's frames: the per-method summary (px and arcsec), the rows and the
+    scorecard (``to_json()``: ``centroid_eval_dataset.json``, the rows being in its CSV; ``save``
+    writes them and the scorecard's files)."""
 
-    JSON_SKIP = ("rows",)
+    JSON_SKIP = ("rows", "scorecard")
+    JSON_KEYS: ClassVar[dict[str, str]] = {"file_names": "files"}
 
     dataset: str
     frames: int
-    files: tuple[str, ...]
+    file_names: tuple[str, ...]
     methods: dict[str, dict[str, float]]
     machine: str
     rows: tuple[dict[str, Any], ...] = ()
+    scorecard: Scorecard | None = None
+
+    def tables(self) -> list[Table]:
+        """:meth:`table`."""
+        return [self.table()]
+
+    def files(self) -> dict[str, Any]:
+        """The rows' CSV, the scorecard's :data:`SCORE_FILES` and ``centroid_eval_dataset.json``."""
+        from avubench.bench.output.files import json_text
+        from avubench.bench.output.tables_io import csv_text
+
+        assert self.scorecard is not None
+        return {
+            "centroid_eval_dataset.csv": csv_text(list(self.rows), DATASET_COLUMNS),
+            **self.scorecard.files(),
+            "centroid_eval_dataset.json": json_text(self.to_json()) + "\n",
+        }
 
     def table(self) -> Table:
         """Per method: RMS and mean error, px; RMS of α, γ errors, arcsec; flagged frames."""
@@ -146,19 +164,37 @@ class DatasetEvaluation(Record):
 
 
 @dataclass(frozen=True)
-class SweepEvaluation(Record):
+class SweepEvaluation(Result):
     """The synthetic sweep: its noise, trials, files and per-method summary; the rows
-    (``to_json()``: ``centroid_eval.json``, the rows being in its CSV)."""
+    (``to_json()``: ``centroid_eval.json``, the rows being in its CSV; ``save`` writes them and
+    the plots)."""
 
     JSON_SKIP = ("rows",)
+    JSON_KEYS: ClassVar[dict[str, str]] = {"file_names": "files"}
 
     background_e: float
     read_noise_e: float
     trials: int
-    files: tuple[str, ...]
+    file_names: tuple[str, ...]
     methods: dict[str, dict[str, float]]
     machine: str
     rows: tuple[dict[str, Any], ...] = ()
+
+    def tables(self) -> list[Table]:
+        """:meth:`table`."""
+        return [self.table()]
+
+    def files(self) -> dict[str, Any]:
+        """``centroid_eval.csv``, its two plots and ``centroid_eval.json``."""
+        from avubench.bench.output.files import json_text
+        from avubench.bench.output.plots import plot_evaluation
+        from avubench.bench.output.tables_io import csv_text
+
+        return {
+            "centroid_eval.csv": csv_text(list(self.rows), COLUMNS),
+            **dict(plot_evaluation(list(self.rows))),
+            "centroid_eval.json": json_text(self.to_json()) + "\n",
+        }
 
     def table(self) -> Table:
         """Per method: the largest noise-free bias (px) and the median RMS over the bound."""
@@ -170,23 +206,13 @@ class SweepEvaluation(Record):
         )
 
 
-def run_dataset_evaluation(
-    dataset: str | Path,
-    out_dir: str | Path,
-    methods: Iterable[str | Plugin],
-    progress: Progress | None = None,
-) -> DatasetEvaluation:
-    """Every method on the frames of ``dataset``; writes ``centroid_eval_dataset.csv``, ``.json`` and
-    the scorecard (:func:`avubench.bench.studies.score.write_scorecard`)."""
-    methods = [method_of(m) if isinstance(m, str) else m for m in methods]
-    out = ensure_dir(out_dir)
-    ds = load_dataset(dataset)
-    step = counter(progress, "centroid-eval", len(ds))
-    seconds: dict[str, float] = {}
-    rows = evaluate_dataset(ds, methods, progress=lambda i, n: step(), seconds=seconds)
-    write_rows_csv(rows, out / "centroid_eval_dataset.csv", DATASET_COLUMNS)
+def dataset_scorecard(
+    ds: Dataset, rows: list[dict[str, Any]], n_methods: int, seconds: dict[str, float], label: str
+) -> Scorecard:
+    """The scorecard of :func:`evaluate_dataset`'s ``rows`` (``n_methods`` methods per frame, each
+    method's time in ``seconds``); ``label``: the dataset's name in it."""
     bounds = [frame_bound(ds, i) for i in range(len(ds))]
-    n = len(methods)
+    n = n_methods
     # Each measurement solved its centroid already (exact solver, the frame's readings): its
     # errors are the row's; no solution (no centroid, or one off the CCD) is a failed frame.
     frames = [
@@ -196,20 +222,31 @@ def run_dataset_evaluation(
                   else None)
         for k, r in enumerate(rows)
     ]  # fmt: skip
-    card = Scorecard(str(dataset), ds.suite, score_rows(frames, seconds), tuple(frames))
-    files = write_scorecard(card, out)
+    return Scorecard(label, ds.suite, score_rows(frames, seconds), tuple(frames))
+
+
+def run_dataset_evaluation(
+    dataset: str | Path,
+    methods: Iterable[str | Plugin],
+    progress: Progress | None = None,
+) -> DatasetEvaluation:
+    """Every method on the frames of ``dataset``, with its scorecard; nothing is written
+    (:meth:`DatasetEvaluation.save`: ``centroid_eval_dataset.csv``, ``.json`` and the scorecard's files)."""
+    methods = [method_of(m) if isinstance(m, str) else m for m in methods]
+    ds = load_dataset(dataset)
+    step = counter(progress, "centroid-eval", len(ds))
+    seconds: dict[str, float] = {}
+    rows = evaluate_dataset(ds, methods, progress=lambda i, n: step(), seconds=seconds)
+    card = dataset_scorecard(ds, rows, len(methods), seconds, str(dataset))
     names = [method_name(m) for m in methods]
-    result = DatasetEvaluation(
-        str(dataset), len(ds), ("centroid_eval_dataset.csv", *files), summarise_dataset(rows, names),
-        machine_description(), tuple(rows),
+    return DatasetEvaluation(
+        str(dataset), len(ds), ("centroid_eval_dataset.csv", *SCORE_FILES), summarise_dataset(rows, names),
+        machine_description(), tuple(rows), card,
     )  # fmt: skip
-    write_json(out / "centroid_eval_dataset.json", result.to_json())
-    return result
 
 
 def run_sweep_evaluation(
     bench: BenchConfig,
-    out_dir: str | Path,
     sigmas: Sequence[float],
     signals: Sequence[float],
     phases: int,
@@ -218,24 +255,22 @@ def run_sweep_evaluation(
     progress: Progress | None = None,
 ) -> SweepEvaluation:
     """The synthetic sweep (:func:`avubench.pipeline.evaluate.evaluate`) on the bench's background and
-    read noise: ``centroid_eval.csv``, its plots and ``centroid_eval.json`` into ``out_dir``."""
-    from avubench.bench.output.plots import plot_evaluation
+    read noise; nothing is written (:meth:`SweepEvaluation.save`: ``centroid_eval.csv``, its plots
+    and ``centroid_eval.json``)."""
+    from avubench.bench.limits import check_count
 
-    if trials < 1 or phases < 1 or min(sigmas) <= 0 or min(signals) <= 0:
-        raise ValueError("--trials and --phases must be at least 1, --sigmas and --signals positive")
+    check_count("trials", trials)
+    check_count("phases", phases)
+    if min(sigmas) <= 0 or min(signals) <= 0:
+        raise ValueError("sigmas and signals must be positive")
     methods = [method_of(m) if isinstance(m, str) else m for m in methods]
-    out = ensure_dir(out_dir)
     s, on = bench.sensor, bench.sensor_models
     background = s.dark_current_e_per_s * s.exposure_ms * 1e-3 if on.dark_current else 0.0
     read = s.read_noise_e if on.read_noise else 0.0
     grid = [0.5 * k / max(1, phases - 1) for k in range(phases)]
     rows = evaluate(sigmas, signals, grid, background, read, trials, methods,
                     progress=lambda i, n: report(progress, "centroid-eval", i, n))  # fmt: skip
-    write_rows_csv(rows, out / "centroid_eval.csv", COLUMNS)
-    plots = plot_evaluation(rows, out)
-    result = SweepEvaluation(
-        background, read, trials, ("centroid_eval.csv", *(p.name for p in plots)),
+    return SweepEvaluation(
+        background, read, trials, ("centroid_eval.csv", "centroid_s_curve.png", "centroid_rms_over_crb.png"),
         summarise_sweep(rows, [method_name(m) for m in methods]), machine_description(), tuple(rows),
     )  # fmt: skip
-    write_json(out / "centroid_eval.json", result.to_json())
-    return result

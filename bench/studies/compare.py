@@ -6,20 +6,23 @@ of the stand's simulators' alignment (:mod:`avubench.bench.studies.legacy`). Aut
 errors are per launch (its result is the launch mean), the stand's per draw; the roll β is
 not observable by autocollimation at one attitude; beside the stand's β stands self-calibration's
 σ(β_f), predicted from the Fisher information of its plan (:func:`selfcal_beta_sigma`).
-:func:`run_compare` writes into its folder
+:func:`run_compare` returns a :class:`CompareResult`, whose ``save(dir)`` writes
 ``autocollimation_frames.csv``, ``legacy_stand_draws.csv``, ``compare.json`` and the
 self-contained ``compare.html``. Arcseconds, and у.е. where named.
 """
 
 from __future__ import annotations
 
+import html
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from avubench.bench.config import BenchConfig
 from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import Progress, counter
+from avubench.bench.output.result import Result
 from avubench.bench.output.table import Table
 from avubench.bench.studies.launch import (
     LaunchStatistics,
@@ -37,7 +40,7 @@ ANGLES = ("alpha", "gamma", "beta")
 
 
 @dataclass(frozen=True)
-class CompareResult:
+class CompareResult(Result):
     """Both methods' errors against truth: autocollimation per launch (exact solver, and the paper
     solver's beside it), the stand per draw; ``rows`` and ``stand.rows`` are their frames and draws."""
 
@@ -102,6 +105,73 @@ class CompareResult:
             rows,
         )
 
+    def tables(self) -> list[Table]:
+        """:meth:`table`."""
+        return [self.table()]
+
+    def files(self) -> dict[str, Any]:
+        """The autocollimation frames' and the stand's draws' CSV, ``compare.json``, ``compare.html``."""
+        from avubench.bench.output.files import json_text
+        from avubench.bench.output.tables_io import csv_text
+
+        return {
+            "autocollimation_frames.csv": csv_text(list(self.rows)),
+            "legacy_stand_draws.csv": csv_text(list(self.stand.rows)),
+            "compare.json": json_text(self.to_json()) + "\n",
+            "compare.html": self.report_html(),
+        }
+
+    def report_html(self) -> str:
+        """The comparison's page: its table, and the errors of the autocollimation frames and launches
+        and of the stand's draws side by side. Errors against truth, у.е."""
+        from avubench.bench.output.report import figure_uri, html_table, img_html, page_html, pyplot
+
+        result = self
+        plt = pyplot()
+        ue = result.ue_arcsec
+        auto_rows, stand_rows = result.rows, result.stand.rows
+        fig, axes = plt.subplots(1, 3, figsize=(10, 3.4))
+        for ax, (ang, sym) in zip(axes, (("alpha", "α"), ("gamma", "γ"), ("beta", "β")), strict=True):
+            data, labels, colours = [], [], []
+            if ang != "beta":
+                frames = np.array([r[f"exact_{ang}_error_arcsec"] for r in auto_rows], dtype=float) / ue
+                data += [
+                    frames[np.isfinite(frames)],
+                    launch_means(list(auto_rows), f"exact_{ang}_error_arcsec") / ue,
+                ]
+                labels += ["autocoll.\nframes", "autocoll.\nlaunches"]
+                colours += ["C0", "C0"]
+            else:
+                ax.text(0.27, 0.5, "autocollimation:\nnot observable", transform=ax.transAxes, ha="center",
+                        va="center", fontsize=8, color="C0")  # fmt: skip
+            data.append(np.array([r[f"{ang}_error_arcsec"] for r in stand_rows], dtype=float) / ue)
+            labels.append("legacy\nstand")
+            colours.append("C1")
+            pos = np.arange(len(data)) + (1 if ang == "beta" else 0)
+            parts_ = ax.violinplot(data, positions=pos, showmedians=True, widths=0.8)
+            for body, c in zip(parts_["bodies"], colours, strict=True):
+                body.set_facecolor(c)
+                body.set_alpha(0.6)
+            for key in ("cmedians", "cmins", "cmaxes", "cbars"):
+                parts_[key].set_color("k")
+                parts_[key].set_linewidth(0.8)
+            for k, (d, c) in enumerate(zip(data, colours, strict=True)):
+                ax.plot(pos[k] + np.random.default_rng(k).uniform(-0.12, 0.12, len(d)), d, ".", ms=3, color=c)
+            ax.set_xticks(pos, labels, fontsize=8)
+            ax.set_xlim(-0.6, 2.6)
+            ax.axhline(0.0, color="k", lw=0.5)
+            ax.set_title(f"{sym} error (own scale)")
+        axes[0].set_ylabel(f"error against truth, у.е. (1 у.е. = {ue:g}″)")
+        parts = [
+            "<h1>avubench: autocollimation against the legacy stand</h1>",
+            f"<p>The same ПО, camera and sensor. Autocollimation: {result.launches} launches of the seed's "
+            f"protocol; the legacy stand: {result.stand.draws} draws of its simulators' alignment. "
+            f"1 у.е. = {ue:g}″; machine: {html.escape(result.machine)}</p>",
+            html_table(result.table(), "Errors against truth, у.е."),
+            img_html("error distributions side by side", figure_uri(fig)),
+        ]
+        return page_html("avubench compare", parts)
+
 
 def selfcal_beta_sigma(bench: BenchConfig) -> float | None:
     """Self-calibration's expected σ of β_f (arcsec) on ``bench``: its ``[selfcal]`` plan, β_f added to
@@ -118,25 +188,24 @@ def selfcal_beta_sigma(bench: BenchConfig) -> float | None:
 
 def run_compare(
     bench: BenchConfig,
-    out_dir: str | Path,
     launches: int = 3,
     draws: int | None = None,
     method: str | Plugin = "mle",
     progress: Progress | None = None,
     instruments: int = 1,
 ) -> CompareResult:
-    """Run both methods on ``bench`` and write the comparison's files into ``out_dir`` (module docstring).
+    """Run both methods on ``bench`` (module docstring); nothing is written (:meth:`CompareResult.save`).
 
     ``instruments`` autocollimation trials of ``launches`` launches each: every instrument has its
     own fixed errors (passport, bores, sensors' zero, scale, harmonic), so the errors over all
-    their launches are the method's accuracy, as the stand's draws are its."""
-    from avubench.bench.output.files import ensure_dir, write_json
-    from avubench.bench.output.report import compare_report
-    from avubench.bench.output.tables_io import write_rows_csv
+    their launches are the method's accuracy, as the stand's ``draws`` (default ``legacy.draws``)
+    are its."""
+    from avubench.bench.limits import check_count
 
-    if launches < 1 or instruments < 1 or (draws is not None and draws < 1):
-        raise ValueError("--launches, --instruments and --draws must be at least 1")
-    out = ensure_dir(out_dir)
+    check_count("launches", launches)
+    check_count("instruments", instruments)
+    if draws is not None:
+        check_count("draws", draws, limit="stand_draws")
     plans = [d for i in range(instruments) for k in range(launches) for d in plan_launch(bench, k, i)]
     step = counter(progress, "autocollimation", len(plans))
     rows = []
@@ -144,13 +213,11 @@ def run_compare(
         rows.append(run_frame(bench, d, method))
         step()
     stand = stand_monte_carlo(bench, draws, method, progress)
-    write_rows_csv(rows, out / "autocollimation_frames.csv")
-    write_rows_csv(list(stand.rows), out / "legacy_stand_draws.csv")
 
     def launch_errors(solver: str) -> dict[str, ErrorStatistics]:
         return {a: ErrorStatistics.of(launch_means(rows, f"{solver}_{a}_error_arcsec")) for a in ANGLES[:2]}
 
-    result = CompareResult(
+    return CompareResult(
         launches=launches,
         errors=launch_errors("exact"),
         errors_paper_solver=launch_errors("paper"),
@@ -162,6 +229,3 @@ def run_compare(
         instruments=instruments,
         selfcal_beta_f_sigma_arcsec=selfcal_beta_sigma(bench),
     )
-    write_json(out / "compare.json", result.to_json())
-    compare_report(out / "compare.html", result)
-    return result

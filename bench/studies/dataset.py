@@ -369,7 +369,7 @@ def _row(out: Path, spec: FrameSpec, record: dict[str, Any], timing: dict[str, f
 def render_task(bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0) -> dict[str, Any]:
     """Render and write one frame (in a worker): its manifest row. Plain data in, plain data out."""
     worker_setup(threads)  # first: the LLVM path, one BLAS thread, the worker's drjit threads
-    from avubench.bench.studies.render_job import render_to_files
+    from avubench.bench.studies.render_job import run_render
 
     out = Path(out_dir)
     record_path = out / f"{spec.stem}.json"
@@ -384,9 +384,12 @@ def render_task(bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0
         (spec.d_phi, spec.d_psi) if spec.d_phi is not None else offsets_for_spot(bench, spec.target_px)
     )
     g = bench.gimbal_angles().offset(d_phi, d_psi, spec.d_theta)
-    rec = render_to_files(bench, out, spec.stem, gimbal=g, seed=spec.seed)
-    timing = {**rec["timing"], "task_s": time.perf_counter() - t0, "resumed": 0.0}
-    return _row(out, spec, rec, timing)
+    rec = run_render(bench, spec.stem, gimbal=g, seed=spec.seed)
+    t_write = time.perf_counter()
+    rec.save(out)  # the record JSON last: a frame with one is complete
+    timing = {**rec.timing, "write_s": time.perf_counter() - t_write}
+    timing |= {"task_s": time.perf_counter() - t0, "resumed": 0.0}
+    return _row(out, spec, rec.record(), timing)
 
 
 def _versions() -> dict[str, Any]:

@@ -1,37 +1,41 @@
 """``avubench demo``: the main job on a bench, end to end.
 
 At the bench's attitude and at two attitudes off the design autocollimation attitude, it
-renders the CCD frame with Mitsuba 3 and turns it into a DN frame through the detector models
-(files in ``--out``), and solves α, γ with both solvers (METHOD.md §5–§7) from three spots:
+renders the CCD frame with Mitsuba 3 and turns it into a DN frame through the detector models,
+and solves α, γ with both solvers (METHOD.md §5–§7) from three spots:
 
 - the analytic spot, which shows the paper solver's method error off the design attitude,
   and the exact solver without it;
 - the centre of mass of the rendered irradiance: the optics' own effects (the S-curve of a
   sharp spot, vignetting with defocus);
-- the image pipeline's Poisson maximum-likelihood centroid of the DN frame, read back from
-  its EXR: the detector's noise and patterns on top.
+- the image pipeline's Poisson maximum-likelihood centroid of the DN frame: the detector's
+  noise and patterns on top.
 
-Then it runs a short campaign of the seed's protocol (:data:`DEMO_LAUNCHES` launches, shortened
-by :data:`DEMO_CAMPAIGN`) with its error budget, and writes its report to
-``campaign/report.html`` in ``--out`` (:func:`avubench.bench.studies.campaign.run_campaign`).
-It returns a :class:`DemoResult`, whose tables the CLI prints.
+Then it runs a short campaign of the paper's protocol (:data:`DEMO_LAUNCHES` launches, shortened
+by :data:`DEMO_CAMPAIGN`) with its error budget
+(:func:`avubench.bench.studies.campaign.run_campaign`). It returns a :class:`DemoResult`, whose
+tables the CLI prints; its ``save(dir)`` writes each frame's files and the campaign's into
+``campaign/`` (its report ``campaign/report.html``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import dataclasses
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
 
 from avubench.bench.config import BenchConfig
-from avubench.bench.output.files import ensure_dir
 from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import Progress
 from avubench.bench.output.records import Record
+from avubench.bench.output.result import Result
 from avubench.bench.output.table import Table
 from avubench.bench.studies.campaign import CampaignResult, run_campaign
-from avubench.bench.studies.render_job import render_to_files
+from avubench.bench.studies.render_job import RenderResult, run_render
 from avubench.optics.units import ARCSEC
-from avubench.pipeline.images import load_image
 from avubench.pipeline.measure import measure
 from avubench.pipeline.solve import SpotSolution, gimbal_deg, solve_spot
 
@@ -68,8 +72,12 @@ class DemoCase(Record):
 
 
 @dataclass(frozen=True)
-class DemoResult(Record):
-    """The demo: its cases, its short campaign, where its files are, the machine and the truth."""
+class DemoResult(Result):
+    """The demo: its cases, its short campaign, where its files are saved (``out_dir``,
+    ``campaign_report``: empty until :meth:`located`), the machine, the truth, and each case's
+    rendered frame (``renders``, not in the JSON)."""
+
+    JSON_SKIP: ClassVar[tuple[str, ...]] = ("renders",)
 
     campaign: CampaignResult
     campaign_report: str
@@ -80,6 +88,25 @@ class DemoResult(Record):
     truth_alpha_arcsec: float
     truth_gamma_arcsec: float
     cases: tuple[DemoCase, ...]
+    renders: tuple[RenderResult, ...] = field(default=(), repr=False)
+
+    def located(self, folder: str | Path) -> DemoResult:
+        """The same demo, saying that its files are in ``folder`` (``out_dir``, ``campaign_report``)."""
+        out = Path(folder)
+        return dataclasses.replace(
+            self, out_dir=str(out), campaign_report=str(out / "campaign" / "report.html")
+        )
+
+    def tables(self) -> list[Table]:
+        """The frames, the solutions, then the campaign's tables."""
+        return [self.frames_table(), self.solutions_table(), *self.campaign.tables()]
+
+    def files(self) -> dict[str, Any]:
+        """Each case's frame files (:meth:`RenderResult.files`) and the campaign's in ``campaign/``."""
+        out: dict[str, Any] = {}
+        for r in self.renders:
+            out |= r.files()
+        return out | {"campaign": self.campaign.files()}
 
     def frames_table(self) -> Table:
         """Each frame's analytic spot and its rendered centre of mass minus it, px; render time, s."""
@@ -112,31 +139,31 @@ class DemoResult(Record):
         )
 
 
-def run_demo(bench: BenchConfig, out_dir: str | Path, progress: Progress | None = None) -> DemoResult:
-    """Render the demo's frames and run its campaign into ``out_dir`` (module docstring)."""
-    out = ensure_dir(out_dir)
+def run_demo(bench: BenchConfig, progress: Progress | None = None) -> DemoResult:
+    """Render the demo's frames and run its campaign (module docstring); nothing is written
+    (:meth:`DemoResult.save`; :meth:`DemoResult.located` says where)."""
     design = bench.design_gimbal()
     attitudes = [("bench attitude", bench.gimbal_angles())] + [
         (f"design + {o:g}″ on φ, ψ, θ", design.offset(o * ARCSEC, o * ARCSEC, o * ARCSEC))
         for o in DEMO_OFFSETS_ARCSEC
     ]
-    cases = []
+    cases, renders = [], []
     for k, (label, g) in enumerate(attitudes):
-        rec = render_to_files(bench, out, f"frame_{k:04d}", gimbal=g, seed=bench.render.seed + k)
-        truth, rend = rec["truth"], rec["render"]
+        rec = run_render(bench, f"frame_{k:04d}", gimbal=g, seed=bench.render.seed + k)
+        renders.append(rec)
+        truth, rend = rec.truth, rec.render
         analytic = (truth["spot_x_px"], truth["spot_y_px"])
         measured = (rend["centroid_x_px"], rend["centroid_y_px"])
-        dn = load_image(out / rec["files"]["dn_exr"])
         inst = bench.instrument(g)
-        m = measure(dn.data, inst, "mle", analytic)
+        m = measure(rec.dn.astype(np.float64), inst, "mle", analytic)
         cases.append(
             DemoCase(
                 case=label,
                 gimbal=gimbal_deg(g),
-                files=rec["files"],
+                files=rec.file_names,
                 analytic_spot_px=analytic,
                 rendered_centroid_px=measured,
-                render_seconds=rec["timing"]["render_s"],
+                render_seconds=rec.timing["render_s"],
                 mitsuba_variant=rend["mitsuba_variant"],
                 from_analytic_spot=solve_spot(inst, analytic),
                 from_rendered_centroid=solve_spot(inst, measured),
@@ -146,15 +173,16 @@ def run_demo(bench: BenchConfig, out_dir: str | Path, progress: Progress | None 
             )
         )
     short = bench.with_values(DEMO_CAMPAIGN)
-    campaign = run_campaign(short, DEMO_LAUNCHES, out / "campaign", progress=progress)
+    campaign = run_campaign(short, DEMO_LAUNCHES, budget=True, progress=progress)
     return DemoResult(
         campaign=campaign,
-        campaign_report=str(out / "campaign" / "report.html"),
+        campaign_report="",
         bench=bench.origin,
-        out_dir=str(out),
+        out_dir="",
         machine=machine_description(),
         design_attitude=gimbal_deg(design),
         truth_alpha_arcsec=bench.mounting.alpha_arcsec,
         truth_gamma_arcsec=bench.mounting.gamma_arcsec,
         cases=tuple(cases),
+        renders=tuple(renders),
     )

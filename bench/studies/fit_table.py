@@ -37,8 +37,10 @@ import numpy as np
 
 from avubench.bench.config import BenchConfig
 from avubench.bench.output.progress import Progress, counter
+from avubench.bench.output.result import Result
 from avubench.bench.output.table import Table
 from avubench.bench.studies.cluster import Tasks
+from avubench.bench.studies.launch import LaunchStatistics
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -54,6 +56,7 @@ __all__ = [
     "InstrumentFit",
     "MeasuredTable",
     "fit_instrument",
+    "measured_table_toml",
     "read_table",
     "run_fit_table",
 ]
@@ -84,6 +87,27 @@ class MeasuredTable:
     launches: int
     frames_per_launch: int
     instruments: tuple[tuple[str, dict[str, float]], ...]
+
+
+def measured_table_toml(stats: LaunchStatistics, frames_per_launch: int, name: str = "campaign") -> str:
+    """A campaign's measured σ table (exact solver, у.е.) in this module's input format (``table.toml``):
+    ``ue_arcsec``, the protocol's counts, one ``[[instrument]]``; the segment-level σ within a
+    launch beside it (``within_segment_*``, which :func:`read_table` does not read)."""
+    ex = stats["exact"]
+    lines = [
+        "# avubench campaign: the measured σ table, exact solver, у.е. (avubench fit-table reads it)",
+        f"ue_arcsec = {stats.ue_arcsec!r}",
+        f"launches = {stats.launches}",
+        f"frames_per_launch = {frames_per_launch}",
+        "",
+        "[[instrument]]",
+        f'name = "{name}"',
+    ]
+    for kind in ("within", "between", "within_segment"):
+        for ang in ("alpha", "gamma"):
+            v = getattr(ex[ang], f"{kind}_ue")
+            lines.append(f"{kind}_{ang} = {v!r}" if v == v else f"# {kind}_{ang}: not defined here")
+    return "\n".join(lines) + "\n"
 
 
 def read_table(path: str | Path) -> MeasuredTable:
@@ -251,13 +275,36 @@ def fit_instrument(
 
 
 @dataclass(frozen=True)
-class FitResult:
-    """Every instrument's fit, the sources fitted, the machine."""
+class FitResult(Result):
+    """Every instrument's fit, the sources fitted, the machine and the table's file name;
+    ``save(dir)`` writes ``bench_<name>.toml`` per instrument, ``fit.json`` and ``fit.html``."""
 
     instruments: tuple[InstrumentFit, ...]
     keys: tuple[str, ...]
     ue_arcsec: float
     machine: str
+    table_name: str = "table"
+
+    def tables(self) -> list[Table]:
+        """Each instrument's fit (:meth:`InstrumentFit.table`)."""
+        return [f.table() for f in self.instruments]
+
+    def files(self) -> dict[str, Any]:
+        """``bench_<name>.toml`` (the fitted bench) per instrument, ``fit.json`` and ``fit.html``."""
+        from avubench.bench.output.files import json_text
+        from avubench.bench.output.report import html_table, page_html
+
+        parts = [f"<h1>fit-table: {self.table_name}</h1>",
+                 "<p>Error-source magnitudes that reproduce the measured σ table (docs/CAMPAIGN.md). "
+                 "A source marked not identifiable cannot be told from the ones named beside it: only "
+                 "their combination is determined.</p>"]  # fmt: skip
+        parts += [html_table(t) for t in self.tables()]
+        parts.append(f"<p>machine: {self.machine}</p>")
+        return {
+            **{f"bench_{f.name}.toml": f.bench.to_toml() for f in self.instruments},
+            "fit.json": json_text(self.to_json()) + "\n",
+            "fit.html": page_html("fit-table", parts),
+        }
 
     def to_json(self) -> dict[str, Any]:
         """``fit.json``: ``instruments``, ``fitted_sources``, ``ue_arcsec``, ``machine``."""
@@ -315,30 +362,31 @@ def _fit_one(
 def run_fit_table(
     bench: BenchConfig,
     table_path: str | Path,
-    out_dir: str | Path,
     keys: tuple[str, ...] = DEFAULT_SOURCES,
     mc_launches: int = 0,
     progress: Progress | None = None,
     workers: int = 1,
     scheduler: str | None = None,
 ) -> FitResult:
-    """Fit every instrument of the table, write ``fit.json``, ``bench_<name>.toml``, ``fit.html``.
+    """Fit every instrument of the table at ``table_path`` (module docstring); nothing is written
+    (:meth:`FitResult.save`: ``fit.json``, ``bench_<name>.toml``, ``fit.html``).
 
-    The Monte Carlo refinement's launches run as tasks on ``workers`` local processes (1: one after
-    another in this process) or at ``scheduler``; the result is the same."""
-    from avubench.bench.output.files import ensure_dir, write_json, write_text
+    ``keys``: the sources to fit (:data:`FIT_SOURCES`). The Monte Carlo refinement's launches run
+    as tasks on ``workers`` local processes (1: one after another in this process) or at
+    ``scheduler``; the result is the same."""
+    from avubench.bench.limits import check_count
     from avubench.bench.output.machine import machine_description
-    from avubench.bench.output.report import html_page, html_table
 
     bad = [k for k in keys if k not in FIT_SOURCES]
     if bad or not keys or len(set(keys)) != len(keys):
         raise ValueError(
-            f"--sources: {', '.join(bad) or 'repeated or empty'}; allowed: {', '.join(FIT_SOURCES)}"
+            f"sources: {', '.join(bad) or 'repeated or empty'}; allowed: {', '.join(FIT_SOURCES)}"
         )
-    if mc_launches == 1 or mc_launches < 0:
-        raise ValueError(f"--mc-launches must be 0 (no refinement) or at least 2; got {mc_launches}")
-    if workers < 1:
-        raise ValueError(f"--workers must be at least 1; got {workers}")
+    if mc_launches:
+        check_count("mc_launches", mc_launches, minimum=2)
+    elif mc_launches != 0:
+        raise ValueError(f"mc_launches must be 0 (no refinement) or at least 2; got {mc_launches}")
+    check_count("workers", workers)
     table = read_table(table_path)
     # Without a refinement there is nothing to run: no cluster is started or reached.
     with Tasks(workers, scheduler) if mc_launches else Tasks() as tasks:
@@ -346,17 +394,4 @@ def run_fit_table(
             _fit_one(bench, table, name, measured, keys, mc_launches, progress, tasks)
             for name, measured in table.instruments
         ]
-    result = FitResult(tuple(fits), keys, table.ue_arcsec, machine_description())
-    out = ensure_dir(out_dir)
-    for f in fits:
-        write_text(out / f"bench_{f.name}.toml", f.bench.to_toml())
-    write_json(out / "fit.json", result.to_json())
-    parts = [f"<h1>fit-table: {Path(table_path).name}</h1>",
-             "<p>Error-source magnitudes that reproduce the measured σ table (docs/CAMPAIGN.md). "
-             "A source marked not identifiable cannot be told from the ones named beside it: only "
-             "their combination is determined.</p>"]  # fmt: skip
-    for f in fits:
-        parts.append(html_table(f.table()))
-    parts.append(f"<p>machine: {result.machine}</p>")
-    html_page("fit-table", parts, out / "fit.html")
-    return result
+    return FitResult(tuple(fits), keys, table.ue_arcsec, machine_description(), Path(table_path).name)

@@ -10,7 +10,7 @@ of its launch means, exact solver) on an individuals control chart (Shewhart):
   lie on one side of the centre line (the Western Electric run rule).
 
 All replays must be of one instrument (one serial number; replays without one are accepted).
-Writes ``history.json`` and ``history.png``. Angles in arcsec.
+:meth:`HistoryResult.save` writes ``history.json`` and ``history.png``. Angles in arcsec.
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from avubench.bench.output.result import Result
 from avubench.bench.output.table import Column, Table
 
 __all__ = ["ControlChart", "HistoryResult", "control_chart", "run_history"]
@@ -83,7 +84,7 @@ def control_chart(values: list[float]) -> ControlChart:
 
 
 @dataclass(frozen=True)
-class HistoryResult:
+class HistoryResult(Result):
     """The replays in date order (folder, date, verdict, α, γ) and the two angles' charts."""
 
     entries: tuple[dict[str, Any], ...]
@@ -138,6 +139,48 @@ class HistoryResult:
         )
         return Table(f"history of {self.serial_number or 'the instrument'}", cols, tuple(rows), note)
 
+    def tables(self) -> list[Table]:
+        """:meth:`table`."""
+        return [self.table()]
+
+    def files(self) -> dict[str, Any]:
+        """``history.png`` (the two charts) and ``history.json``."""
+        from avubench.bench.output.files import json_text
+
+        return {"history.png": self.plot_png(), "history.json": json_text(self.to_json()) + "\n"}
+
+    def plot_png(self) -> bytes:
+        """α and γ per replay on their control charts, as PNG bytes."""
+        from avubench.bench.output.plots import png
+        from avubench.bench.output.report import pyplot
+
+        plt = pyplot()
+        plt = pyplot()
+        fig, axes = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True)
+        x = np.arange(len(self.entries))
+        for ax, chart, sym in zip(axes, (self.alpha, self.gamma), ("α", "γ"), strict=True):
+            ax.plot(x, chart.values, "o-", ms=4, lw=0.8)
+            bad = sorted(set(chart.beyond) | set(chart.run))
+            ax.plot(
+                x[bad],
+                np.asarray(chart.values)[bad],
+                "o",
+                ms=7,
+                mfc="none",
+                color="C3",
+                label="out of control",
+            )
+            ax.axhline(chart.centre, color="k", lw=0.8)
+            for lim in (chart.lower, chart.upper):
+                ax.axhline(lim, color="C3", ls="--", lw=0.8)
+            ax.set_ylabel(f"{sym}, arcsec")
+            ax.legend(fontsize=7)
+        axes[1].set_xticks(
+            x, [e["date"] or str(i) for i, e in enumerate(self.entries)], rotation=30, fontsize=7
+        )
+        axes[0].set_title("α, γ per replay (exact solver) with Shewhart limits (dashed: centre ± 3σ)")
+        return png(fig, "history.png")[1]
+
 
 def _entry(folder: Path, order: int) -> dict[str, Any]:
     path = folder / "replay.json"
@@ -162,11 +205,9 @@ def _entry(folder: Path, order: int) -> dict[str, Any]:
     }
 
 
-def run_history(folders: list[str], out_dir: str | Path) -> HistoryResult:
-    """The history of the replays in ``folders`` (module docstring), written into ``out_dir``."""
-    from avubench.bench.output.files import ensure_dir, write_json
-    from avubench.bench.output.plots import save_png
-    from avubench.bench.output.report import pyplot
+def run_history(folders: list[str | Path]) -> HistoryResult:
+    """The history of the replays in ``folders`` (module docstring); nothing is written
+    (:meth:`HistoryResult.save`: ``history.json``, ``history.png``)."""
 
     entries = [_entry(Path(f), i) for i, f in enumerate(folders)]
     serials = {e["serial_number"] for e in entries if e["serial_number"]}
@@ -175,29 +216,9 @@ def run_history(folders: list[str], out_dir: str | Path) -> HistoryResult:
             f"the replays are of different instruments: serial numbers {', '.join(sorted(serials))}"
         )
     entries.sort(key=lambda e: (e["date"], e["order"]))
-    result = HistoryResult(
+    return HistoryResult(
         tuple(entries),
         control_chart([e["alpha_arcsec"] for e in entries]),
         control_chart([e["gamma_arcsec"] for e in entries]),
         serials.pop() if serials else "",
     )
-    out = ensure_dir(out_dir)
-    plt = pyplot()
-    fig, axes = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True)
-    x = np.arange(len(entries))
-    for ax, chart, sym in zip(axes, (result.alpha, result.gamma), ("α", "γ"), strict=True):
-        ax.plot(x, chart.values, "o-", ms=4, lw=0.8)
-        bad = sorted(set(chart.beyond) | set(chart.run))
-        ax.plot(
-            x[bad], np.asarray(chart.values)[bad], "o", ms=7, mfc="none", color="C3", label="out of control"
-        )
-        ax.axhline(chart.centre, color="k", lw=0.8)
-        for lim in (chart.lower, chart.upper):
-            ax.axhline(lim, color="C3", ls="--", lw=0.8)
-        ax.set_ylabel(f"{sym}, arcsec")
-        ax.legend(fontsize=7)
-    axes[1].set_xticks(x, [e["date"] or str(i) for i, e in enumerate(entries)], rotation=30, fontsize=7)
-    axes[0].set_title("α, γ per replay (exact solver) with Shewhart limits (dashed: centre ± 3σ)")
-    save_png(fig, out / "history.png")
-    write_json(out / "history.json", result.to_json())
-    return result

@@ -349,13 +349,15 @@ class LaunchStatistics:
         return self.solvers[solver]
 
     def to_json(self) -> dict[str, Any]:
-        """``launches``, ``frames``, ``ue_arcsec``, one object per solver, and the seed's table."""
+        """``launches``, ``frames``, ``ue_arcsec``, one object per solver, and the paper's table
+        (``paper_table_ue``; ``seed_table_ue``, the same, is its older name)."""
         return {
             "launches": self.launches,
             "frames": self.frames,
             "ue_arcsec": self.ue_arcsec,
             **{s: {a: v.to_json() for a, v in by.items()} for s, by in self.solvers.items()},
             "seed_table_ue": SEED_TABLE,
+            "paper_table_ue": SEED_TABLE,
             "seed_like_within": "within",
             "launch_means": [m.to_json() for m in self.means],
         }

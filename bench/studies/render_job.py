@@ -1,4 +1,5 @@
-"""Render frames of a bench to files: irradiance EXR, JSON sidecar, PNG preview.
+"""Render a frame of a bench, and its DN frame: a :class:`RenderResult`, whose ``save(dir)`` writes
+the irradiance EXR, a JSON sidecar, a PNG preview and the DN frame.
 
 Per frame ``<stem>``:
 
@@ -15,20 +16,22 @@ Per frame ``<stem>``:
 from __future__ import annotations
 
 import time
-from pathlib import Path
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from avubench.bench.config import BenchConfig
-from avubench.bench.output.files import ensure_dir, json_text, write_exr, write_json, write_png
+from avubench.bench.output.files import json_text, write_exr, write_png
 from avubench.bench.output.preview import preview_image
+from avubench.bench.output.result import Result
+from avubench.bench.output.table import Table
 from avubench.bench.truth import truth_record
 from avubench.optics.geometry import GimbalAngles
 from avubench.scenes.detector import detect_frame
 from avubench.scenes.render import IRRADIANCE_UNIT, RenderedFrame, render_frame
 
-__all__ = ["frame_summary", "render_to_files", "write_frame"]
+__all__ = ["RenderResult", "frame_summary", "run_render"]
 
 
 def frame_summary(frame: RenderedFrame, pixel_pitch_um: float) -> dict[str, Any]:
@@ -50,54 +53,96 @@ def frame_summary(frame: RenderedFrame, pixel_pitch_um: float) -> dict[str, Any]
     }
 
 
-def write_frame(
-    out_dir: Path, stem: str, bench: BenchConfig, frame: RenderedFrame, truth: dict[str, Any]
-) -> dict[str, Any]:
-    """Write one rendered frame's files, and its DN frame; returns its JSON record."""
+@dataclass(frozen=True)
+class RenderResult(Result):
+    """One rendered frame and its DN frame (module docstring): the frame (irradiance in W m⁻²,
+    ``img[row, col]``), the DN (uint16), the truth, render and sensor records, the bench as TOML,
+    and the timings (s; kept out of the files, so that a seed always gives the same bytes)."""
+
+    stem: str
+    frame: RenderedFrame = field(repr=False)
+    dn: np.ndarray = field(repr=False)
+    truth: dict[str, Any]
+    render: dict[str, Any]
+    sensor: dict[str, Any]
+    timing: dict[str, float]
+    bench_toml: str = field(repr=False)
+
+    @property
+    def file_names(self) -> dict[str, str]:
+        """The frame's files by role."""
+        s = self.stem
+        return {
+            "irradiance_exr": f"{s}.exr",
+            "record_json": f"{s}.json",
+            "preview_png": f"{s}.png",
+            "dn_png": f"{s}_dn.png",
+            "dn_exr": f"{s}_dn.exr",
+        }
+
+    def record(self) -> dict[str, Any]:
+        """The JSON sidecar: ``truth``, ``render``, ``sensor`` and ``files``."""
+        return {"truth": self.truth, "render": self.render, "sensor": self.sensor, "files": self.file_names}
+
+    def to_json(self) -> dict[str, Any]:
+        """:meth:`record` with the ``timing`` (what ``avubench render --json`` prints)."""
+        return {**self.record(), "timing": self.timing}
+
+    def tables(self) -> list[Table]:
+        """The files, the variant, the time, the ROI, and the analytic spot beside the rendered centroid."""
+        rend, truth = self.render, self.truth
+        values = {
+            **self.file_names,
+            "variant": rend["mitsuba_variant"],
+            "seconds": self.timing["render_s"],
+            "spp": rend["spp"],
+            "roi (x0, y0, w, h) px": [
+                rend["roi_x0_px"], rend["roi_y0_px"], rend["roi_width_px"], rend["roi_height_px"]
+            ],
+            "analytic spot (x, y) px": [truth["spot_x_px"], truth["spot_y_px"]],
+            "rendered centroid (x, y) px": [rend["centroid_x_px"], rend["centroid_y_px"]],
+            "flux, W": rend["flux_W"],
+        }  # fmt: skip
+        return [Table.of(f"rendered {self.stem}", ("key", "value"), list(values.items()))]
+
+    def files(self) -> dict[str, Any]:
+        """The frame's five files (module docstring)."""
+        names = self.file_names
+        attrs = {
+            "units": IRRADIANCE_UNIT,
+            "avubench_truth": json_text(self.truth, indent=None, ascii_only=True),
+            "avubench_render": json_text(self.render, indent=None, ascii_only=True),
+            "avubench_sensor": json_text(self.sensor, indent=None, ascii_only=True),
+            "avubench_bench": self.bench_toml,
+        }
+        roi = self.frame.roi
+        preview = preview_image(
+            self.frame.irradiance, (roi.x0, roi.y0, roi.width, roi.height), self.frame.spots
+        )
+        return {
+            names["irradiance_exr"]: lambda p: write_exr(p, self.frame.irradiance, attrs),
+            names["dn_exr"]: lambda p: write_exr(p, self.dn.astype(np.float32), {**attrs, "units": "DN"}),
+            names["dn_png"]: lambda p: write_png(p, self.dn),
+            names["preview_png"]: lambda p: write_png(p, preview),
+            names["record_json"]: json_text(self.record()) + "\n",
+        }
+
+
+def run_render(
+    bench: BenchConfig,
+    stem: str = "frame_0000",
+    gimbal: GimbalAngles | None = None,
+    **render_args: Any,
+) -> RenderResult:
+    """Render ``bench`` at ``gimbal`` (rad; default its own) and read it out with its detector; nothing
+    is written (:meth:`RenderResult.save`). ``render_args`` go to
+    :func:`avubench.scenes.render.render_frame` (``seed``, ``spp``, ``full``)."""
+    g = bench.gimbal_angles() if gimbal is None else gimbal
+    frame = render_frame(bench.instrument(g), bench.render_settings(), **render_args)
     t0 = time.perf_counter()
     det = detect_frame(bench.instrument(), frame.irradiance, frame.seed)
     t_sensor = time.perf_counter() - t0
     render = {**frame.metadata(), **frame_summary(frame, bench.camera.pixel_pitch_um)}
     sensor = {**det.info, "saturated_px": int(det.saturated.sum()), "sensor_seed": bench.sensor.sensor_seed}
-    files = {
-        "irradiance_exr": f"{stem}.exr",
-        "record_json": f"{stem}.json",
-        "preview_png": f"{stem}.png",
-        "dn_png": f"{stem}_dn.png",
-        "dn_exr": f"{stem}_dn.exr",
-    }
-    attrs = {
-        "units": IRRADIANCE_UNIT,
-        "avubench_truth": json_text(truth, indent=None, ascii_only=True),
-        "avubench_render": json_text(render, indent=None, ascii_only=True),
-        "avubench_sensor": json_text(sensor, indent=None, ascii_only=True),
-        "avubench_bench": bench.to_toml(),
-    }
-    write_exr(out_dir / files["irradiance_exr"], frame.irradiance, attrs)
-    write_exr(out_dir / files["dn_exr"], det.dn.astype(np.float32), {**attrs, "units": "DN"})
-    write_png(out_dir / files["dn_png"], det.dn)
-    roi = frame.roi
-    write_png(
-        out_dir / files["preview_png"],
-        preview_image(frame.irradiance, (roi.x0, roi.y0, roi.width, roi.height), frame.spots),
-    )
-    record = {"truth": truth, "render": render, "sensor": sensor, "files": files}
-    write_json(out_dir / files["record_json"], record)
-    # Timings stay out of the files, so that a seed always gives the same bytes.
     timing = {"render_s": frame.seconds, **frame.timings, "sensor_s": t_sensor}
-    timing["write_s"] = time.perf_counter() - t0 - t_sensor
-    return {**record, "timing": timing}
-
-
-def render_to_files(
-    bench: BenchConfig,
-    out_dir: str | Path,
-    stem: str = "frame_0000",
-    gimbal: GimbalAngles | None = None,
-    **render_args: Any,
-) -> dict[str, Any]:
-    """Render ``bench`` at ``gimbal`` (rad; default its own) and write the frame's files to ``out_dir``."""
-    out = ensure_dir(out_dir)
-    g = bench.gimbal_angles() if gimbal is None else gimbal
-    frame = render_frame(bench.instrument(g), bench.render_settings(), **render_args)
-    return write_frame(out, stem, bench, frame, truth_record(bench, g))
+    return RenderResult(stem, frame, det.dn, truth_record(bench, g), render, sensor, timing, bench.to_toml())

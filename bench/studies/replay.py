@@ -6,7 +6,8 @@ what it knows, :func:`avubench.pipeline.measure.known_spot` at the row's reading
 solvers at the readings and the passport), leaves out the rows it cannot use with the reason,
 and computes the campaign's statistics (:func:`bench.studies.launch.launch_statistics`) with
 "error" meaning *against the reference* of ``[acceptance]`` (there is no truth), then the
-verdict (:mod:`bench.studies.acceptance`). It writes into its folder:
+verdict (:mod:`bench.studies.acceptance`). It writes nothing; :meth:`ReplayResult.save` writes
+into a folder:
 
 - ``replay.json`` (the campaign's schema, ``launch_means`` included, plus the verdict, the
   bad rows, the flagged launches and the inputs' SHA-256);
@@ -23,10 +24,11 @@ Angles in arcsec; readings in deg in the files.
 from __future__ import annotations
 
 import hashlib
+import html
 import math
-import shutil
 from collections import Counter
 from dataclasses import dataclass, field
+from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +36,7 @@ import numpy as np
 
 from avubench.bench.config import BenchConfig
 from avubench.bench.output.progress import Progress, counter
+from avubench.bench.output.result import Result
 from avubench.bench.output.table import Column, Table
 from avubench.bench.studies.acceptance import Verdict, judge
 from avubench.bench.studies.campaign import CampaignResult
@@ -44,10 +47,21 @@ from avubench.optics.units import to_arcsec
 from avubench.pipeline.images import ImageError, RawLayout, load_image
 from avubench.pipeline.plugins import Plugin
 
-__all__ = ["ReplayResult", "measure_row", "residual_rows", "run_replay", "sha256_of"]
+__all__ = ["REPLAY_FILES", "ReplayResult", "measure_row", "residual_rows", "run_replay", "sha256_of"]
 
 #: Our columns in a replay's rows; an input column of the same name is kept as ``input_NAME``.
 SOLVERS = ("paper", "exact")
+
+#: The files of a replay's folder by role (``replay.json``'s ``files``; ``protocol_pdf`` is added
+#: where Chromium printed it).
+REPLAY_FILES = {
+    "json": "replay.json",
+    "frames": "frames.csv",
+    "residuals": "residuals.csv",
+    "bad_rows": "bad_rows.csv",
+    "report": "report.html",
+    "protocol": "protocol.html",
+}
 
 
 def sha256_of(path: str | Path) -> str:
@@ -60,8 +74,10 @@ def sha256_of(path: str | Path) -> str:
 
 
 @dataclass(frozen=True)
-class ReplayResult:
-    """A replay: the statistics, the good rows, the bad ones, the verdict, the inputs, the machine."""
+class ReplayResult(Result):
+    """A replay: the statistics, the good rows, the bad ones, the verdict, the inputs, the machine;
+    with ``simulate``, the campaign of the same protocol (``simulated``); ``outputs``: its files by
+    role (:data:`REPLAY_FILES`)."""
 
     statistics: LaunchStatistics
     rows: tuple[dict[str, Any], ...]
@@ -72,7 +88,7 @@ class ReplayResult:
     inputs: dict[str, str]
     machine: str
     simulated: CampaignResult | None = None
-    files: dict[str, str] = field(default_factory=dict)
+    outputs: dict[str, str] = field(default_factory=lambda: dict(REPLAY_FILES))
 
     @property
     def flagged_launches(self) -> list[dict[str, Any]]:
@@ -93,11 +109,141 @@ class ReplayResult:
             "acceptance": vars(acc).copy(),
             "instrument": self.instrument(),
             "inputs_sha256": self.inputs,
-            "files": self.files,
+            "files": self.outputs,
         }
         if self.simulated is not None:
             out["simulated"] = self.simulated.statistics.to_json()
         return out
+
+    def tables(self) -> list[Table]:
+        """The statistics, the launch means, the rows left out (if any) and the simulated campaign's."""
+        out = [self.statistics.table(), self.means_table()]
+        if self.bad_rows:
+            out.append(self.bad_rows_table())
+        if self.simulated is not None:
+            out.append(self.simulated.statistics.table().with_title("simulated campaign, same protocol"))
+        return out
+
+    def files(self) -> dict[str, Any]:
+        """The folder's files (module docstring) but ``protocol.pdf``, which :meth:`save` prints."""
+        from avubench.bench.output.files import json_text
+        from avubench.bench.output.tables_io import csv_text
+
+        names = self.outputs
+        figures = self.figures()
+        out: dict[str, Any] = {
+            names["frames"]: csv_text(list(self.rows)),
+            names["residuals"]: csv_text(residual_rows(list(self.rows))),
+            names["bad_rows"]: csv_text(
+                [b.to_json() for b in self.bad_rows], ("line", "launch", "reason", "detail")
+            ),
+            names["report"]: self.report_html(figures),
+            names["protocol"]: self.protocol_html(figures),
+            names["json"]: json_text(self.to_json()) + "\n",
+        }
+        if self.simulated is not None:
+            out["simulated"] = self.simulated.files()
+        return out
+
+    def stale_files(self) -> tuple[str, ...]:
+        """An earlier ``--simulate``'s campaign, where this replay has none."""
+        return ("simulated",) if self.simulated is None else ()
+
+    def save(self, folder: str | Path) -> Path:
+        """Write :meth:`files`, then ``protocol.pdf`` where headless Chromium prints it (``replay.json``
+        then names it); an earlier replay's PDF is removed where none is printed."""
+        import dataclasses
+
+        from avubench.bench.output.files import write_json
+        from avubench.bench.output.protocol import print_pdf
+
+        out = super().save(folder)
+        page = out / self.outputs["protocol"]
+        if print_pdf(page, page.with_suffix(".pdf")):
+            printed = dataclasses.replace(
+                self, outputs={**self.outputs, "protocol_pdf": page.with_suffix(".pdf").name}
+            )
+            write_json(out / self.outputs["json"], printed.to_json())
+        else:
+            page.with_suffix(".pdf").unlink(missing_ok=True)  # an earlier replay's PDF would not match
+        return out
+
+    def figures(self) -> list[tuple[str, str]]:
+        """The replay's plots (title, PNG data URI): the campaign's (against the reference), and with a
+        simulation the within-launch residuals (frame minus its launch's mean, exact solver) measured
+        beside simulated."""
+        from avubench.bench.output.report import figure_uri, launch_figures, pyplot
+
+        figs = launch_figures(self.rows, "reference", "reference")
+        if self.simulated is None:
+            return figs
+        plt = pyplot()
+        measured, simulated = residual_rows(list(self.rows)), residual_rows(
+            [r | {"line": i, "frame": "", "expected_x_px": 0.0, "expected_y_px": 0.0}
+             for i, r in enumerate(self.simulated.rows)]
+        )  # fmt: skip
+        fig, axes = plt.subplots(1, 2, figsize=(9, 3.2))
+        for ax, (ang, sym) in zip(axes, (("alpha", "α"), ("gamma", "γ")), strict=True):
+            col = f"exact_{ang}_residual_arcsec"
+            for name, rs in (("measured", measured), ("simulated", simulated)):
+                v = np.array([r[col] for r in rs], dtype=float)
+                ax.hist(
+                    v[np.isfinite(v)], bins=30, alpha=0.6, density=True, label=f"{name} ({len(rs)} frames)"
+                )
+            ax.set_xlabel(f"{sym} − its launch's mean, arcsec (exact)")
+            ax.legend(fontsize=8)
+        figs.append(("simulated beside measured: frames about their launch's mean", figure_uri(fig)))
+        return figs
+
+    def report_html(self, figures: list[tuple[str, str]] | None = None) -> str:
+        """The replay's report: the verdict, the campaign's table and plots (``figures``, default
+        :meth:`figures`), the launch means, the rows left out, and a simulation's statistics beside."""
+        from avubench.bench.output.report import html_table, img_html, page_html
+
+        stats = self.statistics
+        figs = self.figures() if figures is None else figures
+        parts = [
+            f"<h1>avubench replay</h1><p>{stats.launches} launches, {stats.frames} good rows, "
+            f"{len(self.bad_rows)} left out; bias: against the reference of [acceptance]; "
+            f"1 у.е. = {stats.ue_arcsec:g}″; machine: {html.escape(self.machine)}</p>",
+            self.verdict.html(),
+            html_table(stats.table(), "Stability, у.е."),
+            html_table(self.means_table()),
+        ]
+        if self.simulated is not None:
+            t = self.simulated.statistics.table()
+            parts.append(html_table(t, "Simulated campaign, same protocol and bench, у.е."))
+        if self.bad_rows:
+            parts.append(html_table(self.bad_rows_table()))
+        parts += [img_html(title, uri) for title, uri in figs]
+        return page_html("avubench replay", parts)
+
+    def protocol_html(self, figures: list[tuple[str, str]] | None = None) -> str:
+        """The printable acceptance protocol (:mod:`avubench.bench.output.protocol`), with ``figures``
+        (default :meth:`figures`)."""
+        from avubench.bench.output.protocol import printable_html
+        from avubench.bench.output.report import html_table, img_html
+
+        acc = self.bench.acceptance
+        date = acc.test_date or datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+        serial = acc.serial_number or "(no serial number given)"
+        parts = [
+            f"<h1>Calibration protocol: ПО АВУ {html.escape(serial)}</h1>",
+            "<p>Autocollimation calibration of the mounting α, γ (avubench replay). "
+            f"Date: {html.escape(date)}. Operator: {html.escape(acc.operator or '—')}. "
+            f"Machine: {html.escape(self.machine)}.</p>",
+            self.verdict.html(),
+            html_table(self.acceptance_table(), "Acceptance criteria (exact solver)"),
+            html_table(self.instrument_table(), "Instrument (what the stand knows)"),
+            html_table(self.inputs_table(), "Inputs"),
+            html_table(self.statistics.table(), "Stability, у.е."),
+            html_table(self.means_table(), "Launch means against the tolerances"),
+        ]
+        if self.bad_rows:
+            parts.append(html_table(self.bad_rows_table()))
+        parts += [img_html(title, uri) for title, uri in (self.figures() if figures is None else figures)]
+        parts.append("<p>Signature: ______________________</p>")
+        return printable_html(f"protocol {serial}", parts)
 
     def instrument(self) -> dict[str, Any]:
         """What the stand knows of the instrument: serial, nominal mounting, passport, bores, camera."""
@@ -307,20 +453,17 @@ def _sort_key(r: dict[str, Any]) -> tuple[Any, ...]:
 def run_replay(
     bench: BenchConfig,
     folder: str | Path,
-    out_dir: str | Path,
     method: str | Plugin = "mle",
     simulate: bool = False,
     progress: Progress | None = None,
 ) -> ReplayResult:
-    """Replay the launch folder ``folder`` on ``bench`` (what the stand knows) into ``out_dir``.
+    """Replay the launch folder ``folder`` on ``bench`` (what the stand knows); nothing is written
+    (:meth:`ReplayResult.save`).
 
-    Bad input (no launch.csv, missing columns, no good row at all) raises :class:`ValueError`
-    before anything is written. ``progress`` hears of each row (stage ``"replay"``)."""
-    from avubench.bench.output.files import ensure_dir, write_json
+    ``simulate``: also run a campaign of the same protocol (no budget) on the bench. Bad input (no
+    launch.csv, missing columns, no good row at all) raises :class:`ValueError`. ``progress``
+    hears of each row (stage ``"replay"``)."""
     from avubench.bench.output.machine import machine_description
-    from avubench.bench.output.protocol import write_protocol
-    from avubench.bench.output.report import replay_report
-    from avubench.bench.output.tables_io import write_rows_csv
     from avubench.bench.studies.campaign import run_campaign
 
     src = Path(folder)
@@ -359,30 +502,7 @@ def run_replay(
         inputs[f"frames ({len(frames)}, SHA-256 of their sorted 'hash  path' lines)"] = hashlib.sha256(
             "\n".join(frames).encode("utf-8")
         ).hexdigest()
-    out = ensure_dir(out_dir)
-    sim = None
-    if simulate:
-        sim = run_campaign(bench, len(good), out / "simulated", method, with_budget=False, progress=progress)
-    elif (out / "simulated" / "campaign.json").is_file():  # an earlier --simulate's, not this replay's
-        shutil.rmtree(out / "simulated")
-    names = {
-        "json": "replay.json",
-        "frames": "frames.csv",
-        "residuals": "residuals.csv",
-        "bad_rows": "bad_rows.csv",
-        "report": "report.html",
-        "protocol": "protocol.html",
-    }
-    result = ReplayResult(
-        stats, tuple(rows), tuple(bad), good, verdict, bench, inputs, machine_description(), sim, names
+    sim = run_campaign(bench, len(good), method, progress=progress) if simulate else None
+    return ReplayResult(
+        stats, tuple(rows), tuple(bad), good, verdict, bench, inputs, machine_description(), sim
     )
-    write_rows_csv(rows, out / names["frames"])
-    write_rows_csv(residual_rows(rows), out / names["residuals"])
-    write_rows_csv(
-        [b.to_json() for b in bad], out / names["bad_rows"], ("line", "launch", "reason", "detail")
-    )
-    figures = replay_report(out / names["report"], result)
-    if write_protocol(out / names["protocol"], result, figures):
-        names["protocol_pdf"] = "protocol.pdf"
-    write_json(out / names["json"], result.to_json())
-    return result

@@ -33,28 +33,26 @@ from __future__ import annotations
 
 import csv
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from avubench.bench.output.files import ensure_dir, write_json
-from avubench.bench.output.plots import plot_score
 from avubench.bench.output.records import Record
-from avubench.bench.output.report import scorecard_report
+from avubench.bench.output.result import Result
 from avubench.bench.output.table import Table
-from avubench.bench.output.tables_io import write_rows_csv
 from avubench.bench.studies.dataset_reader import Dataset, load_dataset
 from avubench.pipeline.crb import crb
 from avubench.pipeline.measure import gimbal_of_truth
+from avubench.pipeline.plugins import Plugin
 from avubench.pipeline.solve import solve_spot
 from avubench.scenes.detector import photo_electrons
 
 __all__ = [
     "FRAME_COLUMNS", "SCORE_FILES", "FrameBound", "MethodScore", "Scorecard", "frame_bound", "frame_row",
-    "read_results", "score_results", "score_rows", "solved_errors", "write_scorecard",
+    "read_results", "score_centroids", "score_results", "score_rows", "solved_errors",
 ]  # fmt: skip
 
 #: Columns of the per-frame CSV of a score.
@@ -87,8 +85,9 @@ class MethodScore(Record):
 
 
 @dataclass(frozen=True)
-class Scorecard(Record):
-    """The scores of one or more methods on one dataset, and the per-frame rows (in their CSV)."""
+class Scorecard(Result):
+    """The scores of one or more methods on one dataset, and the per-frame rows (in their CSV);
+    ``save(dir)`` writes :data:`SCORE_FILES`."""
 
     JSON_SKIP = ("rows",)
 
@@ -109,6 +108,26 @@ class Scorecard(Record):
               s.alpha_rms_arcsec, s.gamma_rms_arcsec, s.time_per_frame_s)
              for name, s in self.methods.items()],
         )  # fmt: skip
+
+    def tables(self) -> list[Table]:
+        """:meth:`table`."""
+        return [self.table()]
+
+    def files(self) -> dict[str, Any]:
+        """:data:`SCORE_FILES`: the per-frame CSV, the two plots, ``score.json`` and ``score.html``."""
+        from avubench.bench.output.files import json_text
+        from avubench.bench.output.plots import plot_score
+        from avubench.bench.output.report import scorecard_html
+        from avubench.bench.output.tables_io import csv_text
+
+        rows = list(self.rows)
+        plots = plot_score(rows)
+        return {
+            "score_frames.csv": csv_text(rows, FRAME_COLUMNS),
+            **dict(plots),
+            "score.json": json_text(self.to_json()) + "\n",
+            "score.html": scorecard_html(self.table(), plots, self.dataset, self.suite),
+        }
 
 
 @dataclass(frozen=True)
@@ -243,33 +262,80 @@ def read_results(path: str | Path) -> dict[str, tuple[float, float, float]]:
     return out
 
 
-def write_scorecard(card: Scorecard, out_dir: str | Path) -> tuple[str, ...]:
-    """Write :data:`SCORE_FILES` for ``card`` into ``out_dir``; their names."""
-    out = ensure_dir(out_dir)
-    rows = list(card.rows)
-    write_rows_csv(rows, out / "score_frames.csv", FRAME_COLUMNS)
-    plots = plot_score(rows, out)
-    write_json(out / "score.json", card.to_json())
-    scorecard_report(out / "score.html", card.table(), plots, card.dataset, card.suite)
-    return SCORE_FILES
+#: What :func:`score_results` scores: a results CSV, a mapping stem → (x_px, y_px[, sigma_px]),
+#: or a centroid method (a name, a ``fn(frame, hint)``, a :class:`~avubench.pipeline.plugins.Plugin`).
+Results = str | Path | Mapping[str, Sequence[float]] | Callable[..., Any] | Plugin
 
 
-def score_results(dataset: str | Path, results: str | Path, out_dir: str | Path | None = None) -> Scorecard:
-    """Score the results file ``results`` against ``dataset`` (module docstring); with ``out_dir``,
-    write :data:`SCORE_FILES` there."""
-    ds = load_dataset(dataset)
-    got = read_results(results)
-    name = Path(results).stem
+def _is_method(results: Any) -> bool:
+    if isinstance(results, (Plugin,)) or (callable(results) and not isinstance(results, (str, Path))):
+        return True
+    if isinstance(results, str):
+        from avubench.pipeline.centroids import METHODS
+
+        p = Path(results)
+        return not (p.suffix.lower() == ".csv" or p.is_file()) and (results in METHODS or ":" in results)
+    return False
+
+
+def score_centroids(
+    ds: Dataset,
+    centroids: Mapping[str, Sequence[float]],
+    name: str,
+    where: str = "results",
+    label: str | None = None,
+) -> Scorecard:
+    """Score ``centroids`` (stem → (x_px, y_px[, sigma_px])) against ``ds``'s truth (module
+    docstring), under method name ``name``; a stem not in the set is a :class:`ValueError` that
+    names ``where``. ``label``: the dataset's name in the scorecard (default its folder)."""
+    label = str(ds.root) if label is None else label
+    got = {k: tuple(float(x) for x in v) for k, v in centroids.items()}
+    bad = [k for k, v in got.items() if len(v) not in (2, 3)]
+    if bad:
+        raise ValueError(f"{where}: {bad[0]!r} has {len(got[bad[0]])} values; give (x_px, y_px[, sigma_px])")
     stems = {ds.truth(i)["stem"] for i in range(len(ds))}
     unknown = sorted(set(got) - stems)
     if unknown:
-        raise ValueError(f"{results}: frames not in {dataset}: {', '.join(unknown[:5])}")
+        raise ValueError(f"{where}: frames not in {label}: {', '.join(unknown[:5])}")
     rows = []
     for i in range(len(ds)):
         v = got.get(ds.truth(i)["stem"])
-        xy, sigma = ((v[0], v[1]), v[2]) if v else (None, math.nan)
+        xy, sigma = ((v[0], v[1]), (v[2] if len(v) == 3 else math.nan)) if v else (None, math.nan)
         rows.append(frame_row(ds, i, name, xy, sigma, frame_bound(ds, i), solved_errors(ds, i, xy)))
-    card = Scorecard(str(dataset), ds.suite, score_rows(rows), tuple(rows))
-    if out_dir is not None:
-        write_scorecard(card, out_dir)
-    return card
+    return Scorecard(label, ds.suite, score_rows(rows), tuple(rows))
+
+
+def score_results(dataset: str | Path | Dataset, results: Results, name: str | None = None) -> Scorecard:
+    """Score ``results`` against the truth of ``dataset`` (a folder, or a loaded
+    :class:`~avubench.bench.studies.dataset_reader.Dataset`); nothing is written
+    (:meth:`Scorecard.save` writes :data:`SCORE_FILES`).
+
+    ``results``: a results CSV (module docstring; named by its stem), a mapping stem →
+    (x_px, y_px[, sigma_px]) (named ``"results"``), or a centroid method, run on every DN frame
+    (a built-in name, ``MODULE:FUNCTION``, ``exec:COMMAND``, a ``fn(frame, hint)`` or a plug-in;
+    named by its name, with its time per frame). ``name`` renames it in the scorecard.
+    """
+    ds = dataset if isinstance(dataset, Dataset) else load_dataset(dataset)
+    label = str(ds.root) if isinstance(dataset, Dataset) else str(dataset)
+    if _is_method(results):
+        from avubench.bench.studies.centroid_eval import dataset_scorecard, evaluate_dataset
+        from avubench.bench.studies.methods import method_of
+
+        method: Any = results
+        if isinstance(results, str):
+            method = method_of(results)
+        elif not isinstance(results, Plugin):
+            method = Plugin(name or getattr(results, "__name__", "method"), results)
+        if name is not None and isinstance(method, Plugin) and method.name != name:
+            method = Plugin(name, method.fn)
+        seconds: dict[str, float] = {}
+        rows = evaluate_dataset(ds, [method], seconds=seconds)
+        card = dataset_scorecard(ds, rows, 1, seconds, label)
+        if name is not None and isinstance(method, str) and method != name:
+            rows_ = tuple(r | {"method": name} for r in card.rows)
+            card = Scorecard(card.dataset, card.suite, score_rows(rows_, {name: seconds[method]}), rows_)
+        return card
+    if isinstance(results, Mapping):
+        return score_centroids(ds, results, name or "results", label=label)
+    path = Path(results)  # type: ignore[arg-type]
+    return score_centroids(ds, read_results(path), name or path.stem, str(results), label)

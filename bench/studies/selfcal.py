@@ -18,16 +18,17 @@ values, before anything is rendered.
 attitude through the campaign's frame (:func:`avubench.bench.studies.launch.run_frame`: the
 platform's jitter, the angle sensors' noise and quantisation, the source's flicker, all of
 ``[campaign]``; the readings carry the ``[selfcal]`` zero offsets), fits the ``estimate``
-parameters by :func:`avubench.optics.selfcal.fit` from the nominal values, and writes
-``selfcal.json``, ``selfcal_frames.csv`` and ``selfcal.html``. Angles in arcsec, spots in px.
+parameters by :func:`avubench.optics.selfcal.fit` from the nominal values, and returns a
+:class:`SelfcalResult`, whose ``save(dir)`` writes ``selfcal.json``, ``selfcal_frames.csv`` and
+``selfcal.html``. Angles in arcsec, spots in px.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import html
 import math
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -35,6 +36,7 @@ import numpy as np
 from avubench.bench.config import BenchConfig
 from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import Progress, counter
+from avubench.bench.output.result import Result
 from avubench.bench.output.table import Column, Table
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.selfcal import (
@@ -245,7 +247,7 @@ def plan_selfcal(bench: BenchConfig) -> SelfcalPlan:
 
 
 @dataclass(frozen=True)
-class SelfcalResult:
+class SelfcalResult(Result):
     """The plan, the fit, the truth, the frames' rows, the autodiff check and the machine."""
 
     plan: SelfcalPlan
@@ -305,6 +307,94 @@ class SelfcalResult:
             f"{self.fit.info.condition_number:.3g}; {self.sensitivities}",
         )
 
+    def tables(self) -> list[Table]:
+        """:meth:`table`."""
+        return [self.table()]
+
+    def files(self) -> dict[str, Any]:
+        """``selfcal_frames.csv``, ``selfcal.html`` and ``selfcal.json``."""
+        from avubench.bench.output.files import json_text
+        from avubench.bench.output.tables_io import csv_text
+
+        return {
+            "selfcal_frames.csv": csv_text(list(self.rows)),
+            "selfcal.html": self.report_html(),
+            "selfcal.json": json_text(self.to_json()) + "\n",
+        }
+
+    def report_html(self) -> str:
+        """The self-calibration report: the estimates beside the truth, the expected σ of the plan, the
+        attitudes' spots on the CCD with their lit share, the frames' normalised residuals, and the
+        covariance ellipses of the estimates."""
+        from avubench.bench.output.report import figure_uri, html_table, img_html, page_html, pyplot
+
+        result = self
+        plt = pyplot()
+        plan, fit, rows = result.plan, result.fit, result.rows
+        fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
+        ax = axes[0]
+        xs = np.array([a.spot_px[0] for a in plan.attitudes])
+        ys = np.array([a.spot_px[1] for a in plan.attitudes])
+        sc = ax.scatter(
+            xs, ys, c=[a.lit_fraction for a in plan.attitudes], cmap="viridis", vmin=0, vmax=1, s=60
+        )
+        fig.colorbar(sc, ax=ax, label="share of the beam returned")
+        mx = np.array([r["x_px"] for r in rows], dtype=float)
+        my = np.array([r["y_px"] for r in rows], dtype=float)
+        ax.plot(mx, my, "k.", ms=2, label="measured spots")
+        ax.set_xlabel("x_px (column)")
+        ax.set_ylabel("y_px (row)")
+        ax.invert_yaxis()
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.legend(fontsize=8)
+        ax.set_title("attitudes: expected spots on the CCD")
+        ax = axes[1]
+        zx = np.array([r["normalised_x"] for r in rows], dtype=float)
+        zy = np.array([r["normalised_y"] for r in rows], dtype=float)
+        ax.plot(zx, ".", ms=3, label="whitened residual 1")
+        ax.plot(zy, ".", ms=3, label="whitened residual 2")
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.set_xlabel("frame")
+        ax.set_ylabel("residual / σ")
+        ax.legend(fontsize=8)
+        ax.set_title(f"residuals (χ²/dof = {fit.chi2_reduced:.3f})")
+        parts = [
+            "<h1>avubench: self-calibration</h1>",
+            f"<p>{len(plan.attitudes)} attitudes × {plan.frames_per_attitude} frames, each rendered, read by "
+            f"the detector and measured by the pipeline; {result.failed_frames} frames failed. "
+            f"{html.escape(result.sensitivities)}. Machine: {html.escape(result.machine)}</p>",
+            html_table(result.table(), "Estimates against truth"),
+            html_table(plan.table(), "The plan's expected σ (before rendering)"),
+            img_html("attitudes and residuals", figure_uri(fig)),
+        ]
+        names = fit.names
+        pairs = [(i, j) for i in range(len(names)) for j in range(i + 1, len(names))][:3]
+        sigma = fit.sigma
+        pairs = [(i, j) for i, j in pairs if sigma[names[i]] is not None and sigma[names[j]] is not None]
+        if pairs:
+            fig, axes = plt.subplots(1, len(pairs), figsize=(3.6 * len(pairs), 3.4), squeeze=False)
+            for ax, (i, j) in zip(axes[0], pairs, strict=True):
+                idx = [i, j]
+                m = fit.values[idx]
+                cov = fit.covariance[np.ix_(idx, idx)]
+                for k, ls in ((1.0, "-"), (2.0, "--"), (3.0, ":")):
+                    _ellipse(ax, m, cov, k, color="C0", ls=ls, lw=1)
+                ax.plot(*m, "C0o", ms=4, label="estimate")
+                ax.plot(result.truth[names[i]], result.truth[names[j]], "rx", ms=8, label="truth")
+                ax.set_xlabel(PARAMETERS[names[i]].key)
+                ax.set_ylabel(PARAMETERS[names[j]].key)
+                ax.legend(fontsize=7)
+            parts.append(img_html("covariance ellipses (1, 2, 3 σ) about the estimates", figure_uri(fig)))
+        return page_html("avubench selfcal", parts)
+
+
+def _ellipse(ax: Any, mean: np.ndarray, cov: np.ndarray, k: float, **kw: Any) -> None:
+    """The ``k``-σ ellipse of 2 × 2 covariance ``cov`` about ``mean`` on ``ax``."""
+    lam, V = np.linalg.eigh(cov)
+    t = np.linspace(0.0, 2.0 * math.pi, 100)
+    pts = V @ (k * np.sqrt(np.clip(lam, 0.0, None))[:, None] * np.vstack([np.cos(t), np.sin(t)]))
+    ax.plot(mean[0] + pts[0], mean[1] + pts[1], **kw)
+
 
 def _frame_draws(bench: BenchConfig, plan: SelfcalPlan) -> list[Any]:
     """The frames at each attitude: jitter, sensor noise + zero offsets, quantisation, flicker, seed."""
@@ -347,17 +437,13 @@ def _autodiff_check(model: SelfcalModel, x: np.ndarray, readings: list[GimbalAng
 
 def run_selfcal(
     bench: BenchConfig,
-    out_dir: str | Path,
     method: str | Plugin = "mle",
     progress: Progress | None = None,
 ) -> SelfcalResult:
-    """Plan, render and measure every frame, fit, and write the files (module docstring)."""
-    from avubench.bench.output.files import ensure_dir, write_json
-    from avubench.bench.output.report import selfcal_report
-    from avubench.bench.output.tables_io import write_rows_csv
+    """Plan, render and measure every frame, and fit (module docstring); nothing is written
+    (:meth:`SelfcalResult.save`: ``selfcal.json``, ``selfcal_frames.csv``, ``selfcal.html``)."""
     from avubench.bench.studies.launch import run_frame
 
-    out = ensure_dir(out_dir)
     plan = plan_selfcal(bench)
     draws = _frame_draws(bench, plan)
     step = counter(progress, "selfcal", len(draws))
@@ -398,7 +484,4 @@ def run_selfcal(
         plan, result_fit, truth_of(bench), tuple(rows), len(rows) - len(good), tuple(ok), tuple(bad),
         _autodiff_check(model, result_fit.values, readings), machine_description(),
     )  # fmt: skip
-    write_rows_csv(list(rows), out / "selfcal_frames.csv")
-    selfcal_report(out / "selfcal.html", result)
-    write_json(out / "selfcal.json", result.to_json())
     return result

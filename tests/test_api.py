@@ -1,0 +1,163 @@
+"""The Python API (issue 22): its docstrings' Examples run, the issue's snippet runs, studies write
+nothing until ``save``, and ``save(dir)`` writes what the CLI writes."""
+
+from __future__ import annotations
+
+import doctest
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import pytest
+
+import avubench as ab
+from avubench import api
+from avubench.bench.cli import main
+from avubench.bench.config import load_bench
+from avubench.bench.limits import LIMITS, check_count
+from avubench.bench.output.table import Column, Table
+from avubench.bench.studies.dataset import plan_frames, run_dataset
+
+#: A small bench: a 64 × 64 CCD about the spot, few samples, one frame per segment.
+TINY = {"camera.width_px": 64, "camera.height_px": 64, "render.spp": 49}
+CAMPAIGN = {"campaign.frames_per_segment": 1}
+
+
+def _files(root: Path) -> set[str]:
+    return {str(p.relative_to(root)) for p in root.rglob("*")}
+
+
+@pytest.fixture(scope="module")
+def tiny_set(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("api") / "set"
+    bench = load_bench().with_values(TINY)
+    run_dataset(bench, root, plan_frames(bench, 2, "random", seed=3), workers=1)
+    return root
+
+
+def test_the_api_s_examples_run_as_doctests(tmp_path, monkeypatch):
+    """In name order, as doctest runs them: score's reads the set that dataset's made."""
+    monkeypatch.chdir(tmp_path)  # the examples' folders ("set/") are made here
+    res = doctest.testmod(api, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE, verbose=False)
+    assert res.attempted >= 20 and res.failed == 0
+
+
+def test_every_api_function_has_numpydoc_sections_with_examples():
+    for name in api.__all__:
+        fn = getattr(api, name)
+        if not callable(fn):
+            continue
+        doc = fn.__doc__ or ""
+        assert "Returns\n    -------" in doc and "Examples\n    --------" in doc, name
+        assert getattr(ab, name) is fn  # re-exported by the package
+
+
+def test_import_avubench_stays_cheap():
+    heavy = ("numpy", "mitsuba", "avubench.api")
+    code = f"import sys, avubench; print(sorted(m for m in {heavy!r} if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+
+
+def test_the_issue_s_snippet_runs_and_campaign_and_score_leave_no_file(tiny_set, tmp_path, monkeypatch):
+    """The snippet of issue 22, on the small bench; campaign() and score() write nothing in the
+    working folder or the temporary folder (a private one here, so that other processes' files do
+    not count); save() then writes the campaign's files."""
+    work, tmp = tmp_path / "work", tmp_path / "tmp"
+    work.mkdir()
+    tmp.mkdir()
+    (work / "set").symlink_to(tiny_set, target_is_directory=True)
+    monkeypatch.chdir(work)
+    monkeypatch.setenv("TMPDIR", str(tmp))
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp))
+    before = (_files(work), _files(tmp))
+    bench = ab.load_bench(set={"render.spp": 81, **TINY})
+    frame = ab.render(bench, seed=5)
+    m = ab.measure(bench, ab.detect(bench, frame, seed=6).dn)
+    dx, dy = m.centroid.x - frame.truth["spot_x_px"], m.centroid.y - frame.truth["spot_y_px"]
+    assert abs(dx) < 0.3 and abs(dy) < 0.3
+    camp = ab.campaign(bench.with_values(CAMPAIGN), launches=2)
+    card = ab.score(ab.open_dataset("set/"), {"frame_000000": (32.1, 31.7)}, name="mine")
+    assert (_files(work), _files(tmp)) == before  # nothing written by the studies
+    assert camp.statistics.launches == 2 and camp.budget is None  # no budget unless asked
+    assert card.methods["mine"].frames == 2 and card.methods["mine"].failures == 1
+    camp.save("out/")
+    assert sorted(os.listdir("out")) == ["campaign.json", "frames.csv", "report.html", "table.toml"]
+    data = json.loads(Path("out/campaign.json").read_text())
+    assert data["paper_table_ue"] == data["seed_table_ue"] and data["launches"] == 2
+
+
+def _without(obj, keys=("machine",)):
+    if isinstance(obj, dict):
+        return {k: _without(v, keys) for k, v in obj.items() if k not in keys}
+    if isinstance(obj, list):
+        return [_without(v, keys) for v in obj]
+    return obj
+
+
+def test_a_campaign_saved_writes_the_files_and_json_of_the_cli(tmp_path):
+    sets = [f"--set={k}={v}" for k, v in {**TINY, **CAMPAIGN}.items()]
+    assert main(["campaign", "--launches", "2", "--no-budget", "--out", str(tmp_path / "cli"), *sets]) == 0
+    result = ab.campaign(load_bench().with_values({**TINY, **CAMPAIGN}), 2)
+    result.save(tmp_path / "api")
+    assert _files(tmp_path / "api") == _files(tmp_path / "cli")
+    for name in ("campaign.json",):
+        cli, mine = (json.loads((tmp_path / d / name).read_text()) for d in ("cli", "api"))
+        assert _without(mine) == _without(cli)
+    for name in ("frames.csv", "table.toml"):
+        assert (tmp_path / "api" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes()
+    assert result.to_json()["launches"] == 2 and "<table>" in result._repr_html_()
+
+
+def test_a_scorecard_saved_writes_the_files_and_json_of_the_cli(tiny_set, tmp_path):
+    results = tmp_path / "mine.csv"
+    results.write_text("stem,x_px,y_px\nframe_000000,32.1,31.7\nframe_000001,31.9,32.2\n")
+    assert main(["score", str(tiny_set), str(results), "--out", str(tmp_path / "cli")]) == 0
+    card = ab.score(str(tiny_set), results)
+    card.save(tmp_path / "api")
+    assert _files(tmp_path / "api") == _files(tmp_path / "cli")
+    cli, mine = (json.loads((tmp_path / d / "score.json").read_text()) for d in ("cli", "api"))
+    assert mine == cli and list(mine["methods"]) == ["mine"]
+    frames = (tmp_path / "api" / "score_frames.csv").read_bytes()
+    assert frames == (tmp_path / "cli" / "score_frames.csv").read_bytes()
+    # The same centroids as a mapping score the same.
+    mapped = ab.score(ab.open_dataset(tiny_set), {"frame_000000": (32.1, 31.7), "frame_000001": (31.9, 32.2)})
+    assert mapped.methods["results"] == card.methods["mine"]
+
+
+def test_score_runs_a_centroid_method_by_name_and_as_a_callable(tiny_set):
+    by_name = ab.score(tiny_set, "com")
+    assert list(by_name.methods) == ["com"] and by_name.methods["com"].failures == 0
+    assert by_name.methods["com"].time_per_frame_s is not None
+
+    def candidate(frame, hint):
+        return hint[0], hint[1]  # the detected candidate's pixel
+
+    card = ab.score(tiny_set, candidate, name="peak")
+    s = card.methods["peak"]
+    assert list(card.methods) == ["peak"] and s.frames == 2 and s.failures == 0 and s.rms_px < 1.0
+
+
+def test_library_errors_name_the_parameter_and_the_cli_its_flag(capsys, tmp_path):
+    with pytest.raises(ValueError, match="^launches must be at least 1; got 0$"):
+        ab.campaign(load_bench(), 0)
+    with pytest.raises(ValueError, match="^workers must be at least 1"):
+        ab.budget(load_bench(), workers=0)
+    with pytest.raises(ValueError, match=f"^launches 10,001 is more than the {LIMITS['launches']:,}"):
+        check_count("launches", 10_001)
+    assert check_count("frames", LIMITS["frames"]) == LIMITS["frames"]
+    assert main(["compare", "--out", str(tmp_path), "--launches", "0"]) == 2
+    assert "avubench: error: --launches must be at least 1; got 0" in capsys.readouterr().err
+
+
+def test_a_table_prints_as_plain_text_and_as_html():
+    t = Table.of("spots", ("name", Column("x", "px")), [("main", 511.25), ("ghost", None)], note="a note")
+    text = str(t).splitlines()
+    assert text[0] == "spots" and text[1].split() == ["name", "x,", "px"]
+    assert text[3].startswith("main") and text[3].endswith("511.250000") and text[-1] == "a note"
+    assert len(text[3]) == len(text[2])  # the numbers right-aligned under the rule
+    html = t._repr_html_()
+    assert html == t.to_html() and "<td>511.250</td>" in html and "<td>—</td>" in html
