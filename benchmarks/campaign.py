@@ -95,7 +95,7 @@ def main() -> int:
     print(f"campaign: {args.launches} launches, {frames} frames, with its budget; overrides: {args.set}")
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        run_campaign(bench, args.launches, Path(tmp) / "new", workers=args.workers)
+        run_campaign(bench, args.launches, budget=True, workers=args.workers).save(Path(tmp) / "new")
         new = time.perf_counter() - t0
         print(f"this tree, {args.workers} workers: {new:.1f} s ({new / 60:.2f} min)")
         if args.old:

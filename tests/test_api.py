@@ -142,9 +142,9 @@ def test_score_runs_a_centroid_method_by_name_and_as_a_callable(tiny_set):
 
 
 def test_library_errors_name_the_parameter_and_the_cli_its_flag(capsys, tmp_path):
-    with pytest.raises(ValueError, match="^launches must be at least 1; got 0$"):
+    with pytest.raises(ValueError, match=r"^launches must be at least 1; got 0$"):
         ab.campaign(load_bench(), 0)
-    with pytest.raises(ValueError, match="^workers must be at least 1"):
+    with pytest.raises(ValueError, match=r"^workers must be at least 1"):
         ab.budget(load_bench(), workers=0)
     with pytest.raises(ValueError, match=f"^launches 10,001 is more than the {LIMITS['launches']:,}"):
         check_count("launches", 10_001)

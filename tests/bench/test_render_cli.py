@@ -76,12 +76,13 @@ def test_a_dark_frames_record_is_strict_json(tmp_path):
     # Issue 11, item 7: a frame whose return misses the pupil had a bare NaN centre of mass.
     from avubench.bench.config import load_bench
     from avubench.bench.studies.dataset import offsets_for_spot
-    from avubench.bench.studies.render_job import render_to_files
+    from avubench.bench.studies.render_job import run_render
 
     bench = load_bench(overrides=["render.spp=49", "sensor_models.diffraction=false"])
     d_phi, d_psi = offsets_for_spot(bench, (900.0, 512.0))  # on the CCD, outside the lit field
-    rec = render_to_files(bench, tmp_path, gimbal=bench.gimbal_angles().offset(d_phi, d_psi, 0.0))
-    text = (tmp_path / rec["files"]["record_json"]).read_text()
+    rec = run_render(bench, gimbal=bench.gimbal_angles().offset(d_phi, d_psi, 0.0))
+    rec.save(tmp_path)
+    text = (tmp_path / rec.file_names["record_json"]).read_text()
     record = json.loads(text, parse_constant=lambda c: pytest.fail(f"non-standard JSON constant {c}"))
     assert record["render"]["flux_W"] == 0.0 and record["render"]["centroid_x_px"] is None
     assert record["truth"]["spot_in_frame"] and not record["truth"]["spot_lit"]

@@ -12,14 +12,13 @@ import subprocess
 import numpy as np
 import pytest
 
+import avubench as ab
 from avubench.bench.cli import main
 from avubench.bench.config import load_bench
 from avubench.bench.output import protocol
 from avubench.bench.studies.acceptance import judge
-from avubench.bench.studies.campaign import run_campaign
 from avubench.bench.studies.history import RUN, control_chart
 from avubench.bench.studies.launch import launch_statistics
-from avubench.bench.studies.replay import run_replay
 from avubench.pipeline.images import ImageError, RawLayout, load_image
 
 #: 2 launches × 2 segments × 2 frames on a 128² CCD: 8 frames, about a second.
@@ -42,8 +41,15 @@ PASS = [
 def saved(tmp_path_factory):
     """A tiny campaign saved with its frames, and its campaign.json."""
     out = tmp_path_factory.mktemp("campaign")
-    run_campaign(load_bench(overrides=TINY), 2, out, with_budget=False, save_frames=True)
+    ab.campaign(load_bench(overrides=TINY), 2, frames_dir=out).save(out)
     return out, json.loads((out / "campaign.json").read_text())
+
+
+def _replay(bench, folder, out, **kw):
+    """The replay of ``folder`` on ``bench`` through the API, saved into ``out``."""
+    result = ab.replay(folder, bench, **kw)
+    result.save(out)
+    return result
 
 
 @pytest.fixture
@@ -155,7 +161,7 @@ def test_bad_rows_are_left_out_with_their_reason_and_a_thin_launch_is_flagged(sa
     ]
     _write(folder, rows + extra)
     bench = load_bench(folder / "bench.toml", ["acceptance.min_good_frames=2"])
-    result = run_replay(bench, folder, tmp_path / "out")
+    result = _replay(bench, folder, tmp_path / "out")
     reasons = sorted(b.reason for b in result.bad_rows)
     assert reasons == ["bad_value", "missing_frame", "no_spot", "reading_out_of_range", "unreadable_image"]
     assert {b.line for b in result.bad_rows} == set(range(10, 15))
@@ -183,7 +189,7 @@ def test_a_head_that_reports_spots_replays_to_the_same_means(saved, tmp_path, no
             {k: v for k, v in r.items() if k != "frame"} | {"spot_x_px": s["x_px"], "spot_y_px": s["y_px"]}
         )
     _write(folder, rows)
-    result = run_replay(load_bench(src / "bench.toml"), folder, tmp_path / "out")
+    result = _replay(load_bench(src / "bench.toml"), folder, tmp_path / "out")
     for got, want in zip(result.statistics.means, camp["launch_means"], strict=True):
         assert got.alpha_arcsec == pytest.approx(want["alpha_arcsec"], abs=1e-9)
         assert got.gamma_arcsec == pytest.approx(want["gamma_arcsec"], abs=1e-9)
@@ -316,7 +322,7 @@ def test_history_over_replays_of_one_instrument(tmp_path, capsys):
 
 def test_simulate_overlays_a_campaign_of_the_same_protocol(saved, tmp_path, no_pdf):
     src, _ = saved
-    result = run_replay(load_bench(src / "bench.toml", PASS), src, tmp_path / "out", simulate=True)
+    result = _replay(load_bench(src / "bench.toml", PASS), src, tmp_path / "out", simulate=True)
     assert result.simulated is not None and result.simulated.statistics.launches == 2
     assert result.simulated.statistics.frames == 8
     rep = json.loads((tmp_path / "out" / "replay.json").read_text())
@@ -324,7 +330,7 @@ def test_simulate_overlays_a_campaign_of_the_same_protocol(saved, tmp_path, no_p
     page = (tmp_path / "out" / "report.html").read_text()
     assert "simulated beside measured" in page and "Simulated campaign" in page
     # A replay without --simulate into the same folder leaves no earlier simulation beside it.
-    again = run_replay(load_bench(src / "bench.toml", PASS), src, tmp_path / "out")
+    again = _replay(load_bench(src / "bench.toml", PASS), src, tmp_path / "out")
     assert again.simulated is None and not (tmp_path / "out" / "simulated").exists()
     assert "simulated" not in json.loads((tmp_path / "out" / "replay.json").read_text())
 
@@ -337,7 +343,7 @@ def test_the_protocol_opens_in_chromium_and_prints_to_pdf(saved, tmp_path):
     import cv2
 
     src, _ = saved
-    run_replay(load_bench(src / "bench.toml", PASS), src, tmp_path / "out")
+    _replay(load_bench(src / "bench.toml", PASS), src, tmp_path / "out")
     pdf = tmp_path / "out" / "protocol.pdf"
     assert pdf.read_bytes()[:5] == b"%PDF-" and pdf.stat().st_size > 20_000  # the plots are in it
     shot = tmp_path / "shot.png"

@@ -12,7 +12,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from avubench.bench.output.report import campaign_report, compare_report
+from avubench.bench.output.files import write_text
 from avubench.bench.studies.campaign import CampaignResult
 from avubench.bench.studies.compare import CompareResult
 from avubench.bench.studies.launch import launch_statistics
@@ -61,9 +61,11 @@ BLUE, ORANGE = (180, 119, 31), (14, 127, 255)  # matplotlib's first two colours,
 @pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed")
 def test_report_renders_with_its_plots_in_headless_chromium(tmp_path, tiny_budget):
     rows = _rows()
-    plain = CampaignResult(launch_statistics(rows, 1.0), tuple(rows), None, "test")
-    without = _screenshot(tmp_path, campaign_report(tmp_path / "plain.html", plain))
-    report = campaign_report(tmp_path / "report.html", dataclasses.replace(plain, budget=tiny_budget))
+    plain = CampaignResult(launch_statistics(rows, 1.0), tuple(rows), None, "test", 75)
+    without = _screenshot(tmp_path, write_text(tmp_path / "plain.html", plain.report_html()))
+    report = write_text(
+        tmp_path / "report.html", dataclasses.replace(plain, budget=tiny_budget).report_html()
+    )
     img = _screenshot(tmp_path, report)
     assert _colour(img, BLUE) > 500 and _colour(img, ORANGE) > 500
     # The budget's bar plot adds drawn bars of both colours below the campaign's plots.
@@ -89,7 +91,7 @@ def test_comparison_renders_both_methods_side_by_side(tmp_path):
         machine="test",
         rows=tuple(rows),
     )
-    img = _screenshot(tmp_path, compare_report(tmp_path / "compare.html", report))
+    img = _screenshot(tmp_path, write_text(tmp_path / "compare.html", report.report_html()))
     # Autocollimation's violins in blue, the legacy stand's in orange, both drawn (60 % opaque on white).
     blend = [tuple(round(0.6 * c + 0.4 * 255) for c in col) for col in (BLUE, ORANGE)]
     assert _colour(img, blend[0]) > 500 and _colour(img, blend[1]) > 500

@@ -76,7 +76,7 @@ def study():
         "gimbal.rho_theta_arcsec=0",
     ]
     bench = load_bench(overrides=["mounting.alpha_arcsec=60", "mounting.gamma_arcsec=-40", *zero])
-    cases = method_error_study(bench, draws=200)["cases"]
+    cases = method_error_study(bench, draws=200).cases
     return {k: np.array(v["errors_arcsec"]) for k, v in cases.items()}
 
 
