@@ -726,6 +726,20 @@ def _flag_message(message: str) -> str:
     return message
 
 
+def _check_out(out: str) -> None:
+    """:class:`OutputError` where the folder ``out`` could not be made or written (nothing is made:
+    the result's ``save`` makes it once the work is done)."""
+    if not str(out).strip():
+        ensure_dir(out)  # its one-line message for an empty name
+    p = Path(out)
+    q = p
+    while not q.exists() and q != q.parent:
+        q = q.parent
+    if q.exists() and (not q.is_dir() or not os.access(q, os.W_OK | os.X_OK)):
+        what = "is not a folder" if not q.is_dir() else "is not writable"
+        raise OutputError(f"cannot create output folder '{p}': '{q}' {what}")
+
+
 def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argparse.Namespace:
     """The arguments, with the checks argparse cannot make (one line and exit 2 otherwise)."""
     args = parser.parse_args(argv)
@@ -758,7 +772,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return e.code if isinstance(e.code, int) else 2
     try:
         if getattr(args, "out", None) is not None and args.command != "dataset":
-            ensure_dir(args.out)  # a folder that cannot be written is said before any work
+            _check_out(args.out)  # a folder that cannot be written is said before any work
         if args.command == "centroid":
             return _cmd_centroid(args)
         if args.command == "score":

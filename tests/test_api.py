@@ -161,3 +161,52 @@ def test_a_table_prints_as_plain_text_and_as_html():
     assert len(text[3]) == len(text[2])  # the numbers right-aligned under the rule
     html = t._repr_html_()
     assert html == t.to_html() and "<td>511.250</td>" in html and "<td>—</td>" in html
+
+
+def test_every_study_returns_a_frozen_result_with_its_own_tables():
+    import dataclasses
+
+    from avubench.bench.output.result import Result
+    from avubench.bench.studies.analysis import MethodErrorStudy, Prediction
+    from avubench.bench.studies.budget import BudgetResult
+    from avubench.bench.studies.campaign import CampaignResult
+    from avubench.bench.studies.centroid_eval import DatasetEvaluation, SweepEvaluation
+    from avubench.bench.studies.compare import CompareResult
+    from avubench.bench.studies.dataset import DatasetSummary
+    from avubench.bench.studies.demo import DemoResult
+    from avubench.bench.studies.fit_table import FitResult
+    from avubench.bench.studies.history import HistoryResult
+    from avubench.bench.studies.image_jobs import ImageReport, SpotReport
+    from avubench.bench.studies.render_job import RenderResult
+    from avubench.bench.studies.replay import ReplayResult
+    from avubench.bench.studies.score import Scorecard
+    from avubench.bench.studies.selfcal import SelfcalResult
+
+    classes = (
+        CampaignResult, BudgetResult, CompareResult, SelfcalResult, FitResult, ReplayResult, HistoryResult,
+        Scorecard, DatasetSummary, DatasetEvaluation, SweepEvaluation, DemoResult, RenderResult,
+        ImageReport, SpotReport, Prediction, MethodErrorStudy,
+    )  # fmt: skip
+    for cls in classes:
+        assert issubclass(cls, Result) and dataclasses.is_dataclass(cls), cls
+        assert cls.__dataclass_params__.frozen and cls.tables is not Result.tables, cls
+        assert cls.files is not Result.files, cls
+
+
+def test_predict_and_solve_give_the_cli_s_json_and_tables(capsys):
+    bench = load_bench()
+    p = ab.predict(bench)
+    assert main(["predict", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(p.to_json()))
+    assert [t.title for t in p.tables()] == [
+        "design autocollimation attitude", "gimbal angles used", "paper solver's method error at this state",
+        "truth record",
+    ]  # fmt: skip
+    from avubench.bench.studies.image_jobs import solve_report
+
+    x, y = p.truth["spot_x_px"], p.truth["spot_y_px"]
+    rep = solve_report(bench, (x, y))
+    assert main(["solve", "--spot", str(x), str(y), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(rep.to_json()))
+    table = rep.tables()[1]
+    assert table.headers == ("quantity", "paper", "exact") and "alpha_arcsec" in [r[0] for r in table.rows]

@@ -124,3 +124,20 @@ def test_avubench_runs_from_a_folder_that_shadows_its_layers(tmp_path):
     )
     assert r.returncode == 0, r.stderr
     assert '"spot_x_px"' in r.stdout
+
+
+def test_output_knows_no_study_and_budget_and_campaign_make_no_cycle():
+    """Output (``bench/output``) knows tables, figures and plain rows, never a study's type; the budget
+    imports nothing of the campaign that runs it."""
+    bad = [
+        f"{path.relative_to(ROOT)}:{line} imports {name}"
+        for path in _py_files("bench/output")
+        for line, name in _imports(path)
+        if name.startswith("avubench.bench.studies")
+    ]
+    bad += [
+        f"bench/studies/budget.py:{line} imports {name}"
+        for line, name in _imports(ROOT / "bench/studies/budget.py")
+        if name.startswith("avubench.bench.studies.campaign")
+    ]
+    assert not bad, "\n".join(bad)

@@ -49,6 +49,12 @@ class Prediction(Result):
             _kv("truth record", self.truth),
         ]
 
+    def files(self) -> dict[str, Any]:
+        """``predict.json`` (``avubench predict`` writes no file; its ``--json`` prints this)."""
+        from avubench.bench.output.files import json_text
+
+        return {"predict.json": json_text(self.to_json()) + "\n"}
+
 
 @dataclass(frozen=True)
 class MethodErrorStudy(Result):
@@ -73,6 +79,12 @@ class MethodErrorStudy(Result):
                 rows,
             )
         ]
+
+    def files(self) -> dict[str, Any]:
+        """``method_error.json`` (``avubench method-error`` writes no file; its ``--json`` prints this)."""
+        from avubench.bench.output.files import json_text
+
+        return {"method_error.json": json_text(self.to_json()) + "\n"}
 
 
 def predict(bench: BenchConfig) -> Prediction:

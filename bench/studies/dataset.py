@@ -42,7 +42,8 @@ from numpy.typing import NDArray
 from avubench.bench.config import BenchConfig, BenchError, bench_from_toml, format_override
 from avubench.bench.output.files import atomic_path, ensure_dir, write_json
 from avubench.bench.output.progress import Progress, counter
-from avubench.bench.output.records import Record
+from avubench.bench.output.result import Result
+from avubench.bench.output.table import Table
 from avubench.bench.studies.cluster import dask_cluster, first_line, worker_setup
 from avubench.bench.studies.dataset_folder import DatasetError, check_plan, folder_lock, plan_fingerprint
 from avubench.optics.forward import predict_spot, spot_response
@@ -78,8 +79,11 @@ FILE_KEYS = ("irradiance_exr", "dn_png", "dn_exr", "preview_png", "record_json")
 
 
 @dataclass(frozen=True)
-class DatasetSummary(Record):
-    """What a dataset run did: its folder, frames in the set, rendered now and resumed, seconds."""
+class DatasetSummary(Result):
+    """What a dataset run did: its folder, frames in the set, rendered now and resumed, seconds.
+
+    Its product is the folder itself, written as the frames finish: ``save`` writes nothing more
+    (:meth:`files` is empty)."""
 
     out_dir: str
     frames: int
@@ -88,6 +92,15 @@ class DatasetSummary(Record):
     seconds: float
     workers: int | None
     scheduler: str | None
+
+    def tables(self) -> list[Table]:
+        """The run as a key–value table (what ``avubench dataset`` prints)."""
+        rows = [(k, v) for k, v in self.to_json().items() if k != "out_dir"]
+        return [Table.of(f"dataset in {self.out_dir}", ("quantity", "value"), rows)]
+
+    def files(self) -> dict[str, Any]:
+        """Nothing: the dataset's folder is its product, written by :func:`run_dataset`."""
+        return {}
 
 
 @dataclass(frozen=True)

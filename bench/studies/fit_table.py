@@ -382,10 +382,10 @@ def run_fit_table(
         raise ValueError(
             f"sources: {', '.join(bad) or 'repeated or empty'}; allowed: {', '.join(FIT_SOURCES)}"
         )
+    if mc_launches == 1 or mc_launches < 0:
+        raise ValueError(f"mc_launches must be 0 (no refinement) or at least 2; got {mc_launches}")
     if mc_launches:
         check_count("mc_launches", mc_launches, minimum=2)
-    elif mc_launches != 0:
-        raise ValueError(f"mc_launches must be 0 (no refinement) or at least 2; got {mc_launches}")
     check_count("workers", workers)
     table = read_table(table_path)
     # Without a refinement there is nothing to run: no cluster is started or reached.

@@ -117,6 +117,12 @@ class ImageReport(Result):
             out.append(solution_table(m.solution))
         return out
 
+    def files(self) -> dict[str, Any]:
+        """``centroid.json`` or ``solve.json`` (the command writes no file; its ``--json`` prints this)."""
+        from avubench.bench.output.files import json_text
+
+        return {f"{'solve' if self.solve else 'centroid'}.json": json_text(self.to_json()) + "\n"}
+
 
 @dataclass(frozen=True)
 class SpotReport(Result):
@@ -136,6 +142,12 @@ class SpotReport(Result):
             _kv("input", {"spot_x_px": rep["spot_x_px"], "spot_y_px": rep["spot_y_px"], **rep["gimbal"]}),
             solution_table(self.solution, self.solvers),
         ]
+
+    def files(self) -> dict[str, Any]:
+        """``solve.json`` (``avubench solve --spot`` writes no file; its ``--json`` prints this)."""
+        from avubench.bench.output.files import json_text
+
+        return {"solve.json": json_text(self.to_json()) + "\n"}
 
 
 def solve_report(

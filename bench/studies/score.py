@@ -270,11 +270,9 @@ Results = str | Path | Mapping[str, Sequence[float]] | Callable[..., Any] | Plug
 def _is_method(results: Any) -> bool:
     if isinstance(results, (Plugin,)) or (callable(results) and not isinstance(results, (str, Path))):
         return True
-    if isinstance(results, str):
-        from avubench.pipeline.centroids import METHODS
-
+    if isinstance(results, str):  # a method's name unless it names a file or a CSV
         p = Path(results)
-        return not (p.suffix.lower() == ".csv" or p.is_file()) and (results in METHODS or ":" in results)
+        return not (p.suffix.lower() == ".csv" or p.is_file())
     return False
 
 
