@@ -42,7 +42,8 @@ from numpy.typing import NDArray
 from avubench.bench.config import BenchConfig, BenchError, bench_from_toml, format_override
 from avubench.bench.output.files import atomic_path, ensure_dir, write_json
 from avubench.bench.output.progress import Progress, counter
-from avubench.bench.output.records import Record
+from avubench.bench.output.result import Result
+from avubench.bench.output.table import Table
 from avubench.bench.studies.cluster import dask_cluster, first_line, worker_setup
 from avubench.bench.studies.dataset_folder import DatasetError, check_plan, folder_lock, plan_fingerprint
 from avubench.optics.forward import predict_spot, spot_response
@@ -78,8 +79,11 @@ FILE_KEYS = ("irradiance_exr", "dn_png", "dn_exr", "preview_png", "record_json")
 
 
 @dataclass(frozen=True)
-class DatasetSummary(Record):
-    """What a dataset run did: its folder, frames in the set, rendered now and resumed, seconds."""
+class DatasetSummary(Result):
+    """What a dataset run did: its folder, frames in the set, rendered now and resumed, seconds.
+
+    Its product is the folder itself, written as the frames finish: ``save`` writes nothing more
+    (:meth:`files` is empty)."""
 
     out_dir: str
     frames: int
@@ -88,6 +92,15 @@ class DatasetSummary(Record):
     seconds: float
     workers: int | None
     scheduler: str | None
+
+    def tables(self) -> list[Table]:
+        """The run as a key–value table (what ``avubench dataset`` prints)."""
+        rows = [(k, v) for k, v in self.to_json().items() if k != "out_dir"]
+        return [Table.of(f"dataset in {self.out_dir}", ("quantity", "value"), rows)]
+
+    def files(self) -> dict[str, Any]:
+        """Nothing: the dataset's folder is its product, written by :func:`run_dataset`."""
+        return {}
 
 
 @dataclass(frozen=True)
@@ -369,7 +382,7 @@ def _row(out: Path, spec: FrameSpec, record: dict[str, Any], timing: dict[str, f
 def render_task(bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0) -> dict[str, Any]:
     """Render and write one frame (in a worker): its manifest row. Plain data in, plain data out."""
     worker_setup(threads)  # first: the LLVM path, one BLAS thread, the worker's drjit threads
-    from avubench.bench.studies.render_job import render_to_files
+    from avubench.bench.studies.render_job import run_render
 
     out = Path(out_dir)
     record_path = out / f"{spec.stem}.json"
@@ -384,9 +397,12 @@ def render_task(bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0
         (spec.d_phi, spec.d_psi) if spec.d_phi is not None else offsets_for_spot(bench, spec.target_px)
     )
     g = bench.gimbal_angles().offset(d_phi, d_psi, spec.d_theta)
-    rec = render_to_files(bench, out, spec.stem, gimbal=g, seed=spec.seed)
-    timing = {**rec["timing"], "task_s": time.perf_counter() - t0, "resumed": 0.0}
-    return _row(out, spec, rec, timing)
+    rec = run_render(bench, spec.stem, gimbal=g, seed=spec.seed)
+    t_write = time.perf_counter()
+    rec.save(out)  # the record JSON last: a frame with one is complete
+    timing = {**rec.timing, "write_s": time.perf_counter() - t_write}
+    timing |= {"task_s": time.perf_counter() - t0, "resumed": 0.0}
+    return _row(out, spec, rec.record(), timing)
 
 
 def _versions() -> dict[str, Any]:
