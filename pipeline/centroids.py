@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import least_squares
 
+from avubench.pipeline.method_names import METHOD_NAMES
 from avubench.pipeline.psf import gaussian_pixels, gaussian_pixels_derivatives, gaussian_pixels_grad
 
 __all__ = ["METHODS", "Centroid", "Cutout", "centroid"]
@@ -305,6 +306,7 @@ METHODS: dict[str, Callable[[Cutout], Centroid]] = {
     "gauss": gauss,
     "mle": mle,
 }
+assert tuple(METHODS) == METHOD_NAMES, "pipeline/method_names.py lists the built-in methods in this order"
 
 
 def centroid(c: Cutout, method: str = "mle") -> Centroid:

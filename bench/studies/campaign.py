@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from avubench.bench.config import BenchConfig
+from avubench.bench.limits import check_count
 from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.studies.budget import BudgetResult
@@ -111,8 +112,7 @@ def run_campaign(
     from avubench.bench.studies.launch import launch_statistics, plan_launch, run_frames
     from avubench.bench.studies.launch_folder import write_launch_folder
 
-    if launches < 1:
-        raise ValueError(f"--launches must be at least 1; got {launches}")
+    check_count("launches", launches)
     plans = [plan_launch(bench, k) for k in range(launches)]
     step = counter(progress, "campaign", sum(map(len, plans)))
 

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from avubench.bench.config import BenchConfig
+from avubench.bench.limits import check_count
 from avubench.bench.output.files import ensure_dir, write_json
 from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import Progress, counter, report
@@ -221,8 +222,10 @@ def run_sweep_evaluation(
     read noise: ``centroid_eval.csv``, its plots and ``centroid_eval.json`` into ``out_dir``."""
     from avubench.bench.output.plots import plot_evaluation
 
-    if trials < 1 or phases < 1 or min(sigmas) <= 0 or min(signals) <= 0:
-        raise ValueError("--trials and --phases must be at least 1, --sigmas and --signals positive")
+    check_count("trials", trials)
+    check_count("phases", phases)
+    if min(sigmas) <= 0 or min(signals) <= 0:
+        raise ValueError("the spot widths (sigmas) and signals must be positive")
     methods = [method_of(m) if isinstance(m, str) else m for m in methods]
     out = ensure_dir(out_dir)
     s, on = bench.sensor, bench.sensor_models

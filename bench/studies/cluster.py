@@ -24,6 +24,8 @@ import os
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
+from avubench.bench.limits import check_count
+
 __all__ = [
     "SHARE_CORES",
     "ClusterError",
@@ -140,8 +142,7 @@ class Tasks:
     """Independent tasks, in this process or on Dask (module docstring); a context manager."""
 
     def __init__(self, workers: int = 1, scheduler: str | None = None, timeout_s: float = 10.0) -> None:
-        if workers < 1:
-            raise ValueError(f"--workers must be at least 1; got {workers}")
+        check_count("workers", workers)
         self.workers, self.scheduler, self.timeout_s = workers, scheduler, timeout_s
         self._stack = contextlib.ExitStack()
         self._client: Any = None

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from avubench.bench.config import BenchConfig
+from avubench.bench.limits import check_count
 from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.table import Table
@@ -134,8 +135,10 @@ def run_compare(
     from avubench.bench.output.report import compare_report
     from avubench.bench.output.tables_io import write_rows_csv
 
-    if launches < 1 or instruments < 1 or (draws is not None and draws < 1):
-        raise ValueError("--launches, --instruments and --draws must be at least 1")
+    check_count("launches", launches)
+    check_count("instruments", instruments)
+    if draws is not None:
+        check_count("compare_draws", draws)
     out = ensure_dir(out_dir)
     plans = [d for i in range(instruments) for k in range(launches) for d in plan_launch(bench, k, i)]
     step = counter(progress, "autocollimation", len(plans))

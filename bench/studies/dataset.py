@@ -40,9 +40,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from avubench.bench.config import BenchConfig, BenchError, bench_from_toml, format_override
+from avubench.bench.limits import LIMITS, check_count
 from avubench.bench.output.files import atomic_path, ensure_dir, write_json
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.records import Record
+from avubench.bench.samplings import SAMPLINGS
 from avubench.bench.studies.cluster import dask_cluster, first_line, worker_setup
 from avubench.bench.studies.dataset_folder import DatasetError, check_plan, folder_lock, plan_fingerprint
 from avubench.optics.forward import predict_spot, spot_response
@@ -64,12 +66,11 @@ __all__ = [
     "run_dataset",
 ]
 
-SAMPLINGS = ("grid", "random", "lhs", "edge", "campaign")
 
 #: ``edge`` sampling's rim of the lit field: where under this share of the beam comes back.
 EDGE_MAX_FRACTION = 0.3
 #: The most frames a set may hold (all sweep combinations together).
-MAX_FRAMES = 10_000_000
+MAX_FRAMES = LIMITS["frames"]
 #: The share of the beam that must come back for a spot position to count as lit.
 LIT_MIN_FRACTION = 0.1
 
@@ -287,8 +288,7 @@ def plan_frames(
     unless ``dark_frames``. ``campaign`` takes the frames of the seed's launch protocol instead
     (``[campaign]``).
     """
-    if frames < 1:
-        raise BenchError(f"--frames must be at least 1; got {frames}")
+    check_count("frames", frames)
     parsed = [parse_sweep(s) for s in (sweeps or [])]
     total = frames * math.prod(len(vals) for _, vals in parsed)
     if total > MAX_FRAMES:

@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from avubench.bench.config import BenchConfig
+from avubench.bench.limits import check_count
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.table import Table
 from avubench.bench.studies.cluster import Tasks
@@ -335,10 +336,9 @@ def run_fit_table(
         raise ValueError(
             f"--sources: {', '.join(bad) or 'repeated or empty'}; allowed: {', '.join(FIT_SOURCES)}"
         )
-    if mc_launches == 1 or mc_launches < 0:
-        raise ValueError(f"--mc-launches must be 0 (no refinement) or at least 2; got {mc_launches}")
-    if workers < 1:
-        raise ValueError(f"--workers must be at least 1; got {workers}")
+    if mc_launches != 0:  # 0: no refinement; else σ between launches needs two
+        check_count("mc_launches", mc_launches, lo=2)
+    check_count("workers", workers)
     table = read_table(table_path)
     # Without a refinement there is nothing to run: no cluster is started or reached.
     with Tasks(workers, scheduler) if mc_launches else Tasks() as tasks:

@@ -29,7 +29,7 @@ def test_tasks_map_in_order_here_and_on_two_workers():
 
 
 def test_tasks_refuse_no_workers_and_an_unreachable_scheduler():
-    with pytest.raises(ValueError, match="--workers must be at least 1; got 0"):
+    with pytest.raises(ValueError, match="workers = 0 must be at least 1"):
         Tasks(0)
     unreachable = pytest.raises(
         ClusterError, match=r"cannot start on the Dask scheduler at tcp://127\.0\.0\.1:1"

@@ -1,0 +1,71 @@
+"""``avubench centroid-eval``: bias and RMS of centroid methods beside the Cramér–Rao bound."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from avubench.bench.cli.common import PLUGIN_FORMS, add_bench_args, dump, load
+from avubench.pipeline.method_names import METHOD_NAMES
+
+NAME = "centroid-eval"
+COUNTS = {"trials": ("trials", 1), "phases": ("phases", 1)}
+
+
+def add_parser(sub: Any) -> None:
+    """``centroid-eval [BENCH] --out DIR [--trials N] [--sigmas …] [--signals …] [--phases N]
+    [--methods …] [--dataset DIR]``."""
+    ev = sub.add_parser(
+        "centroid-eval", help="bias (S-curve) and RMS of every centroid method beside the Cramér–Rao bound"
+    )
+    add_bench_args(ev)
+    ev.add_argument("--out", required=True, metavar="DIR", help="output folder for the CSV and plots")
+    ev.add_argument("--trials", type=int, default=50, help="noisy frames per point (default 50)")
+    ev.add_argument(
+        "--sigmas",
+        type=float,
+        nargs="+",
+        default=[0.5, 0.7, 1.0, 1.5],
+        metavar="PX",
+        help="spot widths σ, px",
+    )
+    ev.add_argument(
+        "--signals", type=float, nargs="+", default=[1e3, 1e4, 1e5], metavar="E", help="spot signals, e⁻"
+    )
+    ev.add_argument("--phases", type=int, default=6, help="sub-pixel phases from 0 to 0.5 px (default 6)")
+    ev.add_argument(
+        "--methods",
+        nargs="+",
+        default=list(METHOD_NAMES),
+        metavar="METHOD",
+        help="centroid methods (default: all the built-in ones); each "
+        f"{', '.join(METHOD_NAMES)}, {PLUGIN_FORMS}",
+    )
+    ev.add_argument(
+        "--dataset", metavar="DIR", help="evaluate on the DN frames of a dataset instead of a sweep"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Evaluate the methods on a sweep (or a dataset's frames) into ``--out``; print the table."""
+    from avubench.bench.output.progress import progress_bar
+    from avubench.bench.output.tables import print_table
+    from avubench.bench.studies.centroid_eval import run_dataset_evaluation, run_sweep_evaluation
+    from avubench.bench.studies.methods import method_of
+
+    bench = load(args)
+    methods = [method_of(m) for m in args.methods]  # each named method must exist, before any work
+    with progress_bar(not args.json, transient=True) as progress:
+        if args.dataset:
+            result: Any = run_dataset_evaluation(args.dataset, args.out, methods, progress)
+        else:
+            result = run_sweep_evaluation(
+                bench, args.out, args.sigmas, args.signals, args.phases, args.trials, methods, progress
+            )
+    if args.json:
+        dump(result.to_json())
+        return 0
+    table = result.table()
+    print_table(table if args.dataset else table.with_title(f"{table.title} into {args.out}"))
+    print(f"machine: {result.machine}")
+    return 0

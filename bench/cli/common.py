@@ -1,0 +1,155 @@
+"""What the commands share: the bench arguments, ``--json``, ``--method``, the task options, the
+count checks, the one-line errors and JSON printing.
+
+Light on purpose: the CLI builds its whole parser from here and the command modules before it
+knows the command, so this module imports only the standard library and the name tables
+(:mod:`avubench.bench.limits`, :mod:`avubench.pipeline.method_names`); everything else is imported
+by the command that runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any, NoReturn
+
+from avubench.bench.limits import LIMITS, CountError, check_count
+from avubench.pipeline.method_names import METHOD_NAMES
+
+__all__ = [
+    "METHOD_HELP",
+    "PLUGIN_FORMS",
+    "Parser",
+    "add_bench_args",
+    "add_json",
+    "add_method",
+    "add_set",
+    "add_tasks_where",
+    "check_least",
+    "check_limits",
+    "dump",
+    "is_user_error",
+    "load",
+]
+
+#: The forms of a centroid method besides the built-in names (bench/studies/methods.py).
+PLUGIN_FORMS = (
+    "MODULE:FUNCTION (a Python plug-in), exec:COMMAND (an outside program), or a name registered"
+    " under avubench.centroiders"
+)
+#: How a centroid method is named on the command line.
+METHOD_HELP = f"{', '.join(METHOD_NAMES)} (default mle), {PLUGIN_FORMS}"
+
+#: A command's count options: the option's ``dest`` → (its name in :data:`LIMITS`, its least value,
+#: or ``None`` where the command checks the least itself).
+Counts = dict[str, tuple[str, int | None]]
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse, with its errors as the CLI's other errors: one line ``avubench: error: …``, exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print ``message`` as one line and exit with 2 (argparse adds a usage block)."""
+        self.exit(2, f"avubench: error: {message} (see {self.prog} --help)\n")
+
+
+def add_set(p: argparse.ArgumentParser, help: str) -> None:
+    """``--set SECTION.KEY=VALUE`` (repeatable): a bench key overridden."""
+    p.add_argument(
+        "--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE", help=help
+    )
+
+
+def add_json(p: argparse.ArgumentParser, what: str = "a table") -> None:
+    """``--json``: print JSON instead of ``what``."""
+    p.add_argument("--json", action="store_true", help=f"print JSON instead of {what}")
+
+
+def add_bench_args(p: argparse.ArgumentParser, with_json: bool = True) -> None:
+    """``[BENCH] [--set SECTION.KEY=VALUE]… [--json]``: the bench file, its overrides, JSON output."""
+    p.add_argument(
+        "bench",
+        nargs="?",
+        default=None,
+        metavar="BENCH",
+        help="bench TOML file (default: the shipped bench)",
+    )
+    add_set(p, "override a bench key (repeatable), e.g. --set camera.focal_length_mm=60")
+    if with_json:
+        add_json(p)
+
+
+def add_method(p: argparse.ArgumentParser, what: str = "") -> None:
+    """``--method METHOD`` (default ``mle``) of the commands that centroid a frame."""
+    p.add_argument("--method", default="mle", metavar="METHOD", help=f"centroid method{what}; {METHOD_HELP}")
+
+
+def add_tasks_where(
+    p: argparse.ArgumentParser, default: int = 1, help: str = "local worker processes (default 1: this one)"
+) -> None:
+    """``--workers K | --scheduler ADDRESS`` of the studies whose frames, launches or runs are tasks."""
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=default, help=help)
+    where.add_argument("--scheduler", metavar="ADDRESS", help="an existing dask.distributed scheduler")
+
+
+def _flag(dest: str) -> str:
+    return "--" + dest.replace("_", "-")
+
+
+def check_limits(parser: argparse.ArgumentParser, args: argparse.Namespace, counts: Counts) -> None:
+    """Each count option at most its :data:`LIMITS` value, or ``parser.error`` (one line, exit 2)."""
+    for dest, (name, _) in counts.items():
+        value, top = getattr(args, dest, None), LIMITS.get(name)
+        if value is not None and top is not None and value > top:
+            parser.error(f"{_flag(dest)} {value} is more than the {top:,} that avubench {args.command} takes")
+
+
+def check_least(args: argparse.Namespace, counts: Counts) -> None:
+    """Each count option at least its least value (:func:`avubench.bench.limits.check_count`);
+    ``ValueError`` naming the option otherwise (``--workers must be at least 1; got 0``)."""
+    for dest, (name, lo) in counts.items():
+        value = getattr(args, dest, None)
+        if value is None or lo is None:
+            continue
+        try:
+            check_count(name, value, lo)
+        except CountError as e:
+            if e.top is not None:  # pragma: no cover - check_limits refused it while parsing
+                raise
+            raise ValueError(f"{_flag(dest)} must be at least {lo}; got {value}") from None
+
+
+def load(args: argparse.Namespace) -> Any:
+    """The bench of ``args``: BENCH (or the shipped one) with the ``--set`` overrides."""
+    from avubench.bench.config import load_bench
+
+    return load_bench(args.bench, args.overrides)
+
+
+def dump(obj: Any) -> None:
+    """Print ``obj`` as strict JSON (NaN as null), the form every ``--json`` prints."""
+    from avubench.bench.output.files import json_text
+
+    print(json_text(obj))
+
+
+#: The errors a user's input causes (besides ``ValueError``), by the module that defines each: a
+#: module not loaded cannot have raised its error, so none is imported to be checked.
+USER_ERRORS = (
+    ("avubench.bench.config", "BenchError"),
+    ("avubench.bench.output.files", "OutputError"),
+    ("avubench.bench.studies.dataset_folder", "DatasetError"),
+    ("avubench.bench.studies.cluster", "ClusterError"),
+)
+
+
+def is_user_error(e: BaseException) -> bool:
+    """Whether ``e`` is bad input (a bench value, a file, a folder, a scheduler): one line and exit 2."""
+    if isinstance(e, ValueError):
+        return True
+    for module, name in USER_ERRORS:
+        m = sys.modules.get(module)
+        if m is not None and isinstance(e, getattr(m, name)):
+            return True
+    return False

@@ -1,0 +1,105 @@
+"""``avubench dataset``: a synthetic dataset rendered on Dask (frames, truth, a Parquet manifest)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+from avubench.bench.cli.common import add_bench_args, add_tasks_where, dump, load
+from avubench.bench.samplings import SAMPLINGS
+
+NAME = "dataset"
+COUNTS = {"frames": ("frames", 1), "workers": ("workers", 1)}
+
+
+def add_parser(sub: Any) -> None:
+    """``dataset [BENCH] --out DIR (--frames N | --suite NAME) …``."""
+    ds = sub.add_parser(
+        "dataset", help="render a synthetic dataset on Dask: frames, truth, a Parquet manifest"
+    )
+    add_bench_args(ds, with_json=True)
+    ds.add_argument("--frames", type=int, default=None, help="spot positions (per sweep combination)")
+    ds.add_argument(
+        "--suite",
+        default=None,
+        metavar="NAME",
+        help="a named, versioned benchmark suite (nominal, low-snr, defocus-sweep, ghost-and-hot-pixels,"
+        " field-edge, saturation): its bench, frames and sampling; only --seed varies it",
+    )
+    ds.add_argument("--out", required=True, metavar="DIR", help="the dataset's folder (created if needed)")
+    ds.add_argument("--seed", type=int, default=1, help="seed of the plan and of every frame's seed")
+    add_tasks_where(ds, default=2, help="local worker processes (default 2)")
+    ds.add_argument(
+        "--sampling",
+        choices=SAMPLINGS,
+        default=None,
+        help="spots over the field, or the frames of the paper's launches ([campaign])",
+    )
+    ds.add_argument(
+        "--dark-frames",
+        action="store_true",
+        help="place spots over the whole field, also where the returned beam misses the pupil (dark frames)",
+    )
+    ds.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="the folder holds another plan: remove its frames and render this plan anew",
+    )
+    ds.add_argument(
+        "--sweep",
+        action="append",
+        default=[],
+        metavar="KEY=START:STOP:N",
+        help="sweep a bench key (repeatable)",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan the frames (a suite's, or ``--frames`` over the field), render them, print the summary."""
+    from avubench.bench.output.progress import progress_bar
+    from avubench.bench.output.tables import print_kv
+    from avubench.bench.studies.dataset import disk_estimate_bytes, plan_frames, run_dataset
+
+    bench = load(args)
+    suite = None
+    if args.suite is not None:
+        from avubench.bench.studies.suites import suite_plan
+
+        plan_flags = (
+            ("a bench file", args.bench), ("--set", args.overrides), ("--frames", args.frames is not None),
+            ("--sampling", args.sampling), ("--sweep", args.sweep), ("--dark-frames", args.dark_frames),
+        )  # fmt: skip
+        mixed = [flag for flag, given in plan_flags if given]
+        if mixed:
+            raise ValueError(f"--suite fixes the bench and the plan; drop {', '.join(mixed)}")
+        chosen, bench, specs = suite_plan(args.suite, args.seed)
+        suite = chosen.tag(args.seed)
+    elif args.frames is None:
+        raise ValueError("dataset needs --frames N, or a benchmark --suite NAME")
+    else:
+        sampling = args.sampling or "grid"
+        specs = plan_frames(bench, args.frames, sampling, args.seed, args.sweep, args.dark_frames)
+    if len(specs) >= 1000:  # a long run: say what it will take before it starts
+        gb = disk_estimate_bytes(bench, len(specs)) / 1e9
+        print(
+            f"avubench: {len(specs):,} frames into {args.out}: at most {gb:.1f} GB on disk;"
+            " the time left shows as the frames finish",
+            file=sys.stderr,
+        )
+    with progress_bar(not args.json) as progress:
+        summary = run_dataset(
+            bench,
+            args.out,
+            specs,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            progress=progress,
+            overwrite=args.overwrite,
+            suite=suite,
+        )
+    if args.json:
+        dump(summary.to_json())
+        return 0
+    print_kv(f"dataset in {summary.out_dir}", {k: v for k, v in summary.to_json().items() if k != "out_dir"})
+    return 0

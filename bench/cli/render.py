@@ -1,0 +1,58 @@
+"""``avubench render``: the CCD irradiance rendered with Mitsuba 3 (EXR, JSON sidecar, PNG preview)."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from avubench.bench.cli.common import add_bench_args, dump, load
+
+NAME = "render"
+COUNTS = {"spp": ("spp", 1)}
+
+
+def add_parser(sub: Any) -> None:
+    """``render [BENCH] --out DIR [--full] [--spp N] [--seed S]``."""
+    r = sub.add_parser(
+        "render", help="render the CCD irradiance with Mitsuba 3: EXR, JSON sidecar, PNG preview"
+    )
+    add_bench_args(r)
+    r.add_argument("--out", required=True, metavar="DIR", help="output folder (created if needed)")
+    r.add_argument("--full", action="store_true", help="render the full frame, not the ROI around the spot")
+    r.add_argument("--spp", type=int, default=None, help="samples per pixel (default: render.spp)")
+    r.add_argument("--seed", type=int, default=None, help="sampler seed (default: render.seed)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Render into ``--out``; print the files, the ROI and the spot."""
+    from avubench.bench.output.tables import print_kv
+    from avubench.bench.studies.render_job import render_to_files
+
+    bench = load(args)
+    extra: dict[str, Any] = {"render.roi": "full"} if args.full else {}
+    extra |= {"render.spp": args.spp} if args.spp is not None else {}
+    extra |= {"render.seed": args.seed} if args.seed is not None else {}
+    rec = render_to_files(bench.with_values(extra), args.out)
+    if args.json:
+        dump(rec)
+        return 0
+    rend, truth = rec["render"], rec["truth"]
+    print_kv(
+        f"rendered into {args.out}",
+        {
+            **{k: v for k, v in rec["files"].items()},
+            "variant": rend["mitsuba_variant"],
+            "seconds": rec["timing"]["render_s"],
+            "spp": rend["spp"],
+            "roi (x0, y0, w, h) px": [
+                rend["roi_x0_px"],
+                rend["roi_y0_px"],
+                rend["roi_width_px"],
+                rend["roi_height_px"],
+            ],
+            "analytic spot (x, y) px": [truth["spot_x_px"], truth["spot_y_px"]],
+            "rendered centroid (x, y) px": [rend["centroid_x_px"], rend["centroid_y_px"]],
+            "flux, W": rend["flux_W"],
+        },
+    )
+    return 0

@@ -1,0 +1,70 @@
+"""``avubench replay``: a stand's launch folder through the pipeline, with the acceptance verdict."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from avubench.bench.cli.common import add_bench_args, add_method, dump
+
+NAME = "replay"
+
+
+def add_parser(sub: Any) -> None:
+    """``replay DIR [BENCH] --out OUT [--method …] [--simulate]``."""
+    rp = sub.add_parser(
+        "replay",
+        help="a stand's launch folder (launch.csv, frames, bench.toml) through the pipeline: statistics,"
+        " acceptance verdict, protocol (exit 1 on fail)",
+    )
+    rp.add_argument(
+        "folder", metavar="DIR", help="the launch folder: launch.csv and the frames (docs/REPLAY.md)"
+    )
+    add_bench_args(rp)
+    rp.add_argument(
+        "--out", required=True, metavar="OUT", help="output folder for replay.json, tables, protocol"
+    )
+    add_method(rp)
+    rp.add_argument(
+        "--simulate",
+        action="store_true",
+        help="also run a campaign of the same protocol on the bench and overlay its distributions",
+    )
+
+
+def replay_bench(args: argparse.Namespace) -> Any:
+    """The replay's bench: BENCH, else DIR/bench.toml; with the --set overrides."""
+    from avubench.bench.config import load_bench
+    from avubench.bench.studies.launch_folder import BENCH_TOML
+
+    path = Path(args.bench) if args.bench else Path(args.folder) / BENCH_TOML
+    if not path.is_file():
+        raise ValueError(f"{path}: no bench file (give BENCH, or put {BENCH_TOML} in the launch folder)")
+    return load_bench(path, args.overrides)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Replay the folder into ``--out``; exit 1 when it fails its acceptance."""
+    from avubench.bench.output.progress import progress_bar
+    from avubench.bench.output.tables import print_table
+    from avubench.bench.studies.methods import method_of
+    from avubench.bench.studies.replay import run_replay
+
+    bench = replay_bench(args)
+    with progress_bar(not args.json, transient=True) as progress:
+        result = run_replay(bench, args.folder, args.out, method_of(args.method), args.simulate, progress)
+    if args.json:
+        dump(result.to_json())
+    else:
+        table = result.statistics.table()
+        print_table(table.with_title(f"{table.title}, files in {args.out}"))
+        print_table(result.means_table())
+        if result.bad_rows:
+            print_table(result.bad_rows_table())
+        if result.simulated is not None:
+            print_table(result.simulated.statistics.table().with_title("simulated campaign, same protocol"))
+        v = result.verdict
+        print(f"verdict: {v.verdict.upper()}" + "".join(f"\n  - {r}" for r in v.reasons))
+        print(f"protocol: {Path(args.out) / result.files['protocol']}; machine: {result.machine}")
+    return 0 if result.verdict.passed else 1
