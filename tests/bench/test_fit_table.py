@@ -137,8 +137,9 @@ def test_mc_launches_refines_by_a_campaign_of_the_fitted_bench(measured, fitted,
     assert "--workers must be at least 1; got 0" in capsys.readouterr().err
 
 
-def test_the_seeds_table_is_fitted_and_its_unseparable_sources_are_named(tmp_path, capsys):
-    assert main(["fit-table", "--seed-table", "--out", str(tmp_path)]) == 0
+def test_the_papers_table_is_fitted_and_its_unseparable_sources_are_named(tmp_path, capsys):
+    assert main(["fit-table", "--paper-table", "--out", str(tmp_path)]) == 0
+    assert capsys.readouterr().err == ""
     out = json.loads((tmp_path / "fit.json").read_text())
     assert [i["name"] for i in out["instruments"]] == ["1", "2"]
     for inst in out["instruments"]:
@@ -161,6 +162,25 @@ def test_the_seeds_table_is_fitted_and_its_unseparable_sources_are_named(tmp_pat
     assert fitted.campaign.thermal_gamma_arcsec == pytest.approx(out["instruments"][0]["sources"][
         "campaign.thermal_gamma_arcsec"]["value"])  # fmt: skip
     capsys.readouterr()
+
+
+def test_seed_table_is_the_old_name_of_paper_table_and_says_so_once(tmp_path, capsys):
+    # Issue 22, words: the source article is "the paper"; the old flag still works, with a note.
+    assert main(["fit-table", "--paper-table", "--out", str(tmp_path / "new"), "--json"]) == 0
+    new = capsys.readouterr()
+    assert main(["fit-table", "--seed-table", "--seed-table", "--out", str(tmp_path / "old"), "--json"]) == 0
+    old = capsys.readouterr()
+    assert new.err == "" and old.err == "avubench: --seed-table is now --paper-table\n"
+    fits = [json.loads(out)["instruments"] for out in (new.out, old.out)]
+    assert fits[0] == fits[1] and len(fits[0]) == 2
+    for argv, message in (
+        (["--paper-table", "a.toml", "b.toml"], "with --paper-table, give at most one BENCH"),
+        ([], "give TABLE [BENCH], or --paper-table [BENCH]"),
+    ):
+        assert main(["fit-table", *argv, "--out", str(tmp_path / "x")]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and message in err
+    assert not (tmp_path / "x").exists()
 
 
 @pytest.mark.parametrize(
