@@ -167,7 +167,7 @@ def auto_roi(
     if x1 < x0 or y1 < y0:
         raise ValueError(
             f"the spot at ({xs[0]:.1f}, {ys[0]:.1f}) px is off the {c.width_px}×{c.height_px} CCD; "
-            "render the full frame (--full) to see an empty one"
+            'render the full frame (render.roi = "full") to see an empty one'
         )
     return ROI(x0, y0, x1 - x0 + 1, y1 - y0 + 1)
 
