@@ -1,5 +1,6 @@
 """Start-up time of the command line: ``avubench --version`` and ``avubench bench show`` beside
-``python -c pass``, each the median of N fresh processes (the wall clock around ``subprocess``).
+``python -c pass``, each the median of N fresh processes (the wall clock around ``subprocess``,
+and the child's CPU time).
 
 Run: ``.venv/bin/python benchmarks/cli_startup.py [--runs N]``
 
@@ -12,6 +13,7 @@ Python, numpy and the bench file.
 from __future__ import annotations
 
 import argparse
+import resource
 import statistics
 import subprocess
 import sys
@@ -30,14 +32,19 @@ COMMANDS = {
 }
 
 
-def median_s(argv: list[str], runs: int) -> float:
-    """The median wall time of ``runs`` fresh ``python argv`` processes, output discarded."""
-    times = []
+def median_s(argv: list[str], runs: int) -> tuple[float, float]:
+    """The median wall time and the median CPU time (user + system) of ``runs`` fresh
+    ``python argv`` processes, output discarded. On a busy machine the wall time waits for the
+    cores; the CPU time is what the process itself spent."""
+    wall, cpu = [], []
     for _ in range(runs):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         subprocess.run([sys.executable, *argv], check=True, stdout=subprocess.DEVNULL)
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+        wall.append(time.perf_counter() - t0)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
+    return statistics.median(wall), statistics.median(cpu)
 
 
 def main() -> int:
@@ -47,9 +54,10 @@ def main() -> int:
     for argv in COMMANDS.values():  # one warm-up each: bytecode caches, the file system's
         subprocess.run([sys.executable, *argv], check=True, stdout=subprocess.DEVNULL)
     print(f"machine: {machine_description()}")
-    print(f"median of {runs} runs, wall clock of a fresh process:")
+    print(f"median of {runs} fresh processes: wall clock, CPU (user + system)")
     for name, argv in COMMANDS.items():
-        print(f"  {name:<22} {median_s(argv, runs):6.3f} s")
+        wall, cpu = median_s(argv, runs)
+        print(f"  {name:<22} {wall:6.3f} s  {cpu:6.3f} s")
     return 0
 
 

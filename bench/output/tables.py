@@ -215,7 +215,7 @@ def table_lines(
 
 def _console() -> tuple[int, bool]:
     """The console's width and whether it is a terminal (then titles and headers are bold)."""
-    if sys.stdout.isatty():
+    if getattr(sys.stdout, "isatty", lambda: False)():
         return shutil.get_terminal_size().columns, True
     return PIPE_WIDTH, False
 

@@ -242,3 +242,29 @@ def test_sizes_past_the_limits_are_refused_at_once(argv, message, capsys, tmp_pa
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err and not list(tmp_path.iterdir())
+
+
+def test_help_texts_say_the_paper_and_one_default():
+    # Issue 22, words: the source article is "the paper" ("seed" is a random seed's), "legacy" is
+    # the star-simulator stand alone, and centroid-eval --methods names one default.
+    import argparse
+
+    from avubench.bench.cli import _parser
+
+    texts = {}
+
+    def walk(parser, name):
+        for a in parser._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                for sub, p in a.choices.items():
+                    walk(p, f"{name} {sub}")
+                for choice in a._choices_actions:
+                    texts[f"{name} {choice.dest}"] = choice.help
+            elif a.help:
+                texts[f"{name} {'/'.join(a.option_strings) or a.dest}"] = a.help
+
+    walk(_parser(), "avubench")
+    assert "the paper's protocol" in texts["avubench campaign"]
+    assert not [k for k, t in texts.items() if "seed's" in t or "legacy path" in t], texts
+    methods = texts["avubench centroid-eval --methods"]
+    assert methods.count("default") == 1 and "(default mle)" not in methods

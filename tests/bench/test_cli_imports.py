@@ -8,6 +8,7 @@ or table library and no study: each is checked in a fresh interpreter's ``sys.mo
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -28,8 +29,13 @@ print(json.dumps({{"code": code, "out": out.getvalue(), "modules": sorted(sys.mo
 
 
 def _run(argv: list[str]) -> dict:
+    from avubench.bench.threads import THREAD_VARIABLES
+
+    # Without the thread variables (the suite's process sets them): pin_threads() then loads
+    # threadpoolctl exactly when a command computes.
+    env = {k: v for k, v in os.environ.items() if k not in THREAD_VARIABLES}
     r = subprocess.run(
-        [sys.executable, "-c", PROBE.format(argv=argv)], capture_output=True, text=True, timeout=120
+        [sys.executable, "-c", PROBE.format(argv=argv)], capture_output=True, text=True, timeout=120, env=env
     )
     assert r.returncode == 0, r.stderr
     return json.loads(r.stdout)
