@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from avubench.bench.config import BenchConfig
+from avubench.bench.limits import check_count
 from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.result import Result
@@ -148,7 +149,6 @@ def run_campaign(
     run is one task on ``workers`` local processes (1: one after another in this process) or at
     ``scheduler`` (:mod:`avubench.bench.studies.cluster`); the results are the same.
     """
-    from avubench.bench.limits import check_count
     from avubench.bench.output.files import ensure_dir
     from avubench.bench.studies.budget import error_budget
     from avubench.bench.studies.cluster import Tasks
@@ -156,7 +156,6 @@ def run_campaign(
     from avubench.bench.studies.launch_folder import write_launch_folder
 
     check_count("launches", launches)
-    check_count("workers", workers)
     plans = [plan_launch(bench, k) for k in range(launches)]
     step = counter(progress, "campaign", sum(map(len, plans)))
 

@@ -262,7 +262,7 @@ def run_sweep_evaluation(
     check_count("trials", trials)
     check_count("phases", phases)
     if min(sigmas) <= 0 or min(signals) <= 0:
-        raise ValueError("sigmas and signals must be positive")
+        raise ValueError("the spot widths (sigmas) and signals must be positive")
     methods = [method_of(m) if isinstance(m, str) else m for m in methods]
     s, on = bench.sensor, bench.sensor_models
     background = s.dark_current_e_per_s * s.exposure_ms * 1e-3 if on.dark_current else 0.0

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from avubench.bench.config import BenchConfig
+from avubench.bench.limits import check_count
 from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.result import Result
@@ -200,12 +201,11 @@ def run_compare(
     own fixed errors (passport, bores, sensors' zero, scale, harmonic), so the errors over all
     their launches are the method's accuracy, as the stand's ``draws`` (default ``legacy.draws``)
     are its."""
-    from avubench.bench.limits import check_count
 
     check_count("launches", launches)
     check_count("instruments", instruments)
     if draws is not None:
-        check_count("draws", draws, limit="stand_draws")
+        check_count("draws", draws, limit="compare_draws")
     plans = [d for i in range(instruments) for k in range(launches) for d in plan_launch(bench, k, i)]
     step = counter(progress, "autocollimation", len(plans))
     rows = []

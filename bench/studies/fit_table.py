@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from avubench.bench.config import BenchConfig
+from avubench.bench.limits import check_count
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.result import Result
 from avubench.bench.output.table import Table
@@ -373,7 +374,6 @@ def run_fit_table(
     ``keys``: the sources to fit (:data:`FIT_SOURCES`). The Monte Carlo refinement's launches run
     as tasks on ``workers`` local processes (1: one after another in this process) or at
     ``scheduler``; the result is the same."""
-    from avubench.bench.limits import check_count
     from avubench.bench.output.machine import machine_description
 
     bad = [k for k in keys if k not in FIT_SOURCES]
@@ -381,10 +381,8 @@ def run_fit_table(
         raise ValueError(
             f"sources: {', '.join(bad) or 'repeated or empty'}; allowed: {', '.join(FIT_SOURCES)}"
         )
-    if mc_launches == 1 or mc_launches < 0:
-        raise ValueError(f"mc_launches must be 0 (no refinement) or at least 2; got {mc_launches}")
-    if mc_launches:
-        check_count("mc_launches", mc_launches, minimum=2)
+    if mc_launches != 0:  # 0: no refinement; else σ between launches needs two
+        check_count("mc_launches", mc_launches, lo=2)
     check_count("workers", workers)
     table = read_table(table_path)
     # Without a refinement there is nothing to run: no cluster is started or reached.

@@ -1,0 +1,39 @@
+"""``avubench bench show``: the resolved bench as a table, JSON or a TOML file."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+from avubench.bench.cli.common import add_bench_args, dump, load
+
+NAME = "bench"
+#: Reads the bench file only: no thread pools to pin, nothing to compute.
+COMPUTES = False
+
+
+def add_parser(sub: Any) -> None:
+    """``bench show [BENCH] [--set …] [--json | --toml]``."""
+    bench = sub.add_parser("bench", help="inspect a bench file")
+    bench_sub = bench.add_subparsers(dest="bench_command", required=True, metavar="ACTION")
+    show = bench_sub.add_parser("show", help="print the resolved bench")
+    add_bench_args(show)
+    show.add_argument("--toml", action="store_true", help="print the resolved bench as a TOML file")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Print the bench: every key with its value, where it came from, unit, allowed range and meaning
+    (or ``--json``, ``--toml``)."""
+    bench = load(args)
+    if args.toml:
+        sys.stdout.write(bench.to_toml())
+        return 0
+    if args.json:
+        dump(bench.resolved_dict())
+        return 0
+    from avubench.bench.config import bench_table
+    from avubench.bench.output.tables import print_table
+
+    print_table(bench_table(bench))
+    return 0
