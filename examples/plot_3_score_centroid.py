@@ -1,0 +1,61 @@
+"""
+Score your own centroid algorithm
+=================================
+
+Render a small synthetic dataset (every frame's files, a manifest with its truth), then score a
+centroid algorithm of your own on it beside the pipeline's maximum-likelihood centroid: bias and
+RMS against the truth, the Cramér–Rao bound of the same frames, and what the error costs in α, γ.
+
+An algorithm is any callable ``fn(frame, hint) -> (x_px, y_px)``: ``frame`` is the whole frame in
+DN (``img[row, col]``, float64), ``hint`` the candidate the pipeline detected, in METHOD.md §7's
+pixel convention (integer at pixel centres). Results computed elsewhere score the same way, as a
+mapping ``stem → (x_px, y_px)`` or a CSV file.
+"""
+
+import tempfile
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+import avubench as ab
+from avubench.bench.output.machine import machine_description
+
+print(machine_description())
+bench = ab.load_bench(set={"camera.width_px": 128, "camera.height_px": 128, "render.spp": 1369})
+folder = Path(tempfile.mkdtemp(prefix="avubench-example-")) / "set"
+summary = ab.dataset(bench, folder, frames=12, workers=1)
+print(f"{summary.frames} frames in {Path(summary.out_dir).name}/")
+
+
+# %%
+# The algorithm: a centre of mass in a 13 × 13 window about the hint, over the frame's median.
+def windowed_com(frame: np.ndarray, hint: tuple[float, float], half: int = 6) -> tuple[float, float]:
+    x0, y0 = round(hint[0]) - half, round(hint[1]) - half
+    w = np.clip(frame[y0 : y0 + 2 * half + 1, x0 : x0 + 2 * half + 1] - np.median(frame), 0.0, None)
+    rows, cols = np.mgrid[0 : w.shape[0], 0 : w.shape[1]]
+    return x0 + (w * cols).sum() / w.sum(), y0 + (w * rows).sum() / w.sum()
+
+
+# %%
+# Score it, and the pipeline's own ``mle`` beside it.
+ds = ab.open_dataset(folder)
+mine = ab.score(ds, windowed_com, name="windowed_com")
+mle = ab.score(ds, "mle")
+for card in (mine, mle):
+    print(card.tables()[0])
+    print()
+
+# %%
+# The error of each frame, x and y, for both: the centre of mass carries the pixel-phase
+# S-curve and the background's noise; the MLE fits the spot's model.
+fig, ax = plt.subplots(figsize=(5, 4.5), layout="constrained")
+for card, marker in ((mine, "o"), (mle, "s")):
+    rows = [r for r in card.rows if not r["failed"]]
+    ax.plot([r["error_x_px"] for r in rows], [r["error_y_px"] for r in rows], marker, label=rows[0]["method"])
+ax.axhline(0, color="k", lw=0.5)
+ax.axvline(0, color="k", lw=0.5)
+ax.set(xlabel="error in x_px, px", ylabel="error in y_px, px", title="centroid minus truth, per frame")
+ax.set_aspect("equal", "datalim")
+ax.legend()
+plt.show()

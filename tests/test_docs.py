@@ -1,0 +1,130 @@
+"""The documentation site's configuration is sane, checked without building it (nor importing Sphinx).
+
+The build itself (``python -m sphinx -W -b html docs docs/_build/html``) runs in ``.ci/run``: it
+executes the gallery and checks the regenerated blocks. Here: every page the toctree lists exists
+and every chapter is listed; every example has a title and prints the machine; the marked blocks
+of ``docs/regen.py`` parse, and its comparison ignores only what it says it does.
+"""
+
+from __future__ import annotations
+
+import ast
+import importlib.util
+import re
+import sys
+from pathlib import Path
+
+import pytest
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+EXAMPLES = ROOT / "examples"
+#: The chapters the site is made of (docs/*.md, the project's own pages).
+CHAPTERS = (
+    "METHOD",
+    "BENCH",
+    "RENDER",
+    "PIPELINE",
+    "DATASET",
+    "CAMPAIGN",
+    "REPLAY",
+    "SELFCAL",
+    "CONVENTIONS",
+    "MAP",
+)
+
+_spec = importlib.util.spec_from_file_location("avubench_docs_regen", DOCS / "regen.py")
+regen = sys.modules["avubench_docs_regen"] = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(regen)
+
+
+def toctree_entries(page: Path) -> list[str]:
+    """The entries of every ``{toctree}`` fence of a Markdown page."""
+    entries = []
+    for body in re.findall(r"```\{toctree\}\n(.*?)```", page.read_text(encoding="utf-8"), re.DOTALL):
+        entries += [line.strip() for line in body.splitlines() if line.strip() and not line.startswith(":")]
+    return entries
+
+
+def conf_value(name: str) -> object:
+    """A literal assigned at the top level of docs/conf.py."""
+    tree = ast.parse((DOCS / "conf.py").read_text(encoding="utf-8"))
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == name for t in node.targets):
+            return ast.literal_eval(node.value)
+    raise KeyError(name)
+
+
+def test_every_toctree_entry_is_a_page_and_every_chapter_is_listed():
+    entries = toctree_entries(DOCS / "index.md")
+    for entry in entries:
+        if entry == "auto_examples/index":  # written by sphinx-gallery from examples/README.rst
+            assert (EXAMPLES / "README.rst").is_file()
+            continue
+        assert any((DOCS / f"{entry}{ext}").is_file() for ext in (".md", ".rst")), entry
+    assert set(CHAPTERS) <= set(entries)
+    # No Markdown page is left out of the site (Sphinx would warn, an error under -W).
+    assert {p.stem for p in DOCS.glob("*.md")} - {"index"} <= set(entries)
+    assert {"getting-started", "api", "auto_examples/index"} <= set(entries)
+
+
+def test_the_extensions_and_theme_are_those_the_docs_extra_installs():
+    extensions = conf_value("extensions")
+    assert {"myst_parser", "numpydoc", "sphinx_gallery.gen_gallery", "sphinx.ext.autosummary"} <= set(
+        extensions
+    )
+    assert conf_value("html_theme") == "pydata_sphinx_theme"
+    extra = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"][
+        "optional-dependencies"
+    ]
+    names = {re.split(r"[<>=!~ \[;]", req, maxsplit=1)[0].lower() for req in extra["docs"]}
+    assert {"sphinx", "myst-parser", "numpydoc", "pydata-sphinx-theme", "sphinx-gallery"} <= names
+
+
+@pytest.mark.parametrize("example", sorted(EXAMPLES.glob("plot_*.py")), ids=lambda p: p.name)
+def test_every_example_has_a_title_and_prints_the_machine(example):
+    source = example.read_text(encoding="utf-8")
+    doc = ast.get_docstring(ast.parse(source), clean=False)
+    assert doc, "sphinx-gallery takes the example's title from its docstring"
+    lines = doc.strip("\n").splitlines()
+    assert len(lines) >= 3 and lines[1] == "=" * len(lines[0]) and lines[2] == "", lines[:3]
+    assert "machine_description()" in source
+    # Files go to a temporary folder, not into examples/ (sphinx-gallery runs them there).
+    assert "mkdtemp" in source or not re.search(r"\.save\(|folder|out_dir|frames_dir", source)
+
+
+def test_the_gallery_runs_the_examples_from_the_repository_top_level():
+    conf = (DOCS / "conf.py").read_text(encoding="utf-8")
+    assert 'HERE.parent / "examples"' in conf and '"abort_on_example_error": True' in conf
+    assert len(list(EXAMPLES.glob("plot_*.py"))) >= 5
+
+
+def test_every_regen_marker_opens_a_block_that_closes():
+    for page in regen.pages():
+        text = page.read_text(encoding="utf-8")
+        found = regen.blocks(page)
+        opened = re.findall(r"^<!-- regen", text, re.MULTILINE)
+        assert len(found) == len(opened) == len(re.findall(r"^<!-- /regen -->$", text, re.MULTILINE)), (
+            page.name
+        )
+        for b in found:
+            assert b.command.split()[0] == "avubench" and b.body.strip(), (page.name, b.line)
+    assert any(regen.blocks(p) for p in regen.pages())
+
+
+def test_the_comparison_ignores_the_machine_line_and_round_off_only():
+    a = "σ  │ 0.984628 │ 4.187e-12\n\nmachine: Linux x86_64, 2 cores (A), Python 3.11.7\n"
+    b = "σ  │ 0.984628 │ 3.9e-13   \n\nmachine: Linux aarch64, 8 cores (B), Python 3.12.1"
+    assert regen.comparable(a) == regen.comparable(b)
+    assert regen.comparable(a) != regen.comparable(a.replace("0.984628", "0.984629"))
+    assert regen.comparable(a) != regen.comparable(a.replace("4.187e-12", "4.187e-08"))
+
+
+def test_command_output_runs_avubench_only():
+    with pytest.raises(ValueError, match="avubench command"):
+        regen.command_output("rm -rf DIR")
