@@ -11,6 +11,7 @@ checks them (``regen_check`` below) and, under ``-W``, fails on a stale one.
 from __future__ import annotations
 
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -85,6 +86,22 @@ html_static_path: list[str] = []
 html_show_sourcelink = False
 
 
+#: ``|Δα|``, ``|mean|``: an absolute value in a docstring, not a reStructuredText substitution.
+ABSOLUTE = re.compile(r"(?<![\\`|])\|(?=[^\s|`])([^|`\n]*?[^\s|`\\])\|(?![`|_])")
+LITERAL = re.compile(r"(``.*?``)")
+
+
+def absolute_values(
+    app: object, what: str, name: str, obj: object, options: object, lines: list[str]
+) -> None:
+    """Escape the bars of absolute values in the docstrings, outside ````literals````."""
+    for i, line in enumerate(lines):
+        if line.lstrip().startswith(("|", "+")):  # a line block or a grid table
+            continue
+        parts = LITERAL.split(line)
+        lines[i] = "".join(p if k % 2 else ABSOLUTE.sub(r"\|\1\|", p) for k, p in enumerate(parts))
+
+
 def regen_check(app: object) -> None:
     """Warn (an error under ``-W``) for each regenerated block whose command now prints otherwise."""
     from sphinx.util import logging
@@ -96,3 +113,4 @@ def regen_check(app: object) -> None:
 
 def setup(app: object) -> None:
     app.connect("builder-inited", regen_check)
+    app.connect("autodoc-process-docstring", absolute_values)

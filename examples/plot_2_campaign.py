@@ -55,5 +55,5 @@ plt.show()
 # The statistics are also plain numbers, e.g. the exact solver's α:
 s = camp.statistics["exact"]["alpha"]
 spread = np.std([r["exact_alpha_error_arcsec"] for r in rows])
-print(f"exact α: σ within {s.within_arcsec:.3f}″, launch to launch {s.between_arcsec:.3f}″, ")
+print(f"exact α: σ within {s.within_arcsec:.3f}″, launch to launch {s.between_arcsec:.3f}″,")
 print(f"bias {s.bias_arcsec:+.3f}″; all frames' spread about the truth {spread:.3f}″")

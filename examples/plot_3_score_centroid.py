@@ -10,6 +10,9 @@ An algorithm is any callable ``fn(frame, hint) -> (x_px, y_px)``: ``frame`` is t
 DN (``img[row, col]``, float64), ``hint`` the candidate the pipeline detected, in METHOD.md §7's
 pixel convention (integer at pixel centres). Results computed elsewhere score the same way, as a
 mapping ``stem → (x_px, y_px)`` or a CSV file.
+
+The dataset renders its frames in Dask worker processes, which import the running script again:
+run as a script rather than in a notebook, keep such a call under ``if __name__ == "__main__":``.
 """
 
 import tempfile

@@ -9,8 +9,8 @@ to all the spots at once (docs/SELFCAL.md). The plan alone, the Fisher informati
 values, says beforehand what σ to expect.
 
 The default raster is 3 × 3 attitudes ±3000″ on φ and ψ, 25 frames each, on the full CCD; this one
-is ±1200″ on a 256 × 256 CCD, 2 frames each, so σ(β_f) is larger than the default's 3.9″. The
-mounting's true β_f is set to 40″.
+is ±2400″ on a 512 × 512 CCD, 3 frames each, so σ(β_f) is larger than the default's 3.9″.
+The mounting's true β_f is set to 40″.
 """
 
 import matplotlib.pyplot as plt
@@ -21,11 +21,11 @@ from avubench.bench.output.machine import machine_description
 print(machine_description())
 bench = ab.load_bench(
     set={
-        "camera.width_px": 256,
-        "camera.height_px": 256,
+        "camera.width_px": 512,
+        "camera.height_px": 512,
         "render.spp": 1369,
-        "selfcal.raster_step_arcsec": 1200.0,
-        "selfcal.frames_per_attitude": 2,
+        "selfcal.raster_step_arcsec": 2400.0,
+        "selfcal.frames_per_attitude": 3,
         "mounting.beta_f_arcsec": 40.0,
     }
 )
@@ -51,8 +51,8 @@ ax.quiver(
     width=0.004,
 )
 ax.set(
-    xlim=(0, 256),
-    ylim=(256, 0),
+    xlim=(0, 512),
+    ylim=(512, 0),
     xlabel="x_px (column)",
     ylabel="y_px (row)",
     title="spots at the raster's attitudes; residuals × 200",
