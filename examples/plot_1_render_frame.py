@@ -42,9 +42,9 @@ for name, s in m.solution.solutions.items():
     )
 
 # %%
-# The spot, ±8 px about the analytic position, as rendered and as the detector reads it; the
+# The spot, ±5 px about the analytic position, as rendered and as the detector reads it; the
 # cross is the analytic spot, the circle the measured centroid.
-cx, cy, h = round(x0), round(y0), 8
+cx, cy, h = round(x0), round(y0), 5
 window = np.s_[cy - h : cy + h + 1, cx - h : cx + h + 1]
 extent = (cx - h - 0.5, cx + h + 0.5, cy + h + 0.5, cy - h - 0.5)
 fig, axes = plt.subplots(1, 2, figsize=(8, 3.8), layout="constrained")

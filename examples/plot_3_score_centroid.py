@@ -25,7 +25,11 @@ import avubench as ab
 from avubench.bench.output.machine import machine_description
 
 print(machine_description())
-bench = ab.load_bench(set={"camera.width_px": 128, "camera.height_px": 128, "render.spp": 1369})
+# Vignetting off: the clipped beam's centroid leaves the chief ray by up to 0.07 px across the field
+# (docs/RENDER.md), the same for every algorithm, and would hide what tells them apart.
+bench = ab.load_bench(
+    set={"camera.width_px": 128, "camera.height_px": 128, "render.spp": 1369, "effects.vignetting": False}
+)
 folder = Path(tempfile.mkdtemp(prefix="avubench-example-")) / "set"
 summary = ab.dataset(bench, folder, frames=12, workers=1)
 print(f"{summary.frames} frames in {Path(summary.out_dir).name}/")
@@ -50,8 +54,9 @@ for card in (mine, mle):
     print()
 
 # %%
-# The error of each frame, x and y, for both: the centre of mass carries the pixel-phase
-# S-curve and the background's noise; the MLE fits the spot's model.
+# The error of each frame, x and y, for both. The bound counts the detector's noise only; the
+# render's own noise at this small number of samples per pixel counts in the RMS (docs/PIPELINE.md),
+# so RMS/CRB says as much about the set as about the algorithm.
 fig, ax = plt.subplots(figsize=(5, 4.5), layout="constrained")
 for card, marker in ((mine, "o"), (mle, "s")):
     rows = [r for r in card.rows if not r["failed"]]
