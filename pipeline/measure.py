@@ -10,7 +10,9 @@
    offset above it (frame-transfer smear), which every pixel read is taken less;
 3. candidates and the choice of the spot (:mod:`pipeline.detect`), near the expected spot
    when one is known;
-4. flags: ``no_spot``, ``saturated`` (a pixel of the spot at the ADC's top or the full well),
+4. flags: ``pixel_overflow`` (a finite pixel beyond ±``MAX_ABS_PIXEL`` counts of
+   :mod:`pipeline.images`, whose sums would overflow: the frame is not measured), ``no_spot``,
+   ``saturated`` (a pixel of the spot at the ADC's top or the full well),
    ``truncated`` (the spot's cutout meets the frame's edge), ``nonfinite_masked``,
    ``cutout_capped`` (the candidate was larger than any spot, so its cutout was cut to
    ``2·max_half_px + 1`` pixels about it: a sign that the detection threshold failed);
@@ -43,6 +45,7 @@ from avubench.pipeline.background import Background, estimate_background
 from avubench.pipeline.centroids import Centroid, Cutout, centroid
 from avubench.pipeline.detect import Candidate, choose_spot, find_candidates
 from avubench.pipeline.frame import DnScale, Frame, integer_dn
+from avubench.pipeline.images import MAX_ABS_PIXEL
 from avubench.pipeline.plugins import Plugin
 from avubench.pipeline.solve import SpotSolution, solve_spot
 
@@ -95,10 +98,17 @@ def to_counts(
     return counts, sensor.read_noise_counts, sensor.saturation_e
 
 
+def _overflows(counts: NDArray[np.float64]) -> bool:
+    """Whether a finite pixel of ``counts`` lies beyond ±:data:`MAX_ABS_PIXEL`."""
+    finite = counts[np.isfinite(counts)]
+    return bool(finite.size) and float(np.abs(finite).max()) > MAX_ABS_PIXEL
+
+
 def _frame(
     dn: NDArray, sensor: SensorSpec | None, flags: list[str]
-) -> tuple[Frame, Background, float, float]:
-    """The frame to read, its background, the read noise and the saturation (counts).
+) -> tuple[Frame, Background, float, float] | None:
+    """The frame to read, its background, the read noise and the saturation (counts); ``None``
+    (flagged ``pixel_overflow``) for a frame whose pixels are too large to be summed.
 
     A DN frame (``uint8``/``uint16``) is read in DN; any other is converted to float64 counts,
     its non-finite pixels set to the background level and flagged ``nonfinite_masked``.
@@ -109,7 +119,11 @@ def _frame(
         scale = dn_scale(sensor)
         bg = estimate_background(a, scale=scale)
         return Frame(a, scale, smear_level=bg.level), bg, read, saturation
-    counts, _, _ = to_counts(a, sensor)
+    with np.errstate(over="ignore"):  # a DN overflowing in the gain is caught just below
+        counts, _, _ = to_counts(a, sensor)
+    if _overflows(counts) or (np.isinf(counts).any() and not np.isinf(a).any()):
+        flags.append("pixel_overflow")
+        return None
     bad = ~np.isfinite(counts)
     bg = estimate_background(counts)
     if bad.any():
@@ -135,7 +149,10 @@ def measure(
     is handed the whole frame in DN and the detected candidate's position.
     """
     flags: list[str] = []
-    frame, bg, read, saturation = _frame(dn, inst.sensor if inst is not None else None, flags)
+    read_in = _frame(dn, inst.sensor if inst is not None else None, flags)
+    if read_in is None:
+        return Measurement(tuple(flags), math.nan, math.nan, 0, None, None)
+    frame, bg, read, saturation = read_in
     if bg.sigma == 0.0 and read == 0.0 and frame.max_counts() == bg.level:
         flags.append("no_spot")
         return Measurement(tuple(flags), bg.level, 0.0, 0, None, None)

@@ -228,31 +228,75 @@ def _sub_seed(seed: int, part: int) -> int:
     return int(np.random.SeedSequence([seed, part]).generate_state(1)[0])
 
 
-def _trace_wavefronts(mi, dr, scene, lay, source, ccd, sampler, corners, spp, seed, bounces, wl) -> Samples:  # noqa: ANN001
-    """Per-sample ``(x_px, y_px, L · weight)`` of ``spp`` samples of each pixel of ``corners``
-    (its lower corners ``(col − ½, row − ½)``), traced in drjit wavefronts of ≤ 2²² samples."""
-    cx, cy = corners
-    if len(cx) == 0:  # no pixel of the frame can be lit
+@dataclass(frozen=True)
+class RasterCorners:
+    """The lower corners (fine px) of every fine pixel of ``roi`` split ``k × k``, rows first, made
+    a batch at a time (:meth:`take`) rather than held: a full frame's fine pixels would take
+    16 bytes each (268 MB on the default 1024² CCD at k = 4). The same corners, in the same
+    order, as :func:`footprint_corners` gives without spots."""
+
+    roi: ROI
+    k: int
+
+    def __len__(self) -> int:
+        return self.roi.size * self.k * self.k
+
+    def take(self, first: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """Corners ``first … first + n − 1``: ``(col − ½, row − ½)``."""
+        i = np.arange(first, first + n, dtype=np.int64)
+        w = self.roi.width * self.k
+        return (i % w + self.roi.x0 * self.k) - 0.5, (i // w + self.roi.y0 * self.k) - 0.5
+
+
+#: Corners to trace: arrays ``(cx, cy)`` or a :class:`RasterCorners`.
+Corners = tuple[np.ndarray, np.ndarray] | RasterCorners
+
+
+def _count(corners: Corners) -> int:
+    return len(corners) if isinstance(corners, RasterCorners) else len(corners[0])
+
+
+def _take(corners: Corners, first: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+    if isinstance(corners, RasterCorners):
+        return corners.take(first, n)
+    return corners[0][first : first + n], corners[1][first : first + n]
+
+
+def _reduce(x: np.ndarray, y: np.ndarray, L: np.ndarray, spp: int, per_pixel: bool) -> Samples:
+    """One batch's samples as they are kept: the lit ones (``L ≠ 0``), or with ``per_pixel`` each
+    pixel's sum over its ``spp`` samples (``x``, ``y`` then empty). Kept a batch at a time, a
+    full frame holds its lit samples only, not all of them (24 bytes each)."""
+    if per_pixel:
+        return np.zeros(0), np.zeros(0), L.reshape(-1, spp).sum(axis=1)
+    lit = L != 0.0
+    return x[lit], y[lit], L[lit]
+
+
+def _trace_wavefronts(mi, dr, scene, lay, source, ccd, sampler, corners, spp, seed, bounces, wl, per_pixel) -> Samples:  # noqa: ANN001
+    """``(x_px, y_px, L · weight)`` of the lit samples among ``spp`` samples of each pixel of
+    ``corners`` (:data:`Corners`, lower corners ``(col − ½, row − ½)``), traced in drjit wavefronts
+    of ≤ 2²² samples, in order (:func:`_reduce`; with ``per_pixel``, each pixel's sum instead)."""
+    total = _count(corners)
+    if total == 0:  # no pixel of the frame can be lit
         return np.zeros(0), np.zeros(0), np.zeros(0)
     parts = []
     per_batch = max(1, _BATCH_SAMPLES // spp)
-    for batch, first in enumerate(range(0, len(cx), per_batch)):
-        n_pix = min(per_batch, len(cx) - first)
+    for batch, first in enumerate(range(0, total, per_batch)):
+        n_pix = min(per_batch, total - first)
         sampler.set_samples_per_wavefront(spp)
         sampler.seed(_sub_seed(seed, batch), n_pix * spp)
-        x, y, o, d, weight = ccd.rays_at(
-            mi, dr, sampler, cx[first : first + n_pix], cy[first : first + n_pix], spp
-        )
+        x, y, o, d, weight = ccd.rays_at(mi, dr, sampler, *_take(corners, first, n_pix), spp)
         L = trace(mi, dr, scene, lay, source, o, d, sampler, bounces, wl) * weight
         dr.eval(x, y, L)  # one kernel for the three (read one by one, each would be its own)
-        parts.append(tuple(np.asarray(a, dtype=np.float64) for a in (x, y, L)))
+        parts.append(_reduce(*(np.asarray(a, dtype=np.float64) for a in (x, y, L)), spp, per_pixel))
+        del x, y, o, d, weight, L
     return tuple(np.concatenate([p[i] for p in parts]) for i in range(3))
 
 
-def _trace_scalar(mi, dr, scene, lay, source, ccd, sampler, corners, spp, seed, bounces, wl) -> Samples:  # noqa: ANN001
+def _trace_scalar(mi, dr, scene, lay, source, ccd, sampler, corners, spp, seed, bounces, wl, per_pixel) -> Samples:  # noqa: ANN001
     """The same samples, one at a time: the ``scalar_*`` fallback (slow, but the same physics)."""
-    out = np.zeros((3, len(corners[0]) * spp))
-    for i, (x0, y0) in enumerate(zip(*corners, strict=True)):
+    out = np.zeros((3, _count(corners) * spp))
+    for i, (x0, y0) in enumerate(zip(*_take(corners, 0, _count(corners)), strict=True)):
         sampler.seed(_sub_seed(seed, i))
         for j in range(spp):
             pos = sampler.next_2d()
@@ -261,7 +305,7 @@ def _trace_scalar(mi, dr, scene, lay, source, ccd, sampler, corners, spp, seed, 
             L = float(trace(mi, dr, scene, lay, source, o, d, sampler, bounces, wl)) * float(weight)
             out[:, i * spp + j] = (x, y, L)
             sampler.advance()
-    return out[0], out[1], out[2]
+    return _reduce(out[0], out[1], out[2], spp, per_pixel)
 
 
 def footprint_corners(
@@ -371,9 +415,10 @@ def trace_image(
     )
     n = sampler.sample_count()
     ccd = ThinLensCCD(cam, lay.pupil_radius_m)
-    corners = footprint_corners(roi, None if legacy else spots, radius_px, k)
+    traced = None if legacy else spots
+    corners = RasterCorners(roi, k) if traced is None else footprint_corners(roi, traced, radius_px, k)
     bounces = r.max_bounces if legacy or lay.front is not None else min(r.max_bounces, 1)
-    args = (mi, dr, scene, lay, source, ccd, sampler, corners, n, seed, bounces, inst.source.wavelength_nm)
+    args = (mi, dr, scene, lay, source, ccd, sampler, corners, n, seed, bounces, inst.source.wavelength_nm, legacy)
     x, y, value = _trace_wavefronts(*args) if dr.is_jit_v(mi.Float) else _trace_scalar(*args)
     shape = (inst.camera.height_px, inst.camera.width_px)
     D, zi = 2 * lay.pupil_radius_m, inst.camera.image_distance_m
@@ -382,15 +427,14 @@ def trace_image(
         fine = ROI(roi.x0 * k, roi.y0 * k, roi.width * k, roi.height * k)
         # Samples are pixel-major, n to a pixel: summing them in numpy, in a fixed order,
         # keeps frames bit-identical (threaded atomic adds would not).
-        image = (value.reshape(-1, n).sum(axis=1) / n).reshape(fine.height, fine.width)
+        image = (value / n).reshape(fine.height, fine.width)
         if k > 1:
             kernel = airy_kernel(cam.pixel_pitch_m, inst.source.wavelength_m, D, zi)
             image = bin_pixels(diffract(image, kernel), k)
         frame = np.zeros(shape, dtype=np.float32)
         frame[roi.slices()] = image
         return frame, n * k * k, roi
-    lit = value != 0.0
-    x, y, value = x[lit], y[lit], value[lit] / (n * k * k)
+    value = value / (n * k * k)  # the lit samples only (_reduce)
     if k > 1:  # fine pixel positions → CCD pixel positions
         x, y = (x - (k - 1) / 2.0) / k, (y - (k - 1) / 2.0) / k
     if diffraction:

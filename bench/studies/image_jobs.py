@@ -6,6 +6,11 @@ spot, and α, γ are solved at the truth's gimbal readings. The render's irradia
 header's ``units`` is W/m^2) is measured in W/m² as it is. Any other image is taken as it is:
 pixel values as counts, the brightest spot, and (for ``solve``) the given or default bench. The
 report's ``counts_unit`` says which (``e-``, ``DN`` or ``W/m^2``).
+
+A frame must have its bench's size: one whose shape is not the header bench's camera, or (for
+``solve``) not the camera of the bench it is solved with, is refused
+(:func:`avubench.pipeline.images.check_frame_shape`, ``frame_size_mismatch``), never measured in
+another camera's pixels (a 128² frame on the 1024² bench would be solved 3° off).
 """
 
 from __future__ import annotations
@@ -16,7 +21,7 @@ from typing import Any
 
 from avubench.bench.config import BenchConfig, bench_from_toml, load_bench
 from avubench.bench.studies.methods import method_name
-from avubench.pipeline.images import load_image
+from avubench.pipeline.images import check_frame_shape, load_image
 from avubench.pipeline.measure import gimbal_of_truth, measure
 from avubench.pipeline.plugins import Plugin
 from avubench.pipeline.solve import solve_spot
@@ -25,9 +30,19 @@ from avubench.scenes.render import IRRADIANCE_UNIT
 __all__ = ["centroid_report", "solve_image_report"]
 
 
+def _camera_shape(bench: BenchConfig) -> tuple[int, int]:
+    """The bench camera's ``(rows, cols)``."""
+    return bench.camera.height_px, bench.camera.width_px
+
+
 def _frame_bench(img: Any) -> BenchConfig | None:
+    """The bench of the frame's header, which must have the frame's size (module docstring)."""
     text = img.metadata.get("bench")
-    return bench_from_toml(text, f"{img.path} (header)") if text else None
+    if not text:
+        return None
+    bench = bench_from_toml(text, f"{img.path} (header)")
+    check_frame_shape(img.data.shape, _camera_shape(bench), img.path, "the camera of the bench in its header")
+    return bench
 
 
 def _expected(img: Any) -> tuple[float, float] | None:
@@ -78,10 +93,15 @@ def centroid_report(path: str, method: str | Plugin = "mle") -> dict[str, Any]:
 def solve_image_report(
     path: str, bench_path: str | None, overrides: list[str], method: str | Plugin = "mle"
 ) -> dict[str, Any]:
-    """The spot, its centroid and α, γ by both solvers, from the image at ``path``."""
-    img = load_image(path)
-    bench = load_bench(bench_path, overrides) if bench_path is not None else None
+    """The spot, its centroid and α, γ by both solvers, from the image at ``path``; the frame must
+    have the size of the bench's camera (module docstring)."""
+    given = load_bench(bench_path, overrides) if bench_path is not None else None
+    img = load_image(path, shape=_camera_shape(given) if given is not None else None)
+    header = _frame_bench(img)
+    bench = given
     if bench is None:
-        bench = _frame_bench(img)
-        bench = bench.with_overrides(overrides) if bench is not None else load_bench(None, overrides)
+        bench = header.with_overrides(overrides) if header is not None else load_bench(None, overrides)
+        whose = "the bench in its header" if header is not None else f"bench {bench.origin}"
+        whose = f"the camera of {whose}{' with --set' if overrides else ''}"
+        check_frame_shape(img.data.shape, _camera_shape(bench), img.path, whose)
     return _report(img, bench, method, solve=True)

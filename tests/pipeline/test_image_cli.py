@@ -105,8 +105,9 @@ def test_all_zeros_and_nan_frames_give_a_clear_result(tmp_path, capsys):
     np.save(tmp_path / "nan.npy", np.full((32, 32), np.nan))
     rep = _json(capsys, ["centroid", str(tmp_path / "nan.npy"), "--json"], code=1)
     assert "no_spot" in rep["flags"] and rep["nonfinite_px"] == 32 * 32
+    small = ["--set", "camera.width_px=32", "--set", "camera.height_px=32"]  # the frames' camera
     for name in ("zeros.npy", "nan.npy"):
-        assert main(["solve", str(tmp_path / name)]) == 1
+        assert main(["solve", str(tmp_path / name), *small]) == 1
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and err.startswith("avubench: error: ") and "no spot was measured" in err
 
