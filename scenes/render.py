@@ -272,7 +272,21 @@ def _reduce(x: np.ndarray, y: np.ndarray, L: np.ndarray, spp: int, per_pixel: bo
     return x[lit], y[lit], L[lit]
 
 
-def _trace_wavefronts(mi, dr, scene, lay, source, ccd, sampler, corners, spp, seed, bounces, wl, per_pixel) -> Samples:  # noqa: ANN001
+def _trace_wavefronts(
+    mi: Any,
+    dr: Any,
+    scene: Any,
+    lay: Layout,
+    source: Any,
+    ccd: ThinLensCCD,
+    sampler: Any,
+    corners: Corners,
+    spp: int,
+    seed: int,
+    bounces: int,
+    wl: float | None,
+    per_pixel: bool,
+) -> Samples:
     """``(x_px, y_px, L · weight)`` of the lit samples among ``spp`` samples of each pixel of
     ``corners`` (:data:`Corners`, lower corners ``(col − ½, row − ½)``), traced in drjit wavefronts
     of ≤ 2²² samples, in order (:func:`_reduce`; with ``per_pixel``, each pixel's sum instead)."""
@@ -293,7 +307,21 @@ def _trace_wavefronts(mi, dr, scene, lay, source, ccd, sampler, corners, spp, se
     return tuple(np.concatenate([p[i] for p in parts]) for i in range(3))
 
 
-def _trace_scalar(mi, dr, scene, lay, source, ccd, sampler, corners, spp, seed, bounces, wl, per_pixel) -> Samples:  # noqa: ANN001
+def _trace_scalar(
+    mi: Any,
+    dr: Any,
+    scene: Any,
+    lay: Layout,
+    source: Any,
+    ccd: ThinLensCCD,
+    sampler: Any,
+    corners: Corners,
+    spp: int,
+    seed: int,
+    bounces: int,
+    wl: float | None,
+    per_pixel: bool,
+) -> Samples:
     """The same samples, one at a time: the ``scalar_*`` fallback (slow, but the same physics)."""
     out = np.zeros((3, _count(corners) * spp))
     for i, (x0, y0) in enumerate(zip(*_take(corners, 0, _count(corners)), strict=True)):
@@ -418,7 +446,21 @@ def trace_image(
     traced = None if legacy else spots
     corners = RasterCorners(roi, k) if traced is None else footprint_corners(roi, traced, radius_px, k)
     bounces = r.max_bounces if legacy or lay.front is not None else min(r.max_bounces, 1)
-    args = (mi, dr, scene, lay, source, ccd, sampler, corners, n, seed, bounces, inst.source.wavelength_nm, legacy)
+    args = (
+        mi,
+        dr,
+        scene,
+        lay,
+        source,
+        ccd,
+        sampler,
+        corners,
+        n,
+        seed,
+        bounces,
+        inst.source.wavelength_nm,
+        legacy,
+    )
     x, y, value = _trace_wavefronts(*args) if dr.is_jit_v(mi.Float) else _trace_scalar(*args)
     shape = (inst.camera.height_px, inst.camera.width_px)
     D, zi = 2 * lay.pupil_radius_m, inst.camera.image_distance_m
