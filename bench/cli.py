@@ -24,7 +24,7 @@ from avubench.bench.output.tables import print_kv, print_rows, print_table
 from avubench.bench.studies import analysis
 from avubench.bench.studies.cluster import ClusterError
 from avubench.bench.studies.dataset import SAMPLINGS, DatasetError
-from avubench.bench.studies.methods import method_of
+from avubench.bench.studies.methods import EXEC_TIMEOUT_S, method_of
 from avubench.bench.threads import pin_threads
 from avubench.pipeline.centroids import METHODS
 
@@ -393,7 +393,7 @@ def _measured(rep: dict[str, Any]) -> int:
 def _cmd_centroid(args: argparse.Namespace) -> int:
     from avubench.bench.studies.image_jobs import centroid_report
 
-    rep = centroid_report(args.image, method_of(args.method))
+    rep = centroid_report(args.image, method_of(args.method, args.exec_timeout))
     if args.json:
         _dump(rep)
     else:
@@ -407,7 +407,7 @@ def _cmd_solve(bench: BenchConfig | None, args: argparse.Namespace) -> int:
         from avubench.bench.studies.image_jobs import solve_image_report
 
         image, bench_path = args.inputs[0], (args.inputs[1] if len(args.inputs) > 1 else None)
-        rep = solve_image_report(image, bench_path, args.overrides, method_of(args.method))
+        rep = solve_image_report(image, bench_path, args.overrides, method_of(args.method, args.exec_timeout))
         if args.json:
             _dump(rep)
             return _measured(rep)
@@ -435,6 +435,13 @@ def _cmd_solve(bench: BenchConfig | None, args: argparse.Namespace) -> int:
 def _method_arg(p: argparse.ArgumentParser, what: str = "") -> None:
     """``--method METHOD`` (default ``mle``) of the commands that centroid a frame."""
     p.add_argument("--method", default="mle", metavar="METHOD", help=f"centroid method{what}; {METHOD_HELP}")
+    p.add_argument(
+        "--exec-timeout",
+        type=float,
+        default=EXEC_TIMEOUT_S,
+        metavar="S",
+        help=f"how long an exec: method's program may take on one frame, s (default {EXEC_TIMEOUT_S:g})",
+    )
 
 
 def _tasks_where(p: argparse.ArgumentParser) -> None:
@@ -448,7 +455,9 @@ def _cmd_budget(bench: BenchConfig, args: argparse.Namespace) -> None:
     from avubench.bench.studies.budget import run_budget
 
     with progress_bar(not args.json, transient=True) as progress:
-        budget = run_budget(bench, args.out, method_of(args.method), progress, args.workers, args.scheduler)
+        budget = run_budget(
+            bench, args.out, method_of(args.method, args.exec_timeout), progress, args.workers, args.scheduler
+        )
     if args.json:
         _dump(budget.to_json())
         return
@@ -465,7 +474,7 @@ def _cmd_campaign(bench: BenchConfig, args: argparse.Namespace) -> None:
     from avubench.bench.studies.campaign import run_campaign
 
     with progress_bar(not args.json) as progress:
-        method = method_of(args.method)
+        method = method_of(args.method, args.exec_timeout)
         result = run_campaign(
             bench, args.launches, args.out, method, not args.no_budget, progress,
             save_frames=args.save_frames, workers=args.workers, scheduler=args.scheduler,
@@ -499,7 +508,9 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
     bench = _replay_bench(args)
     with progress_bar(not args.json, transient=True) as progress:
-        result = run_replay(bench, args.folder, args.out, method_of(args.method), args.simulate, progress)
+        result = run_replay(
+            bench, args.folder, args.out, method_of(args.method, args.exec_timeout), args.simulate, progress
+        )
     if args.json:
         _dump(result.to_json())
     else:
@@ -579,7 +590,7 @@ def _cmd_selfcal(bench: BenchConfig, args: argparse.Namespace) -> None:
     if not args.out:
         raise ValueError("selfcal: give --out DIR (or --plan-only)")
     with progress_bar(not args.json, transient=True) as progress:
-        result = run_selfcal(bench, args.out, method_of(args.method), progress)
+        result = run_selfcal(bench, args.out, method_of(args.method, args.exec_timeout), progress)
     if args.json:
         _dump(result.to_json())
         return

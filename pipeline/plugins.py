@@ -1,5 +1,5 @@
 """Centroid methods from outside avubench: a Python callable, one an installed package registers,
-or (:mod:`avubench.bench.studies.exec_method`) an outside program.
+or (:mod:`avubench.bench.studies.methods`) an outside program.
 
 A plug-in is ``fn(frame, hint)``: ``frame`` is the whole 2-D frame in DN as float64
 (``frame[row, col]``, rows are y), ``hint`` is ``(x_px, y_px)`` of the candidate the pipeline
