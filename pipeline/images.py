@@ -238,22 +238,30 @@ def _exr_size(p: Path) -> FrameSize:
 
 
 def _fits_size(p: Path) -> FrameSize | None:
-    """FITS: the first image HDU's ``NAXIS1``, ``NAXIS2`` (and further axes) and ``BITPIX``, from
-    its header (astropy loads the data of none)."""
+    """FITS: the first image HDU's ``NAXISn`` and ``BITPIX`` (``ZNAXISn``, ``ZBITPIX`` for a tile-
+    compressed one), each HDU's header read in turn (astropy's ``Header.fromfile``) and the data
+    between them skipped unread."""
     from astropy.io import fits
 
-    with fits.open(p, memmap=False, lazy_load_hdus=True) as hdus:
-        for hdu in hdus:
-            if not isinstance(hdu, (fits.PrimaryHDU, fits.ImageHDU, fits.CompImageHDU)):
-                continue
-            hd = hdu.header
-            axes = [int(hd.get(f"NAXIS{i + 1}", 0)) for i in range(int(hd.get("NAXIS", 0)))]
-            if not axes or 0 in axes:
-                continue
-            w, h = axes[0], axes[1] if len(axes) > 1 else 1
-            channels = int(np.prod(axes[2:])) if len(axes) > 2 else 1
-            return FrameSize(w, h, channels, w * h * channels * abs(int(hd.get("BITPIX", 8))) // 8)
-    return None
+    with p.open("rb") as f:
+        while True:
+            try:
+                hd = fits.Header.fromfile(f)
+            except EOFError:
+                return None
+            zimage = hd.get("XTENSION") == "BINTABLE" and hd.get("ZIMAGE") is True
+            pre = "Z" if zimage else ""
+            axes = [int(hd.get(f"{pre}NAXIS{i + 1}", 0)) for i in range(int(hd.get(f"{pre}NAXIS", 0)))]
+            image = "SIMPLE" in hd or hd.get("XTENSION") == "IMAGE" or zimage
+            if image and axes and 0 not in axes:
+                w, h = axes[0], axes[1] if len(axes) > 1 else 1
+                channels = int(np.prod(axes[2:])) if len(axes) > 2 else 1
+                depth = abs(int(hd.get(f"{pre}BITPIX", 8))) // 8
+                return FrameSize(w, h, channels, w * h * channels * depth)
+            stored = [int(hd.get(f"NAXIS{i + 1}", 0)) for i in range(int(hd.get("NAXIS", 0)))]
+            size = abs(int(hd.get("BITPIX", 8))) // 8 * int(hd.get("GCOUNT", 1))
+            size *= int(hd.get("PCOUNT", 0)) + (int(np.prod(stored)) if stored else 0)
+            f.seek(-(-size // 2880) * 2880, 1)
 
 
 def _npy_size(p: Path) -> FrameSize | None:
