@@ -53,6 +53,13 @@ def _common(p: argparse.ArgumentParser, with_json: bool = True) -> None:
         metavar="SECTION.KEY=VALUE",
         help="override a bench key (repeatable), e.g. --set camera.focal_length_mm=60",
     )
+    p.add_argument(
+        "--max-memory",
+        type=float,
+        default=None,
+        metavar="GIB",
+        help="refuse a job whose frames are estimated to need more, GiB (default half the machine's memory)",
+    )
     if with_json:
         p.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
@@ -702,7 +709,8 @@ def _cmd_render(bench: BenchConfig, args: argparse.Namespace) -> None:
     extra: dict[str, Any] = {"render.roi": "full"} if args.full else {}
     extra |= {"render.spp": args.spp} if args.spp is not None else {}
     extra |= {"render.seed": args.seed} if args.seed is not None else {}
-    rec = render_to_files(bench.with_values(extra), args.out)
+    limit = None if args.max_memory is None else int(args.max_memory * 2**30)
+    rec = render_to_files(bench.with_values(extra), args.out, max_memory=limit)
     if args.json:
         _dump(rec)
         return
@@ -749,6 +757,9 @@ def _cmd_demo(bench: BenchConfig, args: argparse.Namespace) -> None:
     print(f"campaign report: {result.campaign_report}")
 
 
+#: The commands that render frames: their frames' memory is estimated and checked before any work.
+RENDERING = ("render", "demo", "dataset", "campaign", "budget", "compare", "selfcal")
+
 #: The largest value of each count option, by command: checked before any work starts.
 LIMITS: dict[str, dict[str, int]] = {
     "dataset": {"frames": 10_000_000},
@@ -770,6 +781,9 @@ def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argpa
             parser.error(f"{flag} {value} is more than the {top:,} that avubench {args.command} takes")
     if getattr(args, "seed", None) is not None and args.seed < 0:
         parser.error(f"--seed must be 0 or more; got {args.seed}")
+    mem = getattr(args, "max_memory", None)
+    if mem is not None and not (math.isfinite(mem) and mem > 0):
+        parser.error(f"--max-memory must be a positive number of GiB; got {mem}")
     if not math.isfinite(getattr(args, "beta_f_arcsec", 0.0)):
         parser.error(f"--beta-f-arcsec must be a finite number; got {args.beta_f_arcsec}")
     if args.command == "solve":
@@ -805,6 +819,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         bench = (
             None if args.command == "solve" and args.spot is None else load_bench(args.bench, args.overrides)
         )
+        if args.command in RENDERING and bench is not None:
+            from avubench.bench.studies.render_job import check_render_memory
+
+            limit = None if args.max_memory is None else int(args.max_memory * 2**30)
+            check_render_memory(
+                bench,
+                full=getattr(args, "full", False),
+                workers=getattr(args, "workers", 1),
+                max_memory=limit,
+            )
         if args.command == "bench":
             _cmd_bench_show(bench, args)
         else:

@@ -43,13 +43,22 @@ from avubench.scenes.farfield import FarField, far_field, lost_share
 from avubench.scenes.layout import Layout, layout
 from avubench.scenes.lit import lit_pupil, vignetting_shift_px
 from avubench.scenes.materials import conductor_ior, normal_reflectance
+from avubench.scenes.memory import check_memory
 from avubench.scenes.mirror import mirror_shapes
 from avubench.scenes.settings import RenderSettings
 from avubench.scenes.source import CollimatedSource, HousingGlow
 from avubench.scenes.tracer import trace
 from avubench.scenes.variant import import_mitsuba
 
-__all__ = ["IRRADIANCE_UNIT", "RenderedFrame", "auto_roi", "predicted_spots", "render_frame", "trace_image"]
+__all__ = [
+    "IRRADIANCE_UNIT",
+    "RenderedFrame",
+    "auto_roi",
+    "predicted_spots",
+    "render_frame",
+    "render_memory_bytes",
+    "trace_image",
+]
 
 #: Physical unit of the rendered image.
 IRRADIANCE_UNIT = "W/m^2"
@@ -57,6 +66,17 @@ IRRADIANCE_UNIT = "W/m^2"
 Samples = tuple[np.ndarray, np.ndarray, np.ndarray]
 #: Samples per drjit launch, to bound memory on full frames.
 _BATCH_SAMPLES = 1 << 22
+
+# The memory a render takes (render_memory_bytes), measured with /usr/bin/time -v on
+# `avubench render` (docs/RENDER.md) and rounded up: the process with Mitsuba and LLVM loaded; per
+# CCD pixel, the frame, its deposit, the detector models and the files (64 B measured); per lit
+# sample kept, its position and value and its diffraction draws; one drjit wavefront of
+# _BATCH_SAMPLES and its numpy copies; per fine pixel of the legacy path, its image and FFT.
+_PROCESS_BYTES = 300 << 20
+_FRAME_BYTES_PER_PX = 80
+_LIT_SAMPLE_BYTES = 100
+_WAVEFRONT_BYTES = 48 * _BATCH_SAMPLES
+_LEGACY_FINE_PX_BYTES = 48
 
 
 @dataclass(frozen=True)
@@ -540,6 +560,43 @@ def clipped_far_field(
     return far_field(mask, unit_px), lost
 
 
+def render_memory_bytes(
+    inst: Instrument,
+    settings: RenderSettings,
+    gimbal: GimbalAngles | None = None,
+    *,
+    spp: int | None = None,
+    full: bool | None = None,
+) -> int:
+    """An upper estimate of the peak memory (bytes) of rendering one frame and running its
+    detector models, before anything is allocated.
+
+    The frame's own arrays cost per CCD pixel, whatever is traced. Of the samples traced (every
+    pixel with ``full``, else the ROI about the spots), only the lit ones are kept (a wavefront at
+    a time, :func:`_reduce`), and only the spots' footprints are lit, unless the housing glows
+    (stray light), which lights every traced pixel. ``spp`` and ``full`` default to ``settings``.
+    """
+    full = settings.full if full is None else full
+    spp = settings.spp if spp is None else spp
+    g = inst.gimbal if gimbal is None else gimbal
+    cam = inst.camera
+    px = cam.width_px * cam.height_px
+    k = inst.sensor.supersample if inst.sensor.on("diffraction") else 1
+    n = sampler_spp(settings.sampler, max(1, spp // (k * k))) * k * k  # per CCD pixel
+    lay = layout(inst, g)
+    radius = spot_radius_px(inst, lay, CollimatedSource.of(inst, lay))
+    spots = len(predicted_spots(inst, lay, g))
+    traced_px = px if full else min(px, spots * math.ceil(2 * (radius + settings.roi_margin_px) + 1) ** 2)
+    glow = inst.effects.stray_light and inst.effects.vignetting
+    lit_px = traced_px if glow else min(traced_px, spots * math.pi * (radius + 1.0) ** 2)
+    need = _PROCESS_BYTES + _FRAME_BYTES_PER_PX * px
+    need += _LIT_SAMPLE_BYTES * max(lit_px * n, settings.diffraction_draws if k > 1 else 0)
+    need += _WAVEFRONT_BYTES if traced_px * n > _BATCH_SAMPLES else 4 * 12 * traced_px * n
+    if settings.trace == "roi":
+        need += _LEGACY_FINE_PX_BYTES * traced_px * k * k
+    return int(need)
+
+
 def render_frame(
     inst: Instrument,
     settings: RenderSettings,
@@ -549,10 +606,14 @@ def render_frame(
     spp: int | None = None,
     full: bool | None = None,
     variant: str | None = None,
+    max_memory: int | None = None,
 ) -> RenderedFrame:
     """Render the CCD irradiance of ``inst`` at gimbal readings ``gimbal`` (rad; default the instrument's).
 
-    ``seed``, ``spp`` and ``full`` default to ``settings``.
+    ``seed``, ``spp`` and ``full`` default to ``settings``. A frame estimated to need more than
+    ``max_memory`` bytes (:func:`render_memory_bytes`; default a share of the machine's,
+    :mod:`scenes.memory`) is refused before anything is traced
+    (:class:`~avubench.scenes.memory.MemoryLimitError`).
     """
     t0 = time.perf_counter()
     r = settings
@@ -560,6 +621,9 @@ def render_frame(
     spp = r.spp if spp is None else spp
     full = r.full if full is None else full
     g = inst.gimbal if gimbal is None else gimbal
+    c = inst.camera
+    what = f"rendering a {c.width_px}×{c.height_px} px frame{' (--full)' if full else ''}"
+    check_memory(render_memory_bytes(inst, r, g, spp=spp, full=full), what, max_memory)
     mi = import_mitsuba(variant, spectral=r.spectral)
     import drjit as dr
 
@@ -568,7 +632,6 @@ def render_frame(
     if inst.effects.stray_light and inst.effects.vignetting:
         source = dataclasses.replace(source, housing=housing_glow(inst, lay))
     spots = predicted_spots(inst, lay, g)
-    c = inst.camera
     radius = spot_radius_px(inst, lay, source)
     # Where the light lands: a conjugate reticle's sharp return lies k·h off the chief ray.
     centres = spots

@@ -26,9 +26,10 @@ from avubench.bench.output.preview import preview_image
 from avubench.bench.truth import truth_record
 from avubench.optics.geometry import GimbalAngles
 from avubench.scenes.detector import detect_frame
-from avubench.scenes.render import IRRADIANCE_UNIT, RenderedFrame, render_frame
+from avubench.scenes.memory import check_memory
+from avubench.scenes.render import IRRADIANCE_UNIT, RenderedFrame, render_frame, render_memory_bytes
 
-__all__ = ["frame_summary", "render_to_files", "write_frame"]
+__all__ = ["check_render_memory", "frame_summary", "render_to_files", "write_frame"]
 
 
 def frame_summary(frame: RenderedFrame, pixel_pitch_um: float) -> dict[str, Any]:
@@ -87,6 +88,20 @@ def write_frame(
     timing = {"render_s": frame.seconds, **frame.timings, "sensor_s": t_sensor}
     timing["write_s"] = time.perf_counter() - t0 - t_sensor
     return {**record, "timing": timing}
+
+
+def check_render_memory(
+    bench: BenchConfig, *, full: bool = False, workers: int = 1, max_memory: int | None = None
+) -> None:
+    """Refuse, before any work, a command whose frames would need more than ``max_memory`` bytes
+    (:func:`avubench.scenes.render.render_memory_bytes` of the bench's frame, ``workers`` of them
+    at once; default limit: a share of the machine's, :mod:`avubench.scenes.memory`)."""
+    inst, settings = bench.render_inputs()
+    full = full or settings.full
+    need = render_memory_bytes(inst, settings, full=full) * max(1, workers)
+    c = bench.camera
+    what = f"a {c.width_px}×{c.height_px} px frame{' (--full)' if full else ''}"
+    check_memory(need, what + (f" in each of {workers} workers" if workers > 1 else ""), max_memory)
 
 
 def render_to_files(
