@@ -6,7 +6,10 @@ order; the command line takes its choices and its help from here without loading
 
 from __future__ import annotations
 
-__all__ = ["METHOD_NAMES"]
+__all__ = ["EXEC_TIMEOUT_S", "METHOD_NAMES"]
 
 #: The built-in centroid methods, in the order of ``centroids.METHODS`` (``mle`` the default).
 METHOD_NAMES: tuple[str, ...] = ("com", "tcom", "iwcog", "gauss", "mle")
+
+#: How long an ``exec:`` method's program may take on one frame by default, s.
+EXEC_TIMEOUT_S = 60.0

@@ -146,7 +146,8 @@ def test_library_errors_name_the_parameter_and_the_cli_its_flag(capsys, tmp_path
         ab.campaign(load_bench(), 0)
     with pytest.raises(ValueError, match=r"^workers = 0 must be at least 1"):
         ab.budget(load_bench(), workers=0)
-    with pytest.raises(ValueError, match=f"^launches = 10001 is more than the {LIMITS['launches']:,} allowed$"):
+    top = LIMITS["launches"]
+    with pytest.raises(ValueError, match=f"^launches = 10001 is more than the {top:,} allowed$"):
         check_count("launches", 10_001)
     assert check_count("frames", LIMITS["frames"]) == LIMITS["frames"]
     assert main(["compare", "--out", str(tmp_path), "--launches", "0"]) == 2

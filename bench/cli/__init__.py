@@ -16,6 +16,7 @@ runs.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from collections.abc import Sequence
@@ -72,6 +73,9 @@ def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argpa
     check_limits(parser, args, getattr(command, "COUNTS", {}))
     if getattr(args, "seed", None) is not None and args.seed < 0:
         parser.error(f"--seed must be 0 or more; got {args.seed}")
+    mem = getattr(args, "max_memory", None)
+    if mem is not None and not (math.isfinite(mem) and mem > 0):
+        parser.error(f"--max-memory must be a positive number of GiB; got {mem}")
     if hasattr(command, "check"):
         command.check(parser, args)
     return args

@@ -6,7 +6,15 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from avubench.bench.cli.common import add_bench_args, add_method, add_tasks_where, dump, load
+from avubench.bench.cli.common import (
+    add_bench_args,
+    add_max_memory,
+    add_method,
+    add_tasks_where,
+    check_render_memory,
+    dump,
+    load,
+)
 
 NAME = "budget"
 COUNTS = {"workers": ("workers", 1)}
@@ -19,6 +27,7 @@ def add_parser(sub: Any) -> None:
         help="error budget: each error source alone and all together by Monte Carlo; autodiff sensitivities",
     )
     add_bench_args(bu)
+    add_max_memory(bu)
     bu.add_argument("--out", required=True, metavar="DIR", help="output folder for the tables and report")
     add_method(bu)
     add_tasks_where(bu)
@@ -39,8 +48,11 @@ def run(args: argparse.Namespace) -> int:
     from avubench.bench.studies.methods import method_of
 
     bench = load(args)
+    check_render_memory(args, bench)
     with progress_bar(not args.json, transient=True) as progress:
-        budget = run_budget(bench, method_of(args.method), progress, args.workers, args.scheduler)
+        budget = run_budget(
+            bench, method_of(args.method, args.exec_timeout), progress, args.workers, args.scheduler
+        )
     budget.save(args.out)
     if args.json:
         dump(budget.to_json())

@@ -7,7 +7,15 @@ import argparse
 from typing import Any
 
 from avubench.bench.cli.budget import print_budget
-from avubench.bench.cli.common import add_bench_args, add_method, add_tasks_where, dump, load
+from avubench.bench.cli.common import (
+    add_bench_args,
+    add_max_memory,
+    add_method,
+    add_tasks_where,
+    check_render_memory,
+    dump,
+    load,
+)
 
 NAME = "campaign"
 COUNTS = {"launches": ("launches", 1), "workers": ("workers", 1)}
@@ -19,6 +27,7 @@ def add_parser(sub: Any) -> None:
         "campaign", help="simulated launches of the paper's protocol: σ within and between launches, bias"
     )
     add_bench_args(cp)
+    add_max_memory(cp)
     cp.add_argument("--launches", type=int, required=True, help="number of launches")
     cp.add_argument("--out", required=True, metavar="DIR", help="output folder for the tables")
     add_method(cp)
@@ -50,8 +59,9 @@ def run(args: argparse.Namespace) -> int:
     from avubench.bench.studies.methods import method_of
 
     bench = load(args)
+    check_render_memory(args, bench)
     with progress_bar(not args.json) as progress:
-        method = method_of(args.method)
+        method = method_of(args.method, args.exec_timeout)
         result = run_campaign(
             bench, args.launches, method, not args.no_budget, progress,
             frames_dir=args.out if args.save_frames else None, workers=args.workers, scheduler=args.scheduler,

@@ -37,6 +37,6 @@ def run(args: argparse.Namespace) -> int:
     from avubench.bench.studies.image_jobs import centroid_report
     from avubench.bench.studies.methods import method_of
 
-    rep = centroid_report(args.image, method_of(args.method))
+    rep = centroid_report(args.image, method_of(args.method, args.exec_timeout))
     print_or_dump(rep, args.json)
     return measured(rep)

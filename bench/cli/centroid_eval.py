@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from avubench.bench.cli.common import PLUGIN_FORMS, add_bench_args, dump, load
+from avubench.bench.cli.common import PLUGIN_FORMS, add_bench_args, add_exec_timeout, dump, load
 from avubench.pipeline.method_names import METHOD_NAMES
 
 NAME = "centroid-eval"
@@ -20,6 +20,7 @@ def add_parser(sub: Any) -> None:
     )
     add_bench_args(ev)
     ev.add_argument("--out", required=True, metavar="DIR", help="output folder for the CSV and plots")
+    add_exec_timeout(ev)
     ev.add_argument("--trials", type=int, default=50, help="noisy frames per point (default 50)")
     ev.add_argument(
         "--sigmas",
@@ -54,7 +55,9 @@ def run(args: argparse.Namespace) -> int:
     from avubench.bench.studies.methods import method_of
 
     bench = load(args)
-    methods = [method_of(m) for m in args.methods]  # each named method must exist, before any work
+    methods = [
+        method_of(m, args.exec_timeout) for m in args.methods
+    ]  # each named method must exist, before any work
     with progress_bar(not args.json, transient=True) as progress:
         if args.dataset:
             result: Any = run_dataset_evaluation(args.dataset, methods, progress)

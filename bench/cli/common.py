@@ -14,14 +14,16 @@ import sys
 from typing import Any, NoReturn
 
 from avubench.bench.limits import LIMITS, CountError, check_count
-from avubench.pipeline.method_names import METHOD_NAMES
+from avubench.pipeline.method_names import EXEC_TIMEOUT_S, METHOD_NAMES
 
 __all__ = [
     "METHOD_HELP",
     "PLUGIN_FORMS",
     "Parser",
     "add_bench_args",
+    "add_exec_timeout",
     "add_json",
+    "add_max_memory",
     "add_method",
     "add_set",
     "add_tasks_where",
@@ -85,6 +87,47 @@ def add_bench_args(p: argparse.ArgumentParser, with_json: bool = True) -> None:
 def add_method(p: argparse.ArgumentParser, what: str = "") -> None:
     """``--method METHOD`` (default ``mle``) of the commands that centroid a frame."""
     p.add_argument("--method", default="mle", metavar="METHOD", help=f"centroid method{what}; {METHOD_HELP}")
+    add_exec_timeout(p)
+
+
+def add_exec_timeout(p: argparse.ArgumentParser) -> None:
+    """``--exec-timeout S``: how long an ``exec:`` method's program may take on one frame."""
+    p.add_argument(
+        "--exec-timeout",
+        type=float,
+        default=EXEC_TIMEOUT_S,
+        metavar="S",
+        help=f"how long an exec: method's program may take on one frame, s (default {EXEC_TIMEOUT_S:g})",
+    )
+
+
+def add_max_memory(p: argparse.ArgumentParser) -> None:
+    """``--max-memory GIB`` of the commands that render: their frames' peak is estimated first."""
+    p.add_argument(
+        "--max-memory",
+        type=float,
+        default=None,
+        metavar="GIB",
+        help="refuse a job whose frames are estimated to need more, GiB (default half the machine's memory)",
+    )
+
+
+def max_memory_bytes(args: argparse.Namespace) -> int | None:
+    """``--max-memory`` in bytes (``None``: the default share of the machine's)."""
+    gib = getattr(args, "max_memory", None)
+    return None if gib is None else int(gib * 2**30)
+
+
+def check_render_memory(args: argparse.Namespace, bench: Any) -> None:
+    """Refuse, before any work, a rendering command whose frames would not fit in ``--max-memory``."""
+    from avubench.bench.studies.render_job import check_render_memory as check
+
+    check(
+        bench,
+        full=getattr(args, "full", False),
+        workers=getattr(args, "workers", None) or 1,
+        max_memory=max_memory_bytes(args),
+    )
 
 
 def add_tasks_where(

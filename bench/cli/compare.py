@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from avubench.bench.cli.common import add_bench_args, dump, load
+from avubench.bench.cli.common import add_bench_args, add_max_memory, check_render_memory, dump, load
 
 NAME = "compare"
 COUNTS = {
@@ -21,6 +21,7 @@ def add_parser(sub: Any) -> None:
         "compare", help="autocollimation against the legacy star-simulator stand, same ПО and sensor"
     )
     add_bench_args(cm)
+    add_max_memory(cm)
     cm.add_argument("--out", required=True, metavar="DIR", help="output folder for the tables and report")
     cm.add_argument("--launches", type=int, default=3, help="autocollimation launches (default 3)")
     cm.add_argument("--draws", type=int, default=None, help="stand draws (default legacy.draws)")
@@ -35,6 +36,7 @@ def run(args: argparse.Namespace) -> int:
     from avubench.bench.studies.compare import run_compare
 
     bench = load(args)
+    check_render_memory(args, bench)
     with progress_bar(not args.json, transient=True) as progress:
         result = run_compare(
             bench, args.launches, args.draws, progress=progress, instruments=args.instruments

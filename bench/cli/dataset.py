@@ -6,7 +6,14 @@ import argparse
 import sys
 from typing import Any
 
-from avubench.bench.cli.common import add_bench_args, add_tasks_where, dump, load
+from avubench.bench.cli.common import (
+    add_bench_args,
+    add_max_memory,
+    add_tasks_where,
+    check_render_memory,
+    dump,
+    load,
+)
 from avubench.bench.samplings import SAMPLINGS
 
 NAME = "dataset"
@@ -19,6 +26,7 @@ def add_parser(sub: Any) -> None:
         "dataset", help="render a synthetic dataset on Dask: frames, truth, a Parquet manifest"
     )
     add_bench_args(ds, with_json=True)
+    add_max_memory(ds)
     ds.add_argument("--frames", type=int, default=None, help="spot positions (per sweep combination)")
     ds.add_argument(
         "--suite",
@@ -62,6 +70,7 @@ def run(args: argparse.Namespace) -> int:
     from avubench.bench.studies.dataset import disk_estimate_bytes, plan_frames, run_dataset
 
     bench = load(args)
+    check_render_memory(args, bench)
     suite = None
     if args.suite is not None:
         from avubench.bench.studies.suites import suite_plan

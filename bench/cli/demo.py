@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from avubench.bench.cli.campaign import print_campaign
-from avubench.bench.cli.common import add_bench_args, dump, load
+from avubench.bench.cli.common import add_bench_args, add_max_memory, check_render_memory, dump, load
 
 NAME = "demo"
 
@@ -16,6 +16,7 @@ def add_parser(sub: Any) -> None:
     """``demo [BENCH] [--out DIR]``."""
     d = sub.add_parser("demo", help="the main job on a bench: render frames, measure the spot, solve α/γ")
     add_bench_args(d)
+    add_max_memory(d)
     d.add_argument(
         "--out", default="avubench-demo", metavar="DIR", help="output folder (default ./avubench-demo)"
     )
@@ -28,6 +29,7 @@ def run(args: argparse.Namespace) -> int:
     from avubench.bench.studies.demo import run_demo
 
     bench = load(args)
+    check_render_memory(args, bench)
     with progress_bar(not args.json, transient=True) as progress:
         result = run_demo(bench, progress).located(args.out)
     result.save(args.out)

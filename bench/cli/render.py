@@ -5,7 +5,14 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from avubench.bench.cli.common import add_bench_args, dump, load
+from avubench.bench.cli.common import (
+    add_bench_args,
+    add_max_memory,
+    check_render_memory,
+    dump,
+    load,
+    max_memory_bytes,
+)
 
 NAME = "render"
 COUNTS = {"spp": ("spp", 1)}
@@ -17,6 +24,7 @@ def add_parser(sub: Any) -> None:
         "render", help="render the CCD irradiance with Mitsuba 3: EXR, JSON sidecar, PNG preview"
     )
     add_bench_args(r)
+    add_max_memory(r)
     r.add_argument("--out", required=True, metavar="DIR", help="output folder (created if needed)")
     r.add_argument("--full", action="store_true", help="render the full frame, not the ROI around the spot")
     r.add_argument("--spp", type=int, default=None, help="samples per pixel (default: render.spp)")
@@ -29,10 +37,11 @@ def run(args: argparse.Namespace) -> int:
     from avubench.bench.studies.render_job import run_render
 
     bench = load(args)
+    check_render_memory(args, bench)
     extra: dict[str, Any] = {"render.roi": "full"} if args.full else {}
     extra |= {"render.spp": args.spp} if args.spp is not None else {}
     extra |= {"render.seed": args.seed} if args.seed is not None else {}
-    rec = run_render(bench.with_values(extra))
+    rec = run_render(bench.with_values(extra), max_memory=max_memory_bytes(args))
     rec.save(args.out)
     if args.json:
         dump(rec.to_json())

@@ -53,7 +53,9 @@ def run(args: argparse.Namespace) -> int:
 
     bench = replay_bench(args)
     with progress_bar(not args.json, transient=True) as progress:
-        result = run_replay(bench, args.folder, method_of(args.method), args.simulate, progress)
+        result = run_replay(
+            bench, args.folder, method_of(args.method, args.exec_timeout), args.simulate, progress
+        )
     result.save(args.out)
     if args.json:
         dump(result.to_json())

@@ -5,7 +5,14 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from avubench.bench.cli.common import add_bench_args, add_method, dump, load
+from avubench.bench.cli.common import (
+    add_bench_args,
+    add_max_memory,
+    add_method,
+    check_render_memory,
+    dump,
+    load,
+)
 
 NAME = "selfcal"
 
@@ -17,6 +24,7 @@ def add_parser(sub: Any) -> None:
         help="self-calibration: α, γ, β_f (and more) from a designed set of attitudes, every frame rendered",
     )
     add_bench_args(sf)
+    add_max_memory(sf)
     sf.add_argument("--out", metavar="DIR", help="output folder for selfcal.json, the frames' CSV and report")
     add_method(sf)
     sf.add_argument(
@@ -32,6 +40,7 @@ def run(args: argparse.Namespace) -> int:
     from avubench.bench.studies.selfcal import plan_selfcal, run_selfcal
 
     bench = load(args)
+    check_render_memory(args, bench)
     if args.plan_only:
         plan = plan_selfcal(bench)
         if args.json:
@@ -45,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
     from avubench.bench.studies.methods import method_of
 
     with progress_bar(not args.json, transient=True) as progress:
-        result = run_selfcal(bench, method_of(args.method), progress)
+        result = run_selfcal(bench, method_of(args.method, args.exec_timeout), progress)
     result.save(args.out)
     if args.json:
         dump(result.to_json())

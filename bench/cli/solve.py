@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
         from avubench.bench.studies.methods import method_of
 
         image, bench_path = args.inputs[0], (args.inputs[1] if len(args.inputs) > 1 else None)
-        rep = solve_image_report(image, bench_path, args.overrides, method_of(args.method))
+        rep = solve_image_report(image, bench_path, args.overrides, method_of(args.method, args.exec_timeout))
         print_or_dump(rep, args.json)
         return measured(rep)
     from avubench.bench.studies.image_jobs import solve_report

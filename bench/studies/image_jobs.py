@@ -8,6 +8,11 @@ pixel values as counts, the brightest spot, and (for ``solve``) the given or def
 report's ``counts_unit`` says which (``e-``, ``DN`` or ``W/m^2``). Both return an
 :class:`ImageReport`; ``solve --spot`` a :class:`SpotReport`. Pixel positions in px (METHOD.md §7),
 angles in arcsec.
+
+A frame must have its bench's size: one whose shape is not the header bench's camera, or (for
+``solve``) not the camera of the bench it is solved with, is refused
+(:func:`avubench.pipeline.images.check_frame_shape`, ``frame_size_mismatch``), never measured in
+another camera's pixels (a 128² frame on the 1024² bench would be solved 3° off).
 """
 
 from __future__ import annotations
@@ -21,7 +26,7 @@ from avubench.bench.config import BenchConfig, bench_from_toml, load_bench
 from avubench.bench.output.result import Result
 from avubench.bench.output.table import Table
 from avubench.bench.studies.methods import method_name
-from avubench.pipeline.images import load_image
+from avubench.pipeline.images import check_frame_shape, load_image
 from avubench.pipeline.measure import Measurement, gimbal_of_truth, measure
 from avubench.pipeline.plugins import Plugin
 from avubench.pipeline.solve import SpotSolution, solve_spot
@@ -161,9 +166,19 @@ def solve_report(
     return SpotReport(solve_spot(bench.instrument(), spot_px, solvers, beta_f_arcsec), solvers)
 
 
+def _camera_shape(bench: BenchConfig) -> tuple[int, int]:
+    """The bench camera's ``(rows, cols)``."""
+    return bench.camera.height_px, bench.camera.width_px
+
+
 def _frame_bench(img: Any) -> BenchConfig | None:
+    """The bench of the frame's header, which must have the frame's size (module docstring)."""
     text = img.metadata.get("bench")
-    return bench_from_toml(text, f"{img.path} (header)") if text else None
+    if not text:
+        return None
+    bench = bench_from_toml(text, f"{img.path} (header)")
+    check_frame_shape(img.data.shape, _camera_shape(bench), img.path, "the camera of the bench in its header")
+    return bench
 
 
 def _expected(img: Any) -> tuple[float, float] | None:
@@ -212,10 +227,15 @@ def centroid_report(path: str, method: str | Plugin = "mle") -> ImageReport:
 def solve_image_report(
     path: str, bench_path: str | None, overrides: list[str], method: str | Plugin = "mle"
 ) -> ImageReport:
-    """The spot, its centroid and α, γ by both solvers, from the image at ``path``."""
-    img = load_image(path)
-    bench = load_bench(bench_path, overrides) if bench_path is not None else None
+    """The spot, its centroid and α, γ by both solvers, from the image at ``path``; the frame must
+    have the size of the bench's camera (module docstring)."""
+    given = load_bench(bench_path, overrides) if bench_path is not None else None
+    img = load_image(path, shape=_camera_shape(given) if given is not None else None)
+    header = _frame_bench(img)
+    bench = given
     if bench is None:
-        bench = _frame_bench(img)
-        bench = bench.with_overrides(overrides) if bench is not None else load_bench(None, overrides)
+        bench = header.with_overrides(overrides) if header is not None else load_bench(None, overrides)
+        whose = "the bench in its header" if header is not None else f"bench {bench.origin}"
+        whose = f"the camera of {whose}{' with --set' if overrides else ''}"
+        check_frame_shape(img.data.shape, _camera_shape(bench), img.path, whose)
     return _report(img, bench, method, solve=True)
