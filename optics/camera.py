@@ -68,6 +68,22 @@ class Camera:
         cy = (self.height_px - 1) / 2.0 if self.cy_px is None else float(self.cy_px)
         return cx, cy
 
+    def split_pixels(self, k: int) -> Camera:
+        """The same CCD with each pixel split ``k × k``: fine pixel ``j = k·i … k·i + k − 1`` of
+        pixel ``i`` (METHOD.md §7 positions: fine ``x_f = k·x + (k − 1)/2``), pitch ``p/k``; the
+        principal point moved with it, so every direction lands on the same spot of the CCD."""
+        if k < 1:
+            raise ValueError(f"k must be a whole number ≥ 1; got {k}")
+        cx, cy = self.c_px
+        return dataclasses.replace(
+            self,
+            pixel_pitch_m=self.pixel_pitch_m / k,
+            width_px=self.width_px * k,
+            height_px=self.height_px * k,
+            cx_px=k * cx + (k - 1) / 2.0,
+            cy_px=k * cy + (k - 1) / 2.0,
+        )
+
     @property
     def image_distance_m(self) -> float:
         """Lens-to-CCD distance ``f + δ``, metres: the plate scale."""

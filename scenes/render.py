@@ -357,15 +357,7 @@ def trace_image(
     legacy = r.trace == "roi"
     cam = inst.camera
     if k > 1:  # k × k finer pixels over the same area: fine pixel j = k·i … k·i + k − 1
-        cx, cy = cam.c_px
-        cam = dataclasses.replace(
-            cam,
-            pixel_pitch_m=cam.pixel_pitch_m / k,
-            width_px=cam.width_px * k,
-            height_px=cam.height_px * k,
-            cx_px=k * cx + (k - 1) / 2.0,
-            cy_px=k * cy + (k - 1) / 2.0,
-        )
+        cam = cam.split_pixels(k)
     sampler = mi.load_dict(
         {"type": r.sampler, "sample_count": sampler_spp(r.sampler, max(1, spp // (k * k)))}
     )

@@ -27,6 +27,12 @@ Gaussian-equivalent bound: the default spot is near-Gaussian (its equivalent wid
 and 0.75 px, ``tests/bench/test_score.py``), a flat-topped defocused one carries somewhat more
 information than its equivalent Gaussian, so an efficiency slightly under 1 is possible there.
 A sensor with its shot noise off has no bound here (NaN).
+
+:func:`light_bound` is the bound of the frame's true noise-free shape instead (issue 24): the
+frame rendered again with the CCD's pixels split 4 × 4 (the same seed and readings, the samples
+per pixel divided by 16), its photo-electrons (charge diffusion applied, the fixed patterns left
+out), and :func:`avubench.pipeline.crb.image_bound` over ±8 px about the spot: the position, the
+flux and the background unknown, the sensor's shot, dark, read and rounding noise.
 """
 
 from __future__ import annotations
@@ -47,14 +53,17 @@ from avubench.bench.output.report import scorecard_report
 from avubench.bench.output.table import Table
 from avubench.bench.output.tables_io import write_rows_csv
 from avubench.bench.studies.dataset_reader import Dataset, load_dataset
-from avubench.pipeline.crb import crb
+from avubench.optics.geometry import GimbalAngles
+from avubench.optics.instrument import Instrument
+from avubench.pipeline.crb import crb, image_bound
 from avubench.pipeline.measure import gimbal_of_truth
 from avubench.pipeline.solve import solve_spot
-from avubench.scenes.detector import photo_electrons
+from avubench.scenes.detector import diffuse_charge, photo_electrons
+from avubench.scenes.settings import RenderSettings
 
 __all__ = [
     "FRAME_COLUMNS", "SCORE_FILES", "FrameBound", "MethodScore", "Scorecard", "frame_bound", "frame_row",
-    "read_results", "score_results", "score_rows", "solved_errors", "write_scorecard",
+    "light_bound", "read_results", "score_results", "score_rows", "solved_errors", "write_scorecard",
 ]  # fmt: skip
 
 #: Columns of the per-frame CSV of a score.
@@ -145,6 +154,38 @@ def frame_bound(ds: Dataset, i: int, half_px: int = 8) -> FrameBound:
     except np.linalg.LinAlgError:
         bx = by = math.nan
     return FrameBound(n, width, bx, by)
+
+
+def light_bound(
+    inst: Instrument,
+    settings: RenderSettings,
+    gimbal: GimbalAngles | None,
+    centre_px: tuple[float, float],
+    seed: int | None = None,
+    supersample: int = 4,
+    half_px: int = 8,
+) -> tuple[float, float]:
+    """The Cramér–Rao bounds ``(σ_x, σ_y)``, px, of the frame of ``inst`` at readings ``gimbal`` (rad;
+    default the instrument's) rendered with ``settings`` and ``seed``, from its true noise-free
+    shape (module docstring) over the CCD pixels within ``half_px`` of ``centre_px`` (column, row).
+    NaN where nothing is lit there."""
+    from avubench.scenes.render import render_frame
+
+    k = supersample
+    fine = inst.replace(camera=inst.camera.split_pixels(k))
+    frame = render_frame(fine, settings, gimbal, seed=seed, spp=max(1, settings.spp // (k * k)))
+    s = inst.sensor
+    mu = photo_electrons(fine, frame.irradiance)  # e⁻ per fine pixel
+    if s.on("charge_diffusion") and s.charge_diffusion_m > 0.0:
+        mu = diffuse_charge(mu, s.charge_diffusion_m / fine.camera.pixel_pitch_m)
+    cx, cy = round(centre_px[0]), round(centre_px[1])
+    x0, y0 = max(0, cx - half_px), max(0, cy - half_px)
+    x1, y1 = min(inst.camera.width_px, cx + half_px + 1), min(inst.camera.height_px, cy + half_px + 1)
+    win = mu[y0 * k : y1 * k, x0 * k : x1 * k]
+    if x1 - x0 < 3 or y1 - y0 < 3 or not win.sum() > 0:
+        return math.nan, math.nan
+    dark = s.dark_current_e_per_s * s.exposure_s if s.on("dark_current") else 0.0
+    return image_bound(win, s, dark, k)
 
 
 def score_rows(
