@@ -17,6 +17,12 @@ conjugate to the CCD); ``return_shift_x_px``, ``return_shift_y_px`` how far the 
 geometry moves the spot's centroid off ``spot_x_px, spot_y_px`` (the chief ray): the clipping's
 bias for a focal reticle, the sharp image's offset ``k·h`` for a conjugate one
 (:func:`avubench.scenes.lit.vignetting_shift_px`; NaN when nothing comes back).
+
+A rendered frame's record (:mod:`avubench.bench.studies.render_job`: its EXR header, JSON sidecar
+and dataset manifest row) adds the frame's second truth, the centre of its noise-free light on the
+CCD, ``light_x_px``, ``light_y_px`` (:func:`avubench.scenes.render.light_centre_px`): the truth an
+algorithm's centroid is judged by, where ``spot_x_px, spot_y_px`` is the one the solver needs
+(their difference is the return's shift, about ``return_shift_x_px, return_shift_y_px``).
 """
 
 from __future__ import annotations

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from avubench.optics.camera import Camera
 from avubench.optics.forward import predict_spot, source_direction
@@ -49,7 +50,10 @@ from avubench.scenes.source import CollimatedSource, HousingGlow
 from avubench.scenes.tracer import trace
 from avubench.scenes.variant import import_mitsuba
 
-__all__ = ["IRRADIANCE_UNIT", "RenderedFrame", "auto_roi", "predicted_spots", "render_frame", "trace_image"]
+__all__ = [
+    "IRRADIANCE_UNIT", "RenderedFrame", "auto_roi", "light_centre_px", "predicted_spots", "render_frame",
+    "trace_image",
+]  # fmt: skip
 
 #: Physical unit of the rendered image.
 IRRADIANCE_UNIT = "W/m^2"
@@ -109,6 +113,21 @@ class RenderedFrame:
             **{f"{k}_spot_x_px": v[0] for k, v in self.spots.items()},
             **{f"{k}_spot_y_px": v[1] for k, v in self.spots.items()},
         }
+
+
+def light_centre_px(irradiance: NDArray[np.floating]) -> tuple[float, float]:
+    """The centre of the frame's light, ``(x_px, y_px)`` (column, row; METHOD.md §7): the centroid of
+    the irradiance ``img[row, col]`` over the whole frame, summed in float64 (every return, and any
+    stray light, counts); NaN where the frame is dark. What an unbiased centroid of the noise-free
+    frame finds, beside the chief ray's spot (:func:`predicted_spots`)."""
+    img = np.asarray(irradiance, dtype=np.float64)
+    total = float(img.sum())
+    if not total > 0.0:
+        return math.nan, math.nan
+    h, w = img.shape
+    x = float(img.sum(axis=0) @ np.arange(w, dtype=np.float64)) / total
+    y = float(img.sum(axis=1) @ np.arange(h, dtype=np.float64)) / total
+    return x, y
 
 
 def predicted_spots(inst: Instrument, lay: Layout, gimbal: GimbalAngles) -> dict[str, tuple[float, float]]:

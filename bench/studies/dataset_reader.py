@@ -3,10 +3,13 @@
 >>> ds = load_dataset("DIR")            # doctest: +SKIP
 >>> img = ds.image(0, "dn")             # float64, img[row, col], DN
 >>> ds.truth(0)["spot_x_px"]            # the analytic spot, METHOD.md §7
+>>> ds.light_px(0)                      # the centre of the frame's noise-free light, (x, y) px
 >>> stack = ds.images("irradiance")     # (N, H, W), W m⁻²
 
 The manifest (``manifest.parquet``) holds one row per frame: file paths, their SHA-256, the
-truth record's fields and the frame's seed; :meth:`Dataset.verify` checks the hashes.
+truth record's fields and the frame's seed; :meth:`Dataset.verify` checks the hashes. Two truths
+per frame: the chief ray's spot (``spot_x_px``, ``spot_y_px``: :meth:`Dataset.spot_px`) and the
+centre of the frame's noise-free light (``light_x_px``, ``light_y_px``: :meth:`Dataset.light_px`).
 """
 
 from __future__ import annotations
@@ -46,6 +49,22 @@ class Dataset:
     def truth(self, i: int) -> dict[str, Any]:
         """Frame ``i``'s manifest row: truth fields, seed, file paths and hashes."""
         return self.rows[i]
+
+    def spot_px(self, i: int) -> tuple[float, float]:
+        """Frame ``i``'s chief-ray spot ``(spot_x_px, spot_y_px)``: what the solver needs."""
+        r = self.rows[i]
+        return float(r["spot_x_px"]), float(r["spot_y_px"])
+
+    def light_px(self, i: int) -> tuple[float, float]:
+        """The centre of frame ``i``'s noise-free light ``(light_x_px, light_y_px)``: what an
+        unbiased centroid finds. A set written before these columns: from its irradiance frame
+        (:func:`avubench.scenes.render.light_centre_px`, the same figure)."""
+        r = self.rows[i]
+        if r.get("light_x_px") is not None and r.get("light_y_px") is not None:
+            return float(r["light_x_px"]), float(r["light_y_px"])
+        from avubench.scenes.render import light_centre_px
+
+        return light_centre_px(self.image(i, "irradiance"))
 
     @property
     def suite(self) -> dict[str, Any] | None:

@@ -6,7 +6,10 @@ Per frame ``<stem>``:
   whole frame (zeros outside the rendered ROI). Its header carries ``units``, the truth
   record (``avubench_truth``, JSON), how it was rendered (``avubench_render``, JSON) and the
   resolved bench (``avubench_bench``, TOML).
-- ``<stem>.json``: the same truth and render records, and the file names.
+- ``<stem>.json``: the same truth and render records, and the file names. The truth record
+  (:mod:`bench.truth`) gains the centre of the frame's noise-free light, ``light_x_px``,
+  ``light_y_px`` (the render's ``centroid_x_px``, ``centroid_y_px``: the whole frame's irradiance
+  centroid), beside the chief ray's ``spot_x_px``, ``spot_y_px``.
 - ``<stem>.png``: the ROI magnified, analytic spots marked (:mod:`bench.preview`).
 - ``<stem>_dn.png`` and ``<stem>_dn.exr``: the DN frame of the detector models
   (:mod:`scenes.detector`), 16-bit PNG and float32 EXR (channel ``Y``, ``units = DN``).
@@ -26,27 +29,21 @@ from avubench.bench.output.preview import preview_image
 from avubench.bench.truth import truth_record
 from avubench.optics.geometry import GimbalAngles
 from avubench.scenes.detector import detect_frame
-from avubench.scenes.render import IRRADIANCE_UNIT, RenderedFrame, render_frame
+from avubench.scenes.render import IRRADIANCE_UNIT, RenderedFrame, light_centre_px, render_frame
 
 __all__ = ["frame_summary", "render_to_files", "write_frame"]
 
 
 def frame_summary(frame: RenderedFrame, pixel_pitch_um: float) -> dict[str, Any]:
-    """Total flux and the centre of mass of the rendered ROI, beside the analytic spot."""
-    roi = frame.roi
-    img = frame.irradiance[roi.slices()].astype(np.float64)
-    total = float(img.sum())
-    rows, cols = np.mgrid[0 : roi.height, 0 : roi.width]
-    com = (
-        (float((img * cols).sum() / total) + roi.x0, float((img * rows).sum() / total) + roi.y0)
-        if total > 0
-        else (float("nan"), float("nan"))
-    )
+    """Total flux and the centre of the frame's light (:func:`avubench.scenes.render.light_centre_px`),
+    both over the whole frame (a little of the diffracted light lands outside the ROI), beside the
+    analytic spot."""
+    x, y = light_centre_px(frame.irradiance)
     return {
-        "flux_W": total * (pixel_pitch_um * 1e-6) ** 2,
-        "peak_irradiance_W_m2": float(img.max()),
-        "centroid_x_px": com[0],
-        "centroid_y_px": com[1],
+        "flux_W": float(frame.irradiance.sum(dtype=np.float64)) * (pixel_pitch_um * 1e-6) ** 2,
+        "peak_irradiance_W_m2": float(frame.irradiance.max()),
+        "centroid_x_px": x,
+        "centroid_y_px": y,
     }
 
 
@@ -58,6 +55,8 @@ def write_frame(
     det = detect_frame(bench.instrument(), frame.irradiance, frame.seed)
     t_sensor = time.perf_counter() - t0
     render = {**frame.metadata(), **frame_summary(frame, bench.camera.pixel_pitch_um)}
+    # The second truth of a frame: the centre of its noise-free light, beside the chief ray's spot.
+    truth = {**truth, "light_x_px": render["centroid_x_px"], "light_y_px": render["centroid_y_px"]}
     sensor = {**det.info, "saturated_px": int(det.saturated.sum()), "sensor_seed": bench.sensor.sensor_seed}
     files = {
         "irradiance_exr": f"{stem}.exr",
