@@ -6,22 +6,24 @@ its cos⁴ profile). Far enough off the design attitude none of it comes back: t
 although its analytic position is on the CCD. :func:`returned_fraction_at` gives the share for
 an instrument at its gimbal readings (1 when the instrument's vignetting is off: the render
 clips nothing then); :func:`lit_field` maps it over the CCD, for choosing spot positions that
-are lit. Spot positions in pixels (METHOD.md §7), angles in rad.
+are lit. Spot positions in pixels (METHOD.md §7), angles in rad. The return's geometry, its
+footprint in the pupil and its shift off the chief ray (:func:`vignetting_shift_px`) are pure
+geometry, in :mod:`avubench.optics.returns`, and named here too.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from avubench.optics.forward import predict_spot, source_direction, spot_response
+from avubench.optics.forward import spot_response
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.instrument import Instrument
-from avubench.optics.vignetting import returned_footprint, returned_pupil
-from avubench.scenes.layout import Layout, layout
+from avubench.optics.returns import geometric_footprint, return_geometry, vignetting_shift_px
+from avubench.optics.vignetting import returned_pupil
+from avubench.scenes.layout import Layout
 
 __all__ = [
     "LitField",
@@ -39,72 +41,6 @@ def geometric_fraction(inst: Instrument, n_grid: int = 1201) -> float:
     """Share (0–1) of the beam's power that returns into the pupil at ``inst``'s readings, by the
     beam's geometric overlap on an ``n_grid``² grid over the pupil (vignetting as if on)."""
     return geometric_footprint(inst, n_grid)[0]
-
-
-def vignetting_shift_px(
-    inst: Instrument, gimbal: GimbalAngles | None = None, n_grid: int = 201, at_ccd: bool = False
-) -> tuple[float, float]:
-    """How far (px, column and row) the returned beam's geometry moves the defocused spot's centroid
-    off its chief ray (:func:`avubench.optics.forward.predict_spot`), at ``gimbal`` (default
-    ``inst``'s readings). Pupil axes X_PO, Y_PO, m; ``k = −δ/(f·p)`` px per metre.
-
-    ``source.reticle_plane = "focal"``: the clipping. The rays that come back re-enter the pupil
-    about their mean point ``a``, and a ray through ``a`` meets the CCD, ``δ`` behind the focus,
-    ``k·a`` from the chief ray; 0 without vignetting or defocus, NaN when nothing comes back. The
-    rays are weighted by the beam's cos⁴ profile where they leave the pupil, or with ``at_ccd`` as
-    the render weights them, by the CCD's cos⁴ view of the point where they re-enter
-    (:func:`avubench.optics.vignetting.returned_footprint`'s ``ccd_point``): the two differ by a
-    few per cent of the shift where the shear is large.
-
-    ``"ccd_conjugate"``: the return is a sharp image, where every ray of the returned beam lands,
-    clipped or not: ``k·h`` from the chief ray's spot, ``h`` the point where the chief ray
-    (leaving the pupil's centre) re-enters the pupil (:meth:`scenes.layout.Layout.chief_return`).
-    """
-    cam = inst.camera
-    g = inst.gimbal if gimbal is None else gimbal
-    k = -cam.defocus_m / cam.focal_length_m / cam.pixel_pitch_m
-    if cam.defocus_m == 0.0:
-        return 0.0, 0.0
-    if inst.source.reticle_plane == "ccd_conjugate":
-        lay = layout(inst, g)
-        _, hx, hy = lay.chief_return(lay.C_PO_O.T @ source_direction(cam, inst.reticle_m))
-        return k * hx, k * hy
-    if not inst.effects.vignetting:
-        return 0.0, 0.0
-    at = inst.replace(gimbal=g)
-    ccd = None
-    if at_ccd:
-        x, y = cam.pixel_to_ccd_xy(*predict_spot(at.geometry, g, cam, at.reticle_m).spot_px)
-        ccd = (float(x), float(y), cam.image_distance_m)
-    _, ax, ay = geometric_footprint(at, n_grid, ccd)
-    return k * ax, k * ay
-
-
-def return_geometry(inst: Instrument, lay: Layout) -> tuple[Any, ...]:
-    """The beam's and the mirror's geometry at the readings of ``lay``, as the first eleven
-    arguments of :func:`avubench.optics.vignetting.returned_footprint` and
-    :func:`~avubench.optics.vignetting.returned_pupil` take it: the pupil (centre, axis, X_PO,
-    radius), the beam leaving it (the reticle centre's direction), the coated face (centre,
-    normal, in-plane axes) and its aperture (half-size, shape). Frame O, metres."""
-    C, face = lay.C_PO_O, lay.reflector
-    s_O = C.T @ source_direction(inst.camera, inst.reticle_m)
-    return (
-        lay.pupil_O, C[2], C[0], lay.pupil_radius_m, s_O, face.centre_O, face.normal_O, face.x_O,
-        face.y_O, lay.mirror_half_size_m, lay.mirror_shape,
-    )  # fmt: skip
-
-
-def geometric_footprint(
-    inst: Instrument, n_grid: int = 1201, ccd_point: tuple[float, float, float] | None = None
-) -> tuple[float, float, float]:
-    """:func:`avubench.optics.vignetting.returned_footprint` at ``inst``'s readings: the returned share
-    (0–1) and the mean point (m, pupil axes X_PO, Y_PO) where it re-enters the pupil (vignetting as if on).
-    ``ccd_point``: weight the rays as the CCD at that point sees them (see there)."""
-    geometry = return_geometry(inst, layout(inst))
-    cam = inst.camera
-    return returned_footprint(
-        *geometry, cam.focal_length_m, inst.reticle_m, n_grid=n_grid, ccd_point=ccd_point
-    )
 
 
 def lit_pupil(inst: Instrument, lay: Layout, n_grid: int = 256, subsample: int = 2) -> NDArray[np.float64]:
