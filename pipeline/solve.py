@@ -62,7 +62,9 @@ class SpotSolution:
     return_shift_px: tuple[float, float] | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready fields: ``spot_x_px``, ``spot_y_px``, ``gimbal`` (deg), the truth, ``solutions``."""
+        """JSON-ready fields: ``spot_x_px``, ``spot_y_px``, ``gimbal`` (deg), the truth, ``solutions``,
+        and with the return shift corrected, ``return_shift_x_px``, ``return_shift_y_px`` (what was
+        taken off the spot)."""
         return {
             "spot_x_px": float(self.spot_px[0]),
             "spot_y_px": float(self.spot_px[1]),
