@@ -136,7 +136,8 @@ def render(bench: Bench, *, seed: int | None = None, gimbal: GimbalAngles | None
     avubench.scenes.render.RenderedFrame
         ``.irradiance`` (float32 W m⁻², ``img[row, col]``, the whole frame), ``.roi``, ``.spots``
         (the analytic spots, px), and ``.truth``: the frame's truth record
-        (:func:`avubench.bench.truth.truth_record`; ``spot_x_px``, ``spot_y_px``, α, γ, …).
+        (:func:`avubench.bench.truth.truth_record`; the chief ray's ``spot_x_px``, ``spot_y_px``, the
+        light's centre ``light_x_px``, ``light_y_px``, α, γ, …).
 
     Examples
     --------
@@ -150,11 +151,12 @@ def render(bench: Bench, *, seed: int | None = None, gimbal: GimbalAngles | None
     import dataclasses
 
     from avubench.bench.truth import truth_record
-    from avubench.scenes.render import render_frame
+    from avubench.scenes.render import light_centre_px, render_frame
 
     g = bench.gimbal_angles() if gimbal is None else gimbal
     frame = render_frame(bench.instrument(g), bench.render_settings(), seed=seed)
-    return dataclasses.replace(frame, truth=truth_record(bench, g))
+    x, y = light_centre_px(frame.irradiance)  # the second truth: the centre of the noise-free light
+    return dataclasses.replace(frame, truth={**truth_record(bench, g), "light_x_px": x, "light_y_px": y})
 
 
 def detect(bench: Bench, frame: RenderedFrame, *, seed: int) -> DetectorFrame:
