@@ -95,13 +95,13 @@ def paraxial_figures(lens: Prescription, wavelength_nm: float) -> ParaxialFigure
     beta = -nua[-1] / nub[-1]
     ffl = 1.0 / beta
     st = lens.stop_index
-    # Chief ray: a + γ·b with zero height at the stop.
-    gamma = -ya[st] / yb[st]
-    # In object space the chief ray (height 1, slope γ at z = 0) crosses the axis at z = −1/γ.
-    ep_z = -1.0 / gamma
+    # Chief ray: α·a + b, zero height at the stop (α = −y_b/y_a there); in object space its height
+    # at z = 0 is α and its slope 1, so it crosses the axis at z = −α.
+    alpha = -yb[st] / ya[st]
+    ep_z = -alpha
     scale = lens.surfaces[st].semi_diameter_m / abs(ya[st])  # axial ray scaled to the stop's edge
     epd = 2.0 * scale  # its object-space height: 1·scale
-    yc, uc = ya[-1] + gamma * yb[-1], nua[-1] + gamma * nub[-1]
+    yc, uc = alpha * ya[-1] + yb[-1], alpha * nua[-1] + nub[-1]
     xp_z = -yc / uc
     xpd = 2.0 * scale * abs(ya[-1] + nua[-1] * xp_z)
     return ParaxialFigures(

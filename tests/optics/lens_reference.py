@@ -1,0 +1,180 @@
+"""The lens validation against an independent lens code, optiland: the cases and their figures.
+
+``tests/optics/test_lens_optiland.py`` asserts them; ``benchmarks/lens_validation.py`` prints
+them. Each shipped design (the double Gauss and the Cooke triplet) is rebuilt in optiland from
+the same prescription (its glasses from optiland's own copy of the makers' catalogues) and
+compared at the default bench's wavelength, at the axis, mid-field and the corner of the
+default CCD (field slopes along the diagonal that put the paraxial image there).
+
+Lengths in the rows: mm for the focal figures, px (the default bench's pitch) for positions,
+µm for spot radii.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+from importlib.resources import files
+
+import numpy as np
+
+from avubench.optics.lens.glass import AIR, glass
+from avubench.optics.lens.paraxial import paraxial_figures
+from avubench.optics.lens.prescription import Prescription, load_lens
+from avubench.optics.lens.spot import pupil_grid, spot
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+_DEFAULT = tomllib.loads(files("avubench.bench").joinpath("default.toml").read_text(encoding="utf-8"))
+#: The default bench's pixel pitch (m), CCD half-width (m) and source wavelength (nm).
+PITCH_M = _DEFAULT["camera"]["pixel_pitch_um"] * 1e-6
+HALF_WIDTH_M = 0.5 * _DEFAULT["camera"]["width_px"] * PITCH_M
+WAVELENGTH_NM = float(_DEFAULT["source"]["wavelength_nm"])
+DESIGNS = ("double-gauss-50", "cooke-triplet-50")
+FIELDS = {"axis": 0.0, "mid-field": 0.5, "corner": 1.0}
+N_PUPIL = 48
+
+
+def optiland_model(lens: Prescription, wavelength_nm: float, image_distance_m: float, max_field_deg: float):
+    """The prescription as an optiland ``Optic`` (mm), aperture floating by the stop's size, its image
+    surface ``image_distance_m`` behind the last vertex, one angle field of ``max_field_deg``."""
+    from optiland.materials import Material
+    from optiland.optic import Optic
+    from optiland.physical_apertures import RadialAperture
+
+    op = Optic()
+    op.surfaces.add(index=0, radius=math.inf, thickness=math.inf)
+    last = len(lens.surfaces) - 1
+    for i, s in enumerate(lens.surfaces):
+        kw = {
+            "index": i + 1,
+            "radius": s.radius_m * 1e3,
+            "thickness": (image_distance_m if i == last else s.thickness_m) * 1e3,
+            "is_stop": s.stop,
+            "conic": s.conic,
+            "aperture": RadialAperture(r_max=s.semi_diameter_m * 1e3),
+        }
+        if s.glass != AIR:
+            kw["material"] = Material(s.glass, glass(s.glass).maker.lower())
+        if s.aspheric:
+            kw["surface_type"] = "even_asphere"
+            kw["coefficients"] = [0.0] + [a * 1e-3 ** (2 * j + 3) for j, a in enumerate(s.aspheric)]
+        op.surfaces.add(**kw)
+    op.surfaces.add(index=last + 2)
+    op.set_aperture(
+        aperture_type="float_by_stop_size", value=2e3 * lens.surfaces[lens.stop_index].semi_diameter_m
+    )
+    op.fields.set_type(field_type="angle")
+    op.fields.add(y=max_field_deg)
+    op.wavelengths.add(value=wavelength_nm * 1e-3, is_primary=True)
+    return op
+
+
+@dataclass(frozen=True)
+class Row:
+    """One compared figure: ours, optiland's, and the tolerance on their difference (``relative``:
+    on the difference over the reference)."""
+
+    design: str
+    quantity: str
+    unit: str
+    ours: float
+    reference: float
+    tolerance: float
+    relative: bool = False
+
+    @property
+    def difference(self) -> float:
+        return self.ours - self.reference
+
+    @property
+    def holds(self) -> bool:
+        d = abs(self.difference)
+        return d <= self.tolerance * (abs(self.reference) if self.relative else 1.0)
+
+
+def _f(v: object) -> float:
+    """A float of optiland's scalar or one-element array."""
+    return float(np.asarray(v).ravel()[0])
+
+
+def _optiland_trace(op, hx, hy, px, py, wavelength_nm):
+    op.trace_generic(hx, hy, np.asarray(px, float), np.asarray(py, float), wavelength_nm * 1e-3)
+    sg = op.surfaces
+    return sg.x, sg.y, sg.intensity
+
+
+def _optiland_chief(op, hx, hy, stop, wavelength_nm):
+    """Optiland's real chief ray (Newton on its own trace to the stop's centre): its image point, mm."""
+    p, h = np.zeros(2), 1e-6
+    for _ in range(20):
+        pts = np.array([p, p + (h, 0.0), p + (0.0, h)])
+        x, y, _ = _optiland_trace(op, hx, hy, pts[:, 0], pts[:, 1], wavelength_nm)
+        f = np.array([x[stop][0], y[stop][0]])
+        J = np.array([[x[stop][1] - f[0], x[stop][2] - f[0]], [y[stop][1] - f[1], y[stop][2] - f[1]]]) / h
+        step = np.linalg.solve(J, f)
+        p = p - step
+        if np.max(np.abs(step)) < 1e-14:
+            break
+    x, y, _ = _optiland_trace(op, hx, hy, [p[0]], [p[1]], wavelength_nm)
+    return float(x[-1][0]), float(y[-1][0])
+
+
+def validation_rows(design: str, wavelength_nm: float = WAVELENGTH_NM) -> list[Row]:
+    """Every compared figure of one shipped design (module docstring)."""
+    lens = load_lens(design)
+    par = paraxial_figures(lens, wavelength_nm)
+    t_corner = HALF_WIDTH_M / par.efl_m
+    max_deg = math.degrees(math.atan(t_corner))
+    op = optiland_model(lens, wavelength_nm, par.bfl_m, max_deg)
+    ref = op.paraxial
+    mm = 1e3
+
+    def rel(quantity: str, ours_m: float, reference_mm: float) -> Row:
+        return Row(design, quantity, "mm", ours_m * mm, reference_mm, 1e-6, True)
+
+    rows = [
+        rel("EFL", par.efl_m, _f(ref.f2())),
+        rel("BFL", par.bfl_m, par.bfl_m * mm + _f(ref.F2())),
+        rel("FFL", par.ffl_m, -_f(ref.F1())),
+        rel("entrance pupil diameter", par.entrance_pupil_diameter_m, _f(ref.EPD())),
+        rel("entrance pupil position", par.entrance_pupil_z_m, _f(ref.EPL())),
+        rel("exit pupil diameter", par.exit_pupil_diameter_m, abs(_f(ref.XPD()))),
+        rel("exit pupil position", par.exit_pupil_z_m, _f(ref.XPL()) + par.bfl_m * mm),
+    ]
+    px_per_mm = 1e-3 / PITCH_M
+    px, py = pupil_grid(N_PUPIL)
+    stop = lens.stop_index + 1
+    for label, frac in FIELDS.items():
+        t = frac * t_corner
+        field = (t, t)
+        s = spot(lens, field, wavelength_nm, n_pupil=N_PUPIL, par=par)
+        hx = hy = math.degrees(math.atan(t)) / max_deg
+        cx, cy = _optiland_chief(op, hx, hy, stop, wavelength_nm)
+        x, y, i = _optiland_trace(op, hx, hy, px, py, wavelength_nm)
+        ok = i[-1] > 0.0
+        xo, yo = x[-1][ok], y[-1][ok]
+        rms_o = float(np.sqrt(np.mean((xo - xo.mean()) ** 2 + (yo - yo.mean()) ** 2)))
+        c = s.centroid_m
+        k = mm * px_per_mm  # m → px
+        tol = 0.01 * max(s.rms_radius_m * k, 1e-9)  # 1 % of the spot's RMS radius, px
+        rows += [
+            Row(
+                design, f"{label}: chief ray x (from the axis)", "px", s.chief_m[0] * k, cx * px_per_mm, 1e-3
+            ),
+            Row(
+                design, f"{label}: chief ray y (from the axis)", "px", s.chief_m[1] * k, cy * px_per_mm, 1e-3
+            ),
+            Row(design, f"{label}: rays through", "", float(len(s.x_m)), float(ok.sum()), 0.0),
+            Row(design, f"{label}: spot centroid x", "px", c[0] * k, float(xo.mean()) * px_per_mm, tol),
+            Row(design, f"{label}: spot centroid y", "px", c[1] * k, float(yo.mean()) * px_per_mm, tol),
+            Row(design, f"{label}: spot RMS radius", "µm", s.rms_radius_m * 1e6, rms_o * 1e3, 0.01, True),
+        ]
+    return rows
+
+
+__all__ = ["DESIGNS", "FIELDS", "Row", "optiland_model", "validation_rows"]

@@ -1,0 +1,34 @@
+"""The lens tracer against an independent lens code (optiland): both shipped designs, axis,
+mid-field and corner of the default CCD (tests/optics/lens_reference.py builds the cases).
+
+Tolerances (the issue's): EFL, BFL (and the other paraxial figures) to 1e-6 relative; the real
+chief ray's image to 0.001 px; the spot's centroid to 1 % of its RMS radius, its RMS radius to 1 %;
+the same rays stopped by the same apertures.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("optiland")
+
+from tests.optics.lens_reference import DESIGNS, validation_rows
+
+
+@pytest.fixture(scope="module", params=DESIGNS)
+def rows(request):
+    return validation_rows(request.param)
+
+
+def test_every_figure_matches_optiland(rows):
+    bad = [f"{r.design} {r.quantity}: {r.ours} vs {r.reference} ({r.difference:+.3g} {r.unit})" for r in rows
+           if not r.holds]  # fmt: skip
+    assert not bad, "\n".join(bad)
+    quantities = {r.quantity for r in rows}
+    assert {"EFL", "BFL", "corner: chief ray y (from the axis)", "corner: spot RMS radius"} <= quantities
+
+
+def test_the_corner_is_off_axis_and_vignetted(rows):
+    by = {r.quantity: r for r in rows}
+    assert by["corner: chief ray x (from the axis)"].ours > 500.0  # px: the CCD's corner
+    assert by["corner: rays through"].ours < by["axis: rays through"].ours
