@@ -7,7 +7,7 @@ compared at the default bench's wavelength, at the axis, mid-field and the corne
 default CCD (field slopes along the diagonal that put the paraxial image there).
 
 Lengths in the rows: mm for the focal figures, px (the default bench's pitch) for positions,
-µm for spot radii.
+µm for spot radii; the wavefront (OPD over the exit pupil) in waves.
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from avubench.optics.lens.glass import AIR, glass
 from avubench.optics.lens.paraxial import paraxial_figures
 from avubench.optics.lens.prescription import Prescription, load_lens
 from avubench.optics.lens.spot import pupil_grid, spot
+from avubench.optics.lens.wavefront import wavefront
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -124,6 +125,27 @@ def _optiland_chief(op, hx, hy, stop, wavelength_nm):
     return float(x[-1][0]), float(y[-1][0])
 
 
+def _optiland_opd_waves(op, hx, hy, px, py, field_tan, epd_mm, wavelength_nm):
+    """Optiland's OPD (waves) of the rays through ``(px, py)``: its own paths, its own reference
+    sphere (centred on its chief ray's image point, through its exit-pupil point), the path from its
+    launch plane (normal to the axis) turned into the path from the wave's plane."""
+    from optiland.wavefront.reference_geometry import SphericalReference
+
+    wl = wavelength_nm * 1e-3  # µm
+    c = op.trace_generic(hx, hy, np.zeros(1), np.zeros(1), wl)
+    xp = [_f(v) for v in op.paraxial.exit_pupil_point_gcs()]
+    centre = (_f(c.x), _f(c.y), _f(c.z))
+    R = math.sqrt(sum((a - b) ** 2 for a, b in zip(centre, xp, strict=True)))
+    ref = SphericalReference(centre, R)
+    chief = _f(c.opd) - _f(ref.path_length(c, 1.0))
+    r = op.trace_generic(hx, hy, px, py, wl)
+    tx, ty = field_tan
+    launch = 0.5 * epd_mm * (px * tx + py * ty) / math.sqrt(tx * tx + ty * ty + 1.0)
+    opl = np.asarray(r.opd - ref.path_length(r, 1.0)) + launch
+    alive = np.asarray(op.surfaces.intensity[-1]) > 0.0
+    return np.where(alive, (chief - opl) * 1e3 / wl, np.nan)
+
+
 def validation_rows(design: str, wavelength_nm: float = WAVELENGTH_NM) -> list[Row]:
     """Every compared figure of one shipped design (module docstring)."""
     lens = load_lens(design)
@@ -173,6 +195,17 @@ def validation_rows(design: str, wavelength_nm: float = WAVELENGTH_NM) -> list[R
             Row(design, f"{label}: spot centroid x", "px", c[0] * k, float(xo.mean()) * px_per_mm, tol),
             Row(design, f"{label}: spot centroid y", "px", c[1] * k, float(yo.mean()) * px_per_mm, tol),
             Row(design, f"{label}: spot RMS radius", "µm", s.rms_radius_m * 1e6, rms_o * 1e3, 0.01, True),
+        ]
+        # The wavefront, about the chief ray through the paraxial pupil's centre (as optiland takes it).
+        w = wavefront(lens, field, wavelength_nm, pupil=(px, py), aim_chief=False, par=par)
+        wo = _optiland_opd_waves(op, hx, hy, px, py, field, par.entrance_pupil_diameter_m * mm, wavelength_nm)
+        same = np.isfinite(w.opd_waves) == np.isfinite(wo)
+        ok_w = np.isfinite(wo)
+        worst = float(np.max(np.abs(w.opd_waves[ok_w] - wo[ok_w]))) if same.all() else math.inf
+        rms_wo = float(np.sqrt(np.mean((wo[ok_w] - wo[ok_w].mean()) ** 2)))
+        rows += [
+            Row(design, f"{label}: OPD RMS", "waves", w.rms_waves, rms_wo, 0.01, True),
+            Row(design, f"{label}: OPD, largest ray difference", "waves", worst, 0.0, 1e-4),
         ]
     return rows
 
