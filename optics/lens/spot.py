@@ -113,6 +113,13 @@ class Spot:
         return float(np.mean(self.x_m)), float(np.mean(self.y_m))
 
     @property
+    def centre_of_light_m(self) -> tuple[float, float]:
+        """Mean image point of the passing rays weighted by their Fresnel throughput, m: where the light's
+        centre lies for a beam of uniform radiance over the entrance pupil."""
+        w = self.throughput / np.sum(self.throughput)
+        return float(w @ self.x_m), float(w @ self.y_m)
+
+    @property
     def rms_radius_m(self) -> float:
         """RMS distance of the passing rays' image points from their centroid, m."""
         cx, cy = self.centroid_m
