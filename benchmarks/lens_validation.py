@@ -20,9 +20,9 @@ from tests.optics.lens_reference import DESIGNS, WAVELENGTH_NM, validation_rows
 
 
 def main() -> None:
-    import optiland
+    from importlib.metadata import version
 
-    print(f"lens validation against optiland {optiland.__version__} at {WAVELENGTH_NM:g} nm")
+    print(f"lens validation against optiland {version('optiland')} at {WAVELENGTH_NM:g} nm")
     print(f"{'design':18s} {'quantity':40s} {'unit':4s} {'ours':>18s} {'optiland':>18s} {'difference':>11s} "
           f"{'tolerance':>9s} ok")  # fmt: skip
     for design in DESIGNS:
