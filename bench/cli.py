@@ -197,6 +197,19 @@ def _parser() -> argparse.ArgumentParser:
     )
     _method_arg(rp)
     rp.add_argument(
+        "--acceptance",
+        metavar="FILE",
+        default=None,
+        help="a TOML file of [acceptance] criteria (the launch folder's own are ignored)",
+    )
+    rp.add_argument(
+        "--max-rows",
+        type=int,
+        default=100_000,
+        metavar="N",
+        help="most rows launch.csv may have (default 100000)",
+    )
+    rp.add_argument(
         "--simulate",
         action="store_true",
         help="also run a campaign of the same protocol on the bench and overlay its distributions",
@@ -484,22 +497,18 @@ def _print_campaign(result: Any, out_dir: Any) -> None:
         _print_budget(result.budget)
 
 
-def _replay_bench(args: argparse.Namespace) -> BenchConfig:
-    """The replay's bench: BENCH, else DIR/bench.toml; with the --set overrides."""
-    from avubench.bench.studies.launch_folder import BENCH_TOML
-
-    path = Path(args.bench) if args.bench else Path(args.folder) / BENCH_TOML
-    if not path.is_file():
-        raise ValueError(f"{path}: no bench file (give BENCH, or put {BENCH_TOML} in the launch folder)")
-    return load_bench(path, args.overrides)
-
-
 def _cmd_replay(args: argparse.Namespace) -> int:
-    from avubench.bench.studies.replay import run_replay
+    from avubench.bench.studies.launch_folder import replay_bench
+    from avubench.bench.studies.replay import PAGE_ROWS, run_replay
 
-    bench = _replay_bench(args)
+    rb = replay_bench(args.folder, args.bench, args.overrides, args.acceptance)
+    for w in rb.warnings:
+        print(f"avubench: warning: {w}", file=sys.stderr)
     with progress_bar(not args.json, transient=True) as progress:
-        result = run_replay(bench, args.folder, args.out, method_of(args.method), args.simulate, progress)
+        result = run_replay(
+            rb.bench, args.folder, args.out, method_of(args.method), args.simulate, progress,
+            args.max_rows, rb.acceptance_source,
+        )  # fmt: skip
     if args.json:
         _dump(result.to_json())
     else:
@@ -507,11 +516,13 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         print_table(table.with_title(f"{table.title}, files in {args.out}"))
         print_table(result.means_table())
         if result.bad_rows:
-            print_table(result.bad_rows_table())
+            print_table(result.bad_rows_summary())
         if result.simulated is not None:
             print_table(result.simulated.statistics.table().with_title("simulated campaign, same protocol"))
         v = result.verdict
-        print(f"verdict: {v.verdict.upper()}" + "".join(f"\n  - {r}" for r in v.reasons))
+        print(f"verdict: {v.verdict.upper()}" + "".join(f"\n  - {r}" for r in v.reasons[:PAGE_ROWS]))
+        src = result.acceptance_source
+        print(f"acceptance criteria from {src['path']} (SHA-256 {src['sha256']})")
         print(f"protocol: {Path(args.out) / result.files['protocol']}; machine: {result.machine}")
     return 0 if result.verdict.passed else 1
 

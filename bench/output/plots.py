@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from avubench.bench.output.files import atomic_path
+from avubench.bench.output.text import PLAIN_TEXT_RC
 
 __all__ = ["plot_evaluation", "plot_score", "save_png"]
 
@@ -18,6 +19,7 @@ def plot_evaluation(rows: list[dict[str, Any]], out_dir: str | Path) -> list[Pat
     import matplotlib
 
     matplotlib.use("Agg")
+    matplotlib.rcParams.update(PLAIN_TEXT_RC)  # labels from outside input: no mathtext
     import matplotlib.pyplot as plt
 
     out = Path(out_dir)
@@ -63,6 +65,7 @@ def plot_score(rows: list[dict[str, Any]], out_dir: str | Path, bins: int = 10) 
     import matplotlib
 
     matplotlib.use("Agg")
+    matplotlib.rcParams.update(PLAIN_TEXT_RC)  # labels from outside input: no mathtext
     import matplotlib.pyplot as plt
 
     out = Path(out_dir)

@@ -27,6 +27,7 @@ import numpy as np
 
 from avubench.bench.output.files import atomic_path
 from avubench.bench.output.table import Table
+from avubench.bench.output.text import PLAIN_TEXT_RC
 
 if TYPE_CHECKING:
     from avubench.bench.studies.acceptance import Verdict
@@ -118,6 +119,7 @@ def pyplot() -> Any:
     import matplotlib
 
     matplotlib.use("Agg")
+    matplotlib.rcParams.update(PLAIN_TEXT_RC)  # labels from outside input: no mathtext
     import matplotlib.pyplot as plt
 
     return plt

@@ -1,5 +1,8 @@
 """Readable terminal tables for the CLI (rich), with one number format for all of them.
 
+Every text that reaches the terminal through them (titles, headers, cells, notes) passes
+:func:`avubench.bench.output.text.terminal_text`: control characters escaped, no rich markup.
+
 :func:`print_table` prints a :class:`avubench.bench.output.table.Table`, the same object the
 HTML report renders; :func:`print_rows` and :func:`print_kv` are its short forms.
 """
@@ -14,6 +17,7 @@ from rich.console import Console
 from rich.table import Table as RichTable
 
 from avubench.bench.output.table import Table
+from avubench.bench.output.text import terminal_text
 
 __all__ = ["fmt", "print_kv", "print_rows", "print_table"]
 
@@ -36,22 +40,22 @@ def fmt(value: Any) -> str:
         return f"{value:.6f}"
     if isinstance(value, (list, tuple)):
         return ", ".join(fmt(v) for v in value)
-    return str(value)
+    return terminal_text(str(value))
 
 
 def print_table(table: Table) -> None:
     """Print a titled table; numeric columns (empty cells aside) are right-aligned."""
-    _console.print(f"[bold]{table.title}[/bold]")
+    _console.print(f"[bold]{terminal_text(table.title)}[/bold]")
     out = RichTable(show_edge=False, pad_edge=False)
     for i, h in enumerate(table.headers):
         cells = [r[i] for r in table.rows if r[i] is not None]
         numeric = bool(cells) and all(isinstance(v, (int, float)) for v in cells)
-        out.add_column(h, justify="right" if numeric else "left")
+        out.add_column(terminal_text(h), justify="right" if numeric else "left")
     for r in table.rows:
         out.add_row(*(fmt(v) for v in r))
     _console.print(out)
     if table.note:
-        _console.print(table.note)
+        _console.print(terminal_text(table.note))
     _console.print()
 
 
@@ -62,11 +66,11 @@ def print_rows(title: str, header: Sequence[str], rows: Iterable[Sequence[Any]])
 
 def print_kv(title: str, values: Mapping[str, Any]) -> None:
     """Print a titled two-column table of key → value."""
-    _console.print(f"[bold]{title}[/bold]")
+    _console.print(f"[bold]{terminal_text(title)}[/bold]")
     table = RichTable(show_header=False, show_edge=False, pad_edge=False)
     table.add_column("key")
     table.add_column("value", justify="right")
     for k, v in values.items():
-        table.add_row(k, fmt(v))
+        table.add_row(terminal_text(k), fmt(v))
     _console.print(table)
     _console.print()

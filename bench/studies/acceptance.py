@@ -15,6 +15,7 @@ Angles in arcsec.
 
 from __future__ import annotations
 
+import datetime as dt
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -23,7 +24,7 @@ from typing import Any
 from avubench.bench.config import Acceptance
 from avubench.bench.studies.launch import LaunchStatistics
 
-__all__ = ["Verdict", "judge"]
+__all__ = ["Verdict", "judge", "parse_test_date"]
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,23 @@ class Verdict:
     def to_json(self) -> dict[str, Any]:
         """``verdict``, ``reasons``, ``notes``."""
         return {"verdict": self.verdict, "reasons": list(self.reasons), "notes": list(self.notes)}
+
+
+def parse_test_date(text: str, where: str = "acceptance.test_date") -> dt.datetime | None:
+    """``acceptance.test_date`` as an aware datetime (UTC where it names no zone), ``None`` for an
+    empty one (the replay's time); anything but ISO 8601 (``2025-01-15``, ``2025-01-15T09:30``,
+    ``2025-01-15T09:30:00+03:00``, ``20250115``) raises :class:`ValueError` in one line. Dates
+    written as ``15.01.2025`` or ``01/02/2025`` are refused, not guessed: day and month would be."""
+    text = (text or "").strip()
+    if not text:
+        return None
+    try:
+        when = dt.datetime.fromisoformat(text)
+    except ValueError:
+        raise ValueError(
+            f"{where} {text[:40]!r} is not an ISO 8601 date (e.g. 2025-01-15 or 2025-01-15T09:30:00+03:00)"
+        ) from None
+    return when if when.tzinfo is not None else when.replace(tzinfo=dt.UTC)
 
 
 def judge(stats: LaunchStatistics, good_rows: Mapping[Any, int], acc: Acceptance) -> Verdict:

@@ -22,6 +22,7 @@ Angles in arcsec; readings in deg in the files.
 
 from __future__ import annotations
 
+import datetime as dt
 import hashlib
 import math
 import shutil
@@ -38,7 +39,13 @@ from avubench.bench.output.table import Column, Table
 from avubench.bench.studies.acceptance import Verdict, judge
 from avubench.bench.studies.campaign import CampaignResult
 from avubench.bench.studies.launch import LaunchStatistics, launch_statistics
-from avubench.bench.studies.launch_folder import LAUNCH_CSV, BadRow, LaunchRow, read_launch_rows
+from avubench.bench.studies.launch_folder import (
+    LAUNCH_CSV,
+    MAX_ROWS,
+    BadRow,
+    LaunchRow,
+    read_launch_rows,
+)
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.units import to_arcsec
 from avubench.pipeline.images import ImageError, RawLayout, load_image
@@ -48,6 +55,12 @@ __all__ = ["ReplayResult", "measure_row", "residual_rows", "run_replay", "sha256
 
 #: Our columns in a replay's rows; an input column of the same name is kept as ``input_NAME``.
 SOLVERS = ("paper", "exact")
+#: Rows left out that a report lists one by one; beyond it, a summary by reason (all in bad_rows.csv).
+PAGE_ROWS = 50
+
+
+def _now() -> str:
+    return dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
 
 
 def sha256_of(path: str | Path) -> str:
@@ -73,6 +86,11 @@ class ReplayResult:
     machine: str
     simulated: CampaignResult | None = None
     files: dict[str, str] = field(default_factory=dict)
+    #: Where the acceptance criteria came from: ``{"path", "sha256", "overrides"}``
+    #: (:func:`avubench.bench.studies.launch_folder.replay_bench`); empty: the bench's own.
+    acceptance_source: dict[str, Any] = field(default_factory=dict)
+    #: When the replay ran (ISO 8601, UTC): the test date where ``acceptance.test_date`` is empty.
+    replayed_at: str = field(default_factory=_now)
 
     @property
     def flagged_launches(self) -> list[dict[str, Any]]:
@@ -91,6 +109,8 @@ class ReplayResult:
             "good_rows": [{"launch": k, "good_rows": n} for k, n in self.good_rows.items()],
             "flagged_launches": self.flagged_launches,
             "acceptance": vars(acc).copy(),
+            "acceptance_source": self.acceptance_source or {"path": self.bench.origin, "sha256": None},
+            "replayed_at": self.replayed_at,
             "instrument": self.instrument(),
             "inputs_sha256": self.inputs,
             "files": self.files,
@@ -105,7 +125,8 @@ class ReplayResult:
         return {
             "serial_number": acc.serial_number,
             "operator": acc.operator,
-            "test_date": acc.test_date,
+            "test_date": acc.test_date or self.replayed_at,
+            "test_date_is_replay_time": not acc.test_date,
             "bench": b.origin,
             "nominal_A_deg": b.mounting.nominal_A_deg,
             "nominal_h_deg": b.mounting.nominal_h_deg,
@@ -148,10 +169,30 @@ class ReplayResult:
         )
         return Table("launch means", cols, tuple(rows), note)
 
-    def bad_rows_table(self) -> Table:
-        """The rows left out: line of launch.csv, launch, reason, detail."""
-        rows = tuple((b.line, b.launch, b.reason, b.detail) for b in self.bad_rows)
-        return Table.of(f"rows left out ({len(rows)})", ("line", "launch", "reason", "detail"), rows)
+    def bad_rows_table(self, page: int = PAGE_ROWS) -> Table:
+        """The rows left out: line of launch.csv, launch, reason, detail; beyond ``page`` rows,
+        the first ``page`` and a note with the count of each reason (all of them in bad_rows.csv)."""
+        rows = tuple((b.line, b.launch, b.reason, b.detail) for b in self.bad_rows[:page])
+        note = ""
+        if len(self.bad_rows) > page:
+            counts = Counter(b.reason for b in self.bad_rows).most_common()
+            note = (
+                f"the first {page} of {len(self.bad_rows)}; by reason: "
+                + ", ".join(f"{w} {n}" for w, n in counts)
+                + "; every one in bad_rows.csv"
+            )
+        title = f"rows left out ({len(self.bad_rows)})"
+        return Table.of(title, ("line", "launch", "reason", "detail"), rows, note)
+
+    def bad_rows_summary(self) -> Table:
+        """The rows left out by reason: how many, and the first line of each (for the terminal)."""
+        first: dict[str, int] = {}
+        for b in self.bad_rows:
+            first.setdefault(b.reason, b.line)
+        counts = Counter(b.reason for b in self.bad_rows)
+        rows = [(w, n, first[w]) for w, n in counts.most_common()]
+        return Table.of(f"rows left out ({len(self.bad_rows)}; in bad_rows.csv)",
+                        ("reason", "rows", "first line"), rows)  # fmt: skip
 
     def instrument_table(self) -> Table:
         """:meth:`instrument` as a two-column table."""
@@ -172,8 +213,13 @@ class ReplayResult:
         return Table.of("acceptance criteria (exact solver)", ("criterion", "limit"), rows)
 
     def inputs_table(self) -> Table:
-        """The inputs and their SHA-256."""
-        return Table.of("inputs, SHA-256", ("input", "SHA-256"), list(self.inputs.items()))
+        """The inputs and their SHA-256, the acceptance criteria's file among them."""
+        rows = list(self.inputs.items())
+        if self.acceptance_source:
+            src = self.acceptance_source
+            sets = f" and --set {' '.join(src['overrides'])}" if src.get("overrides") else ""
+            rows.append((f"acceptance criteria: {src['path']}{sets}", src["sha256"]))
+        return Table.of("inputs, SHA-256", ("input", "SHA-256"), rows)
 
 
 def _wrap_arcsec(rad: float) -> float:
@@ -230,7 +276,7 @@ def measure_row(
         if meas.solution is None or meas.centroid is None:
             return bad("no_spot", f"no spot measured (flags: {flags or 'none'})")
         sol, spot = meas.solution, (meas.centroid.x, meas.centroid.y)
-        digest = sha256_of(path)
+        digest = row.sha256 or sha256_of(path)
     else:
         assert row.spot_px is not None
         try:
@@ -311,11 +357,14 @@ def run_replay(
     method: str | Plugin = "mle",
     simulate: bool = False,
     progress: Progress | None = None,
+    max_rows: int = MAX_ROWS,
+    acceptance_source: dict[str, Any] | None = None,
 ) -> ReplayResult:
     """Replay the launch folder ``folder`` on ``bench`` (what the stand knows) into ``out_dir``.
 
-    Bad input (no launch.csv, missing columns, no good row at all) raises :class:`ValueError`
-    before anything is written. ``progress`` hears of each row (stage ``"replay"``)."""
+    Bad input (no launch.csv, missing columns, more than ``max_rows`` rows, no good row at all)
+    raises :class:`ValueError` before anything is written. ``progress`` hears of each row (stage
+    ``"replay"``). ``acceptance_source``: where the criteria came from (:class:`ReplayResult`)."""
     from avubench.bench.output.files import ensure_dir, write_json
     from avubench.bench.output.machine import machine_description
     from avubench.bench.output.protocol import write_protocol
@@ -324,7 +373,7 @@ def run_replay(
     from avubench.bench.studies.campaign import run_campaign
 
     src = Path(folder)
-    parsed, _ = read_launch_rows(src)
+    parsed, _ = read_launch_rows(src, max_rows)
     rp, cam = bench.replay, bench.camera
     raw = RawLayout(
         rp.raw_width_px or cam.width_px,
@@ -374,8 +423,9 @@ def run_replay(
         "protocol": "protocol.html",
     }
     result = ReplayResult(
-        stats, tuple(rows), tuple(bad), good, verdict, bench, inputs, machine_description(), sim, names
-    )
+        stats, tuple(rows), tuple(bad), good, verdict, bench, inputs, machine_description(), sim, names,
+        acceptance_source or {},
+    )  # fmt: skip
     write_rows_csv(rows, out / names["frames"])
     write_rows_csv(residual_rows(rows), out / names["residuals"])
     write_rows_csv(

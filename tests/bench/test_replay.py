@@ -145,14 +145,20 @@ def test_bad_rows_are_left_out_with_their_reason_and_a_thin_launch_is_flagged(sa
     (folder / "frames" / "dark.npy").parent.mkdir(exist_ok=True)
     np.save(folder / "frames" / "dark.npy", np.full((128, 128), 500, dtype=np.uint16))
     (folder / "frames" / "corrupt.png").write_bytes(b"\x89PNG\r\n\x1a\n" + b"\0" * 40)
+    for k, r in enumerate((rows[0], rows[4])):  # other bytes (one corner pixel), the same spot
+        dn = load_image(folder / r["frame"]).data.astype(np.uint16)
+        dn[0, 0] += 1
+        np.save(folder / "frames" / f"copy{k}.npy", dn)
     extra = [
         rows[0] | {"frame": "frames/nowhere.png"},
         rows[0] | {"frame": "frames/corrupt.png"},
         rows[0] | {"frame": "frames/dark.npy"},
-        rows[0] | {"phi_deg": str(float(rows[0]["phi_deg"]) + 5.0)},
+        rows[0] | {"phi_deg": str(float(rows[0]["phi_deg"]) + 5.0), "frame": "frames/copy0.npy"},
         rows[0] | {"psi_deg": "abc"},
-        rows[4] | {"launch": "2"},  # a third launch of one good row
+        rows[4] | {"launch": "2", "frame": "frames/copy1.npy"},  # a third launch of one good row
     ]
+    for k, r in enumerate(extra):  # each its own time: not a duplicate row
+        r["t_s"] = str(1000.0 + k)
     _write(folder, rows + extra)
     bench = load_bench(folder / "bench.toml", ["acceptance.min_good_frames=2"])
     result = run_replay(bench, folder, tmp_path / "out")

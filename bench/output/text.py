@@ -1,0 +1,54 @@
+"""Text from outside input, made safe for where it goes: a terminal, a spreadsheet, a plot.
+
+Launch labels, extra columns, serial numbers and an ``exec:`` program's messages are written by
+someone else. Before such text reaches
+
+- a terminal: :func:`terminal_text` escapes control characters (ANSI escape sequences, GS1
+  ``\\x1d``, carriage returns …) as ``\\xNN`` / ``\\uNNNN`` and rich's ``[markup]``;
+- a CSV file a spreadsheet opens: :func:`spreadsheet_cell` prefixes ``'`` to a text cell that
+  begins with ``=``, ``+``, ``-``, ``@``, a tab or a carriage return (a formula there would run);
+  numbers, and text that reads as a number (``-12.5``), are left as they are;
+- matplotlib: :data:`PLAIN_TEXT_RC`, the rc setting under which every label is plain text
+  (no mathtext: ``$$`` or ``$\\undefinedcmd$`` are drawn as written).
+"""
+
+from __future__ import annotations
+
+import unicodedata
+from typing import Any
+
+__all__ = ["FORMULA_START", "PLAIN_TEXT_RC", "spreadsheet_cell", "terminal_text"]
+
+#: A CSV cell's first characters that make a spreadsheet evaluate it (OWASP's list).
+FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
+#: matplotlib rc under which text is never parsed as mathtext.
+PLAIN_TEXT_RC = {"text.parse_math": False}
+
+
+def _escaped(ch: str) -> str:
+    code = ord(ch)
+    return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}"
+
+
+def terminal_text(text: str) -> str:
+    """``text`` with its control characters (Unicode category C*: C0, C1, DEL, bidi overrides …)
+    escaped as ``\\xNN`` / ``\\uNNNN`` and rich's markup brackets escaped, so it prints as written."""
+    from rich.markup import escape
+
+    safe = "".join(_escaped(c) if unicodedata.category(c).startswith("C") else c for c in text)
+    return escape(safe)
+
+
+def _reads_as_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def spreadsheet_cell(value: Any) -> Any:
+    """A CSV cell as a spreadsheet may safely open it (module docstring); non-text values unchanged."""
+    if isinstance(value, str) and value.startswith(FORMULA_START) and not _reads_as_number(value):
+        return "'" + value
+    return value
