@@ -22,7 +22,7 @@ from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import progress_bar
 from avubench.bench.output.tables import print_kv, print_rows, print_table
 from avubench.bench.studies import analysis
-from avubench.bench.studies.cluster import ClusterError
+from avubench.bench.studies.cluster import ClusterError, use_limits
 from avubench.bench.studies.dataset import SAMPLINGS, DatasetError
 from avubench.bench.studies.methods import method_of
 from avubench.bench.threads import pin_threads
@@ -142,6 +142,7 @@ def _parser() -> argparse.ArgumentParser:
     where = ds.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
     where.add_argument("--scheduler", metavar="ADDRESS", help="an existing dask.distributed scheduler")
+    _cluster_limits(ds)
     ds.add_argument(
         "--sampling",
         choices=SAMPLINGS,
@@ -455,6 +456,15 @@ def _tasks_where(p: argparse.ArgumentParser) -> None:
     where = p.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=1, help="local worker processes (default 1: this one)")
     where.add_argument("--scheduler", metavar="ADDRESS", help="an existing dask.distributed scheduler")
+    _cluster_limits(p)
+
+
+def _cluster_limits(p: argparse.ArgumentParser) -> None:
+    """``--worker-timeout S`` and ``--max-workers N`` (bench/studies/cluster.py)."""
+    p.add_argument("--worker-timeout", type=float, default=None, metavar="S",
+                   help="seconds to wait for a scheduler's first worker (default 60)")  # fmt: skip
+    p.add_argument("--max-workers", type=int, default=None, metavar="N",
+                   help="allow more than 4 local workers per core")  # fmt: skip
 
 
 def _cmd_budget(bench: BenchConfig, args: argparse.Namespace) -> None:
@@ -768,6 +778,10 @@ def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argpa
         if value is not None and value > top:
             flag = "--" + dest.replace("_", "-")
             parser.error(f"{flag} {value} is more than the {top:,} that avubench {args.command} takes")
+    wt, mw = getattr(args, "worker_timeout", None), getattr(args, "max_workers", None)
+    if (wt is not None and not (math.isfinite(wt) and wt > 0)) or (mw is not None and mw < 1):
+        parser.error(f"--worker-timeout must be above 0 and --max-workers at least 1; got {wt}, {mw}")
+    use_limits(wt, mw)
     if getattr(args, "seed", None) is not None and args.seed < 0:
         parser.error(f"--seed must be 0 or more; got {args.seed}")
     if not math.isfinite(getattr(args, "beta_f_arcsec", 0.0)):

@@ -51,6 +51,7 @@ from avubench.scenes.lit import LitField, lit_field
 __all__ = [
     "LIT_MIN_FRACTION",
     "MAX_FRAMES",
+    "MAX_SEED",
     "SAMPLINGS",
     "DatasetError",
     "DatasetSummary",
@@ -70,6 +71,8 @@ SAMPLINGS = ("grid", "random", "lhs", "edge", "campaign")
 EDGE_MAX_FRACTION = 0.3
 #: The most frames a set may hold (all sweep combinations together).
 MAX_FRAMES = 10_000_000
+#: The largest seed a plan takes (:func:`frame_seeds`).
+MAX_SEED = (1 << 63) - 1
 #: The share of the beam that must come back for a spot position to count as lit.
 LIT_MIN_FRACTION = 0.1
 
@@ -289,6 +292,7 @@ def plan_frames(
     """
     if frames < 1:
         raise BenchError(f"--frames must be at least 1; got {frames}")
+    frame_seeds(seed, 0)  # a seed out of range: refused before any work
     parsed = [parse_sweep(s) for s in (sweeps or [])]
     total = frames * math.prod(len(vals) for _, vals in parsed)
     if total > MAX_FRAMES:
@@ -319,13 +323,22 @@ def disk_estimate_bytes(bench: BenchConfig, frames: int) -> int:
 
 
 def frame_seeds(seed: int, n: int) -> NDArray[np.int64]:
-    """The seeds of frames 0 … n − 1 of a plan of seed ``seed``: SplitMix64 of ``(seed, index)``, 31 bits.
+    """The seeds of frames 0 … n − 1 of a plan of seed ``seed``: SplitMix64 of ``(key, index)``, 31 bits.
 
-    Each frame's seed depends on its index alone, not on the plan's size, so a larger set of the
-    same seed begins with the same frames.
+    The key is ``seed << 32`` for a seed under 2³² (the frames of those seeds are what they always
+    were) and, for 2³² ≤ seed < 2⁶³, 64 bits of :class:`numpy.random.SeedSequence` of the whole
+    seed, so that seeds which agree in their low 32 bits (1 and 4294967297) give other frames; a
+    seed outside 0 … 2⁶³ − 1 is refused in one line. Each frame's seed depends on its index alone,
+    not on the plan's size, so a larger set of the same seed begins with the same frames.
     """
+    if not 0 <= seed <= MAX_SEED:
+        raise BenchError(f"--seed {seed}: a seed is an integer from 0 to 2⁶³ − 1 ({MAX_SEED})")
+    if seed < 1 << 32:
+        key = np.uint64(seed) << np.uint64(32)
+    else:
+        key = np.random.SeedSequence(seed).generate_state(1, np.uint64)[0]
     with np.errstate(over="ignore"):
-        z = (np.uint64(seed) << np.uint64(32)) + np.arange(n, dtype=np.uint64) + np.uint64(0x9E3779B97F4A7C15)
+        z = key + np.arange(n, dtype=np.uint64) + np.uint64(0x9E3779B97F4A7C15)
         z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
         z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
         z = z ^ (z >> np.uint64(31))
@@ -424,17 +437,18 @@ def run_dataset(
     retries: int = 2,
     progress: Progress | None = None,
     overwrite: bool = False,
-    connect_timeout_s: float = 10.0,
+    connect_timeout_s: float | None = None,
     suite: dict[str, Any] | None = None,
     llvm_threads: int | None = None,
 ) -> DatasetSummary:
     """Render ``specs`` into ``out_dir`` on Dask and write the set's files; a summary.
 
-    The cluster is reached first: a scheduler that does not answer within ``connect_timeout_s``
-    ends the run with one line before anything is written. The folder holds one plan and one run
-    at a time (:mod:`avubench.bench.studies.dataset_folder`): another plan is refused unless
-    ``overwrite``. Interrupted (Ctrl-C), the run cancels its frames, writes the manifest of those
-    done and raises ``KeyboardInterrupt``; the workers ignore the signal and print nothing.
+    The cluster is reached first: a scheduler that does not answer as Dask within
+    ``connect_timeout_s`` (default 15 s, :mod:`bench.studies.cluster`) ends the run with one line
+    before anything is written. The folder holds one plan and one run at a time
+    (:mod:`avubench.bench.studies.dataset_folder`): another plan is refused unless ``overwrite``.
+    Interrupted (Ctrl-C), the run cancels its frames, writes the manifest of those done and
+    raises ``KeyboardInterrupt``; the workers ignore the signal and print nothing.
     ``progress`` hears of each finished frame, stage ``"dataset"``. ``suite``: the benchmark suite
     the plan is (:meth:`avubench.bench.studies.suites.Suite.tag`), recorded in ``plan.json``.
     ``llvm_threads``: drjit's threads in each worker (default: the cores shared out among the

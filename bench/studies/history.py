@@ -1,7 +1,9 @@
 """An instrument's calibrations over its life: many replays' α, γ on a Shewhart chart (docs/REPLAY.md).
 
 :func:`run_history` reads ``replay.json`` from each replay folder, orders them by their test
-date (``acceptance.test_date``, else the folder's order), and puts each replay's α, γ (the mean
+date, parsed (``instrument.test_date``, ISO 8601, :func:`bench.studies.acceptance.parse_test_date`;
+an empty one is the replay's time, ``replayed_at``, or for an older replay.json without it the
+file's modification time; equal dates keep the folders' order), and puts each replay's α, γ (the mean
 of its launch means, exact solver) on an individuals control chart (Shewhart):
 
 - centre line: the mean of the points; σ: the average moving range over d₂ = 1.128;
@@ -9,12 +11,15 @@ of its launch means, exact solver) on an individuals control chart (Shewhart):
 - drift is flagged where a point lies beyond the limits, or where the last 8 points (or more)
   lie on one side of the centre line (the Western Electric run rule).
 
-All replays must be of one instrument (one serial number; replays without one are accepted).
+The moving range and the run rule are taken in that date order. A date that is not ISO 8601
+(``15.01.2025``, ``yesterday``) is refused in one line, not guessed. All replays must be of one
+instrument (one serial number; replays without one are accepted).
 Writes ``history.json`` and ``history.png``. Angles in arcsec.
 """
 
 from __future__ import annotations
 
+import datetime as dt
 import json
 import math
 from dataclasses import dataclass
@@ -24,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from avubench.bench.output.table import Column, Table
+from avubench.bench.studies.acceptance import parse_test_date
 
 __all__ = ["ControlChart", "HistoryResult", "control_chart", "run_history"]
 
@@ -151,9 +157,24 @@ def _entry(folder: Path, order: int) -> dict[str, Any]:
         raise ValueError(f"{path}: not a replay's replay.json ({type(e).__name__}: {e})") from None
     if not (math.isfinite(alpha) and math.isfinite(gamma)):
         raise ValueError(f"{path}: its launch means are not finite")
+    text = inst.get("test_date") or ""
+    if not isinstance(text, str):
+        raise ValueError(f"{path}: instrument.test_date must be text; got {text!r}")
+    when = parse_test_date(text, f"{path}: instrument.test_date")
+    source = "test_date"
+    if when is None:
+        stamp = rep.get("replayed_at") or ""
+        when = parse_test_date(stamp, f"{path}: replayed_at") if isinstance(stamp, str) else None
+        source = "replayed_at"
+        if when is None:
+            when = dt.datetime.fromtimestamp(path.stat().st_mtime, dt.UTC)
+            source = "replay.json's modification time"
+        text = when.isoformat(timespec="seconds")
     return {
         "folder": str(folder),
-        "date": inst.get("test_date") or "",
+        "date": text,
+        "date_source": source,
+        "when": when,
         "order": order,
         "serial_number": inst.get("serial_number") or "",
         "verdict": rep.get("verdict", ""),
@@ -174,7 +195,9 @@ def run_history(folders: list[str], out_dir: str | Path) -> HistoryResult:
         raise ValueError(
             f"the replays are of different instruments: serial numbers {', '.join(sorted(serials))}"
         )
-    entries.sort(key=lambda e: (e["date"], e["order"]))
+    entries.sort(key=lambda e: (e["when"], e["order"]))
+    for e in entries:
+        e["date_utc"] = e.pop("when").astimezone(dt.UTC).isoformat(timespec="seconds")
     result = HistoryResult(
         tuple(entries),
         control_chart([e["alpha_arcsec"] for e in entries]),
