@@ -53,6 +53,17 @@ DATASET_COLUMNS = (
 )  # fmt: skip
 
 
+def _unmeasured(method: str, t: dict[str, Any], expected: tuple[float, float], flag: str) -> dict[str, Any]:
+    """A row of :func:`evaluate_dataset` for a frame not measured (``flag`` says why)."""
+    nan = math.nan
+    return {
+        "method": method, "index": t["index"], "stem": t["stem"], "truth_x_px": expected[0],
+        "truth_y_px": expected[1], "x_px": nan, "y_px": nan, "sigma_x_px": nan, "sigma_y_px": nan,
+        "error_x_px": nan, "error_y_px": nan, "flags": flag, "alpha_error_arcsec": nan,
+        "gamma_error_arcsec": nan,
+    }  # fmt: skip
+
+
 def evaluate_dataset(
     ds: Dataset,
     methods: Iterable[str | Plugin] = tuple(METHODS),
@@ -65,15 +76,21 @@ def evaluate_dataset(
     the flags, and the exact solver's α, γ errors at the frame's gimbal readings. ``seconds``,
     if given, gathers each method's time (the whole pipeline on the frame). The spot is searched
     for where the instrument expects it (:func:`avubench.pipeline.measure.known_spot`), never at
-    the truth.
+    the truth. A frame whose files' SHA-256 differ from the manifest's (:meth:`Dataset.intact`)
+    is not measured: its rows are failures flagged ``hash_mismatch``.
     """
     methods = [method_of(m) if isinstance(m, str) else m for m in methods]
     rows = []
     for i in range(len(ds)):
         t = ds.truth(i)
+        expected = (t["spot_x_px"], t["spot_y_px"])
+        if not ds.intact(i):  # a changed frame is not measured: a failure, flagged hash_mismatch
+            rows += [_unmeasured(method_name(m), t, expected, "hash_mismatch") for m in methods]
+            if progress is not None:
+                progress(i + 1, len(ds))
+            continue
         inst = ds.frame_instrument(i)
         dn = ds.image(i, "dn")
-        expected = (t["spot_x_px"], t["spot_y_px"])
         gimbal = gimbal_of_truth(t)
         for m in methods:
             t0 = time.perf_counter()

@@ -19,6 +19,7 @@ import hashlib
 import json
 import os
 import socket
+import sys
 import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
@@ -28,7 +29,9 @@ from avubench import __version__
 from avubench.bench.config import BenchConfig
 from avubench.bench.output.files import remove_temporaries, write_json
 
-__all__ = ["LOCK_NAME", "PLAN_NAME", "DatasetError", "check_plan", "folder_lock", "plan_fingerprint"]
+__all__ = [
+    "LOCK_NAME", "PLAN_NAME", "DatasetError", "check_plan", "folder_lock", "lock_record", "plan_fingerprint",
+]  # fmt: skip
 
 PLAN_NAME = "plan.json"
 LOCK_NAME = ".avubench.lock"
@@ -105,6 +108,35 @@ def check_plan(out: Path, fingerprint: dict[str, Any], overwrite: bool) -> None:
     write_json(path, fingerprint)
 
 
+def _process_start(pid: int) -> str | None:
+    """``"BOOT_ID:TICKS"``: the boot and the start time (clock ticks after boot) of process ``pid``,
+    from ``/proc``; ``None`` where there is no ``/proc`` or no such process."""
+    try:
+        boot = Path("/proc/sys/kernel/random/boot_id").read_text().strip()
+        stat = Path(f"/proc/{pid}/stat").read_text()
+        return f"{boot}:{stat[stat.rindex(')') + 2 :].split()[19]}"
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def lock_record(pid: int) -> dict[str, Any]:
+    """What a run's lock holds: host, pid, since, and the process's start (:func:`_process_start`)."""
+    return {"host": socket.gethostname(), "pid": pid, "since": time.strftime("%Y-%m-%dT%H:%M:%S"),
+            "start": _process_start(pid)}  # fmt: skip
+
+
+def _same_run(held: dict[str, Any], pid: int) -> bool:
+    """Whether the live process ``pid`` is the run that wrote the lock ``held``."""
+    start, now = held.get("start"), _process_start(pid)
+    if start and now:
+        return bool(start == now)
+    try:
+        cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode("utf-8", "replace")
+    except OSError:
+        return True  # nothing to tell by: the lock stands
+    return "avubench" in cmd
+
+
 def _alive(pid: int) -> bool:
     try:
         os.kill(pid, 0)
@@ -117,9 +149,15 @@ def _alive(pid: int) -> bool:
 
 @contextlib.contextmanager
 def folder_lock(out: Path) -> Iterator[None]:
-    """Hold ``out``'s lock for the run; refuse one another live process holds; take a stale one."""
+    """Hold ``out``'s lock for the run; refuse one another live run holds; take a stale one.
+
+    The lock records the host, the process id and that process's start (boot id and start time,
+    from ``/proc``). A lock is stale when its process is gone, or when the process now at that id
+    started at another time (the id was reused: after a reboot, in a container) or, for a lock
+    without a start time, is no avubench (``/proc/PID/cmdline``): a stale lock whose id is alive
+    is taken over with one warning on stderr."""
     path = out / LOCK_NAME
-    me = {"host": socket.gethostname(), "pid": os.getpid(), "since": time.strftime("%Y-%m-%dT%H:%M:%S")}
+    me = lock_record(os.getpid())
     for _ in range(2):
         try:
             fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
@@ -128,14 +166,23 @@ def folder_lock(out: Path) -> Iterator[None]:
                 held = json.loads(path.read_text(encoding="utf-8"))
             except (OSError, ValueError):
                 held = {}
-            if held.get("host") == me["host"] and isinstance(held.get("pid"), int) and _alive(held["pid"]):
+            held = held if isinstance(held, dict) else {}
+            pid = held.get("pid")
+            here = held.get("host") == me["host"]
+            if here and isinstance(pid, int) and _alive(pid):
+                if _same_run(held, pid):
+                    raise DatasetError(
+                        f"{out} is being written by another avubench run (pid {pid}, since"
+                        f" {held.get('since', '?')}); wait for it to end, or use another --out"
+                    ) from None
+                print(
+                    f"avubench: warning: {path}: taking over a stale lock (pid {pid} is alive but is not"
+                    " the avubench run that wrote it)",
+                    file=sys.stderr,
+                )
+            elif held.get("host") not in (None, me["host"]):
                 raise DatasetError(
-                    f"{out} is being written by another avubench run (pid {held['pid']}, since"
-                    f" {held.get('since', '?')}); wait for it to end, or use another --out"
-                ) from None
-            if held.get("host") not in (None, me["host"]):
-                raise DatasetError(
-                    f"{out} is locked by a run on {held['host']} (pid {held.get('pid')}); if that run has"
+                    f"{out} is locked by a run on {held['host']} (pid {pid}); if that run has"
                     f" ended, remove {path}"
                 ) from None
             path.unlink(missing_ok=True)  # a killed run's lock: taken over

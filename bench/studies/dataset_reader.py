@@ -6,7 +6,8 @@
 >>> stack = ds.images("irradiance")     # (N, H, W), W m⁻²
 
 The manifest (``manifest.parquet``) holds one row per frame: file paths, their SHA-256, the
-truth record's fields and the frame's seed; :meth:`Dataset.verify` checks the hashes.
+truth record's fields and the frame's seed; :meth:`Dataset.verify` checks the hashes, and
+:meth:`Dataset.intact` one frame's images before a scorer uses them.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ class Dataset:
     rows: list[dict[str, Any]]
     bench: BenchConfig
     _instruments: dict[int, Instrument] = field(default_factory=dict, repr=False, compare=False)
+    _intact: dict[int, bool] = field(default_factory=dict, repr=False, compare=False)
 
     def __len__(self) -> int:
         return len(self.rows)
@@ -76,6 +78,17 @@ class Dataset:
         """All frames stacked, ``(N, H, W)``."""
         return np.stack([self.image(i, kind) for i in range(len(self))])
 
+    def intact(self, i: int) -> bool:
+        """Whether frame ``i``'s image files (:data:`KINDS`: DN EXR and PNG, irradiance) have the
+        SHA-256 the manifest holds; checked once a frame, before any reader uses them. A changed
+        frame is a failure of that frame (reason ``hash_mismatch``), not a measurement."""
+        if i not in self._intact:
+            r = self.rows[i]
+            self._intact[i] = all(
+                _sha256(self.root / r[f"{k}_path"]) == r.get(f"{k}_sha256") for k in KINDS.values()
+            )
+        return self._intact[i]
+
     def verify(self) -> list[str]:
         """Files whose SHA-256 differs from the manifest's, and unfinished temporaries a killed run
         left (empty when the set is intact)."""
@@ -87,6 +100,18 @@ class Dataset:
                 if digest != r[f"{key}_sha256"]:
                     bad.append(str(path))
         return bad
+
+
+def _sha256(path: Path) -> str | None:
+    """The SHA-256 of a file, hex; ``None`` for one that cannot be read."""
+    h = hashlib.sha256()
+    try:
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+    except OSError:
+        return None
+    return h.hexdigest()
 
 
 def load_dataset(path: str | Path) -> Dataset:

@@ -53,16 +53,23 @@ from avubench.pipeline.solve import solve_spot
 from avubench.scenes.detector import photo_electrons
 
 __all__ = [
-    "FRAME_COLUMNS", "SCORE_FILES", "FrameBound", "MethodScore", "Scorecard", "frame_bound", "frame_row",
-    "read_results", "score_results", "score_rows", "solved_errors", "write_scorecard",
+    "FRAME_COLUMNS", "REASONS", "SCORE_FILES", "FrameBound", "MethodScore", "Scorecard", "frame_bound",
+    "frame_row", "read_results", "score_results", "score_rows", "solved_errors", "write_scorecard",
 ]  # fmt: skip
 
 #: Columns of the per-frame CSV of a score.
 FRAME_COLUMNS = (
     "method", "stem", "truth_x_px", "truth_y_px", "x_px", "y_px", "sigma_px", "error_x_px", "error_y_px",
     "alpha_error_arcsec", "gamma_error_arcsec", "failed", "phase_x_px", "phase_y_px", "signal_e",
-    "crb_x_px", "crb_y_px",
+    "crb_x_px", "crb_y_px", "reason",
 )  # fmt: skip
+#: Why a frame of a score failed (``reason``; empty for a frame scored).
+REASONS = {
+    "no_result": "the results file has no row for the frame",
+    "not_a_number": "the row's x_px, y_px are missing or not finite numbers",
+    "hash_mismatch": "the frame's files differ from the manifest's SHA-256",
+    "not_solved": "no centroid, or one off the CCD: the solver had nothing to solve",
+}
 
 #: The files a scorecard writes into its folder.
 SCORE_FILES = (
@@ -123,7 +130,9 @@ class FrameBound:
 
 
 def frame_bound(ds: Dataset, i: int, half_px: int = 8) -> FrameBound:
-    """The Cramér–Rao bound of frame ``i`` of ``ds`` (module docstring)."""
+    """The Cramér–Rao bound of frame ``i`` of ``ds`` (module docstring); NaN for a changed frame."""
+    if not ds.intact(i):
+        return FrameBound(math.nan, math.nan, math.nan, math.nan)
     t = ds.truth(i)
     inst = ds.frame_instrument(i)
     s = inst.sensor
@@ -181,8 +190,8 @@ def score_rows(
 
 def solved_errors(ds: Dataset, i: int, xy: tuple[float, float] | None) -> tuple[float, float] | None:
     """The exact solver's α, γ errors (arcsec) of centroid ``xy`` at frame ``i``'s bench and
-    readings; ``None`` for no centroid, a non-finite one or one off the CCD."""
-    if xy is None or not all(math.isfinite(v) for v in xy):
+    readings; ``None`` for no centroid, a non-finite one, one off the CCD or a changed frame."""
+    if xy is None or not all(math.isfinite(v) for v in xy) or not ds.intact(i):
         return None
     inst = ds.frame_instrument(i)
     if not inst.camera.in_frame(xy):
@@ -202,8 +211,18 @@ def frame_row(
 ) -> dict[str, Any]:
     """One frame's row: the centroid ``xy`` (``None``: none) against frame ``i``'s truth, its α, γ
     errors (``errors``: :func:`solved_errors`; ``None``: the frame failed), and what bounds it
-    (``bound``: :func:`frame_bound`)."""
+    (``bound``: :func:`frame_bound`); a failure's ``reason`` is one of :data:`REASONS`."""
     t = ds.truth(i)
+    reason = ""
+    if errors is None:
+        if not ds.intact(i):
+            reason = "hash_mismatch"
+        elif xy is None:
+            reason = "no_result"
+        elif not all(math.isfinite(v) for v in xy):
+            reason = "not_a_number"
+        else:
+            reason = "not_solved"
     tx, ty = t["spot_x_px"], t["spot_y_px"]
     x, y = xy if xy is not None else (math.nan, math.nan)
     ea, eg = errors if errors is not None else (math.nan, math.nan)
@@ -213,16 +232,21 @@ def frame_row(
         "gamma_error_arcsec": eg, "failed": errors is None,
         "phase_x_px": tx - round(tx), "phase_y_px": ty - round(ty),
         "signal_e": bound.signal_e, "crb_x_px": bound.crb_x_px, "crb_y_px": bound.crb_y_px,
+        "reason": reason,
     }  # fmt: skip
 
 
 def read_results(path: str | Path) -> dict[str, tuple[float, float, float]]:
-    """``stem → (x_px, y_px, sigma_px)`` of a results CSV (module docstring); one-line errors."""
+    """``stem → (x_px, y_px, sigma_px)`` of a results CSV (module docstring); one-line errors.
+
+    A UTF-8 BOM and spaces after the commas are accepted; a value missing or not a number (a
+    line that holds only a stem) is NaN, that frame's failure (``not_a_number``)."""
     p = Path(path)
     try:
-        with open(p, newline="", encoding="utf-8") as f:
-            reader = csv.DictReader(f)
-            cols = set(reader.fieldnames or ())
+        with open(p, newline="", encoding="utf-8-sig") as f:
+            reader = csv.DictReader(f, skipinitialspace=True)
+            reader.fieldnames = [c.strip() for c in (reader.fieldnames or ())]
+            cols = set(reader.fieldnames)
             if not {"stem", "x_px", "y_px"} <= cols:
                 raise ValueError(
                     f"{p}: a results file needs the columns stem, x_px, y_px; it has {sorted(cols)}"
@@ -230,12 +254,13 @@ def read_results(path: str | Path) -> dict[str, tuple[float, float, float]]:
             out = {}
             for n, row in enumerate(reader, start=2):
                 try:
-                    vals = (float(row["x_px"]), float(row["y_px"]), float(row.get("sigma_px") or "nan"))
+                    vals = tuple(float(row.get(c) or "nan") for c in ("x_px", "y_px", "sigma_px"))
                 except ValueError:
                     vals = (math.nan, math.nan, math.nan)  # not a number: that frame's failure
-                if row["stem"] in out:
-                    raise ValueError(f"{p}, line {n}: the frame {row['stem']!r} appears twice")
-                out[row["stem"]] = vals
+                stem = (row.get("stem") or "").strip()
+                if stem in out:
+                    raise ValueError(f"{p}, line {n}: the frame {stem!r} appears twice")
+                out[stem] = vals
     except OSError as e:
         raise ValueError(f"cannot read results file '{p}': {e.strerror or e}") from None
     except UnicodeDecodeError:

@@ -113,13 +113,13 @@ def test_a_live_run_holds_the_folder_and_a_dead_ones_lock_is_taken_over(bench, t
     import subprocess
     import sys
 
-    from avubench.bench.studies.dataset_folder import LOCK_NAME
+    from avubench.bench.studies.dataset_folder import LOCK_NAME, lock_record
 
     specs = plan_frames(bench, 2, "grid", seed=2)
     tmp_path.mkdir(exist_ok=True)
     lock = tmp_path / LOCK_NAME
     # Issue 11, item 2: two runs into one folder at once corrupted it.
-    lock.write_text(json.dumps({"host": socket.gethostname(), "pid": os.getpid(), "since": "now"}))
+    lock.write_text(json.dumps(lock_record(os.getpid())))
     with pytest.raises(DatasetError, match=f"being written by another avubench run \\(pid {os.getpid()}"):
         run_dataset(bench, tmp_path, specs, workers=1)
     assert not list(tmp_path.glob("frame_*"))
