@@ -508,12 +508,13 @@ def _print_campaign(result: Any, out_dir: Any) -> None:
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
+    from avubench.bench.output.text import printable
     from avubench.bench.studies.launch_folder import replay_bench
     from avubench.bench.studies.replay import PAGE_ROWS, run_replay
 
     rb = replay_bench(args.folder, args.bench, args.overrides, args.acceptance)
     for w in rb.warnings:
-        print(f"avubench: warning: {w}", file=sys.stderr)
+        print(f"avubench: warning: {printable(w)}", file=sys.stderr)
     with progress_bar(not args.json, transient=True) as progress:
         result = run_replay(
             rb.bench, args.folder, args.out, method_of(args.method), args.simulate, progress,
@@ -524,7 +525,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     else:
         table = result.statistics.table()
         print_table(table.with_title(f"{table.title}, files in {args.out}"))
-        print_table(result.means_table())
+        print_table(result.means_table(PAGE_ROWS))
         if result.bad_rows:
             print_table(result.bad_rows_summary())
         if result.simulated is not None:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import unicodedata
 from typing import Any
 
-__all__ = ["FORMULA_START", "PLAIN_TEXT_RC", "spreadsheet_cell", "terminal_text"]
+__all__ = ["FORMULA_START", "PLAIN_TEXT_RC", "printable", "spreadsheet_cell", "terminal_text"]
 
 #: A CSV cell's first characters that make a spreadsheet evaluate it (OWASP's list).
 FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
@@ -30,13 +30,17 @@ def _escaped(ch: str) -> str:
     return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}"
 
 
-def terminal_text(text: str) -> str:
+def printable(text: str) -> str:
     """``text`` with its control characters (Unicode category C*: C0, C1, DEL, bidi overrides …)
-    escaped as ``\\xNN`` / ``\\uNNNN`` and rich's markup brackets escaped, so it prints as written."""
+    escaped as ``\\xNN`` / ``\\uNNNN``: for a plain ``print`` to the terminal."""
+    return "".join(_escaped(c) if unicodedata.category(c).startswith("C") else c for c in text)
+
+
+def terminal_text(text: str) -> str:
+    """:func:`printable`, with rich's markup brackets escaped too: for the rich tables."""
     from rich.markup import escape
 
-    safe = "".join(_escaped(c) if unicodedata.category(c).startswith("C") else c for c in text)
-    return escape(safe)
+    return escape(printable(text))
 
 
 def _reads_as_number(text: str) -> bool:

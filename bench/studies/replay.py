@@ -141,8 +141,9 @@ class ReplayResult:
             "height_px": b.camera.height_px,
         }
 
-    def means_table(self) -> Table:
-        """Each launch's good rows and mean α, γ (exact solver) against the reference, arcsec."""
+    def means_table(self, page: int | None = None) -> Table:
+        """Each launch's good rows and mean α, γ (exact solver) against the reference, arcsec; with
+        ``page``, the first ``page`` launches only (the terminal's), the rest counted in the note."""
         acc = self.bench.acceptance
         rows = [
             (
@@ -153,7 +154,7 @@ class ReplayResult:
                 m.alpha_arcsec - acc.reference_alpha_arcsec,
                 m.gamma_arcsec - acc.reference_gamma_arcsec,
             )
-            for m in self.statistics.means
+            for m in self.statistics.means[:page]
         ]
         cols = (
             Column("launch"),
@@ -167,6 +168,8 @@ class ReplayResult:
             f"exact solver; reference α {acc.reference_alpha_arcsec:g}″, γ {acc.reference_gamma_arcsec:g}″,"
             f" tolerance ±{acc.alpha_tolerance_arcsec:g}″, ±{acc.gamma_tolerance_arcsec:g}″"
         )
+        if len(rows) < len(self.statistics.means):
+            note += f"; the first {len(rows)} of {len(self.statistics.means)} launches (all in replay.json)"
         return Table("launch means", cols, tuple(rows), note)
 
     def bad_rows_table(self, page: int = PAGE_ROWS) -> Table:
