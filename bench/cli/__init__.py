@@ -73,6 +73,13 @@ def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argpa
     check_limits(parser, args, getattr(command, "COUNTS", {}))
     if getattr(args, "seed", None) is not None and args.seed < 0:
         parser.error(f"--seed must be 0 or more; got {args.seed}")
+    if hasattr(args, "worker_timeout"):  # the commands whose work runs as tasks (bench/studies/cluster.py)
+        wt, mw = args.worker_timeout, args.max_workers
+        if (wt is not None and not (math.isfinite(wt) and wt > 0)) or (mw is not None and mw < 1):
+            parser.error(f"--worker-timeout must be above 0 and --max-workers at least 1; got {wt}, {mw}")
+        from avubench.bench.studies.cluster import use_limits
+
+        use_limits(wt, mw)
     mem = getattr(args, "max_memory", None)
     if mem is not None and not (math.isfinite(mem) and mem > 0):
         parser.error(f"--max-memory must be a positive number of GiB; got {mem}")

@@ -137,6 +137,10 @@ def add_tasks_where(
     where = p.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=default, help=help)
     where.add_argument("--scheduler", metavar="ADDRESS", help="an existing dask.distributed scheduler")
+    p.add_argument("--worker-timeout", type=float, default=None, metavar="S",
+                   help="seconds to wait for a scheduler's first worker (default 60)")  # fmt: skip
+    p.add_argument("--max-workers", type=int, default=None, metavar="N",
+                   help="allow more than 4 local workers per core")  # fmt: skip
 
 
 def _flag(dest: str) -> str:

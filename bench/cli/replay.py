@@ -12,7 +12,7 @@ NAME = "replay"
 
 
 def add_parser(sub: Any) -> None:
-    """``replay DIR [BENCH] --out OUT [--method …] [--simulate]``."""
+    """``replay DIR [BENCH] --out OUT [--acceptance FILE] [--max-rows N] [--method …] [--simulate]``."""
     rp = sub.add_parser(
         "replay",
         help="a stand's launch folder (launch.csv, frames, bench.toml) through the pipeline: statistics,"
@@ -27,34 +27,43 @@ def add_parser(sub: Any) -> None:
     )
     add_method(rp)
     rp.add_argument(
+        "--acceptance",
+        metavar="FILE",
+        default=None,
+        help="a TOML file of [acceptance] criteria (the launch folder's own are ignored)",
+    )
+    rp.add_argument(
+        "--max-rows",
+        type=int,
+        default=100_000,
+        metavar="N",
+        help="most rows launch.csv may have (default 100000)",
+    )
+    rp.add_argument(
         "--simulate",
         action="store_true",
         help="also run a campaign of the same protocol on the bench and overlay its distributions",
     )
 
 
-def replay_bench(args: argparse.Namespace) -> Any:
-    """The replay's bench: BENCH, else DIR/bench.toml; with the --set overrides."""
-    from avubench.bench.config import load_bench
-    from avubench.bench.studies.launch_folder import BENCH_TOML
-
-    path = Path(args.bench) if args.bench else Path(args.folder) / BENCH_TOML
-    if not path.is_file():
-        raise ValueError(f"{path}: no bench file (give BENCH, or put {BENCH_TOML} in the launch folder)")
-    return load_bench(path, args.overrides)
-
-
 def run(args: argparse.Namespace) -> int:
     """Replay the folder into ``--out``; exit 1 when it fails its acceptance."""
+    import sys
+
     from avubench.bench.output.progress import progress_bar
     from avubench.bench.output.tables import print_table
+    from avubench.bench.output.text import printable
+    from avubench.bench.studies.launch_folder import replay_bench
     from avubench.bench.studies.methods import method_of
-    from avubench.bench.studies.replay import run_replay
+    from avubench.bench.studies.replay import PAGE_ROWS, run_replay
 
-    bench = replay_bench(args)
+    rb = replay_bench(args.folder, args.bench, args.overrides, args.acceptance)
+    for w in rb.warnings:
+        print(f"avubench: warning: {printable(w)}", file=sys.stderr)
+    method = method_of(args.method, args.exec_timeout)
     with progress_bar(not args.json, transient=True) as progress:
         result = run_replay(
-            bench, args.folder, method_of(args.method, args.exec_timeout), args.simulate, progress
+            rb.bench, args.folder, method, args.simulate, progress, args.max_rows, rb.acceptance_source
         )
     result.save(args.out)
     if args.json:
@@ -62,12 +71,14 @@ def run(args: argparse.Namespace) -> int:
     else:
         table = result.statistics.table()
         print_table(table.with_title(f"{table.title}, files in {args.out}"))
-        print_table(result.means_table())
+        print_table(result.means_table(PAGE_ROWS))
         if result.bad_rows:
-            print_table(result.bad_rows_table())
+            print_table(result.bad_rows_summary())
         if result.simulated is not None:
             print_table(result.simulated.statistics.table().with_title("simulated campaign, same protocol"))
         v = result.verdict
-        print(f"verdict: {v.verdict.upper()}" + "".join(f"\n  - {r}" for r in v.reasons))
+        print(f"verdict: {v.verdict.upper()}" + "".join(f"\n  - {r}" for r in v.reasons[:PAGE_ROWS]))
+        src = result.acceptance_source
+        print(f"acceptance criteria from {src['path']} (SHA-256 {src['sha256']})")
         print(f"protocol: {Path(args.out) / result.outputs['protocol']}; machine: {result.machine}")
     return 0 if result.verdict.passed else 1

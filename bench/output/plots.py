@@ -7,6 +7,8 @@ from typing import Any
 
 import numpy as np
 
+from avubench.bench.output.text import PLAIN_TEXT_RC
+
 __all__ = ["plot_evaluation", "plot_score", "png"]
 
 #: (file name, PNG bytes) of a plot.
@@ -18,6 +20,7 @@ def plot_evaluation(rows: list[dict[str, Any]]) -> list[Plot]:
     import matplotlib
 
     matplotlib.use("Agg")
+    matplotlib.rcParams.update(PLAIN_TEXT_RC)  # labels from outside input: no mathtext
     import matplotlib.pyplot as plt
 
     methods = list(dict.fromkeys(r["method"] for r in rows))
@@ -62,6 +65,7 @@ def plot_score(rows: list[dict[str, Any]], bins: int = 10) -> list[Plot]:
     import matplotlib
 
     matplotlib.use("Agg")
+    matplotlib.rcParams.update(PLAIN_TEXT_RC)  # labels from outside input: no mathtext
     import matplotlib.pyplot as plt
 
     ok = [r for r in rows if not r["failed"]]

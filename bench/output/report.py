@@ -23,6 +23,7 @@ import numpy as np
 
 from avubench.bench.output.files import write_text
 from avubench.bench.output.table import Table
+from avubench.bench.output.text import PLAIN_TEXT_RC
 
 __all__ = [
     "data_uri",
@@ -99,6 +100,7 @@ def pyplot() -> Any:
     import matplotlib
 
     matplotlib.use("Agg")
+    matplotlib.rcParams.update(PLAIN_TEXT_RC)  # labels from outside input: no mathtext
     import matplotlib.pyplot as plt
 
     return plt

@@ -23,6 +23,7 @@ Angles in arcsec; readings in deg in the files.
 
 from __future__ import annotations
 
+import datetime as dt
 import hashlib
 import html
 import math
@@ -41,7 +42,13 @@ from avubench.bench.output.table import Column, Table
 from avubench.bench.studies.acceptance import Verdict, judge
 from avubench.bench.studies.campaign import CampaignResult
 from avubench.bench.studies.launch import LaunchStatistics, launch_statistics
-from avubench.bench.studies.launch_folder import LAUNCH_CSV, BadRow, LaunchRow, read_launch_rows
+from avubench.bench.studies.launch_folder import (
+    LAUNCH_CSV,
+    MAX_ROWS,
+    BadRow,
+    LaunchRow,
+    read_launch_rows,
+)
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.units import to_arcsec
 from avubench.pipeline.images import ImageError, RawLayout, load_image
@@ -51,6 +58,13 @@ __all__ = ["REPLAY_FILES", "ReplayResult", "measure_row", "residual_rows", "run_
 
 #: Our columns in a replay's rows; an input column of the same name is kept as ``input_NAME``.
 SOLVERS = ("paper", "exact")
+#: Rows left out that a report lists one by one; beyond it, a summary by reason (all in bad_rows.csv).
+PAGE_ROWS = 50
+
+
+def _now() -> str:
+    return dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
+
 
 #: The files of a replay's folder by role (``replay.json``'s ``files``; ``protocol_pdf`` is added
 #: where Chromium printed it).
@@ -89,6 +103,11 @@ class ReplayResult(Result):
     machine: str
     simulated: CampaignResult | None = None
     outputs: dict[str, str] = field(default_factory=lambda: dict(REPLAY_FILES))
+    #: Where the acceptance criteria came from: ``{"path", "sha256", "overrides"}``
+    #: (:func:`avubench.bench.studies.launch_folder.replay_bench`); empty: the bench's own.
+    acceptance_source: dict[str, Any] = field(default_factory=dict)
+    #: When the replay ran (ISO 8601, UTC): the test date where ``acceptance.test_date`` is empty.
+    replayed_at: str = field(default_factory=_now)
 
     @property
     def flagged_launches(self) -> list[dict[str, Any]]:
@@ -107,6 +126,8 @@ class ReplayResult(Result):
             "good_rows": [{"launch": k, "good_rows": n} for k, n in self.good_rows.items()],
             "flagged_launches": self.flagged_launches,
             "acceptance": vars(acc).copy(),
+            "acceptance_source": self.acceptance_source or {"path": self.bench.origin, "sha256": None},
+            "replayed_at": self.replayed_at,
             "instrument": self.instrument(),
             "inputs_sha256": self.inputs,
             "files": self.outputs,
@@ -251,7 +272,8 @@ class ReplayResult(Result):
         return {
             "serial_number": acc.serial_number,
             "operator": acc.operator,
-            "test_date": acc.test_date,
+            "test_date": acc.test_date or self.replayed_at,
+            "test_date_is_replay_time": not acc.test_date,
             "bench": b.origin,
             "nominal_A_deg": b.mounting.nominal_A_deg,
             "nominal_h_deg": b.mounting.nominal_h_deg,
@@ -266,8 +288,9 @@ class ReplayResult(Result):
             "height_px": b.camera.height_px,
         }
 
-    def means_table(self) -> Table:
-        """Each launch's good rows and mean α, γ (exact solver) against the reference, arcsec."""
+    def means_table(self, page: int | None = None) -> Table:
+        """Each launch's good rows and mean α, γ (exact solver) against the reference, arcsec; with
+        ``page``, the first ``page`` launches only (the terminal's), the rest counted in the note."""
         acc = self.bench.acceptance
         rows = [
             (
@@ -278,7 +301,7 @@ class ReplayResult(Result):
                 m.alpha_arcsec - acc.reference_alpha_arcsec,
                 m.gamma_arcsec - acc.reference_gamma_arcsec,
             )
-            for m in self.statistics.means
+            for m in self.statistics.means[:page]
         ]
         cols = (
             Column("launch"),
@@ -292,12 +315,34 @@ class ReplayResult(Result):
             f"exact solver; reference α {acc.reference_alpha_arcsec:g}″, γ {acc.reference_gamma_arcsec:g}″,"
             f" tolerance ±{acc.alpha_tolerance_arcsec:g}″, ±{acc.gamma_tolerance_arcsec:g}″"
         )
+        if len(rows) < len(self.statistics.means):
+            note += f"; the first {len(rows)} of {len(self.statistics.means)} launches (all in replay.json)"
         return Table("launch means", cols, tuple(rows), note)
 
-    def bad_rows_table(self) -> Table:
-        """The rows left out: line of launch.csv, launch, reason, detail."""
-        rows = tuple((b.line, b.launch, b.reason, b.detail) for b in self.bad_rows)
-        return Table.of(f"rows left out ({len(rows)})", ("line", "launch", "reason", "detail"), rows)
+    def bad_rows_table(self, page: int = PAGE_ROWS) -> Table:
+        """The rows left out: line of launch.csv, launch, reason, detail; beyond ``page`` rows,
+        the first ``page`` and a note with the count of each reason (all of them in bad_rows.csv)."""
+        rows = tuple((b.line, b.launch, b.reason, b.detail) for b in self.bad_rows[:page])
+        note = ""
+        if len(self.bad_rows) > page:
+            counts = Counter(b.reason for b in self.bad_rows).most_common()
+            note = (
+                f"the first {page} of {len(self.bad_rows)}; by reason: "
+                + ", ".join(f"{w} {n}" for w, n in counts)
+                + "; every one in bad_rows.csv"
+            )
+        title = f"rows left out ({len(self.bad_rows)})"
+        return Table.of(title, ("line", "launch", "reason", "detail"), rows, note)
+
+    def bad_rows_summary(self) -> Table:
+        """The rows left out by reason: how many, and the first line of each (for the terminal)."""
+        first: dict[str, int] = {}
+        for b in self.bad_rows:
+            first.setdefault(b.reason, b.line)
+        counts = Counter(b.reason for b in self.bad_rows)
+        rows = [(w, n, first[w]) for w, n in counts.most_common()]
+        return Table.of(f"rows left out ({len(self.bad_rows)}; in bad_rows.csv)",
+                        ("reason", "rows", "first line"), rows)  # fmt: skip
 
     def instrument_table(self) -> Table:
         """:meth:`instrument` as a two-column table."""
@@ -318,8 +363,13 @@ class ReplayResult(Result):
         return Table.of("acceptance criteria (exact solver)", ("criterion", "limit"), rows)
 
     def inputs_table(self) -> Table:
-        """The inputs and their SHA-256."""
-        return Table.of("inputs, SHA-256", ("input", "SHA-256"), list(self.inputs.items()))
+        """The inputs and their SHA-256, the acceptance criteria's file among them."""
+        rows = list(self.inputs.items())
+        if self.acceptance_source:
+            src = self.acceptance_source
+            sets = f" and --set {' '.join(src['overrides'])}" if src.get("overrides") else ""
+            rows.append((f"acceptance criteria: {src['path']}{sets}", src["sha256"]))
+        return Table.of("inputs, SHA-256", ("input", "SHA-256"), rows)
 
 
 def _wrap_arcsec(rad: float) -> float:
@@ -376,7 +426,7 @@ def measure_row(
         if meas.solution is None or meas.centroid is None:
             return bad("no_spot", f"no spot measured (flags: {flags or 'none'})")
         sol, spot = meas.solution, (meas.centroid.x, meas.centroid.y)
-        digest = sha256_of(path)
+        digest = row.sha256 or sha256_of(path)
     else:
         assert row.spot_px is not None
         try:
@@ -456,18 +506,21 @@ def run_replay(
     method: str | Plugin = "mle",
     simulate: bool = False,
     progress: Progress | None = None,
+    max_rows: int = MAX_ROWS,
+    acceptance_source: dict[str, Any] | None = None,
 ) -> ReplayResult:
     """Replay the launch folder ``folder`` on ``bench`` (what the stand knows); nothing is written
     (:meth:`ReplayResult.save`).
 
     ``simulate``: also run a campaign of the same protocol (no budget) on the bench. Bad input (no
-    launch.csv, missing columns, no good row at all) raises :class:`ValueError`. ``progress``
-    hears of each row (stage ``"replay"``)."""
+    launch.csv, missing columns, more than ``max_rows`` rows, no good row at all) raises
+    :class:`ValueError`. ``progress`` hears of each row (stage ``"replay"``). ``acceptance_source``:
+    where the criteria came from (:class:`ReplayResult`)."""
     from avubench.bench.output.machine import machine_description
     from avubench.bench.studies.campaign import run_campaign
 
     src = Path(folder)
-    parsed, _ = read_launch_rows(src)
+    parsed, _ = read_launch_rows(src, max_rows)
     rp = bench.replay
     raw = RawLayout(
         bench.resolved("replay.raw_width_px"),
@@ -504,5 +557,14 @@ def run_replay(
         ).hexdigest()
     sim = run_campaign(bench, len(good), method, progress=progress) if simulate else None
     return ReplayResult(
-        stats, tuple(rows), tuple(bad), good, verdict, bench, inputs, machine_description(), sim
+        stats,
+        tuple(rows),
+        tuple(bad),
+        good,
+        verdict,
+        bench,
+        inputs,
+        machine_description(),
+        sim,
+        acceptance_source=acceptance_source or {},
     )
