@@ -29,6 +29,7 @@ CHAPTERS = (
     "METHOD",
     "BENCH",
     "RENDER",
+    "LENS",
     "PIPELINE",
     "DATASET",
     "CAMPAIGN",

@@ -120,8 +120,11 @@ def max_memory_bytes(args: argparse.Namespace) -> int | None:
 
 def check_render_memory(args: argparse.Namespace, bench: Any) -> None:
     """Refuse, before any work, a rendering command whose frames would not fit in ``--max-memory``."""
+    from avubench.bench.studies.cluster import check_workers
     from avubench.bench.studies.render_job import check_render_memory as check
 
+    if getattr(args, "workers", None) is not None and not getattr(args, "scheduler", None):
+        check_workers(args.workers)  # a count past its limit is said before the memory it would take
     check(
         bench,
         full=getattr(args, "full", False),

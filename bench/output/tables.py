@@ -1,7 +1,7 @@
 """Readable terminal tables for the CLI, with one number format for all of them.
 
 Every text that reaches the terminal through them (titles, headers, cells, notes) passes
-:func:`avubench.bench.output.text.terminal_text`: control characters escaped, no rich markup.
+:func:`avubench.bench.output.text.printable`: control characters escaped, no rich markup.
 
 :func:`print_table` prints a :class:`avubench.bench.output.table.Table`, the same object the
 HTML report renders; :func:`print_rows` and :func:`print_kv` are its short forms.
@@ -26,7 +26,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 from avubench.bench.output.table import Table, fmt
-from avubench.bench.output.text import terminal_text
+from avubench.bench.output.text import printable
 
 __all__ = ["fmt", "print_kv", "print_rows", "print_table", "table_lines"]
 
@@ -215,17 +215,17 @@ def _say(text: str, width: int, bold: bool) -> None:
 def print_table(table: Table) -> None:
     """Print a titled table; numeric columns (empty cells aside) are right-aligned."""
     width, terminal = _console()
-    _say(terminal_text(table.title), width, terminal)
+    _say(printable(table.title), width, terminal)
     right = []
     for i in range(len(table.headers)):
         cells = [r[i] for r in table.rows if r[i] is not None]
         right.append(bool(cells) and all(isinstance(v, (int, float)) for v in cells))
-    rows = [[terminal_text(fmt(v)) for v in r] for r in table.rows]
-    headers = [terminal_text(h) for h in table.headers]
+    rows = [[printable(fmt(v)) for v in r] for r in table.rows]
+    headers = [printable(h) for h in table.headers]
     for line in table_lines(headers, rows, right, width, terminal):
         print(line)
     if table.note:
-        _say(terminal_text(table.note), width, False)
+        _say(printable(table.note), width, False)
     print()
 
 
@@ -237,8 +237,8 @@ def print_rows(title: str, header: Sequence[str], rows: Iterable[Sequence[Any]])
 def print_kv(title: str, values: Mapping[str, Any]) -> None:
     """Print a titled two-column table of key → value."""
     width, terminal = _console()
-    _say(terminal_text(title), width, terminal)
-    rows = [[terminal_text(k), terminal_text(fmt(v))] for k, v in values.items()]
+    _say(printable(title), width, terminal)
+    rows = [[printable(k), printable(fmt(v))] for k, v in values.items()]
     for line in table_lines(None, rows, [False, True], width, terminal):
         print(line)
     print()

@@ -3,8 +3,8 @@
 Launch labels, extra columns, serial numbers and an ``exec:`` program's messages are written by
 someone else. Before such text reaches
 
-- a terminal: :func:`terminal_text` escapes control characters (ANSI escape sequences, GS1
-  ``\\x1d``, carriage returns …) as ``\\xNN`` / ``\\uNNNN`` and rich's ``[markup]``;
+- a terminal: :func:`printable` escapes control characters (ANSI escape sequences, GS1
+  ``\\x1d``, carriage returns …) as ``\\xNN`` / ``\\uNNNN``;
 - a CSV file a spreadsheet opens: :func:`spreadsheet_cell` prefixes ``'`` to a text cell that
   begins with ``=``, ``+``, ``-``, ``@``, a tab or a carriage return (a formula there would run);
   numbers, and text that reads as a number (``-12.5``), are left as they are;
@@ -17,7 +17,7 @@ from __future__ import annotations
 import unicodedata
 from typing import Any
 
-__all__ = ["FORMULA_START", "PLAIN_TEXT_RC", "printable", "spreadsheet_cell", "terminal_text"]
+__all__ = ["FORMULA_START", "PLAIN_TEXT_RC", "printable", "spreadsheet_cell"]
 
 #: A CSV cell's first characters that make a spreadsheet evaluate it (OWASP's list).
 FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
@@ -34,13 +34,6 @@ def printable(text: str) -> str:
     """``text`` with its control characters (Unicode category C*: C0, C1, DEL, bidi overrides …)
     escaped as ``\\xNN`` / ``\\uNNNN``: for a plain ``print`` to the terminal."""
     return "".join(_escaped(c) if unicodedata.category(c).startswith("C") else c for c in text)
-
-
-def terminal_text(text: str) -> str:
-    """:func:`printable`, with rich's markup brackets escaped too: for the rich tables."""
-    from rich.markup import escape
-
-    return escape(printable(text))
 
 
 def _reads_as_number(text: str) -> bool:

@@ -144,10 +144,11 @@ def test_history_orders_by_parsed_dates_and_refuses_others(tmp_path):
         _replay(tmp_path / f"r{i}", float(i), d, replayed_at="2025-03-01T00:00:00+00:00" if not d else None)
         for i, d in enumerate(dates)
     ]
-    hist = run_history(folders, tmp_path / "h")
+    hist = run_history(folders)
+    hist.save(tmp_path / "h")
     assert [e["folder"][-2:] for e in hist.entries] == ["r2", "r3", "r1", "r0", "r4"]
     assert hist.alpha.values == (2.0, 3.0, 1.0, 0.0, 4.0)  # the moving range in date order
     assert hist.entries[-1]["date_source"] == "replayed_at"
     for bad in ("15.01.2025", "yesterday", "2024-13-45"):
         with pytest.raises(ValueError, match="not an ISO 8601 date"):
-            run_history([*folders, _replay(tmp_path / f"bad{bad}", 0.0, bad)], tmp_path / "h2")
+            run_history([*folders, _replay(tmp_path / f"bad{bad}", 0.0, bad)])

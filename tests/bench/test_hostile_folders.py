@@ -18,7 +18,7 @@ from avubench.bench.output import protocol
 from avubench.bench.output.table import Table
 from avubench.bench.output.tables import print_table
 from avubench.bench.output.tables_io import write_rows_csv
-from avubench.bench.output.text import spreadsheet_cell, terminal_text
+from avubench.bench.output.text import printable, spreadsheet_cell
 from avubench.bench.studies.campaign import run_campaign
 from avubench.bench.studies.launch_folder import read_launch_rows
 from avubench.bench.studies.replay import run_replay
@@ -32,7 +32,7 @@ PASS = "[acceptance]\nreference_alpha_arcsec = 60.0\nreference_gamma_arcsec = -4
 @pytest.fixture(scope="module")
 def saved(tmp_path_factory):
     out = tmp_path_factory.mktemp("campaign")
-    run_campaign(load_bench(overrides=TINY), 2, out, with_budget=False, save_frames=True)
+    run_campaign(load_bench(overrides=TINY), 2, frames_dir=out).save(out)
     return out
 
 
@@ -129,7 +129,8 @@ def test_a_launch_folder_is_a_jail_and_duplicates_are_left_out(saved, tmp_path):
     extra.append(dict(rows[2]))  # the same launch, segment and t_s as line 4
     _write(folder, rows + extra)
     bench = load_bench(folder / "bench.toml", ["acceptance.min_good_frames=2"])
-    result = run_replay(bench, folder, tmp_path / "out")
+    result = run_replay(bench, folder)
+    result.save(tmp_path / "out")
     bad = {b.line: b for b in result.bad_rows}
     first = len(rows) + 2
     outside_rows = [bad[first + k] for k in range(5)]
@@ -160,7 +161,8 @@ def test_text_from_the_folder_is_harmless_in_files_plots_and_reading(saved, tmp_
     assert columns[0] == "launch" and all(not hasattr(r, "reason") for r in parsed)
     assert parsed[0].values["extra"] == "surplus"
     bench = load_bench(folder / "bench.toml", ["acceptance.min_good_frames=2"])
-    result = run_replay(bench, folder, tmp_path / "out")  # mathtext labels do not stop the plots
+    result = run_replay(bench, folder)
+    result.save(tmp_path / "out")  # mathtext labels do not stop the plots
     assert len(result.rows) == len(rows) and (tmp_path / "out" / "report.html").stat().st_size > 0
     with open(tmp_path / "out" / "frames.csv", newline="") as f:
         got = list(csv.DictReader(f))
@@ -206,7 +208,7 @@ def test_csv_cells_and_terminal_text_are_made_safe(tmp_path, capsys):
     assert spreadsheet_cell("-1+2") == "'-1+2" and spreadsheet_cell("plain") == "plain"
     write_rows_csv([{"a": "=cmd", "b": -3.0}, {"a": "x", "c": "+y"}], tmp_path / "t.csv")
     assert (tmp_path / "t.csv").read_text().splitlines() == ["a,b,c", "'=cmd,-3.0,", "x,,'+y"]
-    assert terminal_text("SN\x1d7\x1b[2J[bold]") == "SN\\x1d7\\x1b[2J\\[bold]"
+    assert printable("SN\x1d7\x1b[2J[bold]") == "SN\\x1d7\\x1b[2J[bold]"
     print_table(Table.of("from \x1b]0;title\x07", ("launch",), [("\x1b[31mred",), ("[/bold]",)]))
     out = capsys.readouterr().out
     assert "\x1b" not in out and "\x07" not in out and "[/bold]" in out and "\\x1b[31mred" in out
