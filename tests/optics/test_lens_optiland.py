@@ -12,6 +12,10 @@ import pytest
 
 pytest.importorskip("optiland")
 
+#: optiland's numba kernels warn from numba's own internal checks (NumbaIRAssumptionWarning) when
+#: they compile; that is numba's matter, not the comparison's.
+pytestmark = pytest.mark.filterwarnings("ignore::numba.core.errors.NumbaIRAssumptionWarning")
+
 from tests.optics.lens_reference import DESIGNS, validation_rows
 
 
