@@ -12,11 +12,11 @@ import pytest
 
 pytest.importorskip("optiland")
 
+from tests.optics.lens_reference import DESIGNS, validation_rows
+
 #: optiland's numba kernels warn from numba's own internal checks (NumbaIRAssumptionWarning) when
 #: they compile; that is numba's matter, not the comparison's.
 pytestmark = pytest.mark.filterwarnings("ignore::numba.core.errors.NumbaIRAssumptionWarning")
-
-from tests.optics.lens_reference import DESIGNS, validation_rows
 
 
 @pytest.fixture(scope="module", params=DESIGNS)
