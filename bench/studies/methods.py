@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from avubench.bench.output.text import printable
 from avubench.pipeline.method_names import EXEC_TIMEOUT_S
 from avubench.pipeline.plugins import Plugin, resolve_method
 
@@ -43,7 +44,6 @@ __all__ = [
     "EXEC_PREFIX",
     "EXEC_STDOUT_BYTES",
     "EXEC_TIMEOUT_S",
-    "escape_control",
     "exec_method",
     "method_name",
     "method_of",
@@ -56,12 +56,6 @@ EXEC_PREFIX = "exec:"
 EXEC_STDOUT_BYTES = 1_000_000
 #: How much of its standard error is kept: the end, for the last line.
 _STDERR_TAIL_BYTES = 8192
-
-
-def escape_control(text: str) -> str:
-    """``text`` with every control (non-printable) character written as its escape (``\\x1b``),
-    so that an outside program's words cannot drive the terminal."""
-    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 def _program(argv0: str) -> str:
@@ -161,7 +155,7 @@ def exec_method(command: str, timeout_s: float = EXEC_TIMEOUT_S) -> Plugin:
                 code, stdout, stderr = run_capped([*argv, str(path)], timeout_s, env)
             except OSError as e:
                 raise OSError(f"cannot run {argv[0]}: {e.strerror or e}") from None
-        said = escape_control(stderr.strip().splitlines()[-1][:300]) if stderr.strip() else ""
+        said = printable(stderr.strip().splitlines()[-1][:300]) if stderr.strip() else ""
         if code != 0:
             raise RuntimeError(f"{argv[0]} exited with {code}" + (f": {said}" if said else ""))
         lines = stdout.strip().splitlines()

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from avubench.bench.cli import main
-from avubench.bench.studies.methods import EXEC_STDOUT_BYTES, escape_control, method_of
+from avubench.bench.output.text import printable
+from avubench.bench.studies.methods import EXEC_STDOUT_BYTES, method_of
 
 _Y, _X = np.mgrid[0:32, 0:32]
 #: A spot at (15.3, 16.6) px on a noisy background: the pipeline finds it and hands it on.
@@ -130,7 +131,7 @@ def test_control_characters_in_stderr_are_escaped(tmp_path):
     c, why = method_of(spec).measure(FRAME, (7.0, 8.0))
     assert "method_failed" in c.flags and "exited with 4" in why
     assert "\x1b" not in why and "\x07" not in why and "\\x1b[2J" in why and "bad calibration" in why
-    assert escape_control("plain Ω text") == "plain Ω text"
+    assert printable("plain Ω text") == "plain Ω text"
 
 
 def test_the_cli_takes_exec_timeout(tmp_path, capsys):
