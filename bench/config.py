@@ -36,6 +36,7 @@ from avubench.bench.params import (
     BudgetParams,
     CampaignParams,
     LegacyParams,
+    PipelineParams,
     ReplayParams,
     SelfcalParams,
 )
@@ -90,6 +91,7 @@ __all__ = [
     "LegacyParams",
     "Mirror",
     "Mounting",
+    "PipelineParams",
     "Render",
     "Replay",
     "ReplayParams",
@@ -155,6 +157,7 @@ class Bench(InstrumentSections):
     render: Render
     sensor: Sensor
     sensor_models: SensorModels
+    pipeline: PipelineParams
     campaign: CampaignParams
     budget: BudgetParams
     legacy: LegacyParams

@@ -20,9 +20,24 @@ __all__ = [
     "BudgetParams",
     "CampaignParams",
     "LegacyParams",
+    "PipelineParams",
     "ReplayParams",
     "SelfcalParams",
 ]
+
+
+@dataclass(frozen=True)
+class PipelineParams:
+    """How the pipeline turns a measured spot into α, γ, in every study that solves one
+    (campaign, budget, replay, ``solve``; docs/PIPELINE.md)."""
+
+    correct_return_shift: bool = param(
+        False, "bool",
+        "take the return shift the known geometry predicts (vignetting; px) off the centroid before "
+        "solving (pipeline.solve.predicted_return_shift_px)",
+        note="Off: the centroid is solved as measured. On: the shift the known geometry (nominal mounting, "
+        "passport, readings) predicts for the clipped return is taken off first (docs/CAMPAIGN.md).",
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -298,6 +313,7 @@ class SelfcalParams:
 
 #: The studies' sections of a bench, in file order: name → section class.
 STUDY_SECTIONS: dict[str, type] = {
+    "pipeline": PipelineParams,
     "campaign": CampaignParams,
     "budget": BudgetParams,
     "legacy": LegacyParams,

@@ -223,7 +223,8 @@ def measure(bench: Bench, dn: Any, *, method: str | Plugin | Callable[..., Any] 
     from avubench.pipeline.measure import measure as _measure
 
     inst = bench.instrument()
-    return _measure(dn, inst, _method(method), known_spot(inst))
+    shift = bench.pipeline.correct_return_shift
+    return _measure(dn, inst, _method(method), known_spot(inst), correct_return_shift=shift)
 
 
 def campaign(

@@ -47,7 +47,7 @@ from avubench.pipeline.detect import Candidate, choose_spot, find_candidates
 from avubench.pipeline.frame import DnScale, Frame, integer_dn
 from avubench.pipeline.images import MAX_ABS_PIXEL
 from avubench.pipeline.plugins import Plugin
-from avubench.pipeline.solve import SpotSolution, solve_spot
+from avubench.pipeline.solve import SpotSolution, predicted_return_shift_px, solve_spot
 
 __all__ = ["Measurement", "dn_scale", "known_spot", "measure", "to_counts"]
 
@@ -141,10 +141,14 @@ def measure(
     k_sigma: float = 5.0,
     solve: bool = True,
     max_half_px: int = 64,
+    correct_return_shift: bool = False,
 ) -> Measurement:
     """Run the pipeline on a frame ``dn[row, col]`` (module docstring).
 
-    With ``solve = False`` the instrument only converts DN to counts: no α, γ are solved.
+    With ``solve = False`` the instrument only converts DN to counts: no α, γ are solved. With
+    ``correct_return_shift`` the return shift the known geometry predicts is taken off the centroid
+    before solving (:func:`avubench.pipeline.solve.solve_spot`); where none can be predicted (nothing
+    comes back at these readings) the frame is flagged ``return_shift_unpredictable`` and not solved.
     ``method`` is a built-in centroid's name or a :class:`~avubench.pipeline.plugins.Plugin`, which
     is handed the whole frame in DN and the detected candidate's position.
     """
@@ -182,10 +186,12 @@ def measure(
     flags.extend(c.flags)
     solution = None
     if solve and inst is not None and math.isfinite(c.x):
-        if inst.camera.in_frame((c.x, c.y)):
-            solution = solve_spot(inst, (c.x, c.y), gimbal=gimbal)
-        else:  # a plug-in's answer off the CCD: that frame's failure, nothing to solve
+        if not inst.camera.in_frame((c.x, c.y)):
             flags.append("centroid_off_ccd")
+        elif correct_return_shift and not all(map(math.isfinite, predicted_return_shift_px(inst, gimbal))):
+            flags.append("return_shift_unpredictable")
+        else:
+            solution = solve_spot(inst, (c.x, c.y), gimbal=gimbal, correct_return_shift=correct_return_shift)
     return Measurement(
         tuple(dict.fromkeys(flags)), bg.level, bg.sigma, len(cands), spot, c, tuple(notes), solution
     )

@@ -19,7 +19,6 @@ import functools
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.signal import fftconvolve
 from scipy.special import j0, j1
 
 __all__ = [
@@ -66,6 +65,9 @@ def bin_pixels(fine: NDArray[np.floating], k: int) -> NDArray[np.float64]:
 def diffract(fine: NDArray[np.floating], kernel: NDArray[np.float64]) -> NDArray[np.float64]:
     """``fine`` convolved with ``kernel`` (same size, zero outside): light diffracted out of the
     block is lost, so the block should reach a few Airy radii beyond the spot."""
+    # Imported here: scipy.signal takes seconds to import, and only this render path needs it.
+    from scipy.signal import fftconvolve
+
     # An FFT's round-off leaves tiny negative values where there is no light: clip them.
     return np.maximum(fftconvolve(np.asarray(fine, dtype=np.float64), kernel, mode="same"), 0.0)
 

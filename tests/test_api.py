@@ -211,3 +211,19 @@ def test_predict_and_solve_give_the_cli_s_json_and_tables(capsys):
     assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(rep.to_json()))
     table = rep.tables()[1]
     assert table.headers == ("quantity", "paper", "exact") and "alpha_arcsec" in [r[0] for r in table.rows]
+
+
+def test_a_campaign_renders_each_frame_once_and_previews_its_first(monkeypatch):
+    # The report's previews come from the render the first row was measured on, not a second one.
+    import avubench.scenes.render as render_module
+
+    calls = []
+    real = render_module.render_frame
+    monkeypatch.setattr(render_module, "render_frame", lambda *a, **k: calls.append(1) or real(*a, **k))
+    result = ab.campaign(load_bench().with_values({**TINY, **CAMPAIGN}), 2)
+    assert len(calls) == len(result.rows) == result.statistics.frames
+    assert [t for t, _ in result.previews] == [
+        "rendered irradiance (first frame; green cross: analytic spot)",
+        "DN frame, as the detector reads it (first frame; green cross: analytic spot)",
+    ]
+    assert all(png.startswith(b"\x89PNG") for _, png in result.previews)

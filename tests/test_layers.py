@@ -128,7 +128,8 @@ def test_avubench_runs_from_a_folder_that_shadows_its_layers(tmp_path):
 
 def test_output_knows_no_study_and_budget_and_campaign_make_no_cycle():
     """Output (``bench/output``) knows tables, figures and plain rows, never a study's type; the budget
-    imports nothing of the campaign that runs it."""
+    imports nothing of the campaign that runs it; the campaign writes no other study's file (its
+    ``table.toml`` is :meth:`LaunchStatistics.table_toml`, not fit-table's writer)."""
     bad = [
         f"{path.relative_to(ROOT)}:{line} imports {name}"
         for path in _py_files("bench/output")
@@ -139,5 +140,10 @@ def test_output_knows_no_study_and_budget_and_campaign_make_no_cycle():
         f"bench/studies/budget.py:{line} imports {name}"
         for line, name in _imports(ROOT / "bench/studies/budget.py")
         if name.startswith("avubench.bench.studies.campaign")
+    ]
+    bad += [
+        f"bench/studies/campaign.py:{line} imports {name}"
+        for line, name in _imports(ROOT / "bench/studies/campaign.py")
+        if name.startswith("avubench.bench.studies.fit_table")
     ]
     assert not bad, "\n".join(bad)

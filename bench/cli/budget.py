@@ -8,6 +8,7 @@ from typing import Any
 
 from avubench.bench.cli.common import (
     add_bench_args,
+    add_correct_return_shift,
     add_max_memory,
     add_method,
     add_tasks_where,
@@ -27,6 +28,7 @@ def add_parser(sub: Any) -> None:
         help="error budget: each error source alone and all together by Monte Carlo; autodiff sensitivities",
     )
     add_bench_args(bu)
+    add_correct_return_shift(bu)
     add_max_memory(bu)
     bu.add_argument("--out", required=True, metavar="DIR", help="output folder for the tables and report")
     add_method(bu)

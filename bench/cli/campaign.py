@@ -9,6 +9,7 @@ from typing import Any
 from avubench.bench.cli.budget import print_budget
 from avubench.bench.cli.common import (
     add_bench_args,
+    add_correct_return_shift,
     add_max_memory,
     add_method,
     add_tasks_where,
@@ -27,6 +28,7 @@ def add_parser(sub: Any) -> None:
         "campaign", help="simulated launches of the paper's protocol: σ within and between launches, bias"
     )
     add_bench_args(cp)
+    add_correct_return_shift(cp)
     add_max_memory(cp)
     cp.add_argument("--launches", type=int, required=True, help="number of launches")
     cp.add_argument("--out", required=True, metavar="DIR", help="output folder for the tables")

@@ -65,6 +65,18 @@ def add_set(p: argparse.ArgumentParser, help: str) -> None:
     )
 
 
+def add_correct_return_shift(p: argparse.ArgumentParser) -> None:
+    """``--correct-return-shift``: the same as ``--set pipeline.correct_return_shift=true``."""
+    p.add_argument(
+        "--correct-return-shift",
+        dest="overrides",
+        action="append_const",
+        const="pipeline.correct_return_shift=true",
+        help="take the return shift the known geometry predicts (vignetting) off the centroid before "
+        "solving (= --set pipeline.correct_return_shift=true)",
+    )
+
+
 def add_json(p: argparse.ArgumentParser, what: str = "a table") -> None:
     """``--json``: print JSON instead of ``what``."""
     p.add_argument("--json", action="store_true", help=f"print JSON instead of {what}")

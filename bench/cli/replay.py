@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from avubench.bench.cli.common import add_bench_args, add_method, dump
+from avubench.bench.cli.common import add_bench_args, add_correct_return_shift, add_method, dump
 
 NAME = "replay"
 
@@ -22,6 +22,7 @@ def add_parser(sub: Any) -> None:
         "folder", metavar="DIR", help="the launch folder: launch.csv and the frames (docs/REPLAY.md)"
     )
     add_bench_args(rp)
+    add_correct_return_shift(rp)
     rp.add_argument(
         "--out", required=True, metavar="OUT", help="output folder for replay.json, tables, protocol"
     )

@@ -7,7 +7,14 @@ import math
 from typing import Any
 
 from avubench.bench.cli.centroid import measured
-from avubench.bench.cli.common import add_json, add_method, add_set, load, print_or_dump
+from avubench.bench.cli.common import (
+    add_correct_return_shift,
+    add_json,
+    add_method,
+    add_set,
+    load,
+    print_or_dump,
+)
 
 NAME = "solve"
 
@@ -20,6 +27,7 @@ def add_parser(sub: Any) -> None:
     )
     s.add_argument("inputs", nargs="*", metavar="[IMAGE] [BENCH]", help="an image and/or a bench TOML file")
     add_set(s, "override a bench key")
+    add_correct_return_shift(s)
     add_json(s)
     s.add_argument(
         "--spot",

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["preview_image"]
+__all__ = ["preview_image", "spot_previews"]
 
 _COLOURS = {"main": (80, 220, 80), "ghost": (220, 80, 220), "ghost2": (220, 160, 60)}  # BGR
 
@@ -40,4 +40,26 @@ def preview_image(
         colour = _COLOURS.get(name, (80, 80, 255))
         cv2.line(out, (cx - arm, cy), (cx + arm, cy), colour, 1)
         cv2.line(out, (cx, cy - arm), (cx, cy + arm), colour, 1)
+    return out
+
+
+def spot_previews(
+    irradiance: NDArray[np.floating],
+    dn: NDArray[np.integer],
+    roi: tuple[int, int, int, int],
+    spots: dict[str, tuple[float, float]],
+    what: str = "first frame",
+) -> list[tuple[str, bytes]]:
+    """PNG previews of one frame, (title, PNG bytes) pairs: its rendered ``irradiance`` (W m⁻²)
+    and its ``dn`` frame (the median taken off as the bias), both ``img[row, col]``, each the
+    ``roi = (x0, y0, width, height)`` magnified with ``spots`` (px, METHOD.md §7) marked."""
+    import cv2
+
+    level = np.asarray(dn, dtype=np.float64)
+    level = level - float(np.median(level))
+    out = []
+    for title, img in (("rendered irradiance", irradiance), ("DN frame, as the detector reads it", level)):
+        ok, buf = cv2.imencode(".png", preview_image(img, roi, spots))
+        if ok:
+            out.append((f"{title} ({what}; green cross: analytic spot)", buf.tobytes()))
     return out

@@ -4,8 +4,7 @@ Output knows tables (:class:`~avubench.bench.output.table.Table`), figures and p
 types: each study's result builds its own page from these pieces (``CampaignResult.report_html``,
 ``BudgetResult.report_parts``, …) and its ``save`` writes it. Here: a table as HTML
 (:func:`html_table`, the markup of :meth:`Table.to_html`), a plot (:func:`img_html`,
-:func:`figure_uri`), a whole page (:func:`page_html`, :func:`html_page`), the campaign's plots of
-its frame rows (:func:`launch_figures`, shared by the campaign and the replay) and a scorecard's
+:func:`figure_uri`), a whole page (:func:`page_html`, :func:`html_page`) and a scorecard's
 page (:func:`scorecard_html`). Everything is inside the one file (no external scripts, styles or
 images). Angles in arcsec, or у.е. where the tables say so.
 """
@@ -19,8 +18,6 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from avubench.bench.output.files import write_text
 from avubench.bench.output.table import Table
 from avubench.bench.output.text import PLAIN_TEXT_RC
@@ -32,7 +29,6 @@ __all__ = [
     "html_page",
     "html_table",
     "img_html",
-    "launch_figures",
     "page_html",
     "pyplot",
     "scorecard_html",
@@ -104,40 +100,6 @@ def pyplot() -> Any:
     import matplotlib.pyplot as plt
 
     return plt
-
-
-def launch_figures(
-    rows: Sequence[dict[str, Any]], reference: str = "true", label: str = "truth"
-) -> list[tuple[str, str]]:
-    """The campaign's plots of ``rows`` as (title, PNG data URI) pairs: α and γ frame by frame in
-    each launch beside the ``{reference}_{angle}_arcsec`` column (dashed, ``label``), and the
-    distributions of ``{solver}_{angle}_error_arcsec`` (the estimate minus it). Arcsec."""
-    plt = pyplot()
-    launches = sorted({r["launch"] for r in rows})
-    figs = []
-    for ang, sym in (("alpha", "α"), ("gamma", "γ")):
-        fig, ax = plt.subplots(figsize=(9, 3.2))
-        for k in launches:
-            mine = [r for r in rows if r["launch"] == k]
-            t = np.arange(len(mine))
-            ax.plot(
-                t, [r[f"exact_{ang}_arcsec"] for r in mine], ".-", ms=3, lw=0.7, label=f"launch {k}, exact"
-            )
-            ax.plot(t, [r[f"{reference}_{ang}_arcsec"] for r in mine], "k--", lw=0.7)
-        ax.set_xlabel("frame of the launch (segments in order)")
-        ax.set_ylabel(f"{sym}, arcsec")
-        ax.set_title(f"{sym} solved frame by frame (dashed: {label})")
-        ax.legend(fontsize=7, ncol=4)
-        figs.append((f"{sym} over the launches", figure_uri(fig)))
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.2))
-    for ax, (ang, sym) in zip(axes, (("alpha", "α"), ("gamma", "γ")), strict=True):
-        for name in ("paper", "exact"):
-            e = np.array([r[f"{name}_{ang}_error_arcsec"] for r in rows], dtype=float)
-            ax.hist(e[np.isfinite(e)], bins=30, alpha=0.6, label=name)
-        ax.set_xlabel(f"{sym} − {label}, arcsec")
-        ax.legend(fontsize=8)
-    figs.append((f"distributions of the estimate minus the {label}, per frame", figure_uri(fig)))
-    return figs
 
 
 def scorecard_html(

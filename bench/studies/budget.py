@@ -187,11 +187,22 @@ def _is_on(bench: BenchConfig, source: ErrorSource) -> bool:
     return any(_value(bench, k) != _off(_value(bench, k)) for k in source.keys)
 
 
-def _budget_bench(bench: BenchConfig, on: tuple[ErrorSource, ...]) -> BenchConfig:
-    """The bench with the budget's protocol, every source off except those in ``on``."""
+#: The budget's source whose image shift the pipeline can take off (``pipeline.correct_return_shift``).
+VIGNETTING = "optics_vignetting"
+
+
+def _budget_bench(
+    bench: BenchConfig, on: tuple[ErrorSource, ...], extra: dict[str, Any] | None = None
+) -> BenchConfig:
+    """The bench with the budget's protocol, every source off except those in ``on``, then ``extra``.
+    The return shift is taken off (where the bench asks for it) only in runs with vignetting: without
+    it there is no shift to take off."""
+    vignetted = any(s.name == VIGNETTING for s in on)
     values = {
         "campaign.frames_per_segment": bench.budget.frames_per_segment,
         **{k: _off(_value(bench, k)) for s in SOURCES if s not in on for k in s.keys},
+        "pipeline.correct_return_shift": bench.pipeline.correct_return_shift and vignetted,
+        **(extra or {}),
     }
     return bench.with_values(values)
 
@@ -622,15 +633,23 @@ def error_budget(
     (default: one after another in this process); the result is the same wherever they ran.
     """
     runs: list[tuple[str, str, tuple[ErrorSource, ...]]] = [("floor", "none (the floor)", ())]
+    extras: dict[str, dict[str, Any]] = {}  # a run's values beyond its sources
     skipped = []
     for s in SOURCES:
         if _is_on(bench, s):
             runs.append((s.name, s.label, (s,)))
+            if s.name == VIGNETTING:  # the same run with the pipeline's other choice: with and without
+                corrected = not bench.pipeline.correct_return_shift
+                name = f"{s.name}_{'corrected' if corrected else 'uncorrected'}"
+                how = "the predicted return shift taken off" if corrected else "the return shift left in"
+                key = f"pipeline.correct_return_shift = {str(corrected).lower()}"
+                runs.append((name, f"{s.label}, {how} ({key})", (s,)))
+                extras[name] = {"pipeline.correct_return_shift": corrected}
         else:
             skipped.append(s)
     runs.append(("all", "all together", SOURCES))
     n_launch = bench.budget.launches
-    benches = [_budget_bench(bench, on) for _, _, on in runs]
+    benches = [_budget_bench(bench, on, extras.get(name)) for name, _, on in runs]
     per_run = sum(len(plan_launch(benches[0], k)) for k in range(n_launch))
     step = counter(progress, "budget", per_run * len(runs))
 
@@ -667,7 +686,11 @@ def error_budget(
             BudgetEntry(
                 source=name,
                 label=label,
-                settings={k: _value(bench, k) for src in on for k in src.keys} if s is not None else {},
+                settings=(
+                    {k: _value(bench, k) for src in on for k in src.keys} | extras.get(name, {})
+                    if s is not None
+                    else {}
+                ),
                 run=True,
                 summary=summaries[name],
                 contribution_arcsec=contribution,
@@ -681,7 +704,7 @@ def error_budget(
                 s.name, s.label, {k: _value(bench, k) for k in s.keys}, False, note="off in this bench"
             ),
         )
-    alone = [name for name, _, on in runs if len(on) == 1]
+    alone = [name for name, _, on in runs if len(on) == 1 and name not in extras]  # each source once
     rss = {
         solver: {ang: _combined(errors["floor"][solver, ang], [errors[n][solver, ang] for n in alone])
                  for ang in ANGLES}

@@ -6,7 +6,7 @@ written but, with ``frames_dir``, the DN frames. :meth:`CampaignResult.save` wri
 
 - ``frames.csv`` (every frame), ``campaign.json`` (the statistics, the paper's table, the budget);
 - ``table.toml``: the measured σ table (exact solver) that ``avubench fit-table`` reads
-  (:func:`avubench.bench.studies.fit_table.measured_table_toml`);
+  (:meth:`LaunchStatistics.table_toml`);
 - with the budget: ``budget.csv``, ``budget_frames.csv``, ``sensitivities.csv`` (the budget's
   tables, :meth:`BudgetResult.table_files`);
 - ``report.html``, the self-contained report (:meth:`CampaignResult.report_html`).
@@ -32,10 +32,10 @@ from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.result import Result
 from avubench.bench.output.table import Table
 from avubench.bench.studies.budget import BUDGET_FILES, BudgetResult
-from avubench.bench.studies.launch import FrameDraw, LaunchStatistics
+from avubench.bench.studies.launch import LaunchStatistics
 from avubench.pipeline.plugins import Plugin
 
-__all__ = ["CampaignResult", "run_campaign", "spot_pngs"]
+__all__ = ["CampaignResult", "run_campaign"]
 
 
 @dataclass(frozen=True)
@@ -64,14 +64,13 @@ class CampaignResult(Result):
         """``frames.csv``, the budget's CSV tables, ``report.html``, ``campaign.json``, ``table.toml``."""
         from avubench.bench.output.files import json_text
         from avubench.bench.output.tables_io import csv_text
-        from avubench.bench.studies.fit_table import measured_table_toml
 
         return {
             "frames.csv": csv_text(list(self.rows)),
             **(self.budget.table_files() if self.budget is not None else {}),
             "report.html": self.report_html(),
             "campaign.json": json_text(self.to_json()) + "\n",
-            "table.toml": measured_table_toml(self.statistics, self.frames_per_launch),
+            "table.toml": self.statistics.table_toml(self.frames_per_launch),
         }
 
     def stale_files(self) -> tuple[str, ...]:
@@ -82,7 +81,8 @@ class CampaignResult(Result):
         """The campaign's report: the statistics beside the paper's table, the first frame's previews,
         α and γ over the frames of each launch, the distributions of their errors, and the error
         budget with its sensitivities."""
-        from avubench.bench.output.report import data_uri, html_table, img_html, launch_figures, page_html
+        from avubench.bench.output.report import data_uri, html_table, img_html, page_html
+        from avubench.bench.studies.launch_plots import launch_figures
 
         stats, rows, budget = self.statistics, self.rows, self.budget
         ue = stats.ue_arcsec
@@ -103,32 +103,6 @@ class CampaignResult(Result):
         if budget is not None:
             parts += budget.report_parts()
         return page_html("avubench campaign", parts)
-
-
-def spot_pngs(bench: BenchConfig, draw: FrameDraw) -> list[tuple[str, bytes]]:
-    """PNG previews of frame ``draw``: the rendered irradiance and the DN frame (bias removed),
-    the ROI magnified and the analytic spot marked; (title, PNG bytes) pairs."""
-    import cv2
-    import numpy as np
-
-    from avubench.bench.output.preview import preview_image
-    from avubench.bench.studies.launch import truth_bench
-    from avubench.scenes.detector import detect_frame
-    from avubench.scenes.render import render_frame
-
-    tb = truth_bench(bench, draw)
-    truth = tb.instrument(draw.true_gimbal)
-    frame = render_frame(truth, tb.render_settings(), seed=draw.seed)
-    r = frame.roi
-    roi = (r.x0, r.y0, r.width, r.height)
-    dn = detect_frame(truth, frame.irradiance, draw.seed).dn.astype(np.float64)
-    dn -= float(np.median(dn))
-    out = []
-    for title, img in (("rendered irradiance", frame.irradiance), ("DN frame, as the detector reads it", dn)):
-        ok, buf = cv2.imencode(".png", preview_image(img, roi, frame.spots))
-        if ok:
-            out.append((f"{title} (first frame; green cross: analytic spot)", buf.tobytes()))
-    return out
 
 
 def run_campaign(
@@ -152,15 +126,15 @@ def run_campaign(
     from avubench.bench.output.files import ensure_dir
     from avubench.bench.studies.budget import error_budget
     from avubench.bench.studies.cluster import Tasks
-    from avubench.bench.studies.launch import launch_statistics, plan_launch, run_frames
+    from avubench.bench.studies.launch import launch_statistics, plan_launch, run_launch
     from avubench.bench.studies.launch_folder import write_launch_folder
 
     check_count("launches", launches)
     plans = [plan_launch(bench, k) for k in range(launches)]
     step = counter(progress, "campaign", sum(map(len, plans)))
 
-    def done(launch_rows: list[dict[str, Any]]) -> None:
-        for _ in launch_rows:
+    def done(run: Any) -> None:
+        for _ in run.rows:
             step()
 
     with Tasks(workers, scheduler) as tasks:
@@ -169,9 +143,10 @@ def run_campaign(
             save_to = str(
                 ensure_dir(Path(frames_dir) / "frames").parent.resolve()
             )  # absolute, for any worker
-        per_launch = tasks.map(run_frames, [(bench, plan, method, save_to) for plan in plans], done)
+        jobs = [(bench, plan, method, save_to, k == 0) for k, plan in enumerate(plans)]  # previews: frame 0
+        per_launch = tasks.map(run_launch, jobs, done)
         result_budget = error_budget(bench, method, progress, tasks) if budget else None
-    rows = [r for launch_rows in per_launch for r in launch_rows]
+    rows = [r for run in per_launch for r in run.rows]
     if frames_dir is not None:
         write_launch_folder(frames_dir, bench, [d for plan in plans for d in plan])
     c = bench.campaign
@@ -181,5 +156,5 @@ def run_campaign(
         result_budget,
         machine_description(),
         c.segments * c.frames_per_segment,
-        tuple(spot_pngs(bench, plans[0][0])),
+        per_launch[0].previews,
     )

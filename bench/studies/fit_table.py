@@ -41,7 +41,6 @@ from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.result import Result
 from avubench.bench.output.table import Table
 from avubench.bench.studies.cluster import Tasks
-from avubench.bench.studies.launch import LaunchStatistics
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -57,7 +56,6 @@ __all__ = [
     "InstrumentFit",
     "MeasuredTable",
     "fit_instrument",
-    "measured_table_toml",
     "read_table",
     "run_fit_table",
 ]
@@ -88,27 +86,6 @@ class MeasuredTable:
     launches: int
     frames_per_launch: int
     instruments: tuple[tuple[str, dict[str, float]], ...]
-
-
-def measured_table_toml(stats: LaunchStatistics, frames_per_launch: int, name: str = "campaign") -> str:
-    """A campaign's measured σ table (exact solver, у.е.) in this module's input format (``table.toml``):
-    ``ue_arcsec``, the protocol's counts, one ``[[instrument]]``; the segment-level σ within a
-    launch beside it (``within_segment_*``, which :func:`read_table` does not read)."""
-    ex = stats["exact"]
-    lines = [
-        "# avubench campaign: the measured σ table, exact solver, у.е. (avubench fit-table reads it)",
-        f"ue_arcsec = {stats.ue_arcsec!r}",
-        f"launches = {stats.launches}",
-        f"frames_per_launch = {frames_per_launch}",
-        "",
-        "[[instrument]]",
-        f'name = "{name}"',
-    ]
-    for kind in ("within", "between", "within_segment"):
-        for ang in ("alpha", "gamma"):
-            v = getattr(ex[ang], f"{kind}_ue")
-            lines.append(f"{kind}_{ang} = {v!r}" if v == v else f"# {kind}_{ang}: not defined here")
-    return "\n".join(lines) + "\n"
 
 
 def read_table(path: str | Path) -> MeasuredTable:

@@ -163,7 +163,10 @@ def solve_report(
 ) -> SpotReport:
     """α, γ from the spot ``spot_px`` (px) at the bench's gimbal readings, by ``solvers``; the exact
     solver assumes β_f = ``beta_f_arcsec``."""
-    return SpotReport(solve_spot(bench.instrument(), spot_px, solvers, beta_f_arcsec), solvers)
+    shift = bench.pipeline.correct_return_shift
+    return SpotReport(
+        solve_spot(bench.instrument(), spot_px, solvers, beta_f_arcsec, correct_return_shift=shift), solvers
+    )
 
 
 def _camera_shape(bench: BenchConfig) -> tuple[int, int]:
@@ -197,7 +200,10 @@ def _report(img: Any, bench: BenchConfig | None, method: str | Plugin, solve: bo
     irradiance = img.metadata.get("units") == IRRADIANCE_UNIT
     m = measure(img.data, None if irradiance else inst, method, _expected(img), solve=False)
     if solve and inst is not None and m.centroid is not None and math.isfinite(m.centroid.x):
-        m = dataclasses.replace(m, solution=solve_spot(inst, (m.centroid.x, m.centroid.y)))
+        shift = bench.pipeline.correct_return_shift  # type: ignore[union-attr]
+        m = dataclasses.replace(
+            m, solution=solve_spot(inst, (m.centroid.x, m.centroid.y), correct_return_shift=shift)
+        )
     units = IRRADIANCE_UNIT if irradiance else ("e-" if inst is not None and inst.sensor.on("adc") else "DN")
     truth_spot = minus = None
     if truth and m.centroid is not None:

@@ -30,6 +30,7 @@ into DN by the detector, and measured by the pipeline, which solves α, γ from 
 from __future__ import annotations
 
 import functools
+import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -49,6 +50,7 @@ __all__ = [
     "FrameDraw",
     "InstrumentDraw",
     "LaunchMean",
+    "LaunchRun",
     "LaunchStatistics",
     "instrument_draw",
     "launch_means",
@@ -56,6 +58,7 @@ __all__ = [
     "plan_launch",
     "run_frame",
     "run_frames",
+    "run_launch",
     "truth_bench",
     "truth_values",
 ]
@@ -206,17 +209,50 @@ def truth_bench(bench: BenchConfig, d: FrameDraw) -> BenchConfig:
     return bench.with_values(truth_values(bench, d))
 
 
-def run_frames(
-    bench: BenchConfig, draws: list[FrameDraw], method: str | Plugin = "mle", save_to: str | None = None
-) -> list[dict[str, Any]]:
+@dataclass(frozen=True)
+class LaunchRun:
+    """One launch's frames run (:func:`run_launch`): a row per frame (:func:`run_frame`) and, where
+    asked, the first frame's PNG previews ((title, PNG bytes) pairs,
+    :func:`avubench.bench.output.preview.spot_previews`)."""
+
+    rows: list[dict[str, Any]]
+    previews: tuple[tuple[str, bytes], ...] = ()
+
+
+def run_launch(
+    bench: BenchConfig,
+    draws: list[FrameDraw],
+    method: str | Plugin = "mle",
+    save_to: str | None = None,
+    previews: bool = False,
+) -> LaunchRun:
     """:func:`run_frame` of each of ``draws``, in order (a launch: one task); with ``save_to``, each
-    frame's DN is also written under that folder (:func:`avubench.bench.studies.launch_folder.save_frame`)."""
+    frame's DN is also written under that folder (:func:`avubench.bench.studies.launch_folder.save_frame`);
+    with ``previews``, the first frame's previews are made from the render the row was measured on
+    (no second render)."""
     on_frame = None
     if save_to is not None:
         from avubench.bench.studies.launch_folder import save_frame
 
         on_frame = functools.partial(save_frame, save_to)
-    return [run_frame(bench, d, method, on_frame) for d in draws]
+    shown: list[tuple[str, bytes]] = []
+
+    def look(frame: Any, dn: np.ndarray) -> None:
+        from avubench.bench.output.preview import spot_previews
+
+        r = frame.roi
+        shown.extend(spot_previews(frame.irradiance, dn, (r.x0, r.y0, r.width, r.height), frame.spots))
+
+    hooks = [look if previews and k == 0 else None for k in range(len(draws))]
+    rows = [run_frame(bench, d, method, on_frame, hook) for d, hook in zip(draws, hooks, strict=True)]
+    return LaunchRun(rows, tuple(shown))
+
+
+def run_frames(
+    bench: BenchConfig, draws: list[FrameDraw], method: str | Plugin = "mle", save_to: str | None = None
+) -> list[dict[str, Any]]:
+    """The rows of :func:`run_launch` (no previews)."""
+    return run_launch(bench, draws, method, save_to).rows
 
 
 def run_frame(
@@ -224,11 +260,13 @@ def run_frame(
     d: FrameDraw,
     method: str | Plugin = "mle",
     on_frame: Callable[[FrameDraw, np.ndarray], None] | None = None,
+    on_render: Callable[[Any, np.ndarray], None] | None = None,
 ) -> dict[str, Any]:
     """Render, detect and measure frame ``d``; α, γ by both solvers against the launch's truth.
 
     ``on_frame`` is handed the draw and the detector's DN frame (uint16, ``img[row, col]``) before
-    it is measured (``campaign --save-frames``)."""
+    it is measured (``campaign --save-frames``); ``on_render`` the rendered frame
+    (:class:`avubench.scenes.render.RenderedFrame`) and that DN frame, before ``on_frame``."""
     from avubench.pipeline.measure import known_spot, measure
     from avubench.scenes.detector import detect_frame
     from avubench.scenes.render import render_frame
@@ -237,12 +275,16 @@ def run_frame(
     truth = tb.instrument(d.true_gimbal)
     frame = render_frame(truth, tb.render_settings(), seed=d.seed)
     dn = detect_frame(truth, frame.irradiance, d.seed).dn
+    if on_render is not None:
+        on_render(frame, dn.copy())
     if on_frame is not None:
         on_frame(d, dn)
     # The pipeline knows only the passport bench and the readings: it looks for the spot where
     # they put it, not where the truth does.
     known = bench.instrument(d.readings)
-    meas = measure(dn, known, method, known_spot(known))
+    meas = measure(
+        dn, known, method, known_spot(known), correct_return_shift=bench.pipeline.correct_return_shift
+    )
     row: dict[str, Any] = {
         "instrument": d.instrument, "launch": d.launch, "segment": d.segment, "frame": d.frame,
         "t_s": d.t_s, "seed": d.seed,
@@ -361,6 +403,27 @@ class LaunchStatistics:
             "seed_like_within": "within",
             "launch_means": [m.to_json() for m in self.means],
         }
+
+    def table_toml(self, frames_per_launch: int, name: str = "campaign") -> str:
+        """The measured σ table (exact solver, у.е.) in the input format of ``avubench fit-table``
+        (``table.toml``, :func:`avubench.bench.studies.fit_table.read_table`): ``ue_arcsec``, the
+        protocol's counts, one ``[[instrument]]``; the segment-level σ within a launch beside it
+        (``within_segment_*``, which fit-table does not read)."""
+        ex = self["exact"]
+        lines = [
+            "# avubench campaign: the measured σ table, exact solver, у.е. (avubench fit-table reads it)",
+            f"ue_arcsec = {self.ue_arcsec!r}",
+            f"launches = {self.launches}",
+            f"frames_per_launch = {frames_per_launch}",
+            "",
+            "[[instrument]]",
+            f"name = {json.dumps(name, ensure_ascii=False)}",
+        ]
+        for kind in ("within", "between", "within_segment"):
+            for ang in ("alpha", "gamma"):
+                v = getattr(ex[ang], f"{kind}_ue")
+                lines.append(f"{kind}_{ang} = {v!r}" if v == v else f"# {kind}_{ang}: not defined here")
+        return "\n".join(lines) + "\n"
 
     def table(self) -> Table:
         """σ within a launch, σ launch to launch and bias per solver and angle, beside the seed's, у.е."""

@@ -193,7 +193,8 @@ class ReplayResult(Result):
         """The replay's plots (title, PNG data URI): the campaign's (against the reference), and with a
         simulation the within-launch residuals (frame minus its launch's mean, exact solver) measured
         beside simulated."""
-        from avubench.bench.output.report import figure_uri, launch_figures, pyplot
+        from avubench.bench.output.report import figure_uri, pyplot
+        from avubench.bench.studies.launch_plots import launch_figures
 
         figs = launch_figures(self.rows, "reference", "reference")
         if self.simulated is None:
@@ -395,6 +396,7 @@ def measure_row(
     def bad(reason: str, detail: str) -> BadRow:
         return BadRow(row.line, str(row.launch), reason, detail)
 
+    shift_off = bench.pipeline.correct_return_shift
     off = _reading_offset_arcsec(row.readings, bench.design_gimbal())
     top = bench.replay.max_reading_offset_arcsec
     if off > top:
@@ -421,7 +423,7 @@ def measure_row(
                 "unreadable_image",
                 f"{row.frame}: {img.data.shape[1]}×{img.data.shape[0]} px, the camera is {w}×{h}",
             )
-        meas = measure(img.data, known, method, expected)
+        meas = measure(img.data, known, method, expected, correct_return_shift=shift_off)
         flags = ",".join(meas.flags)
         if meas.solution is None or meas.centroid is None:
             return bad("no_spot", f"no spot measured (flags: {flags or 'none'})")
@@ -430,7 +432,7 @@ def measure_row(
     else:
         assert row.spot_px is not None
         try:
-            sol = solve_spot(known, row.spot_px)
+            sol = solve_spot(known, row.spot_px, correct_return_shift=shift_off)
         except ValueError as e:
             return bad("no_spot", str(e))
         spot = row.spot_px

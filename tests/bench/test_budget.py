@@ -70,7 +70,9 @@ def test_a_source_whose_values_all_resolve_to_zero_is_not_run(shared, per_axis, 
 
 def test_budget_runs_each_source_that_is_on(budget: BudgetResult) -> None:
     names = [e.source for e in budget.sources]
-    assert names[0] == "floor" and names[-1] == "all" and len(names) == len(SOURCES) + 2
+    # Every source, the floor and all together, and vignetting once more with the pipeline's other choice.
+    assert names[0] == "floor" and names[-1] == "all" and len(names) == len(SOURCES) + 3
+    assert names[names.index("optics_vignetting") + 1] == "optics_vignetting_corrected"
     wander = budget.entry("wander")
     assert not wander.run and wander.note == "off in this bench"  # σ 0 in the default bench
     assert budget.protocol.frames_per_run == 2 * 3 * 2
@@ -93,7 +95,7 @@ def test_budget_runs_each_source_that_is_on(budget: BudgetResult) -> None:
         diff = [p[f"exact_{ang}_error_arcsec"] - f[f"exact_{ang}_error_arcsec"]
                 for p, f in zip(_run(budget, "passport"), _run(budget, "floor"), strict=True)]  # fmt: skip
         assert np.mean(diff) == pytest.approx(-d, abs=0.02), ang
-    assert budget.protocol.runs == len(SOURCES) + 2 - len(off)
+    assert budget.protocol.runs == len(SOURCES) + 3 - len(off)
     floor = budget.entry("floor")
     assert floor.contribution_arcsec["exact"]["alpha"] == 0.0
     # Every frame was measured, and none saturated: the floor's brighter spot (no vignetting, a
@@ -107,6 +109,20 @@ def test_budget_runs_each_source_that_is_on(budget: BudgetResult) -> None:
     # (METHOD.md §6), far above the exact solver's floor there.
     paper, exact = floor.summary["paper"]["alpha"].rms_arcsec, floor.summary["exact"]["alpha"].rms_arcsec
     assert 0.05 < paper < 2.0 and paper > 2 * exact
+
+
+def test_the_vignetting_row_with_the_return_shift_taken_off_costs_less(budget: BudgetResult) -> None:
+    # At the segments' 300″ offsets the clipped return is off the chief ray by ~0.01 px (~0.3″);
+    # the shift the known geometry predicts, taken off, leaves its prediction's error (~0.07″).
+    plain, fixed = budget.entry("optics_vignetting"), budget.entry("optics_vignetting_corrected")
+    assert fixed.settings == {"effects.vignetting": True, "pipeline.correct_return_shift": True}
+    assert "pipeline.correct_return_shift" not in plain.settings
+    for ang in ("alpha", "gamma"):
+        assert plain.contribution_arcsec["exact"][ang] > 0.15
+        assert fixed.contribution_arcsec["exact"][ang] < 0.5 * plain.contribution_arcsec["exact"][ang], ang
+    # The floor (no vignetting) takes nothing off even where the bench asks for it: nothing to take off.
+    asks = load_bench(overrides=[*TINY, "pipeline.correct_return_shift=true"])
+    assert not _budget_bench(asks, ()).pipeline.correct_return_shift
 
 
 def test_sensor_noise_contribution_is_the_sensitivities_times_the_drawn_noise(budget: BudgetResult) -> None:

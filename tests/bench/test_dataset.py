@@ -56,18 +56,18 @@ def _hashes(out):
     }
 
 
-def test_same_seed_same_bytes_on_one_or_two_workers_and_a_resumed_run(bench, tmp_path):
+def test_same_seed_same_bytes_on_one_or_two_workers_and_a_resumed_run(bench, tmp_path, dask_scheduler):
     specs = plan_frames(bench, 4, "lhs", seed=7)
     one, two = tmp_path / "one", tmp_path / "two"
     s1 = run_dataset(bench, one, specs, workers=1)
-    s2 = run_dataset(bench, two, specs, workers=2)
+    s2 = run_dataset(bench, two, specs, scheduler=dask_scheduler)  # two workers
     assert s1.rendered == s2.rendered == 4
     assert _hashes(one) == _hashes(two)
     # Kill-like damage: two frames lose their record (written last), one its DN frame too.
     (two / "frame_000001.json").unlink()
     (two / "frame_000003.json").unlink()
     (two / "frame_000003_dn.exr").unlink()
-    s3 = run_dataset(bench, two, specs, workers=2)
+    s3 = run_dataset(bench, two, specs, scheduler=dask_scheduler)
     assert (s3.rendered, s3.resumed, s3.frames) == (2, 2, 4)
     assert _hashes(two) == _hashes(one)
     ds = load_dataset(two)
@@ -76,38 +76,57 @@ def test_same_seed_same_bytes_on_one_or_two_workers_and_a_resumed_run(bench, tmp
     # Another plan (another seed) into the same folder is refused, in one line, touching nothing ...
     other = plan_frames(bench, 4, "lhs", seed=8)
     with pytest.raises(DatasetError, match="holds another dataset") as e:
-        run_dataset(bench, two, other, workers=1)
+        run_dataset(bench, two, other, scheduler=dask_scheduler)
     assert "\n" not in str(e.value) and _hashes(two) == _hashes(one)
     # ... and with overwrite it is rendered anew, not resumed from the old frames.
-    s4 = run_dataset(bench, two, other, workers=1, overwrite=True)
+    s4 = run_dataset(bench, two, other, scheduler=dask_scheduler, overwrite=True)
     assert s4.rendered == 4 and _hashes(two) != _hashes(one)
 
 
 def test_another_bench_or_frame_count_is_refused_and_overwrite_removes_the_old_frames(
-    bench, tmp_path, capsys
+    bench, tmp_path, capsys, dask_scheduler
 ):
+    on = {"scheduler": dask_scheduler}
     # Issue 11, item 1: --set camera.defocus_um=0 (or another --frames) printed "resumed 4".
     specs = plan_frames(bench, 4, "grid", seed=3)
-    run_dataset(bench, tmp_path, specs, workers=1)
+    run_dataset(bench, tmp_path, specs, **on)
     changed = bench.with_values({"camera.defocus_um": 0.0})
     with pytest.raises(DatasetError, match=r"camera\.defocus_um 25\.0 → 0\.0"):
-        run_dataset(changed, tmp_path, plan_frames(changed, 4, "grid", seed=3), workers=1)
+        run_dataset(changed, tmp_path, plan_frames(changed, 4, "grid", seed=3), **on)
     with pytest.raises(DatasetError, match="frames 4 → 2"):
-        run_dataset(bench, tmp_path, plan_frames(bench, 2, "grid", seed=3), workers=1)
-    s = run_dataset(bench, tmp_path, plan_frames(bench, 2, "grid", seed=3), workers=1, overwrite=True)
+        run_dataset(bench, tmp_path, plan_frames(bench, 2, "grid", seed=3), **on)
+    s = run_dataset(bench, tmp_path, plan_frames(bench, 2, "grid", seed=3), **on, overwrite=True)
     assert (s.rendered, s.resumed) == (2, 0)
     assert sorted(p.name for p in tmp_path.glob("frame_*.json")) == ["frame_000000.json", "frame_000001.json"]
     assert len(load_dataset(tmp_path)) == 2 and load_dataset(tmp_path).verify() == []
     # The CLI says it in one line, exit 2.
     sets = [a for o in TINY for a in ("--set", o)]
-    assert main(["dataset", *sets, "--frames", "3", "--out", str(tmp_path)]) == 2
+    assert (
+        main(["dataset", *sets, "--frames", "3", "--out", str(tmp_path), "--scheduler", dask_scheduler]) == 2
+    )
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "holds another dataset (frames 2 → 3" in err and "--overwrite" in err
-    assert main(["dataset", *sets, "--frames", "3", "--out", str(tmp_path), "--overwrite", "--json"]) == 0
+    assert (
+        main(
+            [
+                "dataset",
+                *sets,
+                "--frames",
+                "3",
+                "--out",
+                str(tmp_path),
+                "--overwrite",
+                "--json",
+                "--scheduler",
+                dask_scheduler,
+            ]
+        )
+        == 0
+    )
     assert json.loads(capsys.readouterr().out)["rendered"] == 3 and len(load_dataset(tmp_path)) == 3
 
 
-def test_a_live_run_holds_the_folder_and_a_dead_ones_lock_is_taken_over(bench, tmp_path):
+def test_a_live_run_holds_the_folder_and_a_dead_ones_lock_is_taken_over(bench, tmp_path, dask_scheduler):
     import os
     import socket
     import subprocess
@@ -121,7 +140,7 @@ def test_a_live_run_holds_the_folder_and_a_dead_ones_lock_is_taken_over(bench, t
     # Issue 11, item 2: two runs into one folder at once corrupted it.
     lock.write_text(json.dumps(lock_record(os.getpid())))
     with pytest.raises(DatasetError, match=f"being written by another avubench run \\(pid {os.getpid()}"):
-        run_dataset(bench, tmp_path, specs, workers=1)
+        run_dataset(bench, tmp_path, specs, scheduler=dask_scheduler)
     assert not list(tmp_path.glob("frame_*"))
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()
@@ -129,7 +148,7 @@ def test_a_live_run_holds_the_folder_and_a_dead_ones_lock_is_taken_over(bench, t
     # Issue 11, item 9: a killed writer's temporaries are removed, and verify() names them.
     litter = tmp_path / ".frame_000001_dn.exr.avubench-lv98n7gl.exr"
     litter.write_bytes(b"half a frame")
-    assert run_dataset(bench, tmp_path, specs, workers=1).rendered == 2
+    assert run_dataset(bench, tmp_path, specs, scheduler=dask_scheduler).rendered == 2
     assert not lock.exists() and not litter.exists()
     litter.write_bytes(b"half a frame")
     assert load_dataset(tmp_path).verify() == [str(litter)]
@@ -142,18 +161,18 @@ def test_a_crashed_worker_is_retried(bench, tmp_path):
     assert len(load_dataset(tmp_path)) == 3
 
 
-def test_a_frame_that_always_fails_is_one_line_and_keeps_the_rest(bench, tmp_path):
+def test_a_frame_that_always_fails_is_one_line_and_keeps_the_rest(bench, tmp_path, dask_scheduler):
     specs = plan_frames(bench, 4, "grid", seed=2)
     with pytest.raises(
         DatasetError, match=r"a frame failed after 1 retries \(RuntimeError: the CCD caught fire\)"
     ):
-        run_dataset(bench, tmp_path, specs, workers=2, task=always_fail, retries=1)
+        run_dataset(bench, tmp_path, specs, scheduler=dask_scheduler, task=always_fail, retries=1)
     assert "\n" not in str(DatasetError)
     assert 0 < len(load_dataset(tmp_path)) < 4
 
 
-def test_reader_arrays_truth_and_damage(bench, tmp_path):
-    run_dataset(bench, tmp_path, plan_frames(bench, 2, "grid", seed=5), workers=1)
+def test_reader_arrays_truth_and_damage(bench, tmp_path, dask_scheduler):
+    run_dataset(bench, tmp_path, plan_frames(bench, 2, "grid", seed=5), scheduler=dask_scheduler)
     ds = load_dataset(tmp_path)
     assert ds.images("dn").shape == (2, 64, 64)
     # The irradiance EXR holds the light the detector turned into the manifest's photo-electrons.
@@ -169,31 +188,25 @@ def test_reader_arrays_truth_and_damage(bench, tmp_path):
     assert ds.verify() == [str(tmp_path / "frame_000001.png")]
 
 
-def test_cli_dataset_and_its_errors(tmp_path, capsys):
+def test_cli_dataset_and_its_errors(tmp_path, capsys, dask_scheduler):
     out = tmp_path / "set"
     sets = [arg for o in TINY for arg in ("--set", o)]
-    argv = ["dataset", *sets, "--frames", "2", "--out", str(out), "--json"]
+    argv = ["dataset", *sets, "--frames", "2", "--out", str(out), "--json", "--scheduler", dask_scheduler]
     assert main(argv) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["frames"] == 2 and len(load_dataset(out)) == 2 and load_dataset(out).verify() == []
     blocked = tmp_path / "file"
     blocked.write_text("")
-    assert main(["dataset", "--frames", "2", "--out", str(blocked)]) == 2
+    assert main(["dataset", "--frames", "2", "--out", str(blocked), "--scheduler", dask_scheduler]) == 2
     assert capsys.readouterr().err.startswith("avubench: error: cannot create output folder")
     assert main(["dataset", "--frames", "0", "--out", str(out)]) == 2
     assert "--frames must be at least 1" in capsys.readouterr().err
 
 
-def test_an_existing_scheduler_of_two_workers(bench, tmp_path):
-    from dask.distributed import LocalCluster
-
+def test_an_existing_scheduler_of_two_workers(bench, tmp_path, dask_scheduler):
     specs = plan_frames(bench, 3, "random", seed=9)
-    free_port = {"dashboard_address": ":0"}  # the HTTP server: 8787 may be another cluster's on this machine
-    with LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, scheduler_kwargs=free_port
-    ) as cluster:
-        s = run_dataset(bench, tmp_path / "remote", specs, scheduler=cluster.scheduler_address)
-    assert s.scheduler == cluster.scheduler_address and s.frames == 3
+    s = run_dataset(bench, tmp_path / "remote", specs, scheduler=dask_scheduler)  # the session's cluster
+    assert s.scheduler == dask_scheduler and s.frames == 3
     run_dataset(bench, tmp_path / "local", specs, workers=1)
     assert _hashes(tmp_path / "remote") == _hashes(tmp_path / "local")
     rows = load_dataset(tmp_path / "remote").rows
@@ -202,8 +215,8 @@ def test_an_existing_scheduler_of_two_workers(bench, tmp_path):
     assert min(r["spot_mean_electrons_e"] for r in rows) > 1e3
 
 
-def test_centroid_eval_runs_on_a_loaded_set(bench, tmp_path, capsys):
-    run_dataset(bench, tmp_path / "set", plan_frames(bench, 2, "grid", seed=4), workers=1)
+def test_centroid_eval_runs_on_a_loaded_set(bench, tmp_path, capsys, dask_scheduler):
+    run_dataset(bench, tmp_path / "set", plan_frames(bench, 2, "grid", seed=4), scheduler=dask_scheduler)
     argv = ["centroid-eval", "--out", str(tmp_path / "eval"), "--dataset", str(tmp_path / "set"),
             "--methods", "com", "mle", "--json"]  # fmt: skip
     assert main(argv) == 0
@@ -222,7 +235,7 @@ def test_centroid_eval_runs_on_a_loaded_set(bench, tmp_path, capsys):
     assert set(two) == {"com", plugin} and rows.count(plugin) == 2
 
 
-def test_campaign_sampling_takes_the_launch_protocol(tmp_path):
+def test_campaign_sampling_takes_the_launch_protocol(tmp_path, dask_scheduler):
     bench = load_bench(overrides=[*TINY, "campaign.frames_per_segment=2"])
     specs = plan_frames(bench, 8, "campaign")
     info = [dict(s.info) for s in specs]
@@ -237,7 +250,7 @@ def test_campaign_sampling_takes_the_launch_protocol(tmp_path):
         (1, 0),
     ]
     assert all(s.readings_deg is not None for s in specs)
-    run_dataset(bench, tmp_path, specs[:3], workers=1)
+    run_dataset(bench, tmp_path, specs[:3], scheduler=dask_scheduler)
     rows = load_dataset(tmp_path).rows
     assert {"reading_phi_deg", "launch", "segment", "t_s"} <= set(rows[0])
     # The truth is the launch's (a thermal change of the mounting), not the bench file's.
@@ -336,9 +349,9 @@ def test_spots_are_placed_where_they_are_lit_unless_dark_frames_are_asked_for():
     assert here["spot_lit"] and here["returned_fraction"] == pytest.approx(0.9916, abs=0.005)
 
 
-def test_an_outside_results_file_is_scored_against_the_truth(bench, tmp_path, capsys):
+def test_an_outside_results_file_is_scored_against_the_truth(bench, tmp_path, capsys, dask_scheduler):
     # Issue 14: a results file with a known offset and a missing frame is scored as such.
-    run_dataset(bench, tmp_path / "set", plan_frames(bench, 4, "grid", seed=6), workers=1)
+    run_dataset(bench, tmp_path / "set", plan_frames(bench, 4, "grid", seed=6), scheduler=dask_scheduler)
     ds = load_dataset(tmp_path / "set")
     lines = ["stem,x_px,y_px,sigma_px"]
     for i in range(3):  # the fourth frame is missing; the third is not a number
