@@ -21,7 +21,7 @@ renders. Angles in arcsec, or у.е. where named.
 from __future__ import annotations
 
 import html
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +33,7 @@ from avubench.bench.output.result import Result
 from avubench.bench.output.table import Table
 from avubench.bench.studies.budget import BUDGET_FILES, BudgetResult
 from avubench.bench.studies.launch import LaunchStatistics
+from avubench.bench.studies.uncertainty import MountingResult, uncertainty_json, uncertainty_tables
 from avubench.pipeline.plugins import Plugin
 
 __all__ = ["CampaignResult", "run_campaign"]
@@ -50,15 +51,23 @@ class CampaignResult(Result):
     machine: str
     frames_per_launch: int
     previews: tuple[tuple[str, bytes], ...] = ()
+    #: α̂, γ̂ with their GUM uncertainty, by solver (:mod:`avubench.bench.studies.uncertainty`).
+    results: dict[str, MountingResult] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
-        """``campaign.json``: the statistics, the paper's table, the machine and the budget."""
-        out = {**self.statistics.to_json(), "machine": self.machine}
+        """``campaign.json``: the statistics, the paper's table, the result α̂, γ̂ ± U (exact solver:
+        ``result``; by solver: ``results``) and its ``uncertainty_budget``, the machine and the budget."""
+        out = {**self.statistics.to_json(), **uncertainty_json(self.results), "machine": self.machine}
         return out | ({"budget": self.budget.to_json()} if self.budget is not None else {})
 
     def tables(self) -> list[Table]:
-        """The statistics beside the paper's table, then the budget's tables (where it ran)."""
-        return [self.statistics.table(), *(self.budget.tables() if self.budget is not None else [])]
+        """The statistics beside the paper's table, the result and its uncertainty budget, then the
+        budget's tables (where it ran)."""
+        return [
+            self.statistics.table(),
+            *uncertainty_tables(self.results),
+            *(self.budget.tables() if self.budget is not None else []),
+        ]
 
     def files(self) -> dict[str, Any]:
         """``frames.csv``, the budget's CSV tables, ``report.html``, ``campaign.json``, ``table.toml``."""
@@ -90,6 +99,7 @@ class CampaignResult(Result):
             f"<h1>avubench campaign</h1><p>{stats.launches} launches, {stats.frames} frames; "
             f"1 у.е. = {ue:g}″; machine: {html.escape(self.machine)}</p>",
             html_table(stats.table(), "Stability, у.е."),
+            *(html_table(t) for t in uncertainty_tables(self.results)),
         ]
         if self.previews:
             parts.append("<h2>The spot</h2>")
@@ -128,6 +138,7 @@ def run_campaign(
     from avubench.bench.studies.cluster import Tasks
     from avubench.bench.studies.launch import launch_statistics, plan_launch, run_launch
     from avubench.bench.studies.launch_folder import write_launch_folder
+    from avubench.bench.studies.uncertainty import mounting_results
 
     check_count("launches", launches)
     plans = [plan_launch(bench, k) for k in range(launches)]
@@ -157,4 +168,5 @@ def run_campaign(
         machine_description(),
         c.segments * c.frames_per_segment,
         per_launch[0].previews,
+        mounting_results(rows, bench),
     )
