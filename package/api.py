@@ -464,7 +464,9 @@ def replay(
     folder
         The launch folder (docs/REPLAY.md); e.g. a campaign's ``frames_dir``.
     bench
-        What the stand knows (default the folder's ``bench.toml``).
+        What the stand knows (default the folder's ``bench.toml`` without the acceptance criteria
+        and Type-B uncertainties, which only the user's side sets: present there, they are ignored
+        with a :class:`UserWarning`).
     simulate
         Also run a campaign of the same protocol on the bench, to overlay.
     method, progress
@@ -489,16 +491,18 @@ def replay(
     >>> ab.replay("stand/").verdict.verdict  # doctest: +SKIP
     'pass'
     """
-    from avubench.bench.config import load_bench as _load
-    from avubench.bench.studies.launch_folder import BENCH_TOML
+    import warnings
+
+    from avubench.bench.studies.launch_folder import replay_bench
     from avubench.bench.studies.replay import run_replay
 
-    if bench is None:
-        path = Path(folder) / BENCH_TOML
-        if not path.is_file():
-            raise ValueError(f"{path}: no bench file (give bench, or put {BENCH_TOML} in the launch folder)")
-        bench = _load(path)
-    return run_replay(bench, folder, _method(method), simulate, progress)
+    source = None
+    if bench is None:  # the folder's bench.toml, less what only the user's side decides (docs/REPLAY.md)
+        rb = replay_bench(folder)
+        for w in rb.warnings:
+            warnings.warn(w, UserWarning, stacklevel=2)
+        bench, source = rb.bench, rb.acceptance_source
+    return run_replay(bench, folder, _method(method), simulate, progress, acceptance_source=source)
 
 
 def predict(bench: Bench) -> Prediction:

@@ -242,6 +242,11 @@ USER_SIDE: dict[str, tuple[str, ...]] = {
         "reference_gamma_arcsec", "within_sigma_limit_arcsec", "between_sigma_limit_arcsec",
         "min_good_frames",
     ),
+    # The Type-B uncertainties the result's U rests on (bench/studies/uncertainty.py).
+    "campaign": (
+        "passport_sigma_arcsec", "passport_h_sigma_arcsec", "bore_knowledge_arcsec", "sensor_zero_arcsec",
+        "sensor_scale_ppm", "sensor_harmonic_arcsec",
+    ),
 }  # fmt: skip
 
 
@@ -314,7 +319,8 @@ def replay_bench(
         if ignored:
             warnings.append(
                 f"{path}: {', '.join(ignored)} ignored: a launch folder does not set its own acceptance"
-                " criteria (they come from BENCH, --acceptance FILE or --set; docs/REPLAY.md)"
+                " criteria or uncertainties (they come from BENCH, --acceptance FILE or --set;"
+                " docs/REPLAY.md)"
             )
         source = DEFAULT_BENCH
     if acceptance_path is not None:
@@ -325,10 +331,24 @@ def replay_bench(
             raise ValueError(
                 f"{source}: an acceptance file holds [acceptance] only; it has [{'], ['.join(other)}]"
             )
+        alien = [f"{s}.{k}" for s, table in data.items() for k in table if k not in USER_SIDE[s]]
+        if alien:
+            allowed = ", ".join(f"campaign.{k}" for k in USER_SIDE["campaign"])
+            raise ValueError(
+                f"{source}: {', '.join(alien)}: not a criterion or an uncertainty of the user's side"
+                f" (an acceptance file holds [acceptance] and {allowed})"
+            )
         bench = bench.with_values({f"{s}.{k}": v for s, table in data.items() for k, v in table.items()})
     bench = bench.with_overrides(list(overrides))
     parse_test_date(bench.acceptance.test_date)  # refused here, before any work
-    sets = [o for o in overrides if o.strip().split(".", 1)[0].strip() in USER_SIDE]
+
+    def user_side(o: str) -> bool:
+        section, _, rest = o.strip().partition(".")
+        return section.strip() == "acceptance" or rest.split("=", 1)[0].strip() in USER_SIDE.get(
+            section.strip(), ()
+        )
+
+    sets = [o for o in overrides if user_side(o)]
     return ReplayBench(
         bench, {"path": str(source), "sha256": sha256_of(source), "overrides": sets}, tuple(warnings)
     )

@@ -49,6 +49,12 @@ from avubench.bench.studies.launch_folder import (
     LaunchRow,
     read_launch_rows,
 )
+from avubench.bench.studies.uncertainty import (
+    MountingResult,
+    mounting_results,
+    uncertainty_json,
+    uncertainty_tables,
+)
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.units import to_arcsec
 from avubench.pipeline.images import ImageError, RawLayout, load_image
@@ -108,6 +114,9 @@ class ReplayResult(Result):
     acceptance_source: dict[str, Any] = field(default_factory=dict)
     #: When the replay ran (ISO 8601, UTC): the test date where ``acceptance.test_date`` is empty.
     replayed_at: str = field(default_factory=_now)
+    #: α̂, γ̂ with their GUM uncertainty by solver, Type B from the user's bench
+    #: (:mod:`avubench.bench.studies.uncertainty`).
+    results: dict[str, MountingResult] = field(default_factory=dict)
 
     @property
     def flagged_launches(self) -> list[dict[str, Any]]:
@@ -118,7 +127,8 @@ class ReplayResult(Result):
     def to_json(self) -> dict[str, Any]:
         """``replay.json``: the campaign's keys, then the verdict, rows, inputs and instrument."""
         acc = self.bench.acceptance
-        out = {**self.statistics.to_json(), "machine": self.machine, **self.verdict.to_json()}
+        out = {**self.statistics.to_json(), **uncertainty_json(self.results), "machine": self.machine}
+        out |= self.verdict.to_json()
         out |= {
             "rows_read": len(self.rows) + len(self.bad_rows),
             "excluded_rows": len(self.bad_rows),
@@ -138,7 +148,7 @@ class ReplayResult(Result):
 
     def tables(self) -> list[Table]:
         """The statistics, the launch means, the rows left out (if any) and the simulated campaign's."""
-        out = [self.statistics.table(), self.means_table()]
+        out = [self.statistics.table(), *uncertainty_tables(self.results), self.means_table()]
         if self.bad_rows:
             out.append(self.bad_rows_table())
         if self.simulated is not None:
@@ -229,6 +239,7 @@ class ReplayResult(Result):
             f"{len(self.bad_rows)} left out; bias: against the reference of [acceptance]; "
             f"1 у.е. = {stats.ue_arcsec:g}″; machine: {html.escape(self.machine)}</p>",
             self.verdict.html(),
+            *(html_table(t) for t in uncertainty_tables(self.results)),
             html_table(stats.table(), "Stability, у.е."),
             html_table(self.means_table()),
         ]
@@ -255,6 +266,7 @@ class ReplayResult(Result):
             f"Date: {html.escape(date)}. Operator: {html.escape(acc.operator or '—')}. "
             f"Machine: {html.escape(self.machine)}.</p>",
             self.verdict.html(),
+            *(html_table(t) for t in uncertainty_tables(self.results)),
             html_table(self.acceptance_table(), "Acceptance criteria (exact solver)"),
             html_table(self.instrument_table(), "Instrument (what the stand knows)"),
             html_table(self.inputs_table(), "Inputs"),
@@ -569,4 +581,5 @@ def run_replay(
         machine_description(),
         sim,
         acceptance_source=acceptance_source or {},
+        results=mounting_results(rows, bench),
     )

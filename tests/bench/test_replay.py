@@ -373,3 +373,33 @@ def test_the_protocol_opens_in_chromium_and_prints_to_pdf(saved, tmp_path):
     assert img is not None and img.shape[:2] == (1400, 1000)
     green = np.all(np.abs(img.astype(int) - (0x37, 0x7F, 0x1A)) < 40, axis=2).sum()  # the PASS box, BGR
     assert green > 500
+
+
+def test_a_replay_states_the_result_with_its_uncertainty_from_the_users_side(saved, tmp_path):
+    # Issue 25: α̂ ± U, γ̂ ± U with the budget; the Type-B magnitudes are the user's, not the folder's.
+    folder, camp = saved
+    rep = ab.replay(folder)
+    mine = rep.results["exact"]
+    assert mine.launches == 2 and mine.alpha.U > 0 and mine.gamma.U > 0
+    # The same frames: the campaign's result, value and U, to the frames' 16-bit rounding.
+    for ang in ("alpha", "gamma"):
+        got, want = rep.to_json()["result"][f"{ang}_arcsec"], camp["result"][f"{ang}_arcsec"]
+        assert got["value"] == pytest.approx(want["value"], abs=1e-3)
+        assert got["U"] == pytest.approx(want["U"], rel=1e-3)
+    assert rep.to_json()["uncertainty_budget"] == [r.to_json() for r in mine.budget]
+    # A folder that states its own passport uncertainty as 0 is not heard (one warning) ...
+    shutil.copytree(folder, tmp_path / "f")
+    text = (tmp_path / "f" / "bench.toml").read_text()
+    assert "\n[campaign]\n" in text and "passport_sigma_arcsec" not in text  # written without it
+    text = text.replace("\n[campaign]\n", "\n[campaign]\npassport_sigma_arcsec = 0.0\n", 1)
+    (tmp_path / "f" / "bench.toml").write_text(text)
+    with pytest.warns(UserWarning, match=r"campaign\.passport_sigma_arcsec ignored"):
+        theirs = ab.replay(tmp_path / "f")
+    assert pytest.approx(mine.alpha.U, rel=1e-9) == theirs.results["exact"].alpha.U
+    # ... the user's side is: --set campaign.passport_sigma_arcsec=0 leaves less U.
+    out = tmp_path / "out"
+    assert main(["replay", str(folder), "--out", str(out), "--set", "campaign.passport_sigma_arcsec=0"]) in (
+        0,
+        1,
+    )
+    assert json.loads((out / "replay.json").read_text())["result"]["alpha_arcsec"]["U"] < 0.9 * mine.alpha.U
