@@ -233,6 +233,13 @@ class AcceptanceParams:
         10, "1", "good rows a launch needs, dimensionless (fewer: flagged, fail)", 1, 1 << 24,
         note="A launch with fewer good rows is flagged and fails the test.",
     )  # fmt: skip
+    decision_rule: str = param(
+        "simple", "", "how the result α̂, γ̂ ± U is judged against the tolerance (docs/REPLAY.md)",
+        choices=("simple", "guarded"),
+        note="simple: |α̂ − reference| ≤ tolerance passes. guarded (ILAC-G8, guard band U): passes where "
+        "|α̂ − reference| + U ≤ tolerance, fails where |α̂ − reference| − U > tolerance, and is "
+        "conditional between.",
+    )  # fmt: skip
     serial_number: str | None = optional(
         "text", "the instrument's serial number, as the protocol prints it", absent="not given",
         legacy="empty", note="The protocol's paperwork.",

@@ -7,9 +7,15 @@ The test passes when every check holds (docs/REPLAY.md):
   nominal mounting);
 - σ within a launch and σ from launch to launch (exact solver, α and γ) are at most
   ``within_sigma_limit_arcsec`` and ``between_sigma_limit_arcsec``;
-- every launch has at least ``min_good_frames`` good rows.
+- every launch has at least ``min_good_frames`` good rows;
+- the result α̂ (γ̂), exact solver, against the tolerance by ``decision_rule``: ``simple``,
+  |α̂ − reference| ≤ tolerance; ``guarded`` (ILAC-G8:09/2019 §4.2.2, a guard band of the expanded
+  uncertainty U): pass only where |α̂ − reference| + U ≤ tolerance, fail where
+  |α̂ − reference| − U > tolerance, ``conditional`` between (the measurement cannot tell).
 
-A σ that cannot be computed (one launch; launches of one frame) is not judged: a note says so.
+The verdict is ``fail`` if a check fails, else ``conditional`` if the guarded rule cannot decide,
+else ``pass``. A σ that cannot be computed (one launch; launches of one frame), or a U that is
+unknown (one launch), is not judged: a note says so (the guarded rule is then conditional).
 Angles in arcsec.
 """
 
@@ -30,11 +36,13 @@ __all__ = ["Verdict", "judge", "parse_test_date"]
 
 @dataclass(frozen=True)
 class Verdict:
-    """``"pass"`` or ``"fail"``, the reasons of a fail (one line each), and notes on what was not judged."""
+    """``"pass"``, ``"fail"`` or ``"conditional"``, the reasons of a fail or a conditional (one line
+    each), notes on what was not judged, and the decision rule."""
 
     verdict: str
     reasons: tuple[str, ...]
     notes: tuple[str, ...]
+    decision_rule: str = "simple"
 
     @property
     def passed(self) -> bool:
@@ -43,7 +51,7 @@ class Verdict:
 
     def html(self) -> str:
         """The verdict as an HTML block: PASS or FAIL, its reasons and notes."""
-        colour = "#1a7f37" if self.passed else "#c62828"
+        colour = {"pass": "#1a7f37", "conditional": "#b26a00"}.get(self.verdict, "#c62828")
         items = "".join(f"<li>{html.escape(r)}</li>" for r in self.reasons)
         notes = "".join(f"<li>{html.escape(n)}</li>" for n in self.notes)
         return (
@@ -51,12 +59,18 @@ class Verdict:
             f"<h2 style='color:{colour};margin:.2em 0'>Verdict: {self.verdict.upper()}</h2>"
             + (f"<ul>{items}</ul>" if items else "<p>every check of [acceptance] holds.</p>")
             + (f"<p>Not judged:</p><ul>{notes}</ul>" if notes else "")
+            + f"<p>Decision rule: {html.escape(self.decision_rule)} (docs/REPLAY.md).</p>"
             + "</div>"
         )
 
     def to_json(self) -> dict[str, Any]:
-        """``verdict``, ``reasons``, ``notes``."""
-        return {"verdict": self.verdict, "reasons": list(self.reasons), "notes": list(self.notes)}
+        """``verdict``, ``reasons``, ``notes``, ``decision_rule``."""
+        return {
+            "verdict": self.verdict,
+            "reasons": list(self.reasons),
+            "notes": list(self.notes),
+            "decision_rule": self.decision_rule,
+        }
 
 
 def parse_test_date(text: str, where: str = "acceptance.test_date") -> dt.datetime | None:
@@ -76,10 +90,15 @@ def parse_test_date(text: str, where: str = "acceptance.test_date") -> dt.dateti
     return when if when.tzinfo is not None else when.replace(tzinfo=dt.UTC)
 
 
-def judge(stats: LaunchStatistics, good_rows: Mapping[Any, int], acc: Acceptance) -> Verdict:
-    """The verdict on ``stats`` (exact solver) and each launch's count of good rows (module docstring)."""
+def judge(
+    stats: LaunchStatistics, good_rows: Mapping[Any, int], acc: Acceptance, result: Any = None
+) -> Verdict:
+    """The verdict on ``stats`` (exact solver), each launch's count of good rows and the ``result``
+    α̂, γ̂ ± U (:class:`avubench.bench.studies.uncertainty.MountingResult`, exact solver; ``None``:
+    not judged) by ``acc.decision_rule`` (module docstring)."""
     reasons: list[str] = []
     notes: list[str] = []
+    undecided: list[str] = []
     for launch, n in good_rows.items():
         if n < acc.min_good_frames:
             reasons.append(f"launch {launch}: {n} good rows, fewer than the {acc.min_good_frames} it needs")
@@ -102,4 +121,23 @@ def judge(stats: LaunchStatistics, good_rows: Mapping[Any, int], acc: Acceptance
                 notes.append(f"{words[kind]} of {sym} not judged: too few launches or frames to compute it")
             elif sigma > limit:
                 reasons.append(f"{words[kind]} of {sym} {sigma:.3f}″ is above the limit {limit:g}″")
-    return Verdict("fail" if reasons else "pass", tuple(reasons), tuple(notes))
+    rule = acc.decision_rule
+    for ang, sym in (("alpha", "α"), ("gamma", "γ")):
+        if result is None:
+            break
+        e, value = getattr(result, ang), result.values_arcsec[0 if ang == "alpha" else 1]
+        off = abs(value - refs[ang])
+        said = (
+            f"{sym}̂ {value:.3f}″ is {off:.3f}″ from the reference {refs[ang]:g}″ (tolerance ±{tols[ang]:g}″"
+        )
+        if rule == "simple":
+            if not off <= tols[ang]:
+                reasons.append(said + ")")
+        elif e is None:
+            undecided.append(f"{said}): its U is unknown ({result.note}), so the guarded rule cannot decide")
+        elif off - e.U > tols[ang]:
+            reasons.append(said + f", U {e.U:.3f}″: outside even with U)")
+        elif off + e.U > tols[ang]:
+            undecided.append(said + f", U {e.U:.3f}″: within it, but not by U; conditional)")
+    verdict = "fail" if reasons else ("conditional" if undecided else "pass")
+    return Verdict(verdict, tuple(reasons + undecided), tuple(notes), rule)

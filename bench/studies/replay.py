@@ -558,7 +558,8 @@ def run_replay(
     counts = Counter(r["launch"] for r in rows)
     good = {k: counts.get(k, 0) for k in sorted({r.launch for r in parsed if isinstance(r, LaunchRow)})}
     stats = launch_statistics(rows, bench.campaign.ue_arcsec)
-    verdict = judge(stats, good, bench.acceptance)
+    results = mounting_results(rows, bench)
+    verdict = judge(stats, good, bench.acceptance, results["exact"])
     inputs = {LAUNCH_CSV: sha256_of(src / LAUNCH_CSV)}
     if Path(bench.origin).is_file():
         inputs[Path(bench.origin).name] = sha256_of(bench.origin)
@@ -581,5 +582,5 @@ def run_replay(
         machine_description(),
         sim,
         acceptance_source=acceptance_source or {},
-        results=mounting_results(rows, bench),
+        results=results,
     )

@@ -92,3 +92,43 @@ def test_the_interval_covers_the_truth_95_percent_of_the_time_in_the_model_it_as
         hits += abs(r.alpha.value) <= r.alpha.U
     coverage = hits / trials
     assert 0.93 <= coverage <= 0.97, coverage  # 95 % ± 3.5 binomial σ at 1500 trials
+
+
+def test_the_guarded_rule_passes_fails_and_is_conditional_by_u_and_simple_judges_the_value(bench, jac):
+    import dataclasses
+
+    from avubench.bench.studies.acceptance import judge
+    from avubench.bench.studies.launch import launch_statistics
+
+    rows = []
+    for r in _rows([10.2, 9.8, 10.1, 9.9], [-0.1, 0.1, 0.0, 0.05]):
+        for a in ("alpha", "gamma"):
+            r[f"paper_{a}_arcsec"] = r[f"exact_{a}_arcsec"]
+            r[f"paper_{a}_error_arcsec"] = r[f"exact_{a}_error_arcsec"] = 0.0
+        rows.append(r | {"segment": 0})
+    stats, good = launch_statistics(rows, 1.0), {k: 3 for k in range(4)}
+    result = mounting_result(rows, bench, "exact", jac)
+    U = result.alpha.U
+    assert 3.0 < U < 8.0  # the bench's passport (2″) and more
+    acc = dataclasses.replace(
+        bench.acceptance, min_good_frames=3, within_sigma_limit_arcsec=10.0, between_sigma_limit_arcsec=10.0
+    )
+
+    def verdict(rule, tol):
+        a = dataclasses.replace(
+            acc, decision_rule=rule, alpha_tolerance_arcsec=tol, gamma_tolerance_arcsec=100.0
+        )
+        return judge(stats, good, a, result)
+
+    off = abs(result.values_arcsec[0])  # the reference is 0
+    assert verdict("simple", off + 0.5 * U).verdict == "pass"  # within: simple passes whatever U is
+    assert verdict("guarded", off + 1.01 * U).verdict == "pass"
+    v = verdict("guarded", off + 0.5 * U)
+    assert v.verdict == "conditional" and "conditional" in v.reasons[0] and v.decision_rule == "guarded"
+    assert v.to_json()["decision_rule"] == "guarded"
+    # |α̂| − U > tolerance: fails even with U. (The launch means fail the simple check as well.)
+    assert verdict("guarded", 0.99 * (off - U)).verdict == "fail"
+    # No U (one launch): the guarded rule cannot decide.
+    one = mounting_result(rows[:3], bench, "exact", jac)
+    a = dataclasses.replace(acc, decision_rule="guarded", alpha_tolerance_arcsec=off + 5)
+    assert judge(launch_statistics(rows[:3], 1.0), {0: 3}, a, one).verdict == "conditional"
