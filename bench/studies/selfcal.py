@@ -76,10 +76,17 @@ def truth_of(bench: BenchConfig) -> dict[str, float]:
     }  # fmt: skip
 
 
-def reading_sigma_rad(bench: BenchConfig) -> list[float]:
-    """The angle sensors' σ per axis, rad: the noise and the quantisation's ``q/√12`` together."""
+def reading_noise_arcsec(bench: BenchConfig) -> list[float]:
+    """The angle sensors' noise σ of φ, ψ, θ, arcsec: ``campaign.sensor_noise_arcsec``, ψ's own
+    ``sensor_noise_psi_arcsec`` where the bench sets it (as the campaign draws them)."""
     c = bench.campaign
-    return [math.hypot(c.sensor_noise_arcsec, c.sensor_quantum_arcsec / math.sqrt(12.0)) * ARCSEC] * 3
+    return [c.sensor_noise_arcsec, bench.resolved("campaign.sensor_noise_psi_arcsec"), c.sensor_noise_arcsec]
+
+
+def reading_sigma_rad(bench: BenchConfig) -> list[float]:
+    """The angle sensors' σ per axis (φ, ψ, θ), rad: the noise and the quantisation's ``q/√12`` together."""
+    q = bench.campaign.sensor_quantum_arcsec / math.sqrt(12.0)
+    return [math.hypot(n, q) * ARCSEC for n in reading_noise_arcsec(bench)]
 
 
 def _limits(bench: BenchConfig) -> dict[str, float]:
@@ -408,7 +415,7 @@ def _frame_draws(bench: BenchConfig, plan: SelfcalPlan) -> list[Any]:
         rng = np.random.default_rng([s.seed, a.index])
         for f in range(s.frames_per_attitude):
             true = a.readings.offset(*(rng.normal(0.0, c.jitter_arcsec, 3) * ARCSEC))
-            noise = rng.normal(0.0, c.sensor_noise_arcsec, 3) * ARCSEC + zero
+            noise = rng.normal(0.0, reading_noise_arcsec(bench), 3) * ARCSEC + zero
             read = GimbalAngles(
                 *(_quantise(t + e, q) for t, e in zip((true.phi, true.psi, true.theta), noise, strict=True))
             )
