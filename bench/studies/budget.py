@@ -87,6 +87,11 @@ class ErrorSource:
     linear: tuple[tuple[str, str], ...] = ()
     sigma_factor: float = 1.0
 
+    @property
+    def fixed(self) -> bool:
+        """Whether the source is fixed per instrument: one draw shared by every frame of a run."""
+        return self.label.endswith("(fixed per instrument)")
+
 
 _READINGS = ("reading_phi", "reading_psi", "reading_theta")
 #: The detector models that are sources. The read-out (gain, offset, ADC) stays on in every run:
@@ -405,6 +410,8 @@ class BudgetEntry:
     contribution_arcsec: PerSolver | None = None
     linear_sigma_arcsec: PerSolver | None = None
     note: str | None = None
+    #: Fixed per instrument: the run's contribution is its one draw; its σ is ``linear_sigma_arcsec``.
+    fixed_per_instrument: bool = False
 
     @property
     def headline(self) -> PerSolver:
@@ -422,7 +429,13 @@ class BudgetEntry:
 
     def to_json(self) -> dict[str, Any]:
         """The JSON object of ``budget.json``'s ``sources``."""
-        head = {"source": self.source, "label": self.label, "settings": self.settings, "run": self.run}
+        head = {
+            "source": self.source,
+            "label": self.label,
+            "settings": self.settings,
+            "run": self.run,
+            "fixed_per_instrument": self.fixed_per_instrument,
+        }
         if not self.run:
             return {**head, "note": self.note}
         assert self.summary is not None
@@ -499,10 +512,31 @@ class BudgetResult(Result):
         out = {
             "protocol": self.protocol.to_json(),
             "sources": [e.to_json() for e in self.sources],
+            "combined_arcsec": self.combined_arcsec,
             "floor_plus_sources_rss_arcsec": self.floor_plus_sources_rss_arcsec,
+            "additivity": self.additivity(),
             "sensitivities": self.sensitivities.to_json(),
         }
         return out | ({"machine": self.machine} if self.machine is not None else {})
+
+    @property
+    def combined_arcsec(self) -> PerSolver:
+        """The combined figure per solver and angle, arcsec: the RMS error of the run with every source
+        on (the Monte Carlo all together), not a sum of the parts."""
+        every = self.entry("all")
+        assert every.summary is not None
+        return {s: {a: every.summary[s][a].rms_arcsec for a in ANGLES} for s in SOLVERS}
+
+    def additivity(self) -> dict[str, dict[str, dict[str, float]]]:
+        """How far the sources add, per solver and angle, arcsec: the all-together RMS, the sum of the
+        parts (:func:`_combined`) and their difference (all together minus the sum)."""
+        parts = self.floor_plus_sources_rss_arcsec
+        return {
+            s: {a: {"all_together_rms_arcsec": c, "sum_of_parts_arcsec": parts[s][a],
+                    "difference_arcsec": c - parts[s][a]}
+                for a, c in by.items()}
+            for s, by in self.combined_arcsec.items()
+        }  # fmt: skip
 
     def rows(self) -> list[dict[str, Any]]:
         """The budget as flat rows (one per source, solver and angle; arcsec), for CSV."""
@@ -544,13 +578,23 @@ class BudgetResult(Result):
                 continue
             c, lin = e.headline, e.linear_sigma_arcsec
             linear = (lin["exact"]["alpha"], lin["exact"]["gamma"]) if lin else (None, None)
-            rows.append((e.label, setting, c["exact"]["alpha"], c["exact"]["gamma"], c["paper"]["alpha"],
+            label = e.label + (": this run's one draw; its σ, linear" if e.fixed_per_instrument else "")
+            rows.append((label, setting, c["exact"]["alpha"], c["exact"]["gamma"], c["paper"]["alpha"],
                          c["paper"]["gamma"], *linear))  # fmt: skip
         ex, pa = self.floor_plus_sources_rss_arcsec["exact"], self.floor_plus_sources_rss_arcsec["paper"]
-        rows.append(("floor and sources: means signed, scatter in quadrature", "—",
-                     ex["alpha"], ex["gamma"], pa["alpha"], pa["gamma"], None, None))  # fmt: skip
+        rows.append(("sum of the parts (means signed, scatter in quadrature): not the combination",
+                     "—", ex["alpha"], ex["gamma"], pa["alpha"], pa["gamma"], None, None))  # fmt: skip
         pr = self.protocol
-        note = f"saturated frames in: {', '.join(self.saturated_runs)}" if self.saturated_runs else ""
+        gap = self.additivity()["exact"]
+        note = (
+            "The combined figure is all together (the Monte Carlo with every source on); all together minus"
+            f" the sum of the parts, exact solver: α {gap['alpha']['difference_arcsec']:+.3f}″,"
+            f" γ {gap['gamma']['difference_arcsec']:+.3f}″ (the sources' interaction and the Monte Carlo's"
+            " own scatter). A source fixed per instrument is one draw per run: its contribution is that"
+            " draw's, its σ the linear one (Type-B u × sensitivity)."
+        )
+        if self.saturated_runs:
+            note += f" Saturated frames in: {', '.join(self.saturated_runs)}."
         return Table.of(
             f"error budget, arcsec ({pr.runs} runs of {pr.frames_per_run} frames): a source's contribution,"
             " the RMS error for the floor and all together",
@@ -695,13 +739,19 @@ def error_budget(
                 summary=summaries[name],
                 contribution_arcsec=contribution,
                 linear_sigma_arcsec=_linear(bench, s, jac) if s is not None else None,
+                fixed_per_instrument=s is not None and s.fixed,
             )
         )
     for s in skipped:
         table.insert(
             len(table) - 1,
             BudgetEntry(
-                s.name, s.label, {k: _value(bench, k) for k in s.keys}, False, note="off in this bench"
+                s.name,
+                s.label,
+                {k: _value(bench, k) for k in s.keys},
+                False,
+                note="off in this bench",
+                fixed_per_instrument=s.fixed,
             ),
         )
     alone = [name for name, _, on in runs if len(on) == 1 and name not in extras]  # each source once

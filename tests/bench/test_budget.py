@@ -182,7 +182,22 @@ def test_tables_are_flat(budget: BudgetResult) -> None:
     assert all(math.isfinite(r["d_alpha_finite_difference_arcsec_per_unit"]) for r in sens)
     # The JSON form keeps its keys: a run's summary, a skipped source's note.
     js = budget.to_json()
-    assert set(js) == {"protocol", "sources", "floor_plus_sources_rss_arcsec", "sensitivities"}
+    keys = {"protocol", "sources", "combined_arcsec", "floor_plus_sources_rss_arcsec", "additivity"}
+    assert set(js) == keys | {"sensitivities"}
+    # The combination is all together; the sum of the parts stands beside it, labelled, with the gap.
+    assert js["combined_arcsec"]["exact"]["alpha"] == budget.entry("all").summary["exact"]["alpha"].rms_arcsec
+    gap = js["additivity"]["exact"]["gamma"]
+    assert gap["difference_arcsec"] == gap["all_together_rms_arcsec"] - gap["sum_of_parts_arcsec"]
+    labels = [r[0] for r in budget.table().rows]
+    assert (
+        labels[-1].endswith("not the combination")
+        and "The combined figure is all together" in budget.table().note
+    )
+    # A source fixed per instrument says so, and shows its σ (the linear one) beside its one draw.
+    passport = next(e for e in js["sources"] if e["source"] == "passport")
+    assert passport["fixed_per_instrument"] and passport["linear_sigma_arcsec"]["exact"]["alpha"] > 1.0
+    assert not next(e for e in js["sources"] if e["source"] == "flicker")["fixed_per_instrument"]
+    assert any(lab.startswith("mirror passport error") and "its σ, linear" in lab for lab in labels)
     assert js["sources"][0]["summary"]["exact"]["alpha"]["rms_arcsec"] == floor_rms(budget)
     assert next(e for e in js["sources"] if not e["run"])["note"] == "off in this bench"
 
