@@ -27,12 +27,12 @@ __all__ = [
 
 @dataclass(frozen=True)
 class CampaignParams:
-    """The launch protocol of the seed's trials (METHOD.md §8) and its error sources."""
+    """The launch protocol of the paper's trials (METHOD.md §8) and its error sources."""
 
     segments: int = param(
         3, "1", "segments per launch (each at its own attitude if segment_offset_arcsec > 0), dimensionless",
         1, 100,
-        note="The seed's protocol: three segments of 25 s, one frame a second (METHOD.md §8).",
+        note="The paper's protocol: three segments of 25 s, one frame a second (METHOD.md §8).",
     )  # fmt: skip
     frames_per_segment: int = param(25, "1", "frames per segment, dimensionless", 1, 100000)
     frame_period_s: float = param(1.0, "s", "time between frames", 0.0, 3600.0, lo_open=True)
@@ -55,7 +55,7 @@ class CampaignParams:
     )  # fmt: skip
     sensor_noise_psi_arcsec: float | None = optional(
         "arcsec", "angle-sensor noise of ψ, σ per frame", 0.0, 3600.0,
-        inherits="campaign.sensor_noise_arcsec", legacy="negative",
+        inherits="campaign.sensor_noise_arcsec", old_absent="negative",
     )  # fmt: skip
     sensor_quantum_arcsec: float = param(
         0.5, "arcsec", "angle-sensor quantisation step (0: none)", 0.0, 3600.0
@@ -97,7 +97,7 @@ class CampaignParams:
     )  # fmt: skip
     thermal_gamma_arcsec: float | None = optional(
         "arcsec", "thermal change of the actual γ, σ per launch", 0.0, 3600.0,
-        inherits="campaign.thermal_arcsec", legacy="negative",
+        inherits="campaign.thermal_arcsec", old_absent="negative",
     )  # fmt: skip
     passport_sigma_arcsec: float = param(
         2.0, "arcsec",
@@ -108,10 +108,10 @@ class CampaignParams:
     )  # fmt: skip
     passport_h_sigma_arcsec: float | None = optional(
         "arcsec", "error of the passport h_KE, σ, once per instrument", 0.0, 3600.0,
-        inherits="campaign.passport_sigma_arcsec", legacy="negative",
+        inherits="campaign.passport_sigma_arcsec", old_absent="negative",
     )  # fmt: skip
     ue_arcsec: float = param(
-        1.0, "arcsec", "the size of one у.е. (conventional unit) of the seed's table", 0.0, 1e6, lo_open=True
+        1.0, "arcsec", "the size of one у.е. (conventional unit) of the paper's table", 0.0, 1e6, lo_open=True
     )
     seed: int = param(11, "1", "seed of the launches' draws, dimensionless", **SEED)
 
@@ -135,7 +135,7 @@ class LegacyParams:
     stars: int = param(
         5, "1", "star simulators: one on the line of sight, the rest on a ring, dimensionless", 2, 64,
         note="Five simulators (the line of sight and a 5° ring); 10″ alignment per axis, so that the "
-        "stand's errors land in the seed's 10…20 у.е. at 1 у.е. = 1″ (an assumption: docs/BENCH.md).",
+        "stand's errors land in the paper's 10…20 у.е. at 1 у.е. = 1″ (an assumption: docs/BENCH.md).",
     )  # fmt: skip
     ring_radius_deg: float = param(
         5.0, "deg", "angular radius of the ring of simulators about the line of sight", 0.0, 45.0
@@ -161,13 +161,13 @@ class ReplayParams:
     """How ``avubench replay`` reads a stand's launch folder (docs/REPLAY.md): raw frames, readings."""
 
     raw_width_px: int | None = optional(
-        "px", "raw binary frames: columns", 1, 65536, inherits="camera.width_px", legacy="zero",
+        "px", "raw binary frames: columns", 1, 65536, inherits="camera.width_px", old_absent="zero",
         note="How `avubench replay` reads a stand's launch folder (docs/REPLAY.md). Raw binary frames "
         "(.raw, .bin) have no header of their own: their shape (absent: the camera's), pixel type, byte "
         "order and header length are said here.",
     )  # fmt: skip
     raw_height_px: int | None = optional(
-        "px", "raw binary frames: rows", 1, 65536, inherits="camera.height_px", legacy="zero"
+        "px", "raw binary frames: rows", 1, 65536, inherits="camera.height_px", old_absent="zero"
     )
     raw_dtype: str = param(
         "uint16", "", "raw binary frames: the pixel type",
@@ -180,8 +180,8 @@ class ReplayParams:
         "a row whose readings are farther than this from the design attitude is out of range",
         0.0, 648000.0, lo_open=True,
         note="A row whose angle-sensor readings lie farther than this from the design autocollimation "
-        "attitude is out of range (1°: ten times the seed protocol's segment offsets and "
-        "re-stabilisation).",
+        "attitude is out of range (1°: ten times the segment offsets and re-stabilisation "
+        "of the paper's protocol).",
     )  # fmt: skip
 
 
@@ -194,7 +194,7 @@ class AcceptanceParams:
         lo_open=True,
         note="The acceptance test of a replay (docs/REPLAY.md). Every launch's mean α, γ (exact solver) "
         "must lie within the tolerance of the reference (α = γ = 0 is the nominal mounting): 20″, the "
-        "upper end of the seed's 10…20 у.е. limiting error of the legacy stand at 1 у.е. = 1″.",
+        "upper end of the paper's 10…20 у.е. limiting error of the legacy stand at 1 у.е. = 1″.",
     )  # fmt: skip
     gamma_tolerance_arcsec: float = param(
         20.0, "arcsec", "every launch's mean γ within this of reference_gamma_arcsec", 0.0, 36000.0,
@@ -208,7 +208,7 @@ class AcceptanceParams:
     )
     within_sigma_limit_arcsec: float = param(
         2.6, "arcsec", "largest σ within a launch (exact solver), α and γ", 0.0, 36000.0, lo_open=True,
-        note="σ within a launch and from launch to launch (exact solver, α and γ): twice the seed's "
+        note="σ within a launch and from launch to launch (exact solver, α and γ): twice the paper's "
         "largest figures (1.3 and 1.9 у.е., METHOD.md §8) at 1 у.е. = 1″.",
     )  # fmt: skip
     between_sigma_limit_arcsec: float = param(
@@ -220,14 +220,14 @@ class AcceptanceParams:
     )  # fmt: skip
     serial_number: str | None = optional(
         "text", "the instrument's serial number, as the protocol prints it", absent="not given",
-        legacy="empty", note="The protocol's paperwork.",
+        old_absent="empty", note="The protocol's paperwork.",
     )  # fmt: skip
     operator: str | None = optional(
-        "text", "who ran the test, as the protocol prints it", absent="not given", legacy="empty"
+        "text", "who ran the test, as the protocol prints it", absent="not given", old_absent="empty"
     )
     test_date: str | None = optional(
         "text", "the test's date, ISO 8601; history orders by it", absent="the replay's time",
-        legacy="empty",
+        old_absent="empty",
     )  # fmt: skip
 
 

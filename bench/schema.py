@@ -9,7 +9,7 @@ declare them, :mod:`avubench.bench.config` puts them together into a bench.
 An *optional* key has no default value: absent means what its :attr:`Spec.absent` says, or, where
 it :attr:`~Spec.inherits`, the value of another key (``campaign.sensor_noise_psi_arcsec`` absent:
 as ``campaign.sensor_noise_arcsec``). Files written before such keys were optional spelled their
-absence with a sentinel (−1, 0 or ""); :attr:`Spec.legacy` names it, and such a value still loads,
+absence with a sentinel (−1, 0 or ""); :attr:`Spec.old_absent` names it, and such a value still loads,
 as absent.
 
 Values are in the units of their keys (``focal_length_mm``: millimetres); a bad one raises
@@ -51,8 +51,8 @@ __all__ = [
     "toml_value",
 ]
 
-#: How old files spelled an optional key's absence (:attr:`Spec.legacy`).
-LEGACY = ("", "negative", "zero", "empty")
+#: How old files spelled an optional key's absence (:attr:`Spec.old_absent`).
+OLD_ABSENT = ("", "negative", "zero", "empty")
 
 
 class BenchError(ValueError):
@@ -65,8 +65,8 @@ class Spec:
 
     ``note``: the comment printed above the key in ``default.toml`` (plain text, wrapped there).
     ``optional``: the key may be absent (its default); ``inherits`` (``section.key``) is the key
-    whose value it takes then, else ``absent`` says in words what absence means. ``legacy``: how
-    files written before the key was optional spelled its absence, one of :data:`LEGACY`
+    whose value it takes then, else ``absent`` says in words what absence means. ``old_absent``: how
+    files written before the key was optional spelled its absence, one of :data:`OLD_ABSENT`
     (``"negative"``: −1 ≤ value < 0, ``"zero"``: 0, ``"empty"``: ``""``), read as absent.
     """
 
@@ -81,13 +81,13 @@ class Spec:
     optional: bool = False
     inherits: str = ""
     absent: str = ""
-    legacy: str = ""
+    old_absent: str = ""
 
     def __post_init__(self) -> None:
-        if self.legacy not in LEGACY:
-            raise ValueError(f"Spec.legacy must be one of {LEGACY}; got {self.legacy!r}")
-        if (self.inherits or self.absent or self.legacy) and not self.optional:
-            raise ValueError("Spec: inherits, absent and legacy are for optional keys")
+        if self.old_absent not in OLD_ABSENT:
+            raise ValueError(f"Spec.old_absent must be one of {OLD_ABSENT}; got {self.old_absent!r}")
+        if (self.inherits or self.absent or self.old_absent) and not self.optional:
+            raise ValueError("Spec: inherits, absent and old_absent are for optional keys")
 
     def allowed(self) -> str:
         """The allowed values, in words (an optional key's absence included)."""
@@ -115,13 +115,13 @@ class Spec:
             return ""
         return f"as {self.inherits}" if self.inherits else self.absent
 
-    def is_legacy_absent(self, value: Any) -> bool:
-        """Whether ``value`` is how an old file wrote this key's absence (:attr:`legacy`)."""
-        if self.legacy == "negative":
+    def is_old_absent(self, value: Any) -> bool:
+        """Whether ``value`` is how an old file wrote this key's absence (:attr:`old_absent`)."""
+        if self.old_absent == "negative":
             return isinstance(value, (int, float)) and not isinstance(value, bool) and -1.0 <= value < 0.0
-        if self.legacy == "zero":
+        if self.old_absent == "zero":
             return isinstance(value, (int, float)) and not isinstance(value, bool) and value == 0
-        if self.legacy == "empty":
+        if self.old_absent == "empty":
             return value == ""
         return False
 
@@ -173,9 +173,9 @@ def section_defaults(cls: type) -> dict[str, Any]:
 def check_value(key: str, typ: Any, spec: Spec, value: Any) -> Any:
     """``value`` coerced to ``typ`` and range-checked, or a :class:`BenchError` naming ``key``.
 
-    An optional key takes ``None`` (absent), and its :attr:`Spec.legacy` sentinel as ``None``.
+    An optional key takes ``None`` (absent), and its :attr:`Spec.old_absent` sentinel as ``None``.
     """
-    if spec.optional and (value is None or spec.is_legacy_absent(value)):
+    if spec.optional and (value is None or spec.is_old_absent(value)):
         return None
     if value is None:
         raise BenchError(f"{key} must be given; allowed: {spec.allowed()}")

@@ -317,10 +317,10 @@ class Render:
     trace: str = param(
         "footprint", "",
         "footprint: trace only the pixels the spots can light, per-sample diffraction; "
-        "roi: the legacy path (every ROI pixel, max_bounces, truncated Airy kernel)",
+        "roi: the region-of-interest path (every ROI pixel, max_bounces, truncated Airy kernel)",
         choices=("footprint", "roi"),
         note='"footprint": trace only the pixels the spots can light and the bounces the scene needs (one '
-        'for a first-surface mirror), diffraction drawn per sample; "roi": the legacy path.',
+        'for a first-surface mirror), diffraction drawn per sample; "roi": the region-of-interest path.',
     )  # fmt: skip
     diffraction_draws: int = param(
         1 << 19, "1", "fewest draws of the Airy pattern in a frame (footprint path), dimensionless",

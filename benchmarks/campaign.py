@@ -1,4 +1,4 @@
-"""Campaign speed: the 10-launch campaign of the seed's protocol with its error budget, the code
+"""Campaign speed: the 10-launch campaign of the paper's protocol with its error budget, the code
 of this tree on Dask workers beside an older commit's code, side by side in one run.
 
 Run: ``.venv/bin/python benchmarks/campaign.py [--launches N] [--workers K] [--set KEY=VALUE ...]

@@ -14,7 +14,7 @@ Run: ``.venv/bin/python benchmarks/render.py [--frames K] [--size N] [--skip-ful
 
 Target (issue "Render"): an ROI frame with render noise ≤ 0.002 px in ≤ 0.2 s on 2 cores.
 
-3. ``--compare``: the default frame on the legacy path (``render.trace = "roi"``: every ROI
+3. ``--compare``: the default frame on the region-of-interest path (``render.trace = "roi"``: every ROI
    pixel, 8 bounces, the fine image convolved with the truncated Airy kernel) and on the
    footprint path, alternating frame by frame in one run, and their ratio (issue 12: ≤ 0.25×).
 4. ``--clipped``: the default bench with the return sheared off a part of the pupil
@@ -68,7 +68,9 @@ def main() -> int:
     ap.add_argument("--frames", type=int, default=20, help="seeds per sample count (default 20)")
     ap.add_argument("--size", type=int, default=256, help="CCD of N × N pixels (default 256)")
     ap.add_argument("--skip-full", action="store_true", help="skip the (slow) full frame")
-    ap.add_argument("--compare", action="store_true", help="only the legacy against the footprint path")
+    ap.add_argument(
+        "--compare", action="store_true", help="only the region-of-interest against the footprint path"
+    )
     ap.add_argument(
         "--clipped", type=float, nargs="?", const=1000.0, metavar="ARCSEC",
         help="only the Airy against the lit pupil's draws, return sheared by ψ offset ARCSEC (default 1000)",
@@ -131,7 +133,7 @@ def side_by_side(bench, spp: int, frames: int, column: str, variants: dict[str, 
 
 
 def compare(bench, spp: int, frames: int) -> int:
-    """The legacy and the footprint path, side by side."""
+    """The region-of-interest and the footprint path, side by side."""
     med = side_by_side(
         bench, spp, frames, "path", {"roi": {"trace": "roi"}, "footprint": {"trace": "footprint"}}
     )

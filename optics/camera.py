@@ -6,7 +6,7 @@ Pixel convention (METHOD.md §7): an image is ``img[row, col]``; a pixel positio
 ``(x, y) = ((x_px − c_x)·p, (y_px − c_y)·p)`` in metres, for pitch ``p`` and principal point
 ``(c_x, c_y)``, by default the array centre ``((W−1)/2, (H−1)/2)``.
 
-The objective images a distant object seen along the unit direction ``u`` (actual PO
+The objective images a distant object seen along the unit direction ``u`` (actual ПО
 frame) at ``(x, y) = −f·(u_x/u_z, u_y/u_z)``: the image is real and inverted. With the CCD
 defocused by δ (behind the focal plane for δ > 0) the blur disk of an ideal thin lens is
 centred on its chief ray, at ``−(f + δ)·(u_x/u_z, u_y/u_z)``: the plate scale is the image
@@ -133,7 +133,7 @@ class Camera:
     # --- directions ↔ pixels -----------------------------------------------------------
 
     def direction_to_pixel(self, u_PO: ArrayLike) -> Array:
-        """Directions ``(…, 3)`` of distant objects, actual PO frame → image pixel positions ``(…, 2)``.
+        """Directions ``(…, 3)`` of distant objects, actual ПО frame → image pixel positions ``(…, 2)``.
 
         ``x_px = c_x − (f/p)·u_x/u_z``, ``y_px = c_y − (f/p)·u_y/u_z``, distortion applied
         in OpenCV's camera frame ``(−X_PO, −Y_PO, Z_PO)`` when set. Needs ``u_z > 0``.
@@ -157,7 +157,7 @@ class Camera:
         return px.reshape(u.shape[:-1] + (2,))
 
     def pixel_to_direction(self, xy_px: ArrayLike) -> Array:
-        """Image pixel positions ``(…, 2)`` → unit directions ``(…, 3)`` in the actual PO frame.
+        """Image pixel positions ``(…, 2)`` → unit directions ``(…, 3)`` in the actual ПО frame.
 
         The inverse of :meth:`direction_to_pixel`: ``u ∝ (−x, −y, f)`` for the undistorted
         CCD point ``(x, y)``; with distortion, OpenCV's iterative undistortion is run to

@@ -1,17 +1,17 @@
-"""The seed's C-matrix chain (METHOD.md §4–§5).
+"""The paper's C-matrix chain (METHOD.md §4–§5).
 
-Names follow the seed; each maps between the frames of METHOD.md §3:
+Names follow the paper; each maps between the frames of METHOD.md §3:
 
 ====================  ==========================  ===========================================
 name                  maps                        formula
 ====================  ==========================  ===========================================
-``C_TGS``             O → GSP                     ``Cy(φ)·C_ρψ·Cx(ψ)·C_ρθ·Cz(θ)``
-``C_rho_psi``         —                           ``Cz(ρψ)`` (the seed's first-order form)
-``C_rho_theta``       —                           ``Cy(ρθ)`` (the seed's first-order form)
-``C_KE``              O → KE                      ``Cx(h_KE)·Cy(A_KE)``
-``C_NOM``             GSP → PO nominal            ``Cy(π/2 − A)·Cx(h)·Cz(β)``
-``C_FAK``             PO nominal → PO actual      ``Cy(α)·Cx(γ)·Cz(β_f)``
-``C_PZS``             PO actual → normal-aligned  ``Cx(ψ_PZS)·Cy(φ_PZS)``
+``C_TGS``             O → ГСП                     ``Cy(φ)·C_ρψ·Cx(ψ)·C_ρθ·Cz(θ)``
+``C_rho_psi``         —                           ``Cz(ρψ)`` (the paper's first-order form)
+``C_rho_theta``       —                           ``Cy(ρθ)`` (the paper's first-order form)
+``C_KE``              O → КЭ                      ``Cx(h_KE)·Cy(A_KE)``
+``C_NOM``             ГСП → ПО nominal            ``Cy(π/2 − A)·Cx(h)·Cz(β)``
+``C_FAK``             ПО nominal → ПО actual      ``Cy(α)·Cx(γ)·Cz(β_f)``
+``C_PZS``             ПО actual → normal-aligned  ``Cx(ψ_PZS)·Cy(φ_PZS)``
 ====================  ==========================  ===========================================
 
 All angles in radians; matrices are passive (``v_B = C_B_A @ v_A``). Every function takes
@@ -47,7 +47,7 @@ __all__ = [
 def C_rho_psi(rho_psi: Any) -> Matrix:
     """Non-perpendicularity of the intermediate ring's bore, ``Cz(ρψ)`` (ρψ in rad).
 
-    The seed writes the first-order form ``[[1, ρψ, 0], [−ρψ, 1, 0], [0, 0, 1]]``;
+    The paper writes the first-order form ``[[1, ρψ, 0], [−ρψ, 1, 0], [0, 0, 1]]``;
     the orthonormal rotation it approximates is used (METHOD.md §4).
     """
     return Cz(rho_psi)
@@ -56,13 +56,13 @@ def C_rho_psi(rho_psi: Any) -> Matrix:
 def C_rho_theta(rho_theta: Any) -> Matrix:
     """Non-perpendicularity of the outer ring's bore, ``Cy(ρθ)`` (ρθ in rad).
 
-    The seed writes ``[[1, 0, −ρθ], [0, 1, 0], [ρθ, 0, 1]]`` to first order (METHOD.md §4).
+    The paper writes ``[[1, 0, −ρθ], [0, 1, 0], [ρθ, 0, 1]]`` to first order (METHOD.md §4).
     """
     return Cy(rho_theta)
 
 
 def C_TGS(phi: Any, psi: Any, theta: Any, rho_psi: Any = 0.0, rho_theta: Any = 0.0) -> Matrix:
-    """O → GSP from the angle-sensor readings φ, ψ, θ (rad) and the bore errors ρψ, ρθ (rad).
+    """O → ГСП from the angle-sensor readings φ, ψ, θ (rad) and the bore errors ρψ, ρθ (rad).
 
     ``C_TGS = Cy(φ) · Cz(ρψ) · Cx(ψ) · Cy(ρθ) · Cz(θ)`` (METHOD.md §4).
     """
@@ -70,7 +70,7 @@ def C_TGS(phi: Any, psi: Any, theta: Any, rho_psi: Any = 0.0, rho_theta: Any = 0
 
 
 def C_KE(ke_A: Any, ke_h: Any) -> Matrix:
-    """O → KE from the mirror's passport angles A_KE, h_KE (rad): ``Cx(h_KE)·Cy(A_KE)``."""
+    """O → КЭ from the mirror's passport angles A_KE, h_KE (rad): ``Cx(h_KE)·Cy(A_KE)``."""
     return Cx(ke_h) @ Cy(ke_A)
 
 
@@ -81,16 +81,16 @@ def mirror_normal_O(ke_A: Any, ke_h: Any) -> Matrix:
 
 
 def C_NOM(A: Any, h: Any, beta: Any) -> Matrix:
-    """GSP → PO nominal from the nominal mounting angles A, h, β (rad).
+    """ГСП → ПО nominal from the nominal mounting angles A, h, β (rad).
 
     ``C_NOM = Cy(π/2 − A) · Cx(h) · Cz(β)``; the first factor is the only proper rotation
-    matching the seed's damaged print (METHOD.md §4).
+    matching the paper's damaged print (METHOD.md §4).
     """
     return Cy(math.pi / 2.0 - A) @ Cx(h) @ Cz(beta)
 
 
 def C_FAK(alpha: Any, gamma: Any, beta_f: Any = 0.0) -> Matrix:
-    """PO nominal → PO actual from the actual mounting angles α, γ, β_f (rad).
+    """ПО nominal → ПО actual from the actual mounting angles α, γ, β_f (rad).
 
     ``C_FAK = Cy(α) · Cx(γ) · Cz(β_f)`` (METHOD.md §4).
     """
@@ -110,15 +110,15 @@ def fak_angles(C: Matrix) -> tuple[float, float]:
 
 
 def C_PZS(phi_pzs: Any, psi_pzs: Any) -> Matrix:
-    """PO actual → normal-aligned frame: ``Cx(ψ_PZS) · Cy(φ_PZS)`` (angles in rad, METHOD.md §4).
+    """ПО actual → normal-aligned frame: ``Cx(ψ_PZS) · Cy(φ_PZS)`` (angles in rad, METHOD.md §4).
 
-    Its third row is the mirror normal in the actual PO frame (:func:`pzs_normal`).
+    Its third row is the mirror normal in the actual ПО frame (:func:`pzs_normal`).
     """
     return Cx(psi_pzs) @ Cy(phi_pzs)
 
 
 def pzs_normal(phi_pzs: Any, psi_pzs: Any) -> Matrix:
-    """Unit mirror normal in the actual PO frame for φ_PZS, ψ_PZS (rad).
+    """Unit mirror normal in the actual ПО frame for φ_PZS, ψ_PZS (rad).
 
     ``n = (sin φ_PZS cos ψ_PZS, −sin ψ_PZS, cos φ_PZS cos ψ_PZS)`` (METHOD.md §4).
     """
@@ -127,7 +127,7 @@ def pzs_normal(phi_pzs: Any, psi_pzs: Any) -> Matrix:
 
 
 def pzs_angles(n_PO: Matrix) -> tuple[float, float]:
-    """φ_PZS, ψ_PZS (rad) of a mirror normal given in the actual PO frame (inverse of :func:`pzs_normal`).
+    """φ_PZS, ψ_PZS (rad) of a mirror normal given in the actual ПО frame (inverse of :func:`pzs_normal`).
 
     ``φ_PZS = atan2(n_x, n_z)`` in the X_PO Z_PO plane, ``ψ_PZS = asin(−n_y)``.
     """

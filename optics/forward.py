@@ -1,6 +1,6 @@
 """The analytic autocollimation model: bench state → returned spot, and back (METHOD.md §7).
 
-Vectors are in the actual PO frame unless said otherwise; CCD points in the PZS frame,
+Vectors are in the actual ПО frame unless said otherwise; CCD points in the PZS frame,
 metres; pixel positions ``(x_px, y_px)`` = (column, row), integer at pixel centres.
 
 Forward: the built-in source at the reticle point ``r = (r_x, r_y)`` (plane conjugate to the
@@ -38,7 +38,7 @@ __all__ = [
 
 
 def source_direction(camera: Camera, reticle_m: tuple[float, float]) -> Matrix:
-    """Unit direction of the collimated beam leaving the PO, actual PO frame.
+    """Unit direction of the collimated beam leaving the ПО, actual ПО frame.
 
     ``reticle_m`` is the reticle point ``(r_x, r_y)`` in metres, in the plane conjugate to the
     CCD (PZS axes), which lies in the focal plane whatever the CCD's defocus. The beam leaves
@@ -71,7 +71,7 @@ class SpotPrediction:
     """The analytic autocollimation spot.
 
     n_PO, s_PO, u_PO
-        mirror normal, emitted and returned directions, unit vectors, actual PO frame.
+        mirror normal, emitted and returned directions, unit vectors, actual ПО frame.
     spot_px
         spot pixel position ``(x_px, y_px)`` (column, row).
     phi_pzs, psi_pzs
@@ -131,6 +131,6 @@ def spot_response(
 
 
 def normal_from_spot(camera: Camera, spot_px: tuple[float, float], reticle_m: tuple[float, float]) -> Matrix:
-    """Unit mirror normal in the actual PO frame from a measured spot pixel position (column, row)."""
+    """Unit mirror normal in the actual ПО frame from a measured spot pixel position (column, row)."""
     u = camera.pixel_to_direction(namespace(*spot_px).vector(*spot_px))
     return normal_from_return(u, source_direction(camera, reticle_m))

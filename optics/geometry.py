@@ -1,7 +1,7 @@
 """The bench's angular geometry and the design autocollimation attitude (METHOD.md §3, §6).
 
 :class:`Geometry` holds every angle of the C-matrix chain that is not a gimbal reading:
-the nominal mounting of the PO on the GSP, its actual deviation (the truth that the
+the nominal mounting of the ПО on the ГСП, its actual deviation (the truth that the
 method solves for), the mirror's passport angles and the ring-bore non-perpendicularities.
 :class:`GimbalAngles` holds the three angle-sensor readings. All angles in radians.
 """
@@ -38,11 +38,11 @@ class Geometry:
     """Angles of the chain, rad.
 
     nominal_A, nominal_h, nominal_beta
-        nominal mounting A, h, β of the PO on the GSP (``C_NOM``, GSP → PO nominal).
+        nominal mounting A, h, β of the ПО on the ГСП (``C_NOM``, ГСП → ПО nominal).
     alpha, gamma, beta_f
-        actual mounting deviation α, γ, β_f (``C_FAK``, PO nominal → PO actual).
+        actual mounting deviation α, γ, β_f (``C_FAK``, ПО nominal → ПО actual).
     ke_A, ke_h
-        passport angles of the mirror normal about the outer axis (``C_KE``, O → KE).
+        passport angles of the mirror normal about the outer axis (``C_KE``, O → КЭ).
     rho_psi, rho_theta
         bore non-perpendicularities ρψ, ρθ of the intermediate and outer rings.
     """
@@ -59,23 +59,23 @@ class Geometry:
     rho_theta: float = 0.0
 
     def C_NOM(self) -> Matrix:
-        """GSP → PO nominal."""
+        """ГСП → ПО nominal."""
         return chain.C_NOM(self.nominal_A, self.nominal_h, self.nominal_beta)
 
     def C_FAK(self) -> Matrix:
-        """PO nominal → PO actual (the truth)."""
+        """ПО nominal → ПО actual (the truth)."""
         return chain.C_FAK(self.alpha, self.gamma, self.beta_f)
 
     def C_KE(self) -> Matrix:
-        """O → KE."""
+        """O → КЭ."""
         return chain.C_KE(self.ke_A, self.ke_h)
 
     def C_TGS(self, g: GimbalAngles) -> Matrix:
-        """O → GSP at gimbal readings ``g``, with this bench's bore errors."""
+        """O → ГСП at gimbal readings ``g``, with this bench's bore errors."""
         return chain.C_TGS(g.phi, g.psi, g.theta, self.rho_psi, self.rho_theta)
 
     def C_PO_O(self, g: GimbalAngles) -> Matrix:
-        """O → PO actual: ``C_FAK · C_NOM · C_TGS`` at gimbal readings ``g``."""
+        """O → ПО actual: ``C_FAK · C_NOM · C_TGS`` at gimbal readings ``g``."""
         return self.C_FAK() @ self.C_NOM() @ self.C_TGS(g)
 
     def mirror_normal_O(self) -> Matrix:
@@ -83,7 +83,7 @@ class Geometry:
         return chain.mirror_normal_O(self.ke_A, self.ke_h)
 
     def mirror_normal_PO(self, g: GimbalAngles) -> Matrix:
-        """Unit mirror normal in the actual PO frame: ``C_FAK·C_NOM·C_TGS·n_O`` (METHOD.md §6)."""
+        """Unit mirror normal in the actual ПО frame: ``C_FAK·C_NOM·C_TGS·n_O`` (METHOD.md §6)."""
         return self.C_PO_O(g) @ self.mirror_normal_O()
 
 

@@ -5,9 +5,9 @@ Frame O is METHOD.md §3's support-azimuth frame of the outer axis: ``Z_o`` alon
 axis, towards the mirror. Lengths in metres; directions are unit vectors in O.
 
 - The ПО's entrance pupil (the thin lens) is centred on the origin of O; the ПО's axes are the
-  rows of ``C_PO_O = C_FAK·C_NOM·C_TGS`` (O → PO actual) at the gimbal angles.
+  rows of ``C_PO_O = C_FAK·C_NOM·C_TGS`` (O → ПО actual) at the gimbal angles.
 - The mirror КЭ is centred at ``(offset_x, offset_y, distance)``; its axes are the rows of
-  ``C_KE`` (O → KE), and its reflecting face looks back at the ПО, along ``−n_O``.
+  ``C_KE`` (O → КЭ), and its reflecting face looks back at the ПО, along ``−n_O``.
 - A second-surface mirror is a glass plate whose coated back face is that reflecting face
   (placed at the mirror centre), and whose front face, ``glass_thickness`` nearer the ПО, is
   tilted by the wedge. The pair is turned so that the *main* return, refracted in and out of
@@ -145,7 +145,7 @@ def _refract(v: Vec, n: Vec, n1: float, n2: float) -> Vec:
 
 
 def _face(centre: Vec, normal: Vec, C_KE: Vec) -> MirrorFace:
-    """A face with the KE frame's X axis projected into it as its x axis, ``y = normal × x``."""
+    """A face with the КЭ frame's X axis projected into it as its x axis, ``y = normal × x``."""
     x = _unit(C_KE[0] - np.dot(C_KE[0], normal) * normal)
     return MirrorFace(centre, normal, x, np.cross(normal, x))
 

@@ -1,7 +1,7 @@
 """The built-in source's reticle, in the plane conjugate to the CCD (the focal plane).
 
 A reticle point ``r = (r_x, r_y)`` (metres, PZS axes) sends its collimated beam along
-``s = normalize(−r_x, −r_y, f)`` in the actual PO frame (METHOD.md §7); a beam direction ``s``
+``s = normalize(−r_x, −r_y, f)`` in the actual ПО frame (METHOD.md §7); a beam direction ``s``
 comes from the point ``r(s) = −f·(s_x, s_y)/s_z``. The lit pattern is one of
 
 - ``pinhole``: a uniformly lit disk of diameter ``diameter_m``;
@@ -58,7 +58,7 @@ class Reticle:
         return 5.0 * self.sigma_m
 
     def point_of(self, sx: Any, sy: Any, sz: Any) -> tuple[Any, Any]:
-        """Reticle point ``−f·(s_x, s_y)/s_z`` (m) of the beam direction ``s`` (PO frame, ``s_z > 0``)."""
+        """Reticle point ``−f·(s_x, s_y)/s_z`` (m) of the beam direction ``s`` (ПО frame, ``s_z > 0``)."""
         return -self.focal_length_m * sx / sz, -self.focal_length_m * sy / sz
 
     def profile(self, xp: Any, rx: Any, ry: Any) -> Any:

@@ -1,4 +1,4 @@
-"""Elementary passive rotations, as the seed writes them (METHOD.md §2).
+"""Elementary passive rotations, as the paper writes them (METHOD.md §2).
 
 All matrices are passive direction-cosine matrices: ``v_B = C_B_A @ v_A`` expresses in
 frame B a vector given in frame A; compositions chain right to left; the inverse is the

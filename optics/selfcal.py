@@ -1,6 +1,6 @@
 """Self-calibration: the mounting (α, γ, β_f) and the bench's errors from spots at many attitudes.
 
-At one attitude the spot gives two numbers, the direction of the mirror normal in the PO frame,
+At one attitude the spot gives two numbers, the direction of the mirror normal in the ПО frame,
 and autocollimation solves α, γ with β_f assumed (METHOD.md §5–§6). Put the spot off the centre
 of the field at several attitudes and the roll β_f turns it about the line of sight: with enough
 attitudes, the spots fix β_f too, and perhaps more of the chain. This module is that model and its

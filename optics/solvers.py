@@ -1,9 +1,9 @@
-"""α, γ from the measured mirror normal: the seed's solver and an exact one (METHOD.md §5–§6).
+"""α, γ from the measured mirror normal: the paper's solver and an exact one (METHOD.md §5–§6).
 
 Both take the *known* instrument: the nominal mounting (A, h, β), the mirror passport
 angles and the bore errors of a :class:`~optics.geometry.Geometry`, plus the gimbal
 readings. They never read the geometry's α, γ, β_f (the unknown truth). Angles in rad;
-the normal is a unit vector in the actual PO frame. Floats and numpy, or drjit arrays
+the normal is a unit vector in the actual ПО frame. Floats and numpy, or drjit arrays
 throughout for autodiff (:mod:`optics.arrays`).
 """
 
@@ -41,7 +41,7 @@ def _wrap(a: Any) -> Any:
 
 
 def solve_paper(known: Geometry, gimbal: GimbalAngles, n_PO: Matrix) -> Solution:
-    """The seed's eq. (6): ``C_FAK = C_PZSᵀ · C_KE · C_TGSᵀ · C_NOMᵀ``, then α, γ from its elements.
+    """The paper's eq. (6): ``C_FAK = C_PZSᵀ · C_KE · C_TGSᵀ · C_NOMᵀ``, then α, γ from its elements.
 
     Exact at the design autocollimation attitude; away from it, it carries a second-order
     method error (METHOD.md §6, :func:`method_error`).

@@ -1,7 +1,7 @@
 """The analytic spot's pixel-integrated image: the reference that renders are compared with.
 
 The geometric irradiance of the returned source image on the CCD, for a flat mirror of unit
-normal ``n_PO`` (actual PO frame) behind an ideal thin lens (:mod:`optics.thinlens`), with no
+normal ``n_PO`` (actual ПО frame) behind an ideal thin lens (:mod:`optics.thinlens`), with no
 clipping by the mirror or the pupil:
 
 ``E(P) = L ∫_pupil profile(r(s(P, a))) · weight(P, a) da / (π R²)``,

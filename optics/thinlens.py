@@ -1,6 +1,6 @@
 """The ideal thin lens between the CCD and the object space (METHOD.md §7, extended to a finite pupil).
 
-Actual PO frame, metres: the lens is the entrance-pupil disk (radius R) in the plane ``z = 0``;
+Actual ПО frame, metres: the lens is the entrance-pupil disk (radius R) in the plane ``z = 0``;
 the CCD is the plane ``z = −z_i`` with ``z_i = f + δ`` (defocus δ). A CCD point ``P`` and a
 lens point ``a`` define the image-side ray ``P → a``; the lens turns its slope
 ``(a − P)/z_i`` into the object-side slope ``(a − P)/z_i − a/f``: every plane is imaged

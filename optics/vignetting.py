@@ -65,7 +65,7 @@ def returned_footprint(
     ``focal_length_m`` and ``reticle_m`` (pupil axes, metres) set the cos⁴ profile of the beam;
     without a focal length the beam is taken as uniform. ``ccd_point`` ``(x_m, y_m, z_i)``
     weights each ray by ``z_i⁴ / (|a − P|² + z_i²)²`` at its *return* point ``a`` instead, about
-    the CCD point ``P`` (PO axes, metres) ``z_i`` behind the lens: the render's radiometry
+    the CCD point ``P`` (ПО axes, metres) ``z_i`` behind the lens: the render's radiometry
     (:mod:`avubench.optics.thinlens`), where the CCD sees the returned beam through the lens.
     """
     axis, ex, ey = _pupil_axes(axis_O, pupil_x_O)

@@ -65,7 +65,7 @@ __all__ = [
 ]
 
 #: The paper's own σ table (within and between launches, two instruments), for :func:`fit_table`.
-PAPER_TABLE = Path(__file__).resolve().parents[1] / "bench" / "seed_table.toml"
+PAPER_TABLE = Path(__file__).resolve().parents[1] / "bench" / "paper_table.toml"
 
 
 def _method(method: str | Plugin | Callable[..., Any]) -> str | Plugin:

@@ -17,7 +17,7 @@
    ``cutout_capped`` (the candidate was larger than any spot, so its cutout was cut to
    ``2·max_half_px + 1`` pixels about it: a sign that the detection threshold failed);
 5. the centroid (:mod:`pipeline.centroids`);
-6. with an instrument: the mirror normal in the PO frame, φ_PZS, ψ_PZS and α, γ by both
+6. with an instrument: the mirror normal in the ПО frame, φ_PZS, ψ_PZS and α, γ by both
    solvers (:func:`avubench.pipeline.solve.solve_spot`), at the gimbal readings given (those of
    the frame's truth record when it has one); a centroid off the CCD (a plug-in's) is flagged
    ``centroid_off_ccd`` and not solved.

@@ -1,7 +1,7 @@
 """Spot → mirror normal → α, γ by each solver, with errors against the instrument's truth.
 
 The last stage of the pipeline: the spot's pixel position (METHOD.md §7) gives the mirror
-normal in the PO frame (:func:`avubench.optics.forward.normal_from_spot`), and each solver
+normal in the ПО frame (:func:`avubench.optics.forward.normal_from_spot`), and each solver
 of :mod:`avubench.optics.solvers` turns it, with the gimbal readings, into φ_PZS, ψ_PZS and
 α, γ. Results are typed; :meth:`SpotSolution.to_dict` gives the JSON form, angles in arcsec.
 

@@ -72,7 +72,7 @@ class ThinLensCCD:
         """The reverse ray from pixel position ``(x_px, y_px)`` through the lens point of ``lens_sample``.
 
         ``lens_sample`` is a point of the unit square, mapped uniformly onto the pupil. Returns
-        ``(o_PO, d_PO, weight)``: ray origin on the lens and unit direction (actual PO frame,
+        ``(o_PO, d_PO, weight)``: ray origin on the lens and unit direction (actual ПО frame,
         metres), and irradiance weight (dimensionless solid-angle factor, see the module
         docstring); scalars or drjit arrays alike.
         """

@@ -4,7 +4,7 @@
 Two ways of applying it. The render's own (:func:`airy_deviations`): each traced sample's CCD
 position is moved by a deviation drawn from the Airy pattern, ``r`` from the inverse of its
 encircled energy ``EE(v) = 1 − J₀(v)² − J₁(v)²``, untruncated, so sub-pixel positions and the
-wings' flux are kept exactly. The legacy one (``render.trace = "roi"``): the geometric
+wings' flux are kept exactly. The region-of-interest path's (``render.trace = "roi"``): the geometric
 irradiance is rendered on pixels split ``k × k`` and convolved with the Airy point-spread
 function of the pupil, ``[2 J₁(v)/v]²`` with ``v = π D r / (λ z_i)`` (pupil diameter D, image
 distance ``z_i``, radius ``r`` on the CCD), integrated over each fine pixel; then the fine

@@ -73,12 +73,12 @@ _BATCH_SAMPLES = 1 << 22
 # `avubench render` (docs/RENDER.md) and rounded up: the process with Mitsuba and LLVM loaded; per
 # CCD pixel, the frame, its deposit, the detector models and the files (64 B measured); per lit
 # sample kept, its position and value and its diffraction draws; one drjit wavefront of
-# _BATCH_SAMPLES and its numpy copies; per fine pixel of the legacy path, its image and FFT.
+# _BATCH_SAMPLES and its numpy copies; per fine pixel of the region-of-interest path, its image and FFT.
 _PROCESS_BYTES = 300 << 20
 _FRAME_BYTES_PER_PX = 80
 _LIT_SAMPLE_BYTES = 100
 _WAVEFRONT_BYTES = 48 * _BATCH_SAMPLES
-_LEGACY_FINE_PX_BYTES = 48
+_ROI_FINE_PX_BYTES = 48
 
 
 @dataclass(frozen=True)
@@ -96,12 +96,12 @@ class RenderedFrame:
         ``"ghost2"`` for a second-surface mirror.
     diffraction_pupil
         whose far field the diffraction drew from: ``"full"`` (the full pupil's Airy pattern, also
-        the legacy path's kernel), ``"lit"`` (the clipped pupil's own, :mod:`scenes.farfield`),
+        the region-of-interest path's kernel), ``"lit"`` (the clipped pupil's own, :mod:`scenes.farfield`),
         ``"none"`` (diffraction off).
     lit_pupil_lost_share
         the share of the pupil's area that vignetting clips off the main return, to about 10⁻³
         (:func:`clipped_far_field`); 0 where that is not asked: without vignetting or
-        diffraction, or on the legacy path.
+        diffraction, or on the region-of-interest path.
     truth
         the frame's truth record (JSON-ready, :func:`avubench.bench.truth.truth_record`) where the
         bench layer rendered it (:func:`avubench.render`); empty from :func:`render_frame`.
@@ -214,7 +214,7 @@ def auto_roi(
 
 
 def housing_glow(inst: Instrument, lay: Layout) -> HousingGlow:
-    """The housing face lit by the returned beam (:class:`scenes.source.HousingGlow`), PO frame."""
+    """The housing face lit by the returned beam (:class:`scenes.source.HousingGlow`), ПО frame."""
     C = lay.C_PO_O
     face = lay.reflector
     n = C @ face.normal_O
@@ -458,7 +458,7 @@ def trace_image(
       several draws where few samples are lit, ``settings.diffraction_draws`` in all at least);
       or, given ``pupil`` (the clipped pupil's far field, :func:`clipped_far_field`), by a draw
       from that, taken twice, ``±(dx, dy)`` (the pattern is point-symmetric).
-    - ``"roi"``: the legacy path, every fine pixel of ``roi``, ``settings.max_bounces``, the
+    - ``"roi"``: the region-of-interest path, every fine pixel of ``roi``, ``settings.max_bounces``, the
       fine image convolved with the Airy kernel and binned back.
 
     Returns the frame, the samples per CCD pixel actually taken, and the ROI that holds the
@@ -467,7 +467,7 @@ def trace_image(
     r = settings
     diffraction = inst.sensor.on("diffraction")
     k = inst.sensor.supersample if diffraction else 1
-    legacy = r.trace == "roi"
+    whole_roi = r.trace == "roi"
     cam = inst.camera
     if k > 1:  # k × k finer pixels over the same area: fine pixel j = k·i … k·i + k − 1
         cam = cam.split_pixels(k)
@@ -476,9 +476,9 @@ def trace_image(
     )
     n = sampler.sample_count()
     ccd = ThinLensCCD(cam, lay.pupil_radius_m)
-    traced = None if legacy else spots
+    traced = None if whole_roi else spots
     corners = RasterCorners(roi, k) if traced is None else footprint_corners(roi, traced, radius_px, k)
-    bounces = r.max_bounces if legacy or lay.front is not None else min(r.max_bounces, 1)
+    bounces = r.max_bounces if whole_roi or lay.front is not None else min(r.max_bounces, 1)
     args = (
         mi,
         dr,
@@ -492,13 +492,13 @@ def trace_image(
         seed,
         bounces,
         inst.source.wavelength_nm,
-        legacy,
+        whole_roi,
     )
     x, y, value = _trace_wavefronts(*args) if dr.is_jit_v(mi.Float) else _trace_scalar(*args)
     shape = (inst.camera.height_px, inst.camera.width_px)
     D, zi = 2 * lay.pupil_radius_m, inst.camera.image_distance_m
     scale = airy_scale_px(inst.camera.pixel_pitch_m, inst.source.wavelength_m, D, zi)
-    if legacy:
+    if whole_roi:
         fine = ROI(roi.x0 * k, roi.y0 * k, roi.width * k, roi.height * k)
         # Samples are pixel-major, n to a pixel: summing them in numpy, in a fixed order,
         # keeps frames bit-identical (threaded atomic adds would not).
@@ -606,7 +606,7 @@ def render_memory_bytes(
     need += _LIT_SAMPLE_BYTES * max(lit_px * n, settings.diffraction_draws if k > 1 else 0)
     need += _WAVEFRONT_BYTES if traced_px * n > _BATCH_SAMPLES else 4 * 12 * traced_px * n
     if settings.trace == "roi":
-        need += _LEGACY_FINE_PX_BYTES * traced_px * k * k
+        need += _ROI_FINE_PX_BYTES * traced_px * k * k
     return int(need)
 
 

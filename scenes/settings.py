@@ -31,7 +31,7 @@ class RenderSettings:
         use a spectral variant, monochromatic at the source's wavelength.
     trace
         ``"footprint"``: trace only what the spots can light and the bounces the scene needs,
-        diffraction per sample; ``"roi"``: the legacy path (every ROI pixel, ``max_bounces``,
+        diffraction per sample; ``"roi"``: the region-of-interest path (every ROI pixel, ``max_bounces``,
         the fine image convolved with a truncated Airy kernel).
     diffraction_draws
         fewest draws of the Airy pattern in a frame on the footprint path (a sharp spot's second

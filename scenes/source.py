@@ -51,7 +51,7 @@ __all__ = ["CollimatedSource", "HousingGlow"]
 
 @dataclass(frozen=True)
 class HousingGlow:
-    """The housing face lit by the returned beam; PO frame, metres, lens centre at the origin.
+    """The housing face lit by the returned beam; ПО frame, metres, lens centre at the origin.
 
     ``s_PO``: the outgoing beam's direction (reticle centre), leaving a pupil of radius
     ``pupil_radius_m``; ``v_PO``: the main return's
@@ -132,7 +132,7 @@ class CollimatedSource:
     def radiance(self, xp: Any, o_PO: Any, d_PO: Any) -> Any:
         """Radiance (W m⁻² sr⁻¹) seen by reverse rays leaving the scene from ``o_PO`` along unit ``d_PO``.
 
-        PO frame, metres; drjit or numpy arrays with ``.x .y .z`` (``xp``: :mod:`optics.arrays`).
+        ПО frame, metres; drjit or numpy arrays with ``.x .y .z`` (``xp``: :mod:`optics.arrays`).
         The ray must head into the ПО (``d_z < 0``); the light travels along ``s = −d``.
         """
         into = d_PO.z < 0.0

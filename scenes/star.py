@@ -1,7 +1,7 @@
 """A star simulator (a collimator of the legacy stand) seen directly by the ПО.
 
 The collimator presents a star at infinity: a uniformly lit disk of angular radius ``radius``
-about the unit direction ``s_PO`` (actual PO frame, pointing at the star), of irradiance
+about the unit direction ``s_PO`` (actual ПО frame, pointing at the star), of irradiance
 ``E`` at the ПО's pupil, so radiance ``E / (π radius²)``. A reverse ray leaving the lens along
 ``d`` sees it when ``d`` lies within the disk. There is no mirror: the scene is empty, and the
 ПО's frame stands in for the world (the platform sits on the stand's mounting seats).
@@ -56,7 +56,7 @@ def render_star(
     radius_arcsec: float,
     seed: int,
 ) -> RenderedFrame:
-    """The CCD irradiance of one star towards unit ``s_PO`` (actual PO frame)."""
+    """The CCD irradiance of one star towards unit ``s_PO`` (actual ПО frame)."""
     mi = import_mitsuba(None, spectral=settings.spectral)
     import drjit as dr
 

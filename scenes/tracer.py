@@ -44,11 +44,11 @@ def trace(
 ) -> Any:
     """Radiance (W m⁻² sr⁻¹, a drjit Float) seen along each reverse ray leaving the lens.
 
-    ``o_PO``, ``d_PO``: origins on the lens and unit directions, actual PO frame (metres).
+    ``o_PO``, ``d_PO``: origins on the lens and unit directions, actual ПО frame (metres).
     ``wavelength_nm`` fixes the wavelength of every ray in a spectral variant.
     """
-    C = _matrix(mi, dr, lay.C_PO_O)  # O → PO
-    CT = _matrix(mi, dr, lay.C_PO_O.T)  # PO → O
+    C = _matrix(mi, dr, lay.C_PO_O)  # O → ПО
+    CT = _matrix(mi, dr, lay.C_PO_O.T)  # ПО → O
     pupil = mi.Point3f(*(float(v) for v in lay.pupil_O))
     ray = mi.Ray3f(pupil + CT @ o_PO, CT @ d_PO)
     if wavelength_nm is not None and mi.is_spectral:

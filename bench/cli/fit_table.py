@@ -65,9 +65,9 @@ def run(args: argparse.Namespace) -> int:
     from avubench.bench.config import load_bench
     from avubench.bench.output.progress import progress_bar
     from avubench.bench.output.tables import print_table
-    from avubench.bench.studies.fit_table import DEFAULT_SOURCES, SEED_TABLE_FILE, run_fit_table
+    from avubench.bench.studies.fit_table import DEFAULT_SOURCES, PAPER_TABLE_FILE, run_fit_table
 
-    table = SEED_TABLE_FILE if args.paper_table else Path(args.inputs[0])
+    table = PAPER_TABLE_FILE if args.paper_table else Path(args.inputs[0])
     rest = args.inputs if args.paper_table else args.inputs[1:]
     bench = load_bench(rest[0] if rest else None, args.overrides)
     keys = tuple(k.strip() for k in args.sources.split(",")) if args.sources else DEFAULT_SOURCES

@@ -1,6 +1,6 @@
 """The comparison: the autocollimation method against the legacy star-simulator stand (METHOD.md §9).
 
-The same ПО, camera and sensor, on the same bench: ``launches`` launches of the seed's protocol
+The same ПО, camera and sensor, on the same bench: ``launches`` launches of the paper's protocol
 (:mod:`avubench.bench.studies.launch`), every frame rendered and measured, against ``draws`` draws
 of the stand's simulators' alignment (:mod:`avubench.bench.studies.legacy`). Autocollimation's
 errors are per launch (its result is the launch mean), the stand's per draw; the roll β is
@@ -101,7 +101,7 @@ class CompareResult(Result):
             rows.append(("self-calibration (avubench selfcal)", "beta", sigma, None, None, None, note))
         return Table.of(
             f"error against truth, у.е. (1 у.е. = {ue:g}″; limiting error = |mean| + 3σ; "
-            "the seed quotes a limiting error of 10…20 у.е. for the stand)",
+            "the paper quotes a limiting error of 10…20 у.е. for the stand)",
             ("method", "angle", "RMS", "mean", "max |error|", "limiting", "note"),
             rows,
         )
@@ -165,7 +165,7 @@ class CompareResult(Result):
         axes[0].set_ylabel(f"error against truth, у.е. (1 у.е. = {ue:g}″)")
         parts = [
             "<h1>avubench: autocollimation against the legacy stand</h1>",
-            f"<p>The same ПО, camera and sensor. Autocollimation: {result.launches} launches of the seed's "
+            f"<p>The same ПО, camera and sensor. Autocollimation: {result.launches} launches of the paper's "
             f"protocol; the legacy stand: {result.stand.draws} draws of its simulators' alignment. "
             f"1 у.е. = {ue:g}″; machine: {html.escape(result.machine)}</p>",
             html_table(result.table(), "Errors against truth, у.е."),

@@ -301,7 +301,7 @@ def plan_frames(
     """The frames of a set: ``frames`` spot positions for each combination of the sweeps' values.
 
     The spots are where the returned beam is lit (at least :data:`LIT_MIN_FRACTION` of it back)
-    unless ``dark_frames``. ``campaign`` takes the frames of the seed's launch protocol instead
+    unless ``dark_frames``. ``campaign`` takes the frames of the paper's launch protocol instead
     (``[campaign]``).
     """
     check_count("frames", frames)

@@ -2,7 +2,7 @@
 
 A table (TOML: ``ue_arcsec``, optional ``launches`` and ``frames_per_launch``, one
 ``[[instrument]]`` per instrument with ``name``, ``within_alpha``, ``within_gamma``,
-``between_alpha``, ``between_gamma`` in у.е.) is the seed's kind of result: σ within a launch
+``between_alpha``, ``between_gamma`` in у.е.) is the paper's kind of result: σ within a launch
 (frame level) and from launch to launch, exact solver. For each instrument, the magnitudes of
 the :data:`FIT_SOURCES` named (bench keys, arcsec) are fitted to it by a variance model
 
@@ -52,7 +52,7 @@ __all__ = [
     "CELLS",
     "DEFAULT_SOURCES",
     "FIT_SOURCES",
-    "SEED_TABLE_FILE",
+    "PAPER_TABLE_FILE",
     "FitResult",
     "InstrumentFit",
     "MeasuredTable",
@@ -63,8 +63,8 @@ __all__ = [
 ]
 
 CELLS = ("within_alpha", "within_gamma", "between_alpha", "between_gamma")
-#: The seed's own table, shipped with the package.
-SEED_TABLE_FILE = Path(__file__).parents[1] / "seed_table.toml"
+#: The paper's own table, shipped with the package.
+PAPER_TABLE_FILE = Path(__file__).parents[1] / "paper_table.toml"
 #: The sources fit-table can fit, bench key → meaning.
 FIT_SOURCES = {
     "campaign.sensor_noise_arcsec": (

@@ -1,4 +1,4 @@
-"""Simulated launches: the seed's trial protocol, frame by frame (METHOD.md §8).
+"""Simulated launches: the paper's trial protocol, frame by frame (METHOD.md §8).
 
 A launch is ``campaign.segments`` segments of ``frames_per_segment`` frames, one every
 ``frame_period_s``; segment k sits at the design autocollimation attitude offset by
@@ -44,7 +44,7 @@ from avubench.optics.units import ARCSEC
 from avubench.pipeline.plugins import Plugin
 
 __all__ = [
-    "SEED_TABLE",
+    "PAPER_TABLE",
     "AngleStatistics",
     "FrameDraw",
     "InstrumentDraw",
@@ -60,8 +60,8 @@ __all__ = [
     "truth_values",
 ]
 
-#: The seed's figures (METHOD.md §8), у.е.: instrument (or channel) → statistic → value.
-SEED_TABLE = {
+#: The paper's figures (METHOD.md §8), у.е.: instrument (or channel) → statistic → value.
+PAPER_TABLE = {
     "1": {"within_alpha": 0.82, "within_gamma": 0.314, "between_alpha": 1.59, "between_gamma": 1.9},
     "2": {"within_alpha": 1.3, "within_gamma": 1.1, "between_alpha": 1.9, "between_gamma": 1.7},
 }
@@ -350,34 +350,36 @@ class LaunchStatistics:
 
     def to_json(self) -> dict[str, Any]:
         """``launches``, ``frames``, ``ue_arcsec``, one object per solver, and the paper's table
-        (``paper_table_ue``; ``seed_table_ue``, the same, is its older name)."""
+        (``paper_table_ue``; ``seed_table_ue``, the same, is its older name), and which σ within a
+        launch is the paper's kind (``paper_like_within``; ``seed_like_within`` its older name)."""
         return {
             "launches": self.launches,
             "frames": self.frames,
             "ue_arcsec": self.ue_arcsec,
             **{s: {a: v.to_json() for a, v in by.items()} for s, by in self.solvers.items()},
-            "seed_table_ue": SEED_TABLE,
-            "paper_table_ue": SEED_TABLE,
+            "seed_table_ue": PAPER_TABLE,
+            "paper_table_ue": PAPER_TABLE,
             "seed_like_within": "within",
+            "paper_like_within": "within",
             "launch_means": [m.to_json() for m in self.means],
         }
 
     def table(self) -> Table:
-        """σ within a launch, σ launch to launch and bias per solver and angle, beside the seed's, у.е."""
+        """σ within a launch, σ launch to launch and bias per solver and angle, beside the paper's, у.е."""
         rows: list[tuple[Any, ...]] = []
         for name in ("paper", "exact"):
             for ang in ("alpha", "gamma"):
                 st = self.solvers[name][ang]
                 rows.append((f"{name} {ang}", st.within_ue, st.within_segment_ue, st.between_ue, st.bias_ue))
-        for inst, v in SEED_TABLE.items():
+        for inst, v in PAPER_TABLE.items():
             for ang, sym in (("alpha", "α"), ("gamma", "γ")):
-                rows.append((f"seed, instrument {inst}: {sym}", v[f"within_{ang}"], math.nan,
+                rows.append((f"paper, instrument {inst}: {sym}", v[f"within_{ang}"], math.nan,
                              v[f"between_{ang}"], math.nan))  # fmt: skip
         return Table.of(
             f"{self.launches} launches, {self.frames} frames (1 у.е. = {self.ue_arcsec:g}″)",
             (
                 "",
-                Column("σ within a launch (frames; seed-like)", "у.е."),
+                Column("σ within a launch (frames; paper-like)", "у.е."),
                 Column("σ within a launch (segments)", "у.е."),
                 Column("σ launch to launch", "у.е."),
                 Column("bias", "у.е."),
@@ -403,11 +405,11 @@ def _segment_spread(rows: list[dict[str, Any]], column: str) -> float:
 def launch_statistics(rows: list[dict[str, Any]], ue_arcsec: float) -> LaunchStatistics:
     """σ within a launch and from launch to launch, and the bias against truth, per solver.
 
-    Within (seed-like, the one the tables and ``table.toml`` use): the RMS over launches of each
+    Within (paper-like, the one the tables and ``table.toml`` use): the RMS over launches of each
     launch's standard deviation of its frames' estimates. Within at segment level: the RMS over
     launches of the standard deviation of each launch's segment means.
     Launch to launch: the standard deviation of the launches' mean estimates (it includes the
-    real launch-to-launch change of the mounting, as the seed's figure does). Bias: the mean over
+    real launch-to-launch change of the mounting, as the paper's figure does). Bias: the mean over
     launches of (launch mean − launch truth). Arcseconds, and in у.е. of ``ue_arcsec``.
     """
     launches = sorted({_launch_key(r) for r in rows})

@@ -1,7 +1,7 @@
 """The legacy star-simulator stand (METHOD.md §9), with the same ПО, camera and sensor.
 
 The ТГС sits on the stand's mounting seats, so the stand knows directions in the platform
-frame GSP. Its simulators (collimators) present stars at the nominal directions
+frame ГСП. Its simulators (collimators) present stars at the nominal directions
 ``s_i = C_NOMᵀ · normalize(tan r·cos φ_i, tan r·sin φ_i, 1)``: one on the nominal line of
 sight (r = 0) and the rest on a ring of radius ``legacy.ring_radius_deg``. Each simulator is
 really off its nominal direction by its alignment error (a small rotation of σ
@@ -43,7 +43,7 @@ def _small_rotation(v: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def nominal_stars(bench: BenchConfig) -> NDArray[np.float64]:
-    """``(n, 3)`` unit directions of the simulators in the GSP frame, as the stand believes them."""
+    """``(n, 3)`` unit directions of the simulators in the ГСП frame, as the stand believes them."""
     lg = bench.legacy
     r = lg.ring_radius_deg * DEG
     dirs = [np.array([0.0, 0.0, 1.0])]
@@ -121,7 +121,7 @@ class ErrorStatistics(Record):
     """Errors against truth of a set of estimates, arcsec: RMS, mean, largest |error| and the
     *limiting* error ``|mean| + 3·σ`` (σ the sample standard deviation of the errors, ddof 1;
     0 for one error): the bound that 99.7 % of a normal error distribution stays within, the
-    seed's kind of figure (its stand's "limiting error 10…20 у.е.")."""
+    paper's kind of figure (its stand's "limiting error 10…20 у.е.")."""
 
     rms_arcsec: float
     mean_arcsec: float

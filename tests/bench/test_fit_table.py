@@ -1,4 +1,4 @@
-"""fit-table: error-source magnitudes recovered from a campaign's σ table; the seed's table fitted;
+"""fit-table: error-source magnitudes recovered from a campaign's σ table; the paper's table fitted;
 the passport error, fixed per instrument, in autocollimation's accuracy, not in its σ."""
 
 from __future__ import annotations

@@ -10,7 +10,7 @@ import pytest
 
 from avubench.bench.cli import main
 from avubench.bench.config import load_bench
-from avubench.bench.studies.launch import SEED_TABLE, launch_statistics, plan_launch, run_frame
+from avubench.bench.studies.launch import PAPER_TABLE, launch_statistics, plan_launch, run_frame
 from avubench.optics.forward import predict_spot
 from avubench.optics.solvers import method_error
 from avubench.optics.units import to_arcsec
@@ -58,19 +58,19 @@ def test_statistics_of_known_rows():
     a = st["exact"]["alpha"]
     assert a.within_arcsec == pytest.approx(math.sqrt(2.0))  # each launch: ±1 → sample σ √2
     assert a.between_arcsec == pytest.approx(2.0) and a.bias_arcsec == pytest.approx(1.0)
-    assert a.between_ue == pytest.approx(1.0) and st.to_json()["seed_table_ue"] == SEED_TABLE
+    assert a.between_ue == pytest.approx(1.0) and st.to_json()["seed_table_ue"] == PAPER_TABLE
     assert st.to_json()["exact"]["alpha"] == {
         "within_arcsec": a.within_arcsec, "between_arcsec": 2.0, "bias_arcsec": 1.0,
         "within_ue": a.within_arcsec / 2.0, "between_ue": 1.0, "bias_ue": 0.5,
         "within_segment_arcsec": a.within_arcsec, "within_segment_ue": a.within_arcsec / 2.0,
     }  # fmt: skip
     assert a.within_segment_arcsec == pytest.approx(math.sqrt(2.0))  # one frame a segment: the same
-    # One table for the terminal and the report: the four solver rows, then the seed's.
+    # One table for the terminal and the report: the four solver rows, then the paper's.
     table = st.table()
     assert table.rows[3] == ("exact gamma", 0.0, 0.0, 0.0, 0.0) and table.rows[4][:2] + table.rows[4][
         3:4
     ] == (
-        "seed, instrument 1: α",
+        "paper, instrument 1: α",
         0.82,
         1.59,
     )
@@ -128,7 +128,7 @@ def test_campaign_cli_writes_its_tables(tmp_path, capsys):
     parser.feed(text)
     # spot (irradiance, DN), α and γ over time, histograms, the budget's bars
     assert len(parser.srcs) == 6 and all(s.startswith("data:image/png;base64,") for s in parser.srcs)
-    assert "seed, instrument 1: α" in text and "0.820" in text and "<script" not in text
+    assert "paper, instrument 1: α" in text and "0.820" in text and "<script" not in text
     assert "Error budget" in text and "reading_phi" in text and "autodiff" in text
     assert main(["campaign", "--launches", "0", "--out", str(tmp_path)]) == 2
     # Issue 11, item 9: a campaign without its budget leaves no earlier budget beside its report.

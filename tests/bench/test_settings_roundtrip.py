@@ -34,7 +34,7 @@ def values_of(k: Key) -> st.SearchStrategy[Any]:
     elif k.type is bool:
         value = st.booleans()
     elif k.type is str:
-        value = st.text(min_size=1 if s.legacy == "empty" else 0)  # "" is an old file's "absent"
+        value = st.text(min_size=1 if s.old_absent == "empty" else 0)  # "" is an old file's "absent"
     else:
         value = _number(k)
     return st.none() | value if s.optional else value

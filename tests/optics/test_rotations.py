@@ -37,13 +37,13 @@ def test_passive_sign_frame_turns_not_vector():
     assert_allclose(Cy(math.pi / 2) @ [0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], rtol=0, atol=1e-15)
 
 
-def test_bore_errors_match_the_seeds_first_order_forms():
+def test_bore_errors_match_the_papers_first_order_forms():
     r = 1e-4  # ≈ 20″
     assert_allclose(chain.C_rho_psi(r), [[1, r, 0], [-r, 1, 0], [0, 0, 1]], rtol=0, atol=r * r)
     assert_allclose(chain.C_rho_theta(r), [[1, 0, -r], [0, 1, 0], [r, 0, 1]], rtol=0, atol=r * r)
 
 
-def test_C_NOM_first_factor_is_the_seeds_pattern():
+def test_C_NOM_first_factor_is_the_papers_pattern():
     A = math.radians(25.0)
     first = chain.C_NOM(A, 0.0, 0.0)
     sA, cA = math.sin(A), math.cos(A)

@@ -54,7 +54,7 @@ def test_autodiff_matches_finite_differences():
 
 
 def test_zero_phi_trades_against_the_mounting_as_the_chain_says():
-    """A φ zero offset δ is the rotation Cy(δ) of the platform frame, ``C_NOM·Cy(δ)·C_NOMᵀ`` in the PO
+    """A φ zero offset δ is the rotation Cy(δ) of the platform frame, ``C_NOM·Cy(δ)·C_NOMᵀ`` in the ПО
     frame: exactly absorbed by (α, γ, β_f). Its first-order rotation vector is the null direction."""
     _, truth, model, reads = _setup(("alpha", "gamma", "beta_f", "zero_phi"))
     J = model.jacobian(model.nominal(), reads)

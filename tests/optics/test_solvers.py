@@ -63,7 +63,7 @@ def test_solvers_ignore_the_truth_they_are_given(geom, off):
 
 # --- the method error, against METHOD.md §6 ---------------------------------------------
 # METHOD.md §6: five random nominal geometries, α = 60″, γ = −40″. At the design attitude
-# the seed's formula is exact; 300″ off on all axes costs 0.2–0.7″, 1000″ off 2–8″,
+# the paper's formula is exact; 300″ off on all axes costs 0.2–0.7″, 1000″ off 2–8″,
 # growing with the square of the offset; ψ or θ alone ≈ exact; φ alone up to ≈ 0.1″.
 # METHOD.md does not say how its geometries were drawn, so its ranges are compared with the
 # quartiles of the 200 seeded draws of `avubench method-error` (no mirror or bore errors).

@@ -32,7 +32,7 @@ def test_one_bounce_is_exact_for_a_first_surface_mirror():
 
 
 def _lit_outside_footprint(frame, inst) -> tuple[int, int, int]:
-    """(lit pixels, pixels in the footprint, lit pixels outside it) of a legacy frame."""
+    """(lit pixels, pixels in the footprint, lit pixels outside it) of a region-of-interest frame."""
     radius = spot_radius_px(inst, layout(inst), CollimatedSource.of(inst), frame.spots)
     cx, cy = footprint_corners(frame.roi, frame.spots, radius, 1)
     mask = np.zeros(frame.irradiance.shape, dtype=bool)
@@ -43,11 +43,11 @@ def _lit_outside_footprint(frame, inst) -> tuple[int, int, int]:
 
 def test_the_footprint_holds_every_lit_pixel_and_the_same_spot():
     inst, s, f = _frames()
-    legacy, new = f["roi"], f["footprint"]
-    lit, inside, outside = _lit_outside_footprint(legacy, inst)
+    whole, new = f["roi"], f["footprint"]
+    lit, inside, outside = _lit_outside_footprint(whole, inst)
     assert lit > 5 and outside == 0
-    assert inside < 0.3 * legacy.roi.size  # the point: most of the ROI is not traced
-    a, b = centroid(legacy.irradiance), centroid(new.irradiance)
+    assert inside < 0.3 * whole.roi.size  # the point: most of the ROI is not traced
+    a, b = centroid(whole.irradiance), centroid(new.irradiance)
     assert b[2] == pytest.approx(a[2], rel=3e-3)  # flux, within render noise
     assert np.hypot(a[0] - b[0], a[1] - b[1]) < 0.012  # 67² samples: about 0.003 px of noise each
     assert new.irradiance.tobytes() == render_frame(inst, s, spp=4489).irradiance.tobytes()  # seeded
@@ -62,10 +62,10 @@ def test_the_tight_footprint_holds_a_field_edge_spot():
         "gimbal.offset_phi_arcsec=12000",
         "effects.vignetting=false",
     ).render_inputs()
-    legacy = render_frame(inst, dataclasses.replace(s, trace="roi"), spp=400)
-    assert np.hypot(*np.subtract(legacy.spots["main"], inst.camera.c_px)) > 300
-    lit, inside, outside = _lit_outside_footprint(legacy, inst)
-    assert lit > 5 and outside == 0 and inside < 0.3 * legacy.roi.size
+    whole = render_frame(inst, dataclasses.replace(s, trace="roi"), spp=400)
+    assert np.hypot(*np.subtract(whole.spots["main"], inst.camera.c_px)) > 300
+    lit, inside, outside = _lit_outside_footprint(whole, inst)
+    assert lit > 5 and outside == 0 and inside < 0.3 * whole.roi.size
 
 
 def test_a_second_surface_mirror_keeps_its_ghosts():
