@@ -20,6 +20,7 @@ from avubench.bench.config import load_bench
 from avubench.bench.limits import LIMITS, check_count
 from avubench.bench.output.table import Column, Table
 from avubench.bench.studies.dataset import plan_frames, run_dataset
+from tests.words import misworded
 
 #: A small bench: a 64 × 64 CCD about the spot, few samples, one frame per segment.
 TINY = {"camera.width_px": 64, "camera.height_px": 64, "render.spp": 49}
@@ -110,6 +111,9 @@ def test_a_campaign_saved_writes_the_files_and_json_of_the_cli(tmp_path):
     for name in ("frames.csv", "table.toml"):
         assert (tmp_path / "api" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes()
     assert result.to_json()["launches"] == 2 and "<table>" in result._repr_html_()
+    # the paper, the legacy stand, ПО and КЭ (issue 22) in the tables, the notebook view and the report
+    shown = [*map(str, result.tables()), result._repr_html_(), (tmp_path / "api" / "report.html").read_text()]
+    assert misworded("\n".join(shown)) == [] and "paper, instrument 1: α" in shown[0]
 
 
 def test_a_scorecard_saved_writes_the_files_and_json_of_the_cli(tiny_set, tmp_path):

@@ -3,7 +3,8 @@
 The build itself (``python -m sphinx -W -b html docs docs/_build/html``) runs in ``.ci/run``: it
 executes the gallery and checks the regenerated blocks. Here: every page the toctree lists exists
 and every chapter is listed; every example has a title and prints the machine; the marked blocks
-of ``docs/regen.py`` parse, and its comparison ignores only what it says it does.
+of ``docs/regen.py`` parse, and its comparison ignores only what it says it does. The words of
+every page, example, docstring and ``default.toml`` comment keep issue 22's rules (tests/words.py).
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ import sys
 from pathlib import Path
 
 import pytest
+
+from tests.words import misworded
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -129,3 +132,51 @@ def test_the_comparison_ignores_the_machine_line_and_round_off_only():
 def test_command_output_runs_avubench_only():
     with pytest.raises(ValueError, match="avubench command"):
         regen.command_output("rm -rf DIR")
+
+
+#: The folders of the import package (``pyproject.toml``'s package-dir).
+PACKAGE = ("package", "optics", "scenes", "pipeline", "bench")
+
+
+def _docstrings(path: Path) -> str:
+    """Every docstring of a module (the module's, its classes' and functions'), one after another."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    nodes = [
+        tree,
+        *(n for n in ast.walk(tree) if isinstance(n, (ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef))),
+    ]
+    return "\n".join(d for d in map(ast.get_docstring, nodes) if d)
+
+
+#: Text the word check must find (each breaks a rule of tests/words.py) ...
+MISWORDED = (
+    "the seed's protocol", "σ (frames; seed-like)", "as the\nseed writes it", "seed, instrument 1: α",
+    "`bench/seed_table.toml`", "the legacy path", "a legacy frame", "the PO frame", "O → KE",
+    "GSP → PO nominal",
+)  # fmt: skip
+#: ... and text it must leave alone: random seeds, the stand, code names, embedded figures.
+WELL_WORDED = (
+    "--seed S", "the same seed gives the same frames", "seed 20261213", "sensor_seed", "the legacy stand",
+    "the legacy star-simulator stand", "`[legacy]`", "legacy.draws", "legacy_stand", "legacy\nstand",
+    "the ПО frame", "C_KE", "s_PO", "`PO` in code names", "data:image/png;base64,AB+PO/KE==",
+)  # fmt: skip
+
+
+def test_the_word_check_finds_what_issue_22_names():
+    assert [t for t in MISWORDED if not misworded(t)] == []
+    assert [t for t in WELL_WORDED if misworded(t)] == []
+
+
+def test_pages_examples_docstrings_and_default_toml_say_the_paper_and_spell_po_ke_in_cyrillic():
+    texts = {
+        p: p.read_text(encoding="utf-8")
+        for p in [*DOCS.glob("*.md"), *DOCS.glob("*.rst"), ROOT / "README.md", *EXAMPLES.glob("*.py")]
+    }  # an example's comments are the gallery's text
+    texts |= {p: _docstrings(p) for folder in PACKAGE for p in (ROOT / folder).rglob("*.py")}
+    default = (ROOT / "bench" / "default.toml").read_text(encoding="utf-8")
+    texts[ROOT / "bench" / "default.toml"] = "\n".join(
+        line for line in default.splitlines() if line.startswith("#")
+    )
+    assert len(texts) > 100
+    bad = {str(p.relative_to(ROOT)): found for p, t in texts.items() if (found := misworded(t))}
+    assert bad == {}

@@ -14,6 +14,7 @@ from avubench.bench.studies.budget import SOURCES, BudgetResult, _budget_bench, 
 from avubench.bench.studies.launch import instrument_draw, plan_launch
 from avubench.optics.units import to_arcsec
 from tests.bench.conftest import BUDGET_TINY as TINY
+from tests.words import misworded
 
 
 @pytest.fixture
@@ -184,6 +185,7 @@ def test_one_table_serves_the_terminal_and_the_report(budget: BudgetResult) -> N
     assert floor[0] == "none (the floor)" and floor[2] == floor_rms(budget)
     page = html_table(table)
     assert page.count("<tr>") == len(table.rows) + 1 and f"{floor_rms(budget):.3f}" in page
+    assert misworded("\n".join(str(t) for t in budget.tables())) == []  # titles, columns, rows (issue 22)
 
 
 def test_budget_cli_writes_tables_and_report(tmp_path, capsys) -> None:
@@ -198,6 +200,7 @@ def test_budget_cli_writes_tables_and_report(tmp_path, capsys) -> None:
     assert "reading_phi" in (tmp_path / "sensitivities.csv").read_text()
     page = (tmp_path / "budget.html").read_text(encoding="utf-8")
     assert "gimbal attitude (gimbal section), exact solver" in page and "Error budget" in page
+    assert misworded(page) == []  # the paper, the legacy stand, ПО and КЭ (issue 22)
 
 
 def test_budget_cli_refuses_a_one_launch_budget(tmp_path, capsys) -> None:

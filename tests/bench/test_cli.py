@@ -13,6 +13,7 @@ import pytest
 from avubench.bench.cli import main
 from avubench.bench.config import load_bench
 from avubench.optics.forward import predict_spot
+from tests.words import misworded
 
 TRUTH_FIELDS = [
     *("alpha_arcsec", "gamma_arcsec", "beta_f_arcsec", "nominal_A_deg", "nominal_h_deg"),
@@ -119,6 +120,7 @@ def test_demo_renders_measures_and_solves(capsys, tmp_path):
     assert camp["budget"]["protocol"]["frames_per_run"] == 2 * 3 * 3
     page = (tmp_path / "campaign" / "report.html").read_text(encoding="utf-8")
     assert rep["campaign_report"].endswith("report.html") and "Error budget" in page
+    assert misworded(page) == []  # the paper, the legacy stand, ПО and КЭ (issue 22)
 
 
 BAD = [
@@ -262,15 +264,17 @@ def test_sizes_past_the_limits_are_refused_at_once(argv, message, capsys, tmp_pa
 
 
 def test_help_texts_say_the_paper_and_one_default():
-    # Issue 22, words: the source article is "the paper" ("seed" is a random seed's), "legacy" is
-    # the star-simulator stand alone, and centroid-eval --methods names one default.
+    # Issue 22, words (tests/words.py): the source article is "the paper" ("seed" is a random
+    # seed alone), "legacy" is the star-simulator stand alone, ПО and КЭ are spelled in Cyrillic;
+    # in every command's whole --help. And centroid-eval --methods names one default.
     import argparse
 
     from avubench.bench.cli import _parser
 
-    texts = {}
+    texts, pages = {}, {}
 
     def walk(parser, name):
+        pages[name] = parser.format_help()
         for a in parser._actions:
             if isinstance(a, argparse._SubParsersAction):
                 for sub, p in a.choices.items():
@@ -281,7 +285,9 @@ def test_help_texts_say_the_paper_and_one_default():
                 texts[f"{name} {'/'.join(a.option_strings) or a.dest}"] = a.help
 
     walk(_parser(), "avubench")
-    assert "the paper's protocol" in texts["avubench campaign"]
-    assert not [k for k, t in texts.items() if "seed's" in t or "legacy path" in t], texts
+    assert "the paper's protocol" in texts["avubench campaign"] and len(pages) > 15
+    assert "--seed-table" in pages["avubench fit-table"]  # the old flag's name is still said, once
+    assert {k: misworded(t) for k, t in pages.items() if misworded(t)} == {}
+    assert "ПО" in texts["avubench compare"]
     methods = texts["avubench centroid-eval --methods"]
     assert methods.count("default") == 1 and "(default mle)" not in methods

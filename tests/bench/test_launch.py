@@ -14,6 +14,7 @@ from avubench.bench.studies.launch import PAPER_TABLE, launch_statistics, plan_l
 from avubench.optics.forward import predict_spot
 from avubench.optics.solvers import method_error
 from avubench.optics.units import to_arcsec
+from tests.words import misworded
 
 TINY = ["camera.width_px=128", "camera.height_px=128", "campaign.frames_per_segment=3", "render.spp=1369"]
 _NOISE = ("jitter_arcsec", "drift_arcsec_per_s", "sensor_noise_arcsec", "sensor_quantum_arcsec",
@@ -129,6 +130,7 @@ def test_campaign_cli_writes_its_tables(tmp_path, capsys):
     # spot (irradiance, DN), α and γ over time, histograms, the budget's bars
     assert len(parser.srcs) == 6 and all(s.startswith("data:image/png;base64,") for s in parser.srcs)
     assert "paper, instrument 1: α" in text and "0.820" in text and "<script" not in text
+    assert misworded(text) == []  # the paper, the legacy stand, ПО and КЭ (issue 22)
     assert "Error budget" in text and "reading_phi" in text and "autodiff" in text
     assert main(["campaign", "--launches", "0", "--out", str(tmp_path)]) == 2
     # Issue 11, item 9: a campaign without its budget leaves no earlier budget beside its report.

@@ -10,6 +10,7 @@ import pytest
 from avubench.bench.cli import main
 from avubench.bench.config import load_bench
 from avubench.bench.studies.legacy import _small_rotation, nominal_stars, stand_draw, wahba
+from tests.words import misworded
 
 TINY = ["camera.width_px=256", "camera.height_px=256", "legacy.ring_radius_deg=1", "legacy.measurements=2",
         "render.spp=1369"]  # fmt: skip
@@ -51,3 +52,4 @@ def test_compare_writes_both_methods(tmp_path, capsys):
     assert json.loads((tmp_path / "compare.json").read_text())["legacy_stand"]["draws"] == 2
     page = (tmp_path / "compare.html").read_text(encoding="utf-8")
     assert "not observable" in page and page.count("data:image/png;base64,") == 1 and "<script" not in page
+    assert misworded(page) == [] and "ПО" in page  # the paper, the legacy stand, ПО and КЭ (issue 22)
