@@ -73,6 +73,9 @@ def test_bench_show_forms(capsys, tmp_path):
     out = capsys.readouterr().out
     assert "camera.focal_length_mm" in out and "arcsec" in out
     assert "as campaign.sensor_noise_arcsec" in out and "0 ≤ value ≤ 3600 arcsec, or absent" in out
+    # what bench show and default.toml say of each key keeps issue 22's words (tests/words.py)
+    specs = [s for section in load_bench().specs().values() for s in section.values()]
+    assert misworded("\n".join(f"{s.doc}\n{s.note}\n{s.absent}" for s in specs)) == []
 
 
 def test_bench_show_json_holds_no_sentinel(capsys):

@@ -60,6 +60,9 @@ def test_statistics_of_known_rows():
     assert a.within_arcsec == pytest.approx(math.sqrt(2.0))  # each launch: ±1 → sample σ √2
     assert a.between_arcsec == pytest.approx(2.0) and a.bias_arcsec == pytest.approx(1.0)
     assert a.between_ue == pytest.approx(1.0) and st.to_json()["seed_table_ue"] == PAPER_TABLE
+    # the paper's names of the keys beside their older ones (issue 22)
+    assert st.to_json()["paper_table_ue"] == PAPER_TABLE and st.to_json()["paper_like_within"] == "within"
+    assert st.to_json()["seed_like_within"] == "within"
     assert st.to_json()["exact"]["alpha"] == {
         "within_arcsec": a.within_arcsec, "between_arcsec": 2.0, "bias_arcsec": 1.0,
         "within_ue": a.within_arcsec / 2.0, "between_ue": 1.0, "bias_ue": 0.5,
