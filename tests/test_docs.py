@@ -148,11 +148,11 @@ def _docstrings(path: Path) -> str:
     return "\n".join(d for d in map(ast.get_docstring, nodes) if d)
 
 
-#: Text the word check must find (each breaks a rule of tests/words.py) ...
+#: Text the word check must find (each breaks a rule of tests/words.py; "П\u004f": Cyrillic П, Latin O) ...
 MISWORDED = (
     "the seed's protocol", "σ (frames; seed-like)", "as the\nseed writes it", "seed, instrument 1: α",
     "`bench/seed_table.toml`", "the legacy path", "a legacy frame", "the PO frame", "O → KE",
-    "GSP → PO nominal",
+    "GSP → PO nominal", "П\u004f", "\u004bЭ",
 )  # fmt: skip
 #: ... and text it must leave alone: random seeds, the stand, code names, embedded figures.
 WELL_WORDED = (

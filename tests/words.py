@@ -6,7 +6,8 @@
   the ``[legacy]`` section and its keys (``legacy.draws``), ``legacy_stand``; never a render path
   ("the legacy path": ``render.trace = "roi"`` is the region-of-interest path) nor a file format.
 - ПО, КЭ, ГСП, ТГС are spelled in Cyrillic; their Latin spellings live only inside code names
-  (``C_KE``, ``s_PO``, ``C_KE_GSP``, or a name set in backticks).
+  (``C_KE``, ``s_PO``, ``C_KE_GSP``, or a name set in backticks); no word mixes the two alphabets
+  (a Cyrillic П with a Latin O looks like ПО and is not).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ RULES = {
         r"(?<![\w.\[`\"'/])legacy(?![\w.\]`\"'/-])(?![ \n]+(?:star\b|stand\b|\(star))", re.IGNORECASE
     ),
     "ПО, КЭ, ГСП, ТГС in Cyrillic": re.compile(r"(?<![\w`])(?:PO|KE|GSP|TGS)(?![\w`])"),
+    "one alphabet in a word": re.compile(r"[\u0400-\u04ff][A-Za-z]|[A-Za-z][\u0400-\u04ff]"),
 }
 
 
