@@ -156,8 +156,9 @@ MISWORDED = (
 )  # fmt: skip
 #: ... and text it must leave alone: random seeds, the stand, code names, embedded figures.
 WELL_WORDED = (
-    "--seed S", "the same seed gives the same frames", "seed 20261213", "sensor_seed", "the legacy stand",
-    "the legacy star-simulator stand", "`[legacy]`", "legacy.draws", "legacy_stand", "legacy\nstand",
+    "--seed S", "campaign.seed's", "the same seed gives the same frames", "seed 20261213", "sensor_seed",
+    "the legacy stand", "the legacy star-simulator stand", "`[legacy]`", "legacy.draws", "legacy_stand",
+    "legacy\nstand",
     "the ПО frame", "C_KE", "s_PO", "`PO` in code names", "data:image/png;base64,AB+PO/KE==",
 )  # fmt: skip
 

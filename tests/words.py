@@ -1,7 +1,8 @@
 """The project's words in what a user reads (issue 22, "Words"), as one check the tests share.
 
-- The source article is "the paper": "seed" is a random seed's alone, so no "the seed's", "seed-like",
-  "the seed quotes", "seed, instrument 1" (a table row) nor ``bench/seed_table.toml``.
+- The source article is "the paper": "seed" is a random seed alone, so no "the seed's", "seed-like",
+  "the seed quotes", "seed, instrument 1" (a table row) nor ``bench/seed_table.toml``; a key's
+  possessive ("campaign.seed's") is a random seed's.
 - "legacy" is the star-simulator stand alone: "the legacy stand", "the legacy star-simulator stand",
   the ``[legacy]`` section and its keys (``legacy.draws``), ``legacy_stand``; never a render path
   ("the legacy path": ``render.trace = "roi"`` is the region-of-interest path) nor a file format.
@@ -19,7 +20,7 @@ __all__ = ["DATA_URI", "RULES", "misworded"]
 #: What each rule finds, and why it is wrong.
 RULES = {
     "the article is 'the paper'": re.compile(
-        r"\bseed(?:'s\b|s'|-like\b|[ \n]+(?:article|protocol|formula)\b|, instrument\b|_table\.toml)"
+        r"(?<![.\w])seed(?:'s\b|s'|-like\b|[ \n]+(?:article|protocol|formula)\b|, instrument\b|_table\.toml)"
         r"|\bthe[ \n]+seed[ \n]+(?:quotes|gives|says|writes|prints|solves|never|does not|could not"
         r"|is ambiguous)",
         re.IGNORECASE,
