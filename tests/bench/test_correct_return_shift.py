@@ -9,8 +9,8 @@ import math
 
 import pytest
 
-from avubench.bench.cli import main
 from avubench.bench.cli import _parser as cli_parser
+from avubench.bench.cli import main
 from avubench.bench.config import load_bench
 from avubench.optics.forward import predict_spot
 from avubench.pipeline.solve import predicted_return_shift_px
