@@ -327,6 +327,22 @@ class AngleStatistics:
     bias_arcsec: float
     ue_arcsec: float
     within_segment_arcsec: float = math.nan
+    #: The σ's degrees of freedom: frames − launches, launches − 1, segments − launches (NaN: none).
+    within_dof: float = math.nan
+    between_dof: float = math.nan
+    within_segment_dof: float = math.nan
+
+    def ci95_arcsec(self, kind: str) -> list[float] | None:
+        """The 95 % interval of σ ``kind`` (``"within"``, ``"between"``, ``"within_segment"``), arcsec,
+        by χ² with its dof (:func:`avubench.bench.statistics.sigma_ci95`); ``None`` where it has none.
+        The χ² interval takes the frames (segments, launches) as independent draws."""
+        from avubench.bench.statistics import sigma_ci95
+
+        sigma, dof = getattr(self, f"{kind}_arcsec"), getattr(self, f"{kind}_dof")
+        if not (math.isfinite(sigma) and math.isfinite(dof) and dof > 0):
+            return None
+        ci = sigma_ci95(sigma, dof)
+        return [ci.lo, ci.hi]
 
     @property
     def within_segment_ue(self) -> float:
@@ -359,7 +375,21 @@ class AngleStatistics:
             "bias_ue": self.bias_ue,
             "within_segment_arcsec": self.within_segment_arcsec,
             "within_segment_ue": self.within_segment_ue,
+            "within_ci95_arcsec": self.ci95_arcsec("within"),
+            "between_ci95_arcsec": self.ci95_arcsec("between"),
+            "within_segment_ci95_arcsec": self.ci95_arcsec("within_segment"),
+            "within_dof": _dof(self.within_dof),
+            "between_dof": _dof(self.between_dof),
+            "within_segment_dof": _dof(self.within_segment_dof),
         }
+
+
+def _dof(v: float) -> int | None:
+    return int(v) if math.isfinite(v) else None
+
+
+def _interval_text(ci: list[float] | None, ue: float) -> str:
+    return "—" if ci is None else f"[{ci[0] / ue:.3f}, {ci[1] / ue:.3f}]"
 
 
 @dataclass(frozen=True)
@@ -403,6 +433,7 @@ class LaunchStatistics:
             "paper_table_ue": PAPER_TABLE,
             "seed_like_within": "within",
             "paper_like_within": "within",
+            "paper_table_inside": self.paper_table_inside(),
             "launch_means": [m.to_json() for m in self.means],
         }
 
@@ -430,31 +461,62 @@ class LaunchStatistics:
     def table(self) -> Table:
         """σ within a launch, σ launch to launch and bias per solver and angle, beside the paper's, у.е."""
         rows: list[tuple[Any, ...]] = []
+        ue = self.ue_arcsec
         for name in ("paper", "exact"):
             for ang in ("alpha", "gamma"):
                 st = self.solvers[name][ang]
-                rows.append((f"{name} {ang}", st.within_ue, st.within_segment_ue, st.between_ue, st.bias_ue))
+                w, b = (_interval_text(st.ci95_arcsec(k), ue) for k in ("within", "between"))
+                rows.append(
+                    (f"{name} {ang}", st.within_ue, w, st.within_segment_ue, st.between_ue, b, st.bias_ue)
+                )
+        inside = self.paper_table_inside()
         for inst, v in PAPER_TABLE.items():
             for ang, sym in (("alpha", "α"), ("gamma", "γ")):
-                rows.append((f"paper, instrument {inst}: {sym}", v[f"within_{ang}"], math.nan,
-                             v[f"between_{ang}"], math.nan))  # fmt: skip
+                said = {k: {True: "inside exact's", False: "outside exact's", None: "—"}[inside[inst][ang][k]]
+                        for k in ("within", "between")}  # fmt: skip
+                rows.append((f"paper, instrument {inst}: {sym}", v[f"within_{ang}"], said["within"], math.nan,
+                             v[f"between_{ang}"], said["between"], math.nan))  # fmt: skip
+        note = "95 % intervals by χ² with the σ's degrees of freedom (frames, launches taken as independent)."
+        if self.launches < 5:
+            note += f" With {self.launches} launches the launch-to-launch σ is weakly determined."
         return Table.of(
             f"{self.launches} launches, {self.frames} frames (1 у.е. = {self.ue_arcsec:g}″)",
             (
                 "",
                 Column("σ within a launch (frames; paper-like)", "у.е."),
+                Column("its 95 % interval", "у.е."),
                 Column("σ within a launch (segments)", "у.е."),
                 Column("σ launch to launch", "у.е."),
+                Column("its 95 % interval", "у.е."),
                 Column("bias", "у.е."),
             ),
             rows,
+            note=note,
         )
 
+    def paper_table_inside(self) -> dict[str, dict[str, dict[str, bool | None]]]:
+        """Whether each cell of the paper's table lies inside this campaign's 95 % interval of the
+        same σ (exact solver): instrument → angle → ``"within"``/``"between"`` → bool (``None``: no
+        interval)."""
+        out: dict[str, dict[str, dict[str, bool | None]]] = {}
+        for inst, v in PAPER_TABLE.items():
+            out[inst] = {}
+            for ang in ("alpha", "gamma"):
+                st = self.solvers["exact"][ang]
+                cell: dict[str, bool | None] = {}
+                for kind in ("within", "between"):
+                    ci = st.ci95_arcsec(kind)
+                    ref = v[f"{kind}_{ang}"] * self.ue_arcsec
+                    cell[kind] = None if ci is None else bool(ci[0] <= ref <= ci[1])
+                out[inst][ang] = cell
+        return out
 
-def _segment_spread(rows: list[dict[str, Any]], column: str) -> float:
+
+def _segment_spread(rows: list[dict[str, Any]], column: str, with_dof: bool = False) -> Any:
     """The RMS over launches of the sample σ of each launch's segment means of ``column`` (NaN
-    frames left out); NaN with fewer than two segments."""
-    var = []
+    frames left out); NaN with fewer than two segments. With ``with_dof``: and its degrees of
+    freedom, Σ (segments − 1) over the launches (NaN where none)."""
+    var, dof = [], 0
     for k in sorted({_launch_key(r) for r in rows}):
         segs: dict[Any, list[float]] = {}
         for r in rows:
@@ -462,7 +524,9 @@ def _segment_spread(rows: list[dict[str, Any]], column: str) -> float:
                 segs.setdefault(r.get("segment", 0), []).append(r[column])
         if len(segs) > 1:
             var.append(float(np.var([np.mean(v) for v in segs.values()], ddof=1)))
-    return float(np.sqrt(np.mean(var))) if var else math.nan
+            dof += len(segs) - 1
+    spread = float(np.sqrt(np.mean(var))) if var else math.nan
+    return (spread, float(dof) if var else math.nan) if with_dof else spread
 
 
 def launch_statistics(rows: list[dict[str, Any]], ue_arcsec: float) -> LaunchStatistics:
@@ -495,9 +559,14 @@ def launch_statistics(rows: list[dict[str, Any]], ue_arcsec: float) -> LaunchSta
             means = launch_means(rows, f"{name}_{ang}_arcsec")
             between = float(np.std(means, ddof=1)) if len(means) > 1 else math.nan
             bias = float(np.nanmean([np.nanmean(e) for e in err]))
+            spread, spread_dof = _segment_spread(rows, f"{name}_{ang}_arcsec", with_dof=True)
+            within_dof = float(sum(np.isfinite(p).sum() - 1 for p in per))
             stats[ang] = AngleStatistics(
-                within, between, bias, ue_arcsec, _segment_spread(rows, f"{name}_{ang}_arcsec")
-            )
+                within, between, bias, ue_arcsec, spread,
+                within_dof=within_dof if math.isfinite(within) else math.nan,
+                between_dof=float(np.isfinite(means).sum() - 1) if math.isfinite(between) else math.nan,
+                within_segment_dof=spread_dof,
+            )  # fmt: skip
         solvers[name] = stats
     alphas, gammas = launch_means(rows, "exact_alpha_arcsec"), launch_means(rows, "exact_gamma_arcsec")
     means = tuple(

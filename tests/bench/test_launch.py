@@ -10,6 +10,7 @@ import pytest
 
 from avubench.bench.cli import main
 from avubench.bench.config import load_bench
+from avubench.bench.statistics import sigma_ci95
 from avubench.bench.studies.launch import PAPER_TABLE, launch_statistics, plan_launch, run_frame
 from avubench.optics.forward import predict_spot
 from avubench.optics.solvers import method_error
@@ -63,21 +64,30 @@ def test_statistics_of_known_rows():
     # the paper's names of the keys beside their older ones (issue 22)
     assert st.to_json()["paper_table_ue"] == PAPER_TABLE and st.to_json()["paper_like_within"] == "within"
     assert st.to_json()["seed_like_within"] == "within"
+    ci = {k: sigma_ci95(v, dof) for k, v, dof in (("within", a.within_arcsec, 3), ("between", 2.0, 2))}
     assert st.to_json()["exact"]["alpha"] == {
         "within_arcsec": a.within_arcsec, "between_arcsec": 2.0, "bias_arcsec": 1.0,
         "within_ue": a.within_arcsec / 2.0, "between_ue": 1.0, "bias_ue": 0.5,
         "within_segment_arcsec": a.within_arcsec, "within_segment_ue": a.within_arcsec / 2.0,
+        # issue 25: each σ's 95 % interval by χ² with its dof (3 launches of 2 frames, 2 segments)
+        "within_ci95_arcsec": [ci["within"].lo, ci["within"].hi],
+        "between_ci95_arcsec": [ci["between"].lo, ci["between"].hi],
+        "within_segment_ci95_arcsec": [ci["within"].lo, ci["within"].hi],
+        "within_dof": 3, "between_dof": 2, "within_segment_dof": 3,
     }  # fmt: skip
     assert a.within_segment_arcsec == pytest.approx(math.sqrt(2.0))  # one frame a segment: the same
-    # One table for the terminal and the report: the four solver rows, then the paper's.
+    # One table for the terminal and the report: the four solver rows, then the paper's, each σ
+    # with its interval; the paper's cells say whether they lie inside the exact solver's interval.
     table = st.table()
-    assert table.rows[3] == ("exact gamma", 0.0, 0.0, 0.0, 0.0) and table.rows[4][:2] + table.rows[4][
-        3:4
-    ] == (
-        "paper, instrument 1: α",
-        0.82,
-        1.59,
-    )
+    lo, hi = ci["within"].lo / 2.0, ci["within"].hi / 2.0
+    assert table.rows[2][:3] == ("exact alpha", a.within_ue, f"[{lo:.3f}, {hi:.3f}]")
+    assert table.rows[4][0] == "paper, instrument 1: α" and table.rows[4][1] == 0.82
+    assert table.rows[4][2] == ("inside exact's" if lo <= 0.82 <= hi else "outside exact's")
+    assert table.rows[4][4] == 1.59 and "weakly determined" in table.note  # 3 launches
+    inside = st.paper_table_inside()
+    assert inside["1"]["alpha"] == {"within": lo <= 0.82 <= hi, "between": True}  # 1.59 in [0.52, 6.28]
+    assert inside["2"]["gamma"]["within"] is False  # γ's σ is 0 here: its interval is [0, 0]
+    assert st.to_json()["paper_table_inside"] == inside
 
 
 def test_off_design_the_paper_solver_shows_its_method_error_and_the_exact_one_removes_it():
