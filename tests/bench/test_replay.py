@@ -138,8 +138,10 @@ def test_a_saved_campaign_handed_over_as_a_stand_would_replays_to_its_means(save
     tight = [*sets, "--set", "acceptance.alpha_tolerance_arcsec=0.001"]
     assert main(["replay", str(stand), "--out", str(tmp_path / "no"), *tight, "--json"]) == 1
     rep = json.loads((tmp_path / "no" / "replay.json").read_text())
-    assert rep["verdict"] == "fail" and len(rep["reasons"]) == 2
-    assert all("mean α" in r and "tolerance ±0.001″" in r for r in rep["reasons"])
+    # Each launch's mean, then the result α̂ (the simple decision rule), each off by more than 0.001″.
+    assert rep["verdict"] == "fail" and len(rep["reasons"]) == 3 and rep["decision_rule"] == "simple"
+    assert all("mean α" in r and "tolerance ±0.001″" in r for r in rep["reasons"][:2])
+    assert rep["reasons"][2].startswith("α̂ ") and "tolerance ±0.001″" in rep["reasons"][2]
     assert "Verdict: FAIL" in (tmp_path / "no" / "protocol.html").read_text()
 
 
