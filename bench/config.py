@@ -74,6 +74,7 @@ __all__ = [
     "ANGLE_DEG",
     "DEFAULT_BENCH",
     "SECTIONS",
+    "SHIPPED_BENCHES",
     "SMALL_ARCSEC",
     "Acceptance",
     "AcceptanceParams",
@@ -102,14 +103,35 @@ __all__ = [
     "Source",
     "Spec",
     "bench_from_toml",
+    "bench_path",
     "bench_table",
     "default_toml",
     "format_override",
     "load_bench",
     "parse_override",
+    "shipped_benches",
 ]
 
 DEFAULT_BENCH = Path(__file__).with_name("default.toml")
+#: The shipped benches beside the default (``paper-instrument-1`` …), loadable by name.
+SHIPPED_BENCHES = Path(__file__).with_name("benches")
+
+
+def shipped_benches() -> dict[str, Path]:
+    """The shipped benches by name (the file name without ``.toml``): what ``avubench bench list``
+    prints and what a BENCH argument may name instead of a path."""
+    return {p.stem: p for p in sorted(SHIPPED_BENCHES.glob("*.toml"))}
+
+
+def bench_path(path: str | Path) -> Path:
+    """``path`` as a file: itself where it exists (or names a folder, a path, a ``.toml`` file), else
+    the shipped bench of that name (:func:`shipped_benches`)."""
+    p = Path(path)
+    shipped = shipped_benches()
+    if not p.exists() and p.name == str(path) and str(path) in shipped:
+        return shipped[str(path)]
+    return p
+
 
 #: Every section of a bench, in file order: name → section class.
 SECTIONS: dict[str, type] = {**PHYSICAL_SECTIONS, **STUDY_SECTIONS}
@@ -342,8 +364,14 @@ def load_bench(
     data = _defaults()
     origin, written = "default", []
     if path is not None:
-        origin = str(path)
-        written = overlay(data, _read_toml(Path(path)), origin)
+        file = bench_path(path)
+        if not file.exists():
+            names = ", ".join(shipped_benches())
+            raise BenchError(
+                f"cannot read bench file '{path}': No such file or directory (nor a shipped bench: {names})"
+            )
+        origin = str(file)
+        written = overlay(data, _read_toml(file), origin)
     try:
         bench = _from_dict(data, origin, dict.fromkeys(written, FROM_FILE))
     except BenchError as e:

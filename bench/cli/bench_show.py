@@ -20,11 +20,20 @@ def add_parser(sub: Any) -> None:
     show = bench_sub.add_parser("show", help="print the resolved bench")
     add_bench_args(show)
     show.add_argument("--toml", action="store_true", help="print the resolved bench as a TOML file")
+    bench_sub.add_parser("list", help="the shipped benches, which a BENCH argument may name")
 
 
 def run(args: argparse.Namespace) -> int:
     """Print the bench: every key with its value, where it came from, unit, allowed range and meaning
-    (or ``--json``, ``--toml``)."""
+    (or ``--json``, ``--toml``); ``bench list``: the shipped benches' names and what each is."""
+    if args.bench_command == "list":
+        from avubench.bench.config import DEFAULT_BENCH, shipped_benches
+
+        for name, path in {"default": DEFAULT_BENCH, **shipped_benches()}.items():
+            first = next((line[1:].strip() for line in path.read_text(encoding="utf-8").splitlines()
+                          if line.startswith("#")), "")  # fmt: skip
+            print(f"{name:20s} {first}")
+        return 0
     bench = load(args)
     if args.toml:
         sys.stdout.write(bench.to_toml())

@@ -335,3 +335,27 @@ def test_bench_show_lists_each_switch_with_its_parameters():
     # the rest keep the file's order
     rest = [k for k in keys if k not in {p for ps in SWITCHED.values() for p in ps}]
     assert rest == [k for k in specs if k in rest]
+
+
+def test_the_papers_instruments_are_shipped_benches_loaded_by_name(capsys):
+    # Issue 25: benches fitted to the paper's table, installed with the package, named by `bench list`.
+    from avubench.bench.cli import main
+    from avubench.bench.config import shipped_benches
+
+    assert set(shipped_benches()) >= {"paper-instrument-1", "paper-instrument-2"}
+    one = load_bench("paper-instrument-1")
+    assert one.origin.endswith("paper-instrument-1.toml") and one.campaign.sensor_noise_arcsec == 0.0
+    assert one.campaign.wander_alpha_arcsec > 0.5 and one.resolved("campaign.thermal_gamma_arcsec") > 1.5
+    assert load_bench("paper-instrument-2").campaign.wander_gamma_arcsec > 1.0
+    # Only what the fit changed differs from the default bench.
+    default = load_bench().to_dict()
+    changed = {f"{s}.{k}" for s, t in one.to_dict().items() for k, v in t.items() if default[s].get(k) != v}
+    fitted = ("sensor_noise_arcsec", "sensor_noise_psi_arcsec", "wander_alpha_arcsec", "wander_gamma_arcsec",
+              "thermal_arcsec", "thermal_gamma_arcsec")  # fmt: skip
+    assert changed == {f"campaign.{k}" for k in fitted}
+    assert main(["bench", "list"]) == 0
+    listed = capsys.readouterr().out
+    assert "paper-instrument-1" in listed and "The paper's instrument 2" in listed
+    # A name that is neither a file nor a shipped bench: one line naming the shipped ones.
+    with pytest.raises(BenchError, match="nor a shipped bench: paper-instrument-1"):
+        load_bench("paper-instrument-9")
