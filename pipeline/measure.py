@@ -31,6 +31,7 @@ Positions are pixel positions (METHOD.md §7); angles in the reports in arcsecon
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
@@ -65,6 +66,8 @@ class Measurement:
     notes: tuple[str, ...] = ()
     solution: SpotSolution | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    #: Seconds the centroid method's own call took (NaN: it was not called); not in :meth:`to_dict`.
+    method_s: float = field(default=math.nan, compare=False)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready fields."""
@@ -175,10 +178,16 @@ def measure(
         flags.append("saturated")
     noise = max(read, math.sqrt(max(bg.sigma**2 - max(bg.level, 0.0), 0.0))) if inst is not None else bg.sigma
     if isinstance(method, Plugin):
-        c, failure = method.measure(np.asarray(dn, dtype=np.float64), (spot.x, spot.y))
+        whole = np.asarray(dn, dtype=np.float64)
+        t0 = time.perf_counter()
+        c, failure = method.measure(whole, (spot.x, spot.y))
+        method_s = time.perf_counter() - t0
         notes = [*notes, f"method_failed: {failure}"] if failure else notes
     else:
-        c = centroid(Cutout(block, x0, y0, bg.level, noise), method)
+        cutout = Cutout(block, x0, y0, bg.level, noise)
+        t0 = time.perf_counter()
+        c = centroid(cutout, method)
+        method_s = time.perf_counter() - t0
     flags.extend(c.flags)
     solution = None
     if solve and inst is not None and math.isfinite(c.x):
@@ -187,7 +196,8 @@ def measure(
         else:  # a plug-in's answer off the CCD: that frame's failure, nothing to solve
             flags.append("centroid_off_ccd")
     return Measurement(
-        tuple(dict.fromkeys(flags)), bg.level, bg.sigma, len(cands), spot, c, tuple(notes), solution
+        tuple(dict.fromkeys(flags)), bg.level, bg.sigma, len(cands), spot, c, tuple(notes), solution,
+        method_s=method_s,
     )
 
 

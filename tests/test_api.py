@@ -171,7 +171,7 @@ def test_every_study_returns_a_frozen_result_with_its_own_tables():
     from avubench.bench.studies.analysis import MethodErrorStudy, Prediction
     from avubench.bench.studies.budget import BudgetResult
     from avubench.bench.studies.campaign import CampaignResult
-    from avubench.bench.studies.centroid_eval import DatasetEvaluation, SweepEvaluation
+    from avubench.bench.studies.centroid_eval import SweepEvaluation
     from avubench.bench.studies.compare import CompareResult
     from avubench.bench.studies.dataset import DatasetSummary
     from avubench.bench.studies.demo import DemoResult
@@ -185,7 +185,7 @@ def test_every_study_returns_a_frozen_result_with_its_own_tables():
 
     classes = (
         CampaignResult, BudgetResult, CompareResult, SelfcalResult, FitResult, ReplayResult, HistoryResult,
-        Scorecard, DatasetSummary, DatasetEvaluation, SweepEvaluation, DemoResult, RenderResult,
+        Scorecard, DatasetSummary, SweepEvaluation, DemoResult, RenderResult,
         ImageReport, SpotReport, Prediction, MethodErrorStudy,
     )  # fmt: skip
     for cls in classes:

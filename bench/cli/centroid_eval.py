@@ -5,7 +5,14 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from avubench.bench.cli.common import PLUGIN_FORMS, add_bench_args, add_exec_timeout, dump, load
+from avubench.bench.cli.common import (
+    PLUGIN_FORMS,
+    add_bench_args,
+    add_exec_timeout,
+    dump,
+    load,
+    print_or_dump,
+)
 from avubench.pipeline.method_names import METHOD_NAMES
 
 NAME = "centroid-eval"
@@ -39,11 +46,14 @@ def add_parser(sub: Any) -> None:
         nargs="+",
         default=list(METHOD_NAMES),
         metavar="METHOD",
-        help="centroid methods (default: all the built-in ones); each "
-        f"{', '.join(METHOD_NAMES)}, {PLUGIN_FORMS}",
+        help=f"centroid methods, each {', '.join(METHOD_NAMES)} or {PLUGIN_FORMS} (default: all the"
+        " built-in ones)",
     )
     ev.add_argument(
-        "--dataset", metavar="DIR", help="evaluate on the DN frames of a dataset instead of a sweep"
+        "--dataset",
+        metavar="DIR",
+        help="score the methods on the DN frames of a dataset instead of a sweep: the scorecard of"
+        " avubench score (score.json, score_frames.csv, plots, score.html)",
     )
 
 
@@ -60,16 +70,18 @@ def run(args: argparse.Namespace) -> int:
     ]  # each named method must exist, before any work
     with progress_bar(not args.json, transient=True) as progress:
         if args.dataset:
-            result: Any = run_dataset_evaluation(args.dataset, methods, progress)
-        else:
-            result = run_sweep_evaluation(
-                bench, args.sigmas, args.signals, args.phases, args.trials, methods, progress
-            )
+            card = run_dataset_evaluation(args.dataset, methods, progress)
+            card.save(args.out)
+            print_or_dump(card, args.json)  # what avubench score prints
+            return 0
+        result = run_sweep_evaluation(
+            bench, args.sigmas, args.signals, args.phases, args.trials, methods, progress
+        )
     result.save(args.out)
     if args.json:
         dump(result.to_json())
         return 0
     table = result.table()
-    print_table(table if args.dataset else table.with_title(f"{table.title} into {args.out}"))
+    print_table(table.with_title(f"{table.title} into {args.out}"))
     print(f"machine: {result.machine}")
     return 0

@@ -27,13 +27,19 @@ def add_parser(sub: Any) -> None:
     )
     add_bench_args(ds, with_json=True)
     add_max_memory(ds)
-    ds.add_argument("--frames", type=int, default=None, help="spot positions (per sweep combination)")
+    ds.add_argument(
+        "--frames",
+        type=int,
+        default=None,
+        help="spot positions (per sweep combination); with --suite, the first N frames of its plan",
+    )
     ds.add_argument(
         "--suite",
         default=None,
         metavar="NAME",
         help="a named, versioned benchmark suite (nominal, low-snr, defocus-sweep, ghost-and-hot-pixels,"
-        " field-edge, saturation): its bench, frames and sampling; only --seed varies it",
+        " field-edge, saturation): its bench, frames and sampling; only --seed varies it, and --frames N"
+        " renders the first N frames of its plan",
     )
     ds.add_argument("--out", required=True, metavar="DIR", help="the dataset's folder (created if needed)")
     ds.add_argument("--seed", type=int, default=1, help="seed of the plan and of every frame's seed")
@@ -76,14 +82,13 @@ def run(args: argparse.Namespace) -> int:
         from avubench.bench.studies.suites import suite_plan
 
         plan_flags = (
-            ("a bench file", args.bench), ("--set", args.overrides), ("--frames", args.frames is not None),
-            ("--sampling", args.sampling), ("--sweep", args.sweep), ("--dark-frames", args.dark_frames),
+            ("a bench file", args.bench), ("--set", args.overrides), ("--sampling", args.sampling),
+            ("--sweep", args.sweep), ("--dark-frames", args.dark_frames),
         )  # fmt: skip
         mixed = [flag for flag, given in plan_flags if given]
         if mixed:
             raise ValueError(f"--suite fixes the bench and the plan; drop {', '.join(mixed)}")
-        chosen, bench, specs = suite_plan(args.suite, args.seed)
-        suite = chosen.tag(args.seed)
+        _, bench, specs, suite = suite_plan(args.suite, args.seed, args.frames)
     elif args.frames is None:
         raise ValueError("dataset needs --frames N, or a benchmark --suite NAME")
     else:

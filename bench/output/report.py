@@ -141,19 +141,22 @@ def launch_figures(
 
 
 def scorecard_html(
-    table: Table, plots: Sequence[tuple[str, bytes]], dataset: str, suite: dict[str, Any] | None
+    tables: Sequence[Table], plots: Sequence[tuple[str, bytes]], dataset: str, suite: dict[str, Any] | None
 ) -> str:
-    """A scorecard's page (:mod:`avubench.bench.studies.score`): the methods side by side (``table``)
-    and its plots ((file name, PNG bytes) pairs), embedded."""
+    """A scorecard's page (:mod:`avubench.bench.studies.score`): its ``tables`` (the methods side by
+    side, the pairs as a matrix), then its plots ((file name, PNG bytes) pairs), embedded;
+    ``dataset``: the set in words."""
     what = "no suite"
     if suite:
         what = f"benchmark suite {suite['name']} v{suite['version']}, seed {suite['seed']}"
     parts = [
         "<h1>avubench scorecard</h1>",
-        f"<p>{html.escape(dataset)}: {html.escape(what)}. Errors are centroid minus the analytic spot of "
-        "each frame's truth; α, γ: each frame's centroid through the exact solver at its readings; CRB: "
-        "the Cramér–Rao bound of the same frames (Gaussian-equivalent, docs/PIPELINE.md).</p>",
-        html_table(table, "Methods side by side"),
+        f"<p>{html.escape(dataset)}: {html.escape(what)}. Two truths per frame: the centre of its "
+        "noise-free light (the algorithm's own error: light bias, RMS, the Cramér–Rao bound of the frame's "
+        "light and the efficiency CRB/RMS, the pulls, the paired comparisons) and the chief ray's spot (what "
+        "the algorithm and the optics cost the solver: bias, RMS, and α, γ through the exact solver at each "
+        "frame's readings); docs/PIPELINE.md.</p>",
+        *(html_table(t) for t in tables),
     ]
     for name, png in plots:
         parts.append(img_html(Path(name).stem.replace("score_", "").replace("_", " "), data_uri(png)))

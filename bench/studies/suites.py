@@ -5,9 +5,11 @@ default bench (``bench/default.toml``) with the suite's own bench values, its fr
 sampling and sweeps. A suite fixes everything but the seed (default 1) and where the frames
 are rendered (workers, scheduler), so the same suite, version and seed give the same frames
 byte for byte on any machine (:mod:`avubench.bench.studies.dataset`). A bench file, ``--set``,
-``--frames``, ``--sampling``, ``--sweep`` or ``--dark-frames`` beside ``--suite`` is refused:
-the set would no longer be the suite. The set's ``plan.json`` names the suite
-(``{"name", "version", "seed"}``) and ``avubench score`` reports it.
+``--sampling``, ``--sweep`` or ``--dark-frames`` beside ``--suite`` is refused: the set would no
+longer be the suite. ``--frames N`` takes the suite in part: the first N frames of its plan, the
+very frames (the same targets, seeds and bytes) the whole suite begins with. The set's
+``plan.json`` names the suite (``{"name", "version", "seed"}``, and for a part ``"frames": N,
+"plan_frames": M``) and ``avubench score`` reports it ("N of M frames").
 
 A suite's version changes whenever what it renders changes (its values, or a change of the
 renderer or detector that changes its frames); the table below is the current one.
@@ -41,9 +43,13 @@ class Suite:
         """The default bench with the suite's values."""
         return load_bench().with_values(dict(self.values))
 
-    def tag(self, seed: int) -> dict[str, Any]:
-        """What a set records of its suite: ``{"name", "version", "seed"}``."""
-        return {"name": self.name, "version": self.version, "seed": seed}
+    def tag(self, seed: int, frames: int | None = None, plan_frames: int | None = None) -> dict[str, Any]:
+        """What a set records of its suite: ``{"name", "version", "seed"}``, and for the first
+        ``frames`` of the ``plan_frames`` of its plan, those two counts."""
+        tag: dict[str, Any] = {"name": self.name, "version": self.version, "seed": seed}
+        if frames is not None and plan_frames is not None and frames < plan_frames:
+            tag |= {"frames": frames, "plan_frames": plan_frames}
+        return tag
 
 
 #: The suites, by name (module docstring).
@@ -68,10 +74,20 @@ SUITES = {
 }  # fmt: skip
 
 
-def suite_plan(name: str, seed: int = 1) -> tuple[Suite, BenchConfig, list[FrameSpec]]:
-    """The suite ``name``, its bench and its frames for ``seed``; one-line error for a name not known."""
+def suite_plan(
+    name: str, seed: int = 1, frames: int | None = None
+) -> tuple[Suite, BenchConfig, list[FrameSpec], dict[str, Any]]:
+    """The suite ``name``, its bench, its frames for ``seed`` (the first ``frames`` of them, default
+    all) and the tag the set records (:meth:`Suite.tag`); one-line errors for a name not known and
+    for more frames than the plan has."""
     if name not in SUITES:
         raise BenchError(f"unknown suite {name!r}; the suites are {', '.join(SUITES)}")
     suite = SUITES[name]
     bench = suite.bench()
-    return suite, bench, plan_frames(bench, suite.frames, suite.sampling, seed, list(suite.sweeps))
+    specs = plan_frames(bench, suite.frames, suite.sampling, seed, list(suite.sweeps))
+    if frames is not None and not 1 <= frames <= len(specs):
+        raise BenchError(
+            f"--frames {frames}: the suite {name} has {len(specs)} frames; take 1 to {len(specs)}"
+        )
+    part = specs if frames is None else specs[:frames]
+    return suite, bench, part, suite.tag(seed, len(part), len(specs))

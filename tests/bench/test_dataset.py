@@ -207,18 +207,18 @@ def test_centroid_eval_runs_on_a_loaded_set(bench, tmp_path, capsys):
     argv = ["centroid-eval", "--out", str(tmp_path / "eval"), "--dataset", str(tmp_path / "set"),
             "--methods", "com", "mle", "--json"]  # fmt: skip
     assert main(argv) == 0
-    summary = json.loads(capsys.readouterr().out)
+    summary = json.loads(capsys.readouterr().out)  # the scorecard (tests/bench/test_score.py)
     assert summary["frames"] == 2 and set(summary["methods"]) == {"com", "mle"}
-    lines = (tmp_path / "eval" / "centroid_eval_dataset.csv").read_text().splitlines()
+    lines = (tmp_path / "eval" / "score_frames.csv").read_text().splitlines()
     assert len(lines) == 1 + 2 * 2
-    assert summary["methods"]["mle"]["rms_error_px"] < 0.2
+    assert summary["methods"]["mle"]["rms_px"] < 0.2
     # A plug-in beside the built-in ones: its +0.1 px bias in x is in its mean error, by name.
     plugin = "tests.pipeline.plugin_examples:biased"
     argv = ["centroid-eval", "--out", str(tmp_path / "eval2"), "--dataset", str(tmp_path / "set"),
             "--methods", "com", plugin, "--json"]  # fmt: skip
     assert main(argv) == 0
     two = json.loads(capsys.readouterr().out)["methods"]
-    rows = (tmp_path / "eval2" / "centroid_eval_dataset.csv").read_text()
+    rows = (tmp_path / "eval2" / "score_frames.csv").read_text()
     assert set(two) == {"com", plugin} and rows.count(plugin) == 2
 
 

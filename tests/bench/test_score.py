@@ -1,11 +1,14 @@
-"""Scorecards (issue 14): a deliberately biased plug-in scored as such, the frames' Cramér–Rao
-bound checked against the scatter of the maximum-likelihood fit, benchmark suites, and the
-scorecard page in headless Chromium."""
+"""Scorecards (issues 14 and 24): a deliberately biased plug-in scored as such, a results file off
+the chief ray scored with its cost in α and γ, identical methods compared, one form for ``score``
+and ``centroid-eval --dataset``, the frames' Gaussian-equivalent bound checked against the scatter
+of the maximum-likelihood fit, benchmark suites whole and in part, and the scorecard page in
+headless Chromium. (The issue's tests on sets of their own are in ``test_scorecard.py``, slow.)"""
 
 from __future__ import annotations
 
 import csv
 import json
+import math
 
 import numpy as np
 import pytest
@@ -16,7 +19,8 @@ from avubench.bench.studies import suites
 from avubench.bench.studies.dataset import EDGE_MAX_FRACTION, LIT_MIN_FRACTION, _lit, plan_frames, run_dataset
 from avubench.bench.studies.dataset_reader import load_dataset
 from avubench.bench.studies.score import frame_bound
-from avubench.pipeline.measure import measure
+from avubench.optics.forward import predict_spot
+from avubench.pipeline.measure import gimbal_of_truth, measure
 from avubench.scenes.detector import detect_frame
 from tests.bench.test_report_browser import BLUE, CHROMIUM, ORANGE, _colour, _screenshot
 
@@ -47,17 +51,124 @@ def test_a_biased_plug_in_is_scored_with_its_bias_and_its_cost_in_alpha(dataset,
     fair, bias = card["methods"][f"{PLUGINS}:unbiased"], card["methods"][f"{PLUGINS}:biased"]
     assert bias["bias_x_px"] - fair["bias_x_px"] == pytest.approx(0.1, abs=1e-9)
     assert bias["bias_y_px"] == pytest.approx(fair["bias_y_px"], abs=1e-12)
-    assert bias["time_per_frame_s"] > 0 and bias["failures"] == 0 and bias["frames"] == 4
+    assert bias["light_bias_x_px"] - fair["light_bias_x_px"] == pytest.approx(0.1, abs=1e-9)
+    assert 0 < bias["time_per_frame_s"] < bias["pipeline_time_per_frame_s"]
+    assert bias["failures"] == 0 and bias["frames"] == 4 and bias["flagged_frames"] == 0
     # Its cost in α, frame by frame through the exact solver: 0.1 px × 26.8″ per px.
     rows = _frames_csv(out / "score_frames.csv")
     alpha = {m: np.array([float(r["alpha_error_arcsec"]) for r in rows if r["method"] == m])
              for m in (f"{PLUGINS}:unbiased", f"{PLUGINS}:biased")}  # fmt: skip
     cost = alpha[f"{PLUGINS}:biased"] - alpha[f"{PLUGINS}:unbiased"]
     assert cost == pytest.approx(np.full(4, 2.68), abs=0.05)
-    # Every method has its bound on the same frames and its efficiency against it.
+    # Every method has the bound of the same frames' light and its efficiency against it, and the
+    # Gaussian-equivalent bound beside it.
     for s in card["methods"].values():
-        assert 0 < s["crb_rms_px"] < 0.01 and s["efficiency"] == pytest.approx(s["rms_px"] / s["crb_rms_px"])
+        assert 0 < s["crb_rms_px"] < 0.01 and s["efficiency"] == pytest.approx(
+            s["crb_rms_px"] / s["light_rms_px"]
+        )
+        assert 0 < s["crb_gauss_rms_px"] < 0.01
+    assert card["pairs"] and {(p["a"], p["b"]) for p in card["pairs"]} == {
+        ("mle", f"{PLUGINS}:unbiased"),
+        ("mle", f"{PLUGINS}:biased"),
+        (f"{PLUGINS}:unbiased", f"{PLUGINS}:biased"),
+    }
     assert {"score_s_curve.png", "score_error_vs_signal.png", "score.html"} <= {p.name for p in out.iterdir()}
+
+
+def _cost_per_px(ds, i):
+    """∂(α, γ)/∂(spot x, y), arcsec per px, at frame i, from the forward model (not the solver):
+    the spot's response to α and γ inverted."""
+    bench, g = ds.frame_bench(i), gimbal_of_truth(ds.truth(i))
+    m = bench.mounting
+    d = 1.0  # arcsec
+
+    def spot(da, dg):
+        b = bench.with_values({"mounting.alpha_arcsec": m.alpha_arcsec + da, "mounting.gamma_arcsec":
+                               m.gamma_arcsec + dg})  # fmt: skip
+        return np.array(predict_spot(b.geometry(), g, b.camera_model(), b.reticle_m()).spot_px)
+
+    J = np.column_stack([(spot(d, 0) - spot(-d, 0)) / (2 * d), (spot(0, d) - spot(0, -d)) / (2 * d)])
+    return np.linalg.inv(J)
+
+
+def test_a_results_file_off_the_chief_ray_scores_that_bias_and_its_cost_in_alpha_gamma(
+    dataset, tmp_path, capsys
+):
+    # Done when, 1: a results file offset from the chief-ray spot by (dx, dy) scores bias = (dx, dy)
+    # and α, γ means = their cost through the solver (about 26.8″ per px on the default bench).
+    ds = load_dataset(dataset)
+    dx, dy = 0.2, -0.1
+    lines = ["stem,x_px,y_px"] + [f"{ds.truth(i)['stem']},{ds.spot_px(i)[0] + dx!r},{ds.spot_px(i)[1] + dy!r}"
+                                  for i in range(len(ds))]  # fmt: skip
+    (tmp_path / "mine.csv").write_text("\n".join(lines) + "\n")
+    assert main(["score", str(dataset), str(tmp_path / "mine.csv"), "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)["methods"]["mine"]
+    assert s["bias_x_px"] == pytest.approx(dx, abs=1e-9) and s["bias_y_px"] == pytest.approx(dy, abs=1e-9)
+    assert s["bias_x_ci95_px"] == pytest.approx([dx, dx], abs=1e-9)
+    expected = np.mean([_cost_per_px(ds, i) @ (dx, dy) for i in range(len(ds))], axis=0)
+    assert s["alpha_mean_arcsec"] == pytest.approx(expected[0], rel=0.01)
+    assert s["gamma_mean_arcsec"] == pytest.approx(expected[1], rel=0.01)
+    lo, hi = s["alpha_mean_ci95_arcsec"]
+    assert lo <= s["alpha_mean_arcsec"] <= hi
+    # Sign and size: the plate scale halved by the autocollimation, 13 µm / (2 · 50 mm) = 26.8″ per px.
+    scale = math.hypot(s["alpha_mean_arcsec"], s["gamma_mean_arcsec"]) / math.hypot(dx, dy)
+    assert scale == pytest.approx(26.8, rel=0.03)
+    assert s["time_per_frame_s"] is None and s["pipeline_time_per_frame_s"] is None and s["pull_rms"] is None
+
+
+def test_two_identical_results_files_differ_by_exactly_nothing(dataset, tmp_path, capsys):
+    # Done when, 3: two methods that give identical centroids show a difference of exactly 0 and no
+    # significance (p = 1): two identical results files side by side through score.
+    ds = load_dataset(dataset)
+    text = "stem,x_px,y_px\n" + "".join(
+        f"{ds.truth(i)['stem']},{ds.light_px(i)[0] + 0.01},{ds.spot_px(i)[1]}\n" for i in range(len(ds))
+    )
+    for name in ("a.csv", "b.csv"):
+        (tmp_path / name).write_text(text)
+    capsys.readouterr()
+    assert main(["score", str(dataset), str(tmp_path / "a.csv"), str(tmp_path / "b.csv"), "--json"]) == 0
+    [pair] = json.loads(capsys.readouterr().out)["pairs"]
+    assert (pair["a"], pair["b"], pair["mean_difference_px2"], pair["p_value"]) == ("a", "b", 0.0, 1.0)
+    assert (
+        pair["mean_difference_ci95_px2"] == [0.0, 0.0]
+        and pair["significant"] is False
+        and pair["frames"] == 4
+    )
+
+
+def test_score_and_centroid_eval_write_one_form(dataset, tmp_path, capsys):
+    # One form: the same tables, score.json keys, score_frames.csv columns and files from both commands.
+    out = tmp_path / "ev"
+    assert (
+        main(["centroid-eval", "--dataset", str(dataset), "--out", str(out), "--json", "--methods", "mle"])
+        == 0
+    )
+    card = json.loads(capsys.readouterr().out)
+    assert card == json.loads((out / "score.json").read_text())
+    rows = [r for r in _frames_csv(out / "score_frames.csv") if r["method"] == "mle"]
+    lines = ["stem,x_px,y_px,sigma_px"] + [
+        f"{r['stem']},{r['x_px']},{r['y_px']},{r['sigma_x_px']}" for r in rows
+    ]
+    (tmp_path / "mle.csv").write_text("\n".join(lines) + "\n")
+    assert (
+        main(["score", str(dataset), str(tmp_path / "mle.csv"), "--out", str(tmp_path / "sc"), "--json"]) == 0
+    )
+    capsys.readouterr()
+    again = json.loads((tmp_path / "sc" / "score.json").read_text())
+    assert set(again) == set(card) == {"dataset", "suite", "frames", "plan_frames", "methods", "pairs"}
+    mine, theirs = again["methods"]["mle"], card["methods"]["mle"]
+    assert set(mine) == set(theirs)
+    for key in ("light_bias_x_px", "light_rms_px", "bias_y_px", "rms_px", "crb_rms_px", "efficiency",
+                "alpha_mean_arcsec", "gamma_rms_arcsec"):  # fmt: skip
+        assert mine[key] == pytest.approx(theirs[key], rel=1e-9), key
+    assert sorted(p.name for p in (tmp_path / "sc").iterdir()) == sorted(p.name for p in out.iterdir())
+    assert _frames_csv(tmp_path / "sc" / "score_frames.csv")[0].keys() == rows[0].keys()
+    # The printed tables: the same titles from both commands.
+    assert main(["score", str(dataset), str(tmp_path / "mle.csv")]) == 0
+    printed = capsys.readouterr().out
+    assert f"centroids scored on {dataset} (4 of 4 frames), against each frame's light" in printed
+    assert "against the chief ray, through the exact solver" in printed
+    assert not (out / "centroid_eval_dataset.json").exists()
 
 
 def test_the_frame_bound_is_what_the_maximum_likelihood_fit_reaches(dataset):
@@ -81,14 +192,14 @@ def test_the_frame_bound_is_what_the_maximum_likelihood_fit_reaches(dataset):
 
 def test_suites_are_fixed_plans_named_in_the_set_and_in_its_score(dataset, tmp_path, capsys, monkeypatch):
     # A suite's plan depends on its seed alone (every suite is planned in the slow test below).
-    _, bench, edge = suites.suite_plan("field-edge", 2)
+    _, bench, edge, _ = suites.suite_plan("field-edge", 2)
     assert edge == suites.suite_plan("field-edge", 2)[2] != suites.suite_plan("field-edge", 1)[2]
     # field-edge's spots lie on the lit field's rim (the plan's own lit field): lit, but under
     # 30 % of the beam back.
     back = _lit(bench, {}).at(*np.array([s.target_px for s in edge]).T)
     assert np.all((back >= LIT_MIN_FRACTION) & (back < EDGE_MAX_FRACTION))
     # A suite fixes its bench and plan: other plan flags are refused in one line.
-    for extra in (["--frames", "4"], ["--set", "render.spp=49"], ["--sampling", "grid"]):
+    for extra in (["--set", "render.spp=49"], ["--sampling", "grid"]):
         assert main(["dataset", "--suite", "nominal", "--out", str(tmp_path / "x"), *extra]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and "--suite fixes the bench and the plan" in err
@@ -113,13 +224,32 @@ def test_suites_are_fixed_plans_named_in_the_set_and_in_its_score(dataset, tmp_p
     assert card["suite"] == {"name": "tiny", "version": 3, "seed": 5}
     assert card["methods"]["r"]["rms_px"] == 0.0
     assert main(["score", str(tmp_path / "t"), str(tmp_path / "r.csv")]) == 0
-    assert "suite tiny v3" in capsys.readouterr().out
+    assert "suite tiny v3, 2 of 2 frames" in capsys.readouterr().out
+    # The suite in part: its first frame, the very frame the whole suite begins with; the set and its
+    # score say "1 of 2".
+    assert main(["dataset", "--suite", "tiny", "--seed", "5", "--frames", "1", "--workers", "1", "--out",
+                 str(tmp_path / "t1"), "--json"]) == 0  # fmt: skip
+    capsys.readouterr()
+    part = json.loads((tmp_path / "t1" / "plan.json").read_text())
+    assert part["suite"] == {"name": "tiny", "version": 3, "seed": 5, "frames": 1, "plan_frames": 2}
+    one = load_dataset(tmp_path / "t1")
+    assert len(one) == 1 and one.truth(0)["dn_exr_sha256"] == ds.truth(0)["dn_exr_sha256"]
+    assert (
+        main(["score", str(tmp_path / "t1"), str(tmp_path / "r.csv"), "--json"]) == 2
+    )  # frame 1 is not in it
+    assert "frames not in" in capsys.readouterr().err
+    (tmp_path / "r1.csv").write_text("\n".join(lines[:2]) + "\n")
+    assert main(["score", str(tmp_path / "t1"), str(tmp_path / "r1.csv")]) == 0
+    assert "suite tiny v3, 1 of 2 frames" in capsys.readouterr().out
+    assert main(["dataset", "--suite", "tiny", "--frames", "3", "--out", str(tmp_path / "t3")]) == 2
+    assert "the suite tiny has 2 frames" in capsys.readouterr().err
 
 
 @pytest.mark.slow
 def test_every_suite_plans_on_the_shipped_bench():
     for name, suite in suites.SUITES.items():
-        s, bench, specs = suites.suite_plan(name, seed=1)
+        s, bench, specs, tag = suites.suite_plan(name, seed=1)
+        assert tag == {"name": name, "version": s.version, "seed": 1}
         assert s is suite and s.version >= 1 and len(specs) >= 50
         assert bench.to_dict() == s.bench().to_dict()
         assert all(spec.target_px is not None for spec in specs)

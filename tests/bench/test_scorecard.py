@@ -1,0 +1,127 @@
+"""The scorecard of issue 24 on sets of their own (marked slow: each renders its set and the bound
+of every frame's light; ``tests/bench/test_score.py`` holds the fast ones): a known offset scored
+as the light's bias within its interval, paired comparisons on a faint set, and the MLE's
+efficiency against the bound of the default bench's frames.
+
+One small set serves the first: 10 frames on a 64² CCD, the mirror 3 m out (so that the
+returned beam is clipped and the light's centre leaves the chief ray by up to a few tenths of a
+pixel), a faint source (about 5e3 e⁻ in the spot: read noise counts) and no hot pixels (a fixed
+pattern, which a plain centre of mass in its window takes as light).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from avubench.bench.cli import main
+from avubench.bench.config import load_bench
+from avubench.bench.studies.dataset import plan_frames, run_dataset
+from avubench.bench.studies.dataset_reader import load_dataset
+from tests.bench.score_plugins import OFFSET_PX
+
+SHIFTED = ["camera.width_px=64", "camera.height_px=64", "render.spp=49", "mirror.distance_mm=3000",
+           "source.power_nw=0.0002", "sensor_models.hot_pixels=false"]  # fmt: skip
+PLUGINS = "tests.bench.score_plugins"
+pytestmark = pytest.mark.slow
+FRAMES = 10
+
+
+@pytest.fixture(scope="module")
+def shifted(tmp_path_factory):
+    root = tmp_path_factory.mktemp("scorecard") / "set"
+    bench = load_bench(overrides=SHIFTED)
+    run_dataset(bench, root, plan_frames(bench, FRAMES, "random", seed=3), workers=1)
+    return root
+
+
+@pytest.fixture(scope="module")
+def evaluated(shifted, tmp_path_factory):
+    """centroid-eval --dataset of com, mle and the offset centre of mass: (score.json, its folder)."""
+    out = tmp_path_factory.mktemp("scorecard") / "ev"
+    argv = ["centroid-eval", "--dataset", str(shifted), "--out", str(out), "--json", "--methods", "com",
+            "mle", f"{PLUGINS}:offset_com", f"{PLUGINS}:plain_com"]  # fmt: skip
+    assert main(argv) == 0
+    return json.loads((out / "score.json").read_text()), out
+
+
+def _rows(path):
+    with open(path, newline="", encoding="utf-8") as f:
+        return list(csv.DictReader(f))
+
+
+def test_the_set_has_vignetting_shifts(shifted):
+    ds = load_dataset(shifted)
+    shift = np.array([np.subtract(ds.light_px(i), ds.spot_px(i)) for i in range(len(ds))])
+    assert np.abs(shift).max() > 0.1  # light minus chief ray: the return's clipping
+    assert ds.truth(0)["spot_mean_electrons_e"] < 1e4
+
+
+def test_a_known_offset_on_a_centre_of_mass_is_its_light_bias_within_its_interval(evaluated, capsys):
+    # Done when, 1: a plug-in that adds a known offset to a plain centre of mass scores that offset
+    # as light_bias_*_px within its interval.
+    card, out = evaluated
+    capsys.readouterr()
+    moved, plain = card["methods"][f"{PLUGINS}:offset_com"], card["methods"][f"{PLUGINS}:plain_com"]
+    for axis, offset in zip("xy", OFFSET_PX, strict=True):
+        lo, hi = moved[f"light_bias_{axis}_ci95_px"]
+        assert lo < offset < hi, (axis, offset, lo, hi)
+        assert hi - lo < abs(offset)  # an interval that tells the offset from none
+        assert moved[f"light_bias_{axis}_px"] - plain[f"light_bias_{axis}_px"] == pytest.approx(
+            offset, abs=1e-9
+        )
+        # Against the chief ray the same centroids carry the optics' shift too: the two biases differ
+        # by the mean of light minus spot over the frames.
+        rows = [r for r in _rows(out / "score_frames.csv") if r["method"] == f"{PLUGINS}:offset_com"]
+        shift = np.mean([float(r[f"light_{axis}_px"]) - float(r[f"spot_{axis}_px"]) for r in rows])
+        assert moved[f"bias_{axis}_px"] - moved[f"light_bias_{axis}_px"] == pytest.approx(shift, abs=1e-9)
+    assert isinstance(moved["frames"], int) and moved["frames"] == FRAMES and moved["failures"] == 0
+    assert isinstance(moved["flagged_frames"], int)
+    # A plug-in that reports no σ has no pulls; the MLE's σ is near honest.
+    assert moved["pull_rms"] is None and 0.5 < card["methods"]["mle"]["pull_rms"] < 2.0
+    # The method's own call apart from the pipeline's time; both positive, the first the smaller.
+    for s in card["methods"].values():
+        assert 0 < s["time_per_frame_s"] < s["pipeline_time_per_frame_s"]
+        assert s["efficiency"] == pytest.approx(s["crb_rms_px"] / s["light_rms_px"])
+        assert 0 < s["crb_rms_px"] < s["crb_gauss_rms_px"] * 1.5
+
+
+def test_pairs_tell_the_mle_from_the_centre_of_mass_and_identical_methods_apart(evaluated, shifted, tmp_path,
+                                                                                capsys):  # fmt: skip
+    # Done when, 3: p < 0.01 for com against mle on a low-signal set; identical centroids give a
+    # difference of exactly 0 and no significance.
+    card, out = evaluated
+    pairs = {(p["a"], p["b"]): p for p in card["pairs"]}
+    assert len(pairs) == 6  # every two of the four methods
+    p = pairs[("com", "mle")]
+    assert p["frames"] == FRAMES and p["p_value"] < 0.01 and p["significant"]
+    assert p["mean_difference_px2"] > 0  # the mle is the closer
+    # The pipeline's com and the same com as a plug-in: the very same centroids.
+    same = pairs[("com", f"{PLUGINS}:plain_com")]
+    assert same["mean_difference_px2"] == 0.0 and same["mean_difference_ci95_px2"] == [0.0, 0.0]
+    assert same["p_value"] == 1.0 and not same["significant"]
+    # The HTML scorecard shows the pairs as a matrix: a row and a column per method.
+    page = (out / "score.html").read_text()
+    assert "paired comparisons (row minus column" in page and page.count("<th>mle</th>") == 1
+
+
+def test_the_mle_is_efficient_against_the_bound_of_the_default_bench_s_frames(tmp_path, capsys):
+    # Done when, 2: the MLE's efficiency on the default bench's frames is between about 0.9 and 1.1
+    # with the bound of each frame's light: the first 60 frames of the nominal suite (the shipped
+    # bench over its lit field), 120 degrees of freedom, so the RMS's own sampling error is 1/√240 ≈ 6 %.
+    assert main(["dataset", "--suite", "nominal", "--frames", "60", "--workers", "1", "--out",
+                 str(tmp_path / "set"), "--json"]) == 0  # fmt: skip
+    assert main(["centroid-eval", "--dataset", str(tmp_path / "set"), "--out", str(tmp_path / "ev"),
+                 "--methods", "mle", "--json"]) == 0  # fmt: skip
+    capsys.readouterr()
+    card = json.loads((tmp_path / "ev" / "score.json").read_text())
+    assert card["suite"]["plan_frames"] == 100 and card["frames"] == 60 and card["plan_frames"] == 100
+    mle = card["methods"]["mle"]
+    assert mle["failures"] == 0
+    assert 0.9 < mle["efficiency"] < 1.1, mle
+    # The Gaussian-equivalent bound of the same frames lies above it (the spot's sharp edges carry
+    # more information than its equivalent Gaussian).
+    assert mle["crb_gauss_rms_px"] > mle["crb_rms_px"]
