@@ -3,8 +3,10 @@ Score your own centroid algorithm
 =================================
 
 Render a small synthetic dataset (every frame's files, a manifest with its truth), then score a
-centroid algorithm of your own on it beside the pipeline's maximum-likelihood centroid: bias and
-RMS against the truth, the Cramér–Rao bound of the same frames, and what the error costs in α, γ.
+centroid algorithm of your own on it beside the pipeline's maximum-likelihood centroid: bias (with
+its interval) and RMS against the centre of each frame's light, the Cramér–Rao bound of each
+frame's light, what the error costs in α, γ against the chief ray, and the two compared frame by
+frame.
 
 An algorithm is any callable ``fn(frame, hint) -> (x_px, y_px)``: ``frame`` is the whole frame in
 DN (``img[row, col]``, float64), ``hint`` the candidate the pipeline detected, in METHOD.md §7's
@@ -25,8 +27,9 @@ import avubench as ab
 from avubench.bench.output.machine import machine_description
 
 print(machine_description())
-# Vignetting off: the clipped beam's centroid leaves the chief ray by up to 0.07 px across the field
-# (docs/RENDER.md), the same for every algorithm, and would hide what tells them apart.
+# Vignetting off here, so that the two truths (the light's centre, the chief ray) agree: the clipped
+# beam's centroid would leave the chief ray by up to 0.07 px across the field (docs/RENDER.md), the
+# same for every algorithm; the scorecard keeps the two apart anyway (docs/PIPELINE.md).
 bench = ab.load_bench(
     set={"camera.width_px": 128, "camera.height_px": 128, "render.spp": 1369, "effects.vignetting": False}
 )
@@ -45,25 +48,22 @@ def windowed_com(frame: np.ndarray, hint: tuple[float, float], half: int = 6) ->
 
 
 # %%
-# Score it, and the pipeline's own ``mle`` beside it.
+# Score it and the pipeline's own ``mle`` side by side: the tables, and their paired comparison.
 ds = ab.open_dataset(folder)
-mine = ab.score(ds, windowed_com, name="windowed_com")
-mle = ab.score(ds, "mle")
-for card in (mine, mle):
-    print(card.tables()[0])
+card = ab.score(ds, [windowed_com, "mle"])
+for table in card.tables():
+    print(table)
     print()
 
 # %%
-# The error of each frame, x and y, for both. The bound counts the detector's noise only; the
-# render's own noise at this small number of samples per pixel counts in the RMS (docs/PIPELINE.md),
-# so RMS/CRB says as much about the set as about the algorithm.
+# The error of each frame against its light's centre, x and y, for both.
 fig, ax = plt.subplots(figsize=(5, 4.5), layout="constrained")
-for card, marker in ((mine, "o"), (mle, "s")):
-    rows = [r for r in card.rows if not r["failed"]]
-    ax.plot([r["error_x_px"] for r in rows], [r["error_y_px"] for r in rows], marker, label=rows[0]["method"])
+for name, marker in (("windowed_com", "o"), ("mle", "s")):
+    rows = [r for r in card.rows if not r["failed"] and r["method"] == name]
+    ax.plot([r["light_error_x_px"] for r in rows], [r["light_error_y_px"] for r in rows], marker, label=name)
 ax.axhline(0, color="k", lw=0.5)
 ax.axvline(0, color="k", lw=0.5)
-ax.set(xlabel="error in x_px, px", ylabel="error in y_px, px", title="centroid minus truth, per frame")
+ax.set(xlabel="error in x_px, px", ylabel="error in y_px, px", title="centroid minus the light's centre")
 ax.set_aspect("equal", "datalim")
 ax.legend()
 plt.show()

@@ -650,8 +650,10 @@ def score(
     *,
     name: str | None = None,
 ) -> Scorecard:
-    """Centroids scored against a dataset's truth: failures, bias and RMS (px), the Cramér–Rao bound
-    of the same frames and the efficiency against it, and the α, γ RMS each centroid costs.
+    """Centroids scored against a dataset's two truths: against the centre of each frame's light,
+    bias with its interval, RMS, the Cramér–Rao bound of each frame's light and the efficiency
+    against it; against the chief ray, bias, RMS and the α, γ each centroid costs; failures, and
+    every two methods compared frame by frame (docs/PIPELINE.md).
 
     Parameters
     ----------
@@ -660,7 +662,8 @@ def score(
     results
         A results CSV path (``stem,x_px,y_px[,sigma_px]``), a mapping ``stem → (x_px, y_px[,
         sigma_px])`` (a frame missing is a failure), or a centroid method (a name, a callable
-        ``fn(frame, hint)``, a plug-in), run on every DN frame.
+        ``fn(frame, hint)``, a plug-in), run on every DN frame; or a list of them, scored side by
+        side (``.pairs``).
     name
         The method's name in the scorecard (default the file's stem, ``"results"``, or the method's).
 

@@ -195,9 +195,9 @@ def measure(
             solution = solve_spot(inst, (c.x, c.y), gimbal=gimbal)
         else:  # a plug-in's answer off the CCD: that frame's failure, nothing to solve
             flags.append("centroid_off_ccd")
+    unique = tuple(dict.fromkeys(flags))
     return Measurement(
-        tuple(dict.fromkeys(flags)), bg.level, bg.sigma, len(cands), spot, c, tuple(notes), solution,
-        method_s=method_s,
+        unique, bg.level, bg.sigma, len(cands), spot, c, tuple(notes), solution, method_s=method_s
     )
 
 
