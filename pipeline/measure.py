@@ -17,7 +17,7 @@
    ``cutout_capped`` (the candidate was larger than any spot, so its cutout was cut to
    ``2·max_half_px + 1`` pixels about it: a sign that the detection threshold failed);
 5. the centroid (:mod:`pipeline.centroids`);
-6. with an instrument: the mirror normal in the PO frame, φ_PZS, ψ_PZS and α, γ by both
+6. with an instrument: the mirror normal in the ПО frame, φ_PZS, ψ_PZS and α, γ by both
    solvers (:func:`avubench.pipeline.solve.solve_spot`), at the gimbal readings given (those of
    the frame's truth record when it has one); a centroid off the CCD (a plug-in's) is flagged
    ``centroid_off_ccd`` and not solved.
@@ -48,7 +48,7 @@ from avubench.pipeline.detect import Candidate, choose_spot, find_candidates
 from avubench.pipeline.frame import DnScale, Frame, integer_dn
 from avubench.pipeline.images import MAX_ABS_PIXEL
 from avubench.pipeline.plugins import Plugin
-from avubench.pipeline.solve import SpotSolution, solve_spot
+from avubench.pipeline.solve import SpotSolution, predicted_return_shift_px, solve_spot
 
 __all__ = ["Measurement", "dn_scale", "known_spot", "measure", "to_counts"]
 
@@ -144,10 +144,14 @@ def measure(
     k_sigma: float = 5.0,
     solve: bool = True,
     max_half_px: int = 64,
+    correct_return_shift: bool = False,
 ) -> Measurement:
     """Run the pipeline on a frame ``dn[row, col]`` (module docstring).
 
-    With ``solve = False`` the instrument only converts DN to counts: no α, γ are solved.
+    With ``solve = False`` the instrument only converts DN to counts: no α, γ are solved. With
+    ``correct_return_shift`` the return shift the known geometry predicts is taken off the centroid
+    before solving (:func:`avubench.pipeline.solve.solve_spot`); where none can be predicted (nothing
+    comes back at these readings) the frame is flagged ``return_shift_unpredictable`` and not solved.
     ``method`` is a built-in centroid's name or a :class:`~avubench.pipeline.plugins.Plugin`, which
     is handed the whole frame in DN and the detected candidate's position.
     """
@@ -191,10 +195,12 @@ def measure(
     flags.extend(c.flags)
     solution = None
     if solve and inst is not None and math.isfinite(c.x):
-        if inst.camera.in_frame((c.x, c.y)):
-            solution = solve_spot(inst, (c.x, c.y), gimbal=gimbal)
-        else:  # a plug-in's answer off the CCD: that frame's failure, nothing to solve
+        if not inst.camera.in_frame((c.x, c.y)):
             flags.append("centroid_off_ccd")
+        elif correct_return_shift and not all(map(math.isfinite, predicted_return_shift_px(inst, gimbal))):
+            flags.append("return_shift_unpredictable")
+        else:
+            solution = solve_spot(inst, (c.x, c.y), gimbal=gimbal, correct_return_shift=correct_return_shift)
     unique = tuple(dict.fromkeys(flags))
     return Measurement(
         unique, bg.level, bg.sigma, len(cands), spot, c, tuple(notes), solution, method_s=method_s

@@ -4,7 +4,7 @@
 Two ways of applying it. The render's own (:func:`airy_deviations`): each traced sample's CCD
 position is moved by a deviation drawn from the Airy pattern, ``r`` from the inverse of its
 encircled energy ``EE(v) = 1 − J₀(v)² − J₁(v)²``, untruncated, so sub-pixel positions and the
-wings' flux are kept exactly. The legacy one (``render.trace = "roi"``): the geometric
+wings' flux are kept exactly. The region-of-interest path's (``render.trace = "roi"``): the geometric
 irradiance is rendered on pixels split ``k × k`` and convolved with the Airy point-spread
 function of the pupil, ``[2 J₁(v)/v]²`` with ``v = π D r / (λ z_i)`` (pupil diameter D, image
 distance ``z_i``, radius ``r`` on the CCD), integrated over each fine pixel; then the fine
@@ -19,7 +19,6 @@ import functools
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.signal import fftconvolve
 from scipy.special import j0, j1
 
 __all__ = [
@@ -66,6 +65,9 @@ def bin_pixels(fine: NDArray[np.floating], k: int) -> NDArray[np.float64]:
 def diffract(fine: NDArray[np.floating], kernel: NDArray[np.float64]) -> NDArray[np.float64]:
     """``fine`` convolved with ``kernel`` (same size, zero outside): light diffracted out of the
     block is lost, so the block should reach a few Airy radii beyond the spot."""
+    # Imported here: scipy.signal takes seconds to import, and only this render path needs it.
+    from scipy.signal import fftconvolve
+
     # An FFT's round-off leaves tiny negative values where there is no light: clip them.
     return np.maximum(fftconvolve(np.asarray(fine, dtype=np.float64), kernel, mode="same"), 0.0)
 

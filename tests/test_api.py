@@ -20,6 +20,7 @@ from avubench.bench.config import load_bench
 from avubench.bench.limits import LIMITS, check_count
 from avubench.bench.output.table import Column, Table
 from avubench.bench.studies.dataset import plan_frames, run_dataset
+from tests.words import misworded
 
 #: A small bench: a 64 × 64 CCD about the spot, few samples, one frame per segment.
 TINY = {"camera.width_px": 64, "camera.height_px": 64, "render.spp": 49}
@@ -110,6 +111,9 @@ def test_a_campaign_saved_writes_the_files_and_json_of_the_cli(tmp_path):
     for name in ("frames.csv", "table.toml"):
         assert (tmp_path / "api" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes()
     assert result.to_json()["launches"] == 2 and "<table>" in result._repr_html_()
+    # the paper, the legacy stand, ПО and КЭ (issue 22) in the tables, the notebook view and the report
+    shown = [*map(str, result.tables()), result._repr_html_(), (tmp_path / "api" / "report.html").read_text()]
+    assert misworded("\n".join(shown)) == [] and "paper, instrument 1: α" in shown[0]
 
 
 def test_a_scorecard_saved_writes_the_files_and_json_of_the_cli(tiny_set, tmp_path):
@@ -211,3 +215,19 @@ def test_predict_and_solve_give_the_cli_s_json_and_tables(capsys):
     assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(rep.to_json()))
     table = rep.tables()[1]
     assert table.headers == ("quantity", "paper", "exact") and "alpha_arcsec" in [r[0] for r in table.rows]
+
+
+def test_a_campaign_renders_each_frame_once_and_previews_its_first(monkeypatch):
+    # The report's previews come from the render the first row was measured on, not a second one.
+    import avubench.scenes.render as render_module
+
+    calls = []
+    real = render_module.render_frame
+    monkeypatch.setattr(render_module, "render_frame", lambda *a, **k: calls.append(1) or real(*a, **k))
+    result = ab.campaign(load_bench().with_values({**TINY, **CAMPAIGN}), 2)
+    assert len(calls) == len(result.rows) == result.statistics.frames
+    assert [t for t, _ in result.previews] == [
+        "rendered irradiance (first frame; green cross: analytic spot)",
+        "DN frame, as the detector reads it (first frame; green cross: analytic spot)",
+    ]
+    assert all(png.startswith(b"\x89PNG") for _, png in result.previews)

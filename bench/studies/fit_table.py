@@ -2,7 +2,7 @@
 
 A table (TOML: ``ue_arcsec``, optional ``launches`` and ``frames_per_launch``, one
 ``[[instrument]]`` per instrument with ``name``, ``within_alpha``, ``within_gamma``,
-``between_alpha``, ``between_gamma`` in у.е.) is the seed's kind of result: σ within a launch
+``between_alpha``, ``between_gamma`` in у.е.) is the paper's kind of result: σ within a launch
 (frame level) and from launch to launch, exact solver. For each instrument, the magnitudes of
 the :data:`FIT_SOURCES` named (bench keys, arcsec) are fitted to it by a variance model
 
@@ -41,7 +41,6 @@ from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.result import Result
 from avubench.bench.output.table import Table
 from avubench.bench.studies.cluster import Tasks
-from avubench.bench.studies.launch import LaunchStatistics
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -52,19 +51,18 @@ __all__ = [
     "CELLS",
     "DEFAULT_SOURCES",
     "FIT_SOURCES",
-    "SEED_TABLE_FILE",
+    "PAPER_TABLE_FILE",
     "FitResult",
     "InstrumentFit",
     "MeasuredTable",
     "fit_instrument",
-    "measured_table_toml",
     "read_table",
     "run_fit_table",
 ]
 
 CELLS = ("within_alpha", "within_gamma", "between_alpha", "between_gamma")
-#: The seed's own table, shipped with the package.
-SEED_TABLE_FILE = Path(__file__).parents[1] / "seed_table.toml"
+#: The paper's own table, shipped with the package.
+PAPER_TABLE_FILE = Path(__file__).parents[1] / "paper_table.toml"
 #: The sources fit-table can fit, bench key → meaning.
 FIT_SOURCES = {
     "campaign.sensor_noise_arcsec": (
@@ -88,27 +86,6 @@ class MeasuredTable:
     launches: int
     frames_per_launch: int
     instruments: tuple[tuple[str, dict[str, float]], ...]
-
-
-def measured_table_toml(stats: LaunchStatistics, frames_per_launch: int, name: str = "campaign") -> str:
-    """A campaign's measured σ table (exact solver, у.е.) in this module's input format (``table.toml``):
-    ``ue_arcsec``, the protocol's counts, one ``[[instrument]]``; the segment-level σ within a
-    launch beside it (``within_segment_*``, which :func:`read_table` does not read)."""
-    ex = stats["exact"]
-    lines = [
-        "# avubench campaign: the measured σ table, exact solver, у.е. (avubench fit-table reads it)",
-        f"ue_arcsec = {stats.ue_arcsec!r}",
-        f"launches = {stats.launches}",
-        f"frames_per_launch = {frames_per_launch}",
-        "",
-        "[[instrument]]",
-        f'name = "{name}"',
-    ]
-    for kind in ("within", "between", "within_segment"):
-        for ang in ("alpha", "gamma"):
-            v = getattr(ex[ang], f"{kind}_ue")
-            lines.append(f"{kind}_{ang} = {v!r}" if v == v else f"# {kind}_{ang}: not defined here")
-    return "\n".join(lines) + "\n"
 
 
 def read_table(path: str | Path) -> MeasuredTable:

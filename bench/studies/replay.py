@@ -49,6 +49,12 @@ from avubench.bench.studies.launch_folder import (
     LaunchRow,
     read_launch_rows,
 )
+from avubench.bench.studies.uncertainty import (
+    MountingResult,
+    mounting_results,
+    uncertainty_json,
+    uncertainty_tables,
+)
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.units import to_arcsec
 from avubench.pipeline.images import ImageError, RawLayout, load_image
@@ -108,6 +114,9 @@ class ReplayResult(Result):
     acceptance_source: dict[str, Any] = field(default_factory=dict)
     #: When the replay ran (ISO 8601, UTC): the test date where ``acceptance.test_date`` is empty.
     replayed_at: str = field(default_factory=_now)
+    #: α̂, γ̂ with their GUM uncertainty by solver, Type B from the user's bench
+    #: (:mod:`avubench.bench.studies.uncertainty`).
+    results: dict[str, MountingResult] = field(default_factory=dict)
 
     @property
     def flagged_launches(self) -> list[dict[str, Any]]:
@@ -118,7 +127,8 @@ class ReplayResult(Result):
     def to_json(self) -> dict[str, Any]:
         """``replay.json``: the campaign's keys, then the verdict, rows, inputs and instrument."""
         acc = self.bench.acceptance
-        out = {**self.statistics.to_json(), "machine": self.machine, **self.verdict.to_json()}
+        out = {**self.statistics.to_json(), **uncertainty_json(self.results), "machine": self.machine}
+        out |= self.verdict.to_json()
         out |= {
             "rows_read": len(self.rows) + len(self.bad_rows),
             "excluded_rows": len(self.bad_rows),
@@ -138,7 +148,7 @@ class ReplayResult(Result):
 
     def tables(self) -> list[Table]:
         """The statistics, the launch means, the rows left out (if any) and the simulated campaign's."""
-        out = [self.statistics.table(), self.means_table()]
+        out = [self.statistics.table(), *uncertainty_tables(self.results), self.means_table()]
         if self.bad_rows:
             out.append(self.bad_rows_table())
         if self.simulated is not None:
@@ -193,7 +203,8 @@ class ReplayResult(Result):
         """The replay's plots (title, PNG data URI): the campaign's (against the reference), and with a
         simulation the within-launch residuals (frame minus its launch's mean, exact solver) measured
         beside simulated."""
-        from avubench.bench.output.report import figure_uri, launch_figures, pyplot
+        from avubench.bench.output.report import figure_uri, pyplot
+        from avubench.bench.studies.launch_plots import launch_figures
 
         figs = launch_figures(self.rows, "reference", "reference")
         if self.simulated is None:
@@ -228,6 +239,7 @@ class ReplayResult(Result):
             f"{len(self.bad_rows)} left out; bias: against the reference of [acceptance]; "
             f"1 у.е. = {stats.ue_arcsec:g}″; machine: {html.escape(self.machine)}</p>",
             self.verdict.html(),
+            *(html_table(t) for t in uncertainty_tables(self.results)),
             html_table(stats.table(), "Stability, у.е."),
             html_table(self.means_table()),
         ]
@@ -254,6 +266,7 @@ class ReplayResult(Result):
             f"Date: {html.escape(date)}. Operator: {html.escape(acc.operator or '—')}. "
             f"Machine: {html.escape(self.machine)}.</p>",
             self.verdict.html(),
+            *(html_table(t) for t in uncertainty_tables(self.results)),
             html_table(self.acceptance_table(), "Acceptance criteria (exact solver)"),
             html_table(self.instrument_table(), "Instrument (what the stand knows)"),
             html_table(self.inputs_table(), "Inputs"),
@@ -395,6 +408,7 @@ def measure_row(
     def bad(reason: str, detail: str) -> BadRow:
         return BadRow(row.line, str(row.launch), reason, detail)
 
+    shift_off = bench.pipeline.correct_return_shift
     off = _reading_offset_arcsec(row.readings, bench.design_gimbal())
     top = bench.replay.max_reading_offset_arcsec
     if off > top:
@@ -421,7 +435,7 @@ def measure_row(
                 "unreadable_image",
                 f"{row.frame}: {img.data.shape[1]}×{img.data.shape[0]} px, the camera is {w}×{h}",
             )
-        meas = measure(img.data, known, method, expected)
+        meas = measure(img.data, known, method, expected, correct_return_shift=shift_off)
         flags = ",".join(meas.flags)
         if meas.solution is None or meas.centroid is None:
             return bad("no_spot", f"no spot measured (flags: {flags or 'none'})")
@@ -430,7 +444,7 @@ def measure_row(
     else:
         assert row.spot_px is not None
         try:
-            sol = solve_spot(known, row.spot_px)
+            sol = solve_spot(known, row.spot_px, correct_return_shift=shift_off)
         except ValueError as e:
             return bad("no_spot", str(e))
         spot = row.spot_px
@@ -544,7 +558,8 @@ def run_replay(
     counts = Counter(r["launch"] for r in rows)
     good = {k: counts.get(k, 0) for k in sorted({r.launch for r in parsed if isinstance(r, LaunchRow)})}
     stats = launch_statistics(rows, bench.campaign.ue_arcsec)
-    verdict = judge(stats, good, bench.acceptance)
+    results = mounting_results(rows, bench)
+    verdict = judge(stats, good, bench.acceptance, results["exact"])
     inputs = {LAUNCH_CSV: sha256_of(src / LAUNCH_CSV)}
     if Path(bench.origin).is_file():
         inputs[Path(bench.origin).name] = sha256_of(bench.origin)
@@ -567,4 +582,5 @@ def run_replay(
         machine_description(),
         sim,
         acceptance_source=acceptance_source or {},
+        results=results,
     )

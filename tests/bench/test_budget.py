@@ -14,6 +14,7 @@ from avubench.bench.studies.budget import SOURCES, BudgetResult, _budget_bench, 
 from avubench.bench.studies.launch import instrument_draw, plan_launch
 from avubench.optics.units import to_arcsec
 from tests.bench.conftest import BUDGET_TINY as TINY
+from tests.words import misworded
 
 
 @pytest.fixture
@@ -70,7 +71,9 @@ def test_a_source_whose_values_all_resolve_to_zero_is_not_run(shared, per_axis, 
 
 def test_budget_runs_each_source_that_is_on(budget: BudgetResult) -> None:
     names = [e.source for e in budget.sources]
-    assert names[0] == "floor" and names[-1] == "all" and len(names) == len(SOURCES) + 2
+    # Every source, the floor and all together, and vignetting once more with the pipeline's other choice.
+    assert names[0] == "floor" and names[-1] == "all" and len(names) == len(SOURCES) + 3
+    assert names[names.index("optics_vignetting") + 1] == "optics_vignetting_corrected"
     wander = budget.entry("wander")
     assert not wander.run and wander.note == "off in this bench"  # σ 0 in the default bench
     assert budget.protocol.frames_per_run == 2 * 3 * 2
@@ -93,7 +96,7 @@ def test_budget_runs_each_source_that_is_on(budget: BudgetResult) -> None:
         diff = [p[f"exact_{ang}_error_arcsec"] - f[f"exact_{ang}_error_arcsec"]
                 for p, f in zip(_run(budget, "passport"), _run(budget, "floor"), strict=True)]  # fmt: skip
         assert np.mean(diff) == pytest.approx(-d, abs=0.02), ang
-    assert budget.protocol.runs == len(SOURCES) + 2 - len(off)
+    assert budget.protocol.runs == len(SOURCES) + 3 - len(off)
     floor = budget.entry("floor")
     assert floor.contribution_arcsec["exact"]["alpha"] == 0.0
     # Every frame was measured, and none saturated: the floor's brighter spot (no vignetting, a
@@ -107,6 +110,20 @@ def test_budget_runs_each_source_that_is_on(budget: BudgetResult) -> None:
     # (METHOD.md §6), far above the exact solver's floor there.
     paper, exact = floor.summary["paper"]["alpha"].rms_arcsec, floor.summary["exact"]["alpha"].rms_arcsec
     assert 0.05 < paper < 2.0 and paper > 2 * exact
+
+
+def test_the_vignetting_row_with_the_return_shift_taken_off_costs_less(budget: BudgetResult) -> None:
+    # At the segments' 300″ offsets the clipped return is off the chief ray by ~0.01 px (~0.3″);
+    # the shift the known geometry predicts, taken off, leaves its prediction's error (~0.07″).
+    plain, fixed = budget.entry("optics_vignetting"), budget.entry("optics_vignetting_corrected")
+    assert fixed.settings == {"effects.vignetting": True, "pipeline.correct_return_shift": True}
+    assert "pipeline.correct_return_shift" not in plain.settings
+    for ang in ("alpha", "gamma"):
+        assert plain.contribution_arcsec["exact"][ang] > 0.15
+        assert fixed.contribution_arcsec["exact"][ang] < 0.5 * plain.contribution_arcsec["exact"][ang], ang
+    # The floor (no vignetting) takes nothing off even where the bench asks for it: nothing to take off.
+    asks = load_bench(overrides=[*TINY, "pipeline.correct_return_shift=true"])
+    assert not _budget_bench(asks, ()).pipeline.correct_return_shift
 
 
 def test_sensor_noise_contribution_is_the_sensitivities_times_the_drawn_noise(budget: BudgetResult) -> None:
@@ -166,7 +183,22 @@ def test_tables_are_flat(budget: BudgetResult) -> None:
     assert all(math.isfinite(r["d_alpha_finite_difference_arcsec_per_unit"]) for r in sens)
     # The JSON form keeps its keys: a run's summary, a skipped source's note.
     js = budget.to_json()
-    assert set(js) == {"protocol", "sources", "floor_plus_sources_rss_arcsec", "sensitivities"}
+    keys = {"protocol", "sources", "combined_arcsec", "floor_plus_sources_rss_arcsec", "additivity"}
+    assert set(js) == keys | {"sensitivities"}
+    # The combination is all together; the sum of the parts stands beside it, labelled, with the gap.
+    assert js["combined_arcsec"]["exact"]["alpha"] == budget.entry("all").summary["exact"]["alpha"].rms_arcsec
+    gap = js["additivity"]["exact"]["gamma"]
+    assert gap["difference_arcsec"] == gap["all_together_rms_arcsec"] - gap["sum_of_parts_arcsec"]
+    labels = [r[0] for r in budget.table().rows]
+    assert (
+        labels[-1].endswith("not the combination")
+        and "The combined figure is all together" in budget.table().note
+    )
+    # A source fixed per instrument says so, and shows its σ (the linear one) beside its one draw.
+    passport = next(e for e in js["sources"] if e["source"] == "passport")
+    assert passport["fixed_per_instrument"] and passport["linear_sigma_arcsec"]["exact"]["alpha"] > 1.0
+    assert not next(e for e in js["sources"] if e["source"] == "flicker")["fixed_per_instrument"]
+    assert any(lab.startswith("mirror passport error") and "its σ, linear" in lab for lab in labels)
     assert js["sources"][0]["summary"]["exact"]["alpha"]["rms_arcsec"] == floor_rms(budget)
     assert next(e for e in js["sources"] if not e["run"])["note"] == "off in this bench"
 
@@ -184,6 +216,7 @@ def test_one_table_serves_the_terminal_and_the_report(budget: BudgetResult) -> N
     assert floor[0] == "none (the floor)" and floor[2] == floor_rms(budget)
     page = html_table(table)
     assert page.count("<tr>") == len(table.rows) + 1 and f"{floor_rms(budget):.3f}" in page
+    assert misworded("\n".join(str(t) for t in budget.tables())) == []  # titles, columns, rows (issue 22)
 
 
 def test_budget_cli_writes_tables_and_report(tmp_path, capsys) -> None:
@@ -198,6 +231,7 @@ def test_budget_cli_writes_tables_and_report(tmp_path, capsys) -> None:
     assert "reading_phi" in (tmp_path / "sensitivities.csv").read_text()
     page = (tmp_path / "budget.html").read_text(encoding="utf-8")
     assert "gimbal attitude (gimbal section), exact solver" in page and "Error budget" in page
+    assert misworded(page) == []  # the paper, the legacy stand, ПО and КЭ (issue 22)
 
 
 def test_budget_cli_refuses_a_one_launch_budget(tmp_path, capsys) -> None:
