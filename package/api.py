@@ -562,7 +562,7 @@ def dataset(
     out: str | Path,
     *,
     frames: int,
-    seed: int = 1,
+    seed: int | None = None,
     sampling: str = "grid",
     sweeps: Sequence[str] = (),
     dark_frames: bool = False,
@@ -583,7 +583,8 @@ def dataset(
     frames
         Spot positions per sweep combination.
     seed
-        The plan's seed and every frame's.
+        The plan's seed and every frame's (default 1); not with ``sampling="campaign"``, whose frames'
+        seeds are the launches' (``campaign.seed``).
     sampling
         ``grid``, ``random``, ``lhs``, ``edge`` or ``campaign`` (the frames of the paper's launches).
     sweeps

@@ -20,7 +20,26 @@ MEMORY_SHARE = 0.5
 
 
 class MemoryLimitError(ValueError):
-    """A job estimated to need more memory than it may take; its message is one line."""
+    """A job estimated to need more memory than it may take; its message is one line.
+
+    ``what`` names the job, ``need_bytes`` its estimate, ``limit_bytes`` the limit, ``given`` whether
+    the caller set it (``max_memory``). The message names what to change in this layer's terms
+    (a smaller camera or ROI, a larger ``max_memory``); a front end words it in its own with
+    :meth:`said` (the CLI: ``--max-memory``, ``--spp``)."""
+
+    def __init__(self, what: str, need_bytes: float, limit_bytes: int, given: bool) -> None:
+        self.what, self.need_bytes, self.limit_bytes, self.given = what, need_bytes, limit_bytes, given
+        super().__init__(self.said("max_memory", "use a smaller camera or ROI, or a larger max_memory"))
+
+    def said(self, limit_name: str, remedy: str) -> str:
+        """The message with the limit called ``limit_name`` (where the caller set it) and ``remedy``."""
+        whose = (
+            limit_name
+            if self.given
+            else f"{MEMORY_SHARE:.0%} of this machine's {_gib(machine_memory_bytes())}"
+        )
+        need, limit = _gib(self.need_bytes), _gib(self.limit_bytes)
+        return f"{self.what} needs about {need}, more than the {limit} allowed ({whose}); {remedy}"
 
 
 def machine_memory_bytes() -> int:
@@ -50,12 +69,4 @@ def check_memory(need_bytes: float, what: str, max_memory: int | None = None) ->
     :func:`default_max_memory`); ``what`` names the job in the message."""
     limit = default_max_memory() if max_memory is None else max_memory
     if need_bytes > limit:
-        whose = (
-            f"{MEMORY_SHARE:.0%} of this machine's {_gib(machine_memory_bytes())}"
-            if max_memory is None
-            else "--max-memory"
-        )
-        raise MemoryLimitError(
-            f"{what} needs about {_gib(need_bytes)}, more than the {_gib(limit)} allowed ({whose});"
-            " use a smaller camera or ROI, or raise --max-memory"
-        )
+        raise MemoryLimitError(what, need_bytes, limit, max_memory is not None)

@@ -85,7 +85,13 @@ def test_the_issue_s_snippet_runs_and_campaign_and_score_leave_no_file(tiny_set,
     assert camp.statistics.launches == 2 and camp.budget is None  # no budget unless asked
     assert card.methods["mine"].frames == 2 and card.methods["mine"].failures == 1
     camp.save("out/")
-    assert sorted(os.listdir("out")) == ["campaign.json", "frames.csv", "report.html", "table.toml"]
+    assert sorted(os.listdir("out")) == [
+        ".avubench.json",
+        "campaign.json",
+        "frames.csv",
+        "report.html",
+        "table.toml",
+    ]
     data = json.loads(Path("out/campaign.json").read_text())
     assert data["paper_table_ue"] == data["seed_table_ue"] and data["launches"] == 2
 

@@ -19,8 +19,10 @@ import argparse
 import math
 import os
 import sys
+import warnings
 from collections.abc import Sequence
 from types import ModuleType
+from typing import Any
 
 from avubench import __version__
 from avubench.bench.cli import (
@@ -42,7 +44,14 @@ from avubench.bench.cli import (
     selfcal,
     solve,
 )
-from avubench.bench.cli.common import Parser, check_least, check_limits, check_out, is_user_error
+from avubench.bench.cli.common import (
+    Parser,
+    add_overwrite,
+    check_least,
+    check_limits,
+    check_out,
+    is_user_error,
+)
 
 __all__ = ["COMMANDS", "main"]
 
@@ -63,6 +72,9 @@ def _parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for command in COMMANDS:
         command.add_parser(sub)
+        p = sub.choices[command.NAME]
+        if "--out" in p._option_string_actions and "--overwrite" not in p._option_string_actions:
+            add_overwrite(p)  # every folder a command writes holds one kind of result
     return ap
 
 
@@ -88,6 +100,21 @@ def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argpa
     return args
 
 
+def _one_line_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: Any = None,
+    line: Any = None,
+) -> None:
+    """A library's warning (numpy's RuntimeWarnings, …) as one line on standard error."""
+    from avubench.bench.output.text import printable
+
+    text = " ".join(str(message).split()) or category.__name__
+    print(f"avubench: warning: {printable(text)} ({category.__name__})", file=sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit code: 0 done, 1 a measurement failed (no spot), a replay failed
     its acceptance or a history shows drift, 2 bad input, 130 interrupted."""
@@ -103,9 +130,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         pin_threads()  # one BLAS/OpenMP thread: the fits are small, the cores are busy elsewhere
     try:
         check_least(args, getattr(command, "COUNTS", {}))
-        if getattr(args, "out", None) is not None and args.command != "dataset":
-            check_out(args.out)  # a folder that cannot be written is said before any work
-        return int(command.run(args) or 0)
+        if getattr(args, "out", None) is not None:
+            check_out(args.out, args.command, args.overwrite)  # said before any work
+        with warnings.catch_warnings():
+            warnings.showwarning = _one_line_warning
+            return int(command.run(args) or 0)
     except KeyboardInterrupt:
         print("avubench: interrupted", file=sys.stderr)
         return 130

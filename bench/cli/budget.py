@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
         budget = run_budget(
             bench, method_of(args.method, args.exec_timeout), progress, args.workers, args.scheduler
         )
-    budget.save(args.out)
+    budget.save(args.out, args.overwrite)
     if args.json:
         dump(budget.to_json())
         return 0

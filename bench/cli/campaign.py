@@ -54,19 +54,21 @@ def print_campaign(result: Any, out_dir: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the campaign into ``--out``; print its tables and the machine."""
+    from avubench.bench.output.folders import ResultFolder
     from avubench.bench.output.progress import progress_bar
     from avubench.bench.studies.campaign import run_campaign
     from avubench.bench.studies.methods import method_of
 
     bench = load(args)
     check_render_memory(args, bench)
-    with progress_bar(not args.json) as progress:
+    with progress_bar(not args.json) as progress, ResultFolder(args.out, NAME, args.overwrite) as folder:
         method = method_of(args.method, args.exec_timeout)
         result = run_campaign(
             bench, args.launches, method, not args.no_budget, progress,
-            frames_dir=args.out if args.save_frames else None, workers=args.workers, scheduler=args.scheduler,
+            frames_dir=folder.stage if args.save_frames else None,  # frames too go in whole, or not at all
+            workers=args.workers, scheduler=args.scheduler,
         )  # fmt: skip
-    result.save(args.out)
+        result.save(folder)
     if args.json:
         dump(result.to_json())
         return 0

@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
             result = run_sweep_evaluation(
                 bench, args.sigmas, args.signals, args.phases, args.trials, methods, progress
             )
-    result.save(args.out)
+    result.save(args.out, args.overwrite)
     if args.json:
         dump(result.to_json())
         return 0

@@ -10,6 +10,7 @@ by the command that runs.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from typing import Any, NoReturn
 
@@ -25,6 +26,7 @@ __all__ = [
     "add_json",
     "add_max_memory",
     "add_method",
+    "add_overwrite",
     "add_set",
     "add_tasks_where",
     "check_least",
@@ -50,8 +52,18 @@ METHOD_HELP = f"{', '.join(METHOD_NAMES)} (default mle), {PLUGIN_FORMS}"
 Counts = dict[str, tuple[str, int | None]]
 
 
+#: What argparse takes for a negative number rather than an option: any float Python reads
+#: (``-1e9``, ``-.5``, ``-inf``; argparse's own pattern knows ``-1`` and ``-1.5`` alone).
+NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
+
+
 class Parser(argparse.ArgumentParser):
-    """argparse, with its errors as the CLI's other errors: one line ``avubench: error: …``, exit 2."""
+    """argparse, with its errors as the CLI's other errors: one line ``avubench: error: …``, exit 2;
+    an argument that reads as a negative float is a value (:data:`NEGATIVE_NUMBER`)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_NUMBER
 
     def error(self, message: str) -> NoReturn:
         """Print ``message`` as one line and exit with 2 (argparse adds a usage block)."""
@@ -125,12 +137,20 @@ def check_render_memory(args: argparse.Namespace, bench: Any) -> None:
 
     if getattr(args, "workers", None) is not None and not getattr(args, "scheduler", None):
         check_workers(args.workers)  # a count past its limit is said before the memory it would take
-    check(
-        bench,
-        full=getattr(args, "full", False),
-        workers=getattr(args, "workers", None) or 1,
-        max_memory=max_memory_bytes(args),
-    )
+    from avubench.scenes.memory import MemoryLimitError
+
+    workers = getattr(args, "workers", None) or 1
+    try:
+        check(bench, full=getattr(args, "full", False), workers=workers, max_memory=max_memory_bytes(args))
+    except MemoryLimitError as e:  # the layer's words, in this command's options
+        changes = ["a smaller camera (--set camera.width_px=… --set camera.height_px=…)"]
+        if hasattr(args, "spp"):
+            changes.append("fewer samples (--spp N)")
+        if workers > 1:
+            changes.append("fewer --workers")
+        remedy = "use " + ", ".join(changes) + ", or raise --max-memory GIB"
+        e.args = (e.said("--max-memory", remedy),)
+        raise
 
 
 def add_tasks_where(
@@ -203,10 +223,20 @@ def print_or_dump(result: Any, as_json: bool) -> None:
         print_tables(result)
 
 
-def check_out(out: str) -> None:
-    """``OutputError`` where the folder ``out`` could not be made or written. Nothing is made: the
-    result's ``save`` makes it once the work is done, so a folder that cannot be written is said
-    before any work."""
+def add_overwrite(p: argparse.ArgumentParser) -> None:
+    """``--overwrite``: replace an output folder that holds another kind of result."""
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="--out holds another kind of result (or files avubench did not write): replace it",
+    )
+
+
+def check_out(out: str, kind: str | None = None, overwrite: bool = False) -> None:
+    """``OutputError`` where the folder ``out`` could not be made or written, or holds another
+    kind of result than ``kind`` and ``overwrite`` is not asked for
+    (:mod:`avubench.bench.output.folders`). Nothing is made: the result's ``save`` makes it once
+    the work is done, so a folder that cannot be written is said before any work."""
     import os
     from pathlib import Path
 
@@ -220,6 +250,10 @@ def check_out(out: str) -> None:
     if q.exists() and (not q.is_dir() or not os.access(q, os.W_OK | os.X_OK)):
         what = "is not a folder" if not q.is_dir() else "is not writable"
         raise OutputError(f"cannot create output folder '{p}': '{q}' {what}")
+    if kind is not None:
+        from avubench.bench.output.folders import check_folder
+
+        check_folder(out, kind, overwrite, replace=kind != "dataset")  # a dataset is built in place
 
 
 #: The errors a user's input causes (besides ``ValueError``), by the module that defines each: a

@@ -41,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
         result = run_compare(
             bench, args.launches, args.draws, progress=progress, instruments=args.instruments
         )
-    result.save(args.out)
+    result.save(args.out, args.overwrite)
     if args.json:
         dump(result.to_json())
         return 0

@@ -36,7 +36,12 @@ def add_parser(sub: Any) -> None:
         " field-edge, saturation): its bench, frames and sampling; only --seed varies it",
     )
     ds.add_argument("--out", required=True, metavar="DIR", help="the dataset's folder (created if needed)")
-    ds.add_argument("--seed", type=int, default=1, help="seed of the plan and of every frame's seed")
+    ds.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="seed of the plan and of every frame (default 1; not with --sampling campaign: campaign.seed)",
+    )
     add_tasks_where(ds, default=2, help="local worker processes (default 2)")
     ds.add_argument(
         "--sampling",
@@ -52,7 +57,7 @@ def add_parser(sub: Any) -> None:
     ds.add_argument(
         "--overwrite",
         action="store_true",
-        help="the folder holds another plan: remove its frames and render this plan anew",
+        help="the folder holds another plan (or another kind of result): remove its frames, render this anew",
     )
     ds.add_argument(
         "--sweep",
@@ -82,8 +87,9 @@ def run(args: argparse.Namespace) -> int:
         mixed = [flag for flag, given in plan_flags if given]
         if mixed:
             raise ValueError(f"--suite fixes the bench and the plan; drop {', '.join(mixed)}")
-        chosen, bench, specs = suite_plan(args.suite, args.seed)
-        suite = chosen.tag(args.seed)
+        seed = 1 if args.seed is None else args.seed
+        chosen, bench, specs = suite_plan(args.suite, seed)
+        suite = chosen.tag(seed)
     elif args.frames is None:
         raise ValueError("dataset needs --frames N, or a benchmark --suite NAME")
     else:

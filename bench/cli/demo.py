@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     check_render_memory(args, bench)
     with progress_bar(not args.json, transient=True) as progress:
         result = run_demo(bench, progress).located(args.out)
-    result.save(args.out)
+    result.save(args.out, args.overwrite)
     if args.json:
         dump(result.to_json())
         return 0

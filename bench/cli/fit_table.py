@@ -73,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
     keys = tuple(k.strip() for k in args.sources.split(",")) if args.sources else DEFAULT_SOURCES
     with progress_bar(not args.json, transient=True) as progress:
         result = run_fit_table(bench, table, keys, args.mc_launches, progress, args.workers, args.scheduler)
-    result.save(args.out)
+    result.save(args.out, args.overwrite)
     if args.json:
         dump(result.to_json())
         return 0

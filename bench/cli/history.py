@@ -27,7 +27,7 @@ def run(args: argparse.Namespace) -> int:
     from avubench.bench.studies.history import run_history
 
     hist = run_history(args.replays)
-    hist.save(args.out)
+    hist.save(args.out, args.overwrite)
     if args.json:
         dump(hist.to_json())
     else:

@@ -42,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
     extra |= {"render.spp": args.spp} if args.spp is not None else {}
     extra |= {"render.seed": args.seed} if args.seed is not None else {}
     rec = run_render(bench.with_values(extra), max_memory=max_memory_bytes(args))
-    rec.save(args.out)
+    rec.save(args.out, args.overwrite)
     if args.json:
         dump(rec.to_json())
         return 0

@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
         result = run_replay(
             rb.bench, args.folder, method, args.simulate, progress, args.max_rows, rb.acceptance_source
         )
-    result.save(args.out)
+    result.save(args.out, args.overwrite)
     if args.json:
         dump(result.to_json())
     else:

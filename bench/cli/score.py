@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
 
     card = score_results(args.dataset, Path(args.results))
     if args.out is not None:
-        card.save(args.out)
+        card.save(args.out, args.overwrite)
     if args.json:
         dump(card.to_json())
     else:

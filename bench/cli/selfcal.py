@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
 
     with progress_bar(not args.json, transient=True) as progress:
         result = run_selfcal(bench, method_of(args.method, args.exec_timeout), progress)
-    result.save(args.out)
+    result.save(args.out, args.overwrite)
     if args.json:
         dump(result.to_json())
         return 0

@@ -13,7 +13,7 @@ import math
 import os
 import shutil
 import tempfile
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -30,9 +30,9 @@ __all__ = [
     "strict",
     "temporaries",
     "write_exr",
+    "write_files",
     "write_json",
     "write_png",
-    "write_result_set",
     "write_text",
 ]
 
@@ -160,39 +160,68 @@ def write_png(path: str | Path, image: NDArray[Any]) -> Path:
     """An 8- or 16-bit grey or BGR PNG (OpenCV)."""
     import cv2
 
+    from avubench.pipeline.images import native_output_captured
+
     def writer(p: Path) -> None:
-        if not cv2.imwrite(str(p), image):
-            raise OSError(f"OpenCV could not encode '{p.name}'")
+        with native_output_captured() as said:  # libpng's "Write Error" lines go into the one-line error
+            try:
+                ok = cv2.imwrite(str(p), image)
+            except cv2.error as e:
+                ok, said = False, [str(e).strip().splitlines()[-1]]
+        if not ok:
+            raise OSError(f"OpenCV could not write '{p.name}'" + (f" ({'; '.join(said)})" if said else ""))
 
     return _write(path, writer)
 
 
 #: What a file of a result set holds: text (UTF-8), bytes, a writer of the temporary path it is
-#: given, or a mapping of names to contents (a sub-folder).
-FileContent = str | bytes | Callable[[Path], object] | Mapping[str, Any]
+#: given, a mapping of names to contents (a sub-folder), or a :class:`~pathlib.Path`: a file or
+#: folder already written (a campaign's frames), moved in or copied.
+FileContent = str | bytes | Callable[[Path], object] | Mapping[str, Any] | Path
 
 
-def write_result_set(folder: str | Path, files: Mapping[str, Any], remove: Iterable[str] = ()) -> Path:
-    """Write a result's files into ``folder`` (created if needed): each of ``files`` (name →
-    :data:`FileContent`) atomically, in order; first the names in ``remove`` that are there (files
-    or folders an earlier result of the same kind left, which this one does not write). Returns the
-    folder. The one place where a result set reaches the disk (:meth:`Result.save
-    <avubench.bench.output.result.Result.save>`)."""
-    out = ensure_dir(folder)
-    for name in remove:
-        p = out / name
-        if p.is_dir():
-            shutil.rmtree(p)
+def _bring(src: Path, dest: Path, movable: Path | None) -> None:
+    """Put the file or folder ``src`` at ``dest``: moved where it lies inside ``movable`` (a folder
+    about to be replaced), copied otherwise; nothing where it is ``dest`` already."""
+    src, dest = src.absolute(), dest.absolute()
+    if src == dest:
+        return
+    try:
+        if movable is not None and src.is_relative_to(movable.absolute()):
+            os.replace(src, dest)
+        elif src.is_dir():
+            shutil.copytree(src, dest)
         else:
-            p.unlink(missing_ok=True)
+            shutil.copy2(src, dest)
+    except OSError as e:
+        raise OutputError(f"cannot write '{dest}': {e.strerror or e}") from None
+
+
+def write_files(
+    folder: str | Path, files: Mapping[str, Any], movable: Path | None = None
+) -> dict[str, int | None]:
+    """Write ``files`` (name → :data:`FileContent`) into ``folder`` (created if needed), each
+    atomically, in order, in place; each name (relative, ``/``-separated) → its size in bytes
+    where the content fixes it (text, bytes), else ``None``. ``movable``: a folder whose files
+    (:class:`~pathlib.Path` contents) may be moved rather than copied. A result's folder is
+    written whole by :func:`avubench.bench.output.folders.write_result_set`; this writes in place
+    (a dataset's frames)."""
+    out = ensure_dir(folder)
+    sizes: dict[str, int | None] = {}
     for name, content in files.items():
         p = out / name
         if isinstance(content, Mapping):
-            write_result_set(p, content)
+            sizes |= {f"{name}/{k}": v for k, v in write_files(p, content, movable).items()}
+        elif isinstance(content, Path):
+            _bring(content, p, movable)
         elif isinstance(content, str):
-            write_text(p, content)
+            data = content.encode("utf-8")
+            _write(p, lambda t, b=data: t.write_bytes(b))
+            sizes[name] = len(data)
         elif isinstance(content, bytes):
             _write(p, lambda t, b=content: t.write_bytes(b))
+            sizes[name] = len(content)
         else:
             _write(p, content)
-    return out
+            sizes[name] = None
+    return sizes

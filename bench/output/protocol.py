@@ -34,7 +34,8 @@ def chromium() -> str | None:
 
 
 def print_pdf(page: str | Path, pdf: str | Path, timeout_s: float = 120.0) -> bool:
-    """Print the HTML file ``page`` to ``pdf`` with headless Chromium; whether a PDF was written."""
+    """Print the HTML file ``page`` to ``pdf`` with headless Chromium; whether a whole PDF was
+    written (it starts with ``%PDF-`` and ends with ``%%EOF``; else none is left)."""
     exe = chromium()
     if exe is None:
         return False
@@ -57,7 +58,8 @@ def print_pdf(page: str | Path, pdf: str | Path, timeout_s: float = 120.0) -> bo
             subprocess.run(cmd, capture_output=True, timeout=timeout_s, check=False)
         except (OSError, subprocess.TimeoutExpired):
             return False
-        ok = tmp.is_file() and tmp.read_bytes()[:5] == b"%PDF-"
+        data = tmp.read_bytes() if tmp.is_file() else b""
+        ok = data[:5] == b"%PDF-" and b"%%EOF" in data[-1024:]  # whole: a full disk cuts its end off
         if not ok:
             tmp.write_bytes(b"")  # atomic_path moves what is there: an empty file, removed below
     if not ok:

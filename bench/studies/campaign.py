@@ -31,7 +31,7 @@ from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.result import Result
 from avubench.bench.output.table import Table
-from avubench.bench.studies.budget import BUDGET_FILES, BudgetResult
+from avubench.bench.studies.budget import BudgetResult
 from avubench.bench.studies.launch import FrameDraw, LaunchStatistics
 from avubench.pipeline.plugins import Plugin
 
@@ -42,7 +42,8 @@ __all__ = ["CampaignResult", "run_campaign", "spot_pngs"]
 class CampaignResult(Result):
     """A campaign: the launches' statistics, every frame's row, the budget (unless skipped), the
     machine, the first frame's previews for the report ((title, PNG bytes) pairs) and the
-    protocol's frames per launch (for ``table.toml``)."""
+    protocol's frames per launch (for ``table.toml``); ``frames_dir``: the launch folder its frames
+    were written into (``None``: none were), which :meth:`files` carries."""
 
     statistics: LaunchStatistics
     rows: tuple[dict[str, Any], ...]
@@ -50,6 +51,7 @@ class CampaignResult(Result):
     machine: str
     frames_per_launch: int
     previews: tuple[tuple[str, bytes], ...] = ()
+    frames_dir: str | None = None
 
     def to_json(self) -> dict[str, Any]:
         """``campaign.json``: the statistics, the paper's table, the machine and the budget."""
@@ -61,22 +63,25 @@ class CampaignResult(Result):
         return [self.statistics.table(), *(self.budget.tables() if self.budget is not None else [])]
 
     def files(self) -> dict[str, Any]:
-        """``frames.csv``, the budget's CSV tables, ``report.html``, ``campaign.json``, ``table.toml``."""
+        """``frames.csv``, the budget's CSV tables, ``report.html``, ``campaign.json``, ``table.toml``;
+        with ``frames_dir``, its launch folder (``frames/``, ``launch.csv``, ``bench.toml``: moved in
+        from inside the folder saved into, copied from elsewhere)."""
         from avubench.bench.output.files import json_text
         from avubench.bench.output.tables_io import csv_text
         from avubench.bench.studies.fit_table import measured_table_toml
+        from avubench.bench.studies.launch_folder import BENCH_TOML, LAUNCH_CSV
 
+        carried = {}
+        if self.frames_dir is not None:
+            carried = {n: Path(self.frames_dir) / n for n in ("frames", LAUNCH_CSV, BENCH_TOML)}
         return {
+            **carried,
             "frames.csv": csv_text(list(self.rows)),
             **(self.budget.table_files() if self.budget is not None else {}),
             "report.html": self.report_html(),
             "campaign.json": json_text(self.to_json()) + "\n",
             "table.toml": measured_table_toml(self.statistics, self.frames_per_launch),
         }
-
-    def stale_files(self) -> tuple[str, ...]:
-        """Without a budget: an earlier campaign's budget files would stand beside a report without one."""
-        return BUDGET_FILES if self.budget is None else ()
 
     def report_html(self) -> str:
         """The campaign's report: the statistics beside the paper's table, the first frame's previews,
@@ -156,6 +161,11 @@ def run_campaign(
     from avubench.bench.studies.launch_folder import write_launch_folder
 
     check_count("launches", launches)
+    if frames_dir is not None:  # a launch folder's files go into a campaign's folder only
+        from avubench.bench.output.folders import check_folder
+        from avubench.bench.studies.launch_folder import BENCH_TOML, LAUNCH_CSV
+
+        check_folder(frames_dir, "campaign", replace=False, ignore=("frames", LAUNCH_CSV, BENCH_TOML))
     plans = [plan_launch(bench, k) for k in range(launches)]
     step = counter(progress, "campaign", sum(map(len, plans)))
 
@@ -182,4 +192,5 @@ def run_campaign(
         machine_description(),
         c.segments * c.frames_per_segment,
         tuple(spot_pngs(bench, plans[0][0])),
+        None if frames_dir is None else str(Path(frames_dir).absolute()),
     )

@@ -41,7 +41,8 @@ from numpy.typing import NDArray
 
 from avubench.bench.config import BenchConfig, BenchError, bench_from_toml, format_override
 from avubench.bench.limits import LIMITS, check_count
-from avubench.bench.output.files import atomic_path, ensure_dir, write_json
+from avubench.bench.output.files import atomic_path, ensure_dir, write_files, write_json
+from avubench.bench.output.folders import claim_folder
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.result import Result
 from avubench.bench.output.table import Table
@@ -105,6 +106,10 @@ class DatasetSummary(Result):
     def files(self) -> dict[str, Any]:
         """Nothing: the dataset's folder is its product, written by :func:`run_dataset`."""
         return {}
+
+    def save(self, folder: str | Path | Any = None, overwrite: bool = False) -> Path:
+        """Nothing to write (:meth:`files`): the dataset's folder, built by :func:`run_dataset`."""
+        return Path(self.out_dir)
 
 
 @dataclass(frozen=True)
@@ -294,7 +299,7 @@ def plan_frames(
     bench: BenchConfig,
     frames: int,
     sampling: str = "grid",
-    seed: int = 1,
+    seed: int | None = None,
     sweeps: list[str] | None = None,
     dark_frames: bool = False,
 ) -> list[FrameSpec]:
@@ -302,9 +307,16 @@ def plan_frames(
 
     The spots are where the returned beam is lit (at least :data:`LIT_MIN_FRACTION` of it back)
     unless ``dark_frames``. ``campaign`` takes the frames of the seed's launch protocol instead
-    (``[campaign]``).
+    (``[campaign]``), their seeds the launches' (``campaign.seed``): a ``seed`` beside it, which
+    would change nothing, is refused. ``seed``: the plan's and its frames' (default 1).
     """
     check_count("frames", frames)
+    if sampling == "campaign" and seed is not None:
+        raise BenchError(
+            f"--sampling campaign draws its frames from the bench's launches, whose seed is campaign.seed "
+            f"({bench.campaign.seed}): give --set campaign.seed=S rather than --seed"
+        )
+    seed = 1 if seed is None else seed
     frame_seeds(seed, 0)  # a seed out of range: refused before any work
     parsed = [parse_sweep(s) for s in (sweeps or [])]
     total = frames * math.prod(len(vals) for _, vals in parsed)
@@ -412,7 +424,7 @@ def render_task(bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0
     g = bench.gimbal_angles().offset(d_phi, d_psi, spec.d_theta)
     rec = run_render(bench, spec.stem, gimbal=g, seed=spec.seed)
     t_write = time.perf_counter()
-    rec.save(out)  # the record JSON last: a frame with one is complete
+    write_files(out, rec.files())  # in place, the record JSON last: a frame with one is complete
     timing = {**rec.timing, "write_s": time.perf_counter() - t_write}
     timing |= {"task_s": time.perf_counter() - t0, "resumed": 0.0}
     return _row(out, spec, rec.record(), timing)
@@ -477,6 +489,7 @@ def run_dataset(
         threads = threads if llvm_threads is None else llvm_threads
         out = ensure_dir(out_dir)
         with folder_lock(out):
+            claim_folder(out, "dataset", overwrite)  # a folder of another kind is refused
             check_plan(out, plan_fingerprint(bench, specs, suite), overwrite)
             with atomic_path(out / "bench.toml") as tmp:
                 tmp.write_text(bench.to_toml(), encoding="utf-8")
@@ -525,5 +538,11 @@ def _render_all(
     finally:  # done, failed or interrupted: what is done is in the manifest
         for f in futures:
             f.cancel()
-        write_manifest(rows, out / "manifest.parquet")
+        try:
+            write_manifest(rows, out / "manifest.parquet")
+        except OSError as e:  # a full disk: the frames are whole (each record last), the manifest is not
+            raise DatasetError(
+                f"could not write the manifest of {out} ({e.strerror or first_line(e)}): its {len(rows)} "
+                "frames done are kept; make room and rerun the same command, which resumes them and writes it"
+            ) from None
     return rows

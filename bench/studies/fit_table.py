@@ -63,6 +63,8 @@ __all__ = [
 ]
 
 CELLS = ("within_alpha", "within_gamma", "between_alpha", "between_gamma")
+#: The top-level keys of a table file.
+TABLE_KEYS = ("ue_arcsec", "launches", "frames_per_launch", "instrument")
 #: The seed's own table, shipped with the package.
 SEED_TABLE_FILE = Path(__file__).parents[1] / "seed_table.toml"
 #: The sources fit-table can fit, bench key → meaning.
@@ -132,6 +134,12 @@ def read_table(path: str | Path) -> MeasuredTable:
             )
         return v
 
+    def known(where: dict[str, Any], allowed: tuple[str, ...], what: str) -> None:
+        for key in where:
+            if key not in allowed:
+                raise ValueError(f"{p}: unknown key {what}{key!r}; keys allowed: {', '.join(allowed)}")
+
+    known(data, TABLE_KEYS, "")
     ue = float(positive(data, "ue_arcsec", ""))
     launches = positive(data, "launches", "", 10, integer=True)
     if launches < 2:
@@ -142,6 +150,9 @@ def read_table(path: str | Path) -> MeasuredTable:
         raise ValueError(f"{p}: no [[instrument]] tables")
     out, names = [], set()
     for i, inst in enumerate(insts):
+        if not isinstance(inst, dict):
+            raise ValueError(f"{p}: instrument {i + 1} must be a table ([[instrument]]); got {inst!r}")
+        known(inst, ("name", *CELLS), f"in instrument {i + 1}: ")
         name = inst.get("name")
         if not isinstance(name, str) or not name or not all(ch.isalnum() or ch in "-_." for ch in name):
             raise ValueError(

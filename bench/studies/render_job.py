@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -63,6 +63,7 @@ class RenderResult(Result):
     ``img[row, col]``), the DN (uint16), the truth, render and sensor records, the bench as TOML,
     and the timings (s; kept out of the files, so that a seed always gives the same bytes)."""
 
+    kind: ClassVar[str] = "render"
     stem: str
     frame: RenderedFrame = field(repr=False)
     dn: np.ndarray = field(repr=False)

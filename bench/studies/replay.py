@@ -146,7 +146,7 @@ class ReplayResult(Result):
         return out
 
     def files(self) -> dict[str, Any]:
-        """The folder's files (module docstring) but ``protocol.pdf``, which :meth:`save` prints."""
+        """The folder's files (module docstring) but ``protocol.pdf``, which :meth:`finish` prints."""
         from avubench.bench.output.files import json_text
         from avubench.bench.output.tables_io import csv_text
 
@@ -166,28 +166,21 @@ class ReplayResult(Result):
             out["simulated"] = self.simulated.files()
         return out
 
-    def stale_files(self) -> tuple[str, ...]:
-        """An earlier ``--simulate``'s campaign, where this replay has none."""
-        return ("simulated",) if self.simulated is None else ()
-
-    def save(self, folder: str | Path) -> Path:
-        """Write :meth:`files`, then ``protocol.pdf`` where headless Chromium prints it (``replay.json``
-        then names it); an earlier replay's PDF is removed where none is printed."""
+    def finish(self, stage: Path) -> dict[str, Any]:
+        """``protocol.pdf``, where headless Chromium prints the protocol page in ``stage``; then
+        ``replay.json`` anew, naming it."""
         import dataclasses
 
-        from avubench.bench.output.files import write_json
+        from avubench.bench.output.files import json_text
         from avubench.bench.output.protocol import print_pdf
 
-        out = super().save(folder)
-        page = out / self.outputs["protocol"]
-        if print_pdf(page, page.with_suffix(".pdf")):
-            printed = dataclasses.replace(
-                self, outputs={**self.outputs, "protocol_pdf": page.with_suffix(".pdf").name}
-            )
-            write_json(out / self.outputs["json"], printed.to_json())
-        else:
-            page.with_suffix(".pdf").unlink(missing_ok=True)  # an earlier replay's PDF would not match
-        return out
+        page = stage / self.outputs["protocol"]
+        if not print_pdf(page, page.with_suffix(".pdf")):
+            return {}
+        printed = dataclasses.replace(
+            self, outputs={**self.outputs, "protocol_pdf": page.with_suffix(".pdf").name}
+        )
+        return {self.outputs["json"]: json_text(printed.to_json()) + "\n"}
 
     def figures(self) -> list[tuple[str, str]]:
         """The replay's plots (title, PNG data URI): the campaign's (against the reference), and with a
@@ -410,7 +403,11 @@ def measure_row(
     flags, digest = "", ""
     if row.frame is not None:
         path = folder / row.frame
-        if not path.is_file():
+        try:
+            found = path.is_file()
+        except OSError as e:  # a name too long for the system (ENAMETOOLONG), …
+            return bad("missing_frame", f"{row.frame[:60]}…: {e.strerror or e}")
+        if not found:
             return bad("missing_frame", f"no file {row.frame}")
         try:
             img = load_image(path, raw)

@@ -54,7 +54,10 @@ from avubench.optics.selfcal import (
 from avubench.optics.units import ARCSEC, DEG, UM
 from avubench.pipeline.plugins import Plugin
 
-__all__ = ["SelfcalPlan", "SelfcalResult", "plan_selfcal", "run_selfcal", "selfcal_model", "truth_of"]
+__all__ = [
+    "SelfcalPlan", "SelfcalResult", "check_determined", "plan_selfcal", "run_selfcal", "selfcal_model",
+    "truth_of",
+]  # fmt: skip
 
 
 def selfcal_model(bench: BenchConfig) -> SelfcalModel:
@@ -435,6 +438,22 @@ def _autodiff_check(model: SelfcalModel, x: np.ndarray, readings: list[GimbalAng
     )
 
 
+def check_determined(plan: SelfcalPlan) -> None:
+    """A ``ValueError`` (one line) naming the parameters ``plan``'s attitudes cannot determine: its
+    Fisher information is rank-deficient, i.e. its condition number (scaled to unit diagonal)
+    exceeds ``1 / NULL_RATIO`` (:func:`avubench.optics.selfcal.identifiability`). What ``--plan-only``
+    reports is what decides: the run's fit, at noisy readings, would show a rank the plan has not."""
+    info = plan.expected
+    if info.rank == len(info.sigma):
+        return
+    names = ", ".join(PARAMETERS[n].key for n in info.unidentifiable)
+    raise ValueError(
+        f"selfcal: the plan's {len(plan.attitudes)} attitudes cannot determine {names} (rank {info.rank} "
+        f"of {len(info.sigma)}, condition number {info.condition_number:.3g}); add attitudes "
+        "(selfcal.raster_size, selfcal.family_points) or estimate fewer parameters (selfcal.estimate)"
+    )
+
+
 def run_selfcal(
     bench: BenchConfig,
     method: str | Plugin = "mle",
@@ -445,6 +464,7 @@ def run_selfcal(
     from avubench.bench.studies.launch import run_frame
 
     plan = plan_selfcal(bench)
+    check_determined(plan)  # before any frame is rendered
     draws = _frame_draws(bench, plan)
     step = counter(progress, "selfcal", len(draws))
     rows = []

@@ -11,6 +11,7 @@ import pytest
 
 from avubench.bench.cli import main
 from avubench.bench.config import BenchError, load_bench
+from avubench.bench.output.folders import MARKER
 from avubench.bench.studies.dataset import DatasetError, offsets_for_spot, plan_frames, run_dataset
 from avubench.bench.studies.dataset_reader import load_dataset
 from avubench.optics.forward import predict_spot
@@ -72,7 +73,7 @@ def test_same_seed_same_bytes_on_one_or_two_workers_and_a_resumed_run(bench, tmp
     assert _hashes(two) == _hashes(one)
     ds = load_dataset(two)
     assert [r["index"] for r in ds.rows] == [0, 1, 2, 3] and ds.verify() == []
-    assert not [p for p in two.iterdir() if p.name.startswith(".")]  # no partial files
+    assert not [p for p in two.iterdir() if p.name.startswith(".") and p.name != MARKER]  # no partial files
     # Another plan (another seed) into the same folder is refused, in one line, touching nothing ...
     other = plan_frames(bench, 4, "lhs", seed=8)
     with pytest.raises(DatasetError, match="holds another dataset") as e:

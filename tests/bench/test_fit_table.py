@@ -189,8 +189,13 @@ def test_seed_table_is_the_old_name_of_paper_table_and_says_so_once(tmp_path, ca
         ("ue_arcsec = 1\n", "no [[instrument]]"),
         ('ue_arcsec = 1\n[[instrument]]\nname = "a"\nwithin_alpha = 1\n', "within_gamma must be a positive"),
         ("ue_arcsec = [", "not TOML"),
+        # Unknown keys are refused as a bench file's are, naming the key and those allowed.
+        ("ue_arcsec = 1\nlaunchs = 3\n", "unknown key 'launchs'; keys allowed: ue_arcsec, launches,"),
+        ('ue_arcsec = 1\n[[instrument]]\nname = "a"\nwithin_alfa = 1\n',
+         "unknown key in instrument 1: 'within_alfa'; keys allowed: name, within_alpha"),
+        ("ue_arcsec = 1\ninstrument = [1, 2]\n", "instrument 1 must be a table ([[instrument]]); got 1"),
     ],
-)
+)  # fmt: skip
 def test_a_bad_table_is_one_line_and_exit_2(tmp_path, capsys, text, message):
     path = tmp_path / "t.toml"
     path.write_text(text)

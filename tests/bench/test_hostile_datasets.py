@@ -152,3 +152,25 @@ def test_history_orders_by_parsed_dates_and_refuses_others(tmp_path):
     for bad in ("15.01.2025", "yesterday", "2024-13-45"):
         with pytest.raises(ValueError, match="not an ISO 8601 date"):
             run_history([*folders, _replay(tmp_path / f"bad{bad}", 0.0, bad)])
+
+
+def test_a_seed_beside_campaign_sampling_is_refused_and_campaign_seed_counts(tmp_path, capsys):
+    from avubench.bench.config import BenchError
+
+    bench = load_bench(overrides=[*TINY, "campaign.frames_per_segment=2"])
+    with pytest.raises(
+        BenchError, match=r"campaign\.seed \(11\): give --set campaign\.seed=S rather than --seed"
+    ):
+        plan_frames(bench, 4, "campaign", seed=5)
+    capsys.readouterr()
+    argv = ["dataset", "--sampling", "campaign", "--frames", "4", "--out", str(tmp_path / "s")]
+    assert main([*argv, "--seed", "5"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--set campaign.seed=S" in err[0] and not (tmp_path / "s").exists()
+    # The seed that counts for these frames is the launches': another gives other frames.
+    default, other = (
+        plan_frames(bench, 4, "campaign"),
+        plan_frames(bench.with_values({"campaign.seed": 12}), 4, "campaign"),
+    )
+    assert [s.seed for s in default] != [s.seed for s in other]
+    assert [s.readings_deg for s in default] != [s.readings_deg for s in other]

@@ -145,6 +145,18 @@ def test_a_launch_folder_is_a_jail_and_duplicates_are_left_out(saved, tmp_path):
         assert not any("secret" in r["frame"] for r in csv.DictReader(f))
 
 
+def test_a_frame_name_too_long_for_the_system_is_a_row_left_out(saved, tmp_path):
+    folder = tmp_path / "stand"
+    shutil.copytree(saved, folder)
+    rows = _rows(folder)
+    long_name = "frames/" + "x" * 300 + ".png"  # past NAME_MAX: is_file() raises ENAMETOOLONG
+    _write(folder, rows + [rows[0] | {"frame": long_name, "t_s": "999.0"}])
+    result = run_replay(load_bench(folder / "bench.toml", ["acceptance.min_good_frames=2"]), folder)
+    (bad,) = result.bad_rows
+    assert bad.line == len(rows) + 2 and bad.reason == "missing_frame" and "too long" in bad.detail
+    assert len(result.rows) == len(rows)
+
+
 def test_text_from_the_folder_is_harmless_in_files_plots_and_reading(saved, tmp_path):
     folder = tmp_path / "stand"
     shutil.copytree(saved, folder)

@@ -10,6 +10,7 @@ import pytest
 
 from avubench.bench.cli import main
 from avubench.bench.output.files import read_exr
+from avubench.bench.output.folders import MARKER
 
 SMALL = ["--set", "camera.width_px=96", "--set", "camera.height_px=96"]
 
@@ -19,6 +20,7 @@ def test_render_writes_exr_json_png_with_the_truth(tmp_path, capsys):
     assert main(["render", *SMALL, "--out", str(out), "--spp", "400", "--json"]) == 0
     rec = json.loads(capsys.readouterr().out)
     assert sorted(p.name for p in out.iterdir()) == [
+        ".avubench.json",  # what wrote the folder (bench/output/folders.py)
         "frame_0000.exr",
         "frame_0000.json",
         "frame_0000.png",
@@ -42,7 +44,7 @@ def test_render_writes_exr_json_png_with_the_truth(tmp_path, capsys):
     # The rendered spot is where the truth says, to the pinhole's S-curve (< 0.02 px here).
     assert abs(render["centroid_x_px"] - truth["spot_x_px"]) < 0.02
     assert abs(render["centroid_y_px"] - truth["spot_y_px"]) < 0.02
-    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temporary leftovers
+    assert not [p for p in out.iterdir() if p.name.startswith(".") and p.name != MARKER]  # no temporaries
 
 
 def test_render_table_output(tmp_path, capsys):

@@ -50,6 +50,8 @@ def test_selfcal_recovers_the_chosen_truth_through_the_whole_chain(capsys, tmp_p
     assert {"estimates", "attitudes", "frames", "condition_number", "correlations", "identifiable",
             "unidentifiable"} <= set(rep)  # fmt: skip
     assert rep["attitudes"] == 4 and rep["frames"] == 4
+    planned = plan_selfcal(load_bench(overrides=[a for a in argv[5::2]]))
+    assert rep["rank"] == planned.expected.rank == 3  # what --plan-only says is what the run has
     for key, truth in TRUTH.items():
         e = rep["estimates"][key]
         assert e["truth"] == truth and e["sigma"] > 0
@@ -69,9 +71,21 @@ def test_selfcal_recovers_the_chosen_truth_through_the_whole_chain(capsys, tmp_p
         (["selfcal"], "give --out DIR"),
         (["selfcal", "--plan-only", "--set", "selfcal.estimate=['alpha','alpha']"], "distinct names"),
         (["selfcal", "--plan-only", "--set", "selfcal.min_lit_fraction=1.0"], "no candidate attitude"),
+        # A degenerate raster: refused before rendering, the parameters it cannot determine named.
+        (["selfcal", "--out", "x", "--set", "selfcal.raster_size=1"],
+         "the plan's 1 attitudes cannot determine alpha_arcsec, gamma_arcsec, beta_f_arcsec (rank 2 of 3"),
     ],
-)
-def test_bad_input_is_one_line(capsys, tmp_path, argv, message):
+)  # fmt: skip
+def test_bad_input_is_one_line(capsys, tmp_path, argv, message, monkeypatch):
+    monkeypatch.chdir(tmp_path)
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
+    assert not list(tmp_path.iterdir())  # nothing rendered, nothing written
+
+
+def test_plan_only_and_the_run_agree_on_rank(capsys):
+    assert main(["selfcal", "--plan-only", "--json", "--set", "selfcal.raster_size=1"]) == 0
+    plan = json.loads(capsys.readouterr().out)
+    assert plan["expected"]["rank"] == 2 and plan["expected"]["condition_number"] is None  # inf: not JSON
+    assert plan["identifiable"] == []  # and the run refuses it (test_bad_input_is_one_line)

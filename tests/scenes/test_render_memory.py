@@ -98,8 +98,9 @@ def test_the_estimate_grows_with_the_frame_and_refuses_what_the_machine_cannot_h
     assert need("effects.stray_light=true", full=True) > 100 << 30  # the glow lights every sample kept
     huge = need("camera.width_px=65536", "camera.height_px=65536")
     assert huge > 300 << 30
-    with pytest.raises(MemoryLimitError, match=r"needs about 3\d\d GiB, more than the"):
+    with pytest.raises(MemoryLimitError, match=r"needs about 3\d\d GiB, more than the") as e:
         check_memory(huge, "a 65536² frame")
+    assert "--" not in str(e.value) and "smaller camera" in str(e.value)  # scenes name no CLI flag
     assert 0 < default_max_memory() < machine_memory_bytes()
 
 
@@ -119,7 +120,12 @@ def test_the_cli_refuses_a_huge_camera_up_front(tmp_path, capsys):
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and "a 65536×65536 px frame needs about" in err and "GiB allowed" in err
     assert main(["render", "--out", str(tmp_path / "r"), "--full", "--max-memory", "0.01"]) == 2
-    assert "more than the 0.01 GiB allowed (--max-memory)" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "more than the 0.01 GiB allowed (--max-memory)" in err and "fewer samples (--spp N)" in err
+    # The CLI names what this command can change: campaign has no --spp, but --workers.
+    assert main(["campaign", "--launches", "1", "--out", str(tmp_path / "c"), "--workers", "2", *sets]) == 2
+    err = capsys.readouterr().err
+    assert "--spp" not in err and "fewer --workers" in err and "raise --max-memory GIB" in err
     assert main(["render", "--out", str(tmp_path / "r"), "--max-memory", "nan"]) == 2
     assert not (tmp_path / "r").exists() and not (tmp_path / "c").exists()
 
