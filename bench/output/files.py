@@ -183,11 +183,11 @@ FileContent = str | bytes | Callable[[Path], object] | Mapping[str, Any] | Path
 def _bring(src: Path, dest: Path, movable: Path | None) -> None:
     """Put the file or folder ``src`` at ``dest``: moved where it lies inside ``movable`` (a folder
     about to be replaced), copied otherwise; nothing where it is ``dest`` already."""
-    src, dest = src.absolute(), dest.absolute()
+    src, dest = Path(os.path.realpath(src)), Path(os.path.realpath(dest))
     if src == dest:
         return
     try:
-        if movable is not None and src.is_relative_to(movable.absolute()):
+        if movable is not None and src.is_relative_to(os.path.realpath(movable)):
             os.replace(src, dest)
         elif src.is_dir():
             shutil.copytree(src, dest)

@@ -205,7 +205,7 @@ class ResultFolder:
     ) -> None:
         if not str(target).strip():
             ensure_dir(target)  # its one-line message for an empty name
-        self.target = Path(os.path.abspath(target))
+        self.target = Path(os.path.realpath(target))  # a link: the folder it leads to
         self.kind = kind
         check_folder(self.target, kind, overwrite, ignore=ignore)
         self._stage: Path | None = None
@@ -286,8 +286,10 @@ def write_result_set(
     if isinstance(folder, ResultFolder):
         rf = folder
     else:
-        inside = Path(os.path.abspath(folder))
-        carried = [n for n, c in files.items() if isinstance(c, Path) and c.absolute().parent == inside]
+        inside = Path(os.path.realpath(folder))
+        carried = [
+            n for n, c in files.items() if isinstance(c, Path) and Path(os.path.realpath(c)).parent == inside
+        ]
         rf = ResultFolder(folder, kind, overwrite, carried)
     with rf:
         rf.write(files)

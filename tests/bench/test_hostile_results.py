@@ -279,3 +279,28 @@ def test_a_manifest_that_cannot_be_written_says_how_to_resume(tmp_path, monkeypa
     again = ds.run_dataset(bench, tmp_path / "set", specs, workers=1)  # the rerun it names
     assert (again.rendered, again.resumed) == (0, 2) and (tmp_path / "set" / "manifest.parquet").is_file()
     assert read_marker(tmp_path / "set")["kind"] == "dataset"
+
+
+def test_a_dataset_folder_is_claimed_in_place_and_another_kind_emptied_only_with_overwrite(tmp_path):
+    from avubench.bench.output.folders import claim_folder
+
+    out = tmp_path / "set"
+    Alpha({"a.txt": "1", "frames": {"f.txt": b"x"}}).save(out)
+    with pytest.raises(OutputError, match="holds an alpha result, not a dataset result"):
+        claim_folder(out, "dataset")
+    assert (out / "a.txt").is_file()
+    (out / ".avubench.lock").write_text("{}")  # the run's own lock, taken before the claim
+    claim_folder(out, "dataset", overwrite=True)
+    assert sorted(p.name for p in out.iterdir()) == [".avubench.json", ".avubench.lock"]
+    assert read_marker(out)["kind"] == "dataset"
+    (out / "frame_000000.json").write_text("{}")  # built in place: a claim again keeps its frames
+    claim_folder(out, "dataset")
+    assert (out / "frame_000000.json").is_file() and _siblings(out) == []
+
+
+def test_a_linked_folder_is_replaced_where_the_link_leads(tmp_path):
+    real, link = tmp_path / "real", tmp_path / "link"
+    Alpha({"a.txt": "1"}).save(real)
+    link.symlink_to(real)
+    Alpha({"b.txt": "2"}).save(link)
+    assert link.is_symlink() and set(_tree(real)) == {MARKER, "b.txt"} and _siblings(real) == []
