@@ -31,6 +31,9 @@ class MemoryLimitError(ValueError):
         self.what, self.need_bytes, self.limit_bytes, self.given = what, need_bytes, limit_bytes, given
         super().__init__(self.said("max_memory", "use a smaller camera or ROI, or a larger max_memory"))
 
+    def __reduce__(self) -> tuple[type, tuple[str, float, int, bool]]:  # raised in a worker, read here
+        return type(self), (self.what, self.need_bytes, self.limit_bytes, self.given)
+
     def said(self, limit_name: str, remedy: str) -> str:
         """The message with the limit called ``limit_name`` (where the caller set it) and ``remedy``."""
         whose = (

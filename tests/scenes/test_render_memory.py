@@ -8,6 +8,7 @@ wavefront at a time. Jobs estimated beyond the memory limit are refused before a
 from __future__ import annotations
 
 import dataclasses
+import pickle
 import resource
 import subprocess
 import sys
@@ -101,6 +102,7 @@ def test_the_estimate_grows_with_the_frame_and_refuses_what_the_machine_cannot_h
     with pytest.raises(MemoryLimitError, match=r"needs about 3\d\d GiB, more than the") as e:
         check_memory(huge, "a 65536² frame")
     assert "--" not in str(e.value) and "smaller camera" in str(e.value)  # scenes name no CLI flag
+    assert str(pickle.loads(pickle.dumps(e.value))) == str(e.value)  # as a worker's task raises it
     assert 0 < default_max_memory() < machine_memory_bytes()
 
 
