@@ -71,13 +71,13 @@ def run(args: argparse.Namespace) -> int:
     with progress_bar(not args.json, transient=True) as progress:
         if args.dataset:
             card = run_dataset_evaluation(args.dataset, methods, progress)
-            card.save(args.out)
+            card.save(args.out, args.overwrite)
             print_or_dump(card, args.json)  # what avubench score prints
             return 0
         result = run_sweep_evaluation(
             bench, args.sigmas, args.signals, args.phases, args.trials, methods, progress
         )
-    result.save(args.out)
+    result.save(args.out, args.overwrite)
     if args.json:
         dump(result.to_json())
         return 0

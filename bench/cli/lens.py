@@ -6,7 +6,7 @@ import argparse
 import math
 from typing import Any
 
-from avubench.bench.cli.common import add_json, check_out, print_or_dump
+from avubench.bench.cli.common import add_json, add_overwrite, print_or_dump
 
 NAME = "lens"
 
@@ -27,17 +27,16 @@ def add_parser(sub: Any) -> None:
     show.add_argument(
         "--out", default=None, metavar="DIR", help="write lens.json, lens.png and lens.html here"
     )
+    add_overwrite(show)
     add_json(show)
     lsub.add_parser("list", help="the shipped lenses' names")
 
 
 def check(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
-    """A positive, finite wavelength; a writable ``--out``."""
+    """A finite wavelength in the optical range (``--out`` is checked as every command's is)."""
     w = getattr(args, "wavelength_nm", None)
     if w is not None and not (math.isfinite(w) and 100.0 <= w <= 20000.0):
         parser.error(f"--wavelength-nm must be between 100 and 20000; got {w}")
-    if getattr(args, "out", None) is not None:
-        check_out(args.out)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -53,6 +52,6 @@ def run(args: argparse.Namespace) -> int:
     w = args.wavelength_nm if args.wavelength_nm is not None else load_bench().source.wavelength_nm
     report = lens_report(args.lens, w)
     if args.out is not None:
-        report.save(args.out)
+        report.save(args.out, args.overwrite)
     print_or_dump(report, args.json)
     return 0

@@ -40,6 +40,6 @@ def run(args: argparse.Namespace) -> int:
 
     card = score_results(args.dataset, [Path(r) for r in args.results])
     if args.out is not None:
-        card.save(args.out)
+        card.save(args.out, args.overwrite)
     print_or_dump(card, args.json)
     return 0

@@ -22,6 +22,8 @@ __all__ = ["LensReport", "lens_report"]
 class LensReport(Result):
     """A lens's summary (:class:`avubench.optics.lens.summary.LensSummary`) and where it came from."""
 
+    kind = "lens"  # the command's name, as its folder's marker says
+
     source: str
     summary: Any
 
