@@ -132,7 +132,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         check_least(args, getattr(command, "COUNTS", {}))
         if getattr(args, "out", None) is not None:
-            check_out(args.out, args.command, args.overwrite)  # said before any work
+            kind = command.out_kind(args) if hasattr(command, "out_kind") else args.command
+            check_out(args.out, kind, args.overwrite)  # said before any work
         with warnings.catch_warnings():
             warnings.showwarning = _one_line_warning
             return int(command.run(args) or 0)

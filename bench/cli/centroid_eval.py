@@ -57,6 +57,11 @@ def add_parser(sub: Any) -> None:
     )
 
 
+def out_kind(args: argparse.Namespace) -> str:
+    """The kind of result ``--out`` holds: a scorecard (``score``'s) with ``--dataset``, else a sweep."""
+    return "score" if args.dataset else "centroid-eval"
+
+
 def run(args: argparse.Namespace) -> int:
     """Evaluate the methods on a sweep (or a dataset's frames) into ``--out``; print the table."""
     from avubench.bench.output.progress import progress_bar

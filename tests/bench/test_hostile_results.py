@@ -4,6 +4,7 @@ one, and files are checked whole before they are moved into place."""
 
 from __future__ import annotations
 
+import argparse
 import hashlib
 import json
 import os
@@ -64,6 +65,7 @@ def test_a_result_kind_is_its_commands_name():
         demo,
         fit_table,
         history,
+        lens_show,
         render_job,
         replay,
         score,
@@ -71,7 +73,7 @@ def test_a_result_kind_is_its_commands_name():
     )  # fmt: skip
 
     kinds = {
-        budget.BudgetResult, campaign_study.CampaignResult, centroid_eval.DatasetEvaluation,
+        budget.BudgetResult, campaign_study.CampaignResult, lens_show.LensReport,
         centroid_eval.SweepEvaluation, compare.CompareResult, demo.DemoResult, fit_table.FitResult,
         history.HistoryResult, render_job.RenderResult, replay.ReplayResult, score.Scorecard,
         selfcal.SelfcalResult,
@@ -79,6 +81,11 @@ def test_a_result_kind_is_its_commands_name():
     names = {c.NAME for c in COMMANDS}
     assert {k.kind for k in kinds} <= names  # what main checks up front is what save writes
     assert render_job.RenderResult.kind == "render" and fit_table.FitResult.kind == "fit-table"
+    # centroid-eval --dataset writes a scorecard, score's files: its folder holds a score.
+    from avubench.bench.cli import centroid_eval as cli_eval
+
+    assert cli_eval.out_kind(argparse.Namespace(dataset="set")) == score.Scorecard.kind == "score"
+    assert cli_eval.out_kind(argparse.Namespace(dataset=None)) == centroid_eval.SweepEvaluation.kind
 
 
 def test_the_marker_lists_every_file_with_its_size_and_hash(tmp_path):
