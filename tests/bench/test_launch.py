@@ -110,6 +110,7 @@ def test_off_design_the_paper_solver_shows_its_method_error_and_the_exact_one_re
         assert np.allclose(got, want, atol=0.01)  # ... and it is what separates the two solvers
 
 
+@pytest.mark.slow  # an end-to-end job of 15–25 s on 2 cores: run by .ci/run's slow stage
 def test_campaign_cli_writes_its_tables(tmp_path, capsys):
     small_budget = ["budget.launches=2", "budget.frames_per_segment=2", "campaign.segments=1"]
     sets = [a for o in [*TINY, *small_budget] for a in ("--set", o)]

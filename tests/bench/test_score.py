@@ -190,6 +190,7 @@ def test_the_frame_bound_is_what_the_maximum_likelihood_fit_reaches(dataset):
     assert scatter / np.array([b.crb_x_px, b.crb_y_px]) == pytest.approx([1.0, 1.0], abs=0.25)
 
 
+@pytest.mark.slow  # an end-to-end job of 15–25 s on 2 cores: run by .ci/run's slow stage
 def test_suites_are_fixed_plans_named_in_the_set_and_in_its_score(dataset, tmp_path, capsys, monkeypatch):
     # A suite's plan depends on its seed alone (every suite is planned in the slow test below).
     _, bench, edge, _ = suites.suite_plan("field-edge", 2)

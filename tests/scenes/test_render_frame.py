@@ -75,6 +75,7 @@ def test_the_scalar_fallback_renders_the_same_frame():
     assert np.hypot(xs - xj, ys - yj) < 0.02 and fs == pytest.approx(fj, rel=0.02)
 
 
+@pytest.mark.slow  # an end-to-end job of 15–25 s on 2 cores: run by .ci/run's slow stage
 def test_crosshair_reticle_images_as_a_cross_at_the_analytic_spot():
     from avubench.scenes.validate import position_error
 
