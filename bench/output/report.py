@@ -4,9 +4,8 @@ Output knows tables (:class:`~avubench.bench.output.table.Table`), figures and p
 types: each study's result builds its own page from these pieces (``CampaignResult.report_html``,
 ``BudgetResult.report_parts``, …) and its ``save`` writes it. Here: a table as HTML
 (:func:`html_table`, the markup of :meth:`Table.to_html`), a plot (:func:`img_html`,
-:func:`figure_uri`), a whole page (:func:`page_html`, :func:`html_page`) and a scorecard's
-page (:func:`scorecard_html`). Everything is inside the one file (no external scripts, styles or
-images). Angles in arcsec, or у.е. where the tables say so.
+:func:`figure_uri`) and a whole page (:func:`page_html`, :func:`html_page`). Everything is inside
+the one file (no external scripts, styles or images). Angles in arcsec, or у.е. where the tables say so.
 """
 
 from __future__ import annotations
@@ -31,7 +30,6 @@ __all__ = [
     "img_html",
     "page_html",
     "pyplot",
-    "scorecard_html",
 ]
 
 _STYLE = (
@@ -100,26 +98,3 @@ def pyplot() -> Any:
     import matplotlib.pyplot as plt
 
     return plt
-
-
-def scorecard_html(
-    tables: Sequence[Table], plots: Sequence[tuple[str, bytes]], dataset: str, suite: dict[str, Any] | None
-) -> str:
-    """A scorecard's page (:mod:`avubench.bench.studies.score`): its ``tables`` (the methods side by
-    side, the pairs as a matrix), then its plots ((file name, PNG bytes) pairs), embedded;
-    ``dataset``: the set in words."""
-    what = "no suite"
-    if suite:
-        what = f"benchmark suite {suite['name']} v{suite['version']}, seed {suite['seed']}"
-    parts = [
-        "<h1>avubench scorecard</h1>",
-        f"<p>{html.escape(dataset)}: {html.escape(what)}. Two truths per frame: the centre of its "
-        "noise-free light (the algorithm's own error: light bias, RMS, the Cramér–Rao bound of the frame's "
-        "light and the efficiency CRB/RMS, the pulls, the paired comparisons) and the chief ray's spot (what "
-        "the algorithm and the optics cost the solver: bias, RMS, and α, γ through the exact solver at each "
-        "frame's readings); docs/PIPELINE.md.</p>",
-        *(html_table(t) for t in tables),
-    ]
-    for name, png in plots:
-        parts.append(img_html(Path(name).stem.replace("score_", "").replace("_", " "), data_uri(png)))
-    return page_html("avubench scorecard", parts)

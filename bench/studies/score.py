@@ -75,6 +75,7 @@ from __future__ import annotations
 
 import csv
 import functools
+import html
 import itertools
 import json
 import math
@@ -279,7 +280,6 @@ class Scorecard(Result):
         """:data:`SCORE_FILES`: the per-frame CSV, the two plots, ``score.json`` and ``score.html``."""
         from avubench.bench.output.files import json_text
         from avubench.bench.output.plots import plot_score
-        from avubench.bench.output.report import scorecard_html
         from avubench.bench.output.tables_io import csv_text
 
         rows = list(self.rows)
@@ -289,8 +289,30 @@ class Scorecard(Result):
             "score_frames.csv": csv_text(rows, FRAME_COLUMNS),
             **dict(plots),
             "score.json": json_text(self.to_json()) + "\n",
-            "score.html": scorecard_html(tables, plots, self.what(), self.suite),
+            "score.html": self.page_html(tables, plots),
         }
+
+    def page_html(self, tables: list[Table], plots: list[tuple[str, bytes]]) -> str:
+        """``score.html``: the ``tables`` (the methods side by side, the pairs as a matrix), then the
+        ``plots`` ((file name, PNG bytes) pairs), embedded."""
+        from avubench.bench.output.report import data_uri, html_table, img_html, page_html
+
+        what = "no suite"
+        if self.suite:
+            s = self.suite
+            what = f"benchmark suite {s['name']} v{s['version']}, seed {s['seed']}"
+        parts = [
+            "<h1>avubench scorecard</h1>",
+            f"<p>{html.escape(self.what())}: {html.escape(what)}. Two truths per frame: the centre of "
+            "its noise-free light (the algorithm's own error: light bias, RMS, the Cramér–Rao bound of the "
+            "frame's light and the efficiency CRB/RMS, the pulls, the paired comparisons) and the chief "
+            "ray's spot (what the algorithm and the optics cost the solver: bias, RMS, and α, γ through the "
+            "exact solver at each frame's readings); docs/PIPELINE.md.</p>",
+            *(html_table(t) for t in tables),
+        ]
+        for name, png in plots:
+            parts.append(img_html(Path(name).stem.replace("score_", "").replace("_", " "), data_uri(png)))
+        return page_html("avubench scorecard", parts)
 
 
 @dataclass(frozen=True)
