@@ -8,6 +8,7 @@ full disk, raises :class:`OutputError` with a one-line message.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import math
 import os
@@ -27,6 +28,7 @@ __all__ = [
     "json_text",
     "read_exr",
     "remove_temporaries",
+    "sha256_file",
     "strict",
     "temporaries",
     "write_exr",
@@ -35,6 +37,16 @@ __all__ = [
     "write_png",
     "write_text",
 ]
+
+
+def sha256_file(path: str | Path) -> str:
+    """The SHA-256 of a file's bytes, hex, read a MiB at a time (the one hash of files: frames,
+    manifests, markers, inputs). An unreadable file raises :class:`OSError`."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
 
 
 _UMASK = os.umask(0)

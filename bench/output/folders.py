@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import ctypes
 import datetime
-import hashlib
 import json
 import os
 import secrets
@@ -35,7 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from avubench import __version__
-from avubench.bench.output.files import OutputError, atomic_path, ensure_dir, write_files
+from avubench.bench.output.files import OutputError, atomic_path, ensure_dir, sha256_file, write_files
 
 __all__ = [
     "MARKER", "ResultFolder", "check_complete", "check_folder", "claim_folder", "folder_kind", "read_marker",
@@ -149,14 +148,6 @@ def _swap_in(stage: Path, target: Path) -> None:
         shutil.rmtree(old)
 
 
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
 def _tail(path: Path, n: int = 1024) -> bytes:
     with open(path, "rb") as f:
         f.seek(max(0, path.stat().st_size - n))
@@ -239,7 +230,7 @@ class ResultFolder:
                 raise OutputError(
                     f"'{name}' was not written whole ({why}); '{self.target}' is left as it was"
                 )
-            listing[name] = {"size": p.stat().st_size, "sha256": _sha256(p)}
+            listing[name] = {"size": p.stat().st_size, "sha256": sha256_file(p)}
         marker = {
             "kind": self.kind,
             "version": __version__,

@@ -26,7 +26,6 @@ JSON record; ``manifest.parquet`` with one row per frame (paths, truth, SHA-256 
 
 from __future__ import annotations
 
-import hashlib
 import itertools
 import json
 import math
@@ -41,7 +40,7 @@ from numpy.typing import NDArray
 
 from avubench.bench.config import BenchConfig, BenchError, bench_from_toml, format_override
 from avubench.bench.limits import LIMITS, check_count
-from avubench.bench.output.files import atomic_path, ensure_dir, write_files, write_json
+from avubench.bench.output.files import atomic_path, ensure_dir, sha256_file, write_files, write_json
 from avubench.bench.output.folders import claim_folder
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.result import Result
@@ -370,14 +369,6 @@ def frame_seeds(seed: int, n: int) -> NDArray[np.int64]:
     return (z & np.uint64(0x7FFFFFFF)).astype(np.int64)
 
 
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
 def _row(out: Path, spec: FrameSpec, record: dict[str, Any], timing: dict[str, float]) -> dict[str, Any]:
     files = record["files"]
     row: dict[str, Any] = {
@@ -391,7 +382,7 @@ def _row(out: Path, spec: FrameSpec, record: dict[str, Any], timing: dict[str, f
     }
     for key in FILE_KEYS:
         row[f"{key}_path"] = files[key]
-        row[f"{key}_sha256"] = _sha256(out / files[key])
+        row[f"{key}_sha256"] = sha256_file(out / files[key])
     for k, v in record["truth"].items():
         row[k] = json.dumps(v) if isinstance(v, list) else v
     if spec.readings_deg is not None:

@@ -122,15 +122,14 @@ class Dataset:
 
 
 def _sha256(path: Path) -> str | None:
-    """The SHA-256 of a file, hex; ``None`` for one that cannot be read."""
-    h = hashlib.sha256()
+    """The SHA-256 of a file, hex (:func:`avubench.bench.output.files.sha256_file`); ``None`` for one
+    that cannot be read."""
+    from avubench.bench.output.files import sha256_file
+
     try:
-        with open(path, "rb") as f:
-            for block in iter(lambda: f.read(1 << 20), b""):
-                h.update(block)
+        return sha256_file(path)
     except OSError:
         return None
-    return h.hexdigest()
 
 
 def load_dataset(path: str | Path) -> Dataset:

@@ -85,12 +85,10 @@ REPLAY_FILES = {
 
 
 def sha256_of(path: str | Path) -> str:
-    """The SHA-256 of a file's bytes, hex."""
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
+    """The SHA-256 of a file's bytes, hex (:func:`avubench.bench.output.files.sha256_file`)."""
+    from avubench.bench.output.files import sha256_file
+
+    return sha256_file(path)
 
 
 @dataclass(frozen=True)
