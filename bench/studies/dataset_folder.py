@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import itertools
 import json
 import os
 import socket
@@ -131,10 +132,19 @@ def _same_run(held: dict[str, Any], pid: int) -> bool:
     if start and now:
         return bool(start == now)
     try:
-        cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode("utf-8", "replace")
+        argv = Path(f"/proc/{pid}/cmdline").read_bytes().decode("utf-8", "replace").split("\0")
     except OSError:
         return True  # nothing to tell by: the lock stands
-    return "avubench" in cmd
+    return _is_avubench(argv)
+
+
+def _is_avubench(argv: list[str]) -> bool:
+    """Whether a command line runs avubench: its console script (``…/avubench``) or ``python -m
+    avubench``. Not a word anywhere in it: the interpreter's own path may hold "avubench" (a
+    checkout's ``.venv``) for any Python process."""
+    if any(Path(a).name == "avubench" for a in argv[:2]):
+        return True
+    return any(a == "-m" and b.split(".")[0] == "avubench" for a, b in itertools.pairwise(argv))
 
 
 def _alive(pid: int) -> bool:

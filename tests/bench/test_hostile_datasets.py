@@ -174,3 +174,16 @@ def test_a_seed_beside_campaign_sampling_is_refused_and_campaign_seed_counts(tmp
     )
     assert [s.seed for s in default] != [s.seed for s in other]
     assert [s.readings_deg for s in default] != [s.readings_deg for s in other]
+
+
+def test_an_avubench_process_is_told_by_its_command_not_by_a_path_that_holds_the_word():
+    # In a checkout at …/avubench/.venv every Python process's interpreter path says "avubench".
+    from avubench.bench.studies.dataset_folder import _is_avubench
+
+    venv = "/ci/avubench/.venv/bin/python"
+    assert not _is_avubench([venv, "-c", "import time; time.sleep(60)"])
+    assert not _is_avubench([venv, "-m", "pytest", "tests/avubench_test.py"])
+    assert _is_avubench(["/ci/avubench/.venv/bin/python", "/ci/avubench/.venv/bin/avubench", "dataset"])
+    assert _is_avubench(["/usr/local/bin/avubench", "dataset", "--out", "x"])
+    assert _is_avubench([venv, "-m", "avubench", "dataset"])
+    assert _is_avubench([venv, "-m", "avubench.bench.cli"])
