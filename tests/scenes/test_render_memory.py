@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import dataclasses
 import pickle
-import resource
 import subprocess
 import sys
 import tracemalloc
@@ -137,6 +136,12 @@ def test_the_default_benchs_full_frame_renders_within_a_gib(tmp_path):
     # The whole 1024² frame traced at 64 samples a pixel (the default's 8464 take about an
     # hour on 2 cores; what they add, the spot's lit samples, is the ROI render's, docs/RENDER.md).
     cmd = [sys.executable, "-m", "avubench", "render", "--out", str(tmp_path), "--full", "--spp", "64"]
-    subprocess.run(cmd, check=True, capture_output=True)
-    peak_kib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    assert peak_kib < 1 << 20
+    # Measured by a fresh process whose one child is the render: this process's RUSAGE_CHILDREN is
+    # the largest of every child it has waited for (an earlier test's Dask workers, Chromium).
+    probe = (
+        "import resource, subprocess, sys; subprocess.run(sys.argv[1:], check=True, capture_output=True); "
+        "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)"
+    )
+    out = subprocess.run([sys.executable, "-c", probe, *cmd], check=True, capture_output=True, text=True)
+    peak_kib = int(out.stdout.split()[-1])
+    assert 100 << 10 < peak_kib < 1 << 20  # a real process (over 100 MiB with Mitsuba) within 1 GiB
