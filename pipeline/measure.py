@@ -48,7 +48,7 @@ from avubench.pipeline.detect import Candidate, choose_spot, find_candidates
 from avubench.pipeline.frame import DnScale, Frame, integer_dn
 from avubench.pipeline.images import MAX_ABS_PIXEL
 from avubench.pipeline.plugins import Plugin
-from avubench.pipeline.solve import SpotSolution, predicted_return_shift_px, solve_spot
+from avubench.pipeline.solve import SpotSolution, UnpredictableShiftError, solve_spot
 
 __all__ = ["Measurement", "dn_scale", "known_spot", "measure", "to_counts"]
 
@@ -197,10 +197,13 @@ def measure(
     if solve and inst is not None and math.isfinite(c.x):
         if not inst.camera.in_frame((c.x, c.y)):
             flags.append("centroid_off_ccd")
-        elif correct_return_shift and not all(map(math.isfinite, predicted_return_shift_px(inst, gimbal))):
-            flags.append("return_shift_unpredictable")
         else:
-            solution = solve_spot(inst, (c.x, c.y), gimbal=gimbal, correct_return_shift=correct_return_shift)
+            try:
+                solution = solve_spot(
+                    inst, (c.x, c.y), gimbal=gimbal, correct_return_shift=correct_return_shift
+                )
+            except UnpredictableShiftError:
+                flags.append("return_shift_unpredictable")
     unique = tuple(dict.fromkeys(flags))
     return Measurement(
         unique, bg.level, bg.sigma, len(cands), spot, c, tuple(notes), solution, method_s=method_s

@@ -25,7 +25,14 @@ from avubench.optics.returns import vignetting_shift_px
 from avubench.optics.solvers import SOLVERS, solve
 from avubench.optics.units import ARCSEC, to_arcsec, to_deg
 
-__all__ = ["SolverResult", "SpotSolution", "gimbal_deg", "predicted_return_shift_px", "solve_spot"]
+__all__ = [
+    "SolverResult",
+    "SpotSolution",
+    "UnpredictableShiftError",
+    "gimbal_deg",
+    "predicted_return_shift_px",
+    "solve_spot",
+]
 
 
 def gimbal_deg(g: GimbalAngles) -> dict[str, float]:
@@ -83,6 +90,10 @@ class SpotSolution:
         }
 
 
+class UnpredictableShiftError(ValueError):
+    """No return shift can be predicted at these readings: none of the beam comes back."""
+
+
 def predicted_return_shift_px(inst: Instrument, gimbal: GimbalAngles | None = None) -> tuple[float, float]:
     """The return's shift off the chief ray (px, column and row; METHOD.md §7) that the known
     geometry predicts at gimbal readings ``gimbal`` (rad; default the instrument's):
@@ -107,7 +118,8 @@ def solve_spot(
     The readings default to the instrument's own. The exact solver assumes β_f =
     ``beta_f_arcsec``. With ``correct_return_shift`` the predicted return shift
     (:func:`predicted_return_shift_px`) is taken off the spot before solving (module docstring;
-    a shift that cannot be predicted, nothing coming back, raises :class:`ValueError`). Errors are
+    a shift that cannot be predicted, nothing coming back, raises :class:`UnpredictableShiftError`, a
+    :class:`ValueError`). Errors are
     against the instrument's truth (``inst.geometry``). A spot that is not a finite position on the
     CCD raises :class:`ValueError`.
     """
@@ -126,7 +138,7 @@ def solve_spot(
     if correct_return_shift:
         shift = predicted_return_shift_px(inst, g)
         if not all(math.isfinite(v) for v in shift):
-            raise ValueError(
+            raise UnpredictableShiftError(
                 "no return shift can be predicted at these readings: none of the beam comes back"
             )
         chief = (spot_px[0] - shift[0], spot_px[1] - shift[1])

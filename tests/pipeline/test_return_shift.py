@@ -61,3 +61,22 @@ def test_no_shift_at_the_design_attitude_of_a_focused_bench_and_none_predicted_w
     far = load_bench().gimbal_angles().offset(5 * 3600 * ARCSEC, 0.0, 0.0)  # 5° off: nothing comes back
     with pytest.raises(ValueError, match="none of the beam comes back"):
         solve_spot(load_bench().instrument(far), spot, gimbal=far, correct_return_shift=True)
+
+
+def test_measure_flags_a_frame_whose_shift_cannot_be_predicted_and_solves_it_without_the_correction():
+    import numpy as np
+
+    from avubench.pipeline.measure import measure
+    from avubench.pipeline.solve import UnpredictableShiftError
+
+    far = load_bench().gimbal_angles().offset(5 * 3600 * ARCSEC, 0.0, 0.0)  # 5° off: nothing comes back
+    inst = load_bench(overrides=["sensor_models.adc=false"]).instrument(far)
+    yy, xx = np.mgrid[0:1024, 0:1024]
+    frame = 100.0 + 5e4 * np.exp(-((xx - 500.3) ** 2 + (yy - 480.6) ** 2) / (2 * 1.5**2))
+    m = measure(frame, inst, "com", (500.0, 481.0), correct_return_shift=True)
+    assert "return_shift_unpredictable" in m.flags and m.solution is None and m.centroid is not None
+    plain = measure(frame, inst, "com", (500.0, 481.0))
+    assert "return_shift_unpredictable" not in plain.flags and plain.solution is not None
+    assert issubclass(
+        UnpredictableShiftError, ValueError
+    )  # callers of solve_spot catching ValueError still do
