@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import logging
-
 import pytest
 from hypothesis import settings
 
@@ -18,20 +16,9 @@ def dask_scheduler():
     whole test session. The tests of what a dataset holds render on it (``scheduler=``), so each pays
     neither a cluster's start nor a cold worker's (its imports, the LLVM JIT: some 10 s on 2 cores);
     the tests of the local cluster itself (``workers=``: its start, a crash, Ctrl-C) start their own."""
-    from dask.distributed import LocalCluster
-
+    from avubench.bench.studies.cluster import dask_cluster
     from avubench.scenes.variant import configure_llvm
 
     configure_llvm()  # before the workers start: they inherit DRJIT_LIBLLVM_PATH
-    cluster = LocalCluster(
-        n_workers=2,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        scheduler_kwargs={"dashboard_address": ":0"},
-        silence_logs=logging.CRITICAL,
-    )
-    try:
-        yield cluster.scheduler_address
-    finally:
-        cluster.close()
+    with dask_cluster(2, None) as (client, _):  # the local cluster `--workers 2` starts
+        yield client.scheduler.address

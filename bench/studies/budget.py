@@ -86,11 +86,8 @@ class ErrorSource:
     keys: tuple[str, ...]
     linear: tuple[tuple[str, str], ...] = ()
     sigma_factor: float = 1.0
-
-    @property
-    def fixed(self) -> bool:
-        """Whether the source is fixed per instrument: one draw shared by every frame of a run."""
-        return self.label.endswith("(fixed per instrument)")
+    #: Fixed per instrument: one draw shared by every frame of a run (its label says so too).
+    fixed: bool = False
 
 
 _READINGS = ("reading_phi", "reading_psi", "reading_theta")
@@ -136,6 +133,7 @@ SOURCES: tuple[ErrorSource, ...] = (
         "angle-sensor zero, scale and harmonic errors (fixed per instrument)",
         ("campaign.sensor_zero_arcsec", "campaign.sensor_scale_ppm", "campaign.sensor_harmonic_arcsec"),
         tuple((p, "campaign.sensor_zero_arcsec") for p in _READINGS),
+        fixed=True,
     ),
     ErrorSource(
         "bore_knowledge",
@@ -145,6 +143,7 @@ SOURCES: tuple[ErrorSource, ...] = (
             ("bore_rho_psi", "campaign.bore_knowledge_arcsec"),
             ("bore_rho_theta", "campaign.bore_knowledge_arcsec"),
         ),
+        fixed=True,
     ),
     ErrorSource(
         "wander",
@@ -171,6 +170,7 @@ SOURCES: tuple[ErrorSource, ...] = (
         "mirror passport error (fixed per instrument)",
         ("campaign.passport_sigma_arcsec", "campaign.passport_h_sigma_arcsec"),
         (("passport_A", "campaign.passport_sigma_arcsec"), ("passport_h", "campaign.passport_sigma_arcsec")),
+        fixed=True,
     ),
     ErrorSource("flicker", "source flicker", ("campaign.flicker_percent",)),
     *(ErrorSource(f"detector_{m}", f"detector: {_model_doc(m)}", (f"sensor_models.{m}",)) for m in _DETECTOR),

@@ -178,6 +178,6 @@ def run_campaign(
         machine_description(),
         c.segments * c.frames_per_segment,
         per_launch[0].previews,
-        mounting_results(rows, bench),
+        mounting_results(rows, bench, result_budget.sensitivities if result_budget else None),
         None if frames_dir is None else str(Path(frames_dir).absolute()),
     )

@@ -512,10 +512,10 @@ class LaunchStatistics:
         return out
 
 
-def _segment_spread(rows: list[dict[str, Any]], column: str, with_dof: bool = False) -> Any:
+def _segment_spread(rows: list[dict[str, Any]], column: str) -> tuple[float, float]:
     """The RMS over launches of the sample σ of each launch's segment means of ``column`` (NaN
-    frames left out); NaN with fewer than two segments. With ``with_dof``: and its degrees of
-    freedom, Σ (segments − 1) over the launches (NaN where none)."""
+    frames left out), and its degrees of freedom, Σ (segments − 1) over the launches; both NaN
+    with fewer than two segments."""
     var, dof = [], 0
     for k in sorted({_launch_key(r) for r in rows}):
         segs: dict[Any, list[float]] = {}
@@ -525,8 +525,9 @@ def _segment_spread(rows: list[dict[str, Any]], column: str, with_dof: bool = Fa
         if len(segs) > 1:
             var.append(float(np.var([np.mean(v) for v in segs.values()], ddof=1)))
             dof += len(segs) - 1
-    spread = float(np.sqrt(np.mean(var))) if var else math.nan
-    return (spread, float(dof) if var else math.nan) if with_dof else spread
+    if not var:
+        return math.nan, math.nan
+    return float(np.sqrt(np.mean(var))), float(dof)
 
 
 def launch_statistics(rows: list[dict[str, Any]], ue_arcsec: float) -> LaunchStatistics:
@@ -559,7 +560,7 @@ def launch_statistics(rows: list[dict[str, Any]], ue_arcsec: float) -> LaunchSta
             means = launch_means(rows, f"{name}_{ang}_arcsec")
             between = float(np.std(means, ddof=1)) if len(means) > 1 else math.nan
             bias = float(np.nanmean([np.nanmean(e) for e in err]))
-            spread, spread_dof = _segment_spread(rows, f"{name}_{ang}_arcsec", with_dof=True)
+            spread, spread_dof = _segment_spread(rows, f"{name}_{ang}_arcsec")
             within_dof = float(sum(np.isfinite(p).sum() - 1 for p in per))
             stats[ang] = AngleStatistics(
                 within, between, bias, ue_arcsec, spread,

@@ -237,18 +237,20 @@ def mounting_result(
                 r.type,
             )
             for r in budget
-            if (r.sensitivity_alpha if ang == "alpha" else r.sensitivity_gamma) != 0.0 or r.type == "B"
         ]
         results.append(expanded(values[k], parts))
     note = "" if n >= 2 else f"{n} launch: the launch-to-launch scatter (Type A) is unknown, so no U"
     return MountingResult(solver, n, results[0], results[1], tuple(budget), values, note)  # type: ignore[arg-type]
 
 
-def mounting_results(rows: list[dict[str, Any]], bench: BenchConfig) -> dict[str, MountingResult]:
-    """:func:`mounting_result` of both solvers (``"paper"``, ``"exact"``), the sensitivities computed once."""
+def mounting_results(
+    rows: list[dict[str, Any]], bench: BenchConfig, jacobian: Any = None
+) -> dict[str, MountingResult]:
+    """:func:`mounting_result` of both solvers (``"paper"``, ``"exact"``), the sensitivities computed
+    once (``jacobian``: already computed, e.g. by the budget at the same bench)."""
     from avubench.bench.studies.budget import sensitivities
 
-    jac = sensitivities(bench)
+    jac = jacobian if jacobian is not None else sensitivities(bench)
     return {solver: mounting_result(rows, bench, solver, jac) for solver in ("paper", "exact")}
 
 
