@@ -48,6 +48,7 @@ __all__ = [
     "SelfcalModel",
     "SelfcalParameter",
     "d_optimal",
+    "estimate_shift",
     "family_attitude",
     "fisher_information",
     "fit",
@@ -413,6 +414,17 @@ def fit(
         chi2, dof, r, z, info,
         nfev, success,
     )  # fmt: skip
+
+
+def estimate_shift(J: Array, cov: Array, F_pinv: Array, dspots_px: Array) -> Array:
+    """``(P,)`` the change of the weighted least-squares estimate when every frame's measured spot
+    moves by ``dspots_px`` ``(N, 2)`` px, to first order: ``F⁺ Σ_n J_nᵀ Σ_n⁻¹ δs_n``, with the
+    spot Jacobians ``J`` ``(N, 2, P)`` and covariances ``cov`` ``(N, 2, 2)`` of the fit and ``F⁺``
+    the pseudo-inverse of its Fisher information (:attr:`Identifiability.covariance`). In the
+    parameters' units. An error the model can absorb into an estimated parameter moves only
+    that one; one along a null direction moves nothing."""
+    g = np.einsum("nip,nij,nj->p", J, np.linalg.inv(cov), np.asarray(dspots_px, dtype=float))
+    return F_pinv @ g
 
 
 def d_optimal(contributions: Sequence[Array], count: int, ridge: float = 1e-9) -> list[int]:

@@ -383,8 +383,10 @@ def selfcal(
     Returns
     -------
     avubench.bench.studies.selfcal.SelfcalResult
-        ``.fit`` (estimates, σ, covariance), ``.truth``, ``.plan``; ``.save(dir)`` writes
-        ``selfcal.json``, ``selfcal_frames.csv``, ``selfcal.html``.
+        ``.fit`` (estimates, σ, covariance), ``.truth``, ``.plan``, ``.uncertainty`` (each
+        estimate's whole error, ``{value, u, U, k, dof}``, and its budget:
+        :mod:`avubench.bench.studies.selfcal_uncertainty`); ``.save(dir)`` writes ``selfcal.json``,
+        ``selfcal_frames.csv``, ``selfcal.html``.
 
     Examples
     --------

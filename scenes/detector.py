@@ -55,6 +55,7 @@ __all__ = [
     "detect_frame",
     "diffuse_charge",
     "diffusion_kernel",
+    "expected_dn",
     "fixed_patterns",
     "intra_pixel_response",
     "photo_electrons",
@@ -209,18 +210,46 @@ def fixed_patterns(
     return gain, dark_rate, hot
 
 
-def detect_frame(inst: Instrument, irradiance_W_m2: NDArray[np.floating], seed: int) -> DetectorFrame:
-    """The DN frame of ``irradiance_W_m2`` (W m⁻², ``img[row, col]``), frame seed ``seed``."""
+def _signal(
+    inst: Instrument, irradiance_W_m2: NDArray[np.floating]
+) -> tuple[float, NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+    """The spot's photo-electrons before PRNU, each pixel's mean signal charge (e⁻: diffusion and
+    PRNU applied, no noise), the dark-current rate (e⁻/s) and the hot pixels."""
     s = inst.sensor
-    t = s.exposure_s
     mean = photo_electrons(inst, irradiance_W_m2)
     spot_electrons = float(mean.sum())  # before PRNU: the light that arrived
-    shape = mean.shape
-    gain, dark_rate, hot = fixed_patterns(s, shape)
+    gain, dark_rate, hot = fixed_patterns(s, mean.shape)
     if s.on("charge_diffusion") and s.charge_diffusion_m > 0.0:
         mean = diffuse_charge(mean, s.charge_diffusion_m / inst.camera.pixel_pitch_m)
     if gain is not None:
         mean = mean * gain
+    return spot_electrons, mean, dark_rate, hot
+
+
+def expected_dn(inst: Instrument, irradiance_W_m2: NDArray[np.floating]) -> NDArray[np.float64]:
+    """The mean DN frame of ``irradiance_W_m2`` (W m⁻², ``img[row, col]``): what
+    :func:`detect_frame` gives on average over frame seeds, without its noise and the ADC's
+    rounding (float64, clipped to the ADC's range). The fixed patterns (PRNU, DSNU, hot pixels)
+    are in it, as they are in every frame of this sensor; the full well clips each pixel's mean
+    charge where :func:`detect_frame` spills it along the column. The frame an estimator's
+    systematic error is read off (``selfcal``'s phase bias)."""
+    s = inst.sensor
+    _, mean, dark_rate, _ = _signal(inst, irradiance_W_m2)
+    e = mean + dark_rate * s.exposure_s if (s.on("dark_current") or s.on("hot_pixels")) else mean
+    if s.on("full_well"):
+        e = np.minimum(e, s.full_well_e)
+    if s.on("smear") and s.transfer_s > 0:
+        e = e + mean.sum(axis=0, keepdims=True) * s.transfer_s / (mean.shape[0] * s.exposure_s)
+    dn = e / s.gain_e_per_dn + s.offset_dn if s.on("adc") else e
+    return np.clip(dn, 0.0, float(s.adc_top_dn))
+
+
+def detect_frame(inst: Instrument, irradiance_W_m2: NDArray[np.floating], seed: int) -> DetectorFrame:
+    """The DN frame of ``irradiance_W_m2`` (W m⁻², ``img[row, col]``), frame seed ``seed``."""
+    s = inst.sensor
+    t = s.exposure_s
+    spot_electrons, mean, dark_rate, hot = _signal(inst, irradiance_W_m2)
+    shape = mean.shape
     e = _rng(seed, "shot_noise", 1).poisson(mean).astype(np.float64) if s.on("shot_noise") else mean.copy()
     hot = hot.copy()
     if s.on("dark_current") or s.on("hot_pixels"):

@@ -59,6 +59,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         dump(result.to_json())
         return 0
-    print_table(result.table())
+    for t in result.tables():
+        print_table(t)
     print(f"selfcal.json, selfcal_frames.csv and selfcal.html in {args.out}; machine: {result.machine}")
     return 0

@@ -38,6 +38,11 @@ from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.result import Result
 from avubench.bench.output.table import Column, Table
+from avubench.bench.studies.selfcal_uncertainty import (
+    SelfcalUncertainty,
+    attitude_systematics,
+    selfcal_uncertainty,
+)
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.selfcal import (
     PARAMETERS,
@@ -269,9 +274,11 @@ class SelfcalResult(Result):
     unidentifiable: tuple[str, ...]
     sensitivities: str
     machine: str
+    uncertainty: SelfcalUncertainty
 
     def to_json(self) -> dict[str, Any]:
-        """``selfcal.json`` (the issue's keys first)."""
+        """``selfcal.json``: the estimates against the truth, ``result`` (each estimate's whole
+        error, ``{value, u, U, k, dof}``), ``uncertainty_budget``, the fit's figures and the plan."""
         f, sigma = self.fit, self.fit.sigma
         est = {
             PARAMETERS[n].key: {"value": float(v), "sigma": sigma[n], "truth": self.truth[n],
@@ -279,8 +286,12 @@ class SelfcalResult(Result):
                                 "z": (float(v) - self.truth[n]) / sigma[n] if sigma[n] else None}
             for n, v, s0 in zip(f.names, f.values, f.start, strict=True)
         }  # fmt: skip
+        unc = self.uncertainty.to_json()
         return {
             "estimates": est,
+            "result": unc["result"],
+            "uncertainty_budget": unc["uncertainty_budget"],
+            "systematic_px": unc["systematic_px"],
             "attitudes": len(self.plan.attitudes),
             "frames": len(self.rows) - self.failed_frames,
             "condition_number": f.info.condition_number,
@@ -318,8 +329,8 @@ class SelfcalResult(Result):
         )
 
     def tables(self) -> list[Table]:
-        """:meth:`table`."""
-        return [self.table()]
+        """:meth:`table`, the result with its whole error and its budget."""
+        return [self.table(), self.uncertainty.table(), self.uncertainty.budget_table()]
 
     def files(self) -> dict[str, Any]:
         """``selfcal_frames.csv``, ``selfcal.html`` and ``selfcal.json``."""
@@ -374,6 +385,8 @@ class SelfcalResult(Result):
             f"the detector and measured by the pipeline; {result.failed_frames} frames failed. "
             f"{html.escape(result.sensitivities)}. Machine: {html.escape(result.machine)}</p>",
             html_table(result.table(), "Estimates against truth"),
+            html_table(result.uncertainty.table()),
+            html_table(result.uncertainty.budget_table()),
             html_table(plan.table(), "The plan's expected σ (before rendering)"),
             img_html("attitudes and residuals", figure_uri(fig)),
         ]
@@ -507,8 +520,19 @@ def run_selfcal(
         rows[i] |= {k: math.nan for k in ("fit_x_px", "fit_y_px", "residual_x_px", "residual_y_px",
                                           "normalised_x", "normalised_y")}  # fmt: skip
     ok, bad = _named(bench, result_fit.info, result_fit.sigma)
-    result = SelfcalResult(
+    systematic = attitude_systematics(
+        bench, [a.readings for a in plan.attitudes], [a.shift_px for a in plan.attitudes], method
+    )
+    unc = selfcal_uncertainty(
+        bench,
+        model,
+        result_fit,
+        readings,
+        [draws[i].segment for i in good],
+        systematic,
+        reading_sigma_rad(bench),
+    )
+    return SelfcalResult(
         plan, result_fit, truth_of(bench), tuple(rows), len(rows) - len(good), tuple(ok), tuple(bad),
-        _autodiff_check(model, result_fit.values, readings), machine_description(),
+        _autodiff_check(model, result_fit.values, readings), machine_description(), unc,
     )  # fmt: skip
-    return result

@@ -63,6 +63,19 @@ def test_selfcal_recovers_the_chosen_truth_through_the_whole_chain(capsys, tmp_p
     assert len(rows) == 4 and {"x_px", "residual_x_px", "vignetting_shift_x_px"} <= set(rows[0])
     html = (out / "selfcal.html").read_text()
     assert html.count("data:image/png;base64,") >= 2
+    # the whole error: the fit's σ and more (the centroid's systematic, the per-instrument errors)
+    budget = {r["source"]: r for r in rep["uncertainty_budget"]}
+    for key in TRUTH:
+        res = rep["result"][key]
+        assert res["value"] == rep["estimates"][key]["value"]
+        assert res["u"] > rep["estimates"][key]["sigma"] and res["U"] == pytest.approx(res["k"] * res["u"])
+        assert res["u"] ** 2 == pytest.approx(sum(r[f"contribution_{key}"] ** 2 for r in budget.values()))
+    # the mirror's passport passes one to one into α (h_KE into γ), as the chain says
+    assert budget["mirror passport A_KE"]["sensitivity_alpha"] == pytest.approx(1.0, abs=1e-3)
+    assert budget["mirror passport h_KE"]["sensitivity_gamma"] == pytest.approx(1.0, abs=1e-3)
+    sys_px = rep["systematic_px"]
+    assert len(sys_px) == 4 and all(0 < abs(v) < 0.2 for xy in sys_px for v in xy)
+    assert "Uncertainty budget of the self-calibration" in html
 
 
 @pytest.mark.parametrize(
@@ -89,3 +102,19 @@ def test_plan_only_and_the_run_agree_on_rank(capsys):
     plan = json.loads(capsys.readouterr().out)
     assert plan["expected"]["rank"] == 2 and plan["expected"]["condition_number"] is None  # inf: not JSON
     assert plan["identifiable"] == []  # and the run refuses it (test_bad_input_is_one_line)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [31, 32, 33])
+def test_the_whole_error_covers_the_whole_chain_over_seeds(capsys, tmp_path, seed):
+    """The default raster, 5 frames per attitude, β_f = 0: each seed's α̂, γ̂, β̂_f lies within its
+    U of the truth (the issue's three default-plan runs gave β̂_f −1.97, −4.16, −1.47″ against a
+    fit σ of 3.85″ and a systematic of −3.7″ the fit's σ leaves out)."""
+    out = tmp_path / "sc"
+    argv = ["selfcal", "--out", str(out), "--json", "--set", "selfcal.frames_per_attitude=5",
+            "--set", f"selfcal.seed={seed}"]  # fmt: skip
+    assert main(argv) == 0
+    rep = json.loads(capsys.readouterr().out)
+    for key in ("alpha_arcsec", "gamma_arcsec", "beta_f_arcsec"):
+        res, truth = rep["result"][key], rep["estimates"][key]["truth"]
+        assert abs(res["value"] - truth) <= res["U"], (key, res, truth)

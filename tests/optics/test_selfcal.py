@@ -166,3 +166,27 @@ def test_monte_carlo_sigma_matches_scatter():
 def test_monte_carlo_sigma_matches_scatter_many_seeds():
     """The same with 200 seeds, 9 attitudes × 5 frames."""
     _check_monte_carlo(200, 5)
+
+
+def test_estimate_shift_is_the_refit_of_moved_spots():
+    """:func:`estimate_shift` (first order) against an independent nonlinear refit: the noise-free
+    spots of the truth, moved by a fixed pattern of up to 0.01 px per frame, fitted by :func:`fit`
+    from the nominal start; the two moves of (α, γ, β_f) agree to 1 % of the move."""
+    from avubench.optics.selfcal import estimate_shift
+
+    _, _, model, reads = _setup(("alpha", "gamma", "beta_f"), frames=2)
+    x_true = np.array([75.0, -55.0, 120.0])
+    clean = model.spots(x_true, reads)
+    dspots = 0.01 * np.sin(np.arange(2 * len(reads)).reshape(-1, 2) * 1.7)
+    sig = [SIGMA_G] * 3
+    base = fit(model, reads, clean, SIGMA_C, sig)
+    moved = fit(model, reads, clean + dspots, SIGMA_C, sig)
+    cov = frame_covariances(model, base.values, reads, SIGMA_C, sig)
+    pred = estimate_shift(model.jacobian(base.values, reads), cov, base.info.covariance, dspots)
+    refit = moved.values - base.values
+    assert np.abs(refit).max() > 0.1  # the pattern moves β_f by a part of an arcsecond
+    np.testing.assert_allclose(pred, refit, rtol=0.01, atol=1e-5)
+    # a move the model makes itself (J·δx) is read back as δx
+    dx = np.array([0.3, -0.2, 4.0])
+    J = model.jacobian(base.values, reads)
+    np.testing.assert_allclose(estimate_shift(J, cov, base.info.covariance, J @ dx), dx, atol=1e-9)

@@ -163,3 +163,25 @@ def test_fixed_patterns_are_kept_per_sensor_and_change_nothing():
     assert np.array_equal(detect_frame(inst, img, seed=4).dn, first.dn)
     gain, dark, hot = fixed_patterns(inst.sensor, (48, 64))
     assert not gain.flags.writeable and not dark.flags.writeable and hot.sum() == 10
+
+
+def test_expected_dn_is_the_mean_of_many_frames():
+    """Every model that adds noise on (shot, dark, read, PRNU, diffusion, smear, ADC, hot pixels): the
+    mean DN over 400 frame seeds of a spot with a gradient lies within 4 standard errors of
+    :func:`expected_dn` in every pixel (and the fixed patterns are the same: PRNU and hot pixels are
+    not averaged away)."""
+    from avubench.scenes.detector import expected_dn
+
+    b = load_bench(overrides=["sensor_models.full_well=false"])
+    inst = b.instrument()
+    y, x = np.mgrid[0:12, 0:12]
+    img = electrons_to_irradiance(b, 1.0) * (3000.0 * np.exp(-((x - 5.3) ** 2 + (y - 6.1) ** 2) / 8.0) + 50.0)
+    frames = np.array([detect_frame(inst, img, seed=s).dn for s in range(400)], dtype=float)
+    mean, se = frames.mean(axis=0), frames.std(axis=0, ddof=1) / np.sqrt(len(frames))
+    exp = expected_dn(inst, img)
+    assert exp.dtype == np.float64 and exp.shape == img.shape
+    assert np.all(np.abs(mean - exp) <= 4.0 * np.maximum(se, 0.3 / np.sqrt(len(frames))))
+    # the mean is not flat-fielded: the PRNU is in it (a frame with PRNU off differs by ~1 %)
+    flat = expected_dn(load_bench(overrides=["sensor_models.full_well=false", "sensor_models.prnu=false"])
+                       .instrument(), img)  # fmt: skip
+    assert np.abs(exp - flat).max() > 5.0
