@@ -20,13 +20,9 @@ stays cheap: ``avubench.load_bench``, ``render``, ``detect``, ``measure``, ``cam
 
 from __future__ import annotations
 
-from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
-try:
-    __version__ = version("avubench")
-except PackageNotFoundError:  # pragma: no cover - running from a bare source tree
-    __version__ = "0+unknown"
+from avubench._version import __version__
 
 #: The names :mod:`avubench.api` gives, re-exported here on first use.
 _API = (

@@ -17,6 +17,9 @@ import pytest
 HEAVY = (
     "scipy.optimize", "rich", "mitsuba", "drjit", "dask", "distributed", "matplotlib", "cv2",
     "pyarrow", "threadpoolctl", "avubench.bench.studies",
+    # the version is package/_version.py's: importlib.metadata (and the email parser under it)
+    # cost 0.2 s of the start-up
+    "importlib.metadata", "email",
 )  # fmt: skip
 
 PROBE = """
@@ -54,3 +57,12 @@ def test_the_probe_sees_a_heavy_module_when_a_command_loads_one():
     seen = _run(["predict", "--json"])
     assert seen["code"] == 0 and "avubench.bench.studies" in seen["modules"]
     assert "threadpoolctl" in seen["modules"]
+
+
+def test_the_version_is_the_installed_distributions():
+    """package/_version.py is the one place the version is written; pyproject reads it."""
+    from importlib.metadata import version
+
+    import avubench
+
+    assert avubench.__version__ == version("avubench")
