@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["Column", "Table", "fmt"]
+__all__ = ["Column", "Table", "fmt", "interval_text"]
 
 
 def fmt(value: Any) -> str:
@@ -33,6 +33,12 @@ def fmt(value: Any) -> str:
     if isinstance(value, (list, tuple)):
         return ", ".join(fmt(v) for v in value)
     return str(value)
+
+
+def interval_text(ci: Sequence[float] | None, unit: float = 1.0) -> str:
+    """A 95 % interval ``[lo, hi]`` (``ci``, in a unit ``unit`` times the printed one: arcsec
+    printed in у.е. with ``unit = ue_arcsec``) as a table cell, to 3 decimals; a dash for ``None``."""
+    return "—" if ci is None else f"[{ci[0] / unit:.3f}, {ci[1] / unit:.3f}]"
 
 
 def _html_cell(v: Any) -> str:

@@ -24,7 +24,7 @@ from avubench.bench.limits import check_count
 from avubench.bench.output.machine import machine_description
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.result import Result
-from avubench.bench.output.table import Table
+from avubench.bench.output.table import Table, interval_text
 from avubench.bench.studies.launch import (
     LaunchStatistics,
     launch_means,
@@ -80,7 +80,8 @@ class CompareResult(Result):
         }
 
     def table(self) -> Table:
-        """RMS, mean, max |error| and the limiting error |mean| + 3σ of both methods per angle, у.е."""
+        """RMS, mean, σ with its 95 % interval (χ², :meth:`ErrorStatistics.ci95_arcsec`), max |error|
+        and the limiting error |mean| + 3σ of both methods per angle, у.е."""
         ue = self.ue_arcsec
         rows: list[tuple[Any, ...]] = []
         per = f"per launch, {self.instruments} instrument{'s' if self.instruments > 1 else ''}"
@@ -91,19 +92,32 @@ class CompareResult(Result):
             for ang in ANGLES:
                 e = errors.get(ang)
                 if e is None:
-                    rows.append((name, ang, None, None, None, None, "not observable"))
+                    rows.append((name, ang, None, None, None, None, None, None, "not observable"))
                 else:
-                    vals = (e.rms_arcsec, e.mean_arcsec, e.max_abs_arcsec, e.limit_arcsec)
-                    rows.append((name, ang, *(v / ue for v in vals), ""))
+                    ci = interval_text(e.ci95_arcsec(), ue)
+                    rows.append((name, ang, e.rms_arcsec / ue, e.mean_arcsec / ue, e.sigma_arcsec / ue, ci,
+                                 e.max_abs_arcsec / ue, e.limit_arcsec / ue, ""))  # fmt: skip
         if self.selfcal_beta_f_sigma_arcsec is not None:
-            note = "σ(β_f) predicted from the Fisher information, not rendered"
+            fisher = "σ(β_f) predicted from the Fisher information, not rendered"
             sigma = self.selfcal_beta_f_sigma_arcsec / ue
-            rows.append(("self-calibration (avubench selfcal)", "beta", sigma, None, None, None, note))
+            rows.append(
+                ("self-calibration (avubench selfcal)", "beta", None, None, sigma, None, None, None, fisher)
+            )
+        shared = self.instruments > 1 and self.launches > 1
+        n_auto, n_stand = self.errors["alpha"].sigma_dof + 1, self.stand.errors["alpha"].sigma_dof + 1
+        note = (
+            "95 % intervals of σ by χ² with n − 1 degrees of freedom, each error taken as an independent "
+            f"draw: autocollimation's {n_auto} launches, {n_auto - 1} dof"
+            + (" (a launch shares its instrument's fixed errors with the others of that instrument, "
+               "so the interval is too narrow where those dominate)" if shared else "")
+            + f"; the stand's {n_stand} draws, {n_stand - 1} dof"
+        )  # fmt: skip
         return Table.of(
             f"error against truth, у.е. (1 у.е. = {ue:g}″; limiting error = |mean| + 3σ; "
             "the paper quotes a limiting error of 10…20 у.е. for the stand)",
-            ("method", "angle", "RMS", "mean", "max |error|", "limiting", "note"),
+            ("method", "angle", "RMS", "mean", "σ", "σ's 95 % interval", "max |error|", "limiting", "note"),
             rows,
+            note=note,
         )
 
     def tables(self) -> list[Table]:

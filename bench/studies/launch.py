@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from avubench.bench.config import BenchConfig
-from avubench.bench.output.table import Column, Table
+from avubench.bench.output.table import Column, Table, interval_text
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.units import ARCSEC
 from avubench.pipeline.plugins import Plugin
@@ -388,10 +388,6 @@ def _dof(v: float) -> int | None:
     return int(v) if math.isfinite(v) else None
 
 
-def _interval_text(ci: list[float] | None, ue: float) -> str:
-    return "—" if ci is None else f"[{ci[0] / ue:.3f}, {ci[1] / ue:.3f}]"
-
-
 @dataclass(frozen=True)
 class LaunchMean:
     """One launch's mean α, γ over its frames (NaN frames left out), exact solver, arcsec."""
@@ -465,7 +461,7 @@ class LaunchStatistics:
         for name in ("paper", "exact"):
             for ang in ("alpha", "gamma"):
                 st = self.solvers[name][ang]
-                w, b = (_interval_text(st.ci95_arcsec(k), ue) for k in ("within", "between"))
+                w, b = (interval_text(st.ci95_arcsec(k), ue) for k in ("within", "between"))
                 rows.append(
                     (f"{name} {ang}", st.within_ue, w, st.within_segment_ue, st.between_ue, b, st.bias_ue)
                 )

@@ -118,15 +118,19 @@ def stand_draw(bench: BenchConfig, draw: int, method: str = "mle") -> dict[str, 
 
 @dataclass(frozen=True)
 class ErrorStatistics(Record):
-    """Errors against truth of a set of estimates, arcsec: RMS, mean, largest |error| and the
-    *limiting* error ``|mean| + 3·σ`` (σ the sample standard deviation of the errors, ddof 1;
-    0 for one error): the bound that 99.7 % of a normal error distribution stays within, the
-    paper's kind of figure (its stand's "limiting error 10…20 у.е.")."""
+    """Errors against truth of a set of estimates, arcsec: RMS, mean, largest |error|, the
+    *limiting* error ``|mean| + 3·σ`` (the bound that 99.7 % of a normal error distribution stays
+    within, the paper's kind of figure: its stand's "limiting error 10…20 у.е."), and σ itself, the
+    sample standard deviation of the errors (ddof 1; 0 for one error) with its degrees of freedom
+    ``sigma_dof`` (errors − 1) and its 95 % interval (:meth:`ci95_arcsec`, χ² with that dof, the
+    errors taken as independent draws)."""
 
     rms_arcsec: float
     mean_arcsec: float
     max_abs_arcsec: float
     limit_arcsec: float
+    sigma_arcsec: float = math.nan
+    sigma_dof: int = 0
 
     @classmethod
     def of(cls, errors: Sequence[float] | NDArray[np.float64]) -> ErrorStatistics:
@@ -134,7 +138,21 @@ class ErrorStatistics(Record):
         e = np.asarray(errors, dtype=float)
         sd = float(np.std(e, ddof=1)) if e.size > 1 else 0.0
         mean = float(e.mean())
-        return cls(float(np.sqrt(np.mean(e**2))), mean, float(np.abs(e).max()), abs(mean) + 3.0 * sd)
+        rms, worst = float(np.sqrt(np.mean(e**2))), float(np.abs(e).max())
+        return cls(rms, mean, worst, abs(mean) + 3.0 * sd, sd, int(e.size) - 1)
+
+    def ci95_arcsec(self) -> list[float] | None:
+        """σ's 95 % interval ``[lo, hi]``, arcsec, by χ² with ``sigma_dof`` degrees of freedom
+        (:func:`avubench.bench.statistics.sigma_ci95`); ``None`` with fewer than two errors."""
+        from avubench.bench.statistics import sigma_ci95
+
+        if self.sigma_dof < 1 or not math.isfinite(self.sigma_arcsec):
+            return None
+        return list(sigma_ci95(self.sigma_arcsec, self.sigma_dof))
+
+    def to_json(self) -> dict[str, Any]:
+        """The fields, then ``sigma_ci95_arcsec`` (:meth:`ci95_arcsec`)."""
+        return super().to_json() | {"sigma_ci95_arcsec": self.ci95_arcsec()}
 
 
 @dataclass(frozen=True)

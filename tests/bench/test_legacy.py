@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 
 import numpy as np
@@ -9,6 +10,8 @@ import pytest
 
 from avubench.bench.cli import main
 from avubench.bench.config import load_bench
+from avubench.bench.output.table import interval_text
+from avubench.bench.statistics import sigma_ci95
 from avubench.bench.studies.legacy import _small_rotation, nominal_stars, stand_draw, wahba
 from tests.words import misworded
 
@@ -50,6 +53,29 @@ def test_compare_writes_both_methods(tmp_path, capsys):
     # self-calibration's β_f beside the stand's: the plan's σ, a few arcseconds on this bench
     assert 0.0 < rep["selfcal"]["beta_f_sigma_arcsec"] <= 20.0 and rep["selfcal"]["predicted"]
     assert json.loads((tmp_path / "compare.json").read_text())["legacy_stand"]["draws"] == 2
+    # Every σ with its 95 % interval, χ² with the dof it states: the stand's 2 draws (1 dof), the
+    # method's 2 launches (1 dof); σ is the sample σ of the written draws' errors.
+    draws = list(
+        csv.DictReader((tmp_path / "legacy_stand_draws.csv").read_text(encoding="utf-8").splitlines())
+    )
+    for part, n in (("legacy_stand", 2), ("autocollimation", 2)):
+        for ang, e in rep[part]["errors"].items():
+            if e is None:
+                continue
+            assert e["sigma_dof"] == n - 1 and e["sigma_ci95_arcsec"] == list(
+                sigma_ci95(e["sigma_arcsec"], n - 1)
+            )
+            lo, hi = e["sigma_ci95_arcsec"]
+            assert lo < e["sigma_arcsec"] < hi and hi > 10 * e["sigma_arcsec"]  # 1 dof: a wide interval
+            assert e["limit_arcsec"] == pytest.approx(
+                abs(e["mean_arcsec"]) + 3 * e["sigma_arcsec"], rel=1e-12
+            )
+            if part == "legacy_stand":
+                errs = [float(r[f"{ang}_error_arcsec"]) for r in draws]
+                assert e["sigma_arcsec"] == pytest.approx(float(np.std(errs, ddof=1)), rel=1e-12)
     page = (tmp_path / "compare.html").read_text(encoding="utf-8")
+    stand_alpha = rep["legacy_stand"]["errors"]["alpha"]
+    assert "σ&#x27;s 95 % interval" in page and interval_text(stand_alpha["sigma_ci95_arcsec"]) in page
+    assert "the stand&#x27;s 2 draws, 1 dof" in page
     assert "not observable" in page and page.count("data:image/png;base64,") == 1 and "<script" not in page
     assert misworded(page) == [] and "ПО" in page  # the paper, the legacy stand, ПО and КЭ (issue 22)
