@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         dump(result.to_json())
         return 0
-    for f in result.instruments:
-        print_table(f.table())
+    for t in result.tables():
+        print_table(t)
     print(f"fit.json, bench_<name>.toml and fit.html in {args.out}; machine: {result.machine}")
     return 0

@@ -39,7 +39,7 @@ from avubench.bench.config import BenchConfig
 from avubench.bench.limits import check_count
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.result import Result
-from avubench.bench.output.table import Table
+from avubench.bench.output.table import Column, Table, interval_text
 from avubench.bench.studies.cluster import Tasks
 
 if sys.version_info >= (3, 11):
@@ -55,6 +55,8 @@ __all__ = [
     "FitResult",
     "InstrumentFit",
     "MeasuredTable",
+    "ModelFit",
+    "cell_dof",
     "fit_instrument",
     "read_table",
     "run_fit_table",
@@ -177,9 +179,75 @@ def _value(bench: BenchConfig, key: str) -> float:
     return float(bench.resolved(key))
 
 
+def cell_dof(table: MeasuredTable) -> dict[str, int]:
+    """The degrees of freedom of each measured σ (cell → dof) under the table's protocol counts:
+    ``launches × (frames_per_launch − 1)`` within a launch, ``launches − 1`` from launch to launch."""
+    within, between = table.launches * (table.frames_per_launch - 1), table.launches - 1
+    return {c: within if c.startswith("within") else between for c in CELLS}
+
+
+@dataclass(frozen=True)
+class ModelFit:
+    """The variance model fitted to one instrument's cells (:func:`fit_instrument`).
+
+    ``sources``: key → ``{value, sigma, identifiable}`` (arcsec), or for a source the table cannot
+    tell from others ``{value: None, sigma: None, identifiable: False, combined_with,
+    combination_ue, bench_value}``; ``combinations``: each group of such sources (``sources``),
+    the split of it the fitted bench uses (``bench_split_arcsec``, key → arcsec: one of many that
+    fit as well) and what the group adds to each cell (``adds_ue``, у.е.); ``predicted``: σ per
+    cell (arcsec, in :data:`CELLS` order); ``bench``: the fitted bench. ``parameters``: the
+    independent combinations of the sources the fit sets (the rank of the columns of the sources
+    left free, above 0, by the non-negative fit), so ``len(CELLS) − parameters`` degrees of freedom
+    test the model (0: *exactly determined*, predicted = measured by construction); ``forced``:
+    per cell, whether the fit reproduces it by construction whatever was measured (its leverage
+    is 1); ``chi2``: Σ of the weighted residuals², each cell's σ² against its sampling σ."""
+
+    sources: dict[str, dict[str, Any]]
+    combinations: tuple[dict[str, Any], ...]
+    predicted: np.ndarray
+    bench: BenchConfig
+    parameters: int
+    forced: tuple[bool, ...]
+    chi2: float
+
+    @property
+    def dof(self) -> int:
+        """The degrees of freedom left to test the model: cells − :attr:`parameters`."""
+        return len(CELLS) - self.parameters
+
+    @property
+    def exactly_determined(self) -> bool:
+        """Whether the fit has as many independent combinations as cells (predicted = measured)."""
+        return self.dof == 0
+
+
+def _groups(sources: dict[str, dict[str, Any]]) -> list[list[str]]:
+    """The groups of the sources not identifiable alone (each with those it cannot be told
+    from, merged where they share one), in the sources' order."""
+    groups: list[set[str]] = []
+    for k, s in sources.items():
+        if s["identifiable"]:
+            continue
+        g = {k, *s["combined_with"]}
+        for other in [o for o in groups if o & g]:
+            g |= other
+            groups.remove(other)
+        groups.append(g)
+    order = list(sources)
+    return sorted((sorted(g, key=order.index) for g in groups), key=lambda g: order.index(g[0]))
+
+
 @dataclass(frozen=True)
 class InstrumentFit:
-    """One instrument's fit: measured and predicted cells (у.е.), each source's fitted magnitude."""
+    """One instrument's fit: measured and predicted cells (у.е.), each source's fitted magnitude,
+    and what the comparison of the two is worth.
+
+    ``dof``: each measured σ's degrees of freedom under the table's counts (:func:`cell_dof`:
+    ``launches`` launches of ``frames_per_launch`` frames, assumed where the table's source does not
+    say them); ``measured_ci95_arcsec``: each measured σ's 95 % interval by χ² with that dof
+    (:func:`avubench.bench.statistics.sigma_ci95`); ``fit``: the model fitted
+    (:class:`ModelFit`); ``simulated`` (у.е.) and ``simulated_ci95_arcsec`` after a Monte Carlo
+    refinement, with the dof of its own launches."""
 
     name: str
     measured: dict[str, float]
@@ -187,28 +255,134 @@ class InstrumentFit:
     sources: dict[str, dict[str, Any]]
     simulated: dict[str, float] | None
     bench: BenchConfig
+    ue_arcsec: float
+    launches: int
+    frames_per_launch: int
+    dof: dict[str, int]
+    measured_ci95_arcsec: dict[str, list[float]]
+    fit: ModelFit
+    simulated_ci95_arcsec: dict[str, list[float] | None] | None = None
+
+    def predicted_inside(self) -> dict[str, bool]:
+        """Whether each predicted σ lies inside the measured σ's 95 % interval."""
+        return {
+            c: bool(lo <= self.predicted[c] * self.ue_arcsec <= hi)
+            for c, (lo, hi) in self.measured_ci95_arcsec.items()
+        }
 
     def to_json(self) -> dict[str, Any]:
-        """``name``, ``measured``, ``predicted``, ``sources`` (and ``simulated`` after a refinement)."""
+        """``name``, ``measured``, ``predicted`` (у.е.), ``sources``, ``combinations``, the counts the
+        σ's assume (``launches``, ``frames_per_launch``, ``dof`` per cell), ``measured_ci95_arcsec``,
+        ``predicted_inside``, ``fit`` (``parameters``, ``dof``, ``exactly_determined``,
+        ``forced`` per cell, ``chi2``), and ``simulated``, ``simulated_ci95_arcsec`` after a
+        refinement."""
+        f = self.fit
         out = {
             "name": self.name,
             "measured": self.measured,
             "predicted": self.predicted,
             "sources": self.sources,
+            "combinations": list(f.combinations),
+            "launches": self.launches,
+            "frames_per_launch": self.frames_per_launch,
+            "dof": self.dof,
+            "measured_ci95_arcsec": self.measured_ci95_arcsec,
+            "predicted_inside": self.predicted_inside(),
+            "fit": {
+                "cells": len(CELLS),
+                "parameters": f.parameters,
+                "dof": f.dof,
+                "exactly_determined": f.exactly_determined,
+                "forced": dict(zip(CELLS, f.forced, strict=True)),
+                "chi2": f.chi2,
+            },
         }
-        return out | ({"simulated": self.simulated} if self.simulated is not None else {})
+        if self.simulated is not None:
+            out |= {"simulated": self.simulated, "simulated_ci95_arcsec": self.simulated_ci95_arcsec}
+        return out
+
+    def fit_note(self) -> str:
+        """What the comparison of measured and predicted tests: nothing where the fit is exactly
+        determined, else its degrees of freedom and χ²."""
+        f, n = self.fit, len(CELLS)
+        fitted = (
+            f"{f.parameters} independent combination{'' if f.parameters == 1 else 's'} of the sources fitted"
+        )
+        if f.exactly_determined:
+            return (
+                f"Exactly determined: {n} cells, {fitted}, so predicted = measured by construction; "
+                "the fit tests nothing, it only shares each cell among the sources"
+            )
+        forced = [c for c, x in zip(CELLS, f.forced, strict=True) if x]
+        dof = f"{f.dof} degrees of freedom test" if f.dof > 1 else "1 degree of freedom tests"
+        return (
+            f"{n} cells, {fitted}: {dof} the model, "
+            f"χ² = {f.chi2:.3g} (each cell's σ² against its sampling σ)"
+            + (f"; {', '.join(forced)} reproduced by construction" if forced else "")
+        )
+
+    def cells_table(self) -> Table:
+        """Measured σ with its 95 % interval and dof, against predicted (and simulated), у.е."""
+        ue = self.ue_arcsec
+        inside = self.predicted_inside()
+        rows = []
+        for c, forced in zip(CELLS, self.fit.forced, strict=True):
+            said = "by construction" if forced else ("yes" if inside[c] else "no")
+            row = [c, self.measured[c], interval_text(self.measured_ci95_arcsec[c], ue), self.dof[c],
+                   self.predicted[c], said]  # fmt: skip
+            if self.simulated is not None:
+                sim_ci = (self.simulated_ci95_arcsec or {}).get(c)
+                row += [self.simulated[c], interval_text(sim_ci, ue)]
+            rows.append(row)
+        cols: list[Column | str] = [
+            "cell",
+            Column("measured", "у.е."),
+            Column("its 95 % interval", "у.е."),
+            "dof",
+            Column("predicted", "у.е."),
+            "predicted inside",
+        ]
+        if self.simulated is not None:
+            cols += [Column("simulated", "у.е."), Column("its 95 % interval", "у.е.")]
+        title = (
+            f"instrument {self.name}: measured against predicted (1 у.е. = {ue:g}″); the measured σ's "
+            f"assume {self.launches} launches of {self.frames_per_launch} frames"
+        )
+        note = (
+            f"{self.fit_note()}. 95 % intervals by χ² with each σ's dof: launches × (frames − 1) within "
+            "a launch, launches − 1 from launch to launch"
+        )
+        return Table.of(title, cols, rows, note=note)
 
     def table(self) -> Table:
-        """Each source's fitted magnitude and σ, or the sources it cannot be told from."""
+        """Each source's fitted magnitude and σ; for a source not identifiable alone, the value the
+        fitted bench uses, its combination's split (one of many), the combination named in the note."""
+        combos = self.fit.combinations
+        number = {k: i for i, g in enumerate(combos, 1) for k in g["sources"]}
         rows = []
         for k, s in self.sources.items():
-            note = (
-                "" if s["identifiable"] else "not identifiable alone; with " + ", ".join(s["combined_with"])
-            )
-            rows.append((k, s["value"], s["sigma"], note))
-        cells = ", ".join(f"{c} {self.measured[c]:.3g}→{self.predicted[c]:.3g}" for c in CELLS)
-        return Table.of(f"instrument {self.name}: measured → predicted, у.е.: {cells}",
-                        ("source", "value, arcsec", "σ, arcsec", "note"), rows)  # fmt: skip
+            if s["identifiable"]:
+                rows.append((k, s["value"], s["sigma"], ""))
+            else:
+                note = f"not identifiable alone: the fitted bench's split of combination {number[k]}"
+                rows.append((k, s["bench_value"], None, note))
+        said = [
+            f"combination {i}, {' + '.join(g['sources'])}, adds (у.е.) "
+            + ", ".join(f"{c} {v:.3g}" for c, v in g["adds_ue"].items())
+            for i, g in enumerate(combos, 1)
+        ]
+        note = (
+            "The table cannot separate a combination's sources: any split of it that adds the same to "
+            "each cell fits as well, and the fitted bench uses the values above; " + "; ".join(said)
+            if said
+            else ""
+        )
+        return Table.of(f"instrument {self.name}: the sources fitted",
+                        ("source", "value, arcsec", "σ, arcsec", "note"), rows, note=note)  # fmt: skip
+
+    def tables(self) -> list[Table]:
+        """:meth:`cells_table`, then :meth:`table`."""
+        return [self.cells_table(), self.table()]
 
 
 def fit_instrument(
@@ -218,20 +392,21 @@ def fit_instrument(
     measured: dict[str, float],
     keys: tuple[str, ...] = DEFAULT_SOURCES,
     extra_fixed: np.ndarray | None = None,
-) -> tuple[dict[str, dict[str, Any]], np.ndarray, BenchConfig]:
-    """The fitted sources (``{key: {value, sigma, identifiable, …}}``), the predicted σ (arcsec, per
-    cell) and the fitted bench, for one instrument's ``measured`` cells (у.е.)."""
+) -> ModelFit:
+    """The variance model fitted to one instrument's ``measured`` cells (у.е.): its sources, the
+    predicted σ (arcsec, per cell), the fitted bench and what the fit leaves to test (:class:`ModelFit`)."""
     from scipy.optimize import nnls
 
     A, fixed = _model(bench, keys, table.frames_per_launch)
     if extra_fixed is not None:
         fixed = fixed + extra_fixed
     sig = np.array([measured[c] for c in CELLS]) * table.ue_arcsec
-    n = np.array([table.launches * (table.frames_per_launch - 1)] * 2 + [table.launches - 1] * 2, dtype=float)
+    n = np.array([cell_dof(table)[c] for c in CELLS], dtype=float)
     u = sig**2 * np.sqrt(2.0 / n)  # the sampling σ of a sample variance with n degrees of freedom
     W = 1.0 / u
-    v, _ = nnls(A * W[:, None], (sig**2 - fixed) * W)
-    _, sv, Vt = np.linalg.svd(A * W[:, None], full_matrices=True)
+    Aw = A * W[:, None]
+    v, _ = nnls(Aw, (sig**2 - fixed) * W)
+    _, sv, Vt = np.linalg.svd(Aw, full_matrices=True)
     rank = int(np.sum(sv > _NULL_TOL * sv.max())) if sv.size else 0
     null = Vt[rank:]  # rows: null-space directions
     rng_v = Vt[:rank]
@@ -249,17 +424,35 @@ def fit_instrument(
                 {keys[j] for row in null if abs(row[i]) > 1e-6 for j in np.flatnonzero(np.abs(row) > 1e-6)}
                 - {k}
             )
-            contrib = {
-                c: float(np.sqrt(max(sum(A[ci, keys.index(g)] * v[keys.index(g)] for g in [k, *group]), 0.0)))
-                / table.ue_arcsec
-                for ci, c in enumerate(CELLS)
-            }
             sources[k] = {"value": None, "sigma": None, "identifiable": False, "combined_with": group,
-                          "combination_ue": contrib, "bench_value": m}  # fmt: skip
+                          "combination_ue": _adds(A, v, keys, [k, *group], table.ue_arcsec),
+                          "bench_value": m}  # fmt: skip
+    combinations = tuple(
+        {"sources": g, "bench_split_arcsec": {k: sources[k]["bench_value"] for k in g},
+         "adds_ue": _adds(A, v, keys, g, table.ue_arcsec)}
+        for g in _groups(sources)
+    )  # fmt: skip
     values = {k: (s["value"] if s["identifiable"] else s["bench_value"]) for k, s in sources.items()}
-    fitted = bench.with_values(values)
+    # What the fit leaves to test: the columns the non-negative fit left free (above 0) set as many
+    # independent combinations as their rank; a cell whose leverage (the hat matrix's diagonal) is 1
+    # is reproduced whatever was measured.
+    free = Aw[:, v > 0]
+    parameters = int(np.linalg.matrix_rank(free, tol=_NULL_TOL * sv.max())) if free.size else 0
+    hat = free @ np.linalg.pinv(free, rcond=_NULL_TOL) if free.size else np.zeros((len(CELLS),) * 2)
+    forced = tuple(bool(h > 1.0 - 1e-9) for h in np.diag(hat))
+    chi2 = float(np.sum(((A @ v + fixed - sig**2) * W) ** 2))
     predicted = np.sqrt(np.maximum(A @ v + fixed, 0.0))
-    return sources, predicted, fitted
+    return ModelFit(sources, combinations, predicted, bench.with_values(values), parameters, forced, chi2)
+
+
+def _adds(
+    A: np.ndarray, v: np.ndarray, keys: tuple[str, ...], group: list[str], ue: float
+) -> dict[str, float]:
+    """What the sources ``group`` add to each cell at the fitted ``v`` (m², arcsec²), as a σ in у.е."""
+    return {
+        c: float(np.sqrt(max(sum(A[ci, keys.index(g)] * v[keys.index(g)] for g in group), 0.0))) / ue
+        for ci, c in enumerate(CELLS)
+    }
 
 
 @dataclass(frozen=True)
@@ -274,8 +467,8 @@ class FitResult(Result):
     table_name: str = "table"
 
     def tables(self) -> list[Table]:
-        """Each instrument's fit (:meth:`InstrumentFit.table`)."""
-        return [f.table() for f in self.instruments]
+        """Each instrument's cells and sources (:meth:`InstrumentFit.tables`)."""
+        return [t for f in self.instruments for t in f.tables()]
 
     def files(self) -> dict[str, Any]:
         """``bench_<name>.toml`` (the fitted bench) per instrument, ``fit.json`` and ``fit.html``."""
@@ -283,9 +476,12 @@ class FitResult(Result):
         from avubench.bench.output.report import html_table, page_html
 
         parts = [f"<h1>fit-table: {self.table_name}</h1>",
-                 "<p>Error-source magnitudes that reproduce the measured σ table (docs/CAMPAIGN.md). "
-                 "A source marked not identifiable cannot be told from the ones named beside it: only "
-                 "their combination is determined.</p>"]  # fmt: skip
+                 "<p>Error-source magnitudes that reproduce the measured σ table (docs/CAMPAIGN.md), "
+                 "each measured σ with its 95 % interval under the launches the table states or "
+                 "assumes. A source marked not identifiable cannot be told from the ones named beside "
+                 "it: only their combination is determined, and the value shown is the split of it "
+                 "that the fitted bench uses. Where the fit is exactly determined, predicted = "
+                 "measured by construction and tests nothing.</p>"]  # fmt: skip
         parts += [html_table(t) for t in self.tables()]
         parts.append(f"<p>machine: {self.machine}</p>")
         return {
@@ -304,9 +500,12 @@ class FitResult(Result):
         }
 
 
-def _simulate(bench: BenchConfig, launches: int, progress: Progress | None, tasks: Tasks) -> np.ndarray:
-    """σ per cell (arcsec) of a campaign of ``launches`` launches at ``bench``, exact solver; each
-    launch one task of ``tasks`` (:mod:`avubench.bench.studies.cluster`: the same result anywhere)."""
+def _simulate(
+    bench: BenchConfig, launches: int, progress: Progress | None, tasks: Tasks
+) -> tuple[np.ndarray, dict[str, list[float] | None]]:
+    """σ per cell (arcsec) of a campaign of ``launches`` launches at ``bench``, exact solver, and
+    each σ's 95 % interval (arcsec, χ² with the campaign's own dof); each launch one task of
+    ``tasks`` (:mod:`avubench.bench.studies.cluster`: the same result anywhere)."""
     from avubench.bench.studies.launch import launch_statistics, plan_launch, run_frames
 
     plans = [plan_launch(bench, k) for k in range(launches)]
@@ -319,8 +518,9 @@ def _simulate(bench: BenchConfig, launches: int, progress: Progress | None, task
     per_launch = tasks.map(run_frames, [(bench, plan) for plan in plans], done)
     rows = [r for launch_rows in per_launch for r in launch_rows]
     ex = launch_statistics(rows, bench.campaign.ue_arcsec)["exact"]
-    return np.array([ex["alpha"].within_arcsec, ex["gamma"].within_arcsec,
-                     ex["alpha"].between_arcsec, ex["gamma"].between_arcsec])  # fmt: skip
+    kinds = [c.split("_") for c in CELLS]  # (within | between, alpha | gamma)
+    sim = np.array([getattr(ex[ang], f"{kind}_arcsec") for kind, ang in kinds])
+    return sim, {c: ex[ang].ci95_arcsec(kind) for c, (kind, ang) in zip(CELLS, kinds, strict=True)}
 
 
 def _fit_one(
@@ -334,17 +534,22 @@ def _fit_one(
     tasks: Tasks,
 ) -> InstrumentFit:
     """One instrument's fit (:func:`fit_instrument`), refined once by ``mc_launches`` launches."""
-    sources, pred, fitted = fit_instrument(bench, table, name, measured, keys)
-    simulated = None
+    from avubench.bench.statistics import sigma_ci95
+
+    fit = fit_instrument(bench, table, name, measured, keys)
+    simulated = sim_ci = None
     if mc_launches:
-        sim = _simulate(fitted, mc_launches, progress, tasks)
-        A, fixed = _model(fitted, keys, table.frames_per_launch)
-        vals = np.array([_value(fitted, k) for k in keys])
+        sim, sim_ci = _simulate(fit.bench, mc_launches, progress, tasks)
+        A, fixed = _model(fit.bench, keys, table.frames_per_launch)
+        vals = np.array([_value(fit.bench, k) for k in keys])
         extra = np.nan_to_num(sim**2 - (A @ vals**2 + fixed))
-        sources, pred, fitted = fit_instrument(bench, table, name, measured, keys, extra)
+        fit = fit_instrument(bench, table, name, measured, keys, extra)
         simulated = {c: float(s) / table.ue_arcsec for c, s in zip(CELLS, sim, strict=True)}
-    predicted = {c: float(p) / table.ue_arcsec for c, p in zip(CELLS, pred, strict=True)}
-    return InstrumentFit(name, measured, predicted, sources, simulated, fitted)
+    predicted = {c: float(p) / table.ue_arcsec for c, p in zip(CELLS, fit.predicted, strict=True)}
+    dof = cell_dof(table)
+    ci = {c: list(sigma_ci95(measured[c] * table.ue_arcsec, dof[c])) for c in CELLS}
+    return InstrumentFit(name, measured, predicted, fit.sources, simulated, fit.bench, table.ue_arcsec,
+                         table.launches, table.frames_per_launch, dof, ci, fit, sim_ci)  # fmt: skip
 
 
 def run_fit_table(

@@ -20,7 +20,8 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-from avubench.bench.studies.fit_table import CELLS
+from avubench.bench.statistics import sigma_ci95
+from avubench.bench.studies.fit_table import CELLS, PAPER_TABLE_FILE
 
 #: Magnitudes of the tests' choosing (not the defaults): 2″ of angle-sensor noise, a thermal
 #: change of 3″ in α and 1.5″ in γ; everything else quiet.
@@ -82,7 +83,26 @@ def test_fit_table_recovers_the_magnitudes_a_campaign_was_run_with(measured, fit
         assert abs(s["value"] - truth) < 2 * s["sigma"], (key, s, truth)
         assert s["sigma"] < truth  # and the table does constrain it
     assert inst["predicted"] == pytest.approx(inst["measured"], rel=0.25)
+    # Three sources, four cells: one degree of freedom left, which the within cells share; each
+    # between cell has a thermal change of its own, so it is reproduced whatever was measured.
+    forced = {"within_alpha": False, "within_gamma": False, "between_alpha": True, "between_gamma": True}
+    assert inst["fit"] | {"chi2": None} == {
+        "cells": 4, "parameters": 3, "dof": 1, "exactly_determined": False, "chi2": None, "forced": forced,
+    }  # fmt: skip
+    _check_intervals(inst, launches=LAUNCHES, frames=4)
     capsys.readouterr()
+
+
+def _check_intervals(inst: dict, launches: int, frames: int, ue: float = 1.0) -> None:
+    """Each measured σ's interval: χ² with the dof the table's counts give, holding the σ; and
+    whether the predicted σ lies in it, as said."""
+    want = {c: launches * (frames - 1) if c.startswith("within") else launches - 1 for c in CELLS}
+    assert (inst["launches"], inst["frames_per_launch"], inst["dof"]) == (launches, frames, want)
+    for c in CELLS:
+        ci = inst["measured_ci95_arcsec"][c]
+        assert ci == list(sigma_ci95(inst["measured"][c] * ue, want[c]))
+        assert ci[0] < inst["measured"][c] * ue < ci[1]
+        assert inst["predicted_inside"][c] == (ci[0] <= inst["predicted"][c] * ue <= ci[1])
 
 
 def test_a_campaign_with_the_fitted_bench_reproduces_the_table(measured, fitted, tmp_path, capsys):
@@ -121,7 +141,13 @@ def test_mc_launches_refines_by_a_campaign_of_the_fitted_bench(measured, fitted,
     bench = fit / f"bench_{inst['name']}.toml"
     assert main(["campaign", str(bench), "--launches", str(mc), "--no-budget", "--out", str(camp)]) == 0
     assert refined["simulated"] == pytest.approx(_cells(camp / "table.toml"), rel=1e-9)
-    assert "simulated" not in inst
+    assert "simulated" not in inst and "simulated_ci95_arcsec" not in inst
+    # Its σ's intervals come from its own launches: mc × (4 − 1) frames' dof within, mc − 1 between.
+    for c in CELLS:
+        dof = mc * 3 if c.startswith("within") else mc - 1
+        assert refined["simulated_ci95_arcsec"][c] == pytest.approx(
+            list(sigma_ci95(refined["simulated"][c], dof)), rel=1e-12
+        )
     # Its launches as tasks on two worker processes: the same fit, to the last digit.
     two = tmp_path / "mc2"
     args2 = ["fit-table", str(measured), "--out", str(two), "--sources", ",".join(CHOSEN), "--workers", "2"]
@@ -162,6 +188,62 @@ def test_the_papers_table_is_fitted_and_its_unseparable_sources_are_named(tmp_pa
     assert fitted.campaign.thermal_gamma_arcsec == pytest.approx(out["instruments"][0]["sources"][
         "campaign.thermal_gamma_arcsec"]["value"])  # fmt: skip
     capsys.readouterr()
+
+
+def test_the_papers_fit_is_exactly_determined_and_names_the_split_its_bench_uses(tmp_path, capsys):
+    # Issue 25: fit-table says what it chose.
+    assert main(["fit-table", "--paper-table", "--out", str(tmp_path)]) == 0
+    printed = capsys.readouterr().out
+    out = json.loads((tmp_path / "fit.json").read_text())
+    per_frame = ["campaign.sensor_noise_arcsec", "campaign.sensor_noise_psi_arcsec",
+                 "campaign.wander_alpha_arcsec", "campaign.wander_gamma_arcsec"]  # fmt: skip
+    for inst in out["instruments"]:
+        # Four cells, four independent combinations: predicted = measured by construction.
+        assert (
+            inst["fit"]["exactly_determined"] and inst["fit"]["dof"] == 0 and inst["fit"]["parameters"] == 4
+        )
+        assert all(inst["fit"]["forced"].values()) and inst["fit"]["chi2"] < 1e-12
+        # The σ's intervals assume the table's 10 launches of 75 frames.
+        _check_intervals(inst, launches=10, frames=75)
+        # One combination, the four per-frame sources; its split is the written bench's.
+        (combo,) = inst["combinations"]
+        assert combo["sources"] == per_frame
+        bench = load_bench(tmp_path / f"bench_{inst['name']}.toml")
+        for key, value in combo["bench_split_arcsec"].items():
+            assert (
+                bench.resolved(key) == pytest.approx(value, abs=1e-12) == inst["sources"][key]["bench_value"]
+            )
+        assert sum(v > 0 for v in combo["bench_split_arcsec"].values()) >= 2  # a split, not all zero
+        # What it adds to a within cell is at most the cell (the rest: quantisation, …).
+        for c in ("within_alpha", "within_gamma"):
+            assert 0.5 * inst["measured"][c] < combo["adds_ue"][c] <= inst["measured"][c]
+    assert printed.count("Exactly determined: 4 cells, 4 independent combinations") == 2
+    assert printed.count("by construction") >= 8 and "assume 10 launches of 75 frames" in printed
+    # The split is printed: the first instrument's wander α in the value column.
+    wander = out["instruments"][0]["sources"]["campaign.wander_alpha_arcsec"]["bench_value"]
+    line = next(ln for ln in printed.splitlines() if ln.startswith("campaign.wander_alpha_arcsec"))
+    assert f"{wander:.6f}" in line and "split of combination 1" in line
+    page = (tmp_path / "fit.html").read_text(encoding="utf-8")
+    assert "Exactly determined" in page and f"{wander:.3f}" in page
+
+
+def test_the_tables_launches_set_the_intervals_and_an_overdetermined_fit_says_its_dof(tmp_path, capsys):
+    # The paper's first instrument, said to come from 3 launches of 5 frames; fitted without the
+    # mounting's wander, angle-sensor noise alone cannot give its γ steadier than α within a launch.
+    paper = tomllib.loads(PAPER_TABLE_FILE.read_text(encoding="utf-8"))["instrument"][0]
+    table = tmp_path / "t.toml"
+    table.write_text("ue_arcsec = 2.0\nlaunches = 3\nframes_per_launch = 5\n[[instrument]]\nname = \"a\"\n"
+                     + "".join(f"{c} = {paper[c]}\n" for c in CELLS))  # fmt: skip
+    keys = "campaign.sensor_noise_arcsec,campaign.thermal_arcsec,campaign.thermal_gamma_arcsec"
+    assert main(["fit-table", str(table), "--out", str(tmp_path / "o"), "--sources", keys]) == 0
+    printed = capsys.readouterr().out
+    (inst,) = json.loads((tmp_path / "o" / "fit.json").read_text())["instruments"]
+    _check_intervals(inst, launches=3, frames=5, ue=2.0)
+    assert inst["dof"]["between_alpha"] == 2 and inst["combinations"] == []
+    assert not inst["fit"]["exactly_determined"] and inst["fit"]["dof"] == 1
+    assert not inst["predicted_inside"]["within_alpha"]  # the model misses the measured α within
+    assert "1 degree of freedom tests the model" in printed and "Exactly determined" not in printed
+    assert "assume 3 launches of 5 frames" in printed
 
 
 def test_seed_table_is_the_old_name_of_paper_table_and_says_so_once(tmp_path, capsys):
