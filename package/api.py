@@ -428,7 +428,9 @@ def fit_table(
     Returns
     -------
     avubench.bench.studies.fit_table.FitResult
-        Per instrument, each source's value and σ (arcsec) or the sources it cannot be told from;
+        Per instrument, each source's value and σ (arcsec), or the sources it cannot be told from
+        and the split of them the fitted bench uses; the measured σ's with their 95 % intervals
+        against the predicted, and whether the fit is exactly determined (``.fit``);
         ``.save(dir)`` writes ``fit.json``, a fitted ``bench_<name>.toml`` each, ``fit.html``.
 
     Examples

@@ -19,10 +19,16 @@ launches × (frames − 1) within, launches − 1 between).
 A source is *identifiable* when no direction of the model's null space
 touches it; else it is reported with the sources it cannot be told from, and only their
 combination (what they add to each cell) is identified: the bench written gets one split of
-it, marked as such. ``mc_launches`` > 0 refines the fit once by a Monte Carlo campaign of that
-many launches through the whole chain (render, detector, pipeline) at the fitted bench: the
-difference between the simulated and the modelled σ² (the render's floor, segment-to-segment
-offsets) is added to ``F`` and the fit is repeated. Angles in arcsec, or у.е. where named.
+it, which the result names (:attr:`ModelFit.combinations`). Each measured σ comes with its 95 %
+interval, χ² with its n (:func:`cell_dof`: the table's ``launches`` and ``frames_per_launch``,
+assumed where its source does not state them); the fit says how many independent combinations
+it set (the rank of the sources it left above 0), so how many degrees of freedom the measured
+against the predicted σ test: none where it is *exactly determined* (as many as cells: then
+predicted = measured by construction, a check of nothing). ``mc_launches`` > 0 refines the
+fit once by a Monte Carlo campaign of that many launches through the whole chain (render,
+detector, pipeline) at the fitted bench: the difference between the simulated and the modelled
+σ² (the render's floor, segment-to-segment offsets) is added to ``F`` and the fit is repeated;
+the simulated σ's come with their own intervals. Angles in arcsec, or у.е. where named.
 """
 
 from __future__ import annotations
