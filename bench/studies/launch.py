@@ -461,9 +461,11 @@ class LaunchStatistics:
         for name in ("paper", "exact"):
             for ang in ("alpha", "gamma"):
                 st = self.solvers[name][ang]
-                w, b = (interval_text(st.ci95_arcsec(k), ue) for k in ("within", "between"))
+                w, ws, b = (
+                    interval_text(st.ci95_arcsec(k), ue) for k in ("within", "within_segment", "between")
+                )
                 rows.append(
-                    (f"{name} {ang}", st.within_ue, w, st.within_segment_ue, st.between_ue, b, st.bias_ue)
+                    (f"{name} {ang}", st.within_ue, w, st.within_segment_ue, ws, st.between_ue, b, st.bias_ue)
                 )
         inside = self.paper_table_inside()
         for inst, v in PAPER_TABLE.items():
@@ -471,7 +473,7 @@ class LaunchStatistics:
                 said = {k: {True: "inside exact's", False: "outside exact's", None: "—"}[inside[inst][ang][k]]
                         for k in ("within", "between")}  # fmt: skip
                 rows.append((f"paper, instrument {inst}: {sym}", v[f"within_{ang}"], said["within"], math.nan,
-                             v[f"between_{ang}"], said["between"], math.nan))  # fmt: skip
+                             "—", v[f"between_{ang}"], said["between"], math.nan))  # fmt: skip
         note = "95 % intervals by χ² with the σ's degrees of freedom (frames, launches taken as independent)."
         if self.launches < 5:
             note += f" With {self.launches} launches the launch-to-launch σ is weakly determined."
@@ -482,6 +484,7 @@ class LaunchStatistics:
                 Column("σ within a launch (frames; paper-like)", "у.е."),
                 Column("its 95 % interval", "у.е."),
                 Column("σ within a launch (segments)", "у.е."),
+                Column("its 95 % interval", "у.е."),
                 Column("σ launch to launch", "у.е."),
                 Column("its 95 % interval", "у.е."),
                 Column("bias", "у.е."),

@@ -81,9 +81,12 @@ def test_statistics_of_known_rows():
     table = st.table()
     lo, hi = ci["within"].lo / 2.0, ci["within"].hi / 2.0
     assert table.rows[2][:3] == ("exact alpha", a.within_ue, f"[{lo:.3f}, {hi:.3f}]")
+    # the segment-level σ's interval beside it (its own dof, 3 here: the same σ and dof as above)
+    assert table.rows[2][3:5] == (a.within_segment_ue, f"[{lo:.3f}, {hi:.3f}]")
     assert table.rows[4][0] == "paper, instrument 1: α" and table.rows[4][1] == 0.82
     assert table.rows[4][2] == ("inside exact's" if lo <= 0.82 <= hi else "outside exact's")
-    assert table.rows[4][4] == 1.59 and "weakly determined" in table.note  # 3 launches
+    assert table.rows[4][4] == "—"  # the paper gives no segment-level σ
+    assert table.rows[4][5] == 1.59 and "weakly determined" in table.note  # 3 launches
     inside = st.paper_table_inside()
     assert inside["1"]["alpha"] == {"within": lo <= 0.82 <= hi, "between": True}  # 1.59 in [0.52, 6.28]
     assert inside["2"]["gamma"]["within"] is False  # γ's σ is 0 here: its interval is [0, 0]
