@@ -185,10 +185,11 @@ def _value(bench: BenchConfig, key: str) -> float:
     return float(bench.resolved(key))
 
 
-def cell_dof(table: MeasuredTable) -> dict[str, int]:
-    """The degrees of freedom of each measured σ (cell → dof) under the table's protocol counts:
-    ``launches × (frames_per_launch − 1)`` within a launch, ``launches − 1`` from launch to launch."""
-    within, between = table.launches * (table.frames_per_launch - 1), table.launches - 1
+def cell_dof(launches: int, frames_per_launch: int) -> dict[str, int]:
+    """The degrees of freedom of each measured σ (cell → dof) of ``launches`` launches of
+    ``frames_per_launch`` frames: ``launches × (frames_per_launch − 1)`` within a launch,
+    ``launches − 1`` from launch to launch."""
+    within, between = launches * (frames_per_launch - 1), launches - 1
     return {c: within if c.startswith("within") else between for c in CELLS}
 
 
@@ -245,29 +246,51 @@ def _groups(sources: dict[str, dict[str, Any]]) -> list[list[str]]:
 
 @dataclass(frozen=True)
 class InstrumentFit:
-    """One instrument's fit: measured and predicted cells (у.е.), each source's fitted magnitude,
-    and what the comparison of the two is worth.
-
-    ``dof``: each measured σ's degrees of freedom under the table's counts (:func:`cell_dof`:
-    ``launches`` launches of ``frames_per_launch`` frames, assumed where the table's source does not
-    say them); ``measured_ci95_arcsec``: each measured σ's 95 % interval by χ² with that dof
-    (:func:`avubench.bench.statistics.sigma_ci95`); ``fit``: the model fitted
-    (:class:`ModelFit`); ``simulated`` (у.е.) and ``simulated_ci95_arcsec`` after a Monte Carlo
-    refinement, with the dof of its own launches."""
+    """One instrument's fit: its ``measured`` cells (у.е.), the model fitted to them (``fit``,
+    :class:`ModelFit`), the table's ``ue_arcsec`` and the protocol counts its σ's assume
+    (``launches`` launches of ``frames_per_launch`` frames, assumed where the table's source does not
+    say them), and after a Monte Carlo refinement the ``simulated`` σ's (у.е.) with their 95 %
+    intervals (``simulated_ci95_arcsec``, arcsec, χ² with the dof of the refinement's own launches).
+    The predicted cells, the sources and the fitted bench are the fit's (:attr:`predicted`,
+    :attr:`sources`, :attr:`bench`); each measured σ's dof and interval follow from the counts
+    (:attr:`dof`, :attr:`measured_ci95_arcsec`)."""
 
     name: str
     measured: dict[str, float]
-    predicted: dict[str, float]
-    sources: dict[str, dict[str, Any]]
-    simulated: dict[str, float] | None
-    bench: BenchConfig
+    fit: ModelFit
     ue_arcsec: float
     launches: int
     frames_per_launch: int
-    dof: dict[str, int]
-    measured_ci95_arcsec: dict[str, list[float]]
-    fit: ModelFit
+    simulated: dict[str, float] | None = None
     simulated_ci95_arcsec: dict[str, list[float] | None] | None = None
+
+    @property
+    def predicted(self) -> dict[str, float]:
+        """The predicted σ per cell, у.е."""
+        return {c: float(p) / self.ue_arcsec for c, p in zip(CELLS, self.fit.predicted, strict=True)}
+
+    @property
+    def sources(self) -> dict[str, dict[str, Any]]:
+        """Each source's fit (:attr:`ModelFit.sources`)."""
+        return self.fit.sources
+
+    @property
+    def bench(self) -> BenchConfig:
+        """The fitted bench (the one ``bench_<name>.toml`` holds)."""
+        return self.fit.bench
+
+    @property
+    def dof(self) -> dict[str, int]:
+        """Each measured σ's degrees of freedom under the counts (:func:`cell_dof`)."""
+        return cell_dof(self.launches, self.frames_per_launch)
+
+    @property
+    def measured_ci95_arcsec(self) -> dict[str, list[float]]:
+        """Each measured σ's 95 % interval, arcsec, by χ² with its :attr:`dof`
+        (:func:`avubench.bench.statistics.sigma_ci95`)."""
+        from avubench.bench.statistics import sigma_ci95
+
+        return {c: list(sigma_ci95(self.measured[c] * self.ue_arcsec, n)) for c, n in self.dof.items()}
 
     def predicted_inside(self) -> dict[str, bool]:
         """Whether each predicted σ lies inside the measured σ's 95 % interval."""
@@ -407,7 +430,8 @@ def fit_instrument(
     if extra_fixed is not None:
         fixed = fixed + extra_fixed
     sig = np.array([measured[c] for c in CELLS]) * table.ue_arcsec
-    n = np.array([cell_dof(table)[c] for c in CELLS], dtype=float)
+    dof = cell_dof(table.launches, table.frames_per_launch)
+    n = np.array([dof[c] for c in CELLS], dtype=float)
     u = sig**2 * np.sqrt(2.0 / n)  # the sampling σ of a sample variance with n degrees of freedom
     W = 1.0 / u
     Aw = A * W[:, None]
@@ -540,8 +564,6 @@ def _fit_one(
     tasks: Tasks,
 ) -> InstrumentFit:
     """One instrument's fit (:func:`fit_instrument`), refined once by ``mc_launches`` launches."""
-    from avubench.bench.statistics import sigma_ci95
-
     fit = fit_instrument(bench, table, name, measured, keys)
     simulated = sim_ci = None
     if mc_launches:
@@ -551,11 +573,8 @@ def _fit_one(
         extra = np.nan_to_num(sim**2 - (A @ vals**2 + fixed))
         fit = fit_instrument(bench, table, name, measured, keys, extra)
         simulated = {c: float(s) / table.ue_arcsec for c, s in zip(CELLS, sim, strict=True)}
-    predicted = {c: float(p) / table.ue_arcsec for c, p in zip(CELLS, fit.predicted, strict=True)}
-    dof = cell_dof(table)
-    ci = {c: list(sigma_ci95(measured[c] * table.ue_arcsec, dof[c])) for c in CELLS}
-    return InstrumentFit(name, measured, predicted, fit.sources, simulated, fit.bench, table.ue_arcsec,
-                         table.launches, table.frames_per_launch, dof, ci, fit, sim_ci)  # fmt: skip
+    return InstrumentFit(name, measured, fit, table.ue_arcsec, table.launches, table.frames_per_launch,
+                         simulated, sim_ci)  # fmt: skip
 
 
 def run_fit_table(
