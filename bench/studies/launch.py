@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from avubench.bench.config import BenchConfig
-from avubench.bench.output.table import Column, Table
+from avubench.bench.output.table import Column, Table, interval_text
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.units import ARCSEC
 from avubench.pipeline.plugins import Plugin
@@ -388,10 +388,6 @@ def _dof(v: float) -> int | None:
     return int(v) if math.isfinite(v) else None
 
 
-def _interval_text(ci: list[float] | None, ue: float) -> str:
-    return "—" if ci is None else f"[{ci[0] / ue:.3f}, {ci[1] / ue:.3f}]"
-
-
 @dataclass(frozen=True)
 class LaunchMean:
     """One launch's mean α, γ over its frames (NaN frames left out), exact solver, arcsec."""
@@ -465,9 +461,11 @@ class LaunchStatistics:
         for name in ("paper", "exact"):
             for ang in ("alpha", "gamma"):
                 st = self.solvers[name][ang]
-                w, b = (_interval_text(st.ci95_arcsec(k), ue) for k in ("within", "between"))
+                w, ws, b = (
+                    interval_text(st.ci95_arcsec(k), ue) for k in ("within", "within_segment", "between")
+                )
                 rows.append(
-                    (f"{name} {ang}", st.within_ue, w, st.within_segment_ue, st.between_ue, b, st.bias_ue)
+                    (f"{name} {ang}", st.within_ue, w, st.within_segment_ue, ws, st.between_ue, b, st.bias_ue)
                 )
         inside = self.paper_table_inside()
         for inst, v in PAPER_TABLE.items():
@@ -475,7 +473,7 @@ class LaunchStatistics:
                 said = {k: {True: "inside exact's", False: "outside exact's", None: "—"}[inside[inst][ang][k]]
                         for k in ("within", "between")}  # fmt: skip
                 rows.append((f"paper, instrument {inst}: {sym}", v[f"within_{ang}"], said["within"], math.nan,
-                             v[f"between_{ang}"], said["between"], math.nan))  # fmt: skip
+                             "—", v[f"between_{ang}"], said["between"], math.nan))  # fmt: skip
         note = "95 % intervals by χ² with the σ's degrees of freedom (frames, launches taken as independent)."
         if self.launches < 5:
             note += f" With {self.launches} launches the launch-to-launch σ is weakly determined."
@@ -486,6 +484,7 @@ class LaunchStatistics:
                 Column("σ within a launch (frames; paper-like)", "у.е."),
                 Column("its 95 % interval", "у.е."),
                 Column("σ within a launch (segments)", "у.е."),
+                Column("its 95 % interval", "у.е."),
                 Column("σ launch to launch", "у.е."),
                 Column("its 95 % interval", "у.е."),
                 Column("bias", "у.е."),
