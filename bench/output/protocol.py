@@ -1,10 +1,13 @@
 """Printable pages: an A4 page of HTML fragments (print CSS) and its PDF by headless Chromium.
 
-The replay's acceptance protocol (``protocol.html``, ``protocol.pdf``;
-:meth:`avubench.bench.studies.replay.ReplayResult.protocol_html`) is one: the instrument, the
-inputs' SHA-256, the verdict, the stability table beside the paper's, the launch means against
-the tolerances, the rows left out, and the plots. The PDF is printed from the HTML by headless
-Chromium where one is installed (:func:`print_pdf`); without one, only the HTML is written.
+The replay's calibration protocol (``protocol.html``, ``protocol.pdf``;
+:meth:`avubench.bench.studies.replay.ReplayResult.protocol_html`) is one. The print style
+(:func:`printable_html`) sets A4 pages with a running header and footer on every page (CSS
+``@page`` margin boxes, which Chromium prints from version 131: the page's ``running_head``, e.g.
+the instrument's serial number, at the top, "page N of M" at the bottom), keeps tables, plots and
+the signature block unbroken across pages, and breaks a table cell's text only between words (a
+word longer than its column, a SHA-256, wraps where it must). The PDF is printed from the HTML by
+headless Chromium where one is installed (:func:`print_pdf`); without one, only the HTML is written.
 """
 
 from __future__ import annotations
@@ -17,14 +20,23 @@ from pathlib import Path
 
 from avubench.bench.output.files import atomic_path
 from avubench.bench.output.report import page_html
+from avubench.bench.output.text import css_string
 
 __all__ = ["chromium", "print_pdf", "printable_html"]
 
 _PRINT = (
-    "@page{size:A4;margin:15mm}"
     "@media print{body{margin:0;max-width:none;font-size:10pt}h2{break-after:avoid}"
-    "table,img,.verdict{break-inside:avoid}img{max-width:100%}}"
-    "td.t{word-break:break-all}"
+    "table,img,figure,.verdict,.signatures{break-inside:avoid}img{max-width:100%}table{font-size:8.5pt}}"
+    "td,th{word-break:normal;overflow-wrap:break-word;hyphens:manual}td:not(.t){white-space:nowrap}"
+    ".hashes td:last-child{font-family:monospace;font-size:7.5pt}"
+    ".signatures td{height:2.2em;min-width:9em;vertical-align:bottom}"
+)
+#: The page box: A4, its margins holding the running header (top) and the page numbers (bottom).
+_PAGE = (
+    "@page{{size:A4;margin:18mm 15mm 16mm 15mm;"
+    "@top-left{{content:{head};font-size:8pt;color:#444}}"
+    "@bottom-left{{content:{foot};font-size:8pt;color:#444}}"
+    '@bottom-right{{content:"page " counter(page) " of " counter(pages);font-size:8pt;color:#444}}}}'
 )
 
 
@@ -67,6 +79,9 @@ def print_pdf(page: str | Path, pdf: str | Path, timeout_s: float = 120.0) -> bo
     return ok
 
 
-def printable_html(title: str, parts: Sequence[str]) -> str:
-    """A page of ``parts`` (HTML fragments) with the print style: A4, tables and plots unbroken."""
-    return page_html(title, parts, _PRINT)
+def printable_html(title: str, parts: Sequence[str], running_head: str = "", running_foot: str = "") -> str:
+    """A page of ``parts`` (HTML fragments) with the print style (module docstring): A4, tables and
+    plots unbroken, ``running_head`` at the top of every printed page and ``running_foot`` beside
+    its "page N of M" at the bottom (plain text, quoted for CSS here)."""
+    page = _PAGE.format(head=css_string(running_head), foot=css_string(running_foot))
+    return page_html(title, parts, page + _PRINT)

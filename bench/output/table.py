@@ -15,6 +15,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from avubench.bench.output.text import sentence
+
 __all__ = ["Column", "Table", "fmt", "interval_text"]
 
 
@@ -119,7 +121,7 @@ class Table:
         paragraph ``intro``, with its note below it: the markup of every report."""
         head = "".join(f"<th>{html.escape(h)}</th>" for h in self.headers)
         body = "".join("<tr>" + "".join(_html_cell(v) for v in r) + "</tr>" for r in self.rows)
-        note = f"<p>{html.escape(self.note)}.</p>" if self.note else ""
+        note = f"<p>{html.escape(sentence(self.note))}</p>" if self.note else ""
         title = html.escape(self.title if heading is None else heading)
         return f"<h2>{title}</h2>{intro}<table><tr>{head}</tr>{body}</table>{note}"
 
