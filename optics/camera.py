@@ -94,6 +94,12 @@ class Camera:
         """Plate scale in pixels, ``(f + δ) / p``."""
         return self.image_distance_m / self.pixel_pitch_m
 
+    @property
+    def pixel_angle_rad(self) -> float:
+        """The angle one pixel spans seen from the lens near the principal point, ``p / (f + δ)``,
+        rad (the inverse of :attr:`focal_px`): a length in px times it is an angle."""
+        return 1.0 / self.focal_px
+
     def at_focus(self) -> Camera:
         """This camera with its CCD in the focal plane (δ = 0): the reticle's conjugate plane."""
         return dataclasses.replace(self, defocus_m=0.0)

@@ -233,7 +233,7 @@ def test_a_campaign_renders_each_frame_once_and_previews_its_first(monkeypatch):
     result = ab.campaign(load_bench().with_values({**TINY, **CAMPAIGN}), 2)
     assert len(calls) == len(result.rows) == result.statistics.frames
     assert [t for t, _ in result.previews] == [
-        "rendered irradiance (first frame; green cross: analytic spot)",
-        "DN frame, as the detector reads it (first frame; green cross: analytic spot)",
+        "rendered irradiance (first frame)",
+        "DN frame, as the detector reads it (first frame)",
     ]
     assert all(png.startswith(b"\x89PNG") for _, png in result.previews)

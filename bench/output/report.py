@@ -4,8 +4,9 @@ Output knows tables (:class:`~avubench.bench.output.table.Table`), figures and p
 types: each study's result builds its own page from these pieces (``CampaignResult.report_html``,
 ``BudgetResult.report_parts``, …) and its ``save`` writes it. Here: a table as HTML
 (:func:`html_table`, the markup of :meth:`Table.to_html`), a plot (:func:`img_html`,
-:func:`figure_uri`) and a whole page (:func:`page_html`, :func:`html_page`). Everything is inside
-the one file (no external scripts, styles or images). Angles in arcsec, or у.е. where the tables say so.
+:func:`figure_uri`), images side by side (:func:`previews_html`) and a whole page
+(:func:`page_html`, :func:`html_page`). Everything is inside the one file (no external scripts,
+styles or images). Angles in arcsec, or у.е. where the tables say so.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ __all__ = [
     "html_table",
     "img_html",
     "page_html",
+    "previews_html",
     "pyplot",
 ]
 
@@ -70,6 +72,21 @@ def img_html(title: str, uri: str) -> str:
     """A plot (PNG data URI) under an ``h2`` of ``title``."""
     t = html.escape(title)
     return f"<h2>{t}</h2><img alt='{t}' src='{uri}'>"
+
+
+def previews_html(heading: str, previews: Sequence[tuple[str, bytes]], width_px: int = 360) -> str:
+    """PNG images ((caption, PNG bytes) pairs, e.g. :func:`avubench.bench.output.preview.spot_previews`)
+    side by side, ``width_px`` wide each, under an ``h2`` of ``heading``; nothing without images."""
+    if not previews:
+        return ""
+    figures = []
+    for caption, png in previews:
+        t = html.escape(caption)
+        figures.append(
+            f"<figure style='display:inline-block;margin:0 1em 0 0'><img alt='{t}' src='{data_uri(png)}' "
+            f"width='{width_px}'><figcaption>{t}</figcaption></figure>"
+        )
+    return f"<h2>{html.escape(heading)}</h2>" + "".join(figures)
 
 
 def page_html(title: str, parts: Sequence[str], style: str = "") -> str:

@@ -92,10 +92,10 @@ class CampaignResult(Result):
         }
 
     def report_html(self) -> str:
-        """The campaign's report: the statistics beside the paper's table, the first frame's previews,
-        α and γ over the frames of each launch, the distributions of their errors, and the error
-        budget with its sensitivities."""
-        from avubench.bench.output.report import data_uri, html_table, img_html, page_html
+        """The campaign's report: the statistics beside the paper's table, the first frame's spot
+        (zoomed, :func:`avubench.bench.output.preview.spot_previews`), α and γ over the frames of
+        each launch, the distributions of their errors, and the error budget with its sensitivities."""
+        from avubench.bench.output.report import html_table, img_html, page_html, previews_html
         from avubench.bench.studies.launch_plots import launch_figures
 
         stats, rows, budget = self.statistics, self.rows, self.budget
@@ -106,13 +106,7 @@ class CampaignResult(Result):
             html_table(stats.table(), "Stability, у.е."),
             *(html_table(t) for t in uncertainty_tables(self.results)),
         ]
-        if self.previews:
-            parts.append("<h2>The spot</h2>")
-        for title, png in self.previews:
-            uri = data_uri(png)
-            t = html.escape(title)
-            parts.append(f"<figure style='display:inline-block'><img alt='{t}' src='{uri}' width='320'>"
-                         f"<figcaption>{t}</figcaption></figure>")  # fmt: skip
+        parts.append(previews_html("The spot", self.previews))
         for title, uri in launch_figures(rows):
             parts.append(img_html(title, uri))
         if budget is not None:

@@ -41,7 +41,7 @@ import numpy as np
 from avubench.bench.config import BenchConfig
 from avubench.bench.output.table import Column, Table, interval_text
 from avubench.optics.geometry import GimbalAngles
-from avubench.optics.units import ARCSEC
+from avubench.optics.units import ARCSEC, to_arcsec
 from avubench.pipeline.plugins import Plugin
 
 __all__ = [
@@ -228,23 +228,26 @@ def run_launch(
 ) -> LaunchRun:
     """:func:`run_frame` of each of ``draws``, in order (a launch: one task); with ``save_to``, each
     frame's DN is also written under that folder (:func:`avubench.bench.studies.launch_folder.save_frame`);
-    with ``previews``, the first frame's previews are made from the render the row was measured on
+    with ``previews``, the first frame's spot (:func:`avubench.bench.output.preview.spot_previews`:
+    the analytic spot and the measured centroid marked) from the render the row was measured on
     (no second render)."""
     on_frame = None
     if save_to is not None:
         from avubench.bench.studies.launch_folder import save_frame
 
         on_frame = functools.partial(save_frame, save_to)
+    seen: list[tuple[Any, np.ndarray]] = []
+    hooks = [(lambda f, dn: seen.append((f, dn))) if previews and k == 0 else None for k in range(len(draws))]
+    rows = [run_frame(bench, d, method, on_frame, hook) for d, hook in zip(draws, hooks, strict=True)]
     shown: list[tuple[str, bytes]] = []
-
-    def look(frame: Any, dn: np.ndarray) -> None:
+    if seen:
         from avubench.bench.output.preview import spot_previews
 
-        r = frame.roi
-        shown.extend(spot_previews(frame.irradiance, dn, (r.x0, r.y0, r.width, r.height), frame.spots))
-
-    hooks = [look if previews and k == 0 else None for k in range(len(draws))]
-    rows = [run_frame(bench, d, method, on_frame, hook) for d, hook in zip(draws, hooks, strict=True)]
+        frame, dn = seen[0]
+        spots = frame.spots | {"measured": (rows[0]["x_px"], rows[0]["y_px"])}
+        shown = spot_previews(
+            frame.irradiance, dn, spots, to_arcsec(bench.instrument().camera.pixel_angle_rad)
+        )
     return LaunchRun(rows, tuple(shown))
 
 

@@ -86,3 +86,13 @@ def test_defocus_scales_the_image_by_the_image_distance():
     d1 = out.direction_to_pixel(u) - out.c_px
     assert_allclose(d1, d0 * (0.05 + 50e-6) / 0.05, rtol=1e-12)
     assert out.at_focus() == CAM
+
+
+def test_one_pixel_spans_the_pitch_over_the_image_distance():
+    # 13 µm at 50 mm: 2.6e-4 rad, 53.63″ (the default bench's 53.6″ per pixel); defocus lengthens it.
+    assert CAM.pixel_angle_rad == pytest.approx(2.6e-4, rel=1e-12)
+    far = Camera(0.05, 13e-6, 1024, 768, defocus_m=1e-3)
+    assert far.pixel_angle_rad == pytest.approx(13e-6 / 0.051, rel=1e-12)
+    # A pixel's length in the image is that angle between the directions of its two edges.
+    u = CAM.pixel_to_direction(np.array([CAM.c_px[0] + 0.5, CAM.c_px[1]]))
+    assert np.arctan2(-u[0], u[2]) * 2 == pytest.approx(CAM.pixel_angle_rad, rel=1e-7)
