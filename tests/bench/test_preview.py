@@ -1,4 +1,4 @@
-"""The reports' spot (issue 25): a crop about the analytic spot that holds its light, marked, with a scale bar."""
+"""The reports' spot (issue 25): a crop about the analytic spot holding its light, marked, a scale bar."""
 
 from __future__ import annotations
 
