@@ -31,7 +31,16 @@ from typing import Any
 from avubench.bench.config import Acceptance
 from avubench.bench.studies.launch import LaunchStatistics
 
-__all__ = ["Verdict", "judge", "parse_test_date"]
+__all__ = ["DECISION_RULES", "Verdict", "judge", "parse_test_date"]
+
+#: Each ``acceptance.decision_rule`` in words, as the protocol states it (module docstring).
+DECISION_RULES = {
+    "simple": "simple acceptance: the result passes where |α̂ − reference| ≤ tolerance (and so for γ̂),"
+    " its uncertainty U stated beside it but not taken off the tolerance",
+    "guarded": "guarded acceptance (ILAC-G8:09/2019 §4.2.2, a guard band of U): the result passes where"
+    " |α̂ − reference| + U ≤ tolerance, fails where |α̂ − reference| − U > tolerance, and is conditional"
+    " between (and so for γ̂)",
+}
 
 
 @dataclass(frozen=True)
@@ -59,8 +68,9 @@ class Verdict:
             f"<h2 style='color:{colour};margin:.2em 0'>Verdict: {self.verdict.upper()}</h2>"
             + (f"<ul>{items}</ul>" if items else "<p>every check of [acceptance] holds.</p>")
             + (f"<p>Not judged:</p><ul>{notes}</ul>" if notes else "")
-            + f"<p>Decision rule: {html.escape(self.decision_rule)} (docs/REPLAY.md).</p>"
-            + "</div>"
+            + f"<p>Decision rule: {html.escape(DECISION_RULES.get(self.decision_rule, self.decision_rule))};"
+            " besides, every launch's mean within the tolerance, both σ within their limits and enough"
+            " good rows in every launch (docs/REPLAY.md).</p>" + "</div>"
         )
 
     def to_json(self) -> dict[str, Any]:

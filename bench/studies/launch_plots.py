@@ -1,20 +1,23 @@
 """The plots of a launch's frame rows, shared by the campaign and the replay reports.
 
 :func:`launch_figures` draws α and γ frame by frame in each launch beside a reference column,
-and the distributions of each solver's error per frame. Angles in arcsec; rows as
-:func:`avubench.bench.studies.launch.run_frame` makes them (or a replayed folder's rows).
+and the distributions of each solver's error per frame; :func:`side_by_side_hist` draws such
+distributions on common bins with each series' bar beside the other's in every bin, so two that
+nearly agree (the paper's and the exact solver) stay apart rather than one hiding the other.
+Angles in arcsec; rows as :func:`avubench.bench.studies.launch.run_frame` makes them (or a
+replayed folder's rows).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
 from avubench.bench.output.report import figure_uri, pyplot
 
-__all__ = ["launch_figures"]
+__all__ = ["launch_figures", "side_by_side_hist"]
 
 
 def launch_figures(
@@ -42,10 +45,28 @@ def launch_figures(
         figs.append((f"{sym} over the launches", figure_uri(fig)))
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.2))
     for ax, (ang, sym) in zip(axes, (("alpha", "α"), ("gamma", "γ")), strict=True):
-        for name in ("paper", "exact"):
-            e = np.array([r[f"{name}_{ang}_error_arcsec"] for r in rows], dtype=float)
-            ax.hist(e[np.isfinite(e)], bins=30, alpha=0.6, label=name)
+        series = {name: [r[f"{name}_{ang}_error_arcsec"] for r in rows] for name in ("paper", "exact")}
+        side_by_side_hist(ax, series)
         ax.set_xlabel(f"{sym} − {label}, arcsec")
-        ax.legend(fontsize=8)
+        ax.set_ylabel("frames")
     figs.append((f"distributions of the estimate minus the {label}, per frame", figure_uri(fig)))
     return figs
+
+
+def side_by_side_hist(
+    ax: Any, series: Mapping[str, Sequence[float]], bins: int = 30, density: bool = False
+) -> list[Any]:
+    """Histograms of ``series`` (label → values, NaN left out) on ``ax`` on ``bins`` common bins,
+    each bin's bars side by side in the series' order (matplotlib's grouped bars), with a legend
+    naming each series and its count; ``density``: each normalised to unit area. Returns the bar
+    containers, one per series."""
+    data = [np.asarray(v, dtype=float) for v in series.values()]
+    data = [v[np.isfinite(v)] for v in data]
+    everything = np.concatenate(data) if data else np.array([])
+    if not everything.size:
+        return []
+    edges = np.histogram_bin_edges(everything, bins=bins)
+    labels = [f"{name} ({len(v)})" for name, v in zip(series, data, strict=True)]
+    _, _, bars = ax.hist(data, bins=edges, density=density, label=labels, histtype="bar", rwidth=0.9)
+    ax.legend(fontsize=8)
+    return list(bars)

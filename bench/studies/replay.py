@@ -23,22 +23,25 @@ Angles in arcsec; readings in deg in the files.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as dt
 import hashlib
 import html
 import math
 from collections import Counter
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
+from datetime import datetime
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from avubench import __version__
 from avubench.bench.config import BenchConfig
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.result import Result
 from avubench.bench.output.table import Column, Table
+from avubench.bench.output.text import sentence
 from avubench.bench.studies.acceptance import Verdict, judge
 from avubench.bench.studies.campaign import CampaignResult
 from avubench.bench.studies.launch import LaunchStatistics, launch_statistics
@@ -66,6 +69,22 @@ __all__ = ["REPLAY_FILES", "ReplayResult", "measure_row", "residual_rows", "run_
 SOLVERS = ("paper", "exact")
 #: Rows left out that a report lists one by one; beyond it, a summary by reason (all in bad_rows.csv).
 PAGE_ROWS = 50
+#: The bench keys the protocol states as what the stand knows of the instrument.
+INSTRUMENT_KEYS = (
+    "mounting.nominal_A_deg",
+    "mounting.nominal_h_deg",
+    "mounting.nominal_beta_deg",
+    "mirror.ke_A_arcsec",
+    "mirror.ke_h_arcsec",
+    "gimbal.rho_psi_arcsec",
+    "gimbal.rho_theta_arcsec",
+    "camera.focal_length_mm",
+    "camera.pixel_pitch_um",
+    "camera.width_px",
+    "camera.height_px",
+)
+#: A key's unit as the protocol writes it.
+_UNIT_WORDS = {"um": "µm", "1": ""}
 
 
 def _now() -> str:
@@ -115,6 +134,11 @@ class ReplayResult(Result):
     #: α̂, γ̂ with their GUM uncertainty by solver, Type B from the user's bench
     #: (:mod:`avubench.bench.studies.uncertainty`).
     results: dict[str, MountingResult] = field(default_factory=dict)
+    #: The centroid method's name (a built-in's, or a plugin's).
+    method: str = "mle"
+    #: The first good frame's spot for the reports ((title, PNG bytes) pairs; none where the head
+    #: reported spots), :meth:`spot_preview`.
+    previews: tuple[tuple[str, bytes], ...] = ()
 
     @property
     def flagged_launches(self) -> list[dict[str, Any]]:
@@ -137,6 +161,8 @@ class ReplayResult(Result):
             "acceptance_source": self.acceptance_source or {"path": self.bench.origin, "sha256": None},
             "replayed_at": self.replayed_at,
             "instrument": self.instrument(),
+            "software": {"name": "avubench", "version": __version__},
+            "centroid_method": self.method,
             "inputs_sha256": self.inputs,
             "files": self.outputs,
         }
@@ -193,9 +219,9 @@ class ReplayResult(Result):
     def figures(self) -> list[tuple[str, str]]:
         """The replay's plots (title, PNG data URI): the campaign's (against the reference), and with a
         simulation the within-launch residuals (frame minus its launch's mean, exact solver) measured
-        beside simulated."""
+        beside simulated (:func:`avubench.bench.studies.launch_plots.side_by_side_hist`)."""
         from avubench.bench.output.report import figure_uri, pyplot
-        from avubench.bench.studies.launch_plots import launch_figures
+        from avubench.bench.studies.launch_plots import launch_figures, side_by_side_hist
 
         figs = launch_figures(self.rows, "reference", "reference")
         if self.simulated is None:
@@ -208,26 +234,24 @@ class ReplayResult(Result):
         fig, axes = plt.subplots(1, 2, figsize=(9, 3.2))
         for ax, (ang, sym) in zip(axes, (("alpha", "α"), ("gamma", "γ")), strict=True):
             col = f"exact_{ang}_residual_arcsec"
-            for name, rs in (("measured", measured), ("simulated", simulated)):
-                v = np.array([r[col] for r in rs], dtype=float)
-                ax.hist(
-                    v[np.isfinite(v)], bins=30, alpha=0.6, density=True, label=f"{name} ({len(rs)} frames)"
-                )
+            series = {"measured": [r[col] for r in measured], "simulated": [r[col] for r in simulated]}
+            side_by_side_hist(ax, series, density=True)
             ax.set_xlabel(f"{sym} − its launch's mean, arcsec (exact)")
-            ax.legend(fontsize=8)
+            ax.set_ylabel("density, per arcsec")
         figs.append(("simulated beside measured: frames about their launch's mean", figure_uri(fig)))
         return figs
 
     def report_html(self, figures: list[tuple[str, str]] | None = None) -> str:
         """The replay's report: the verdict, the campaign's table and plots (``figures``, default
-        :meth:`figures`), the launch means, the rows left out, and a simulation's statistics beside."""
-        from avubench.bench.output.report import html_table, img_html, page_html
+        :meth:`figures`), the launch means, the rows left out, the first good frame's spot, and a
+        simulation's statistics beside."""
+        from avubench.bench.output.report import html_table, img_html, page_html, previews_html
 
         stats = self.statistics
         figs = self.figures() if figures is None else figures
         parts = [
             f"<h1>avubench replay</h1><p>{stats.launches} launches, {stats.frames} good rows, "
-            f"{len(self.bad_rows)} left out; bias: against the reference of [acceptance]; "
+            f"{len(self.bad_rows)} left out; bias: {html.escape(self.bias_words())}; "
             f"1 у.е. = {stats.ue_arcsec:g}″; machine: {html.escape(self.machine)}</p>",
             self.verdict.html(),
             *(html_table(t) for t in uncertainty_tables(self.results)),
@@ -239,39 +263,100 @@ class ReplayResult(Result):
             parts.append(html_table(t, "Simulated campaign, same protocol and bench, у.е."))
         if self.bad_rows:
             parts.append(html_table(self.bad_rows_table()))
+        parts.append(previews_html("The spot", self.previews))
         parts += [img_html(title, uri) for title, uri in figs]
         return page_html("avubench replay", parts)
 
     def protocol_html(self, figures: list[tuple[str, str]] | None = None) -> str:
-        """The printable acceptance protocol (:mod:`avubench.bench.output.protocol`), with ``figures``
-        (default :meth:`figures`)."""
+        """The printable calibration protocol, a certificate (:mod:`avubench.bench.output.protocol`):
+        the result α̂, γ̂ ± U (k, coverage), the verdict and its decision rule, the paperwork (serial
+        number, date, operator, software and its version, centroid method, solver, bench file), the
+        uncertainty budget, the criteria, the instrument's parameters by meaning and unit, the inputs'
+        SHA-256, the statistics (bias said in words), the launch means, the rows left out, the spot,
+        the plots (``figures``, default :meth:`figures`), and the operator's and reviewer's
+        signatures; the serial number and the page numbers on every printed page."""
         from avubench.bench.output.protocol import printable_html
-        from avubench.bench.output.report import html_table, img_html
+        from avubench.bench.output.report import html_table, img_html, previews_html
 
         acc = self.bench.acceptance
-        date = acc.test_date or datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
         serial = acc.serial_number or "(no serial number given)"
+        head = f"Calibration protocol: ПО АВУ {serial}"
         parts = [
-            f"<h1>Calibration protocol: ПО АВУ {html.escape(serial)}</h1>",
-            "<p>Autocollimation calibration of the mounting α, γ (avubench replay). "
-            f"Date: {html.escape(date)}. Operator: {html.escape(acc.operator or '—')}. "
-            f"Machine: {html.escape(self.machine)}.</p>",
+            f"<h1>{html.escape(head)}</h1>",
+            "<p>Autocollimation calibration of the mounting α, γ of the star-sighting head on its "
+            "gyro-stabilised platform, from the stand's frames (avubench replay).</p>",
+        ]
+        if "exact" in self.results:
+            said = html.escape(sentence(self.results["exact"].statement()))
+            parts.append(f"<p class='result'><b>Result:</b> {said}</p>")
+        parts += [
             self.verdict.html(),
+            html_table(self.paperwork_table(), "Test"),
             *(html_table(t) for t in uncertainty_tables(self.results)),
             html_table(self.acceptance_table(), "Acceptance criteria (exact solver)"),
             html_table(self.instrument_table(), "Instrument (what the stand knows)"),
-            html_table(self.inputs_table(), "Inputs"),
-            html_table(self.statistics.table(), "Stability, у.е."),
+            f"<div class='hashes'>{html_table(self.inputs_table(), 'Inputs')}</div>",
+            html_table(
+                self.statistics.table(),
+                "Stability, у.е.",
+                f"<p>Bias: {html.escape(sentence(self.bias_words()))}</p>",
+            ),
             html_table(self.means_table(), "Launch means against the tolerances"),
         ]
         if self.bad_rows:
             parts.append(html_table(self.bad_rows_table()))
+        parts.append(previews_html("The spot", self.previews))
         parts += [img_html(title, uri) for title, uri in (self.figures() if figures is None else figures)]
-        parts.append("<p>Signature: ______________________</p>")
-        return printable_html(f"protocol {serial}", parts)
+        parts.append(self.signatures_html())
+        running = f"{head} · {self.test_date()}"
+        return printable_html(f"protocol {serial}", parts, running, f"avubench {__version__}")
+
+    def test_date(self) -> str:
+        """The test's date: ``acceptance.test_date``, or the replay's time (UTC) where none is given."""
+        acc = self.bench.acceptance
+        return acc.test_date or datetime.fromisoformat(self.replayed_at).strftime("%Y-%m-%d %H:%M UTC")
+
+    def bias_words(self) -> str:
+        """What "bias" means in a replay's tables, in words."""
+        acc = self.bench.acceptance
+        return (
+            "the mean over the frames of α (γ), minus the reference of [acceptance] "
+            f"(α {acc.reference_alpha_arcsec:g}″, γ {acc.reference_gamma_arcsec:g}″): the offset from the "
+            "reference, not an error against a truth, which a stand does not know"
+        )
+
+    def paperwork_table(self) -> Table:
+        """The test's paperwork: serial number, date, operator, software and version, centroid method,
+        solver, bench file, machine."""
+        acc = self.bench.acceptance
+        date = self.test_date() + ("" if acc.test_date else " (the replay's time: no acceptance.test_date)")
+        rows = [
+            ("instrument (ПО АВУ), serial number", acc.serial_number or "not given"),
+            ("test date", date),
+            ("operator", acc.operator or "not given"),
+            ("software", f"avubench {__version__}"),
+            ("centroid method", self.method),
+            ("solver", "exact (the result and the verdict); the paper's solver beside it"),
+            ("bench file (its SHA-256 under Inputs)", self.bench.origin),
+            ("machine", self.machine),
+        ]
+        return Table.of("test", ("", "value"), rows)
+
+    def signatures_html(self) -> str:
+        """The signature block: the operator's and the reviewer's name, role, signature and date."""
+        name = html.escape(self.bench.acceptance.operator or "")
+        rows = (("operator", "ran the test", name), ("reviewer", "checked this protocol", ""))
+        cells = ("<td class='t'>{}</td>" * 3 + "<td></td><td></td>").format
+        body = "".join(f"<tr>{cells(who, role, n)}</tr>" for who, role, n in rows)
+        head = "".join(f"<th>{h}</th>" for h in ("", "role", "name", "signature", "date"))
+        return (
+            "<div class='signatures'><h2>Signatures</h2>"
+            f"<table style='width:100%'><tr>{head}</tr>{body}</table></div>"
+        )
 
     def instrument(self) -> dict[str, Any]:
-        """What the stand knows of the instrument: serial, nominal mounting, passport, bores, camera."""
+        """What the stand knows of the instrument: serial, nominal mounting, passport, bores, camera
+        (:data:`INSTRUMENT_KEYS`, each under its key's name)."""
         b, acc = self.bench, self.bench.acceptance
         return {
             "serial_number": acc.serial_number,
@@ -279,17 +364,7 @@ class ReplayResult(Result):
             "test_date": acc.test_date or self.replayed_at,
             "test_date_is_replay_time": not acc.test_date,
             "bench": b.origin,
-            "nominal_A_deg": b.mounting.nominal_A_deg,
-            "nominal_h_deg": b.mounting.nominal_h_deg,
-            "nominal_beta_deg": b.mounting.nominal_beta_deg,
-            "ke_A_arcsec": b.mirror.ke_A_arcsec,
-            "ke_h_arcsec": b.mirror.ke_h_arcsec,
-            "rho_psi_arcsec": b.gimbal.rho_psi_arcsec,
-            "rho_theta_arcsec": b.gimbal.rho_theta_arcsec,
-            "focal_length_mm": b.camera.focal_length_mm,
-            "pixel_pitch_um": b.camera.pixel_pitch_um,
-            "width_px": b.camera.width_px,
-            "height_px": b.camera.height_px,
+            **{key.partition(".")[2]: b.value(key) for key in INSTRUMENT_KEYS},
         }
 
     def means_table(self, page: int | None = None) -> Table:
@@ -349,10 +424,16 @@ class ReplayResult(Result):
                         ("reason", "rows", "first line"), rows)  # fmt: skip
 
     def instrument_table(self) -> Table:
-        """:meth:`instrument` as a two-column table."""
-        return Table.of(
-            "instrument", ("quantity", "value"), [(k, str(v)) for k, v in self.instrument().items()]
-        )
+        """:data:`INSTRUMENT_KEYS` by their meaning, value and unit (the schema's), and the angle of one
+        pixel (the pixel pitch over the focal length)."""
+        specs = {f"{sec}.{k}": spec for sec, keys in self.bench.specs().items() for k, spec in keys.items()}
+        rows: list[tuple[Any, ...]] = []
+        for key in INSTRUMENT_KEYS:
+            spec = specs[key]
+            rows.append((spec.doc, f"{self.bench.value(key):g}", _UNIT_WORDS.get(spec.unit, spec.unit)))
+        pixel = to_arcsec(self.bench.instrument().camera.pixel_angle_rad)
+        rows.append(("angle of one pixel (pixel pitch / focal length)", f"{pixel:.4g}", "arcsec"))
+        return Table.of("instrument", ("quantity", "value", "unit"), rows)
 
     def acceptance_table(self) -> Table:
         """The ``[acceptance]`` criteria the verdict was reached by (arcsec, rows)."""
@@ -374,6 +455,25 @@ class ReplayResult(Result):
             sets = f" and --set {' '.join(src['overrides'])}" if src.get("overrides") else ""
             rows.append((f"acceptance criteria: {src['path']}{sets}", src["sha256"]))
         return Table.of("inputs, SHA-256", ("input", "SHA-256"), rows)
+
+    def spot_preview(self, folder: Path, raw: RawLayout | None = None) -> tuple[tuple[str, bytes], ...]:
+        """The first good row's frame under ``folder`` about its analytic spot (where the readings put
+        it), the measured centroid marked (:func:`avubench.bench.output.preview.spot_crop_png`); none
+        where the rows carry no frame or it cannot be read again."""
+        from avubench.bench.output.preview import spot_crop_png
+
+        row = next((r for r in self.rows if r["frame"]), None)
+        if row is None:
+            return ()
+        try:
+            img = load_image(folder / row["frame"], raw).data.astype(np.float64)
+        except (ImageError, OSError):
+            return ()
+        spots = {"main": (row["expected_x_px"], row["expected_y_px"]), "measured": (row["x_px"], row["y_px"])}
+        title = f"DN frame, line {row['line']} of launch.csv"
+        pixel = to_arcsec(self.bench.instrument().camera.pixel_angle_rad)
+        png = spot_crop_png(img - float(np.median(img)), spots, pixel, title)
+        return ((f"{title}: {row['frame']} (the median taken off as the bias)", png),)
 
 
 def _wrap_arcsec(rad: float) -> float:
@@ -566,7 +666,7 @@ def run_replay(
             "\n".join(frames).encode("utf-8")
         ).hexdigest()
     sim = run_campaign(bench, len(good), method, progress=progress) if simulate else None
-    return ReplayResult(
+    result = ReplayResult(
         stats,
         tuple(rows),
         tuple(bad),
@@ -578,4 +678,6 @@ def run_replay(
         sim,
         acceptance_source=acceptance_source or {},
         results=results,
+        method=method if isinstance(method, str) else method.name,
     )
+    return dataclasses.replace(result, previews=result.spot_preview(src, raw))

@@ -126,6 +126,20 @@ class MountingResult:
             out[f"{ang}_arcsec"] = e.to_json() if e is not None else none
         return out | {"solver": self.solver, "launches": self.launches, "level": 0.95, "note": self.note}
 
+    def statement(self) -> str:
+        """The result in one sentence, arcsec: ``α̂ = 60.430″ ± 5.149″ (k = 2.03), γ̂ = … ± … (k = …):
+        U = k·u_c at 95 % coverage (GUM), exact solver, 2 launches``; without a U (one launch), the
+        values and why (:attr:`note`)."""
+        said = []
+        for ang, e, v in zip(ANGLES, (self.alpha, self.gamma), self.values_arcsec, strict=True):
+            sym = f"{_SYMBOL[ang]}̂"
+            said.append(
+                f"{sym} = {v:.3f}″" if e is None else f"{sym} = {e.value:.3f}″ ± {e.U:.3f}″ (k = {e.k:.2f})"
+            )
+        known = [e for e in (self.alpha, self.gamma) if e is not None]
+        how = f"U = k·u_c at {known[0].level * 100:g} % coverage (GUM)" if known else f"no U: {self.note}"
+        return f"{', '.join(said)}: {how}, {self.solver} solver, {self.launches} launches"
+
     def budget_json(self) -> list[dict[str, Any]]:
         """``uncertainty_budget``: one object per row (:class:`UncertaintyRow`'s fields)."""
         return [r.to_json() for r in self.budget]

@@ -205,3 +205,23 @@ def test_a_brighter_ghost_where_the_instrument_expects_its_spot_is_taken_the_tru
     assert math.hypot(row["x_px"] - gx, row["y_px"] - gy) < 0.6  # the ghost, near the expectation
     plain = run_frame(bench, d, "com")
     assert math.hypot(plain["x_px"] - truth[0], plain["y_px"] - truth[1]) < 0.3  # no ghost: the spot
+
+
+def test_two_solvers_histograms_stand_side_by_side_not_on_top_of_each_other():
+    # Issue 25: the paper's and the exact solver's errors nearly agree; drawn over each other, one
+    # hid the other. On common bins each bin's bars stand side by side, each the series' own count.
+    from avubench.bench.output.report import pyplot
+    from avubench.bench.studies.launch_plots import side_by_side_hist
+
+    rng = np.random.default_rng(3)
+    exact = rng.normal(0.0, 1.0, 200)
+    series = {"paper": exact + 1e-3, "exact": np.append(exact, np.nan)}  # NaN left out
+    fig, ax = pyplot().subplots()
+    paper_bars, exact_bars = side_by_side_hist(ax, series, bins=12)
+    edges = np.histogram_bin_edges(np.concatenate([exact + 1e-3, exact]), bins=12)
+    for bars, values in ((paper_bars, exact + 1e-3), (exact_bars, exact)):
+        assert [b.get_height() for b in bars] == np.histogram(values, edges)[0].tolist()
+    for p, e, lo, hi in zip(paper_bars, exact_bars, edges[:-1], edges[1:], strict=True):
+        assert lo <= p.get_x() < p.get_x() + p.get_width() <= e.get_x() < e.get_x() + e.get_width() <= hi
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["paper (200)", "exact (200)"]
+    pyplot().close(fig)

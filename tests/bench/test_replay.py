@@ -201,6 +201,7 @@ def test_a_head_that_reports_spots_replays_to_the_same_means(saved, tmp_path, no
     for got, want in zip(result.statistics.means, camp["launch_means"], strict=True):
         assert got.alpha_arcsec == pytest.approx(want["alpha_arcsec"], abs=1e-9)
         assert got.gamma_arcsec == pytest.approx(want["gamma_arcsec"], abs=1e-9)
+    assert result.previews == () and "The spot" not in (tmp_path / "out" / "report.html").read_text()
 
 
 @pytest.mark.parametrize(
@@ -347,13 +348,44 @@ CHROMIUM = protocol.chromium()
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed")
-def test_the_protocol_opens_in_chromium_and_prints_to_pdf(saved, tmp_path):
+def test_the_protocol_prints_in_chromium_as_a_certificate(saved, tmp_path):
+    # Issue 25: the PDF's own text (pypdf) holds the result ± U, the software's version, the serial
+    # number and "page N of M" on every page, the instrument by meaning, whole words in its tables.
     import cv2
+    import pypdf
 
     src, _ = saved
-    _replay(load_bench(src / "bench.toml", PASS), src, tmp_path / "out")
+    folder = tmp_path / "in"
+    shutil.copytree(src, folder)
+    (folder / "frames" / "L000_S00_F0000.png").write_bytes(b"not an image")  # line 2, left out
+    serial = 'SN-0042/7 "β"'  # a quote, a slash, a Greek letter: through the running header's CSS
+    extra = [f"acceptance.serial_number={serial}", "acceptance.operator=Иванов И.И."]
+    result = _replay(load_bench(folder / "bench.toml", [*PASS, *extra]), folder, tmp_path / "out")
     pdf = tmp_path / "out" / "protocol.pdf"
     assert pdf.read_bytes()[:5] == b"%PDF-" and pdf.stat().st_size > 20_000  # the plots are in it
+    pages = [p.extract_text() for p in pypdf.PdfReader(pdf).pages]
+    assert len(pages) >= 2
+    for i, page in enumerate(pages, 1):
+        assert f"Calibration protocol: ПО АВУ {serial}" in page and f"page {i} of {len(pages)}" in page
+        assert f"avubench {ab.__version__}" in page
+    text = " ".join(" ".join(pages).split())  # lines joined: a word broken across lines stays broken
+    exact = result.results["exact"]
+    for sym, e in (("α̂", exact.alpha), ("γ̂", exact.gamma)):
+        assert f"{sym} = {e.value:.3f}″ ± {e.U:.3f}″ (k = {e.k:.2f})" in text
+    assert "95 % coverage (GUM)" in text and "Decision rule: simple acceptance" in text
+    assert "centroid method mle" in text and result.inputs["bench.toml"] in text
+    assert "nominal mounting angle A 45 deg" in text and "nominal_A_deg" not in text
+    assert (
+        "passport angle h_KE of the mirror normal -30 arcsec" in text
+        and "pixel pitch (square pixels) 13 µm" in text
+    )
+    assert "unreadable_image" in text and "paper, instrument 1: α" in text  # no mid-word breaks
+    assert "И.И.." not in text  # one full stop after a name that ends in one
+    # The first good frame's spot, zoomed, in the protocol and the report (line 2's frame was bad).
+    assert [t.split(":")[0] for t, _ in result.previews] == ["DN frame, line 3 of launch.csv"]
+    assert "line 3 of launch.csv" in text and "The spot" in (tmp_path / "out" / "report.html").read_text()
+    assert "operator ran the test Иванов И.И." in text and "reviewer checked this protocol" in text
+    assert "the offset from the reference" in text  # what "bias" means, in words
     shot = tmp_path / "shot.png"
     cmd = [
         CHROMIUM,
