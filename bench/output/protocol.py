@@ -5,9 +5,10 @@ The replay's calibration protocol (``protocol.html``, ``protocol.pdf``;
 (:func:`printable_html`) sets A4 pages with a running header and footer on every page (CSS
 ``@page`` margin boxes, which Chromium prints from version 131: the page's ``running_head``, e.g.
 the instrument's serial number, at the top, "page N of M" at the bottom), keeps tables, plots and
-the signature block unbroken across pages, and breaks a table cell's text only between words (a
-word longer than its column, a SHA-256, wraps where it must). The PDF is printed from the HTML by
-headless Chromium where one is installed (:func:`print_pdf`); without one, only the HTML is written.
+the signature block unbroken across pages, and breaks a table cell's text between words (only
+a word wider than the page alone breaks inside; a SHA-256, in a ``hashes`` block, is set small
+enough to fit). The PDF is printed from the HTML by headless Chromium where one is installed
+(:func:`print_pdf`); without one, only the HTML is written.
 """
 
 from __future__ import annotations

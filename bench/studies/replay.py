@@ -13,10 +13,11 @@ into a folder:
   bad rows, the flagged launches and the inputs' SHA-256);
 - ``frames.csv`` (every good row, the input's own columns kept), ``residuals.csv`` (each frame's
   α, γ minus its launch's mean, per solver), ``bad_rows.csv``;
-- ``report.html`` (the campaign's report and the verdict) and ``protocol.html`` (printable;
-  ``protocol.pdf`` too where headless Chromium is installed);
+- ``report.html`` (the campaign's report and the verdict) and ``protocol.html`` (a printable
+  calibration certificate, :meth:`ReplayResult.protocol_html`; ``protocol.pdf`` too where headless
+  Chromium is installed);
 - with ``simulate``: ``simulated/``, a campaign of the same protocol on the same bench, whose
-  distributions the report overlays on the measured ones.
+  distributions the report shows beside the measured ones.
 
 Angles in arcsec; readings in deg in the files.
 """
