@@ -138,7 +138,8 @@ class MountingResult:
             )
         known = [e for e in (self.alpha, self.gamma) if e is not None]
         how = f"U = k·u_c at {known[0].level * 100:g} % coverage (GUM)" if known else f"no U: {self.note}"
-        return f"{', '.join(said)}: {how}, {self.solver} solver, {self.launches} launches"
+        launches = f"{self.launches} launch" + ("" if self.launches == 1 else "es")
+        return f"{', '.join(said)}: {how}, {self.solver} solver, {launches}"
 
     def budget_json(self) -> list[dict[str, Any]]:
         """``uncertainty_budget``: one object per row (:class:`UncertaintyRow`'s fields)."""

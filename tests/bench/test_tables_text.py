@@ -108,3 +108,28 @@ def test_the_bench_table_is_drawn_as_rich_draws_it(monkeypatch):
     text = _ours(table, None, 200, monkeypatch)
     assert text == _rich(table, None, 200)
     assert any(line.startswith(" " * 20) for line in text.splitlines())  # a meaning did wrap
+
+
+def test_a_sentence_ends_with_one_full_stop_and_a_note_too():
+    from avubench.bench.output.text import sentence
+
+    assert sentence("Operator: Иванов И.И.") == "Operator: Иванов И.И."  # not "И.И.."
+    assert sentence("Operator: Иванов") == "Operator: Иванов." and sentence("Why?") == "Why?"
+    assert sentence("") == ""
+    t = Table.of("t", ("a",), [(1,)], note="the camera as calibrated (it measures it).")
+    assert "it).</p>" in t.to_html() and ")..</p>" not in t.to_html()
+    assert "<p>no stop.</p>" in Table.of("t", ("a",), [(1,)], note="no stop").to_html()
+
+
+def test_a_css_string_cannot_end_its_string_or_the_style():
+    import re
+
+    from avubench.bench.output.text import css_string
+
+    hostile = 'SN "7" \\ </style><script>x</script>\n'
+    quoted = css_string(hostile)
+    # Quoted, and inside only letters, digits and 6-digit escapes: no quote, <, > or newline as such.
+    assert re.fullmatch(r'"(?:[^\W_]|\\[0-9a-f]{6})*"', quoted)
+    assert re.sub(r"\\([0-9a-f]{6})", lambda m: chr(int(m.group(1), 16)), quoted[1:-1]) == hostile
+    # Letters (Cyrillic too) and digits as they are; every other character one 6-digit escape.
+    assert css_string("ПО 7") == '"ПО\\0000207"'

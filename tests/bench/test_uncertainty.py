@@ -76,6 +76,17 @@ def test_one_launch_gives_no_uncertainty_and_says_why(bench, jac):
     r = mounting_result(_rows([60.0], [-40.0]), bench, "exact", jac)
     assert r.alpha is None and "Type A" in r.note
     assert r.to_json()["alpha_arcsec"] == {"value": 60.0, "u": None, "U": None, "k": None, "dof": None}
+    # The protocol's sentence gives the values and why there is no U.
+    assert r.statement() == f"α̂ = 60.000″, γ̂ = -40.000″: no U: {r.note}, exact solver, 1 launch"
+
+
+def test_the_result_in_one_sentence_names_u_k_and_the_coverage(bench, jac):
+    r = mounting_result(_rows([60.5, 59.0, 61.0], [-40.2, -39.1, -41.0]), bench, "exact", jac)
+    a, g = r.alpha, r.gamma
+    assert r.statement() == (
+        f"α̂ = {a.value:.3f}″ ± {a.U:.3f}″ (k = {a.k:.2f}), γ̂ = {g.value:.3f}″ ± {g.U:.3f}″ (k = {g.k:.2f}):"
+        " U = k·u_c at 95 % coverage (GUM), exact solver, 3 launches"
+    )
 
 
 def test_the_interval_covers_the_truth_95_percent_of_the_time_in_the_model_it_assumes(bench, jac):
