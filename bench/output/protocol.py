@@ -30,7 +30,7 @@ _PRINT = (
     "table,img,figure,.verdict,.signatures{break-inside:avoid}img{max-width:100%}table{font-size:8.5pt}}"
     "td,th{word-break:normal;overflow-wrap:break-word;hyphens:manual}td:not(.t){white-space:nowrap}"
     ".hashes td:last-child{font-family:monospace;font-size:7.5pt}"
-    ".signatures td{height:2.2em;min-width:9em;vertical-align:bottom}"
+    ".signatures td{height:2.2em;width:20%;vertical-align:bottom}.signatures th{text-align:left}"
 )
 #: The page box: A4, its margins holding the running header (top) and the page numbers (bottom).
 _PAGE = (

@@ -68,5 +68,9 @@ def side_by_side_hist(
     edges = np.histogram_bin_edges(everything, bins=bins)
     labels = [f"{name} ({len(v)})" for name, v in zip(series, data, strict=True)]
     _, _, bars = ax.hist(data, bins=edges, density=density, label=labels, histtype="bar", rwidth=0.9)
+    if not density:
+        from matplotlib.ticker import MaxNLocator
+
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # counts
     ax.legend(fontsize=8)
     return list(bars)
