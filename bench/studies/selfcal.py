@@ -277,8 +277,9 @@ class SelfcalResult(Result):
     uncertainty: SelfcalUncertainty
 
     def to_json(self) -> dict[str, Any]:
-        """``selfcal.json``: the estimates against the truth, ``result`` (each estimate's whole
-        error, ``{value, u, U, k, dof}``), ``uncertainty_budget``, the fit's figures and the plan."""
+        """``selfcal.json``: the fit's estimates against the truth, ``result`` (each estimate
+        corrected for the centroid's systematic, ``corrections``, with its whole error, ``{value,
+        u, U, k, dof}``), ``uncertainty_budget``, the fit's figures and the plan."""
         f, sigma = self.fit, self.fit.sigma
         est = {
             PARAMETERS[n].key: {"value": float(v), "sigma": sigma[n], "truth": self.truth[n],
@@ -290,6 +291,7 @@ class SelfcalResult(Result):
         return {
             "estimates": est,
             "result": unc["result"],
+            "corrections": unc["corrections"],
             "uncertainty_budget": unc["uncertainty_budget"],
             "systematic_px": unc["systematic_px"],
             "attitudes": len(self.plan.attitudes),
@@ -521,8 +523,9 @@ def run_selfcal(
                                           "normalised_x", "normalised_y")}  # fmt: skip
     ok, bad = _named(bench, result_fit.info, result_fit.sigma)
     systematic = attitude_systematics(
-        bench, [a.readings for a in plan.attitudes], [a.shift_px for a in plan.attitudes], method
-    )
+        bench, model, result_fit.values, [a.readings for a in plan.attitudes],
+        [a.shift_px for a in plan.attitudes], method,
+    )  # fmt: skip
     unc = selfcal_uncertainty(
         bench,
         model,

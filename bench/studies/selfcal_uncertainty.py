@@ -8,18 +8,23 @@ estimate moves when the measured spots move):
 
 - **the centroid's systematic error** at each attitude (:func:`attitude_systematics`): the
   centroid method on the attitude's noise-free mean frame (:func:`avubench.scenes.detector.expected_dn`
-  of the render at the planned readings, PRNU and all), less the chief ray's spot and the return
-  shift the plan predicts (:func:`avubench.scenes.lit.vignetting_shift_px`). It holds the shift
-  prediction's own error against the render and the method's pixel-phase bias; it is the same for
-  every seed, and χ² cannot see it. It is estimated from the bench, not from the stand's optics, so
-  it is charged as an uncertainty (u = |its effect|), not taken off;
+  of the render at the planned readings, PRNU and all, of the bench at the *fitted* values: the
+  spots' sub-pixel phase is then known to thousandths of a pixel), less the chief ray's spot and
+  the return shift the plan predicts (:func:`avubench.scenes.lit.vignetting_shift_px`). It holds
+  the shift prediction's own error against the render and the method's pixel-phase bias (which
+  follows the phase, so a render at the nominal mounting, pixels away, would not estimate it); it
+  is the same for every seed, and χ² cannot see it. As GUM asks of a recognised systematic
+  effect, the result is corrected for it (``corrections``); the correction comes from the bench's
+  model of the optics, not from the stand's, so its standard uncertainty is taken as its whole
+  size (u = |correction|);
 - **what the bench fixes per instrument** (:func:`avubench.bench.studies.uncertainty.type_b_inputs`,
   the campaign's Type-B inputs): the mirror's passport, the knowledge of the bores, the angle
   sensors' zero, scale and harmonic error, each a standard uncertainty (arcsec) times the
   estimate's response to it. A parameter the self-calibration estimates absorbs its own error (a
   bore's knowledge does not matter where its ρ is estimated): the response says so by itself.
 
-Each estimated parameter gets ``{value, u, U, k, dof}`` (Welch–Satterthwaite, 95 %,
+Each estimated parameter gets ``{value, u, U, k, dof}``, the value the fit's corrected
+(Welch–Satterthwaite, 95 %,
 :func:`avubench.bench.statistics.expanded`). Units: each parameter's own (:data:`PARAMETERS`);
 spots px; angles arcsec.
 """
@@ -41,34 +46,59 @@ from avubench.optics.selfcal import PARAMETERS, SelfcalFit, SelfcalModel, estima
 from avubench.optics.units import ARCSEC
 from avubench.pipeline.plugins import Plugin
 
-__all__ = ["BudgetRow", "SelfcalUncertainty", "attitude_systematics", "selfcal_uncertainty"]
+__all__ = ["BudgetRow", "SelfcalUncertainty", "attitude_systematics", "fitted_bench", "selfcal_uncertainty"]
 
 _AXES = ("phi", "psi", "theta")
 
 
+#: The bench keys of the parameters a self-calibration fits, and each parameter's value in the key's
+#: unit (the zero offsets act on the readings instead; the principal point is an offset from the
+#: CCD's centre).
+_BENCH_KEYS = {
+    "alpha": ("mounting.alpha_arcsec", 1.0), "gamma": ("mounting.gamma_arcsec", 1.0),
+    "beta_f": ("mounting.beta_f_arcsec", 1.0), "rho_psi": ("gimbal.rho_psi_arcsec", 1.0),
+    "rho_theta": ("gimbal.rho_theta_arcsec", 1.0), "focal_length": ("camera.focal_length_mm", 1e-3),
+}  # fmt: skip
+
+
+def fitted_bench(bench: BenchConfig, model: SelfcalModel, x: np.ndarray) -> BenchConfig:
+    """``bench`` with the fitted values ``x`` of ``model``'s parameters (their units) put in."""
+    v = model.values(x)
+    values = {key: v[n] * scale for n, (key, scale) in _BENCH_KEYS.items() if n in model.names}
+    cam = bench.camera
+    if "cx" in model.names:
+        values["camera.principal_offset_x_px"] = v["cx"] - (cam.width_px - 1) / 2.0
+    if "cy" in model.names:
+        values["camera.principal_offset_y_px"] = v["cy"] - (cam.height_px - 1) / 2.0
+    return bench.with_values(values)
+
+
 def attitude_systematics(
     bench: BenchConfig,
+    model: SelfcalModel,
+    x: np.ndarray,
     readings: list[GimbalAngles],
     shifts_px: list[tuple[float, float]],
     method: str | Plugin,
 ) -> np.ndarray:
     """``(A, 2)`` px: at each attitude's readings (rad), the centroid ``method`` gives on the
-    noise-free mean frame, less the chief ray's spot and the predicted return shift ``shifts_px``
-    (module docstring); NaN where the method finds nothing. The instrument is the bench's with the
-    nominal mounting (α, γ, β_f at 0), as the plan's."""
-    from avubench.pipeline.measure import known_spot, measure
+    noise-free mean frame of the bench at the fitted values ``x`` of ``model``, less that bench's
+    chief-ray spot and the return shift the plan predicted, ``shifts_px`` (module docstring); NaN
+    where the method finds nothing."""
+    from avubench.optics.forward import predict_spot
+    from avubench.pipeline.measure import measure
     from avubench.scenes.detector import expected_dn
     from avubench.scenes.render import render_frame
 
-    inst = bench.with_values(
-        {"mounting.alpha_arcsec": 0.0, "mounting.gamma_arcsec": 0.0, "mounting.beta_f_arcsec": 0.0}
-    ).instrument()
-    settings = bench.render_settings()
+    fitted = fitted_bench(bench, model, x)
+    inst, settings = fitted.instrument(), fitted.render_settings()
+    z = model.state(x)[2]  # the fitted zero offsets (rad): the true angles are reading − zero
     out = np.full((len(readings), 2), math.nan)
     for i, (g, shift) in enumerate(zip(readings, shifts_px, strict=True)):
-        frame = render_frame(inst, settings, g, seed=bench.selfcal.seed)
-        chief = known_spot(inst, g)
-        meas = measure(expected_dn(inst, frame.irradiance), inst, method, chief, gimbal=g, solve=False)
+        true = g.offset(-z[0], -z[1], -z[2])
+        frame = render_frame(inst, settings, true, seed=bench.selfcal.seed)
+        chief = predict_spot(inst.geometry, true, inst.camera, inst.reticle_m).spot_px
+        meas = measure(expected_dn(inst, frame.irradiance), inst, method, chief, gimbal=true, solve=False)
         if meas.centroid is not None:
             out[i] = (meas.centroid.x - chief[0] - shift[0], meas.centroid.y - chief[1] - shift[1])
     return out
@@ -107,12 +137,15 @@ class SelfcalUncertainty:
     result: dict[str, Expanded | None]
     budget: tuple[BudgetRow, ...]
     systematic_px: tuple[tuple[float, float], ...]
+    corrections: dict[str, float]
 
     def to_json(self) -> dict[str, Any]:
-        """``result`` (``{key: {value, u, U, k, dof}}``, ``null`` where not identifiable),
-        ``uncertainty_budget`` and ``systematic_px`` (per attitude, x and y)."""
+        """``result`` (``{key: {value, u, U, k, dof}}``, the fit corrected; ``null`` where not
+        identifiable), ``corrections`` (added to the fit, by key), ``uncertainty_budget`` and
+        ``systematic_px`` (per attitude, x and y)."""
         return {
             "result": {PARAMETERS[n].key: (e.to_json() if e else None) for n, e in self.result.items()},
+            "corrections": {PARAMETERS[n].key: c for n, c in self.corrections.items()},
             "uncertainty_budget": [r.to_json() for r in self.budget],
             "systematic_px": [list(v) for v in self.systematic_px],
         }
@@ -145,8 +178,10 @@ class SelfcalUncertainty:
                 Column("ν_eff"),
             ),
             tuple(rows),
-            note="u: the frames' noise (the fit's σ), the centroid's systematic error at each attitude "
-            "and the bench's per-instrument errors, in quadrature (uncertainty budget)",
+            note="value: the fit corrected for the centroid's systematic error at each attitude ("
+            + ", ".join(f"{PARAMETERS[n].key} {c:+.4g}" for n, c in self.corrections.items())
+            + "); u: the frames' noise (the fit's σ), that correction's own size and the bench's "
+            "per-instrument errors, in quadrature (uncertainty budget)",
         )
 
     def budget_table(self) -> Table:
@@ -263,5 +298,8 @@ def selfcal_uncertainty(
             Contribution(r.source, r.u, r.sensitivity[n], math.inf if r.dof is None else r.dof, r.type)
             for r in rows
         ]
-        result[n] = expanded(float(x[index[n]]), parts)
-    return SelfcalUncertainty(result, tuple(rows), tuple((float(a), float(b)) for a, b in sys_px))
+        result[n] = expanded(float(x[index[n]] - moved[index[n]]), parts)
+    corrections = {n: -float(moved[index[n]]) for n in names}
+    return SelfcalUncertainty(
+        result, tuple(rows), tuple((float(a), float(b)) for a, b in sys_px), corrections
+    )

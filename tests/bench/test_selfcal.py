@@ -67,7 +67,8 @@ def test_selfcal_recovers_the_chosen_truth_through_the_whole_chain(capsys, tmp_p
     budget = {r["source"]: r for r in rep["uncertainty_budget"]}
     for key in TRUTH:
         res = rep["result"][key]
-        assert res["value"] == rep["estimates"][key]["value"]
+        # the fit, corrected for the centroid's systematic error the noise-free frames show
+        assert res["value"] == pytest.approx(rep["estimates"][key]["value"] + rep["corrections"][key])
         assert res["u"] > rep["estimates"][key]["sigma"] and res["U"] == pytest.approx(res["k"] * res["u"])
         assert res["u"] ** 2 == pytest.approx(sum(r[f"contribution_{key}"] ** 2 for r in budget.values()))
     # the mirror's passport passes one to one into α (h_KE into γ), as the chain says
