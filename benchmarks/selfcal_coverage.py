@@ -11,8 +11,10 @@ frame rendered, read by the detector, measured by the pipeline (``mle``) and fit
 quantisation and the source's flicker; not the passport's, bores' or sensor zeros' errors, which
 the budget charges for a real stand: so the coverage of U here is the conservative side of 95 %,
 and the column "fit σ" shows what the noise's part alone would have covered (with k = 2).
-Printed: per parameter the estimates' mean error and RMS, the mean fit σ, the mean systematic
-contribution and mean U, and the coverage of ±U and of ±2σ_fit with their Wilson intervals.
+Printed per parameter: the fit's mean error, its mean σ and how often the fit lies within ±2σ of
+the truth; then the result's (the fit corrected for the centroid's systematic): the correction's
+mean size, the mean error and RMS, the mean U and how often the truth lies within ±U, with Wilson
+intervals.
 """
 
 from __future__ import annotations
@@ -51,38 +53,43 @@ def main(argv: list[str] | None = None) -> None:
     from avubench.bench.config import load_bench
 
     base = load_bench(None, [f"selfcal.frames_per_attitude={args.frames}", *args.sets])
-    cols: dict[str, dict[str, list[float]]] = {k: {c: [] for c in ("err", "sigma", "sys", "U")} for k in KEYS}
+    cols: dict[str, dict[str, list[float]]] = {
+        k: {c: [] for c in ("err", "fit_err", "sigma", "sys", "U")} for k in KEYS
+    }
     t0 = time.perf_counter()
     for i in range(args.seeds):
         rep = ab.selfcal(base.with_values({"selfcal.seed": 31 + i})).to_json()
         sys_row = next(r for r in rep["uncertainty_budget"] if r["source"].startswith(SYSTEMATIC))
         for k in KEYS:
             est, res = rep["estimates"][k], rep["result"][k]
-            cols[k]["err"].append(est["value"] - est["truth"])
+            cols[k]["err"].append(res["value"] - est["truth"])  # the result: the fit corrected
+            cols[k]["fit_err"].append(est["value"] - est["truth"])
             cols[k]["sigma"].append(est["sigma"])
             cols[k]["sys"].append(sys_row[f"contribution_{k}"])
             cols[k]["U"].append(res["U"])
         print(
-            f"seed {31 + i}: β_f error {cols['beta_f_arcsec']['err'][-1]:+.2f}″, U "
-            f"{cols['beta_f_arcsec']['U'][-1]:.2f}″ ({time.perf_counter() - t0:.0f} s)",
+            f"seed {31 + i}: β_f error: fit {cols['beta_f_arcsec']['fit_err'][-1]:+.2f}″, result "
+            f"{cols['beta_f_arcsec']['err'][-1]:+.2f}″ ± U {cols['beta_f_arcsec']['U'][-1]:.2f}″ "
+            f"({time.perf_counter() - t0:.0f} s)",
             flush=True,
         )
     n = args.seeds
     print(f"\nself-calibration, default plan, {args.frames} frames per attitude, {n} seeds (31…{30 + n})")
     print(
-        f"{'parameter':14} {'mean err':>9} {'RMS err':>8} {'fit σ':>7} {'system.':>8} {'U':>7} "
-        f"{'in ±U':>16} {'in ±2σ_fit':>16}"
+        f"{'parameter':14} {'fit err':>8} {'fit σ':>7} {'fit in ±2σ':>16} │ {'correct.':>8} "
+        f"{'err':>8} {'RMS err':>8} {'U':>7} {'in ±U':>16}"
     )
     for k in KEYS:
         c = {a: np.array(v) for a, v in cols[k].items()}
         in_u = int(np.sum(np.abs(c["err"]) <= c["U"]))
-        in_s = int(np.sum(np.abs(c["err"]) <= 2 * c["sigma"]))
+        in_s = int(np.sum(np.abs(c["fit_err"]) <= 2 * c["sigma"]))
         lo_u, hi_u = wilson(in_u, n)
         lo_s, hi_s = wilson(in_s, n)
         print(
-            f"{k:14} {c['err'].mean():+9.3f} {np.sqrt(np.mean(c['err'] ** 2)):8.3f} {c['sigma'].mean():7.3f} "
-            f"{c['sys'].mean():8.3f} {c['U'].mean():7.3f} {in_u:3d}/{n} [{lo_u:.2f}, {hi_u:.2f}] "
-            f"{in_s:3d}/{n} [{lo_s:.2f}, {hi_s:.2f}]"
+            f"{k:14} {c['fit_err'].mean():+8.3f} {c['sigma'].mean():7.3f} "
+            f"{in_s:3d}/{n} [{lo_s:.2f}, {hi_s:.2f}] │ "
+            f"{c['sys'].mean():8.3f} {c['err'].mean():+8.3f} {np.sqrt(np.mean(c['err'] ** 2)):8.3f} "
+            f"{c['U'].mean():7.3f} {in_u:3d}/{n} [{lo_u:.2f}, {hi_u:.2f}]"
         )
     print(f"arcsec; {time.perf_counter() - t0:.0f} s; machine: {machine_description()}")
 
