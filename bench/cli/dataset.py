@@ -15,6 +15,7 @@ from avubench.bench.cli.common import (
     load,
 )
 from avubench.bench.samplings import SAMPLINGS
+from avubench.bench.studies.frame_files import DEFAULT_FILES, FILE_KEYS, check_files
 
 NAME = "dataset"
 COUNTS = {"frames": ("frames", 1), "workers": ("workers", 1)}
@@ -66,6 +67,13 @@ def add_parser(sub: Any) -> None:
         help="the folder holds another plan (or another kind of result): remove its frames, render this anew",
     )
     ds.add_argument(
+        "--files",
+        default=None,
+        metavar="KEY,…",
+        help=f"the files of each frame, comma-separated, of {', '.join(FILE_KEYS)} (record_json always"
+        f" among them; default {','.join(DEFAULT_FILES)}); the manifest has columns for those written",
+    )
+    ds.add_argument(
         "--sweep",
         action="append",
         default=[],
@@ -80,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
     from avubench.bench.output.tables import print_kv
     from avubench.bench.studies.dataset import disk_estimate_bytes, plan_frames, run_dataset
 
+    files = DEFAULT_FILES if args.files is None else check_files(args.files)
     bench = load(args)
     check_render_memory(args, bench)
     suite = None
@@ -101,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
         sampling = args.sampling or "grid"
         specs = plan_frames(bench, args.frames, sampling, args.seed, args.sweep, args.dark_frames)
     if len(specs) >= 1000:  # a long run: say what it will take before it starts
-        gb = disk_estimate_bytes(bench, len(specs)) / 1e9
+        gb = disk_estimate_bytes(bench, len(specs), files) / 1e9
         print(
             f"avubench: {len(specs):,} frames into {args.out}: at most {gb:.1f} GB on disk;"
             " the time left shows as the frames finish",
@@ -117,6 +126,7 @@ def run(args: argparse.Namespace) -> int:
             progress=progress,
             overwrite=args.overwrite,
             suite=suite,
+            files=files,
         )
     if args.json:
         dump(summary.to_json())

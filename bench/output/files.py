@@ -33,6 +33,7 @@ __all__ = [
     "temporaries",
     "write_exr",
     "write_files",
+    "write_fits",
     "write_json",
     "write_png",
     "write_text",
@@ -154,6 +155,33 @@ def write_exr(path: str | Path, image: NDArray[Any], attributes: dict[str, str],
             f.write(str(p))
 
     return _write(path, writer)
+
+
+def write_fits(
+    path: str | Path,
+    image: NDArray[Any],
+    cards: Mapping[str, tuple[Any, str]],
+    comments: tuple[str, ...] = (),
+) -> Path:
+    """A FITS image (astropy): ``image`` in the primary HDU in its own dtype, ``img[row, col]``
+    (``NAXIS1`` = columns); a ``uint16`` frame is stored as FITS stores unsigned 16-bit pixels,
+    ``BITPIX = 16`` with ``BZERO = 32768``, and astropy reads it back as ``uint16``.
+
+    ``cards``: keyword → (value, comment), in order; a keyword longer than 8 characters (or not
+    upper case) is written as a ``HIERARCH`` card, a string too long for one card goes on in
+    ``CONTINUE`` cards (8-character keywords only). ``comments``: ``COMMENT`` cards, after them.
+    Nothing time-dependent is written (no ``DATE``, no checksum): the same pixels and cards give
+    the same bytes."""
+    from astropy.io import fits
+
+    header = fits.Header()
+    for key, (value, comment) in cards.items():
+        long = len(key) > 8 or key != key.upper()
+        header.append(fits.Card(f"HIERARCH {key}" if long else key, value, comment))
+    for line in comments:
+        header.add_comment(line)
+    hdu = fits.PrimaryHDU(np.ascontiguousarray(image), header=header)
+    return _write(path, lambda p: hdu.writeto(p, overwrite=True))
 
 
 def read_exr(path: str | Path, channel: str = "Y") -> tuple[NDArray[np.float32], dict[str, Any]]:

@@ -55,7 +55,10 @@ def evaluate_dataset(
     The spot is searched for where the instrument expects it
     (:func:`avubench.pipeline.measure.known_spot`), never at the truth. A frame whose files' SHA-256
     differ from the manifest's (:meth:`Dataset.intact`) is not measured (flag ``hash_mismatch``).
+    The DN is read from whichever DN file the set has (:meth:`Dataset.image`); a set with none is
+    refused in one line (:meth:`Dataset.check_dn`).
     """
+    ds.check_dn()  # a set without DN frames: one line, before any work
     methods = [method_of(m) if isinstance(m, str) else m for m in methods]
     nan = math.nan
     rows: list[dict[str, Any]] = []

@@ -19,18 +19,22 @@ worker count. A frame whose record (written last) is already there is not render
 a rerun after a kill completes the set; a crashed worker's frames are retried. The folder holds
 one plan and one run at a time (:mod:`avubench.bench.studies.dataset_folder`).
 
-The set: per frame the irradiance EXR, the DN frame (16-bit PNG and EXR), a PNG preview and the
-JSON record; ``manifest.parquet`` with one row per frame (paths, truth, SHA-256 of each file);
-``bench.toml``, the fully resolved bench; ``versions.json``, the packages and machine.
+The set: per frame the files of ``files`` (:mod:`avubench.bench.studies.frame_files`; by default
+the irradiance EXR, the DN frame as 16-bit PNG and float32 EXR, a PNG preview and the JSON record,
+and where asked the DN frame as 16-bit FITS); ``manifest.parquet`` with one row per frame (the
+truth, and ``<key>_path``, ``<key>_sha256`` of each file the set has: its columns say which);
+``bench.toml``, the fully resolved bench; ``versions.json``, the packages and machine. Another
+``files`` is another plan (:func:`~avubench.bench.studies.dataset_folder.plan_fingerprint`).
 """
 
 from __future__ import annotations
 
+import functools
 import itertools
 import json
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -48,6 +52,7 @@ from avubench.bench.output.table import Table
 from avubench.bench.samplings import SAMPLINGS
 from avubench.bench.studies.cluster import dask_cluster, first_line, worker_setup
 from avubench.bench.studies.dataset_folder import DatasetError, check_plan, folder_lock, plan_fingerprint
+from avubench.bench.studies.frame_files import DEFAULT_FILES, FRAME_FILES, check_files
 from avubench.optics.forward import predict_spot, spot_response
 from avubench.scenes.lit import LitField, lit_field
 
@@ -77,9 +82,6 @@ MAX_FRAMES = LIMITS["frames"]
 MAX_SEED = (1 << 63) - 1
 #: The share of the beam that must come back for a spot position to count as lit.
 LIT_MIN_FRACTION = 0.1
-
-
-FILE_KEYS = ("irradiance_exr", "dn_png", "dn_exr", "preview_png", "record_json")
 
 
 @dataclass(frozen=True)
@@ -340,10 +342,12 @@ def plan_frames(
     return specs
 
 
-def disk_estimate_bytes(bench: BenchConfig, frames: int) -> int:
-    """At most how many bytes ``frames`` frames take: per frame the irradiance and DN EXR (float32),
-    the 16-bit DN PNG and 20 kB for the preview and the record."""
-    return frames * (bench.camera.width_px * bench.camera.height_px * (4 + 4 + 2) + 20_000)
+def disk_estimate_bytes(bench: BenchConfig, frames: int, files: str | Sequence[str] = DEFAULT_FILES) -> int:
+    """At most how many bytes ``frames`` frames of ``files`` take: per frame each image file's pixels
+    uncompressed (float32 EXR: 4 bytes a pixel; 16-bit PNG and FITS: 2) and 20 kB for the preview,
+    the record and the headers."""
+    per_px = sum(FRAME_FILES[k].bytes_per_px for k in check_files(files))
+    return frames * (bench.camera.width_px * bench.camera.height_px * per_px + 20_000)
 
 
 def frame_seeds(seed: int, n: int) -> NDArray[np.int64]:
@@ -380,9 +384,9 @@ def _row(out: Path, spec: FrameSpec, record: dict[str, Any], timing: dict[str, f
         "target_x_px": spec.target_px[0],
         "target_y_px": spec.target_px[1],
     }
-    for key in FILE_KEYS:
-        row[f"{key}_path"] = files[key]
-        row[f"{key}_sha256"] = sha256_file(out / files[key])
+    for key, name in files.items():  # the frame's files, in the record's order
+        row[f"{key}_path"] = name
+        row[f"{key}_sha256"] = sha256_file(out / name)
     for k, v in record["truth"].items():
         row[k] = json.dumps(v) if isinstance(v, list) else v
     if spec.readings_deg is not None:
@@ -395,8 +399,12 @@ def _row(out: Path, spec: FrameSpec, record: dict[str, Any], timing: dict[str, f
     return row
 
 
-def render_task(bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0) -> dict[str, Any]:
-    """Render and write one frame (in a worker): its manifest row. Plain data in, plain data out."""
+def render_task(
+    bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0, files: tuple[str, ...] = DEFAULT_FILES
+) -> dict[str, Any]:
+    """Render and write one frame (in a worker) as ``files`` (keys of
+    :data:`~avubench.bench.studies.frame_files.FRAME_FILES`, the record among them): its manifest
+    row. Plain data in, plain data out."""
     worker_setup(threads)  # first: the LLVM path, one BLAS thread, the worker's drjit threads
     from avubench.bench.studies.render_job import run_render
 
@@ -405,7 +413,8 @@ def render_task(bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0
     if record_path.exists():  # written last: the frame is complete ...
         record = json.loads(record_path.read_text(encoding="utf-8"))
         same_plan = record.get("render", {}).get("seed") == spec.seed  # ... and of this plan
-        if same_plan and all((out / record["files"][k]).exists() for k in FILE_KEYS):
+        names = record.get("files", {})
+        if same_plan and set(names) == set(files) and all((out / n).exists() for n in names.values()):
             return _row(out, spec, record, {"resumed": 1.0})
     t0 = time.perf_counter()
     bench = bench_from_toml(bench_toml, "dataset").with_values(dict(spec.values))
@@ -413,7 +422,7 @@ def render_task(bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0
         (spec.d_phi, spec.d_psi) if spec.d_phi is not None else offsets_for_spot(bench, spec.target_px)
     )
     g = bench.gimbal_angles().offset(d_phi, d_psi, spec.d_theta)
-    rec = run_render(bench, spec.stem, gimbal=g, seed=spec.seed)
+    rec = run_render(bench, spec.stem, gimbal=g, files=files, seed=spec.seed)
     t_write = time.perf_counter()
     write_files(out, rec.files())  # in place, the record JSON last: a frame with one is complete
     timing = {**rec.timing, "write_s": time.perf_counter() - t_write}
@@ -459,6 +468,7 @@ def run_dataset(
     connect_timeout_s: float | None = None,
     suite: dict[str, Any] | None = None,
     llvm_threads: int | None = None,
+    files: str | Sequence[str] = DEFAULT_FILES,
 ) -> DatasetSummary:
     """Render ``specs`` into ``out_dir`` on Dask and write the set's files; a summary.
 
@@ -472,21 +482,27 @@ def run_dataset(
     the plan is (:meth:`avubench.bench.studies.suites.Suite.tag`), recorded in ``plan.json``.
     ``llvm_threads``: drjit's threads in each worker (default: the cores shared out among the
     local workers; on a scheduler's, each machine's cores over the Dask threads on it).
+    ``files``: each frame's files (:func:`~avubench.bench.studies.frame_files.check_files`, refused
+    in one line before anything is done; default :data:`~avubench.bench.studies.frame_files.DEFAULT_FILES`);
+    ``task`` is called with them as ``files=``. Another ``files`` into a folder is another plan.
     """
     from avubench.scenes.variant import configure_llvm
 
+    keys = check_files(files)
     configure_llvm()  # before any worker starts: they inherit DRJIT_LIBLLVM_PATH
     with dask_cluster(workers, scheduler, connect_timeout_s, DatasetError) as (client, threads):
         threads = threads if llvm_threads is None else llvm_threads
         out = ensure_dir(out_dir)
         with folder_lock(out):
             claim_folder(out, "dataset", overwrite)  # a folder of another kind is refused
-            check_plan(out, plan_fingerprint(bench, specs, suite), overwrite)
+            own_files = None if keys == DEFAULT_FILES else keys  # the default: as plans before --files
+            check_plan(out, plan_fingerprint(bench, specs, suite, own_files), overwrite)
             with atomic_path(out / "bench.toml") as tmp:
                 tmp.write_text(bench.to_toml(), encoding="utf-8")
             write_json(out / "versions.json", _versions())
             t0 = time.perf_counter()
-            rows = _render_all(client, threads, bench.to_toml(), out, specs, task, retries, progress)
+            each = functools.partial(task, files=keys)
+            rows = _render_all(client, threads, bench.to_toml(), out, specs, each, retries, progress)
             seconds = time.perf_counter() - t0
     resumed = sum(int(r.get("time_resumed", 0.0)) for r in rows)
     return DatasetSummary(

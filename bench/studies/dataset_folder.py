@@ -1,10 +1,12 @@
 """A dataset folder holds one plan, one run at a time, and no leftovers.
 
 - **One plan.** ``plan.json`` stores the plan's fingerprint: the resolved bench, the frame count,
-  a SHA-256 over every frame's spec (stem, bench values, target, offsets, seed) and the
-  avubench version. A run with another plan into the same folder is refused with one line that
-  names the difference, unless ``overwrite`` is asked for: then every frame file and the
-  manifest are removed first and the whole plan is rendered anew.
+  a SHA-256 over every frame's spec (stem, bench values, target, offsets, seed), the avubench
+  version and, where they are not the default ones, the files each frame is written as
+  (``dataset --files``). A run with another plan into the same folder (another ``--files``
+  included) is refused with one line that names the difference, unless ``overwrite`` is asked
+  for: then every frame file and the manifest are removed first and the whole plan is rendered
+  anew.
 - **One run.** ``.avubench.lock`` holds the running process's host and pid. A second run into
   the folder is refused while that process lives; a lock left by a killed run (its process is
   gone) is taken over.
@@ -37,7 +39,7 @@ __all__ = [
 PLAN_NAME = "plan.json"
 LOCK_NAME = ".avubench.lock"
 #: The files a frame of a set consists of, by their stem's pattern.
-FRAME_PATTERNS = ("frame_*.exr", "frame_*.png", "frame_*.json")
+FRAME_PATTERNS = ("frame_*.exr", "frame_*.png", "frame_*.fits", "frame_*.json")
 
 
 class DatasetError(RuntimeError):
@@ -45,10 +47,15 @@ class DatasetError(RuntimeError):
 
 
 def plan_fingerprint(
-    bench: BenchConfig, specs: Sequence[Any], suite: dict[str, Any] | None = None
+    bench: BenchConfig,
+    specs: Sequence[Any],
+    suite: dict[str, Any] | None = None,
+    files: Sequence[str] | None = None,
 ) -> dict[str, Any]:
     """What makes a plan: the resolved bench, the frames and a hash of their specs, the version,
-    and the benchmark suite it is (:mod:`avubench.bench.studies.suites`; ``None``: none)."""
+    the benchmark suite it is (:mod:`avubench.bench.studies.suites`; ``None``: none) and the files
+    of each frame (:mod:`avubench.bench.studies.frame_files`; ``None``: the default ones, recorded
+    as nothing, so that a set from before ``files`` keeps its fingerprint)."""
     h = hashlib.sha256()
     for s in specs:
         h.update(repr((s.stem, s.values, s.target_px, s.d_phi, s.d_psi, s.d_theta, s.seed)).encode())
@@ -59,7 +66,11 @@ def plan_fingerprint(
         "specs_sha256": h.hexdigest(),
         "bench": bench.to_dict(),
     }
-    return plan if suite is None else {**plan, "suite": suite}
+    if suite is not None:
+        plan["suite"] = suite
+    if files is not None:
+        plan["files"] = list(files)
+    return plan
 
 
 def _difference(old: dict[str, Any], new: dict[str, Any]) -> str:
@@ -75,12 +86,19 @@ def _difference(old: dict[str, Any], new: dict[str, Any]) -> str:
                 diffs.append(f"{section}.{key} {was!r} → {value!r}")
     if old.get("suite") != new.get("suite"):
         diffs.append(f"suite {old.get('suite')} → {new.get('suite')}")
+    if old.get("files") != new.get("files"):
+        diffs.append(f"files {_files(old)} → {_files(new)}")
     if old.get("avubench") != new["avubench"]:
         diffs.append(f"avubench {old.get('avubench')} → {new['avubench']}")
     if not diffs:
         diffs.append("the frames' targets or seeds (--sampling, --seed or --sweep)")
     shown = ", ".join(diffs[:4]) + (f" and {len(diffs) - 4} more" if len(diffs) > 4 else "")
     return shown
+
+
+def _files(plan: dict[str, Any]) -> str:
+    """A plan's files, as ``--files`` takes them (``default`` where the plan records none)."""
+    return ",".join(plan["files"]) if plan.get("files") else "default"
 
 
 def check_plan(out: Path, fingerprint: dict[str, Any], overwrite: bool) -> None:

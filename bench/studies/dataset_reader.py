@@ -1,14 +1,17 @@
 """Reading a dataset written by ``avubench dataset``: frames as numpy arrays, plus their truth.
 
 >>> ds = load_dataset("DIR")            # doctest: +SKIP
->>> img = ds.image(0, "dn")             # float64, img[row, col], DN
+>>> img = ds.image(0, "dn")             # float64, img[row, col], DN, from whichever DN file it has
+>>> ds.files                            # the files each frame has: ("irradiance_exr", ...)
 >>> ds.truth(0)["spot_x_px"]            # the analytic spot, METHOD.md §7
 >>> ds.light_px(0)                      # the centre of the frame's noise-free light, (x, y) px
 >>> stack = ds.images("irradiance")     # (N, H, W), W m⁻²
 
 The manifest (``manifest.parquet``) holds one row per frame: file paths, their SHA-256, the
-truth record's fields and the frame's seed; :meth:`Dataset.verify` checks the hashes,
-and :meth:`Dataset.intact` one frame's images before a scorer uses them. Two truths
+truth record's fields and the frame's seed; which files a set has (``dataset --files``,
+:mod:`avubench.bench.studies.frame_files`) its ``<key>_path`` columns say (:attr:`Dataset.files`).
+:meth:`Dataset.verify` checks the hashes, and :meth:`Dataset.intact` one frame's images before a
+scorer uses them. Two truths
 per frame: the chief ray's spot (``spot_x_px``, ``spot_y_px``: :meth:`Dataset.spot_px`) and the
 centre of the frame's noise-free light (``light_x_px``, ``light_y_px``: :meth:`Dataset.light_px`).
 """
@@ -26,13 +29,25 @@ from numpy.typing import NDArray
 
 from avubench.bench.config import BenchConfig, bench_from_toml
 from avubench.bench.output.files import temporaries
+from avubench.bench.studies.frame_files import FILE_KEYS
 from avubench.optics.instrument import Instrument
 from avubench.pipeline.images import ImageError, load_image
 
-__all__ = ["KINDS", "Dataset", "load_dataset"]
+__all__ = ["DN_FILES", "KINDS", "Dataset", "load_dataset"]
 
-#: Image kinds and the manifest column of their file.
-KINDS = {"dn": "dn_exr", "dn_png": "dn_png", "irradiance": "irradiance_exr"}
+#: The files that hold a frame's DN, in the order ``image(i, "dn")`` takes the first the set has
+#: (the same values in each: the EXR's float32 holds every 16-bit DN exactly).
+DN_FILES = ("dn_exr", "dn_png", "dn_fits")
+#: Image kinds and the files that may hold them, the first the set has taken.
+KINDS = {
+    "dn": DN_FILES,
+    "dn_exr": ("dn_exr",),
+    "dn_png": ("dn_png",),
+    "dn_fits": ("dn_fits",),
+    "irradiance": ("irradiance_exr",),
+}
+#: The files of a frame that are images (checked by :meth:`Dataset.intact`).
+IMAGE_FILES = tuple(k for k in FILE_KEYS if k in {f for keys in KINDS.values() for f in keys})
 
 
 @dataclass(frozen=True)
@@ -47,6 +62,28 @@ class Dataset:
 
     def __len__(self) -> int:
         return len(self.rows)
+
+    @property
+    def files(self) -> tuple[str, ...]:
+        """The files each frame of the set has (keys of
+        :data:`~avubench.bench.studies.frame_files.FRAME_FILES`): those with a ``<key>_path`` column."""
+        columns = self.rows[0] if self.rows else {}
+        return tuple(k for k in FILE_KEYS if f"{k}_path" in columns)
+
+    def file_of(self, kind: str) -> str | None:
+        """The file key image ``kind`` (:data:`KINDS`) is read from in this set; ``None``: it has none."""
+        if kind not in KINDS:
+            raise ValueError(f"image kind must be one of {', '.join(KINDS)}; got {kind!r}")
+        return next((k for k in KINDS[kind] if k in self.files), None)
+
+    def check_dn(self) -> None:
+        """Refuse, with one :class:`~avubench.pipeline.images.ImageError` line, a set with none of
+        the DN files (:data:`DN_FILES`): nothing in it to measure a centroid on."""
+        if self.rows and self.file_of("dn") is None:
+            raise ImageError(
+                f"{self.root}: the set has no DN frames (its files: {', '.join(self.files)}); "
+                f"render it with --files holding one of {', '.join(DN_FILES)}"
+            )
 
     def truth(self, i: int) -> dict[str, Any]:
         """Frame ``i``'s manifest row: truth fields, seed, file paths and hashes."""
@@ -88,23 +125,29 @@ class Dataset:
         return self._instruments[i]
 
     def image(self, i: int, kind: str = "dn") -> NDArray[np.float64]:
-        """Frame ``i`` as float64 ``img[row, col]``: ``dn`` (DN), ``dn_png`` or ``irradiance`` (W m⁻²)."""
-        if kind not in KINDS:
-            raise ValueError(f"image kind must be one of {', '.join(KINDS)}; got {kind!r}")
-        return load_image(self.root / self.rows[i][f"{KINDS[kind]}_path"]).data
+        """Frame ``i`` as float64 ``img[row, col]``: ``dn`` (DN, from the first of :data:`DN_FILES`
+        the set has), ``dn_exr``, ``dn_png``, ``dn_fits`` (DN) or ``irradiance`` (W m⁻²); a kind the
+        set has no file of is refused with one :class:`~avubench.pipeline.images.ImageError` line."""
+        key = self.file_of(kind)
+        if key is None:
+            what, have = " or ".join(KINDS[kind]), ", ".join(self.files)
+            raise ImageError(f"{self.root}: the set has no {what} file (its files: {have})")
+        return load_image(self.root / self.rows[i][f"{key}_path"]).data
 
     def images(self, kind: str = "dn") -> NDArray[np.float64]:
         """All frames stacked, ``(N, H, W)``."""
         return np.stack([self.image(i, kind) for i in range(len(self))])
 
     def intact(self, i: int) -> bool:
-        """Whether frame ``i``'s image files (:data:`KINDS`: DN EXR and PNG, irradiance) have the
-        SHA-256 the manifest holds; checked once a frame, before any reader uses them. A changed
-        frame is a failure of that frame (reason ``hash_mismatch``), not a measurement."""
+        """Whether frame ``i``'s image files (those of the set among the DN files and the irradiance
+        EXR) have the SHA-256 the manifest holds; checked once a frame, before any reader uses them.
+        A changed frame is a failure of that frame (reason ``hash_mismatch``), not a measurement."""
         if i not in self._intact:
             r = self.rows[i]
             self._intact[i] = all(
-                _sha256(self.root / r[f"{k}_path"]) == r.get(f"{k}_sha256") for k in KINDS.values()
+                _sha256(self.root / r[f"{k}_path"]) == r.get(f"{k}_sha256")
+                for k in IMAGE_FILES
+                if k in self.files
             )
         return self._intact[i]
 
@@ -113,7 +156,7 @@ class Dataset:
         left (empty when the set is intact)."""
         bad = [str(p) for p in temporaries(self.root)]
         for r in self.rows:
-            for key in ("irradiance_exr", "dn_png", "dn_exr", "preview_png", "record_json"):
+            for key in self.files:
                 path = self.root / r[f"{key}_path"]
                 digest = hashlib.sha256(path.read_bytes()).hexdigest() if path.exists() else None
                 if digest != r[f"{key}_sha256"]:

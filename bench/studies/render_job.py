@@ -1,5 +1,7 @@
 """Render a frame of a bench, and its DN frame: a :class:`RenderResult`, whose ``save(dir)`` writes
-the irradiance EXR, a JSON sidecar, a PNG preview and the DN frame.
+the irradiance EXR, a JSON sidecar, a PNG preview and the DN frame (by default: the files of
+:data:`~avubench.bench.studies.frame_files.DEFAULT_FILES`; ``run_render(..., files=...)`` picks
+others, :mod:`avubench.bench.studies.frame_files`).
 
 Per frame ``<stem>``:
 
@@ -14,27 +16,27 @@ Per frame ``<stem>``:
 - ``<stem>.png``: the ROI magnified, analytic spots marked (:mod:`bench.preview`).
 - ``<stem>_dn.png`` and ``<stem>_dn.exr``: the DN frame of the detector models
   (:mod:`scenes.detector`), 16-bit PNG and float32 EXR (channel ``Y``, ``units = DN``).
+- ``<stem>_dn.fits``, where asked for: the DN frame as 16-bit FITS, the truth in its header.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
 
 from avubench.bench.config import BenchConfig
-from avubench.bench.output.files import json_text, write_exr, write_png
-from avubench.bench.output.preview import preview_image
 from avubench.bench.output.result import Result
 from avubench.bench.output.table import Table
+from avubench.bench.studies.frame_files import DEFAULT_FILES, FRAME_FILES, check_files
 from avubench.bench.truth import truth_record
 from avubench.optics.geometry import GimbalAngles
 from avubench.scenes.detector import detect_frame
 from avubench.scenes.memory import check_memory
 from avubench.scenes.render import (
-    IRRADIANCE_UNIT,
     RenderedFrame,
     light_centre_px,
     render_frame,
@@ -61,7 +63,8 @@ def frame_summary(frame: RenderedFrame, pixel_pitch_um: float) -> dict[str, Any]
 class RenderResult(Result):
     """One rendered frame and its DN frame (module docstring): the frame (irradiance in W m⁻²,
     ``img[row, col]``), the DN (uint16), the truth, render and sensor records, the bench as TOML,
-    and the timings (s; kept out of the files, so that a seed always gives the same bytes)."""
+    and the timings (s; kept out of the files, so that a seed always gives the same bytes);
+    ``file_keys``: the files it is written as (:func:`~avubench.bench.studies.frame_files.check_files`)."""
 
     kind: ClassVar[str] = "render"
     stem: str
@@ -72,18 +75,13 @@ class RenderResult(Result):
     sensor: dict[str, Any]
     timing: dict[str, float]
     bench_toml: str = field(repr=False)
+    file_keys: tuple[str, ...] = DEFAULT_FILES
 
     @property
     def file_names(self) -> dict[str, str]:
-        """The frame's files by role."""
-        s = self.stem
-        return {
-            "irradiance_exr": f"{s}.exr",
-            "record_json": f"{s}.json",
-            "preview_png": f"{s}.png",
-            "dn_png": f"{s}_dn.png",
-            "dn_exr": f"{s}_dn.exr",
-        }
+        """The frame's files by key (:data:`~avubench.bench.studies.frame_files.FRAME_FILES`), those
+        of :attr:`file_keys`."""
+        return {k: f"{self.stem}{FRAME_FILES[k].suffix}" for k in self.file_keys}
 
     def record(self) -> dict[str, Any]:
         """The JSON sidecar: ``truth``, ``render``, ``sensor`` and ``files``."""
@@ -111,36 +109,23 @@ class RenderResult(Result):
         return [Table.of(f"rendered {self.stem}", ("key", "value"), list(values.items()))]
 
     def files(self) -> dict[str, Any]:
-        """The frame's five files (module docstring)."""
+        """The frame's files of :attr:`file_keys` (:mod:`avubench.bench.studies.frame_files`), the
+        record last: a frame with one is complete."""
         names = self.file_names
-        attrs = {
-            "units": IRRADIANCE_UNIT,
-            "avubench_truth": json_text(self.truth, indent=None, ascii_only=True),
-            "avubench_render": json_text(self.render, indent=None, ascii_only=True),
-            "avubench_sensor": json_text(self.sensor, indent=None, ascii_only=True),
-            "avubench_bench": self.bench_toml,
-        }
-        roi = self.frame.roi
-        preview = preview_image(
-            self.frame.irradiance, (roi.x0, roi.y0, roi.width, roi.height), self.frame.spots
-        )
-        return {
-            names["irradiance_exr"]: lambda p: write_exr(p, self.frame.irradiance, attrs),
-            names["dn_exr"]: lambda p: write_exr(p, self.dn.astype(np.float32), {**attrs, "units": "DN"}),
-            names["dn_png"]: lambda p: write_png(p, self.dn),
-            names["preview_png"]: lambda p: write_png(p, preview),
-            names["record_json"]: json_text(self.record()) + "\n",
-        }
+        order = sorted(self.file_keys, key=lambda k: k == "record_json")
+        return {names[k]: FRAME_FILES[k].content(self) for k in order}
 
 
 def run_render(
     bench: BenchConfig,
     stem: str = "frame_0000",
     gimbal: GimbalAngles | None = None,
+    files: str | Sequence[str] = DEFAULT_FILES,
     **render_args: Any,
 ) -> RenderResult:
     """Render ``bench`` at ``gimbal`` (rad; default its own) and read it out with its detector; nothing
-    is written (:meth:`RenderResult.save`). ``render_args`` go to
+    is written (:meth:`RenderResult.save`, which writes ``files``: keys of
+    :data:`~avubench.bench.studies.frame_files.FRAME_FILES`). ``render_args`` go to
     :func:`avubench.scenes.render.render_frame` (``seed``, ``spp``, ``full``)."""
     g = bench.gimbal_angles() if gimbal is None else gimbal
     frame = render_frame(bench.instrument(g), bench.render_settings(), **render_args)
@@ -156,7 +141,8 @@ def run_render(
     }
     sensor = {**det.info, "saturated_px": int(det.saturated.sum()), "sensor_seed": bench.sensor.sensor_seed}
     timing = {"render_s": frame.seconds, **frame.timings, "sensor_s": t_sensor}
-    return RenderResult(stem, frame, det.dn, truth, render, sensor, timing, bench.to_toml())
+    keys = check_files(files)
+    return RenderResult(stem, frame, det.dn, truth, render, sensor, timing, bench.to_toml(), keys)
 
 
 def check_render_memory(

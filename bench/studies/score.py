@@ -60,7 +60,10 @@ Gaussian (:func:`avubench.pipeline.crb.crb`, position, flux, width and backgroun
 with the frame's own noise-free spot: its photo-electrons (from the irradiance the frame was
 rendered with), its RMS width (second moments within ±8 px, less the pixel's 1/12 px²), its
 sub-pixel phase, and the sensor's dark background, read noise and rounding (``gain²/12``).
-A sensor with its shot noise off has no bound here (NaN).
+A sensor with its shot noise off has no bound here (NaN), nor a set written without its
+irradiance EXR (``dataset --files``), whose frames' signal is then the whole frame's
+photo-electrons (``spot_mean_electrons_e``, the sensor's record). The DN frames are read from
+whichever DN file the set has (PNG, EXR or FITS); a set with none is refused in one line.
 
 :func:`light_bound` is the bound of the frame's true noise-free shape (issue 24): the frame
 rendered again with the CCD's pixels split 4 × 4 (the same seed and readings, the samples per
@@ -338,10 +341,14 @@ class FrameBounds:
 
 def frame_bound(ds: Dataset, i: int, half_px: int = 8) -> FrameBound:
     """The Gaussian-equivalent Cramér–Rao bound of frame ``i`` of ``ds`` (module docstring); NaN for a
-    changed frame."""
+    changed frame, and for a set without its irradiance EXR (``dataset --files``), which it is
+    computed from: its signal is then the whole frame's photo-electrons (the manifest's
+    ``spot_mean_electrons_e``)."""
     if not ds.intact(i):
         return FrameBound(math.nan, math.nan, math.nan, math.nan)
     t = ds.truth(i)
+    if ds.file_of("irradiance") is None:
+        return FrameBound(float(t.get("spot_mean_electrons_e", math.nan)), math.nan, math.nan, math.nan)
     inst = ds.frame_instrument(i)
     s = inst.sensor
     mean = photo_electrons(inst, ds.image(i, "irradiance"))
@@ -716,6 +723,7 @@ def score_results(
     their pairs (names must differ). ``name`` renames a single one in the scorecard.
     """
     ds = dataset if isinstance(dataset, Dataset) else load_dataset(dataset)
+    ds.check_dn()  # no DN frames: nothing any results could have been measured on
     label = str(ds.root) if isinstance(dataset, Dataset) else str(dataset)
     many = list(results) if isinstance(results, (list, tuple)) else [results]
     if len(many) > 1 and name is not None:

@@ -266,3 +266,63 @@ def test_the_scorecard_page_opens_in_chromium_with_its_plots(dataset, tmp_path, 
     # Both methods' S-curves and error points are drawn, in matplotlib's first two colours (how
     # many pixels each keeps depends on how the four frames' points overlap: 277 to 400 here).
     assert _colour(img, BLUE) > 200 and _colour(img, ORANGE) > 200
+
+
+def test_a_fits_only_set_is_scored_from_its_fits_frames(dataset, tmp_path, capsys):
+    # Issue 27: `dataset --files dn_fits,record_json`, then score and centroid-eval on what is there.
+    tiny = [a for s in TINY for a in ("--set", s)]
+    plan = ["dataset", "--frames", "4", "--sampling", "random", "--seed", "3", "--workers", "1", *tiny]
+    fits_set = tmp_path / "fits"
+    assert main([*plan, "--out", str(fits_set), "--files", "dn_fits,record_json", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["rendered"] == 4
+    frames = sorted(p.name for p in fits_set.glob("frame_*"))
+    assert frames == [f"frame_{i:06d}{s}" for i in range(4) for s in (".json", "_dn.fits")]
+    ds, full = load_dataset(fits_set), load_dataset(dataset)
+    assert ds.files == ("record_json", "dn_fits") and ds.verify() == []
+    assert not [c for c in ds.rows[0] if c.startswith(("dn_png", "dn_exr", "irradiance", "preview"))]
+    for i in range(4):  # the same plan: the same DN as the full set's EXR, read from the FITS
+        assert ds.truth(i)["dn_fits_sha256"] and ds.intact(i)
+        assert np.array_equal(ds.image(i, "dn"), full.image(i, "dn"))
+        assert ds.truth(i)["light_x_px"] == full.truth(i)["light_x_px"]
+    with pytest.raises(ValueError, match="has no irradiance_exr file"):
+        ds.image(0, "irradiance")
+    # A results file scored against it; the Gaussian-equivalent bound needs the irradiance: none.
+    lines = ["stem,x_px,y_px"] + [
+        f"{t['stem']},{t['light_x_px'] + 0.1!r},{t['light_y_px']!r}" for t in (ds.truth(i) for i in range(4))
+    ]
+    (tmp_path / "r.csv").write_text("\n".join(lines) + "\n")
+    assert (
+        main(["score", str(fits_set), str(tmp_path / "r.csv"), "--out", str(tmp_path / "sc"), "--json"]) == 0
+    )
+    r = json.loads(capsys.readouterr().out)["methods"]["r"]
+    assert (r["frames"], r["failures"]) == (4, 0) and r["light_bias_x_px"] == pytest.approx(0.1, abs=1e-9)
+    assert 0 < r["crb_rms_px"] < 0.01 and r["crb_gauss_rms_px"] is None
+    # centroid-eval on the FITS frames finds what it finds on the full set's EXR frames.
+    for name, where in (("ev_fits", fits_set), ("ev_full", dataset)):
+        assert main(["centroid-eval", "--dataset", str(where), "--out", str(tmp_path / name), "--json",
+                     "--methods", "mle"]) == 0  # fmt: skip
+        capsys.readouterr()
+    xy = [[(r["x_px"], r["y_px"]) for r in _frames_csv(tmp_path / n / "score_frames.csv")]
+          for n in ("ev_fits", "ev_full")]  # fmt: skip
+    assert xy[0] == xy[1] and all(math.isfinite(float(x)) for x, _ in xy[0])
+    # The same command resumes; the same plan with other files is another plan, refused in one line.
+    assert main([*plan, "--out", str(fits_set), "--files", "record_json,dn_fits", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["resumed"] == 4
+    assert json.loads((fits_set / "plan.json").read_text())["files"] == ["record_json", "dn_fits"]
+    assert main([*plan, "--out", str(fits_set)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "files record_json,dn_fits → default" in err
+
+
+def test_a_set_without_dn_frames_is_refused_by_score_and_centroid_eval(tmp_path, capsys):
+    tiny = [a for s in TINY for a in ("--set", s)]
+    root = tmp_path / "irr"
+    assert main(["dataset", "--frames", "1", "--workers", "1", *tiny, "--out", str(root), "--json",
+                 "--files", "irradiance_exr,record_json"]) == 0  # fmt: skip
+    capsys.readouterr()
+    (tmp_path / "r.csv").write_text("stem,x_px,y_px\nframe_000000,30,30\n")
+    ev = ["centroid-eval", "--dataset", str(root), "--out", str(tmp_path / "ev"), "--methods", "com"]
+    for args in (["score", str(root), str(tmp_path / "r.csv")], ev):
+        assert main(args) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "the set has no DN frames" in err and "dn_exr, dn_png, dn_fits" in err
