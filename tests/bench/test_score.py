@@ -312,6 +312,11 @@ def test_a_fits_only_set_is_scored_from_its_fits_frames(dataset, tmp_path, capsy
     assert main([*plan, "--out", str(fits_set)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "files record_json,dn_fits → default" in err
+    assert "files" not in json.loads((dataset / "plan.json").read_text())  # the default: as before --files
+    # Rendered anew with the default files, it keeps no FITS frame of the other plan.
+    assert main([*plan, "--out", str(fits_set), "--overwrite", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["rendered"] == 4
+    assert not list(fits_set.glob("*.fits")) and load_dataset(fits_set).files == full.files
 
 
 def test_a_set_without_dn_frames_is_refused_by_score_and_centroid_eval(tmp_path, capsys):
