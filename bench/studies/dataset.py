@@ -1,7 +1,7 @@
 """Synthetic datasets at scale: many frames with exact ground truth, rendered on Dask.
 
 ``avubench dataset [BENCH] --frames N --out DIR [--seed S] [--workers K | --scheduler ADDRESS]
-[--sampling grid|random|lhs|edge] [--suite NAME] [--sweep key=start:stop:n]``
+[--sampling grid|random|lhs|edge] [--suite NAME] [--sweep key=start:stop:n] [--files KEY,…]``
 
 Plan: the spots are placed over the field (a grid, uniform random, or a Latin hypercube, 10 %
 in from the edges; ``edge``: uniform random on the lit field's rim, where the pupil lets under
