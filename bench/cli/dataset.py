@@ -14,8 +14,8 @@ from avubench.bench.cli.common import (
     dump,
     load,
 )
+from avubench.bench.output.frame_files import DEFAULT_FILES, FILE_KEYS, check_files
 from avubench.bench.samplings import SAMPLINGS
-from avubench.bench.studies.frame_files import DEFAULT_FILES, FILE_KEYS, check_files
 
 NAME = "dataset"
 COUNTS = {"frames": ("frames", 1), "workers": ("workers", 1)}

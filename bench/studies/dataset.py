@@ -19,7 +19,7 @@ worker count. A frame whose record (written last) is already there is not render
 a rerun after a kill completes the set; a crashed worker's frames are retried. The folder holds
 one plan and one run at a time (:mod:`avubench.bench.studies.dataset_folder`).
 
-The set: per frame the files of ``files`` (:mod:`avubench.bench.studies.frame_files`; by default
+The set: per frame the files of ``files`` (:mod:`avubench.bench.output.frame_files`; by default
 the irradiance EXR, the DN frame as 16-bit PNG and float32 EXR, a PNG preview and the JSON record,
 and where asked the DN frame as 16-bit FITS); ``manifest.parquet`` with one row per frame (the
 truth, and ``<key>_path``, ``<key>_sha256`` of each file the set has: its columns say which);
@@ -46,13 +46,13 @@ from avubench.bench.config import BenchConfig, BenchError, bench_from_toml, form
 from avubench.bench.limits import LIMITS, check_count
 from avubench.bench.output.files import atomic_path, ensure_dir, sha256_file, write_files, write_json
 from avubench.bench.output.folders import claim_folder
+from avubench.bench.output.frame_files import DEFAULT_FILES, FRAME_FILES, check_files
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.result import Result
 from avubench.bench.output.table import Table
 from avubench.bench.samplings import SAMPLINGS
 from avubench.bench.studies.cluster import dask_cluster, first_line, worker_setup
 from avubench.bench.studies.dataset_folder import DatasetError, check_plan, folder_lock, plan_fingerprint
-from avubench.bench.studies.frame_files import DEFAULT_FILES, FRAME_FILES, check_files
 from avubench.optics.forward import predict_spot, spot_response
 from avubench.scenes.lit import LitField, lit_field
 
@@ -403,7 +403,7 @@ def render_task(
     bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0, files: tuple[str, ...] = DEFAULT_FILES
 ) -> dict[str, Any]:
     """Render and write one frame (in a worker) as ``files`` (keys of
-    :data:`~avubench.bench.studies.frame_files.FRAME_FILES`, the record among them): its manifest
+    :data:`~avubench.bench.output.frame_files.FRAME_FILES`, the record among them): its manifest
     row. Plain data in, plain data out."""
     worker_setup(threads)  # first: the LLVM path, one BLAS thread, the worker's drjit threads
     from avubench.bench.studies.render_job import run_render
@@ -482,8 +482,8 @@ def run_dataset(
     the plan is (:meth:`avubench.bench.studies.suites.Suite.tag`), recorded in ``plan.json``.
     ``llvm_threads``: drjit's threads in each worker (default: the cores shared out among the
     local workers; on a scheduler's, each machine's cores over the Dask threads on it).
-    ``files``: each frame's files (:func:`~avubench.bench.studies.frame_files.check_files`, refused
-    in one line before anything is done; default :data:`~avubench.bench.studies.frame_files.DEFAULT_FILES`);
+    ``files``: each frame's files (:func:`~avubench.bench.output.frame_files.check_files`, refused
+    in one line before anything is done; default :data:`~avubench.bench.output.frame_files.DEFAULT_FILES`);
     ``task`` is called with them as ``files=``. Another ``files`` into a folder is another plan.
     """
     from avubench.scenes.variant import configure_llvm

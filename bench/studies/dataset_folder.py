@@ -54,7 +54,7 @@ def plan_fingerprint(
 ) -> dict[str, Any]:
     """What makes a plan: the resolved bench, the frames and a hash of their specs, the version,
     the benchmark suite it is (:mod:`avubench.bench.studies.suites`; ``None``: none) and the files
-    of each frame (:mod:`avubench.bench.studies.frame_files`; ``None``: the default ones, recorded
+    of each frame (:mod:`avubench.bench.output.frame_files`; ``None``: the default ones, recorded
     as nothing, so that a set from before ``files`` keeps its fingerprint)."""
     h = hashlib.sha256()
     for s in specs:

@@ -9,7 +9,7 @@
 
 The manifest (``manifest.parquet``) holds one row per frame: file paths, their SHA-256, the
 truth record's fields and the frame's seed; which files a set has (``dataset --files``,
-:mod:`avubench.bench.studies.frame_files`) its ``<key>_path`` columns say (:attr:`Dataset.files`).
+:mod:`avubench.bench.output.frame_files`) its ``<key>_path`` columns say (:attr:`Dataset.files`).
 :meth:`Dataset.verify` checks the hashes, and :meth:`Dataset.intact` one frame's images before a
 scorer uses them. Two truths
 per frame: the chief ray's spot (``spot_x_px``, ``spot_y_px``: :meth:`Dataset.spot_px`) and the
@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 
 from avubench.bench.config import BenchConfig, bench_from_toml
 from avubench.bench.output.files import temporaries
-from avubench.bench.studies.frame_files import FILE_KEYS
+from avubench.bench.output.frame_files import FILE_KEYS
 from avubench.optics.instrument import Instrument
 from avubench.pipeline.images import ImageError, load_image
 
@@ -66,7 +66,7 @@ class Dataset:
     @property
     def files(self) -> tuple[str, ...]:
         """The files each frame of the set has (keys of
-        :data:`~avubench.bench.studies.frame_files.FRAME_FILES`): those with a ``<key>_path`` column."""
+        :data:`~avubench.bench.output.frame_files.FRAME_FILES`): those with a ``<key>_path`` column."""
         columns = self.rows[0] if self.rows else {}
         return tuple(k for k in FILE_KEYS if f"{k}_path" in columns)
 

@@ -1,7 +1,7 @@
 """Render a frame of a bench, and its DN frame: a :class:`RenderResult`, whose ``save(dir)`` writes
 the irradiance EXR, a JSON sidecar, a PNG preview and the DN frame (by default: the files of
-:data:`~avubench.bench.studies.frame_files.DEFAULT_FILES`; ``run_render(..., files=...)`` picks
-others, :mod:`avubench.bench.studies.frame_files`).
+:data:`~avubench.bench.output.frame_files.DEFAULT_FILES`; ``run_render(..., files=...)`` picks
+others, :mod:`avubench.bench.output.frame_files`).
 
 Per frame ``<stem>``:
 
@@ -29,9 +29,9 @@ from typing import Any, ClassVar
 import numpy as np
 
 from avubench.bench.config import BenchConfig
+from avubench.bench.output.frame_files import DEFAULT_FILES, FRAME_FILES, check_files
 from avubench.bench.output.result import Result
 from avubench.bench.output.table import Table
-from avubench.bench.studies.frame_files import DEFAULT_FILES, FRAME_FILES, check_files
 from avubench.bench.truth import truth_record
 from avubench.optics.geometry import GimbalAngles
 from avubench.scenes.detector import detect_frame
@@ -64,7 +64,7 @@ class RenderResult(Result):
     """One rendered frame and its DN frame (module docstring): the frame (irradiance in W m⁻²,
     ``img[row, col]``), the DN (uint16), the truth, render and sensor records, the bench as TOML,
     and the timings (s; kept out of the files, so that a seed always gives the same bytes);
-    ``file_keys``: the files it is written as (:func:`~avubench.bench.studies.frame_files.check_files`)."""
+    ``file_keys``: the files it is written as (:func:`~avubench.bench.output.frame_files.check_files`)."""
 
     kind: ClassVar[str] = "render"
     stem: str
@@ -79,7 +79,7 @@ class RenderResult(Result):
 
     @property
     def file_names(self) -> dict[str, str]:
-        """The frame's files by key (:data:`~avubench.bench.studies.frame_files.FRAME_FILES`), those
+        """The frame's files by key (:data:`~avubench.bench.output.frame_files.FRAME_FILES`), those
         of :attr:`file_keys`."""
         return {k: f"{self.stem}{FRAME_FILES[k].suffix}" for k in self.file_keys}
 
@@ -109,7 +109,7 @@ class RenderResult(Result):
         return [Table.of(f"rendered {self.stem}", ("key", "value"), list(values.items()))]
 
     def files(self) -> dict[str, Any]:
-        """The frame's files of :attr:`file_keys` (:mod:`avubench.bench.studies.frame_files`), the
+        """The frame's files of :attr:`file_keys` (:mod:`avubench.bench.output.frame_files`), the
         record last: a frame with one is complete."""
         names = self.file_names
         order = sorted(self.file_keys, key=lambda k: k == "record_json")
@@ -125,7 +125,7 @@ def run_render(
 ) -> RenderResult:
     """Render ``bench`` at ``gimbal`` (rad; default its own) and read it out with its detector; nothing
     is written (:meth:`RenderResult.save`, which writes ``files``: keys of
-    :data:`~avubench.bench.studies.frame_files.FRAME_FILES`). ``render_args`` go to
+    :data:`~avubench.bench.output.frame_files.FRAME_FILES`). ``render_args`` go to
     :func:`avubench.scenes.render.render_frame` (``seed``, ``spp``, ``full``)."""
     g = bench.gimbal_angles() if gimbal is None else gimbal
     frame = render_frame(bench.instrument(g), bench.render_settings(), **render_args)

@@ -13,7 +13,7 @@ from astropy.io import fits
 from avubench.bench.cli import main
 from avubench.bench.config import BenchError, load_bench
 from avubench.bench.output.files import write_files
-from avubench.bench.studies.frame_files import DEFAULT_FILES, FILE_KEYS, check_files
+from avubench.bench.output.frame_files import DEFAULT_FILES, FILE_KEYS, check_files
 from avubench.bench.studies.render_job import run_render
 from avubench.pipeline.images import load_image
 

@@ -37,8 +37,6 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from avubench.bench.config import BenchError
-
 if TYPE_CHECKING:
     from avubench.bench.studies.render_job import RenderResult
 
@@ -157,6 +155,8 @@ def check_files(keys: str | Iterable[str]) -> tuple[str, ...]:
     """``keys`` (a comma-separated text, or the keys) as a tuple in :data:`FRAME_FILES`' order; an
     unknown key, one given twice, none at all, or a set without ``record_json`` is refused with a
     :class:`~avubench.bench.config.BenchError` (one line) that names the allowed keys."""
+    from avubench.bench.config import BenchError  # here: the command line's parser reads this module
+
     given = [k.strip() for k in keys.split(",")] if isinstance(keys, str) else [str(k) for k in keys]
     allowed = f"the keys are {', '.join(FILE_KEYS)}"
     if not any(given):
