@@ -35,10 +35,24 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
-if TYPE_CHECKING:
-    from avubench.bench.studies.render_job import RenderResult
+
+class FrameSource(Protocol):
+    """What a frame's files are made of: a rendered and detected frame
+    (:class:`avubench.bench.studies.render_job.RenderResult`; output knows no study, so it names
+    only what it reads): the truth, render and sensor records, the resolved bench (TOML), the
+    rendered frame (``irradiance``, ``roi``, ``spots``), the DN frame and the record JSON."""
+
+    truth: dict[str, Any]
+    render: dict[str, Any]
+    sensor: dict[str, Any]
+    bench_toml: str
+    frame: Any
+    dn: Any
+
+    def record(self) -> dict[str, Any]: ...
+
 
 __all__ = ["DEFAULT_FILES", "FILE_KEYS", "FRAME_FILES", "FrameFile", "check_files", "fits_cards"]
 
@@ -53,10 +67,10 @@ class FrameFile:
     suffix: str
     bytes_per_px: int
     default: bool
-    content: Callable[[RenderResult], Any]
+    content: Callable[[FrameSource], Any]
 
 
-def _attributes(r: RenderResult, units: str) -> dict[str, str]:
+def _attributes(r: FrameSource, units: str) -> dict[str, str]:
     """The EXR header's records: units, the truth, render and sensor records (JSON), the bench (TOML)."""
     from avubench.bench.output.files import json_text
 
@@ -69,20 +83,20 @@ def _attributes(r: RenderResult, units: str) -> dict[str, str]:
     }
 
 
-def _irradiance_exr(r: RenderResult) -> Any:
+def _irradiance_exr(r: FrameSource) -> Any:
     from avubench.bench.output.files import write_exr
     from avubench.scenes.render import IRRADIANCE_UNIT
 
     return lambda p: write_exr(p, r.frame.irradiance, _attributes(r, IRRADIANCE_UNIT))
 
 
-def _record_json(r: RenderResult) -> Any:
+def _record_json(r: FrameSource) -> Any:
     from avubench.bench.output.files import json_text
 
     return json_text(r.record()) + "\n"
 
 
-def _preview_png(r: RenderResult) -> Any:
+def _preview_png(r: FrameSource) -> Any:
     from avubench.bench.output.files import write_png
     from avubench.bench.output.preview import preview_image
 
@@ -91,13 +105,13 @@ def _preview_png(r: RenderResult) -> Any:
     return lambda p: write_png(p, image)
 
 
-def _dn_png(r: RenderResult) -> Any:
+def _dn_png(r: FrameSource) -> Any:
     from avubench.bench.output.files import write_png
 
     return lambda p: write_png(p, r.dn)
 
 
-def _dn_exr(r: RenderResult) -> Any:
+def _dn_exr(r: FrameSource) -> Any:
     import numpy as np
 
     from avubench.bench.output.files import write_exr
@@ -105,7 +119,7 @@ def _dn_exr(r: RenderResult) -> Any:
     return lambda p: write_exr(p, r.dn.astype(np.float32), _attributes(r, "DN"))
 
 
-def fits_cards(r: RenderResult) -> dict[str, tuple[Any, str]]:
+def fits_cards(r: FrameSource) -> dict[str, tuple[Any, str]]:
     """The FITS frame's header cards (module docstring): keyword → (value, comment)."""
     from avubench.bench.output.files import json_text
 
@@ -130,7 +144,7 @@ FITS_COMMENTS = (
 )
 
 
-def _dn_fits(r: RenderResult) -> Any:
+def _dn_fits(r: FrameSource) -> Any:
     from avubench.bench.output.files import write_fits
 
     return lambda p: write_fits(p, r.dn, fits_cards(r), FITS_COMMENTS)

@@ -108,7 +108,7 @@ def test_plan_only_and_the_run_agree_on_rank(capsys):
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [31, 32, 33])
 def test_the_whole_error_covers_the_whole_chain_over_seeds(capsys, tmp_path, seed):
-    """The default raster, 5 frames per attitude, β_f = 0: each seed's α̂, γ̂, β̂_f lies within its
+    """The default raster, 5 frames per attitude, β_f = 0: for each seed, α̂, γ̂, β̂_f lie within their
     U of the truth (the issue's three default-plan runs gave β̂_f −1.97, −4.16, −1.47″ against a
     fit σ of 3.85″ and a systematic of −3.7″ the fit's σ leaves out)."""
     out = tmp_path / "sc"
