@@ -268,6 +268,7 @@ def test_an_unreachable_scheduler_is_one_line_and_writes_nothing(bench, tmp_path
 
 
 def test_ctrl_c_ends_in_one_line_with_the_manifest_of_what_was_done(tmp_path):
+    import os
     import signal
     import subprocess
     import sys
@@ -288,11 +289,21 @@ def test_ctrl_c_ends_in_one_line_with_the_manifest_of_what_was_done(tmp_path):
         "--workers",
         "2",
     ]
-    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # As at a terminal: the run starts with SIGINT's default action and the terminal's Ctrl-C goes
+    # to its whole process group, the run and its workers. A suite started in the background of a
+    # script (`pytest &`) inherits SIGINT ignored, which its child would inherit and keep (as
+    # Python does): the run then never hears the signal and renders all 400 frames.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        proc = subprocess.Popen(
+            argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+        )
+    finally:
+        signal.signal(signal.SIGINT, previous)
     deadline = time.monotonic() + 120
     while len(list(out.glob("frame_*.json"))) < 3 and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.2)
-    proc.send_signal(signal.SIGINT)
+    os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     lines = [s for s in err.splitlines() if not s.startswith("dataset: ")]  # the plain progress lines
