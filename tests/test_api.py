@@ -32,10 +32,10 @@ def _files(root: Path) -> set[str]:
 
 
 @pytest.fixture(scope="module")
-def tiny_set(tmp_path_factory) -> Path:
+def tiny_set(tmp_path_factory, dask_scheduler) -> Path:
     root = tmp_path_factory.mktemp("api") / "set"
     bench = load_bench().with_values(TINY)
-    run_dataset(bench, root, plan_frames(bench, 2, "random", seed=3), workers=1)
+    run_dataset(bench, root, plan_frames(bench, 2, "random", seed=3), scheduler=dask_scheduler)
     return root
 
 

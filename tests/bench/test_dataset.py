@@ -58,12 +58,17 @@ def _hashes(out):
 
 
 def test_same_seed_same_bytes_on_one_or_two_workers_and_a_resumed_run(bench, tmp_path, dask_scheduler):
+    # One local worker, and an existing scheduler (the session's cluster, two workers): the same bytes.
     specs = plan_frames(bench, 4, "lhs", seed=7)
     one, two = tmp_path / "one", tmp_path / "two"
     s1 = run_dataset(bench, one, specs, workers=1)
-    s2 = run_dataset(bench, two, specs, scheduler=dask_scheduler)  # two workers
-    assert s1.rendered == s2.rendered == 4
+    s2 = run_dataset(bench, two, specs, scheduler=dask_scheduler)
+    assert s1.rendered == s2.rendered == 4 and (s1.workers, s1.scheduler) == (1, None)
+    assert (s2.workers, s2.scheduler) == (None, dask_scheduler)
     assert _hashes(one) == _hashes(two)
+    electrons = [r["spot_mean_electrons_e"] for r in load_dataset(two).rows]
+    assert electrons == [r["spot_mean_electrons_e"] for r in load_dataset(one).rows]
+    assert min(electrons) > 1e3  # lit frames: the same bytes are not those of empty ones
     # Kill-like damage: two frames lose their record (written last), one its DN frame too.
     (two / "frame_000001.json").unlink()
     (two / "frame_000003.json").unlink()
@@ -202,18 +207,6 @@ def test_cli_dataset_and_its_errors(tmp_path, capsys, dask_scheduler):
     assert capsys.readouterr().err.startswith("avubench: error: cannot create output folder")
     assert main(["dataset", "--frames", "0", "--out", str(out)]) == 2
     assert "--frames must be at least 1" in capsys.readouterr().err
-
-
-def test_an_existing_scheduler_of_two_workers(bench, tmp_path, dask_scheduler):
-    specs = plan_frames(bench, 3, "random", seed=9)
-    s = run_dataset(bench, tmp_path / "remote", specs, scheduler=dask_scheduler)  # the session's cluster
-    assert s.scheduler == dask_scheduler and s.frames == 3
-    run_dataset(bench, tmp_path / "local", specs, workers=1)
-    assert _hashes(tmp_path / "remote") == _hashes(tmp_path / "local")
-    rows = load_dataset(tmp_path / "remote").rows
-    local = load_dataset(tmp_path / "local").rows
-    assert [r["spot_mean_electrons_e"] for r in rows] == [r["spot_mean_electrons_e"] for r in local]
-    assert min(r["spot_mean_electrons_e"] for r in rows) > 1e3
 
 
 def test_centroid_eval_runs_on_a_loaded_set(bench, tmp_path, capsys, dask_scheduler):

@@ -51,10 +51,10 @@ def test_seeds_under_2_to_the_32_keep_their_frames_and_larger_ones_differ(tmp_pa
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
+def dataset(tmp_path_factory, dask_scheduler):
     root = tmp_path_factory.mktemp("hostile") / "set"
     bench = load_bench(overrides=TINY)
-    run_dataset(bench, root, plan_frames(bench, 3, "random", seed=5), workers=1)
+    run_dataset(bench, root, plan_frames(bench, 3, "random", seed=5), scheduler=dask_scheduler)
     return root
 
 
@@ -104,7 +104,9 @@ def test_a_changed_frame_is_a_hash_mismatch_in_centroid_eval_and_score(dataset, 
     assert float(rows[0]["error_x_px"]) == 0.0
 
 
-def test_a_stale_lock_of_a_live_unrelated_process_is_taken_over_with_one_warning(dataset, tmp_path, capsys):
+def test_a_stale_lock_of_a_live_unrelated_process_is_taken_over_with_one_warning(
+    dataset, tmp_path, capsys, dask_scheduler
+):
     ds_dir = tmp_path / "set"
     shutil.copytree(dataset, ds_dir)
     bench = load_bench(overrides=TINY)
@@ -114,16 +116,16 @@ def test_a_stale_lock_of_a_live_unrelated_process_is_taken_over_with_one_warning
         held = lock_record(sleeper.pid) | {"start": "another-boot:1"}  # the pid, reused
         (ds_dir / LOCK_NAME).write_text(json.dumps(held))
         capsys.readouterr()
-        assert run_dataset(bench, ds_dir, specs, workers=1).resumed == 3
+        assert run_dataset(bench, ds_dir, specs, scheduler=dask_scheduler).resumed == 3
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and "taking over a stale lock" in err[0] and str(sleeper.pid) in err[0]
         # A lock of a live process without a start time that is not avubench: stale too.
         (ds_dir / LOCK_NAME).write_text(json.dumps({k: v for k, v in held.items() if k != "start"}))
-        assert run_dataset(bench, ds_dir, specs, workers=1).resumed == 3
+        assert run_dataset(bench, ds_dir, specs, scheduler=dask_scheduler).resumed == 3
         # ... while a live run's own lock holds.
         (ds_dir / LOCK_NAME).write_text(json.dumps(lock_record(os.getpid())))
         with pytest.raises(Exception, match="being written by another avubench run"):
-            run_dataset(bench, ds_dir, specs, workers=1)
+            run_dataset(bench, ds_dir, specs, scheduler=dask_scheduler)
     finally:
         sleeper.kill()
         sleeper.wait()

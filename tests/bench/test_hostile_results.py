@@ -268,7 +268,7 @@ def test_a_replay_whose_pdf_is_cut_keeps_the_old_replay(tmp_path, capsys, monkey
     assert _tree(out) == before and _siblings(out) == []
 
 
-def test_a_manifest_that_cannot_be_written_says_how_to_resume(tmp_path, monkeypatch):
+def test_a_manifest_that_cannot_be_written_says_how_to_resume(tmp_path, monkeypatch, dask_scheduler):
     from avubench.bench.studies import dataset as ds
 
     bench = load_bench(overrides=["camera.width_px=64", "camera.height_px=64", "render.spp=49"])
@@ -282,9 +282,9 @@ def test_a_manifest_that_cannot_be_written_says_how_to_resume(tmp_path, monkeypa
         with pytest.raises(
             ds.DatasetError, match=r"could not write the manifest .*2 frames done are kept.*rerun"
         ):
-            ds.run_dataset(bench, tmp_path / "set", specs, workers=1)
+            ds.run_dataset(bench, tmp_path / "set", specs, scheduler=dask_scheduler)
     assert not (tmp_path / "set" / "manifest.parquet").exists()
-    again = ds.run_dataset(bench, tmp_path / "set", specs, workers=1)  # the rerun it names
+    again = ds.run_dataset(bench, tmp_path / "set", specs, scheduler=dask_scheduler)  # the rerun it names
     assert (again.rendered, again.resumed) == (0, 2) and (tmp_path / "set" / "manifest.parquet").is_file()
     assert read_marker(tmp_path / "set")["kind"] == "dataset"
 

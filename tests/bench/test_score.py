@@ -29,10 +29,10 @@ PLUGINS = "tests.pipeline.plugin_examples"
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
+def dataset(tmp_path_factory, dask_scheduler):
     root = tmp_path_factory.mktemp("score") / "set"
     bench = load_bench(overrides=TINY)
-    run_dataset(bench, root, plan_frames(bench, 4, "random", seed=3), workers=1)
+    run_dataset(bench, root, plan_frames(bench, 4, "random", seed=3), scheduler=dask_scheduler)
     return root
 
 

@@ -15,11 +15,11 @@ from avubench.bench.studies.dataset_reader import load_dataset
 from avubench.scenes.render import light_centre_px
 
 
-def test_light_minus_spot_is_the_return_shift_on_a_vignetted_frame(tmp_path):
+def test_light_minus_spot_is_the_return_shift_on_a_vignetted_frame(tmp_path, dask_scheduler):
     # One frame on the lit field's rim (under 30 % of the beam back), where the clipping moves the
     # light's centre by a few tenths of a pixel off the chief ray (the manifest's return_shift_*).
     bench = load_bench(overrides=["render.spp=1369"])
-    run_dataset(bench, tmp_path, plan_frames(bench, 1, "edge", seed=2), workers=1)
+    run_dataset(bench, tmp_path, plan_frames(bench, 1, "edge", seed=2), scheduler=dask_scheduler)
     columns = pq.read_table(tmp_path / "manifest.parquet").column_names
     assert {"light_x_px", "light_y_px", "spot_x_px", "spot_y_px"} <= set(columns)
     ds = load_dataset(tmp_path)
