@@ -128,7 +128,9 @@ def test_a_campaign_with_the_fitted_bench_reproduces_the_table(measured, fitted,
     capsys.readouterr()
 
 
-def test_mc_launches_refines_by_a_campaign_of_the_fitted_bench(measured, fitted, tmp_path, capsys):
+def test_mc_launches_refines_by_a_campaign_of_the_fitted_bench(
+    measured, fitted, tmp_path, capsys, dask_scheduler
+):
     fit, inst = fitted
     mc = 2
     out = tmp_path / "mc"
@@ -148,9 +150,11 @@ def test_mc_launches_refines_by_a_campaign_of_the_fitted_bench(measured, fitted,
         assert refined["simulated_ci95_arcsec"][c] == pytest.approx(
             list(sigma_ci95(refined["simulated"][c], dof)), rel=1e-12
         )
-    # Its launches as tasks on two worker processes: the same fit, to the last digit.
+    # Its launches as tasks on two worker processes (the session's cluster): the same fit, to the
+    # last digit.
     two = tmp_path / "mc2"
-    args2 = ["fit-table", str(measured), "--out", str(two), "--sources", ",".join(CHOSEN), "--workers", "2"]
+    args2 = ["fit-table", str(measured), "--out", str(two), "--sources", ",".join(CHOSEN)]
+    args2 += ["--scheduler", dask_scheduler]
     assert main([*args2, "--mc-launches", str(mc), *_sets([*SETS, *START])]) == 0
     (on_two,) = json.loads((two / "fit.json").read_text())["instruments"]
     assert json.dumps(on_two, sort_keys=True) == json.dumps(refined, sort_keys=True)
