@@ -58,12 +58,17 @@ def _hashes(out):
 
 
 def test_same_seed_same_bytes_on_one_or_two_workers_and_a_resumed_run(bench, tmp_path, dask_scheduler):
+    # One local worker, and an existing scheduler (the session's cluster, two workers): the same bytes.
     specs = plan_frames(bench, 4, "lhs", seed=7)
     one, two = tmp_path / "one", tmp_path / "two"
     s1 = run_dataset(bench, one, specs, workers=1)
-    s2 = run_dataset(bench, two, specs, scheduler=dask_scheduler)  # two workers
-    assert s1.rendered == s2.rendered == 4
+    s2 = run_dataset(bench, two, specs, scheduler=dask_scheduler)
+    assert s1.rendered == s2.rendered == 4 and (s1.workers, s1.scheduler) == (1, None)
+    assert (s2.workers, s2.scheduler) == (None, dask_scheduler)
     assert _hashes(one) == _hashes(two)
+    electrons = [r["spot_mean_electrons_e"] for r in load_dataset(two).rows]
+    assert electrons == [r["spot_mean_electrons_e"] for r in load_dataset(one).rows]
+    assert min(electrons) > 1e3  # lit frames: the same bytes are not those of empty ones
     # Kill-like damage: two frames lose their record (written last), one its DN frame too.
     (two / "frame_000001.json").unlink()
     (two / "frame_000003.json").unlink()
@@ -204,18 +209,6 @@ def test_cli_dataset_and_its_errors(tmp_path, capsys, dask_scheduler):
     assert "--frames must be at least 1" in capsys.readouterr().err
 
 
-def test_an_existing_scheduler_of_two_workers(bench, tmp_path, dask_scheduler):
-    specs = plan_frames(bench, 3, "random", seed=9)
-    s = run_dataset(bench, tmp_path / "remote", specs, scheduler=dask_scheduler)  # the session's cluster
-    assert s.scheduler == dask_scheduler and s.frames == 3
-    run_dataset(bench, tmp_path / "local", specs, workers=1)
-    assert _hashes(tmp_path / "remote") == _hashes(tmp_path / "local")
-    rows = load_dataset(tmp_path / "remote").rows
-    local = load_dataset(tmp_path / "local").rows
-    assert [r["spot_mean_electrons_e"] for r in rows] == [r["spot_mean_electrons_e"] for r in local]
-    assert min(r["spot_mean_electrons_e"] for r in rows) > 1e3
-
-
 def test_centroid_eval_runs_on_a_loaded_set(bench, tmp_path, capsys, dask_scheduler):
     run_dataset(bench, tmp_path / "set", plan_frames(bench, 2, "grid", seed=4), scheduler=dask_scheduler)
     argv = ["centroid-eval", "--out", str(tmp_path / "eval"), "--dataset", str(tmp_path / "set"),
@@ -268,6 +261,7 @@ def test_an_unreachable_scheduler_is_one_line_and_writes_nothing(bench, tmp_path
 
 
 def test_ctrl_c_ends_in_one_line_with_the_manifest_of_what_was_done(tmp_path):
+    import os
     import signal
     import subprocess
     import sys
@@ -288,11 +282,21 @@ def test_ctrl_c_ends_in_one_line_with_the_manifest_of_what_was_done(tmp_path):
         "--workers",
         "2",
     ]
-    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # As at a terminal: the run starts with SIGINT's default action and the terminal's Ctrl-C goes
+    # to its whole process group, the run and its workers. A suite started in the background of a
+    # script (`pytest &`) inherits SIGINT ignored, which its child would inherit and keep (as
+    # Python does): the run then never hears the signal and renders all 400 frames.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        proc = subprocess.Popen(
+            argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+        )
+    finally:
+        signal.signal(signal.SIGINT, previous)
     deadline = time.monotonic() + 120
     while len(list(out.glob("frame_*.json"))) < 3 and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.2)
-    proc.send_signal(signal.SIGINT)
+    os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     lines = [s for s in err.splitlines() if not s.startswith("dataset: ")]  # the plain progress lines
