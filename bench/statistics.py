@@ -49,6 +49,7 @@ __all__ = [
     "pull_rms",
     "sigma_ci95",
     "welch_satterthwaite",
+    "wilson_interval",
 ]
 
 LEVEL = 0.95
@@ -192,6 +193,20 @@ def pull_rms(errors: ArrayLike, sigmas: ArrayLike) -> float:
     if not ok.any():
         return math.nan
     return float(np.sqrt(np.mean((e[ok] / s[ok]) ** 2)))
+
+
+def wilson_interval(k: int, n: int, level: float = LEVEL) -> tuple[float, float]:
+    """The Wilson score interval of the proportion ``k / n`` at ``level`` (a coverage's, say: how
+    often the truth fell within ±U in ``n`` trials), ``(lo, hi)`` in [0, 1]."""
+    from scipy.stats import norm
+
+    if not (0 <= k <= n and n > 0):
+        raise ValueError(f"need 0 ≤ k ≤ n and n > 0; got k = {k}, n = {n}")
+    z = float(norm.ppf(0.5 + _level(level) / 2.0))
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,6 @@ launches' thermal changes scatter. Printed: the coverage per solver and angle wi
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 from pathlib import Path
@@ -28,16 +27,9 @@ import numpy as np
 
 import avubench as ab
 from avubench.bench.output.machine import machine_description
+from avubench.bench.statistics import wilson_interval
 
 SMALL = ["camera.width_px=128", "camera.height_px=128", "render.spp=1369", "campaign.frames_per_segment=2"]
-
-
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """The Wilson score interval of a proportion k/n at 95 %."""
-    p = k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return centre - half, centre + half
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -70,7 +62,7 @@ def main(argv: list[str] | None = None) -> None:
     head = f"{'solver':7s} {'angle':6s} {'inside':>7s} {'coverage':>9s} {'95 % interval':>16s}"
     print(f"{head} {'mean U, ″':>10s} {'RMS pull':>9s}")
     for (solver, ang), k in hits.items():
-        lo, hi = wilson(k, n)
+        lo, hi = wilson_interval(k, n)
         rms = float(np.sqrt(np.mean(np.square(pulls[solver, ang]))))
         print(f"{solver:7s} {ang:6s} {k:7d} {k / n:9.3f} {f'[{lo:.3f}, {hi:.3f}]':>16s} "
               f"{np.mean(widths[solver, ang]):10.3f} {rms:9.3f}")  # fmt: skip

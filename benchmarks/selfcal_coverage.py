@@ -20,7 +20,6 @@ intervals.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 from pathlib import Path
@@ -31,17 +30,10 @@ import numpy as np
 
 import avubench as ab
 from avubench.bench.output.machine import machine_description
+from avubench.bench.statistics import wilson_interval
 
 KEYS = ("alpha_arcsec", "gamma_arcsec", "beta_f_arcsec")
 SYSTEMATIC = "centroid systematic"
-
-
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """The Wilson score interval of a proportion k/n at 95 %."""
-    p = k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return centre - half, centre + half
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -83,8 +75,8 @@ def main(argv: list[str] | None = None) -> None:
         c = {a: np.array(v) for a, v in cols[k].items()}
         in_u = int(np.sum(np.abs(c["err"]) <= c["U"]))
         in_s = int(np.sum(np.abs(c["fit_err"]) <= 2 * c["sigma"]))
-        lo_u, hi_u = wilson(in_u, n)
-        lo_s, hi_s = wilson(in_s, n)
+        lo_u, hi_u = wilson_interval(in_u, n)
+        lo_s, hi_s = wilson_interval(in_s, n)
         print(
             f"{k:14} {c['fit_err'].mean():+8.3f} {c['sigma'].mean():7.3f} "
             f"{in_s:3d}/{n} [{lo_s:.2f}, {hi_s:.2f}] │ "

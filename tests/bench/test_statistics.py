@@ -150,3 +150,16 @@ def test_type_b_only_has_infinite_dof_and_k_196():
         Contribution("passport", -1.0)
     with pytest.raises(ValueError, match="at least one source"):
         expanded(0.0, [])
+
+
+@pytest.mark.parametrize(("k", "n"), [(8, 8), (139, 150), (0, 5), (3, 10)])
+def test_wilson_interval_is_scipys(k, n):
+    """The coverage benchmarks' interval against scipy's own Wilson interval (an independent code)."""
+    from scipy.stats import binomtest
+
+    from avubench.bench.statistics import wilson_interval
+
+    ref = binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
+    assert wilson_interval(k, n) == pytest.approx((ref.low, ref.high), abs=1e-12)
+    with pytest.raises(ValueError):
+        wilson_interval(n + 1, n)
