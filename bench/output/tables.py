@@ -17,6 +17,7 @@ its width and bold titles and headers.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import re
 import shutil
@@ -36,7 +37,9 @@ _WORD = re.compile(r"\s*\S+\s*")
 _TRAILING_SPACE = re.compile(r"\s+$")
 
 
+@functools.lru_cache(maxsize=4096)
 def _char_len(c: str) -> int:
+    """One character's width on a terminal, in cells (0, 1, or 2 for wide East Asian ones)."""
     if unicodedata.combining(c) or unicodedata.category(c) in ("Cc", "Cf", "Mn", "Me"):
         return 0
     return 2 if unicodedata.east_asian_width(c) in ("W", "F") else 1

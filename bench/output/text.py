@@ -37,6 +37,8 @@ def _escaped(ch: str) -> str:
 def printable(text: str) -> str:
     """``text`` with its control characters (Unicode category C*: C0, C1, DEL, bidi overrides …)
     escaped as ``\\xNN`` / ``\\uNNNN``: for a plain ``print`` to the terminal."""
+    if text.isascii() and text.isprintable():  # the common case, no character to look at
+        return text
     return "".join(_escaped(c) if unicodedata.category(c).startswith("C") else c for c in text)
 
 
