@@ -268,10 +268,12 @@ def test_the_scorecard_page_opens_in_chromium_with_its_plots(dataset, tmp_path, 
     assert _colour(img, BLUE) > 200 and _colour(img, ORANGE) > 200
 
 
-def test_a_fits_only_set_is_scored_from_its_fits_frames(dataset, tmp_path, capsys):
+def test_a_fits_only_set_is_scored_from_its_fits_frames(dataset, tmp_path, capsys, dask_scheduler):
     # Issue 27: `dataset --files dn_fits,record_json`, then score and centroid-eval on what is there.
+    # On the session's cluster: the local cluster's start is not what this test is about.
     tiny = [a for s in TINY for a in ("--set", s)]
-    plan = ["dataset", "--frames", "4", "--sampling", "random", "--seed", "3", "--workers", "1", *tiny]
+    plan = ["dataset", "--frames", "4", "--sampling", "random", "--seed", "3", "--scheduler", dask_scheduler,
+            *tiny]  # fmt: skip
     fits_set = tmp_path / "fits"
     assert main([*plan, "--out", str(fits_set), "--files", "dn_fits,record_json", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["rendered"] == 4
