@@ -219,9 +219,16 @@ def test_one_table_serves_the_terminal_and_the_report(budget: BudgetResult) -> N
     assert misworded("\n".join(str(t) for t in budget.tables())) == []  # titles, columns, rows (issue 22)
 
 
-def test_budget_cli_writes_tables_and_report(tmp_path, capsys) -> None:
+def test_budget_cli_writes_tables_and_report(tmp_path, capsys, monkeypatch, budget) -> None:
+    """The command's own work: its --set reach the study, whose result (the shared tiny budget, the
+    same study: computing another one here cost 12 s) it saves, prints and checks."""
+    import avubench.bench.studies.budget as study
+
+    asked = []
+    monkeypatch.setattr(study, "run_budget", lambda bench, *a, **k: asked.append(bench) or budget)
     sets = [a for o in [*TINY, "budget.frames_per_segment=2", "campaign.segments=1"] for a in ("--set", o)]
     assert main(["budget", *sets, "--out", str(tmp_path), "--json"]) == 0
+    assert [(b.budget.frames_per_segment, b.campaign.segments) for b in asked] == [(2, 1)]
     got = json.loads(capsys.readouterr().out)
     assert got["sources"][0]["source"] == "floor" and "frames" not in got
     assert json.loads((tmp_path / "budget.json").read_text()) == got
