@@ -137,8 +137,9 @@ def judge(
             break
         e, value = getattr(result, ang), result.values_arcsec[0 if ang == "alpha" else 1]
         off = abs(value - refs[ang])
-        said = (
-            f"{sym}̂ {value:.3f}″ is {off:.3f}″ from the reference {refs[ang]:g}″ (tolerance ±{tols[ang]:g}″"
+        said = (  # signed, as a launch mean's line is
+            f"{sym}̂ {value:.3f}″ is {value - refs[ang]:+.3f}″ from the reference {refs[ang]:g}″"
+            f" (tolerance ±{tols[ang]:g}″"
         )
         if rule == "simple":
             if not off <= tols[ang]:
