@@ -338,6 +338,9 @@ class SelfcalFit:
         the weighted residuals' χ² and its degrees of freedom ``2N − rank``.
     residuals_px
         ``(N, 2)`` measured − fitted spots, px; ``normalised`` the whitened residuals (σ = 1).
+    jacobian, frame_covariance
+        at the solution: ``(N, 2, P)`` ∂spot/∂parameter and ``(N, 2, 2)`` each frame's spot
+        covariance (:func:`frame_covariances`), what the Fisher information was taken from.
     """
 
     names: tuple[str, ...]
@@ -351,6 +354,13 @@ class SelfcalFit:
     info: Identifiability
     nfev: int
     success: bool
+    jacobian: Array = dataclasses.field(repr=False)
+    frame_covariance: Array = dataclasses.field(repr=False)
+
+    def shift(self, dspots_px: Array) -> Array:
+        """:func:`estimate_shift` of this fit: how far its estimates move when every frame's measured
+        spot moves by ``dspots_px`` ``(N, 2)`` px, in the parameters' units."""
+        return estimate_shift(self.jacobian, self.frame_covariance, self.info.covariance, dspots_px)
 
     @property
     def chi2_reduced(self) -> float:
@@ -412,7 +422,7 @@ def fit(
     return SelfcalFit(
         model.names, start, x, info.covariance * max(chi2 / dof if dof > 0 else 1.0, 1.0),
         chi2, dof, r, z, info,
-        nfev, success,
+        nfev, success, J, cov,
     )  # fmt: skip
 
 

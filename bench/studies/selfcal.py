@@ -445,15 +445,16 @@ def _frame_draws(bench: BenchConfig, plan: SelfcalPlan) -> list[Any]:
     return draws
 
 
-def _autodiff_check(model: SelfcalModel, x: np.ndarray, readings: list[GimbalAngles]) -> str:
-    """How the sensitivities were taken, and the largest |autodiff − finite difference|, px per unit."""
+def _autodiff_check(model: SelfcalModel, fit: SelfcalFit, readings: list[GimbalAngles]) -> str:
+    """How the sensitivities were taken, and the largest |autodiff − finite difference|, px per unit,
+    at the solution of ``fit`` (its finite-difference Jacobian, taken there once)."""
     from avubench.optics.selfcal import jacobian_autodiff
     from avubench.scenes.variant import autodiff_backend
 
     backend = autodiff_backend()
     if backend is None or model.camera.has_distortion:
         return "sensitivities by central finite differences (no drjit autodiff here, or lens distortion)"
-    diff = float(np.max(np.abs(jacobian_autodiff(model, x, readings, backend) - model.jacobian(x, readings))))
+    diff = float(np.max(np.abs(jacobian_autodiff(model, fit.values, readings, backend) - fit.jacobian)))
     return (
         f"sensitivities by central finite differences, checked against drjit autodiff ({backend}, "
         f"float64, forward mode): largest difference {diff:.2g} px per unit"
@@ -527,15 +528,9 @@ def run_selfcal(
         [a.shift_px for a in plan.attitudes], method,
     )  # fmt: skip
     unc = selfcal_uncertainty(
-        bench,
-        model,
-        result_fit,
-        readings,
-        [draws[i].segment for i in good],
-        systematic,
-        reading_sigma_rad(bench),
+        bench, model, result_fit, readings, [draws[i].segment for i in good], systematic
     )
     return SelfcalResult(
         plan, result_fit, truth_of(bench), tuple(rows), len(rows) - len(good), tuple(ok), tuple(bad),
-        _autodiff_check(model, result_fit.values, readings), machine_description(), unc,
+        _autodiff_check(model, result_fit, readings), machine_description(), unc,
     )  # fmt: skip

@@ -3,7 +3,7 @@
 The fit's σ (:attr:`avubench.optics.selfcal.SelfcalFit.sigma`) is the noise's part alone: it treats
 every frame's centroid as the chief ray's image plus white noise. Two more parts do not average
 away over the frames of an attitude, and :func:`selfcal_uncertainty` adds them, each carried
-through the weighted least squares (:func:`avubench.optics.selfcal.estimate_shift`: how far the
+through the weighted least squares (:meth:`avubench.optics.selfcal.SelfcalFit.shift`: how far the
 estimate moves when the measured spots move):
 
 - **the centroid's systematic error** at each attitude (:func:`attitude_systematics`): the
@@ -42,7 +42,7 @@ from avubench.bench.config import BenchConfig
 from avubench.bench.output.table import Column, Table
 from avubench.bench.statistics import Contribution, Expanded, expanded
 from avubench.optics.geometry import GimbalAngles
-from avubench.optics.selfcal import PARAMETERS, SelfcalFit, SelfcalModel, estimate_shift, frame_covariances
+from avubench.optics.selfcal import PARAMETERS, SelfcalFit, SelfcalModel
 from avubench.optics.units import ARCSEC
 from avubench.pipeline.plugins import Plugin
 
@@ -239,17 +239,13 @@ def selfcal_uncertainty(
     readings: list[GimbalAngles],
     attitude_of_frame: list[int],
     systematic_px: np.ndarray,
-    reading_sigma_rad: list[float],
 ) -> SelfcalUncertainty:
-    """The whole error of ``fit`` (module docstring), from its frames' ``readings`` (rad), the
-    attitude of each frame (an index into ``systematic_px``, :func:`attitude_systematics`) and the
-    angle sensors' σ per axis (rad) the fit weighted by."""
+    """The whole error of ``fit`` (module docstring), from its frames' ``readings`` (rad) and the
+    attitude of each frame (an index into ``systematic_px``, :func:`attitude_systematics`); each
+    source carried through the fit by :meth:`~avubench.optics.selfcal.SelfcalFit.shift`."""
     from avubench.bench.studies.uncertainty import type_b_inputs
 
     x = fit.values
-    J = model.jacobian(x, readings)
-    cov = frame_covariances(model, x, readings, bench.selfcal.centroid_sigma_px, reading_sigma_rad)
-    Fp = fit.info.covariance
     names = [n for n in fit.names if fit.info.sigma[n] is not None]
     index = {n: i for i, n in enumerate(fit.names)}
 
@@ -269,7 +265,7 @@ def selfcal_uncertainty(
     ]
     sys_px = np.nan_to_num(np.asarray(systematic_px, dtype=float))
     u_sys = float(np.sqrt(np.mean(np.sum(sys_px**2, axis=1)))) if len(sys_px) else 0.0
-    moved = estimate_shift(J, cov, Fp, sys_px[attitude_of_frame])
+    moved = fit.shift(sys_px[attitude_of_frame])
     rows.append(
         row(
             "centroid systematic at each attitude (noise-free frame − chief ray − predicted shift; "
@@ -288,7 +284,7 @@ def selfcal_uncertainty(
                 "B",
                 u,
                 "arcsec",
-                estimate_shift(J, cov, Fp, _response(model, x, readings, param)),
+                fit.shift(_response(model, x, readings, param)),
                 None,
             )
         )
