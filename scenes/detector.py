@@ -226,6 +226,12 @@ def _signal(
     return spot_electrons, mean, dark_rate, hot
 
 
+def _smear_mean(mean: NDArray[np.float64], s: SensorSpec) -> NDArray[np.float64]:
+    """``(1, W)`` the mean charge (e⁻) each pixel of a column collects during the frame transfer:
+    ``transfer/(H·t)`` of its column's mean signal."""
+    return mean.sum(axis=0, keepdims=True) * s.transfer_s / (mean.shape[0] * s.exposure_s)
+
+
 def expected_dn(inst: Instrument, irradiance_W_m2: NDArray[np.floating]) -> NDArray[np.float64]:
     """The mean DN frame of ``irradiance_W_m2`` (W m⁻², ``img[row, col]``): what
     :func:`detect_frame` gives on average over frame seeds, without its noise and the ADC's
@@ -239,7 +245,7 @@ def expected_dn(inst: Instrument, irradiance_W_m2: NDArray[np.floating]) -> NDAr
     if s.on("full_well"):
         e = np.minimum(e, s.full_well_e)
     if s.on("smear") and s.transfer_s > 0:
-        e = e + mean.sum(axis=0, keepdims=True) * s.transfer_s / (mean.shape[0] * s.exposure_s)
+        e = e + _smear_mean(mean, s)
     dn = e / s.gain_e_per_dn + s.offset_dn if s.on("adc") else e
     return np.clip(dn, 0.0, float(s.adc_top_dn))
 
@@ -261,7 +267,7 @@ def detect_frame(inst: Instrument, irradiance_W_m2: NDArray[np.floating], seed: 
     if s.on("smear") and s.transfer_s > 0:
         # Each pixel of a column passes under every other during the transfer, collecting the
         # photons that arrive meanwhile: a mean of its own, with its own shot noise.
-        smear = np.broadcast_to(mean.sum(axis=0, keepdims=True) * s.transfer_s / (shape[0] * t), shape)
+        smear = np.broadcast_to(_smear_mean(mean, s), shape)
         e = e + (_rng(seed, "smear", 1).poisson(smear) if s.on("shot_noise") else smear)
     if s.on("read_noise"):
         e = e + _rng(seed, "read_noise", 1).normal(0.0, s.read_noise_e, shape)
