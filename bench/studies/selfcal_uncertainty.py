@@ -98,7 +98,7 @@ def attitude_systematics(
         true = g.offset(-z[0], -z[1], -z[2])
         frame = render_frame(inst, settings, true, seed=bench.selfcal.seed)
         chief = predict_spot(inst.geometry, true, inst.camera, inst.reticle_m).spot_px
-        meas = measure(expected_dn(inst, frame.irradiance), inst, method, chief, gimbal=true, solve=False)
+        meas = measure(expected_dn(inst, frame.irradiance), inst, method, chief, solve=False)
         if meas.centroid is not None:
             out[i] = (meas.centroid.x - chief[0] - shift[0], meas.centroid.y - chief[1] - shift[1])
     return out
