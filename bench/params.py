@@ -38,6 +38,15 @@ class PipelineParams:
         note="Off: the centroid is solved as measured. On: the shift the known geometry (nominal mounting, "
         "passport, readings) predicts for the clipped return is taken off first (docs/CAMPAIGN.md).",
     )  # fmt: skip
+    flat_field: str = param(
+        "none", "",
+        "the spot's signal divided by each pixel's gain before the centroid: none, or sensor (the "
+        "sensor model's PRNU pattern, the master flat of simulated frames)",
+        choices=("none", "sensor"),
+        note="none: the centroid sees the pixels as read (the PRNU pattern biases it: docs/PIPELINE.md). "
+        "sensor: each pixel of the spot's cutout is divided by the sensor's own gain, the master flat a "
+        "stand would measure (simulated frames only; not with replay).",
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)

@@ -194,6 +194,8 @@ def measure(bench: Bench, dn: Any, *, method: str | Plugin | Callable[..., Any] 
 
     The spot is looked for where the bench expects it from what it knows (the nominal mounting,
     the passport, the readings: :func:`avubench.pipeline.measure.known_spot`), never at the truth.
+    With ``[pipeline] flat_field = "sensor"`` the spot's signal is divided by the sensor's master
+    flat first (:mod:`avubench.bench.studies.flat`).
 
     Parameters
     ----------
@@ -219,12 +221,15 @@ def measure(bench: Bench, dn: Any, *, method: str | Plugin | Callable[..., Any] 
     >>> m.centroid.method, sorted(m.solution.solutions)
     ('com', ['exact', 'paper'])
     """
+    import numpy as np
+
+    from avubench.bench.studies.flat import frame_flat
     from avubench.pipeline.measure import known_spot
     from avubench.pipeline.measure import measure as _measure
 
     inst = bench.instrument()
-    shift = bench.pipeline.correct_return_shift
-    return _measure(dn, inst, _method(method), known_spot(inst), correct_return_shift=shift)
+    shift, flat = bench.pipeline.correct_return_shift, frame_flat(bench, inst, np.shape(dn))
+    return _measure(dn, inst, _method(method), known_spot(inst), correct_return_shift=shift, flat=flat)
 
 
 def campaign(

@@ -16,7 +16,8 @@
    ``truncated`` (the spot's cutout meets the frame's edge), ``nonfinite_masked``,
    ``cutout_capped`` (the candidate was larger than any spot, so its cutout was cut to
    ``2·max_half_px + 1`` pixels about it: a sign that the detection threshold failed);
-5. the centroid (:mod:`pipeline.centroids`);
+5. with a master flat (:mod:`pipeline.flat`), the cutout's signal divided by each pixel's gain;
+   the centroid (:mod:`pipeline.centroids`);
 6. with an instrument: the mirror normal in the ПО frame, φ_PZS, ψ_PZS and α, γ by both
    solvers (:func:`avubench.pipeline.solve.solve_spot`), at the gimbal readings given (those of
    the frame's truth record when it has one); a centroid off the CCD (a plug-in's) is flagged
@@ -45,6 +46,7 @@ from avubench.optics.units import DEG
 from avubench.pipeline.background import Background, estimate_background
 from avubench.pipeline.centroids import Centroid, Cutout, centroid
 from avubench.pipeline.detect import Candidate, choose_spot, find_candidates
+from avubench.pipeline.flat import check_flat, flat_fielded
 from avubench.pipeline.frame import DnScale, Frame, integer_dn
 from avubench.pipeline.images import MAX_ABS_PIXEL
 from avubench.pipeline.plugins import Plugin
@@ -145,6 +147,7 @@ def measure(
     solve: bool = True,
     max_half_px: int = 64,
     correct_return_shift: bool = False,
+    flat: NDArray[np.floating] | None = None,
 ) -> Measurement:
     """Run the pipeline on a frame ``dn[row, col]`` (module docstring).
 
@@ -153,9 +156,13 @@ def measure(
     before solving (:func:`avubench.pipeline.solve.solve_spot`); where none can be predicted (nothing
     comes back at these readings) the frame is flagged ``return_shift_unpredictable`` and not solved.
     ``method`` is a built-in centroid's name or a :class:`~avubench.pipeline.plugins.Plugin`, which
-    is handed the whole frame in DN and the detected candidate's position.
+    is handed the whole frame in DN and the detected candidate's position. ``flat``: the master flat
+    (each pixel's relative gain, ``flat[row, col]``, the frame's shape; :mod:`pipeline.flat`), which
+    divides the spot's signal before a built-in centroid; a plug-in gets the frame as it came.
     """
     flags: list[str] = []
+    if flat is not None:
+        flat = check_flat(flat, np.shape(dn))
     read_in = _frame(dn, inst.sensor if inst is not None else None, flags)
     if read_in is None:
         return Measurement(tuple(flags), math.nan, math.nan, 0, None, None)
@@ -188,6 +195,8 @@ def measure(
         method_s = time.perf_counter() - t0
         notes = [*notes, f"method_failed: {failure}"] if failure else notes
     else:
+        if flat is not None:
+            block = flat_fielded(block, bg.level, flat, y0, x0)
         cutout = Cutout(block, x0, y0, bg.level, noise)
         t0 = time.perf_counter()
         c = centroid(cutout, method)

@@ -58,6 +58,7 @@ __all__ = [
     "expected_dn",
     "fixed_patterns",
     "intra_pixel_response",
+    "master_flat",
     "photo_electrons",
 ]
 
@@ -208,6 +209,14 @@ def fixed_patterns(
         if a is not None:
             a.setflags(write=False)
     return gain, dark_rate, hot
+
+
+def master_flat(sensor: SensorSpec, shape: tuple[int, ...]) -> NDArray[np.float64] | None:
+    """The master flat of this sensor over a frame of ``shape`` (``img[row, col]``): each pixel's
+    relative gain, the PRNU pattern the frames carry (what a stand measures with a uniform lamp);
+    ``None`` when the sensor has no PRNU (a flat of ones). :mod:`avubench.pipeline.flat` divides
+    the spot's signal by it."""
+    return fixed_patterns(sensor, tuple(shape))[0]
 
 
 def _signal(

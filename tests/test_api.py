@@ -237,3 +237,23 @@ def test_a_campaign_renders_each_frame_once_and_previews_its_first(monkeypatch):
         "DN frame, as the detector reads it (first frame)",
     ]
     assert all(png.startswith(b"\x89PNG") for _, png in result.previews)
+
+
+def test_measure_flat_fields_the_spot_as_the_bench_says():
+    # pipeline.flat_field = sensor: the API measures the frame as the pipeline does with the
+    # sensor's master flat; none (the default) as it was read.
+    import numpy as np
+
+    from avubench.pipeline.measure import known_spot, measure
+    from avubench.scenes.detector import master_flat
+
+    over = {"camera.width_px": 64, "camera.height_px": 64, "render.spp": 81}
+    bench = ab.load_bench(set=over)
+    flat_bench = ab.load_bench(set={**over, "pipeline.flat_field": "sensor"})
+    dn = ab.detect(bench, ab.render(bench, seed=5), seed=6).dn
+    inst = bench.instrument()
+    want = measure(dn, inst, "mle", known_spot(inst), flat=master_flat(inst.sensor, dn.shape)).centroid
+    got = ab.measure(flat_bench, dn).centroid
+    plain = ab.measure(bench, dn).centroid
+    assert (got.x, got.y) == (want.x, want.y)
+    assert plain.x != got.x and abs(plain.x - got.x) < 0.05 and np.isfinite(plain.x)

@@ -55,6 +55,13 @@ def add_parser(sub: Any) -> None:
         help="score the methods on the DN frames of a dataset instead of a sweep: the scorecard of"
         " avubench score (score.json, score_frames.csv, plots, score.html)",
     )
+    ev.add_argument(
+        "--flat-field",
+        choices=("none", "sensor"),
+        help="with --dataset: divide the spot's signal by each pixel's gain before the built-in"
+        " centroids (sensor: the frames' sensor's PRNU pattern, their master flat; default: the"
+        " dataset bench's pipeline.flat_field)",
+    )
 
 
 def out_kind(args: argparse.Namespace) -> str:
@@ -75,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
     ]  # each named method must exist, before any work
     with progress_bar(not args.json, transient=True) as progress:
         if args.dataset:
-            card = run_dataset_evaluation(args.dataset, methods, progress)
+            card = run_dataset_evaluation(args.dataset, methods, progress, flat_field=args.flat_field)
             card.save(args.out, args.overwrite)
             print_or_dump(card, args.json)  # what avubench score prints
             return 0

@@ -23,6 +23,7 @@ from avubench.bench.output.progress import Progress, counter, report
 from avubench.bench.output.result import Result
 from avubench.bench.output.table import Table
 from avubench.bench.studies.dataset_reader import Dataset, load_dataset
+from avubench.bench.studies.flat import frame_flat
 from avubench.bench.studies.methods import method_name, method_of
 from avubench.bench.studies.score import FrameBounds, Scorecard, frame_bounds, frame_row, scorecard
 from avubench.pipeline.centroids import METHODS
@@ -44,6 +45,7 @@ def evaluate_dataset(
     ds: Dataset,
     methods: Iterable[str | Plugin] = tuple(METHODS),
     progress: Callable[[int, int], None] | None = None,
+    flat_field: str | None = None,
 ) -> list[dict[str, Any]]:
     """Every method on every DN frame of a loaded set (:func:`load_dataset`): one measurement per
     (method, frame), as a dict of ``method``, ``index``, ``x_px``, ``y_px``, ``sigma_x_px``,
@@ -56,7 +58,10 @@ def evaluate_dataset(
     (:func:`avubench.pipeline.measure.known_spot`), never at the truth. A frame whose files' SHA-256
     differ from the manifest's (:meth:`Dataset.intact`) is not measured (flag ``hash_mismatch``).
     The DN is read from whichever DN file the set has (:meth:`Dataset.image`); a set with none is
-    refused in one line (:meth:`Dataset.check_dn`).
+    refused in one line (:meth:`Dataset.check_dn`). ``flat_field`` (``"none"`` or ``"sensor"``;
+    default the set's bench's ``pipeline.flat_field``): with ``"sensor"`` the built-in methods see
+    the spot's signal divided by the frame's sensor's master flat
+    (:func:`avubench.scenes.detector.master_flat`; :mod:`avubench.pipeline.flat`).
     """
     ds.check_dn()  # a set without DN frames: one line, before any work
     methods = [method_of(m) if isinstance(m, str) else m for m in methods]
@@ -79,9 +84,10 @@ def evaluate_dataset(
         dn = ds.image(i, "dn")
         decode_s = time.perf_counter() - t0
         gimbal = gimbal_of_truth(t)
+        flat = frame_flat(ds.bench, inst, dn.shape, flat_field)
         for m in methods:
             t0 = time.perf_counter()
-            r = measure(dn, inst, m, known_spot(inst, gimbal), gimbal)
+            r = measure(dn, inst, m, known_spot(inst, gimbal), gimbal, flat=flat)
             pipeline_s = decode_s + time.perf_counter() - t0
             c = r.centroid
             sol = r.solution.solutions.get("exact") if r.solution else None
@@ -170,10 +176,12 @@ def run_dataset_evaluation(
     dataset: str | Path,
     methods: Iterable[str | Plugin],
     progress: Progress | None = None,
+    flat_field: str | None = None,
 ) -> Scorecard:
     """Every method on the frames of ``dataset``: its scorecard
     (:class:`~avubench.bench.studies.score.Scorecard`, what ``avubench score`` gives a results file);
-    nothing is written (:meth:`Scorecard.save` writes its files)."""
+    ``flat_field`` as :func:`evaluate_dataset`; nothing is written (:meth:`Scorecard.save` writes
+    its files)."""
     methods = [method_of(m) if isinstance(m, str) else m for m in methods]
     names = [method_name(m) for m in methods]
     twice = sorted({n for n in names if names.count(n) > 1})
@@ -181,8 +189,9 @@ def run_dataset_evaluation(
         raise ValueError(f"--methods names {', '.join(twice)} twice")
     ds = load_dataset(dataset)
     step = counter(progress, "centroid-eval", len(ds))
-    measured = evaluate_dataset(ds, methods, progress=lambda i, n: step())
-    return scorecard(ds, dataset_rows(ds, measured), str(dataset))
+    flat_field = ds.bench.pipeline.flat_field if flat_field is None else flat_field
+    measured = evaluate_dataset(ds, methods, progress=lambda i, n: step(), flat_field=flat_field)
+    return scorecard(ds, dataset_rows(ds, measured), str(dataset), flat_field=flat_field)
 
 
 def run_sweep_evaluation(

@@ -25,6 +25,7 @@ from typing import Any
 from avubench.bench.config import BenchConfig, bench_from_toml, load_bench
 from avubench.bench.output.result import Result
 from avubench.bench.output.table import Table
+from avubench.bench.studies.flat import frame_flat
 from avubench.bench.studies.methods import method_name
 from avubench.pipeline.images import check_frame_shape, load_image
 from avubench.pipeline.measure import Measurement, gimbal_of_truth, measure
@@ -198,7 +199,9 @@ def _report(img: Any, bench: BenchConfig | None, method: str | Plugin, solve: bo
     # An irradiance EXR (the render's own, W/m²) is measured in its own units: the detector's
     # gain and offset are for DN frames. α, γ then come from its centroid as from any other.
     irradiance = img.metadata.get("units") == IRRADIANCE_UNIT
-    m = measure(img.data, None if irradiance else inst, method, _expected(img), solve=False)
+    known = None if irradiance else inst
+    flat = frame_flat(bench, known, img.data.shape) if known is not None and bench is not None else None
+    m = measure(img.data, known, method, _expected(img), solve=False, flat=flat)
     if solve and inst is not None and m.centroid is not None and math.isfinite(m.centroid.x):
         shift = bench.pipeline.correct_return_shift  # type: ignore[union-attr]
         m = dataclasses.replace(

@@ -270,6 +270,7 @@ def run_frame(
     ``on_frame`` is handed the draw and the detector's DN frame (uint16, ``img[row, col]``) before
     it is measured (``campaign --save-frames``); ``on_render`` the rendered frame
     (:class:`avubench.scenes.render.RenderedFrame`) and that DN frame, before ``on_frame``."""
+    from avubench.bench.studies.flat import frame_flat
     from avubench.pipeline.measure import known_spot, measure
     from avubench.scenes.detector import detect_frame
     from avubench.scenes.render import render_frame
@@ -286,7 +287,12 @@ def run_frame(
     # they put it, not where the truth does.
     known = bench.instrument(d.readings)
     meas = measure(
-        dn, known, method, known_spot(known), correct_return_shift=bench.pipeline.correct_return_shift
+        dn,
+        known,
+        method,
+        known_spot(known),
+        correct_return_shift=bench.pipeline.correct_return_shift,
+        flat=frame_flat(bench, known, dn.shape),
     )
     row: dict[str, Any] = {
         "instrument": d.instrument, "launch": d.launch, "segment": d.segment, "frame": d.frame,

@@ -624,12 +624,18 @@ def run_replay(
 
     ``simulate``: also run a campaign of the same protocol (no budget) on the bench. Bad input (no
     launch.csv, missing columns, more than ``max_rows`` rows, no good row at all) raises
-    :class:`ValueError`. ``progress`` hears of each row (stage ``"replay"``). ``acceptance_source``:
+    :class:`ValueError`, as does ``pipeline.flat_field = "sensor"`` (the simulator's pattern is not
+    the stand's sensor's). ``progress`` hears of each row (stage ``"replay"``). ``acceptance_source``:
     where the criteria came from (:class:`ReplayResult`)."""
     from avubench.bench.output.machine import machine_description
     from avubench.bench.studies.campaign import run_campaign
 
     src = Path(folder)
+    if bench.pipeline.flat_field != "none":
+        raise ValueError(
+            f"pipeline.flat_field = {bench.pipeline.flat_field!r} is the sensor model's pattern, not the "
+            'stand\'s: replay a launch with pipeline.flat_field = "none"'
+        )
     parsed, _ = read_launch_rows(src, max_rows)
     rp = bench.replay
     raw = RawLayout(

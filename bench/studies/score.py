@@ -34,7 +34,9 @@ renders its first N: "N of M"). For each method, px and arcsec:
   ``gamma_rms_arcsec``: the exact solver's α, γ errors of each frame's centroid;
 - ``crb_rms_px``: the radial RMS over the frames of the Cramér–Rao bound of each frame's true
   noise-free shape (:func:`light_bound`); ``efficiency = crb_rms_px / light_rms_px`` (at most 1 up
-  to sampling error for an unbiased algorithm; NaN where a frame has no bound);
+  to sampling error for an unbiased algorithm; NaN where a frame has no bound) with
+  ``efficiency_ci95`` (``[lo, hi]``: the χ² interval of the light RMS, two error components a
+  frame, :func:`avubench.bench.statistics.sigma_ci95`);
   ``crb_gauss_rms_px``, the Gaussian-equivalent bound of the same frames (:func:`frame_bound`);
 - ``pull_rms``: ``√mean((e/σ)²)`` of the errors against the light's centre over the σ the
   method reports per axis (1: its σ is honest; ``null`` for a method that reports none);
@@ -92,7 +94,7 @@ import numpy as np
 from avubench.bench.output.records import Record
 from avubench.bench.output.result import Result
 from avubench.bench.output.table import Table
-from avubench.bench.statistics import mean_ci95, paired_comparison, pull_rms
+from avubench.bench.statistics import mean_ci95, paired_comparison, pull_rms, sigma_ci95
 from avubench.bench.studies.dataset_reader import Dataset, load_dataset
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.instrument import Instrument
@@ -165,6 +167,7 @@ class MethodScore(Record):
     gamma_rms_arcsec: float
     crb_rms_px: float
     efficiency: float
+    efficiency_ci95: Interval
     crb_gauss_rms_px: float
     pull_rms: float | None
     time_per_frame_s: float | None
@@ -204,6 +207,9 @@ class Scorecard(Result):
     methods: dict[str, MethodScore]
     pairs: tuple[PairScore, ...] = ()
     rows: tuple[dict[str, Any], ...] = ()
+    #: The master flat the built-in methods saw (``"none"``, ``"sensor"``:
+    #: :mod:`avubench.bench.studies.flat`); ``None`` for results files, whose own pipeline is theirs.
+    flat_field: str | None = None
 
     def what(self) -> str:
         """The dataset in words: its name, the suite (version, "N of M" frames) or its frames."""
@@ -223,7 +229,8 @@ class Scorecard(Result):
             for name, s in self.methods.items()
         ]  # fmt: skip
         return Table.of(
-            f"centroids scored on {self.what()}, against each frame's light",
+            f"centroids scored on {self.what()}, against each frame's light"
+            + (", flat-fielded by the sensor's master flat" if self.flat_field == "sensor" else ""),
             ("method", "frames", "failures", "flagged", "light bias x px", "light bias y px", "light RMS px",
              "CRB px", "CRB/RMS", "pull RMS", "method s/frame", "pipeline s/frame"),
             rows,
@@ -449,6 +456,15 @@ def _mean(v: np.ndarray) -> tuple[float, Interval]:
     return m.mean, (m.lo, m.hi)
 
 
+def _efficiency_ci95(bound: float, light: float, dof: int) -> Interval:
+    """The 95 % interval of ``bound / light`` from the RMS's own χ² sampling error (``dof``: two
+    error components a frame; NaN where either is not a positive finite number)."""
+    if not (dof > 0 and light > 0 and math.isfinite(light) and math.isfinite(bound)):
+        return math.nan, math.nan
+    rms = sigma_ci95(light, dof)
+    return bound / rms.hi, bound / rms.lo
+
+
 def _mean_time(rows: list[dict[str, Any]], key: str) -> float | None:
     t = [r[key] for r in rows if math.isfinite(r[key])]
     return float(np.mean(t)) if t else None
@@ -482,6 +498,7 @@ def _method_score(mine: list[dict[str, Any]]) -> MethodScore:
         alpha_rms_arcsec=_rms(alpha), gamma_rms_arcsec=_rms(gamma),
         crb_rms_px=bound,
         efficiency=bound / light if light > 0 else math.nan,
+        efficiency_ci95=_efficiency_ci95(bound, light, 2 * len(ok)),
         crb_gauss_rms_px=_rms(np.hypot(col("crb_gauss_x_px"), col("crb_gauss_y_px"))),
         pull_rms=pull if math.isfinite(pull) else None,
         time_per_frame_s=_mean_time(mine, "method_time_s"),
@@ -530,12 +547,17 @@ def _plan_frames(ds: Dataset) -> int | None:
         return None
 
 
-def scorecard(ds: Dataset, rows: Sequence[dict[str, Any]], label: str | None = None) -> Scorecard:
+def scorecard(
+    ds: Dataset, rows: Sequence[dict[str, Any]], label: str | None = None, flat_field: str | None = None
+) -> Scorecard:
     """The scorecard of per-frame rows (:func:`frame_row`) of one or more methods on ``ds``; ``label``:
-    the dataset's name in it (default its folder)."""
+    the dataset's name in it (default its folder); ``flat_field``: the master flat the methods saw
+    (:attr:`Scorecard.flat_field`)."""
     label = str(ds.root) if label is None else label
     rows = tuple(rows)
-    return Scorecard(label, ds.suite, len(ds), _plan_frames(ds), score_rows(rows), score_pairs(rows), rows)
+    return Scorecard(
+        label, ds.suite, len(ds), _plan_frames(ds), score_rows(rows), score_pairs(rows), rows, flat_field
+    )
 
 
 def solved_errors(ds: Dataset, i: int, xy: tuple[float, float] | None) -> tuple[float, float] | None:

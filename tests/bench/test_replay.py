@@ -437,3 +437,13 @@ def test_a_replay_states_the_result_with_its_uncertainty_from_the_users_side(sav
         1,
     )
     assert json.loads((out / "replay.json").read_text())["result"]["alpha_arcsec"]["U"] < 0.9 * mine.alpha.U
+
+
+def test_a_stand_s_launch_is_not_flat_fielded_with_the_sensor_model_s_pattern(saved, tmp_path, capsys):
+    # The simulator's PRNU pattern is not the stand's sensor's: one line, exit 2, nothing written.
+    src, _ = saved
+    out = tmp_path / "out"
+    assert main(["replay", str(src), "--out", str(out), "--set", "pipeline.flat_field=sensor"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "pipeline.flat_field = 'sensor'" in err and "\n" not in err
+    assert not out.exists()

@@ -67,6 +67,12 @@ def test_a_biased_plug_in_is_scored_with_its_bias_and_its_cost_in_alpha(dataset,
             s["crb_rms_px"] / s["light_rms_px"]
         )
         assert 0 < s["crb_gauss_rms_px"] < 0.01
+        # Its interval: the χ² one of the light RMS over 4 frames (8 dof), √(χ²₀.₀₂₅(8)/8) and
+        # √(χ²₀.₉₇₅(8)/8) times the figure.
+        lo, hi = s["efficiency_ci95"]
+        assert lo == pytest.approx(s["efficiency"] * 0.52198, rel=1e-4) and hi == pytest.approx(
+            s["efficiency"] * 1.48048, rel=1e-4
+        )
     assert card["pairs"] and {(p["a"], p["b"]) for p in card["pairs"]} == {
         ("mle", f"{PLUGINS}:unbiased"),
         ("mle", f"{PLUGINS}:biased"),
@@ -155,7 +161,9 @@ def test_score_and_centroid_eval_write_one_form(dataset, tmp_path, capsys):
     )
     capsys.readouterr()
     again = json.loads((tmp_path / "sc" / "score.json").read_text())
-    assert set(again) == set(card) == {"dataset", "suite", "frames", "plan_frames", "methods", "pairs"}
+    assert set(again) == set(card) == {"dataset", "suite", "frames", "plan_frames", "methods", "pairs",
+                                       "flat_field"}  # fmt: skip
+    assert card["flat_field"] == "none" and again["flat_field"] is None  # a results file's pipeline: its own
     mine, theirs = again["methods"]["mle"], card["methods"]["mle"]
     assert set(mine) == set(theirs)
     for key in ("light_bias_x_px", "light_rms_px", "bias_y_px", "rms_px", "crb_rms_px", "efficiency",
@@ -169,6 +177,33 @@ def test_score_and_centroid_eval_write_one_form(dataset, tmp_path, capsys):
     assert f"centroids scored on {dataset} (4 of 4 frames), against each frame's light" in printed
     assert "against the chief ray, through the exact solver" in printed
     assert not (out / "centroid_eval_dataset.json").exists()
+
+
+def test_centroid_eval_flat_fields_the_frames_with_the_sensor_s_master_flat(dataset, tmp_path, capsys):
+    # The set's sensor has the shipped 1 % PRNU: its master flat moves every frame's MLE, and the
+    # scorecard says which flat the methods saw.
+    cards = {}
+    for choice in ("none", "sensor"):
+        out = tmp_path / choice
+        args = ["centroid-eval", "--dataset", str(dataset), "--methods", "mle", "--flat-field", choice]
+        assert main([*args, "--out", str(out)]) == 0
+        printed = capsys.readouterr().out
+        assert ("flat-fielded by the sensor's master flat" in printed) == (choice == "sensor")
+        cards[choice] = json.loads((out / "score.json").read_text())
+        assert cards[choice]["flat_field"] == choice
+    rows = {c: _frames_csv(tmp_path / c / "score_frames.csv") for c in cards}
+    pairs = zip(rows["none"], rows["sensor"], strict=True)
+    moved = [abs(float(a["x_px"]) - float(b["x_px"])) for a, b in pairs]
+    assert len(moved) == 4 and min(moved) > 1e-5 and max(moved) < 0.05
+    # The set's own bench says none (the default): without --flat-field the frames are read as they are.
+    plain = ["centroid-eval", "--dataset", str(dataset), "--methods", "mle", "--out", str(tmp_path / "d")]
+    assert main(plain) == 0
+    capsys.readouterr()
+
+    def untimed(rows):
+        return [{k: v for k, v in r.items() if not k.endswith("time_s")} for r in rows]
+
+    assert untimed(_frames_csv(tmp_path / "d" / "score_frames.csv")) == untimed(rows["none"])
 
 
 def test_the_frame_bound_is_what_the_maximum_likelihood_fit_reaches(dataset):

@@ -136,3 +136,21 @@ def test_the_mle_is_near_and_never_beyond_the_bound_of_the_default_bench_s_frame
     # The Gaussian-equivalent bound of the same frames lies above it (the spot's sharp edges carry
     # more information than its equivalent Gaussian).
     assert mle.crb_gauss_rms_px > mle.crb_rms_px
+
+
+def test_flat_fielded_the_mle_is_efficient_on_the_default_bench_s_campaign_frames(tmp_path):
+    # Done when, 2: the frames the default bench takes in its campaign (the paper's protocol, at the
+    # design autocollimation attitude, `dataset --sampling campaign`), the sensor as shipped (PRNU on).
+    # The PRNU (1 % of each pixel's gain) is a fixed pattern no bound holds: as read, it biases the
+    # MLE (measured: efficiency 0.71, pull RMS 1.33). With the sensor's master flat
+    # (pipeline.flat_field = sensor) it is gone: measured 0.945, pull RMS 1.00. The efficiency of
+    # 100 frames has a sampling error of about 1/√(4n) = 5 %.
+    n = 100
+    bench = load_bench()
+    run_dataset(bench, tmp_path / "set", plan_frames(bench, n, "campaign"), workers=1)
+    flat = run_dataset_evaluation(tmp_path / "set", ["mle"], flat_field="sensor").methods["mle"]
+    raw = run_dataset_evaluation(tmp_path / "set", ["mle"], flat_field="none").methods["mle"]
+    assert flat.frames == raw.frames == n and flat.failures == raw.failures == 0
+    assert 0.9 <= flat.efficiency <= 1.1, flat
+    assert 0.9 <= flat.pull_rms <= 1.1, flat  # its σ is honest once the pattern is off
+    assert raw.efficiency < flat.efficiency - 0.1, (raw, flat)  # the pattern's bias, as read
