@@ -294,6 +294,7 @@ class SelfcalResult(Result):
             "corrections": unc["corrections"],
             "uncertainty_budget": unc["uncertainty_budget"],
             "systematic_px": unc["systematic_px"],
+            "systematic_missing": unc["systematic_missing"],
             "attitudes": len(self.plan.attitudes),
             "frames": len(self.rows) - self.failed_frames,
             "condition_number": f.info.condition_number,

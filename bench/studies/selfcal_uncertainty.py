@@ -138,16 +138,22 @@ class SelfcalUncertainty:
     budget: tuple[BudgetRow, ...]
     systematic_px: tuple[tuple[float, float], ...]
     corrections: dict[str, float]
+    #: The attitudes (indices into ``systematic_px``) whose noise-free frame gave the method no
+    #: centroid: their systematic is unknown, their frames are not corrected for it, and it is not
+    #: in the budget's RMS.
+    systematic_missing: tuple[int, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
         """``result`` (``{key: {value, u, U, k, dof}}``, the fit corrected; ``null`` where not
-        identifiable), ``corrections`` (added to the fit, by key), ``uncertainty_budget`` and
-        ``systematic_px`` (per attitude, x and y)."""
+        identifiable), ``corrections`` (added to the fit, by key), ``uncertainty_budget``,
+        ``systematic_px`` (per attitude, x and y; ``null`` where unknown) and ``systematic_missing``
+        (those attitudes' indices)."""
         return {
             "result": {PARAMETERS[n].key: (e.to_json() if e else None) for n, e in self.result.items()},
             "corrections": {PARAMETERS[n].key: c for n, c in self.corrections.items()},
             "uncertainty_budget": [r.to_json() for r in self.budget],
-            "systematic_px": [list(v) for v in self.systematic_px],
+            "systematic_px": [[v if math.isfinite(v) else None for v in xy] for xy in self.systematic_px],
+            "systematic_missing": list(self.systematic_missing),
         }
 
     def table(self) -> Table:
@@ -181,7 +187,13 @@ class SelfcalUncertainty:
             note="value: the fit corrected for the centroid's systematic error at each attitude ("
             + ", ".join(f"{PARAMETERS[n].key} {c:+.4g}" for n, c in self.corrections.items())
             + "); u: the frames' noise (the fit's σ), that correction's own size and the bench's "
-            "per-instrument errors, in quadrature (uncertainty budget)",
+            "per-instrument errors, in quadrature (uncertainty budget)"
+            + (
+                f"; NOT corrected at {len(self.systematic_missing)} attitude(s) whose noise-free frame gave "
+                "no centroid (systematic_missing)"
+                if self.systematic_missing
+                else ""
+            ),
         )
 
     def budget_table(self) -> Table:
@@ -263,8 +275,11 @@ def selfcal_uncertainty(
             float(fit.dof),
         )
     ]
-    sys_px = np.nan_to_num(np.asarray(systematic_px, dtype=float))
-    u_sys = float(np.sqrt(np.mean(np.sum(sys_px**2, axis=1)))) if len(sys_px) else 0.0
+    given = np.asarray(systematic_px, dtype=float).reshape(-1, 2)
+    known = np.all(np.isfinite(given), axis=1)
+    missing = tuple(int(i) for i in np.flatnonzero(~known))
+    sys_px = np.where(known[:, None], given, 0.0)  # an unknown systematic: not corrected (flagged)
+    u_sys = float(np.sqrt(np.mean(np.sum(sys_px[known] ** 2, axis=1)))) if known.any() else 0.0
     moved = fit.shift(sys_px[attitude_of_frame])
     rows.append(
         row(
@@ -297,5 +312,5 @@ def selfcal_uncertainty(
         result[n] = expanded(float(x[index[n]] - moved[index[n]]), parts)
     corrections = {n: -float(moved[index[n]]) for n in names}
     return SelfcalUncertainty(
-        result, tuple(rows), tuple((float(a), float(b)) for a, b in sys_px), corrections
+        result, tuple(rows), tuple((float(a), float(b)) for a, b in given), corrections, missing
     )

@@ -79,6 +79,34 @@ def test_selfcal_recovers_the_chosen_truth_through_the_whole_chain(capsys, tmp_p
     assert "Uncertainty budget of the self-calibration" in html
 
 
+def test_an_attitude_whose_noise_free_frame_has_no_centroid_is_flagged_not_zeroed(
+    capsys, tmp_path, monkeypatch
+):
+    # Where the method finds nothing on an attitude's noise-free frame its systematic is unknown: it
+    # is named (systematic_missing, null, the table's note), left out of the budget's RMS, and its
+    # frames are not corrected, rather than taken as a systematic of exactly 0 px.
+    from avubench.bench.studies import selfcal
+
+    real = selfcal.attitude_systematics
+
+    def first_unknown(*args, **kwargs):
+        out = real(*args, **kwargs)
+        out[0] = float("nan")
+        return out
+
+    monkeypatch.setattr(selfcal, "attitude_systematics", first_unknown)
+    argv = ["selfcal", "--out", str(tmp_path / "sc"), "--set", "selfcal.raster_size=2",
+            "--set", "selfcal.frames_per_attitude=1"]  # fmt: skip
+    assert main(argv) == 0
+    assert "NOT corrected at 1 attitude(s) whose noise-free frame gave no centroid" in capsys.readouterr().out
+    rep = json.loads((tmp_path / "sc" / "selfcal.json").read_text())
+    assert rep["systematic_missing"] == [0] and rep["systematic_px"][0] == [None, None]
+    known = [xy for xy in rep["systematic_px"][1:]]
+    u_sys = (sum(x * x + y * y for x, y in known) / len(known)) ** 0.5
+    row = next(r for r in rep["uncertainty_budget"] if r["source"].startswith("centroid systematic"))
+    assert row["u"] == pytest.approx(u_sys, rel=1e-12)
+
+
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
