@@ -457,19 +457,13 @@ class ReplayResult(Result):
             rows.append((f"acceptance criteria: {src['path']}{sets}", src["sha256"]))
         return Table.of("inputs, SHA-256", ("input", "SHA-256"), rows)
 
-    def spot_preview(self, folder: Path, raw: RawLayout | None = None) -> tuple[tuple[str, bytes], ...]:
-        """The first good row's frame under ``folder`` about its analytic spot (where the readings put
-        it), the measured centroid marked (:func:`avubench.bench.output.preview.spot_crop_png`); none
-        where the rows carry no frame or it cannot be read again."""
+    def spot_preview(self, row: dict[str, Any], image: np.ndarray) -> tuple[tuple[str, bytes], ...]:
+        """Row ``row``'s frame, ``image`` (``img[row, col]``, the very pixels measured), about its
+        analytic spot (where the readings put it), the measured centroid marked
+        (:func:`avubench.bench.output.preview.spot_crop_png`)."""
         from avubench.bench.output.preview import spot_crop_png
 
-        row = next((r for r in self.rows if r["frame"]), None)
-        if row is None:
-            return ()
-        try:
-            img = load_image(folder / row["frame"], raw).data.astype(np.float64)
-        except (ImageError, OSError):
-            return ()
+        img = np.asarray(image, dtype=np.float64)
         spots = {"main": (row["expected_x_px"], row["expected_y_px"]), "measured": (row["x_px"], row["y_px"])}
         title = f"DN frame, line {row['line']} of launch.csv"
         pixel = to_arcsec(self.bench.instrument().camera.pixel_angle_rad)
@@ -492,8 +486,10 @@ def measure_row(
     row: LaunchRow,
     method: str | Plugin = "mle",
     raw: RawLayout | None = None,
+    on_image: Any = None,
 ) -> dict[str, Any] | BadRow:
-    """One row measured as a campaign measures its frame (module docstring), or why it cannot be."""
+    """One row measured as a campaign measures its frame (module docstring), or why it cannot be;
+    ``on_image`` (a callable, optional) is handed the frame's pixels as they were measured."""
     from avubench.pipeline.measure import known_spot, measure
     from avubench.pipeline.solve import solve_spot
 
@@ -532,6 +528,8 @@ def measure_row(
                 f"{row.frame}: {img.data.shape[1]}×{img.data.shape[0]} px, the camera is {w}×{h}",
             )
         meas = measure(img.data, known, method, expected, correct_return_shift=shift_off)
+        if on_image is not None:
+            on_image(img.data)
         flags = ",".join(meas.flags)
         if meas.solution is None or meas.centroid is None:
             return bad("no_spot", f"no spot measured (flags: {flags or 'none'})")
@@ -647,9 +645,16 @@ def run_replay(
     )
     step = counter(progress, "replay", len(parsed))
     rows, bad = [], []
+    # The preview's frame: the first good row's (in the rows' order), its pixels as they were
+    # measured, not read from the folder again.
+    shown: tuple[dict[str, Any], Any] | None = None
+    measured: list[Any] = []
     for r in parsed:
-        res = measure_row(bench, src, r, method, raw) if isinstance(r, LaunchRow) else r
+        measured.clear()
+        res = measure_row(bench, src, r, method, raw, measured.append) if isinstance(r, LaunchRow) else r
         (bad if isinstance(res, BadRow) else rows).append(res)
+        if isinstance(res, dict) and measured and (shown is None or _sort_key(res) < _sort_key(shown[0])):
+            shown = (res, measured[0])
         step()
     if not rows:
         why = Counter(b.reason for b in bad).most_common()
@@ -687,4 +692,4 @@ def run_replay(
         results=results,
         method=method if isinstance(method, str) else method.name,
     )
-    return dataclasses.replace(result, previews=result.spot_preview(src, raw))
+    return dataclasses.replace(result, previews=result.spot_preview(*shown) if shown else ())

@@ -8,6 +8,7 @@ import json
 import random
 import shutil
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -447,3 +448,30 @@ def test_a_stand_s_launch_is_not_flat_fielded_with_the_sensor_model_s_pattern(sa
     err = capsys.readouterr().err.strip()
     assert "pipeline.flat_field = 'sensor'" in err and "\n" not in err
     assert not out.exists()
+
+
+def test_each_frame_is_read_once_and_the_preview_shows_the_pixels_measured(saved, tmp_path, monkeypatch):
+    # The spot preview is drawn from the pixels the pipeline measured, not from the folder read
+    # again (where the file may since have changed): every frame is decoded once.
+    from avubench.bench.studies import replay
+
+    stand = tmp_path / "stand"
+    rows = _as_stand(saved, stand)
+    reads = []
+    real = replay.load_image
+
+    def counted(path, *args, **kwargs):
+        reads.append(Path(path).name)
+        return real(path, *args, **kwargs)
+
+    monkeypatch.setattr(replay, "load_image", counted)
+    drawn = []
+    monkeypatch.setattr(
+        replay.ReplayResult, "spot_preview", lambda self, row, image: drawn.append((row, image)) or ()
+    )
+    result = ab.replay(stand, load_bench(stand / "bench.toml", PASS))
+    assert sorted(reads) == sorted(Path(r["frame"]).name for r in rows) and len(set(reads)) == len(reads)
+    ((row, image),) = drawn
+    first = min(result.rows, key=replay._sort_key)
+    assert row is first and image.shape == (128, 128)
+    assert np.array_equal(image, real(stand / first["frame"]).data)
