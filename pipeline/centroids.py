@@ -214,6 +214,28 @@ def _poisson_terms(
     return float((mu - d * np.log(mu)).sum()), J @ w, hess, (J / mu) @ J.T
 
 
+#: A likelihood's rounding, relative: its sum over a cutout's pixels carries about this many ulps.
+_ROUNDING = 64 * np.finfo(np.float64).eps
+
+
+def _log_background_terms(
+    x: NDArray[np.float64], y: NDArray[np.float64], d: NDArray[np.float64], r2: float, q: NDArray[np.float64]
+) -> tuple[float, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`_poisson_terms` with the background in log: ``q`` = (x0, y0, σ, N, u), the background
+    ``b = e^u − r2`` (so ``b + r2``, the shifted model's floor, stays positive). The chain rule with
+    ``s = e^u``: ``∂/∂u = s ∂/∂b``, ``∂²/∂u² = s² ∂²/∂b² + s ∂/∂b``. Where a frame has neither noise
+    nor background, the floor ``b + r2`` starts near 0 and the likelihood is a log barrier in it:
+    Newton's steps in ``b`` only double it, one step each; in ``u`` they go straight to its optimum."""
+    s = math.exp(float(q[4]))
+    p = q.copy()
+    p[4] = s - r2
+    f, g, h, info = _poisson_terms(x, y, d, r2, p)
+    scale = np.array([1.0, 1.0, 1.0, 1.0, s])
+    hess = h * np.outer(scale, scale)
+    hess[4, 4] += s * g[4]
+    return f, g * scale, hess, info * np.outer(scale, scale)
+
+
 def _newton(
     x: NDArray[np.float64],
     y: NDArray[np.float64],
@@ -223,9 +245,13 @@ def _newton(
     lo: NDArray[np.float64],
     hi: NDArray[np.float64],
     max_iter: int = 200,
+    terms: Callable[..., tuple[float, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]] = (
+        _poisson_terms
+    ),
 ) -> tuple[NDArray[np.float64], bool]:
-    """Minimise :func:`_poisson_terms`'s likelihood from ``p`` inside the box ``[lo, hi]``: the fitted
-    parameters and whether they converged.
+    """Minimise ``terms``' likelihood (:func:`_poisson_terms`, or another parametrisation of it with
+    the same first four parameters) from ``p`` inside the box ``[lo, hi]``: the fitted parameters and
+    whether they converged.
 
     Levenberg–Marquardt on Newton's step: each step solves ``(H + λ·diag F) δ = −∇`` (``H`` the
     Hessian, ``F`` the Fisher information) on the parameters that are free (one on its bound whose
@@ -233,11 +259,13 @@ def _newton(
     ½ px) and σ and N at most by half, and is clipped to the box. A step that lowers the likelihood
     is taken and λ falls tenfold; one that does not (or that climbs) is refused and λ rises tenfold.
     Converged when the gradient, measured by the Fisher information (``∇·F⁻¹·∇``), is below 1e-10
-    (every parameter within about 1e-5 of its own σ of the maximum), and when no step lowers the
+    (every parameter within about 1e-5 of its own σ of the maximum) or below the likelihood's own
+    rounding (:data:`_ROUNDING` of it: a bright spot's likelihood, millions, is not resolved to
+    1e-10), each followed by one undamped Newton step; and when no step lowers the
     likelihood any more, even at λ = 1e16 (its rounding reached: a spot much narrower than a
     pixel, whose position inside the pixel the likelihood barely sees, ends so); not converged
     after ``max_iter`` steps."""
-    f, grad, hess, info = _poisson_terms(x, y, d, r2, p)
+    f, grad, hess, info = terms(x, y, d, r2, p)
     lam = 1e-3
     for _ in range(max_iter):
         free = ~(((p <= lo) & (grad > 0.0)) | ((p >= hi) & (grad < 0.0)))
@@ -247,13 +275,15 @@ def _newton(
             measure = float(gf @ np.linalg.solve(info[sub], gf))
         except np.linalg.LinAlgError:
             measure = math.inf
-        if measure < 1e-10:
+        # Converged below 1e-10, or where a Newton step would lower the likelihood by less than its
+        # own rounding (``measure`` is twice that decrease): no step could be told better any more.
+        if measure < max(1e-10, _ROUNDING * abs(f)):
             # One more undamped step (Newton's convergence is quadratic): the maximum to rounding.
             step = np.linalg.solve(hess[sub], -gf) if np.all(np.linalg.eigvalsh(hess[sub]) > 0) else 0.0
             trial = p.copy()
             trial[free] += step
             trial = np.clip(trial, lo, hi)
-            return (trial if _poisson_terms(x, y, d, r2, trial)[0] <= f else p), True
+            return (trial if terms(x, y, d, r2, trial)[0] <= f else p), True
         while True:
             try:
                 step = np.linalg.solve(hess[sub] + lam * np.diag(np.diag(info[sub])), -gf)
@@ -266,7 +296,7 @@ def _newton(
                 trial = np.clip(
                     p + delta * min(1.0, float(np.min(limit / np.maximum(np.abs(delta), 1e-300)))), lo, hi
                 )
-                f_t, grad_t, hess_t, info_t = _poisson_terms(x, y, d, r2, trial)
+                f_t, grad_t, hess_t, info_t = terms(x, y, d, r2, trial)
                 if f_t < f:
                     p, f, grad, hess, info = trial, f_t, grad_t, hess_t, info_t
                     lam = max(lam / 10.0, 1e-12)
@@ -288,9 +318,15 @@ def mle(c: Cutout) -> Centroid:
     p0 = _start(c)
     p0[4] = 0.0  # the fitted background is what is left after subtracting c.background
     lo, hi = _bounds(c)
-    lo[4], hi[4] = -r2 + 1e-9, np.inf
+    # The background in log (:func:`_log_background_terms`): its floor b + r2 at least 1e-9, and
+    # below the cutout's whole signal (no pixel's background can exceed it).
+    lo[4], hi[4] = math.log(1e-9), math.log(max(float(d.sum()), 1.0) + 1e-9)
     lo_a, hi_a = np.array(lo), np.array(hi)
-    p, converged = _newton(x, y, d, r2, np.clip(p0, lo_a, hi_a), lo_a, hi_a)
+    q0 = p0.copy()
+    q0[4] = math.log(max(p0[4] + r2, 1e-9))
+    q, converged = _newton(x, y, d, r2, np.clip(q0, lo_a, hi_a), lo_a, hi_a, terms=_log_background_terms)
+    p = q.copy()
+    p[4] = math.exp(float(q[4])) - r2
     flags = () if converged else ("no_convergence",)
     sx, sy = _fisher_sigmas(c, p)  # the variance model ignores c.background: p is above it
     return Centroid(
