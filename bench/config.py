@@ -58,6 +58,7 @@ from avubench.bench.sections import (
     PHYSICAL_SECTIONS,
     SMALL_ARCSEC,
     SWITCHED,
+    THIN,
     CameraSection,
     Effects,
     Gimbal,
@@ -68,6 +69,7 @@ from avubench.bench.sections import (
     Sensor,
     SensorModels,
     Source,
+    objective_lens,
 )
 
 __all__ = [
@@ -125,11 +127,16 @@ def shipped_benches() -> dict[str, Path]:
 
 def bench_path(path: str | Path) -> Path:
     """``path`` as a file: itself where it exists (or names a folder, a path, a ``.toml`` file), else
-    the shipped bench of that name (:func:`shipped_benches`)."""
+    the shipped bench of that name (:func:`shipped_benches`), or of that file name under
+    ``benches/`` (``benches/star-camera-real-objective.toml``, as the shipped benches' comments and
+    the docs write them)."""
     p = Path(path)
     shipped = shipped_benches()
     if not p.exists() and p.name == str(path) and str(path) in shipped:
         return shipped[str(path)]
+    under_benches = p.suffix == ".toml" and p.parent == Path(SHIPPED_BENCHES.name)
+    if not p.exists() and under_benches and p.stem in shipped:
+        return shipped[p.stem]
     return p
 
 
@@ -160,6 +167,20 @@ HEADER = """\
 #: Where a value came from (:meth:`Bench.origin_of`): the declaration, a bench file, a ``--set``
 #: override, a typed value (``set=`` / :meth:`Bench.with_values`).
 FROM_DEFAULT, FROM_FILE, FROM_OVERRIDE, FROM_SET = "default", "file", "--set", "set"
+#: Where a key derived from another came from: ``camera.focal_length_mm`` from a lens (:data:`DERIVED`).
+FROM_DERIVED = "derived from camera.objective"
+#: The keys a lens prescription (``camera.objective``) gives, and how, from its paraxial figures
+#: at ``source.wavelength_nm`` (metres → the keys' mm): a bench may not set them beside it.
+DERIVED: dict[str, str] = {
+    "camera.focal_length_mm": "efl_m",
+    "camera.entrance_pupil_mm": "entrance_pupil_diameter_m",
+}
+#: Keys a lens prescription does not combine with, and the value they must keep: its own distortion
+#: is traced (no OpenCV polynomial on top), and the housing's glow is modelled for the thin lens only.
+NOT_WITH_LENS: dict[str, Any] = {
+    **{f"camera.distortion_{k}": 0.0 for k in ("k1", "k2", "p1", "p2", "k3")},
+    "effects.stray_light": False,
+}
 
 
 @dataclass(frozen=True)
@@ -192,19 +213,30 @@ class Bench(InstrumentSections):
     # --- serialisation ---------------------------------------------------------------
     def to_dict(self) -> dict[str, dict[str, Any]]:
         """Section → key → value, in the keys' units (a valid bench file's content; lists as lists,
-        as JSON and TOML read them back); an absent optional key is left out."""
+        as JSON and TOML read them back); an absent optional key, and a key derived from another
+        (:data:`DERIVED`: a lens's focal length), are left out."""
         return {
             name: {k: list(v) if isinstance(v, tuple) else v for k, v in table.items() if v is not None}
-            for name, table in _data(self).items()
+            for name, table in self._stated().items()
         }
 
     def to_toml(self) -> str:
-        """The resolved bench as a TOML file that :func:`load_bench` reads back unchanged."""
+        """The resolved bench as a TOML file that :func:`load_bench` reads back unchanged (the keys
+        derived from another left out, as absent keys are: loading derives them again)."""
         lines = [f"# avubench resolved bench (from {self.origin})"]
-        data = _data(self)
+        data = self._stated()
         for name, cls in SECTIONS.items():
             lines += ["", *section_toml(name, cls, data[name], notes=False)]
         return "\n".join(lines) + "\n"
+
+    def _stated(self) -> dict[str, dict[str, Any]]:
+        """:func:`_data`, the keys derived from another (:data:`DERIVED`) as ``None`` (left out)."""
+        data = _data(self)
+        for key in DERIVED:
+            if self.provenance.get(key) == FROM_DERIVED:
+                section, name = key.split(".")
+                data[section][name] = None
+        return data
 
     def resolved_dict(self) -> dict[str, dict[str, Any]]:
         """Section → key → :meth:`resolved` value (``None`` where a key is absent and takes no
@@ -308,8 +340,49 @@ def _defaults() -> dict[str, dict[str, Any]]:
 def _from_dict(
     data: dict[str, dict[str, Any]], origin: str, provenance: Mapping[str, str] | None = None
 ) -> Bench:
+    provenance = dict(provenance or {})
+    _derive(data, provenance)
     sections = {name: build_section(name, cls, data[name]) for name, cls in SECTIONS.items()}
-    return Bench(**sections, origin=origin, provenance=dict(provenance or {}))
+    return Bench(**sections, origin=origin, provenance=provenance)
+
+
+def _derive(data: dict[str, dict[str, Any]], provenance: dict[str, str]) -> None:
+    """The :data:`DERIVED` keys written into ``data`` from ``camera.objective``'s lens (marked
+    :data:`FROM_DERIVED` in ``provenance``), or given back their defaults for the thin lens; a
+    derived key set beside a lens (a file, ``--set``, ``set=``) or a :data:`NOT_WITH_LENS` key off
+    its value raises :class:`BenchError`."""
+    objective = check_value("camera.objective", str, _SPECS["camera.objective"], data["camera"]["objective"])
+    if objective == THIN:
+        for key in DERIVED:
+            if provenance.get(key) == FROM_DERIVED:
+                section, name = key.split(".")
+                data[section][name] = section_defaults(SECTIONS[section])[name]
+                del provenance[key]
+        return
+    for key in DERIVED:
+        if provenance.get(key, FROM_DERIVED) not in (FROM_DERIVED, FROM_DEFAULT):
+            section, name = key.split(".")
+            raise BenchError(
+                f"{key} = {data[section][name]!r} is derived from camera.objective = {objective!r}: "
+                f'leave it out (or set camera.objective = "{THIN}")'
+            )
+    for key, value in NOT_WITH_LENS.items():
+        section, name = key.split(".")
+        if data[section][name] != value:
+            raise BenchError(
+                f"{key} = {toml_value(data[section][name])} does not combine with camera.objective = "
+                f"{objective!r}: a prescription's distortion is traced, and the housing's glow is the thin "
+                f"lens's only (set it to {toml_value(value)})"
+            )
+    from avubench.optics.lens.paraxial import paraxial_figures
+
+    wavelength = check_value("source.wavelength_nm", float, _SPECS["source.wavelength_nm"],
+                             data["source"]["wavelength_nm"])  # fmt: skip
+    figures = paraxial_figures(objective_lens(objective), wavelength)
+    for key, figure in DERIVED.items():
+        section, name = key.split(".")
+        data[section][name] = getattr(figures, figure) * 1e3
+        provenance[key] = FROM_DERIVED
 
 
 def default_toml() -> str:

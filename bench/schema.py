@@ -68,6 +68,8 @@ class Spec:
     whose value it takes then, else ``absent`` says in words what absence means. ``old_absent``: how
     files written before the key was optional spelled its absence, one of :data:`OLD_ABSENT`
     (``"negative"``: −1 ≤ value < 0, ``"zero"``: 0, ``"empty"``: ``""``), read as absent.
+    ``described``: the allowed values in words, for a text key whose value is checked where it is
+    read (``camera.objective``: ``"thin"`` or a lens).
     """
 
     unit: str
@@ -82,6 +84,7 @@ class Spec:
     inherits: str = ""
     absent: str = ""
     old_absent: str = ""
+    described: str = ""
 
     def __post_init__(self) -> None:
         if self.old_absent not in OLD_ABSENT:
@@ -95,7 +98,9 @@ class Spec:
 
     def values(self) -> str:
         """The allowed values in words, absence aside."""
-        if self.choices:
+        if self.described:
+            text = self.described
+        elif self.choices:
             text = "one of " + ", ".join(repr(c) for c in self.choices)
         elif self.unit == "bool":
             text = "true or false"

@@ -10,9 +10,11 @@ into :class:`~avubench.optics.instrument.Instrument` (radians, metres) and
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
+from pathlib import Path
 
-from avubench.bench.schema import param
+from avubench.bench.schema import BenchError, param
 from avubench.optics.camera import Camera
 from avubench.optics.geometry import Geometry, GimbalAngles, design_attitude
 from avubench.optics.instrument import (
@@ -24,6 +26,7 @@ from avubench.optics.instrument import (
     SensorSpec,
     SourceSpec,
 )
+from avubench.optics.lens.prescription import Prescription, load_lens
 from avubench.optics.reticle import Reticle
 from avubench.optics.units import ARCSEC, DEG, MM, NM, NW, UM
 from avubench.scenes.settings import RenderSettings
@@ -33,6 +36,7 @@ __all__ = [
     "PHYSICAL_SECTIONS",
     "SMALL_ARCSEC",
     "SWITCHED",
+    "THIN",
     "CameraSection",
     "Effects",
     "Gimbal",
@@ -43,11 +47,30 @@ __all__ = [
     "Sensor",
     "SensorModels",
     "Source",
+    "objective_lens",
 ]
 
 ANGLE_DEG = {"lo": -360.0, "hi": 360.0}
+#: ``camera.objective``'s value for the ideal thin lens.
+THIN = "thin"
 SMALL_ARCSEC = {"lo": -36000.0, "hi": 36000.0}  # ±10°: the small deviations of this method
 SEED = {"lo": 0, "hi": (1 << 31) - 1}
+
+
+def objective_lens(name: str) -> Prescription:
+    """The prescription ``camera.objective`` names (a lens file's path or a shipped lens's name), read
+    once per file and modification time; :class:`BenchError` in one line where it cannot be read."""
+    path = Path(name)
+    stamp = path.stat().st_mtime_ns if path.is_file() else None
+    return _objective_lens(name, stamp)
+
+
+@functools.lru_cache(maxsize=16)
+def _objective_lens(name: str, stamp: int | None) -> Prescription:
+    try:
+        return load_lens(name)
+    except ValueError as e:
+        raise BenchError(f"camera.objective = {name!r}: {e}") from None
 
 
 @dataclass(frozen=True)
@@ -164,6 +187,16 @@ class Gimbal:
 class CameraSection:
     """Objective and CCD of the ПО."""
 
+    objective: str = param(
+        "thin", "text",
+        "the objective: an ideal thin lens, or a lens prescription traced surface by surface",
+        described='"thin", a lens file (.toml or Zemax .zmx) or a shipped lens\'s name (avubench lens list)',
+        note='"thin": an ideal thin lens of focal_length_mm and entrance_pupil_mm. A lens file\'s path or a '
+        "shipped lens's name (`avubench lens list`): that prescription, traced surface by surface; "
+        "focal_length_mm and entrance_pupil_mm are then its EFL and entrance pupil at "
+        "source.wavelength_nm (derived: leave them out), the CCD at its back focal distance plus "
+        "defocus_um (docs/LENS.md).",
+    )  # fmt: skip
     focal_length_mm: float = param(
         50.0, "mm", "objective focal length f", 0.0, 1e4, lo_open=True,
         note="1024 × 1024 frame-transfer CCD with 13 µm pixels behind a 50 mm f/2 objective: 53.6″ per "
@@ -199,6 +232,10 @@ class CameraSection:
     distortion_p1: float = param(0.0, "1", "OpenCV tangential p1, dimensionless", -1.0, 1.0)
     distortion_p2: float = param(0.0, "1", "OpenCV tangential p2, dimensionless", -1.0, 1.0)
     distortion_k3: float = param(0.0, "1", "OpenCV radial k3, dimensionless", -10.0, 10.0)
+
+    def prescription(self) -> Prescription | None:
+        """The objective's prescription (:func:`objective_lens`), or None for the thin lens."""
+        return None if self.objective == THIN else objective_lens(self.objective)
 
     def model(self, defocus: bool) -> Camera:
         """The camera geometry in SI units; ``defocus``: whether ``defocus_um`` applies (effects.defocus)."""
@@ -577,6 +614,7 @@ class InstrumentSections:
             design_gimbal=design,
             camera=self.camera_model(),
             entrance_pupil_m=c.entrance_pupil_mm * MM,
+            objective=c.prescription(),
             source=SourceSpec(
                 self.reticle(),
                 self.wavelength_m,

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 from avubench.optics.camera import Camera
 from avubench.optics.geometry import Geometry, GimbalAngles
+from avubench.optics.lens.prescription import Prescription
 from avubench.optics.reticle import Reticle
 
 __all__ = [
@@ -179,7 +180,10 @@ class Instrument:
     """The whole bench in SI: chain angles (truth included), readings, camera, source, mirror, sensor.
 
     ``gimbal`` holds the angle-sensor readings the bench uses (rad); ``design_gimbal`` the design
-    autocollimation attitude (rad). ``entrance_pupil_m`` is the pupil's diameter.
+    autocollimation attitude (rad). ``entrance_pupil_m`` is the pupil's diameter. ``objective``:
+    the objective's prescription (:class:`~avubench.optics.lens.prescription.Prescription`, traced
+    surface by surface; :attr:`camera` then holds its EFL, and its CCD sits at the back focal
+    distance plus :attr:`Camera.defocus_m`), or None for the ideal thin lens.
     """
 
     geometry: Geometry
@@ -192,6 +196,7 @@ class Instrument:
     housing: Housing
     effects: OpticalEffects
     sensor: SensorSpec
+    objective: Prescription | None = None
 
     @property
     def pupil_radius_m(self) -> float:

@@ -29,10 +29,12 @@ def run(args: argparse.Namespace) -> int:
     if args.bench_command == "list":
         from avubench.bench.config import DEFAULT_BENCH, shipped_benches
 
-        for name, path in {"default": DEFAULT_BENCH, **shipped_benches()}.items():
+        benches = {"default": DEFAULT_BENCH, **shipped_benches()}
+        width = max(20, *(len(name) for name in benches))
+        for name, path in benches.items():
             first = next((line[1:].strip() for line in path.read_text(encoding="utf-8").splitlines()
                           if line.startswith("#")), "")  # fmt: skip
-            print(f"{name:20s} {first}")
+            print(f"{name:{width}s} {first}")
         return 0
     bench = load(args)
     if args.toml:

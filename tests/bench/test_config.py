@@ -115,7 +115,10 @@ BAD_OVERRIDES = [
         "gimbal.attitude=sideways",
         r"gimbal\.attitude = 'sideways' is not allowed; allowed: one of 'design', 'absolute'",
     ),
-    ("camera.focal_mm=50", r"unknown key 'camera\.focal_mm'; keys of \[camera\]: focal_length_mm, "),
+    (
+        "camera.focal_mm=50",
+        r"unknown key 'camera\.focal_mm'; keys of \[camera\]: objective, focal_length_mm, ",
+    ),
     (
         "lens.focal_length_mm=50",
         r"unknown section \[lens\]; sections: mounting, mirror, gimbal, camera, source",

@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 
 from avubench.bench.config import SECTIONS, load_bench
 from avubench.bench.schema import Key, format_override, keys_of, parse_override
+from avubench.bench.sections import THIN
 
 
 def _number(k: Key) -> st.SearchStrategy[Any]:
@@ -24,10 +25,17 @@ def _number(k: Key) -> st.SearchStrategy[Any]:
     return st.floats(s.lo, s.hi, exclude_min=s.lo_open, exclude_max=s.hi_open, allow_nan=False)
 
 
+#: Text keys whose values are checked where they are read, and their valid values: the objective
+#: is the thin lens here (a lens derives keys drawn beside it; tests/bench/test_objective.py).
+CHECKED_TEXT = {"objective": st.just(THIN)}
+
+
 def values_of(k: Key) -> st.SearchStrategy[Any]:
     """Random valid values of key ``k``, from its spec (an optional key: absent too)."""
     s = k.spec
-    if k.type == tuple[str, ...]:
+    if k.name in CHECKED_TEXT:
+        value = CHECKED_TEXT[k.name]
+    elif k.type == tuple[str, ...]:
         value = st.lists(st.sampled_from(s.choices), min_size=1, unique=True).map(tuple)
     elif s.choices:
         value = st.sampled_from(s.choices)
