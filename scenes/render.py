@@ -46,6 +46,7 @@ from avubench.scenes.lit import lit_pupil, vignetting_shift_px
 from avubench.scenes.materials import conductor_ior, normal_reflectance
 from avubench.scenes.memory import check_memory
 from avubench.scenes.mirror import mirror_shapes
+from avubench.scenes.objective import LensCCD, LensReticle, lens_blur_px, objective_of
 from avubench.scenes.settings import RenderSettings
 from avubench.scenes.source import CollimatedSource, HousingGlow
 from avubench.scenes.tracer import trace
@@ -59,6 +60,7 @@ __all__ = [
     "predicted_spots",
     "render_frame",
     "render_memory_bytes",
+    "reticle_source",
     "trace_image",
 ]
 
@@ -319,7 +321,7 @@ def _trace_wavefronts(
     scene: Any,
     lay: Layout,
     source: Any,
-    ccd: ThinLensCCD,
+    ccd: ThinLensCCD | LensCCD,
     sampler: Any,
     corners: Corners,
     spp: int,
@@ -354,7 +356,7 @@ def _trace_scalar(
     scene: Any,
     lay: Layout,
     source: Any,
-    ccd: ThinLensCCD,
+    ccd: ThinLensCCD | LensCCD,
     sampler: Any,
     corners: Corners,
     spp: int,
@@ -475,7 +477,10 @@ def trace_image(
         {"type": r.sampler, "sample_count": sampler_spp(r.sampler, max(1, spp // (k * k)))}
     )
     n = sampler.sample_count()
-    ccd = ThinLensCCD(cam, lay.pupil_radius_m)
+    if inst.objective is None:
+        ccd: ThinLensCCD | LensCCD = ThinLensCCD(cam, lay.pupil_radius_m)
+    else:
+        ccd = LensCCD.of(cam, objective_of(inst))
     traced = None if whole_roi else spots
     corners = RasterCorners(roi, k) if traced is None else footprint_corners(roi, traced, radius_px, k)
     bounces = r.max_bounces if whole_roi or lay.front is not None else min(r.max_bounces, 1)
@@ -573,6 +578,13 @@ def clipped_far_field(
     return far_field(mask, unit_px), lost
 
 
+def reticle_source(inst: Instrument, lay: Layout) -> CollimatedSource | LensReticle:
+    """The reticle as the render sees it: at infinity behind the thin lens
+    (:class:`~avubench.scenes.source.CollimatedSource`), or behind the prescription, traced through it
+    (:class:`~avubench.scenes.objective.LensReticle`)."""
+    return CollimatedSource.of(inst, lay) if inst.objective is None else LensReticle.of(inst, lay)
+
+
 def render_memory_bytes(
     inst: Instrument,
     settings: RenderSettings,
@@ -641,11 +653,14 @@ def render_frame(
     import drjit as dr
 
     lay = layout(inst, g)
-    source = CollimatedSource.of(inst, lay)
-    if inst.effects.stray_light and inst.effects.vignetting:
+    source = reticle_source(inst, lay)
+    if inst.effects.stray_light and inst.effects.vignetting and inst.objective is None:
         source = dataclasses.replace(source, housing=housing_glow(inst, lay))
     spots = predicted_spots(inst, lay, g)
     radius = spot_radius_px(inst, lay, source)
+    # The prescription's blur and distortion about the thin lens's image, on both passes.
+    blur = 0.0 if inst.objective is None else lens_blur_px(inst, spots)
+    radius += blur
     # Where the light lands: a conjugate reticle's sharp return lies k·h off the chief ray.
     centres = spots
     if inst.source.reticle_plane == "ccd_conjugate":
@@ -668,7 +683,7 @@ def render_frame(
     # The housing's glow lands far from the spots: with stray light, or a full frame, every
     # pixel of the ROI is traced.
     reach = None if full or unit.housing is not None else centres
-    tight = spot_radius_px(inst, lay, source, centres)
+    tight = spot_radius_px(inst, lay, source, centres) + blur
     pupil, lost = clipped_far_field(inst, r, lay)
     frame, spp, roi = trace_image(mi, dr, inst, r, scene, lay, unit, roi, spp, seed, reach, tight, pupil)
     frame *= np.float32(peak * inst.source.return_transmission)
