@@ -146,7 +146,7 @@ class LensReticle:
         """Radiance (W m⁻² sr⁻¹) seen by reverse rays leaving the scene from ``o_PO`` along unit ``d_PO``.
 
         ПО frame, metres (``.x .y .z`` arrays; ``xp``: :mod:`optics.arrays`, or the drjit module). A
-        ray heading into the ПO (``d_z < 0``) is traced in through the prescription to the reticle's
+        ray heading into the ПО (``d_z < 0``) is traced in through the prescription to the reticle's
         plane; it sees the reticle's radiance there times its Fresnel throughput, 0 where stopped.
         """
         ob = self.objective
