@@ -34,6 +34,7 @@ from avubench.bench.cli import (
     compare,
     dataset,
     demo,
+    field_map,
     fit_table,
     history,
     lens,
@@ -59,7 +60,7 @@ __all__ = ["COMMANDS", "main"]
 #: The commands, in the order ``avubench --help`` lists them.
 COMMANDS: tuple[ModuleType, ...] = (
     bench_show, predict, solve, centroid, dataset, campaign, replay, history, budget, compare,
-    fit_table, selfcal, centroid_eval, score, method_error, render, lens, demo,
+    fit_table, selfcal, centroid_eval, score, method_error, render, lens, field_map, demo,
 )  # fmt: skip
 _BY_NAME = {c.NAME: c for c in COMMANDS}
 
