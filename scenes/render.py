@@ -4,7 +4,10 @@
 :mod:`scenes.mirror`), traces ``spp`` reverse rays per pixel from the CCD through the thin
 lens (:mod:`scenes.ccd`) to the source at infinity (:mod:`scenes.source`,
 :mod:`scenes.tracer`), and bins them per pixel: a box filter, each pixel the mean irradiance
-over its own area, in W m⁻². Pixel positions follow METHOD.md §7.
+over its own area, in W m⁻². Pixel positions follow METHOD.md §7. Where the instrument names a
+prescription (``inst.objective``), both passes go through every surface of it instead
+(:mod:`scenes.objective`: :class:`~avubench.scenes.objective.LensCCD` and
+:class:`~avubench.scenes.objective.LensReticle`), and the ROI is widened by its blur.
 
 By default only a region of interest around the analytic spot (and the ghost, when there is
 one) is traced; outside it the returned beam cannot land, and the frame holds zeros. With
@@ -610,7 +613,10 @@ def render_memory_bytes(
     n = sampler_spp(settings.sampler, max(1, spp // (k * k))) * k * k  # per CCD pixel
     lay = layout(inst, g)
     radius = spot_radius_px(inst, lay, CollimatedSource.of(inst, lay))
-    spots = len(predicted_spots(inst, lay, g))
+    predicted = predicted_spots(inst, lay, g)
+    if inst.objective is not None:  # the prescription's spot, wider than the thin lens's
+        radius += lens_blur_px(inst, predicted)
+    spots = len(predicted)
     traced_px = px if full else min(px, spots * math.ceil(2 * (radius + settings.roi_margin_px) + 1) ** 2)
     glow = inst.effects.stray_light and inst.effects.vignetting
     lit_px = traced_px if glow else min(traced_px, spots * math.pi * (radius + 1.0) ** 2)

@@ -63,6 +63,7 @@ def test_a_result_kind_is_its_commands_name():
         centroid_eval,
         compare,
         demo,
+        field_map,
         fit_table,
         history,
         lens_show,
@@ -76,7 +77,7 @@ def test_a_result_kind_is_its_commands_name():
         budget.BudgetResult, campaign_study.CampaignResult, lens_show.LensReport,
         centroid_eval.SweepEvaluation, compare.CompareResult, demo.DemoResult, fit_table.FitResult,
         history.HistoryResult, render_job.RenderResult, replay.ReplayResult, score.Scorecard,
-        selfcal.SelfcalResult,
+        selfcal.SelfcalResult, field_map.FieldMapReport,
     }  # fmt: skip
     names = {c.NAME for c in COMMANDS}
     assert {k.kind for k in kinds} <= names  # what main checks up front is what save writes
