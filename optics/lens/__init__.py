@@ -10,12 +10,26 @@
 - :mod:`.drawing`: the lens's profile with a few rays (a matplotlib figure).
 """
 
-from avubench.optics.lens.paraxial import ParaxialFigures, paraxial_figures
-from avubench.optics.lens.prescription import Prescription, Surface, load_lens, parse_lens, shipped_lenses
-from avubench.optics.lens.spot import Spot, spot
-from avubench.optics.lens.trace import Rays, trace
-from avubench.optics.lens.wavefront import Wavefront, wavefront
-from avubench.optics.lens.zemax import read_zmx
+import importlib
+from typing import Any
+
+#: Where each public name lives: imported when first asked for (PEP 562), so that loading a bench
+#: (which needs :mod:`.prescription` alone) does not import the tracer, the spots and the importer.
+#: The functions ``trace``, ``spot`` and ``wavefront`` share their modules' names: take them from
+#: their modules (``from avubench.optics.lens.trace import trace``).
+_HOMES = {
+    "ParaxialFigures": "paraxial", "paraxial_figures": "paraxial",
+    "Prescription": "prescription", "Surface": "prescription", "load_lens": "prescription",
+    "parse_lens": "prescription", "shipped_lenses": "prescription",
+    "Spot": "spot", "Rays": "trace", "Wavefront": "wavefront", "read_zmx": "zemax",
+}  # fmt: skip
+
+
+def __getattr__(name: str) -> Any:
+    if name in _HOMES:
+        return getattr(importlib.import_module(f"{__name__}.{_HOMES[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "ParaxialFigures",
@@ -29,7 +43,4 @@ __all__ = [
     "parse_lens",
     "read_zmx",
     "shipped_lenses",
-    "spot",
-    "trace",
-    "wavefront",
 ]
