@@ -172,16 +172,16 @@ def main() -> int:
     print()
     clipped_pupil(args.plot)
     print()
-    print("reticle plane, 3000″ off, δ = 200 µm: centroid − chief-ray spot (px), vignetting on / off")
+    print("reticle plane, 3000″ off, δ = 200 µm, 199² samples a pixel: centroid − chief-ray spot (px)")
+    print("against the analytic shift (scenes.lit.vignetting_shift_px), vignetting on / off")
     for plane in ("focal", "ccd_conjugate"):
-        off, inst = offsets(plane)
-        shift = np.array(vignetting_shift_px(inst, at_ccd=True))
-        bias = off[True] - off[False]
-        print(
-            f"  {plane:>13}: on ({off[True][0]:+.4f}, {off[True][1]:+.4f})  off ({off[False][0]:+.4f}, "
-            f"{off[False][1]:+.4f})  clipping bias |on − off| {np.hypot(*bias):.4f}  analytic shift "
-            f"({shift[0]:+.4f}, {shift[1]:+.4f})"
-        )
+        off, inst = offsets(plane, "render.spp=39601")
+        row = []
+        for vig in (True, False):
+            got, want = off[vig], np.array(vignetting_shift_px(inst[vig]))
+            rel = np.hypot(*(got - want)) / np.hypot(*want)
+            row.append(f"({got[0]:+.4f}, {got[1]:+.4f}) vs ({want[0]:+.4f}, {want[1]:+.4f}) ({rel:.2%})")
+        print(f"  {plane:>13}: on {row[0]}  off {row[1]}")
     return 0
 
 

@@ -5,7 +5,8 @@ Run: ``.venv/bin/python benchmarks/render_validation.py``
 On a 160 × 160 CCD of the default objective, at 67² samples per pixel (the tests' settings):
 the position grid (75 frames: 5 × 5 mirror tilts over the field at 3 defocus values), the
 default pinhole at the 3 defocus values, the flux lost to vignetting against the beam's
-geometric overlap, and the coatings' reflectance against Fresnel's equations.
+geometric overlap, the flux against the source's power times that overlap (energy conservation,
+on the default CCD), and the coatings' reflectance against Fresnel's equations.
 """
 
 from __future__ import annotations
@@ -59,6 +60,25 @@ def main() -> int:
     ]:
         b = bench("effects.reflectance=false", *ov)
         got, want = flux(b) / unclipped, geometric_fraction(b.instrument())
+        print(f"  {label:<46} {got:.4f} vs {want:.4f} ({(got / want - 1) * 100:+.2f} %)")
+    print("\nenergy: rendered flux / source power against the geometric overlap (default 1024² CCD,")
+    print("Gaussian reticle, 199² samples a pixel: the flux's render noise 0.02 %)")
+    for label, ov in [
+        ("3000″ on ψ: the spot 110 px off axis", ["gimbal.offset_psi_arcsec=3000"]),
+        ("3000″ on φ", ["gimbal.offset_phi_arcsec=3000"]),
+    ]:
+        b = load_bench(
+            overrides=[
+                SMALL[-1],
+                "effects.reflectance=false",
+                'source.reticle_shape="gaussian"',
+                "render.spp=39601",
+                *ov,
+            ]
+        )
+        inst = b.instrument()
+        got = flux(b) * inst.camera.pixel_pitch_m**2 / (b.source.power_nw * 1e-9)
+        want = geometric_fraction(inst)
         print(f"  {label:<46} {got:.4f} vs {want:.4f} ({(got / want - 1) * 100:+.2f} %)")
     print("\nreflectance at 650 nm: rendered flux ratio against ((n−1)² + k²)/((n+1)² + k²)")
     perfect = flux(bench("effects.reflectance=false"))

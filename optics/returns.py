@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from avubench.optics.forward import predict_spot, source_direction
+from avubench.optics.forward import source_direction
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.instrument import Instrument
 from avubench.optics.layout import Layout, layout
@@ -23,19 +23,19 @@ __all__ = ["geometric_footprint", "return_geometry", "vignetting_shift_px"]
 
 
 def vignetting_shift_px(
-    inst: Instrument, gimbal: GimbalAngles | None = None, n_grid: int = 201, at_ccd: bool = False
+    inst: Instrument, gimbal: GimbalAngles | None = None, n_grid: int = 201
 ) -> tuple[float, float]:
     """How far (px, column and row) the returned beam's geometry moves the defocused spot's centroid
     off its chief ray (:func:`avubench.optics.forward.predict_spot`), at ``gimbal`` (default
     ``inst``'s readings). Pupil axes X_PO, Y_PO, m; ``k = −δ/(f·p)`` px per metre.
 
-    ``source.reticle_plane = "focal"``: the clipping. The rays that come back re-enter the pupil
-    about their mean point ``a``, and a ray through ``a`` meets the CCD, ``δ`` behind the focus,
-    ``k·a`` from the chief ray; 0 without vignetting or defocus, NaN when nothing comes back. The
-    rays are weighted by the beam's cos⁴ profile where they leave the pupil, or with ``at_ccd`` as
-    the render weights them, by the CCD's cos⁴ view of the point where they re-enter
-    (:func:`avubench.optics.vignetting.returned_footprint`'s ``ccd_point``): the two differ by a
-    few per cent of the shift where the shear is large.
+    ``source.reticle_plane = "focal"``: the rays that come back re-enter the pupil about their
+    mean point ``a``, and a ray through ``a`` meets the CCD, ``δ`` behind the focus, ``k·a`` from
+    the chief ray; 0 without defocus, NaN when nothing comes back. The rays are weighted by the
+    beam's cos⁴ profile where they leave the pupil, as the render carries it
+    (:func:`avubench.optics.thinlens.beam_radiance`), so that even unclipped (vignetting off) a
+    sheared return's brighter part moves the centroid a little; with vignetting, the clipping
+    moves it more.
 
     ``"ccd_conjugate"``: the return is a sharp image, where every ray of the returned beam lands,
     clipped or not: ``k·h`` from the chief ray's spot, ``h`` the point where the chief ray
@@ -50,14 +50,7 @@ def vignetting_shift_px(
         lay = layout(inst, g)
         _, hx, hy = lay.chief_return(lay.C_PO_O.T @ source_direction(cam, inst.reticle_m))
         return k * hx, k * hy
-    if not inst.effects.vignetting:
-        return 0.0, 0.0
-    at = inst.replace(gimbal=g)
-    ccd = None
-    if at_ccd:
-        x, y = cam.pixel_to_ccd_xy(*predict_spot(at.geometry, g, cam, at.reticle_m).spot_px)
-        ccd = (float(x), float(y), cam.image_distance_m)
-    _, ax, ay = geometric_footprint(at, n_grid, ccd)
+    _, ax, ay = geometric_footprint(inst.replace(gimbal=g), n_grid, clip=inst.effects.vignetting)
     return k * ax, k * ay
 
 
@@ -76,13 +69,12 @@ def return_geometry(inst: Instrument, lay: Layout) -> tuple[Any, ...]:
 
 
 def geometric_footprint(
-    inst: Instrument, n_grid: int = 1201, ccd_point: tuple[float, float, float] | None = None
+    inst: Instrument, n_grid: int = 1201, clip: bool = True
 ) -> tuple[float, float, float]:
     """:func:`avubench.optics.vignetting.returned_footprint` at ``inst``'s readings: the returned share
-    (0–1) and the mean point (m, pupil axes X_PO, Y_PO) where it re-enters the pupil (vignetting as if on).
-    ``ccd_point``: weight the rays as the CCD at that point sees them (see there)."""
-    geometry = return_geometry(inst, layout(inst))
+    (0–1) and the mean point (m, pupil axes X_PO, Y_PO) where it re-enters the pupil, clipped by the
+    mirror's aperture and the pupil (vignetting as if on) or, without ``clip``, not at all."""
     cam = inst.camera
     return returned_footprint(
-        *geometry, cam.focal_length_m, inst.reticle_m, n_grid=n_grid, ccd_point=ccd_point
+        *return_geometry(inst, layout(inst)), cam.focal_length_m, inst.reticle_m, n_grid=n_grid, clip=clip
     )

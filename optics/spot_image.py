@@ -1,17 +1,20 @@
 """The analytic spot's pixel-integrated image: the reference that renders are compared with.
 
 The geometric irradiance of the returned source image on the CCD, for a flat mirror of unit
-normal ``n_PO`` (actual ПО frame) behind an ideal thin lens (:mod:`optics.thinlens`), with no
-clipping by the mirror or the pupil:
+normal ``n_PO`` through the point ``mirror_PO`` (actual ПО frame, metres from the lens centre)
+behind an ideal thin lens (:mod:`optics.thinlens`), with no clipping by the mirror or the pupil:
 
-``E(P) = L ∫_pupil profile(r(s(P, a))) · weight(P, a) da / (π R²)``,
+``E(P) = L ∫_pupil profile(r) · beam(a′, t′) · weight(t) da / (π R²)``,
 
-where the reverse ray from CCD point ``P`` through lens point ``a`` leaves along the slope of
-:func:`optics.thinlens.object_slope`, reflects off the mirror, and meets the reticle at
-``r(s)`` (:class:`optics.reticle.Reticle`). Each pixel's value is the mean of ``E`` over its
-area, by Gauss–Legendre quadrature in the pixel and on the pupil (uniform in area, radius
-``R√u``, and in angle): accurate to far below the render's noise for a smooth profile
-(``gaussian``), and to about ``1/n_sub²`` at the edges of a sharp one.
+where the reverse ray from CCD point ``P`` through lens point ``a`` leaves along the slope ``t``
+of :func:`optics.thinlens.object_slope`, reflects off the mirror, crosses the lens plane at
+``a′`` along the slope ``t′`` of the light that left there, and meets the reticle at ``r(t′)``
+(:class:`optics.reticle.Reticle`); ``weight`` is :func:`optics.thinlens.irradiance_weight` and
+``beam`` the beam's profile, :func:`optics.thinlens.beam_radiance` (the render's own two
+functions). Each pixel's value is the mean of ``E`` over its area, by Gauss–Legendre
+quadrature in the pixel and on the pupil (uniform in area, radius ``R√u``, and in angle):
+accurate to far below the render's noise for a smooth profile (``gaussian``), and to about
+``1/n_sub²`` at the edges of a sharp one.
 
 Because it carries the same pixel integration as a render, a centroid measured on both in the
 same window carries the same S-curve bias, and the difference is the render's own error.
@@ -25,7 +28,7 @@ from numpy.typing import NDArray
 from avubench.optics.arrays import NUMPY
 from avubench.optics.camera import Camera
 from avubench.optics.reticle import Reticle
-from avubench.optics.thinlens import irradiance_weight, object_slope
+from avubench.optics.thinlens import beam_radiance, irradiance_weight, object_slope
 
 __all__ = ["spot_image"]
 
@@ -34,6 +37,7 @@ def spot_image(
     camera: Camera,
     pupil_radius_m: float,
     n_PO: NDArray[np.float64],
+    mirror_PO: NDArray[np.float64],
     reticle: Reticle,
     peak_radiance: float,
     roi: tuple[int, int, int, int],
@@ -43,11 +47,14 @@ def spot_image(
 ) -> NDArray[np.float64]:
     """Pixel-integrated irradiance (W m⁻²) over ``roi = (x0, y0, width, height)``, ``img[row, col]``.
 
-    ``peak_radiance`` is the reticle's peak radiance, W m⁻² sr⁻¹; ``n_PO`` a unit vector (either sign).
+    ``peak_radiance`` is the reticle's peak radiance, W m⁻² sr⁻¹; ``n_PO`` a unit vector (either
+    sign) and ``mirror_PO`` a point of the mirror's plane (m): actual ПО frame, lens centre at the
+    origin.
     """
     x0, y0, w, h = roi
     n = np.asarray(n_PO, dtype=float)
     n = n / np.linalg.norm(n)
+    c_n = float(np.dot(np.asarray(mirror_PO, dtype=float), n))  # the mirror plane: x·n = c_n
     g, gw = np.polynomial.legendre.leggauss(n_sub)
     sub, sub_w = (g / 2.0), gw / 2.0  # offsets in a pixel, from its centre, and their weights
     u, uw = np.polynomial.legendre.leggauss(n_radial)
@@ -71,9 +78,15 @@ def spot_image(
             dot = dx * n[0] + dy * n[1] + dz * n[2]
             # Reflected reverse ray d' = d − 2(d·n)n; the light travels along s = −d'.
             sx, sy_, sz = -(dx - 2 * dot * n[0]), -(dy - 2 * dot * n[1]), -(dz - 2 * dot * n[2])
-            rx, ry = reticle.point_of(sx, sy_, np.maximum(sz, 1e-30))
-            val = np.where(sz > 0, reticle.profile(NUMPY, rx, ry), 0.0)
-            val = val * irradiance_weight(px, py, ax[None, :], ay[None, :], zi, pupil_radius_m)
+            szp = np.maximum(sz, 1e-30)
+            rx, ry = reticle.point_of(sx, sy_, szp)
+            # Where the light left the lens plane: a + h·d to the mirror, then back along s to z = 0.
+            h = (c_n - (ax[None, :] * n[0] + ay[None, :] * n[1])) / dot
+            mz = h * dz
+            bx, by = ax[None, :] + h * dx - mz * sx / szp, ay[None, :] + h * dy - mz * sy_ / szp
+            beam = beam_radiance(bx, by, sx / szp, sy_ / szp, f)
+            val = np.where(sz > 0, reticle.profile(NUMPY, rx, ry) * beam, 0.0)
+            val = val * irradiance_weight(tx, ty, zi, pupil_radius_m)
             per_x = (val * aw[None, :]).sum(axis=1) * wx * swy
             image[j] += per_x.reshape(w, n_sub).sum(axis=1)
     return image * peak_radiance

@@ -8,14 +8,19 @@ where the pupil point, its mirror point and its return point all lie inside thei
 
 The beam is not uniform across the pupil: the reticle point ``r`` (in the focal plane, f
 behind the lens) of uniform radiance lights the pupil point ``a`` with irradiance
-``∝ cos⁴θ = f⁴ / (|a − r|² + f²)²``, an 11 % fall from centre to edge at f/2; the fraction is
-of that power. Frame O, metres, unit vectors; evaluated on a regular grid over the pupil.
+``∝ cos⁴θ = f⁴ / (|a − r|² + f²)²`` (:func:`avubench.optics.thinlens.obliquity4` of the slope
+``(a − r)/f``), an 11 % fall from centre to edge at f/2; the fraction is of that power, and the
+render carries the same profile along each ray (:func:`avubench.optics.thinlens.beam_radiance`),
+so its flux and its spot's shift are these. Frame O, metres, unit vectors; evaluated on a
+regular grid over the pupil.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
+
+from avubench.optics.thinlens import obliquity4
 
 __all__ = ["returned_footprint", "returned_fraction", "returned_pupil"]
 
@@ -56,48 +61,53 @@ def returned_footprint(
     focal_length_m: float | None = None,
     reticle_m: tuple[float, float] = (0.0, 0.0),
     n_grid: int = 1201,
-    ccd_point: tuple[float, float, float] | None = None,
+    clip: bool = True,
 ) -> tuple[float, float, float]:
     """``(fraction, x_m, y_m)``: the share (0–1) of the beam's power that re-enters the pupil (see
     the module docstring), and the power-weighted mean of where it re-enters, metres, along the
     pupil's axes ``pupil_x_O`` and ``axis_O × pupil_x_O`` (NaN when nothing returns).
 
     ``focal_length_m`` and ``reticle_m`` (pupil axes, metres) set the cos⁴ profile of the beam;
-    without a focal length the beam is taken as uniform. ``ccd_point`` ``(x_m, y_m, z_i)``
-    weights each ray by ``z_i⁴ / (|a − P|² + z_i²)²`` at its *return* point ``a`` instead, about
-    the CCD point ``P`` (ПО axes, metres) ``z_i`` behind the lens: the render's radiometry
-    (:mod:`avubench.optics.thinlens`), where the CCD sees the returned beam through the lens.
+    without a focal length the beam is taken as uniform. Without ``clip`` nothing clips the
+    return (``effects.vignetting`` off): every pupil point is lit, by the beam leaving the lens
+    plane (inside the pupil or not) where the mirror sends it from, and the fraction is 1.
     """
     axis, ex, ey = _pupil_axes(axis_O, pupil_x_O)
     u = np.linspace(-1.0, 1.0, n_grid) * pupil_radius_m
     gx, gy = np.meshgrid(u, u)
     inside = gx * gx + gy * gy <= pupil_radius_m**2
-    pts = pupil_O + gx[inside][:, None] * ex + gy[inside][:, None] * ey
     n = normal_O / np.linalg.norm(normal_O)
-    t = np.dot(mirror_O - pts, n) / np.dot(s_O, n)
-    hit = pts + t[:, None] * s_O
-    rel = hit - mirror_O
-    mx, my = rel @ mirror_x_O, rel @ mirror_y_O
-    on_mirror = _on_mirror(mx, my, half_size_m, shape)
     back = s_O - 2.0 * np.dot(s_O, n) * n
-    t2 = np.dot(pupil_O - hit, axis) / np.dot(back, axis)
-    ret = hit + t2[:, None] * back - pupil_O
-    rx, ry = ret @ ex, ret @ ey
-    in_pupil = rx * rx + ry * ry <= pupil_radius_m**2
-    if ccd_point is not None:
-        px, py, zi = ccd_point
-        weight = zi**4 / ((rx - px) ** 2 + (ry - py) ** 2 + zi**2) ** 2
-    elif focal_length_m is None:
-        weight = np.ones(len(pts))
+
+    def returned(pts: Vec) -> tuple[Vec, NDArray[np.float64], NDArray[np.float64]]:
+        """Each leaving point's mirror point (frame O) and re-entry point (pupil axes, m)."""
+        t = np.dot(mirror_O - pts, n) / np.dot(s_O, n)
+        hit = pts + t[:, None] * s_O
+        t2 = np.dot(pupil_O - hit, axis) / np.dot(back, axis)
+        ret = hit + t2[:, None] * back - pupil_O
+        return hit, ret @ ex, ret @ ey
+
+    lx, ly = gx[inside], gy[inside]  # the leaving points, pupil axes
+    if not clip:  # the grid holds the re-entry points: the flat mirror shifts the beam by (hx, hy)
+        _, hx, hy = returned(pupil_O[None, :])
+        lx, ly = lx - hx[0], ly - hy[0]
+    hit, rx, ry = returned(pupil_O + lx[:, None] * ex + ly[:, None] * ey)
+    if focal_length_m is None:
+        weight = np.ones(len(lx))
     else:
-        ax, ay = gx[inside] - reticle_m[0], gy[inside] - reticle_m[1]
-        weight = focal_length_m**4 / (ax * ax + ay * ay + focal_length_m**2) ** 2
-    back_in = on_mirror & in_pupil
+        weight = obliquity4((lx - reticle_m[0]) / focal_length_m, (ly - reticle_m[1]) / focal_length_m)
+    if clip:
+        rel = hit - mirror_O
+        back_in = _on_mirror(rel @ mirror_x_O, rel @ mirror_y_O, half_size_m, shape)
+        back_in &= rx * rx + ry * ry <= pupil_radius_m**2
+    else:
+        back_in = np.ones(len(lx), dtype=bool)
     w = weight[back_in]
     total = float(w.sum())
     if total == 0.0:
         return 0.0, float("nan"), float("nan")
-    return total / float(weight.sum()), float(w @ rx[back_in]) / total, float(w @ ry[back_in]) / total
+    fraction = total / float(weight.sum()) if clip else 1.0
+    return fraction, float(w @ rx[back_in]) / total, float(w @ ry[back_in]) / total
 
 
 def returned_fraction(*args: object, **kwargs: object) -> float:

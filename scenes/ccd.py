@@ -10,7 +10,9 @@ the render follows METHOD.md §7 by construction; ``tests/scenes`` pins its sign
 The lens and its radiometry are :mod:`optics.thinlens` (the same functions give the
 analytic reference images): lens samples are uniform on the entrance pupil, pixel samples
 uniform on the pixel, so a pixel's mean irradiance is the mean of ``weight · L`` over its
-samples, in W m⁻².
+samples, in W m⁻², ``L`` the object-side radiance the ray sees (the source's beam carries its
+own profile, :meth:`scenes.source.CollimatedSource.radiance`); the weight is the object-side
+``cos⁴`` (:func:`optics.thinlens.irradiance_weight`), so the CCD receives the beam's power.
 """
 
 from __future__ import annotations
@@ -73,8 +75,8 @@ class ThinLensCCD:
 
         ``lens_sample`` is a point of the unit square, mapped uniformly onto the pupil. Returns
         ``(o_PO, d_PO, weight)``: ray origin on the lens and unit direction (actual ПО frame,
-        metres), and irradiance weight (dimensionless solid-angle factor, see the module
-        docstring); scalars or drjit arrays alike.
+        metres), and irradiance weight (sr: :func:`optics.thinlens.irradiance_weight`, by the
+        ray's object-side slope); scalars or drjit arrays alike.
         """
         # A distorted objective: the sample's undistorted place, and its area ratio.
         x_px, y_px, area = self.camera.ideal_pixel_xy(x_px, y_px)
@@ -84,4 +86,4 @@ class ThinLensCCD:
         zi, f = self.camera.image_distance_m, self.camera.focal_length_m
         tx, ty = object_slope(px, py, a.x, a.y, f, zi)
         d = dr.normalize(mi.Vector3f(tx, ty, 1.0))
-        return mi.Vector3f(a.x, a.y, 0.0), d, irradiance_weight(px, py, a.x, a.y, zi, R) * area
+        return mi.Vector3f(a.x, a.y, 0.0), d, irradiance_weight(tx, ty, zi, R) * area

@@ -31,7 +31,12 @@ model in both.
 Radiometry: the reticle's peak radiance ``L`` gives the beam power ``P = L · A · π sin²θ``
 leaving the pupil, with ``A = ∫ profile dA`` and ``sin²θ = R² / (R² + z_r²)`` (pupil radius R,
 reticle distance ``z_r``, f in the focal plane), so ``L = P / (A · π sin²θ)``, W m⁻² sr⁻¹: the
-stated power leaves the pupil in both planes.
+stated power leaves the pupil in both planes. The beam carries its own profile: a reverse ray
+that crosses the lens plane at ``a`` sees the reticle's radiance times
+:func:`avubench.optics.thinlens.beam_radiance` (the ``cos⁴`` about its reticle point with which
+the thin lens spreads the beam over the pupil, carried into object space), so that the power
+the CCD receives (:func:`avubench.optics.thinlens.irradiance_weight`) is the power that left the
+pupil and came back inside it, weighted where it left.
 """
 
 from __future__ import annotations
@@ -43,7 +48,7 @@ from typing import Any
 from avubench.optics.forward import source_direction
 from avubench.optics.instrument import Instrument
 from avubench.optics.reticle import Reticle
-from avubench.optics.thinlens import conjugate_reticle_distance
+from avubench.optics.thinlens import beam_radiance, conjugate_reticle_distance
 from avubench.scenes.layout import Layout
 
 __all__ = ["CollimatedSource", "HousingGlow"]
@@ -144,7 +149,9 @@ class CollimatedSource:
         if self.reticle_distance_m is not None:  # q = a·(1 − z_r/f) − z_r·t, t = −point_of/f
             m = self.reticle_distance_m / self.reticle.focal_length_m
             rx, ry = m * rx + (1.0 - m) * px, m * ry + (1.0 - m) * py
-        L = xp.select(into, self.reticle.profile(xp, rx, ry), 0.0) * self.peak_radiance_W_m2_sr
+        # The beam's object-side radiance where it left the lens plane, along s (slope s_xy/s_z).
+        beam = beam_radiance(px, py, -d_PO.x / sz, -d_PO.y / sz, self.reticle.focal_length_m)
+        L = xp.select(into, self.reticle.profile(xp, rx, ry) * beam, 0.0) * self.peak_radiance_W_m2_sr
         if self.clip_at_pupil:
             r2 = px * px + py * py
             ahead = t > 0.0

@@ -59,6 +59,7 @@ def position_error(inst: Instrument, settings: RenderSettings, n_sub: int = 6) -
         inst.camera,
         lay.pupil_radius_m,
         lay.C_PO_O @ lay.passport_normal_O,
+        lay.C_PO_O @ (lay.reflector.centre_O - lay.pupil_O),
         src.reticle,
         src.peak_radiance_W_m2_sr,
         (roi.x0, roi.y0, roi.width, roi.height),

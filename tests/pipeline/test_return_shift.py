@@ -25,10 +25,10 @@ def test_at_1000_arcsec_off_design_the_correction_leaves_the_predictions_own_err
     g = bench.gimbal_angles().offset(d_phi * ARCSEC, d_psi * ARCSEC, 0.0)
     inst = bench.instrument(g)
     chief = predict_spot(inst.geometry, g, inst.camera, inst.reticle_m).spot_px
-    # The input: the analytic spot moved as the light is, the true mounting's clipping weighted as
-    # the CCD sees it, on a fine grid; the correction predicts it from the nominal mounting,
-    # weighted as the beam leaves the pupil, on the default grid.
-    sx, sy = vignetting_shift_px(inst, g, n_grid=801, at_ccd=True)
+    # The input: the analytic spot moved as the light is, by the true mounting's clipping on a fine
+    # grid (the render's light follows it, tests/scenes/test_reticle_plane.py); the correction
+    # predicts it from the nominal mounting, on the default grid.
+    sx, sy = vignetting_shift_px(inst, g, n_grid=801)
     spot = (chief[0] + sx, chief[1] + sy)
     px, py = predicted_return_shift_px(inst, g)
     assert 0.03 < math.hypot(sx, sy) < 0.2  # the 0.06 px at 1000″
@@ -47,8 +47,7 @@ def test_at_1000_arcsec_off_design_the_correction_leaves_the_predictions_own_err
         assert _errors(fixed, name) == pytest.approx(_errors(exact, name), abs=1e-9)
     left = math.hypot(*_errors(fixed))
     assert left == pytest.approx(26.8 * math.hypot(*residual), rel=0.1, abs=1e-3)
-    # The two weightings of the rays differ by up to 15 % of the shift here (the render's light lies
-    # 0.003–0.005 px from either at 1000″ and 3000″ off design on the default bench).
+    # What the nominal mounting and the coarser grid leave is a small part of the shift.
     assert left < 0.2 * cost, (left, cost)
 
 

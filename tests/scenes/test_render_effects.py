@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from avubench.bench.config import load_bench
 from avubench.optics.forward import source_direction
 from avubench.optics.spot_image import spot_image
 from avubench.scenes.layout import layout
@@ -54,6 +55,27 @@ def test_the_unclipped_beam_keeps_all_its_power():
     )
 
 
+def test_a_return_sheared_off_the_pupil_brings_the_beams_power_that_comes_back():
+    # 3000″ off the design attitude on ψ: the spot 110 px off axis, a third of the beam sheared
+    # off the pupil. The CCD receives the source's power times the share of the beam, weighted by
+    # its cos⁴ profile where it leaves the pupil, that re-enters it (energy conservation), to 0.1 %.
+    # A smooth reticle and 199² samples a pixel: the render's noise in the flux is 0.02 % (seeds
+    # 0–3 scatter by that); weighting the rays by cos⁴ about the CCD point instead gave +0.8 %.
+    bench = load_bench(
+        overrides=[
+            PERFECT, "sensor_models.diffraction=false", "gimbal.offset_psi_arcsec=3000",
+            'source.reticle_shape="gaussian"', "render.spp=39601",
+        ]
+    )  # fmt: skip
+    inst, settings = bench.render_inputs()
+    frame = render_frame(inst, settings)
+    assert np.hypot(*np.subtract(frame.spots["main"], inst.camera.c_px)) > 100
+    fraction = geometric_fraction(inst)
+    assert 0.5 < fraction < 0.8
+    flux_W = float(frame.irradiance.astype(np.float64).sum()) * inst.camera.pixel_pitch_m**2
+    assert flux_W / (bench.source.power_nw * 1e-9) == pytest.approx(fraction, rel=1e-3)
+
+
 @pytest.mark.parametrize("material", ["Al", "Ag", "Au", "Cu", "Cr"])
 def test_reflectance_by_material(material):
     perfect = _flux(small_bench(PERFECT))
@@ -88,7 +110,8 @@ def test_second_surface_ghosts_land_where_the_wedge_puts_them():
         x0, y0, r = round(x) - 5, round(y) - 5, 5
         got = centroid(img[y0 : y0 + 2 * r + 1, x0 : x0 + 2 * r + 1], x0, y0)
         ref = spot_image(
-            bench.camera_model(), lay.pupil_radius_m, lay.C_PO_O @ normals[name], src.reticle, 1.0,
+            bench.camera_model(), lay.pupil_radius_m, lay.C_PO_O @ normals[name],
+            lay.C_PO_O @ (lay.reflector.centre_O - lay.pupil_O), src.reticle, 1.0,
             (x0, y0, 2 * r + 1, 2 * r + 1),
         )  # fmt: skip
         want = centroid(ref, x0, y0)

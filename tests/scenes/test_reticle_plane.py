@@ -23,19 +23,17 @@ SHEARED = [
 ]
 
 
-def offsets(plane: str) -> tuple[dict[str, np.ndarray], object]:
-    """The render's centroid minus the chief ray's spot (px), vignetting on and off."""
-    out = {}
+def offsets(plane: str, *extra: str) -> tuple[dict[bool, np.ndarray], dict[bool, object]]:
+    """The render's centroid minus the chief ray's spot (px), and the instrument, vignetting on and off."""
+    out, insts = {}, {}
     for vig in (True, False):
         inst, s = small_bench(
-            *SHEARED, f"source.reticle_plane={plane}", f"effects.vignetting={str(vig).lower()}"
+            *SHEARED, f"source.reticle_plane={plane}", f"effects.vignetting={str(vig).lower()}", *extra
         ).render_inputs()
         f = render_frame(inst, s)
         x, y, _ = centroid(f.irradiance)
-        out[vig] = np.subtract((x, y), f.spots["main"])
-        if vig:
-            on = inst
-    return out, on
+        out[vig], insts[vig] = np.subtract((x, y), f.spots["main"]), inst
+    return out, insts
 
 
 def test_the_conjugate_plane_mirrors_the_focal_plane():
@@ -48,16 +46,20 @@ def test_the_conjugate_plane_mirrors_the_focal_plane():
 
 
 def test_focal_reticle_vignetting_moves_the_centroid_as_the_lit_pupil_says():
-    off, inst = offsets("focal")
-    shift = np.array(vignetting_shift_px(inst, at_ccd=True))
-    assert np.hypot(*shift) > 0.8  # a large bias, to tell the two planes apart
-    assert np.hypot(*off[False]) < 0.03  # unclipped: on the chief ray (cos⁴ and noise)
-    assert np.hypot(*(off[True] - off[False] - shift)) < 0.025  # 3 % of the shift
+    # 199² samples a pixel: the centroid's render noise is about 0.0015 px (seeds 1–3 scatter by
+    # that), under a fifth of the 1 % asked of the 0.92 px shift.
+    off, inst = offsets("focal", "render.spp=39601")
+    shift = {vig: np.array(vignetting_shift_px(inst[vig])) for vig in (True, False)}
+    assert np.hypot(*shift[True]) > 0.8  # a large bias, to tell the two planes apart
+    # The render carries the beam's profile as the analytic model weights it: the clipped return's
+    # shift to 1 %, and unclipped, the sheared profile's own (0.10 px here) to the render's noise.
+    assert np.hypot(*(off[True] - shift[True])) < 0.01 * np.hypot(*shift[True])
+    assert np.hypot(*shift[False]) > 0.05 and np.hypot(*(off[False] - shift[False])) < 0.005
 
 
 def test_conjugate_reticle_return_is_sharp_and_unbiased_by_vignetting():
     off, inst = offsets("ccd_conjugate")
-    shift = np.array(vignetting_shift_px(inst))  # k·h: the chief ray's re-entry, clipped or not
+    shift = np.array(vignetting_shift_px(inst[True]))  # k·h: the chief ray's re-entry, clipped or not
     assert np.hypot(*(off[False] - shift)) < 0.003
     # The clipping weights the reticle's points a little differently: about 1 % of the focal bias.
     assert np.hypot(*(off[True] - off[False])) < 0.01
