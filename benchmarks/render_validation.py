@@ -62,7 +62,7 @@ def main() -> int:
         got, want = flux(b) / unclipped, geometric_fraction(b.instrument())
         print(f"  {label:<46} {got:.4f} vs {want:.4f} ({(got / want - 1) * 100:+.2f} %)")
     print("\nenergy: rendered flux / source power against the geometric overlap (default 1024² CCD,")
-    print("Gaussian reticle, 199² samples a pixel: the flux's render noise 0.02 %)")
+    print("Gaussian reticle, 199² samples a pixel: the flux's render noise 0.04 %)")
     for label, ov in [
         ("3000″ on ψ: the spot 110 px off axis", ["gimbal.offset_psi_arcsec=3000"]),
         ("3000″ on φ", ["gimbal.offset_phi_arcsec=3000"]),

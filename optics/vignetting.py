@@ -130,6 +130,8 @@ def returned_pupil(
     shape: str = "disk",
     n_grid: int = 256,
     subsample: int = 4,
+    focal_length_m: float | None = None,
+    reticle_m: tuple[float, float] = (0.0, 0.0),
 ) -> NDArray[np.float64]:
     """The lit share (0–1) of each cell of an ``n_grid`` × ``n_grid`` grid over the pupil's square
     ``[−R, R]²``: the pupil points where the returned beam re-enters (row ``j`` along
@@ -139,7 +141,10 @@ def returned_pupil(
     Each cell is ``subsample`` × ``subsample`` points, traced backwards: from the return point
     against the returned beam to the mirror (inside its aperture?), reflected, along ``−s_O`` to
     the lens plane (the point the ray left from: inside the pupil?). A cell's share is the
-    fraction of its points lit: the clipped edge resolved to ``2R/(n·subsample)``.
+    fraction of its points lit: the clipped edge resolved to ``2R/(n·subsample)``. With
+    ``focal_length_m``, each lit point counts by the beam's cos⁴ profile where it left the pupil
+    (about ``reticle_m``, as :func:`returned_footprint` weights it): the cell's mean irradiance,
+    relative to the beam's peak.
     """
     axis, ex, ey = _pupil_axes(axis_O, pupil_x_O)
     m = n_grid * subsample
@@ -160,4 +165,7 @@ def returned_pupil(
     ox = gx - t * np.dot(back, ex) - t2 * np.dot(s_O, ex)
     oy = gy - t * np.dot(back, ey) - t2 * np.dot(s_O, ey)
     lit = (gx * gx + gy * gy <= pupil_radius_m**2) & on_mirror & (ox * ox + oy * oy <= pupil_radius_m**2)
-    return lit.reshape(n_grid, subsample, n_grid, subsample).mean(axis=(1, 3))
+    share = lit.astype(np.float64)
+    if focal_length_m is not None:
+        share *= obliquity4((ox - reticle_m[0]) / focal_length_m, (oy - reticle_m[1]) / focal_length_m)
+    return share.reshape(n_grid, subsample, n_grid, subsample).mean(axis=(1, 3))

@@ -8,7 +8,11 @@ CCD (a plane ``z_i`` behind the lens) its far field, normalised to unit flux (Pa
     I(r) = |M̂(r / (λ z_i))|² / ((λ z_i)² A),    M̂(f) = ∫ m(ρ) exp(−2πi f·ρ) d²ρ,
 
 ``m`` the lit share over the pupil (area ``A = ∫ m``), ``ρ`` and ``r`` in metres along the same
-axes (X_PO, Y_PO: the CCD's columns and rows, METHOD.md §7). The mask is real, so
+axes (X_PO, Y_PO: the CCD's columns and rows, METHOD.md §7). The returned beam is not uniform
+over it: it carries the cos⁴ profile with which the thin lens spread it where it left the pupil
+(:func:`avubench.optics.thinlens.beam_radiance`), so given its irradiance ``e`` over the pupil
+(:func:`avubench.scenes.lit.lit_pupil` with ``profile``), the field's amplitude is ``√e`` where
+it is lit, ``m`` is ``√(m·e)`` cell by cell, and ``A = ∫ e`` (the flux, by Parseval). The mask is real, so
 ``I(−r) = I(r)``: the pattern moves no centroid, and every draw is taken twice, ``(dx, dy)`` and
 ``(−dx, −dy)``. In units of ``λ z_i / D`` (``unit_px`` CCD pixels, D the pupil's diameter) the
 full circle gives the Airy pattern; a clipped one is wider across the clipped edge.
@@ -132,13 +136,19 @@ def lost_share(mask: NDArray[np.floating]) -> float:
     return 1.0 - float(np.sum(mask, dtype=np.float64)) * (2.0 / n) ** 2 / math.pi
 
 
-def far_field(mask: NDArray[np.floating], unit_px: float) -> FarField:
+def far_field(
+    mask: NDArray[np.floating], unit_px: float, irradiance: NDArray[np.floating] | None = None
+) -> FarField:
     """The far field of the lit-share grid ``mask`` (N × N over the pupil's square of side D,
     rows along Y_PO, columns along X_PO: :func:`avubench.scenes.lit.lit_pupil`), tabulated in
-    CCD pixels; ``unit_px = λ z_i / (D p)``, px."""
+    CCD pixels; ``unit_px = λ z_i / (D p)``, px. ``irradiance``: the returned beam's over the same
+    cells (the lit share weighted by its profile, relative to its peak); without it, uniform."""
     m = np.asarray(mask, dtype=np.float64)
     n = m.shape[0]
     area = float(m.sum())
+    if irradiance is not None:
+        e = np.asarray(irradiance, dtype=np.float64)
+        m, area = np.sqrt(m * e), float(e.sum())
     if area <= 0.0:
         raise ValueError("the lit pupil is empty: nothing returns to diffract")
     # Cells per unit: at least 8, and none wider than half a pixel (a power of two).

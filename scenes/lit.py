@@ -43,12 +43,22 @@ def geometric_fraction(inst: Instrument, n_grid: int = 1201) -> float:
     return geometric_footprint(inst, n_grid)[0]
 
 
-def lit_pupil(inst: Instrument, lay: Layout, n_grid: int = 256, subsample: int = 2) -> NDArray[np.float64]:
+def lit_pupil(
+    inst: Instrument, lay: Layout, n_grid: int = 256, subsample: int = 2, profile: bool = False
+) -> NDArray[np.float64]:
     """The main return's lit pupil at the readings of ``lay`` (:func:`scenes.layout.layout`): the
     lit share of each cell of an ``n_grid``² grid over the pupil's square, rows along Y_PO,
     columns along X_PO, each cell ``subsample``² points (:func:`avubench.optics.vignetting.returned_pupil`),
-    vignetting as if on."""
-    return returned_pupil(*return_geometry(inst, lay), n_grid=n_grid, subsample=subsample)
+    vignetting as if on. With ``profile``, each point weighted by the beam's cos⁴ profile where
+    it left the pupil: the returned beam's irradiance over the pupil, relative to its peak."""
+    f = inst.camera.focal_length_m if profile else None
+    return returned_pupil(
+        *return_geometry(inst, lay),
+        n_grid=n_grid,
+        subsample=subsample,
+        focal_length_m=f,
+        reticle_m=inst.reticle_m,
+    )
 
 
 def returned_fraction_at(inst: Instrument, gimbal: GimbalAngles | None = None, n_grid: int = 201) -> float:

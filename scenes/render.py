@@ -552,8 +552,8 @@ def clipped_far_field(
 ) -> tuple[FarField | None, float]:
     """``(far field, lost share)``: the share of the pupil that vignetting clips off the main
     return at the readings of ``lay``, and the lit pupil's far field
-    (:func:`scenes.farfield.far_field`) where diffraction should draw from it rather than from
-    the full pupil's Airy pattern, else None.
+    (:func:`scenes.farfield.far_field`, the returned beam's profile across it included) where
+    diffraction should draw from it rather than from the full pupil's Airy pattern, else None.
 
     Only with diffraction and vignetting on, on the footprint path. The far field is drawn where
     the share lost (above 10⁻³, the grid's resolution) times the diffraction unit
@@ -570,7 +570,7 @@ def clipped_far_field(
     # Nothing back (a dark spot): nothing to diffract.
     if not mask.any() or lost < _LOST_FLOOR or lost * unit_px <= settings.clipped_pupil_min_px:
         return None, lost
-    return far_field(mask, unit_px), lost
+    return far_field(mask, unit_px, lit_pupil(inst, lay, _PUPIL_GRID, subsample=2, profile=True)), lost
 
 
 def render_memory_bytes(

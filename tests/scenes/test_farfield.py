@@ -128,6 +128,40 @@ def test_the_lit_pupil_lies_on_the_ccd_as_the_traced_blur_does():
     assert blur[1, 1] - 1 / 12 == pytest.approx(pupil[1, 1], rel=0.06)
 
 
+def _encircled(mass: np.ndarray, x: np.ndarray, y: np.ndarray, r: float) -> float:
+    """The mass of the cells whose centres ``(x, y)`` lie within ``r`` of the origin."""
+    return float(mass[np.hypot(x, y) <= r].sum())
+
+
+def test_the_far_field_carries_the_beams_profile_across_the_lit_pupil():
+    # The default f/2 objective 3000″ off on ψ: 36 % of the pupil sheared off, and the beam's cos⁴
+    # profile falls from 1 to 0.75 across what is lit (it left the pupil off its centre). The
+    # table's encircled energy at 3 and 5 units of λz/D (0.3, 0.5 px) against an independent FFT of
+    # the pupil's amplitude √(irradiance) (256² points, zero-padded eightfold) to 6·10⁻⁴; the lit
+    # mask taken as uniform is 2–3·10⁻³ off (the profile moves EE(0.3 px) by +0.35 %).
+    inst = load_bench(overrides=["gimbal.offset_psi_arcsec=3000"]).instrument()
+    lay, cam = layout(inst), inst.camera
+    unit = inst.source.wavelength_m * cam.image_distance_m / (inst.entrance_pupil_m * cam.pixel_pitch_m)
+    mask = lit_pupil(inst, lay, 128)
+    irr = lit_pupil(inst, lay, 128, profile=True)
+    assert 0.3 < lost_share(mask) < 0.4 and irr[mask > 0].min() < 0.8 * irr.max()
+    n, pad = 256, 8
+    amp = np.zeros((n * pad, n * pad))
+    amp[:n, :n] = np.sqrt(lit_pupil(inst, lay, n, subsample=1, profile=True))
+    power = np.fft.fftshift(np.abs(np.fft.fft2(amp)) ** 2)
+    f = (np.arange(n * pad) - n * pad // 2) / pad  # units of 1/D
+    fx, fy = np.broadcast_to(f[None, :], power.shape), np.broadcast_to(f[:, None], power.shape)
+    for r in (3.0, 5.0):
+        want = _encircled(power, fx, fy, r) / power.sum()
+        got = {}
+        for name, ff in (("profile", far_field(mask, unit, irr)), ("uniform", far_field(mask, unit))):
+            mass = np.diff(np.concatenate([[0.0], ff.cdf]))
+            x, y = ff.corner_x_px[:-1] + ff.cell_px / 2, ff.corner_y_px[:-1] + ff.cell_px / 2
+            got[name] = _encircled(mass, x / unit, y / unit, r)
+        assert got["profile"] == pytest.approx(want, abs=6e-4)
+        assert abs(got["uniform"] - want) > 1.2e-3
+
+
 def galsim_reference(inst, frame) -> np.ndarray:
     """GalSim's image of the frame's spot: the optical PSF of the lit pupil (a 512² binary image
     of it), with the pinhole's disk, drawn with its pixel on the same CCD; normalised to sum 1."""

@@ -59,8 +59,9 @@ def test_a_return_sheared_off_the_pupil_brings_the_beams_power_that_comes_back()
     # 3000″ off the design attitude on ψ: the spot 110 px off axis, a third of the beam sheared
     # off the pupil. The CCD receives the source's power times the share of the beam, weighted by
     # its cos⁴ profile where it leaves the pupil, that re-enters it (energy conservation), to 0.1 %.
-    # A smooth reticle and 199² samples a pixel: the render's noise in the flux is 0.02 % (seeds
-    # 0–3 scatter by that); weighting the rays by cos⁴ about the CCD point instead gave +0.8 %.
+    # A smooth reticle and 199² samples a pixel: the render's noise in the flux is 0.04 % (seeds
+    # 1–8: −0.04 … +0.06 %, mean +0.003 %); weighting the rays by cos⁴ about the CCD point instead
+    # gave +0.8 %.
     bench = load_bench(
         overrides=[
             PERFECT, "sensor_models.diffraction=false", "gimbal.offset_psi_arcsec=3000",
