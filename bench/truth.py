@@ -14,8 +14,9 @@ principal point and the distortion; ``defocus_um`` is the bench's CCD defocus δ
 when ``defocus_on``. ``reticle_plane`` says where the reticle sits (``source.reticle_plane``),
 ``reticle_distance_mm`` its distance behind the lens (``f`` in the focal plane, about ``f − δ``
 conjugate to the CCD); ``return_shift_x_px``, ``return_shift_y_px`` how far the return's
-geometry moves the spot's centroid off ``spot_x_px, spot_y_px`` (the chief ray): the clipping's
-bias for a focal reticle, the sharp image's offset ``k·h`` for a conjugate one
+geometry moves the spot's centroid off ``spot_x_px, spot_y_px`` (the chief ray): for a focal
+reticle the clipping's bias, the beam's cos⁴ profile weighting it (without vignetting, the sheared
+profile's own, a little), the sharp image's offset ``k·h`` for a conjugate one
 (:func:`avubench.scenes.lit.vignetting_shift_px`; NaN when nothing comes back).
 
 A rendered frame's record (:mod:`avubench.bench.studies.render_job`: its EXR header, JSON sidecar

@@ -75,7 +75,9 @@ def beam_radiance(ax: Any, ay: Any, tx: Any, ty: Any, f: float) -> Any:
     ``cos⁴θ_u / cos⁴θ_t`` for the ray leaving lens point ``a`` (m, lens plane) with object-side
     slope ``t``, whose slope behind the lens is ``u = t + a/f`` (``f`` in m). The beam's profile
     across the pupil, ``cos⁴θ_u``, carried into object space (see the module docstring)."""
-    return obliquity4(tx + ax / f, ty + ay / f) / obliquity4(tx, ty)
+    ux, uy = tx + ax / f, ty + ay / f
+    r = (1.0 + tx * tx + ty * ty) / (1.0 + ux * ux + uy * uy)  # as a ratio: no float32 overflow
+    return r * r
 
 
 def conjugate_reticle_distance(f: float, zi: float, path_m: float) -> float:
