@@ -47,8 +47,8 @@ def test_at_1000_arcsec_off_design_the_correction_leaves_the_predictions_own_err
         assert _errors(fixed, name) == pytest.approx(_errors(exact, name), abs=1e-9)
     left = math.hypot(*_errors(fixed))
     assert left == pytest.approx(26.8 * math.hypot(*residual), rel=0.1, abs=1e-3)
-    # What the nominal mounting and the coarser grid leave is a small part of the shift.
-    assert left < 0.2 * cost, (left, cost)
+    # What the nominal mounting and the coarser grid leave is a small part of the shift (5–6 % here).
+    assert left < 0.1 * cost, (left, cost)
 
 
 def test_no_shift_at_the_design_attitude_of_a_focused_bench_and_none_predicted_where_dark():
