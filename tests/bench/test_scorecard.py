@@ -142,8 +142,8 @@ def test_flat_fielded_the_mle_is_efficient_on_the_default_bench_s_campaign_frame
     # Done when, 2: the frames the default bench takes in its campaign (the paper's protocol, at the
     # design autocollimation attitude, `dataset --sampling campaign`), the sensor as shipped (PRNU on).
     # The PRNU (1 % of each pixel's gain) is a fixed pattern no bound holds: as read, it biases the
-    # MLE (measured: efficiency 0.71, pull RMS 1.33). With the sensor's master flat
-    # (pipeline.flat_field = sensor) it is gone: measured 0.945, pull RMS 1.00. The efficiency of
+    # MLE (measured: efficiency 0.72, pull RMS 1.32). With the sensor's master flat
+    # (pipeline.flat_field = sensor) it is gone: measured 0.953, pull RMS 0.99. The efficiency of
     # 100 frames has a sampling error of about 1/√(4n) = 5 %.
     n = 100
     bench = load_bench()
