@@ -15,6 +15,7 @@ from avubench.bench.cli.common import (
     load,
 )
 from avubench.bench.output.frame_files import DEFAULT_FILES, FILE_KEYS, check_files
+from avubench.bench.output.frame_store import DEFAULT_STORE_FILES, STORE_KEYS, check_store_files
 from avubench.bench.samplings import SAMPLINGS
 
 NAME = "dataset"
@@ -71,7 +72,16 @@ def add_parser(sub: Any) -> None:
         default=None,
         metavar="KEY,…",
         help=f"the files of each frame, comma-separated, of {', '.join(FILE_KEYS)} (record_json always"
-        f" among them; default {','.join(DEFAULT_FILES)}); the manifest has columns for those written",
+        f" among them; default {','.join(DEFAULT_FILES)}); with --store zarr the store's arrays, of"
+        f" {', '.join(STORE_KEYS)} (default {','.join(DEFAULT_STORE_FILES)}); the manifest has columns"
+        " for those written",
+    )
+    ds.add_argument(
+        "--store",
+        choices=("folder", "zarr"),
+        default="folder",
+        help="where the frames go: files in the folder (default), or one Zarr array [frame, row, col]"
+        " in DIR/frames.zarr, a chunk a frame, the truth in the manifest",
     )
     ds.add_argument(
         "--sweep",
@@ -88,7 +98,10 @@ def run(args: argparse.Namespace) -> int:
     from avubench.bench.output.tables import print_kv
     from avubench.bench.studies.dataset import disk_estimate_bytes, plan_frames, run_dataset
 
-    files = DEFAULT_FILES if args.files is None else check_files(args.files)
+    if args.store == "zarr":
+        files = DEFAULT_STORE_FILES if args.files is None else check_store_files(args.files)
+    else:
+        files = DEFAULT_FILES if args.files is None else check_files(args.files)
     bench = load(args)
     check_render_memory(args, bench)
     suite = None
@@ -110,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
         sampling = args.sampling or "grid"
         specs = plan_frames(bench, args.frames, sampling, args.seed, args.sweep, args.dark_frames)
     if len(specs) >= 1000:  # a long run: say what it will take before it starts
-        gb = disk_estimate_bytes(bench, len(specs), files) / 1e9
+        gb = disk_estimate_bytes(bench, len(specs), files, args.store) / 1e9
         print(
             f"avubench: {len(specs):,} frames into {args.out}: at most {gb:.1f} GB on disk;"
             " the time left shows as the frames finish",
@@ -127,6 +140,7 @@ def run(args: argparse.Namespace) -> int:
             overwrite=args.overwrite,
             suite=suite,
             files=files,
+            store=args.store,
         )
     if args.json:
         dump(summary.to_json())

@@ -47,12 +47,23 @@ from avubench.bench.limits import LIMITS, check_count
 from avubench.bench.output.files import atomic_path, ensure_dir, sha256_file, write_files, write_json
 from avubench.bench.output.folders import claim_folder
 from avubench.bench.output.frame_files import DEFAULT_FILES, FRAME_FILES, check_files
+from avubench.bench.output.frame_store import (
+    DEFAULT_STORE_FILES,
+    STORE_FILES,
+    STORE_NAME,
+    StoreError,
+    check_store_files,
+    frame_sha256,
+    read_frame,
+    write_frame,
+)
 from avubench.bench.output.progress import Progress, counter
 from avubench.bench.output.result import Result
 from avubench.bench.output.table import Table
 from avubench.bench.samplings import SAMPLINGS
 from avubench.bench.studies.cluster import dask_cluster, first_line, worker_setup
 from avubench.bench.studies.dataset_folder import DatasetError, check_plan, folder_lock, plan_fingerprint
+from avubench.bench.studies.dataset_store import Journal, prepare_store
 from avubench.optics.forward import predict_spot, spot_response
 from avubench.scenes.lit import LitField, lit_field
 
@@ -61,6 +72,7 @@ __all__ = [
     "MAX_FRAMES",
     "MAX_SEED",
     "SAMPLINGS",
+    "STORES",
     "DatasetError",
     "DatasetSummary",
     "FrameSpec",
@@ -71,6 +83,7 @@ __all__ = [
     "plan_frames",
     "render_task",
     "run_dataset",
+    "store_task",
 ]
 
 
@@ -82,6 +95,8 @@ MAX_FRAMES = LIMITS["frames"]
 MAX_SEED = (1 << 63) - 1
 #: The share of the beam that must come back for a spot position to count as lit.
 LIT_MIN_FRACTION = 0.1
+#: Where a set's frames go: files in its folder (the default), or one Zarr store.
+STORES = ("folder", "zarr")
 
 
 @dataclass(frozen=True)
@@ -342,12 +357,18 @@ def plan_frames(
     return specs
 
 
-def disk_estimate_bytes(bench: BenchConfig, frames: int, files: str | Sequence[str] = DEFAULT_FILES) -> int:
+def disk_estimate_bytes(
+    bench: BenchConfig, frames: int, files: str | Sequence[str] = DEFAULT_FILES, store: str = "folder"
+) -> int:
     """At most how many bytes ``frames`` frames of ``files`` take: per frame each image file's pixels
     uncompressed (float32 EXR: 4 bytes a pixel; 16-bit PNG and FITS: 2) and 20 kB for the preview,
-    the record and the headers."""
-    per_px = sum(FRAME_FILES[k].bytes_per_px for k in check_files(files))
-    return frames * (bench.camera.width_px * bench.camera.height_px * per_px + 20_000)
+    the record and the headers; in a Zarr ``store``, each array's pixels uncompressed (uint16 DN: 2,
+    float32 irradiance: 4) and 2 kB for the frame's manifest row."""
+    if store == "zarr":
+        per_px, extra = sum(STORE_FILES[k].bytes_per_px for k in check_store_files(files)), 2_000
+    else:
+        per_px, extra = sum(FRAME_FILES[k].bytes_per_px for k in check_files(files)), 20_000
+    return frames * (bench.camera.width_px * bench.camera.height_px * per_px + extra)
 
 
 def frame_seeds(seed: int, n: int) -> NDArray[np.int64]:
@@ -373,8 +394,11 @@ def frame_seeds(seed: int, n: int) -> NDArray[np.int64]:
     return (z & np.uint64(0x7FFFFFFF)).astype(np.int64)
 
 
-def _row(out: Path, spec: FrameSpec, record: dict[str, Any], timing: dict[str, float]) -> dict[str, Any]:
-    files = record["files"]
+def _row(
+    spec: FrameSpec, record: dict[str, Any], files: dict[str, tuple[str, str]], timing: dict[str, float]
+) -> dict[str, Any]:
+    """Frame ``spec``'s manifest row: its plan, ``<key>_path`` and ``<key>_sha256`` of each of its
+    ``files`` (key → (path in the set, SHA-256)), its truth ``record``'s fields and ``timing`` (s)."""
     row: dict[str, Any] = {
         "index": spec.index,
         "stem": spec.stem,
@@ -384,9 +408,9 @@ def _row(out: Path, spec: FrameSpec, record: dict[str, Any], timing: dict[str, f
         "target_x_px": spec.target_px[0],
         "target_y_px": spec.target_px[1],
     }
-    for key, name in files.items():  # the frame's files, in the record's order
+    for key, (name, digest) in files.items():  # the frame's files, in the record's order
         row[f"{key}_path"] = name
-        row[f"{key}_sha256"] = sha256_file(out / name)
+        row[f"{key}_sha256"] = digest
     for k, v in record["truth"].items():
         row[k] = json.dumps(v) if isinstance(v, list) else v
     if spec.readings_deg is not None:
@@ -399,6 +423,24 @@ def _row(out: Path, spec: FrameSpec, record: dict[str, Any], timing: dict[str, f
     return row
 
 
+def _file_hashes(out: Path, names: dict[str, str]) -> dict[str, tuple[str, str]]:
+    """Each of a frame's files (key → name in ``out``) with the SHA-256 of its bytes."""
+    return {key: (name, sha256_file(out / name)) for key, name in names.items()}
+
+
+def _render_frame(bench_toml: str, spec: FrameSpec, files: Sequence[str]) -> Any:
+    """Frame ``spec`` rendered and read out (a :class:`~avubench.bench.studies.render_job.RenderResult`
+    of ``files``): its bench, the gimbal offsets that put its spot on target, its seed."""
+    from avubench.bench.studies.render_job import run_render
+
+    bench = bench_from_toml(bench_toml, "dataset").with_values(dict(spec.values))
+    d_phi, d_psi = (
+        (spec.d_phi, spec.d_psi) if spec.d_phi is not None else offsets_for_spot(bench, spec.target_px)
+    )
+    g = bench.gimbal_angles().offset(d_phi, d_psi, spec.d_theta)
+    return run_render(bench, spec.stem, gimbal=g, files=files, seed=spec.seed)
+
+
 def render_task(
     bench_toml: str, spec: FrameSpec, out_dir: str, threads: int = 0, files: tuple[str, ...] = DEFAULT_FILES
 ) -> dict[str, Any]:
@@ -406,7 +448,6 @@ def render_task(
     :data:`~avubench.bench.output.frame_files.FRAME_FILES`, the record among them): its manifest
     row. Plain data in, plain data out."""
     worker_setup(threads)  # first: the LLVM path, one BLAS thread, the worker's drjit threads
-    from avubench.bench.studies.render_job import run_render
 
     out = Path(out_dir)
     record_path = out / f"{spec.stem}.json"
@@ -415,19 +456,58 @@ def render_task(
         same_plan = record.get("render", {}).get("seed") == spec.seed  # ... and of this plan
         names = record.get("files", {})
         if same_plan and set(names) == set(files) and all((out / n).exists() for n in names.values()):
-            return _row(out, spec, record, {"resumed": 1.0})
+            return _row(spec, record, _file_hashes(out, names), {"resumed": 1.0})
     t0 = time.perf_counter()
-    bench = bench_from_toml(bench_toml, "dataset").with_values(dict(spec.values))
-    d_phi, d_psi = (
-        (spec.d_phi, spec.d_psi) if spec.d_phi is not None else offsets_for_spot(bench, spec.target_px)
-    )
-    g = bench.gimbal_angles().offset(d_phi, d_psi, spec.d_theta)
-    rec = run_render(bench, spec.stem, gimbal=g, files=files, seed=spec.seed)
+    rec = _render_frame(bench_toml, spec, files)
     t_write = time.perf_counter()
     write_files(out, rec.files())  # in place, the record JSON last: a frame with one is complete
     timing = {**rec.timing, "write_s": time.perf_counter() - t_write}
     timing |= {"task_s": time.perf_counter() - t0, "resumed": 0.0}
-    return _row(out, spec, rec.record(), timing)
+    return _row(spec, rec.record(), _file_hashes(out, rec.file_names), timing)
+
+
+def store_task(
+    bench_toml: str,
+    spec: FrameSpec,
+    out_dir: str,
+    threads: int = 0,
+    files: tuple[str, ...] = DEFAULT_STORE_FILES,
+    done: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Render one frame (in a worker) into its chunks of the set's Zarr store, one for each of
+    ``files`` (keys of :data:`~avubench.bench.output.frame_store.STORE_FILES`): its manifest row,
+    with the chunks' hashes, returned once their writes have. ``done``: the frame's row from an
+    earlier run (:class:`~avubench.bench.studies.dataset_store.Journal`); where each of its chunks
+    still has the row's hash, the frame is not rendered again. Plain data in, plain data out."""
+    worker_setup(threads)
+    out = Path(out_dir)
+    if done is not None and done.get("seed") == spec.seed and _chunks_intact(out, spec.index, files, done):
+        return {k: v for k, v in done.items() if not k.startswith("time_")} | {"time_resumed": 1.0}
+    t0 = time.perf_counter()
+    rec = _render_frame(bench_toml, spec, ("record_json",))  # its record: the row; no file is written
+    t_write = time.perf_counter()
+    path = f"{STORE_NAME}/"
+    hashes = {
+        k: (path + STORE_FILES[k].name, write_frame(out, k, spec.index, STORE_FILES[k].content(rec)))
+        for k in files
+    }
+    timing = {**rec.timing, "write_s": time.perf_counter() - t_write}
+    timing |= {"task_s": time.perf_counter() - t0, "resumed": 0.0}
+    row = _row(spec, rec.record(), hashes, timing)
+    # The records a set of files keeps in each frame's JSON, whole, beside the truth's columns.
+    return row | {"render_json": json.dumps(rec.render), "sensor_json": json.dumps(rec.sensor)}
+
+
+def _chunks_intact(out: Path, index: int, files: Sequence[str], row: dict[str, Any]) -> bool:
+    """Whether frame ``index``'s chunk of each of ``files`` holds the pixels ``row`` has the hash of."""
+    for k in files:
+        try:
+            pixels = read_frame(out, k, index)
+        except StoreError:
+            return False
+        if frame_sha256(pixels, k) != row.get(f"{k}_sha256"):
+            return False
+    return True
 
 
 def _versions() -> dict[str, Any]:
@@ -461,14 +541,15 @@ def run_dataset(
     specs: list[FrameSpec],
     workers: int = 2,
     scheduler: str | None = None,
-    task: Callable[..., dict[str, Any]] = render_task,
+    task: Callable[..., dict[str, Any]] | None = None,
     retries: int = 2,
     progress: Progress | None = None,
     overwrite: bool = False,
     connect_timeout_s: float | None = None,
     suite: dict[str, Any] | None = None,
     llvm_threads: int | None = None,
-    files: str | Sequence[str] = DEFAULT_FILES,
+    files: str | Sequence[str] | None = None,
+    store: str = "folder",
 ) -> DatasetSummary:
     """Render ``specs`` into ``out_dir`` on Dask and write the set's files; a summary.
 
@@ -482,27 +563,45 @@ def run_dataset(
     the plan is (:meth:`avubench.bench.studies.suites.Suite.tag`), recorded in ``plan.json``.
     ``llvm_threads``: drjit's threads in each worker (default: the cores shared out among the
     local workers; on a scheduler's, each machine's cores over the Dask threads on it).
-    ``files``: each frame's files (:func:`~avubench.bench.output.frame_files.check_files`, refused
-    in one line before anything is done; default :data:`~avubench.bench.output.frame_files.DEFAULT_FILES`);
-    ``task`` is called with them as ``files=``. Another ``files`` into a folder is another plan.
+    ``store``: ``"folder"`` (each frame its files) or ``"zarr"`` (every frame a chunk of one Zarr
+    store's arrays, :mod:`avubench.bench.studies.dataset_store`). ``files``: each frame's files
+    (:func:`~avubench.bench.output.frame_files.check_files`; default
+    :data:`~avubench.bench.output.frame_files.DEFAULT_FILES`), or in a Zarr store its arrays
+    (:func:`~avubench.bench.output.frame_store.check_store_files`; default
+    :data:`~avubench.bench.output.frame_store.DEFAULT_STORE_FILES`), refused in one line before
+    anything is done; ``task`` (default :func:`render_task`, or :func:`store_task` for a store) is
+    called with them as ``files=``. Another ``files`` or ``store`` into a folder is another plan.
     """
     from avubench.scenes.variant import configure_llvm
 
-    keys = check_files(files)
+    if store not in STORES:
+        raise DatasetError(f"store must be one of {', '.join(STORES)}; got {store!r}")
+    zarr = store == "zarr"
+    if zarr:
+        keys = check_store_files(DEFAULT_STORE_FILES if files is None else files)
+        own_files: tuple[str, ...] | None = keys  # a store's plan always says its arrays
+    else:
+        keys = check_files(DEFAULT_FILES if files is None else files)
+        own_files = None if keys == DEFAULT_FILES else keys  # the default: as plans before --files
+    task = task or (store_task if zarr else render_task)
     configure_llvm()  # before any worker starts: they inherit DRJIT_LIBLLVM_PATH
     with dask_cluster(workers, scheduler, connect_timeout_s, DatasetError) as (client, threads):
         threads = threads if llvm_threads is None else llvm_threads
         out = ensure_dir(out_dir)
         with folder_lock(out):
             claim_folder(out, "dataset", overwrite)  # a folder of another kind is refused
-            own_files = None if keys == DEFAULT_FILES else keys  # the default: as plans before --files
-            check_plan(out, plan_fingerprint(bench, specs, suite, own_files), overwrite)
+            fingerprint = plan_fingerprint(bench, specs, suite, own_files, "zarr" if zarr else None)
+            check_plan(out, fingerprint, overwrite)
+            journal = None
+            if zarr:
+                prepare_store(out, bench, specs, keys)
+                journal = Journal(out)
             with atomic_path(out / "bench.toml") as tmp:
                 tmp.write_text(bench.to_toml(), encoding="utf-8")
             write_json(out / "versions.json", _versions())
             t0 = time.perf_counter()
             each = functools.partial(task, files=keys)
-            rows = _render_all(client, threads, bench.to_toml(), out, specs, each, retries, progress)
+            rows = _render_all(client, threads, bench.to_toml(), out, specs, each, retries, progress, journal)
             seconds = time.perf_counter() - t0
     resumed = sum(int(r.get("time_resumed", 0.0)) for r in rows)
     return DatasetSummary(
@@ -525,12 +624,20 @@ def _render_all(
     task: Callable[..., dict[str, Any]],
     retries: int,
     progress: Progress | None,
+    journal: Journal | None = None,
 ) -> list[dict[str, Any]]:
-    """Every frame's manifest row, as the tasks finish; the manifest is written whatever happens."""
+    """Every frame's manifest row, as the tasks finish; the manifest is written whatever happens.
+    With a ``journal`` (a Zarr store's), each task gets its frame's row of an earlier run as
+    ``done=``, each row is journalled as it comes, and the manifest holds every row the journal
+    knows."""
     from dask.distributed import as_completed
 
+    def submit(s: FrameSpec) -> Any:
+        more = {} if journal is None else {"done": journal.known(s.index)}
+        return client.submit(task, text, s, str(out), threads, **more, retries=retries, pure=False)
+
     rows: list[dict[str, Any]] = []
-    futures = [client.submit(task, text, s, str(out), threads, retries=retries, pure=False) for s in specs]
+    futures = [submit(s) for s in specs]
     step = counter(progress, "dataset", len(futures))
     try:
         for fut in as_completed(futures):
@@ -541,12 +648,17 @@ def _render_all(
                     f"a frame failed after {retries} retries ({type(e).__name__}: {first_line(e)}); "
                     f"{len(rows)} frames are complete in {out}, and a rerun completes the set"
                 ) from None
+            if journal is not None:
+                journal.add(rows[-1])
             step()
     finally:  # done, failed or interrupted: what is done is in the manifest
         for f in futures:
             f.cancel()
         try:
-            write_manifest(rows, out / "manifest.parquet")
+            if journal is None:
+                write_manifest(rows, out / "manifest.parquet")
+            else:
+                journal.close(write_manifest)
         except OSError as e:  # a full disk: the frames are whole (each record last), the manifest is not
             raise DatasetError(
                 f"could not write the manifest of {out} ({e.strerror or first_line(e)}): its {len(rows)} "

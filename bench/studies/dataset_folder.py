@@ -3,9 +3,10 @@
 - **One plan.** ``plan.json`` stores the plan's fingerprint: the resolved bench, the frame count,
   a SHA-256 over every frame's spec (stem, bench values, target, offsets, seed), the avubench
   version and, where they are not the default ones, the files each frame is written as
-  (``dataset --files``). A run with another plan into the same folder (another ``--files``
-  included) is refused with one line that names the difference, unless ``overwrite`` is asked
-  for: then every frame file and the manifest are removed first and the whole plan is rendered
+  (``dataset --files``) and the store they are written to (``dataset --store zarr``). A run with
+  another plan into the same folder (another ``--files`` or ``--store`` included) is refused with
+  one line that names the difference, unless ``overwrite`` is asked for: then every frame file,
+  the Zarr store, the manifest and its journal are removed first and the whole plan is rendered
   anew.
 - **One run.** ``.avubench.lock`` holds the running process's host and pid. A second run into
   the folder is refused while that process lives; a lock left by a killed run (its process is
@@ -21,6 +22,7 @@ import hashlib
 import itertools
 import json
 import os
+import shutil
 import socket
 import sys
 import time
@@ -31,13 +33,18 @@ from typing import Any
 from avubench import __version__
 from avubench.bench.config import BenchConfig
 from avubench.bench.output.files import remove_temporaries, write_json
+from avubench.bench.output.frame_store import STORE_NAME
 
 __all__ = [
-    "LOCK_NAME", "PLAN_NAME", "DatasetError", "check_plan", "folder_lock", "lock_record", "plan_fingerprint",
+    "JOURNAL_NAME", "LOCK_NAME", "PLAN_NAME", "DatasetError", "check_plan", "folder_lock", "lock_record",
+    "plan_fingerprint",
 ]  # fmt: skip
 
 PLAN_NAME = "plan.json"
 LOCK_NAME = ".avubench.lock"
+#: The rows of a Zarr set's finished frames, a line each, until a run's end writes the manifest
+#: (:mod:`avubench.bench.studies.dataset_store`).
+JOURNAL_NAME = "manifest.jsonl"
 #: The files a frame of a set consists of, by their stem's pattern.
 FRAME_PATTERNS = ("frame_*.exr", "frame_*.png", "frame_*.fits", "frame_*.json")
 
@@ -51,11 +58,14 @@ def plan_fingerprint(
     specs: Sequence[Any],
     suite: dict[str, Any] | None = None,
     files: Sequence[str] | None = None,
+    store: str | None = None,
 ) -> dict[str, Any]:
     """What makes a plan: the resolved bench, the frames and a hash of their specs, the version,
-    the benchmark suite it is (:mod:`avubench.bench.studies.suites`; ``None``: none) and the files
+    the benchmark suite it is (:mod:`avubench.bench.studies.suites`; ``None``: none), the files
     of each frame (:mod:`avubench.bench.output.frame_files`; ``None``: the default ones, recorded
-    as nothing, so that a set from before ``files`` keeps its fingerprint)."""
+    as nothing, so that a set from before ``files`` keeps its fingerprint) and the store they are
+    written to (``"zarr"``: :mod:`avubench.bench.output.frame_store`; ``None``: files in the
+    folder, recorded as nothing)."""
     h = hashlib.sha256()
     for s in specs:
         h.update(repr((s.stem, s.values, s.target_px, s.d_phi, s.d_psi, s.d_theta, s.seed)).encode())
@@ -70,6 +80,8 @@ def plan_fingerprint(
         plan["suite"] = suite
     if files is not None:
         plan["files"] = list(files)
+    if store is not None:
+        plan["store"] = store
     return plan
 
 
@@ -86,6 +98,8 @@ def _difference(old: dict[str, Any], new: dict[str, Any]) -> str:
                 diffs.append(f"{section}.{key} {was!r} → {value!r}")
     if old.get("suite") != new.get("suite"):
         diffs.append(f"suite {old.get('suite')} → {new.get('suite')}")
+    if old.get("store") != new.get("store"):
+        diffs.append(f"store {old.get('store') or 'folder'} → {new.get('store') or 'folder'}")
     if old.get("files") != new.get("files"):
         diffs.append(f"files {_files(old)} → {_files(new)}")
     if old.get("avubench") != new["avubench"]:
@@ -122,8 +136,10 @@ def check_plan(out: Path, fingerprint: dict[str, Any], overwrite: bool) -> None:
         for pattern in FRAME_PATTERNS:
             for p in out.glob(pattern):
                 p.unlink()
-        with contextlib.suppress(FileNotFoundError):
-            (out / "manifest.parquet").unlink()
+        shutil.rmtree(out / STORE_NAME, ignore_errors=True)
+        for name in ("manifest.parquet", JOURNAL_NAME):
+            with contextlib.suppress(FileNotFoundError):
+                (out / name).unlink()
     write_json(path, fingerprint)
 
 

@@ -10,6 +10,9 @@
 The manifest (``manifest.parquet``) holds one row per frame: file paths, their SHA-256, the
 truth record's fields and the frame's seed; which files a set has (``dataset --files``,
 :mod:`avubench.bench.output.frame_files`) its ``<key>_path`` columns say (:attr:`Dataset.files`).
+A set written with ``dataset --store zarr`` has its frames in one Zarr store instead
+(:mod:`avubench.bench.output.frame_store`: ``dn_zarr``, ``irradiance_zarr``), read the same way:
+frame ``i``'s chunk is that of its row's ``index``, and its hash that of its pixels.
 :meth:`Dataset.verify` checks the hashes, and :meth:`Dataset.intact` one frame's images before a
 scorer uses them. Two truths
 per frame: the chief ray's spot (``spot_x_px``, ``spot_y_px``: :meth:`Dataset.spot_px`) and the
@@ -18,7 +21,6 @@ centre of the frame's noise-free light (``light_x_px``, ``light_y_px``: :meth:`D
 
 from __future__ import annotations
 
-import hashlib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,24 +32,38 @@ from numpy.typing import NDArray
 from avubench.bench.config import BenchConfig, bench_from_toml
 from avubench.bench.output.files import temporaries
 from avubench.bench.output.frame_files import FILE_KEYS
+from avubench.bench.output.frame_store import (
+    STORE_FILES,
+    StoreError,
+    check_store,
+    chunk_path,
+    frame_sha256,
+    open_array,
+    partials,
+    read_frame,
+)
 from avubench.optics.instrument import Instrument
 from avubench.pipeline.images import ImageError, load_image
 
 __all__ = ["DN_FILES", "KINDS", "Dataset", "load_dataset"]
 
 #: The files that hold a frame's DN, in the order ``image(i, "dn")`` takes the first the set has
-#: (the same values in each: the EXR's float32 holds every 16-bit DN exactly).
-DN_FILES = ("dn_exr", "dn_png", "dn_fits")
+#: (the same values in each: the EXR's float32 holds every 16-bit DN exactly; a Zarr store's
+#: array, the uint16 DN themselves).
+DN_FILES = ("dn_exr", "dn_png", "dn_fits", "dn_zarr")
 #: Image kinds and the files that may hold them, the first the set has taken.
 KINDS = {
     "dn": DN_FILES,
     "dn_exr": ("dn_exr",),
     "dn_png": ("dn_png",),
     "dn_fits": ("dn_fits",),
-    "irradiance": ("irradiance_exr",),
+    "dn_zarr": ("dn_zarr",),
+    "irradiance": ("irradiance_exr", "irradiance_zarr"),
 }
+#: Every key a set's manifest may have files of: a frame's own files, and a Zarr store's arrays.
+ALL_KEYS = FILE_KEYS + tuple(STORE_FILES)
 #: The files of a frame that are images (checked by :meth:`Dataset.intact`).
-IMAGE_FILES = tuple(k for k in FILE_KEYS if k in {f for keys in KINDS.values() for f in keys})
+IMAGE_FILES = tuple(k for k in ALL_KEYS if k in {f for keys in KINDS.values() for f in keys})
 
 
 @dataclass(frozen=True)
@@ -59,6 +75,7 @@ class Dataset:
     bench: BenchConfig
     _instruments: dict[int, Instrument] = field(default_factory=dict, repr=False, compare=False)
     _intact: dict[int, bool] = field(default_factory=dict, repr=False, compare=False)
+    _arrays: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     def __len__(self) -> int:
         return len(self.rows)
@@ -66,9 +83,10 @@ class Dataset:
     @property
     def files(self) -> tuple[str, ...]:
         """The files each frame of the set has (keys of
-        :data:`~avubench.bench.output.frame_files.FRAME_FILES`): those with a ``<key>_path`` column."""
+        :data:`~avubench.bench.output.frame_files.FRAME_FILES`, or of a Zarr store's arrays,
+        :data:`~avubench.bench.output.frame_store.STORE_FILES`): those with a ``<key>_path`` column."""
         columns = self.rows[0] if self.rows else {}
-        return tuple(k for k in FILE_KEYS if f"{k}_path" in columns)
+        return tuple(k for k in ALL_KEYS if f"{k}_path" in columns)
 
     def file_of(self, kind: str) -> str | None:
         """The file key image ``kind`` (:data:`KINDS`) is read from in this set; ``None``: it has none."""
@@ -132,7 +150,34 @@ class Dataset:
         if key is None:
             what, have = " or ".join(KINDS[kind]), ", ".join(self.files)
             raise ImageError(f"{self.root}: the set has no {what} file (its files: {have})")
+        if key in STORE_FILES:
+            try:
+                return self._frame(i, key).astype(np.float64)
+            except StoreError as e:
+                raise ImageError(str(e)) from None
         return load_image(self.root / self.rows[i][f"{key}_path"]).data
+
+    def _frame(self, i: int, key: str) -> NDArray[Any]:
+        """Frame ``i`` of the store's array ``key``, its own pixel type (the array opened once)."""
+        if key not in self._arrays:
+            self._arrays[key] = open_array(self.root, key)
+        return read_frame(self.root, key, int(self.rows[i]["index"]), self._arrays[key])
+
+    def _digest(self, i: int, key: str) -> str | None:
+        """The SHA-256 of frame ``i``'s file ``key`` (of a store's array: of its pixels); ``None``
+        where it cannot be read."""
+        if key in STORE_FILES:
+            try:
+                return frame_sha256(self._frame(i, key), key)
+            except StoreError:
+                return None
+        return _sha256(self.root / self.rows[i][f"{key}_path"])
+
+    def _where(self, i: int, key: str) -> Path:
+        """The file that holds frame ``i``'s ``key``: its own, or its chunk of the store."""
+        if key in STORE_FILES:
+            return chunk_path(self.root, key, int(self.rows[i]["index"]))
+        return self.root / self.rows[i][f"{key}_path"]
 
     def images(self, kind: str = "dn") -> NDArray[np.float64]:
         """All frames stacked, ``(N, H, W)``."""
@@ -145,22 +190,18 @@ class Dataset:
         if i not in self._intact:
             r = self.rows[i]
             self._intact[i] = all(
-                _sha256(self.root / r[f"{k}_path"]) == r.get(f"{k}_sha256")
-                for k in IMAGE_FILES
-                if k in self.files
+                self._digest(i, k) == r.get(f"{k}_sha256") for k in IMAGE_FILES if k in self.files
             )
         return self._intact[i]
 
     def verify(self) -> list[str]:
-        """Files whose SHA-256 differs from the manifest's, and unfinished temporaries a killed run
-        left (empty when the set is intact)."""
-        bad = [str(p) for p in temporaries(self.root)]
-        for r in self.rows:
+        """Files whose SHA-256 differs from the manifest's (of a Zarr store: the chunks whose pixels'
+        does), and unfinished temporaries a killed run left (empty when the set is intact)."""
+        bad = [str(p) for p in [*temporaries(self.root), *partials(self.root)]]
+        for i, r in enumerate(self.rows):
             for key in self.files:
-                path = self.root / r[f"{key}_path"]
-                digest = hashlib.sha256(path.read_bytes()).hexdigest() if path.exists() else None
-                if digest != r[f"{key}_sha256"]:
-                    bad.append(str(path))
+                if self._digest(i, key) != r[f"{key}_sha256"]:
+                    bad.append(str(self._where(i, key)))
         return bad
 
 
@@ -188,4 +229,23 @@ def load_dataset(path: str | Path) -> Dataset:
         bench = bench_from_toml((root / "bench.toml").read_text(encoding="utf-8"), str(root / "bench.toml"))
     except (OSError, ValueError) as e:
         raise ImageError(f"{root}: cannot read the dataset ({str(e).splitlines()[0]})") from None
-    return Dataset(root, rows, bench)
+    ds = Dataset(root, rows, bench)
+    _check_store(ds)
+    return ds
+
+
+def _check_store(ds: Dataset) -> None:
+    """Refuse, in one :class:`~avubench.pipeline.images.ImageError` line, a set whose manifest
+    names arrays of a Zarr store that is not there, not avubench's, or not of its frames: each
+    row's ``index`` a frame of it, each frame of the bench's CCD."""
+    keys = [k for k in ds.files if k in STORE_FILES]
+    if not keys:
+        return
+    indices = [r.get("index") for r in ds.rows]
+    if not all(isinstance(k, int) and k >= 0 for k in indices):
+        raise ImageError(f"{ds.root}: its manifest's frame indices are not all whole numbers ≥ 0")
+    shape = (ds.bench.camera.height_px, ds.bench.camera.width_px)
+    try:
+        check_store(ds.root, keys, max(indices) + 1, shape)
+    except StoreError as e:
+        raise ImageError(f"{ds.root}: cannot read the dataset ({e})") from None
