@@ -247,5 +247,5 @@ def _check_store(ds: Dataset) -> None:
     shape = (ds.bench.camera.height_px, ds.bench.camera.width_px)
     try:
         check_store(ds.root, keys, max(indices) + 1, shape)
-    except StoreError as e:
-        raise ImageError(f"{ds.root}: cannot read the dataset ({e})") from None
+    except StoreError as e:  # its message names the store
+        raise ImageError(str(e)) from None

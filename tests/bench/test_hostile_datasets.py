@@ -189,3 +189,83 @@ def test_an_avubench_process_is_told_by_its_command_not_by_a_path_that_holds_the
     assert _is_avubench(["/usr/local/bin/avubench", "dataset", "--out", "x"])
     assert _is_avubench([venv, "-m", "avubench", "dataset"])
     assert _is_avubench([venv, "-m", "avubench.bench.cli"])
+
+
+@pytest.fixture(scope="module")
+def zarr_set(tmp_path_factory, dask_scheduler):
+    root = tmp_path_factory.mktemp("hostile_zarr") / "set"
+    bench = load_bench(overrides=TINY)
+    run_dataset(bench, root, plan_frames(bench, 3, "random", seed=5), scheduler=dask_scheduler, store="zarr")
+    return root
+
+
+def _break_metadata(store):
+    (store / "dn" / "zarr.json").write_text("{not json")
+
+
+def _foreign(store):
+    import zarr
+
+    shutil.rmtree(store)
+    group = zarr.open_group(str(store), mode="w", attributes={"title": "someone else's frames"})
+    group.create_array("dn", shape=(3, 64, 64), dtype="float64")
+
+
+def _too_small(store):
+    from avubench.bench.output.frame_store import create_store
+
+    shutil.rmtree(store)
+    create_store(store.parent, ["dn_zarr"], 2, (64, 64), {})  # avubench's, but of two frames
+
+
+@pytest.mark.parametrize(
+    ("damage", "message"),
+    [
+        (_break_metadata, "no readable array 'dn'"),
+        (_foreign, "not an avubench frame store"),
+        (_too_small, "its array 'dn' is [2, 64, 64] uint16, chunks [1, 64, 64], not [≥ 3, 64, 64] uint16"),
+        (shutil.rmtree, "not a readable Zarr store"),
+    ],
+)
+def test_a_corrupted_or_foreign_zarr_store_is_one_line_in_score_and_centroid_eval(
+    zarr_set, tmp_path, capsys, damage, message
+):
+    ds_dir = tmp_path / "set"
+    shutil.copytree(zarr_set, ds_dir)
+    rows = load_dataset(ds_dir).rows
+    results = tmp_path / "mine.csv"
+    results.write_text("stem,x_px,y_px\n" + "".join(f"{r['stem']},1,2\n" for r in rows))
+    damage(ds_dir / "frames.zarr")
+    capsys.readouterr()
+    for argv in (
+        ["score", str(ds_dir), str(results), "--out", str(tmp_path / "sc")],
+        ["centroid-eval", "--dataset", str(ds_dir), "--out", str(tmp_path / "ev"), "--methods", "com"],
+    ):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and err.startswith("avubench: error: ") and message in err, err
+
+
+def test_a_changed_chunk_is_a_hash_mismatch_and_its_neighbours_are_scored(zarr_set, tmp_path, capsys):
+    from avubench.bench.output.frame_store import chunk_path, write_frame
+
+    ds_dir = tmp_path / "set"
+    shutil.copytree(zarr_set, ds_dir)
+    ds = load_dataset(ds_dir)
+    # Frame 1 shifted by 3 px and written back as a valid chunk; frame 2's chunk garbled.
+    write_frame(ds_dir, "dn_zarr", 1, np.roll(ds.image(1, "dn"), 3, axis=1).astype(np.uint16))
+    chunk_path(ds_dir, "dn_zarr", 2).write_bytes(b"\x00" * 10)
+    argv = [
+        "centroid-eval",
+        "--dataset",
+        str(ds_dir),
+        "--out",
+        str(tmp_path / "ev"),
+        "--json",
+        "--methods",
+        "mle",
+    ]
+    assert main(argv) == 0
+    rows = _rows(tmp_path / "ev" / "score_frames.csv")
+    assert [r["reason"] for r in rows] == ["", "hash_mismatch", "hash_mismatch"]
+    assert load_dataset(ds_dir).verify() == [str(chunk_path(ds_dir, "dn_zarr", i)) for i in (1, 2)]
