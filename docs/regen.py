@@ -15,9 +15,10 @@ checked only with ``--slow``.
 a fresh temporary folder that ``DIR`` in the command stands for) and writes what it prints to
 standard output between the markers; ``python docs/regen.py --check`` rewrites nothing and exits 1
 if a block differs from what its command prints now. The folder's path is printed back as ``DIR``,
-trailing blanks are dropped, and the machine line (``machine: …``) and round-off (a number below 1e-9
-written with an exponent) are left out of the comparison, so that a block written on one machine is
-fresh on another. The docs build (``docs/conf.py``) runs the
+trailing blanks are dropped, and the machine line (``machine: …``), round-off (a number below 1e-9
+written with an exponent) and a run's wall-clock time (the number of a table's ``seconds`` row, as
+``avubench dataset`` prints it) are left out of the comparison, so that a block written on one
+machine is fresh on another. The docs build (``docs/conf.py``) runs the
 check and warns, an error under ``-W``, for each stale block.
 
 Mark as plain ``regen`` only commands that take seconds: the build runs them all.
@@ -47,6 +48,7 @@ BLOCK = re.compile(
 )
 MACHINE = re.compile(r"machine: [^\n]*")
 ROUND_OFF = re.compile(r"-?\d(\.\d+)?e-(09|[1-9]\d)\b")
+SECONDS = re.compile(r"^(seconds\s*│\s*)\d+(\.\d+)?$", re.MULTILINE)
 
 
 @dataclass(frozen=True)
@@ -110,9 +112,10 @@ def command_output(command: str) -> str:
 
 
 def comparable(text: str) -> str:
-    """The text as blocks are compared: trailing blanks, the machine line and round-off left out."""
+    """The text as blocks are compared: trailing blanks, the machine line, round-off and the
+    ``seconds`` row's time left out."""
     text = "\n".join(line.rstrip() for line in text.strip().splitlines())
-    return ROUND_OFF.sub("0", MACHINE.sub("machine: …", text))
+    return SECONDS.sub(r"\1…", ROUND_OFF.sub("0", MACHINE.sub("machine: …", text)))
 
 
 def _fresh(blocks_: list[Block]) -> Iterator[tuple[Block, str]]:

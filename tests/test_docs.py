@@ -121,12 +121,15 @@ def test_every_regen_marker_opens_a_block_that_closes():
     assert any(regen.blocks(p) for p in regen.pages())
 
 
-def test_the_comparison_ignores_the_machine_line_and_round_off_only():
-    a = "σ  │ 0.984628 │ 4.187e-12\n\nmachine: Linux x86_64, 2 cores (A), Python 3.11.7\n"
-    b = "σ  │ 0.984628 │ 3.9e-13   \n\nmachine: Linux aarch64, 8 cores (B), Python 3.12.1"
+def test_the_comparison_ignores_the_machine_line_round_off_and_the_time_only():
+    a = "σ  │ 0.984628 │ 4.187e-12\nseconds │ 4.863208\n\nmachine: Linux x86_64, 2 cores (A), Python 3.11.7\n"
+    b = "σ  │ 0.984628 │ 3.9e-13   \nseconds │ 12.5\n\nmachine: Linux aarch64, 8 cores (B), Python 3.12.1"
     assert regen.comparable(a) == regen.comparable(b)
     assert regen.comparable(a) != regen.comparable(a.replace("0.984628", "0.984629"))
     assert regen.comparable(a) != regen.comparable(a.replace("4.187e-12", "4.187e-08"))
+    # Only the seconds row's own number: another row's, or a seconds column, counts.
+    assert regen.comparable(a) != regen.comparable(a.replace("seconds │", "frames │"))
+    assert regen.comparable("x │ seconds │ 4.8") != regen.comparable("x │ seconds │ 4.9")
 
 
 def test_command_output_runs_avubench_only():

@@ -1,7 +1,8 @@
 """Synthetic datasets at scale: many frames with exact ground truth, rendered on Dask.
 
 ``avubench dataset [BENCH] --frames N --out DIR [--seed S] [--workers K | --scheduler ADDRESS]
-[--sampling grid|random|lhs|edge] [--suite NAME] [--sweep key=start:stop:n] [--files KEY,…]``
+[--sampling grid|random|lhs|edge] [--suite NAME] [--sweep key=start:stop:n] [--files KEY,…]
+[--store folder|zarr]``
 
 Plan: the spots are placed over the field (a grid, uniform random, or a Latin hypercube, 10 %
 in from the edges; ``edge``: uniform random on the lit field's rim, where the pupil lets under
@@ -25,6 +26,12 @@ and where asked the DN frame as 16-bit FITS); ``manifest.parquet`` with one row 
 truth, and ``<key>_path``, ``<key>_sha256`` of each file the set has: its columns say which);
 ``bench.toml``, the fully resolved bench; ``versions.json``, the packages and machine. Another
 ``files`` is another plan (:func:`~avubench.bench.studies.dataset_folder.plan_fingerprint`).
+
+``store="zarr"`` (``--store zarr``): no per-frame files; each frame is a chunk of one Zarr store's
+arrays (:mod:`avubench.bench.output.frame_store`: the DN, and the irradiance where asked), written by
+its task (:func:`store_task`), and the manifest's row its truth and its chunks' hashes; a killed
+run resumes from the journal of rows (:mod:`avubench.bench.studies.dataset_store`). Another store
+is another plan.
 """
 
 from __future__ import annotations
@@ -101,7 +108,8 @@ STORES = ("folder", "zarr")
 
 @dataclass(frozen=True)
 class DatasetSummary(Result):
-    """What a dataset run did: its folder, frames in the set, rendered now and resumed, seconds.
+    """What a dataset run did: its folder, frames in the set, rendered now and resumed, seconds,
+    and where its frames are (``store``: ``"folder"``, files; ``"zarr"``, one Zarr store).
 
     Its product is the folder itself, written as the frames finish: ``save`` writes nothing more
     (:meth:`files` is empty)."""
@@ -113,6 +121,7 @@ class DatasetSummary(Result):
     seconds: float
     workers: int | None
     scheduler: str | None
+    store: str = "folder"
 
     def tables(self) -> list[Table]:
         """The run as a key–value table (what ``avubench dataset`` prints)."""
@@ -612,6 +621,7 @@ def run_dataset(
         seconds=seconds,
         workers=workers if not scheduler else None,
         scheduler=scheduler,
+        store=store,
     )
 
 
