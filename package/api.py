@@ -579,9 +579,12 @@ def dataset(
     scheduler: str | None = None,
     overwrite: bool = False,
     progress: Progress | None = None,
+    files: str | Sequence[str] | None = None,
+    store: str = "folder",
 ) -> DatasetSummary:
-    """A synthetic dataset in the folder ``out``: every frame's files, a Parquet manifest with the
-    truth and hashes, the resolved bench, the plan; byte-identical per seed, resumable.
+    """A synthetic dataset in the folder ``out``: every frame's files (or one Zarr store of them), a
+    Parquet manifest with the truth and hashes, the resolved bench, the plan; byte-identical per
+    seed, resumable.
 
     Parameters
     ----------
@@ -606,6 +609,12 @@ def dataset(
         The folder holds another plan: render this one anew.
     progress
         As for :func:`campaign`.
+    files
+        Each frame's files (``"dn_png,record_json"``; default the five of ``avubench render``), or
+        with ``store="zarr"`` the store's arrays (``"dn_zarr"``, the default, and ``"irradiance_zarr"``).
+    store
+        ``"folder"``: files in the folder; ``"zarr"``: one Zarr array ``[frame, row, col]`` in
+        ``out/frames.zarr``, a chunk a frame (docs/DATASET.md).
 
     Returns
     -------
@@ -624,8 +633,9 @@ def dataset(
 
     specs = plan_frames(bench, frames, sampling, seed, list(sweeps), dark_frames)
     return run_dataset(
-        bench, out, specs, workers=workers, scheduler=scheduler, progress=progress, overwrite=overwrite
-    )
+        bench, out, specs, workers=workers, scheduler=scheduler, progress=progress, overwrite=overwrite,
+        files=files, store=store,
+    )  # fmt: skip
 
 
 def open_dataset(path: str | Path) -> Dataset:

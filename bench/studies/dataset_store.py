@@ -105,18 +105,26 @@ class Journal:
         return self.rows.get(index)
 
     def add(self, row: dict[str, Any]) -> None:
-        """Append ``row`` to the journal, flushed: once this returns, a kill of the run keeps it."""
-        if self._file is None:
-            self._file = open(self.path, "a", encoding="utf-8")  # noqa: SIM115 - held for the run
-        self._file.write(json.dumps(row) + "\n")
-        self._file.flush()
-        self.rows[row["index"]] = row
+        """Append ``row`` to the journal, flushed: once this returns, a kill of the run keeps it. A
+        journal that cannot be written (a full disk) ends the run in one line."""
+        self.rows[row["index"]] = row  # the manifest at the end has it, whatever the journal does
+        try:
+            if self._file is None:
+                self._file = open(self.path, "a", encoding="utf-8")  # noqa: SIM115 - held for the run
+            self._file.write(json.dumps(row) + "\n")
+            self._file.flush()
+        except OSError as e:
+            raise DatasetError(
+                f"could not write {self.path} ({e.strerror or e}); make room and rerun the same command,"
+                " which resumes the frames done"
+            ) from None
 
     def close(self, write_manifest: Any) -> None:
         """Write the manifest of every known row (``write_manifest(rows, path)``, atomic), then
         remove the journal, whose rows it now holds."""
         if self._file is not None:
-            self._file.close()
+            with contextlib.suppress(OSError):  # a journal cut short: the manifest holds its rows
+                self._file.close()
             self._file = None
         write_manifest(list(self.rows.values()), self.out / "manifest.parquet")
         self.path.unlink(missing_ok=True)
