@@ -88,6 +88,12 @@ class Dataset:
         columns = self.rows[0] if self.rows else {}
         return tuple(k for k in ALL_KEYS if f"{k}_path" in columns)
 
+    def _own(self, keys: tuple[str, ...]) -> tuple[str, ...]:
+        """Those of ``keys`` a set of this one's kind can have: a Zarr store's arrays, or frame files
+        (what a message names as missing)."""
+        zarr = any(k in STORE_FILES for k in self.files)
+        return tuple(k for k in keys if (k in STORE_FILES) == zarr)
+
     def file_of(self, kind: str) -> str | None:
         """The file key image ``kind`` (:data:`KINDS`) is read from in this set; ``None``: it has none."""
         if kind not in KINDS:
@@ -100,7 +106,7 @@ class Dataset:
         if self.rows and self.file_of("dn") is None:
             raise ImageError(
                 f"{self.root}: the set has no DN frames (its files: {', '.join(self.files)}); "
-                f"render it with --files holding one of {', '.join(DN_FILES)}"
+                f"render it with --files holding one of {', '.join(self._own(DN_FILES))}"
             )
 
     def truth(self, i: int) -> dict[str, Any]:
@@ -148,7 +154,7 @@ class Dataset:
         set has no file of is refused with one :class:`~avubench.pipeline.images.ImageError` line."""
         key = self.file_of(kind)
         if key is None:
-            what, have = " or ".join(KINDS[kind]), ", ".join(self.files)
+            what, have = " or ".join(self._own(KINDS[kind])), ", ".join(self.files)
             raise ImageError(f"{self.root}: the set has no {what} file (its files: {have})")
         if key in STORE_FILES:
             try:

@@ -20,6 +20,7 @@ from avubench.bench.output.frame_store import STORE_NAME, chunk_path, frame_sha2
 from avubench.bench.studies.dataset import DatasetError, plan_frames, run_dataset
 from avubench.bench.studies.dataset_folder import JOURNAL_NAME
 from avubench.bench.studies.dataset_reader import load_dataset
+from avubench.pipeline.images import ImageError
 
 TINY = ["camera.width_px=64", "camera.height_px=48", "render.spp=49"]
 #: The fewest-work frames that are still lit frames (about 30 ms each on one core): the resume tests.
@@ -134,6 +135,8 @@ def test_cli_dataset_then_score_and_centroid_eval(tmp_path, capsys, dask_schedul
     assert main(argv) == 0 and json.loads(capsys.readouterr().out)["resumed"] == 3
     ds = load_dataset(out)
     assert ds.files == ("dn_zarr",) and ds.file_of("irradiance") is None
+    with pytest.raises(ImageError, match=r"the set has no irradiance_zarr file \(its files: dn_zarr\)"):
+        ds.image(0, "irradiance")
     lines = ["stem,x_px,y_px"] + [f"{r['stem']},{r['spot_x_px'] + 0.1!r},{r['spot_y_px']!r}" for r in ds.rows]
     (tmp_path / "mine.csv").write_text("\n".join(lines) + "\n")
     assert main(["score", str(out), str(tmp_path / "mine.csv"), "--out", str(tmp_path / "sc"), "--json"]) == 0
