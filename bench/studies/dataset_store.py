@@ -6,7 +6,7 @@ workers at once; the truth of each is its manifest row, as for a set of files. W
 complete is its row, with the hash of each of its chunks
 (:func:`~avubench.bench.output.frame_store.frame_sha256`): a worker returns the row once its
 chunks' writes have returned, and the run appends it to the journal ``manifest.jsonl`` (one JSON
-line a row, flushed) the moment it hears of it. A run that
+line a row, closed after each) the moment it hears of it. A run that
 ends (done, failed or interrupted) writes ``manifest.parquet`` with every row it knows, those of
 earlier runs included, and removes the journal; a run killed outright (SIGKILL, a lost machine)
 leaves the journal, whose rows the next run takes with the manifest's (a last line cut short by
@@ -21,7 +21,7 @@ import contextlib
 import json
 from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 from avubench import __version__
 from avubench.bench.config import BenchConfig
@@ -80,7 +80,6 @@ class Journal:
         self.out = out
         self.path = out / JOURNAL_NAME
         self.rows: dict[int, dict[str, Any]] = self._read()
-        self._file: IO[str] | None = None
 
     def _read(self) -> dict[int, dict[str, Any]]:
         rows: dict[int, dict[str, Any]] = {}
@@ -105,14 +104,15 @@ class Journal:
         return self.rows.get(index)
 
     def add(self, row: dict[str, Any]) -> None:
-        """Append ``row`` to the journal, flushed: once this returns, a kill of the run keeps it. A
-        journal that cannot be written (a full disk) ends the run in one line."""
+        """Append ``row`` to the journal, flushed: once this returns, a kill of the run keeps it (a
+        resumed frame's row is not appended: its earlier one is on disk). A journal that cannot be
+        written (a full disk) ends the run in one line."""
         self.rows[row["index"]] = row  # the manifest at the end has it, whatever the journal does
+        if row.get("time_resumed"):  # a resumed frame: its row of before is on disk already
+            return
         try:
-            if self._file is None:
-                self._file = open(self.path, "a", encoding="utf-8")  # noqa: SIM115 - held for the run
-            self._file.write(json.dumps(row) + "\n")
-            self._file.flush()
+            with open(self.path, "a", encoding="utf-8") as f:  # closed a line: a kill loses no row
+                f.write(json.dumps(row) + "\n")
         except OSError as e:
             raise DatasetError(
                 f"could not write {self.path} ({e.strerror or e}); make room and rerun the same command,"
@@ -122,9 +122,5 @@ class Journal:
     def close(self, write_manifest: Any) -> None:
         """Write the manifest of every known row (``write_manifest(rows, path)``, atomic), then
         remove the journal, whose rows it now holds."""
-        if self._file is not None:
-            with contextlib.suppress(OSError):  # a journal cut short: the manifest holds its rows
-                self._file.close()
-            self._file = None
         write_manifest(list(self.rows.values()), self.out / "manifest.parquet")
         self.path.unlink(missing_ok=True)

@@ -225,3 +225,28 @@ def test_a_zarr_set_of_ten_thousand_frames_resumes_after_sigkill_with_the_same_b
         }
 
     _kill_and_resume(tmp_path, 10_000, 3_000, dask_scheduler, near_the_kill)
+
+
+def test_the_journal_keeps_rendered_rows_reads_the_manifests_and_drops_a_cut_line(tmp_path):
+    from avubench.bench.studies.dataset import write_manifest
+    from avubench.bench.studies.dataset_store import Journal
+
+    write_manifest([{"index": 5, "x": 0.5, "time_resumed": 0.0}], tmp_path / "manifest.parquet")
+    j = Journal(tmp_path)
+    j.add({"index": 0, "x": 1.0, "time_resumed": 0.0})
+    j.add({"index": 5, "x": 0.5, "time_resumed": 1.0})  # resumed: its row is the manifest's already
+    lines = (tmp_path / JOURNAL_NAME).read_text().splitlines()
+    assert [json.loads(line)["index"] for line in lines] == [0]
+    with open(tmp_path / JOURNAL_NAME, "a") as f:
+        f.write('{"index": 1, "x": 2.0}\n{"index": 2, "x"')  # a kill mid-line
+    again = Journal(tmp_path)  # as the next run reads it: the manifest's rows and the journal's
+    assert sorted(again.rows) == [0, 1, 5] and again.known(1)["x"] == 2.0 and again.known(2) is None
+    again.close(write_manifest)
+    assert not (tmp_path / JOURNAL_NAME).exists()
+    assert [r["index"] for r in load_dataset_rows(tmp_path)] == [0, 1, 5]
+
+
+def load_dataset_rows(root):
+    import pyarrow.parquet as pq
+
+    return pq.read_table(root / "manifest.parquet").to_pylist()
