@@ -50,4 +50,5 @@ def test_solve_takes_the_predicted_shift_off_a_spot_off_the_chief_ray(capsys):
 
 def test_bench_show_lists_the_key(capsys):
     assert main(["bench", "show", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["pipeline"] == {"correct_return_shift": False}
+    pipeline = json.loads(capsys.readouterr().out)["pipeline"]
+    assert pipeline == {"correct_return_shift": False, "flat_field": "none"}

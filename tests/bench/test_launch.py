@@ -95,9 +95,12 @@ def test_statistics_of_known_rows():
 
 def test_off_design_the_paper_solver_shows_its_method_error_and_the_exact_one_removes_it():
     # Noise-free frames 1000″ off the design attitude: what the exact solver leaves is the
-    # rendered spot's own error; the paper solver adds its method error on top.
+    # rendered spot's own error; the paper solver adds its method error on top. The return's shift
+    # is taken off first: unclipped, the sheared beam still carries its cos⁴ profile off the
+    # pupil's centre (optics.thinlens.beam_radiance), up to 0.15″ here as measured (0.05″ left).
     off = [*TINY, *QUIET, "campaign.segment_offset_arcsec=1000", "campaign.frames_per_segment=1",
            "effects.vignetting=false", 'source.reticle_shape="gaussian"',
+           "pipeline.correct_return_shift=true",
            *(f"sensor_models.{m}=false" for m in ("shot_noise", "dark_current", "prnu", "read_noise", "adc",
                                                   "hot_pixels", "smear", "full_well"))]  # fmt: skip
     bench = load_bench(overrides=off)
