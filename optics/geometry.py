@@ -8,6 +8,7 @@ method solves for), the mirror's passport angles and the ring-bore non-perpendic
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -106,7 +107,13 @@ def design_attitude(geom: Geometry, tol: float = 1e-15, max_iter: int = 50) -> G
     Solves ``C_TGS(φ, ψ, θ) = C_NOM^T · C_KE`` (so that ``C_KE · C_TGS^T · C_NOM^T = I``),
     bore errors ρψ, ρθ included. Without bore errors this is a Y-X-Z Euler decomposition;
     with them, Newton's method refines it from there. The branch with cos ψ > 0 is taken.
+    Kept per geometry (both are frozen): a dataset's frame asks for it several times.
     """
+    return _design_attitude(geom, tol, max_iter)
+
+
+@functools.lru_cache(maxsize=256)
+def _design_attitude(geom: Geometry, tol: float, max_iter: int) -> GimbalAngles:
     target = geom.C_NOM().T @ geom.C_KE()
     g = _euler_yxz(target)
     h = 1e-7

@@ -437,12 +437,19 @@ def _file_hashes(out: Path, names: dict[str, str]) -> dict[str, tuple[str, str]]
     return {key: (name, sha256_file(out / name)) for key, name in names.items()}
 
 
+@functools.lru_cache(maxsize=4)
+def _set_bench(bench_toml: str) -> BenchConfig:
+    """The set's bench, parsed once per worker process (a frame adds only its own values)."""
+    return bench_from_toml(bench_toml, "dataset")
+
+
 def _render_frame(bench_toml: str, spec: FrameSpec, files: Sequence[str]) -> Any:
     """Frame ``spec`` rendered and read out (a :class:`~avubench.bench.studies.render_job.RenderResult`
     of ``files``): its bench, the gimbal offsets that put its spot on target, its seed."""
     from avubench.bench.studies.render_job import run_render
 
-    bench = bench_from_toml(bench_toml, "dataset").with_values(dict(spec.values))
+    bench = _set_bench(bench_toml)
+    bench = bench.with_values(dict(spec.values)) if spec.values else bench
     d_phi, d_psi = (
         (spec.d_phi, spec.d_psi) if spec.d_phi is not None else offsets_for_spot(bench, spec.target_px)
     )
