@@ -23,9 +23,10 @@ from avubench.bench.studies.dataset_reader import load_dataset
 from avubench.pipeline.images import ImageError
 
 TINY = ["camera.width_px=64", "camera.height_px=48", "render.spp=49"]
-#: The fewest-work frames that are still lit frames (about 30 ms each on one core): the resume tests.
+#: The fewest-work frames that are still lit frames (about 24 ms each on one core; vignetting off, so
+#: that no frame needs its clipped pupil's far field or footprint, 39 ms with them): the resume tests.
 SMALL = ["camera.width_px=32", "camera.height_px=32", "render.spp=4", "render.diffraction_draws=4096",
-         "sensor.supersample=1"]  # fmt: skip
+         "sensor.supersample=1", "effects.vignetting=false"]  # fmt: skip
 BOTH = ("dn_zarr", "irradiance_zarr")
 
 
