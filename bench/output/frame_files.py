@@ -54,7 +54,9 @@ class FrameSource(Protocol):
     def record(self) -> dict[str, Any]: ...
 
 
-__all__ = ["DEFAULT_FILES", "FILE_KEYS", "FRAME_FILES", "FrameFile", "check_files", "fits_cards"]
+__all__ = [
+    "DEFAULT_FILES", "FILE_KEYS", "FRAME_FILES", "FrameFile", "check_files", "choose_keys", "fits_cards",
+]  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -165,27 +167,37 @@ FILE_KEYS = tuple(FRAME_FILES)
 DEFAULT_FILES = tuple(k for k, f in FRAME_FILES.items() if f.default)
 
 
-def check_files(keys: str | Iterable[str]) -> tuple[str, ...]:
-    """``keys`` (a comma-separated text, or the keys) as a tuple in :data:`FRAME_FILES`' order; an
-    unknown key, one given twice, none at all, or a set without ``record_json`` is refused with a
-    :class:`~avubench.bench.config.BenchError` (one line) that names the allowed keys."""
+def choose_keys(
+    keys: str | Iterable[str], known: tuple[str, ...], required: str, why: str, unknown: str, allowed: str
+) -> tuple[str, ...]:
+    """``keys`` (a comma-separated text, or the keys) as a tuple in ``known``'s order; a key not in
+    ``known`` (``unknown.format(key=…)`` says so), one given twice, none at all, an empty one, or a
+    set without ``required`` (``why``) is refused with a :class:`~avubench.bench.config.BenchError`
+    (one line) that ends with ``allowed``."""
     from avubench.bench.config import BenchError  # here: the command line's parser reads this module
 
     given = [k.strip() for k in keys.split(",")] if isinstance(keys, str) else [str(k) for k in keys]
-    allowed = f"the keys are {', '.join(FILE_KEYS)}"
     if not any(given):
         raise BenchError(f"files: none given; {allowed}")
     if "" in given:
         raise BenchError(f"files: an empty key (a stray comma) in {','.join(given)!r}; {allowed}")
     for k in given:
-        if k not in FRAME_FILES:
-            raise BenchError(f"files: unknown file key {k!r}; {allowed}")
+        if k not in known:
+            raise BenchError(f"files: {unknown.format(key=repr(k))}; {allowed}")
     twice = sorted({k for k in given if given.count(k) > 1})
     if twice:
         raise BenchError(f"files: {', '.join(twice)} given twice; {allowed}")
-    if "record_json" not in given:
-        raise BenchError(
-            "files: record_json cannot be left out (it holds the truth and marks a frame complete); "
-            f"{allowed}"
-        )
-    return tuple(k for k in FILE_KEYS if k in given)
+    if required not in given:
+        raise BenchError(f"files: {required} cannot be left out ({why}); {allowed}")
+    return tuple(k for k in known if k in given)
+
+
+def check_files(keys: str | Iterable[str]) -> tuple[str, ...]:
+    """``keys`` (a comma-separated text, or the keys) as a tuple in :data:`FRAME_FILES`' order; an
+    unknown key, one given twice, none at all, or a set without ``record_json`` is refused with a
+    :class:`~avubench.bench.config.BenchError` (one line) that names the allowed keys
+    (:func:`choose_keys`)."""
+    return choose_keys(
+        keys, FILE_KEYS, "record_json", "it holds the truth and marks a frame complete",
+        "unknown file key {key}", f"the keys are {', '.join(FILE_KEYS)}",
+    )  # fmt: skip

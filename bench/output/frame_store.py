@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from avubench.bench.output.frame_files import FrameSource
+from avubench.bench.output.frame_files import FrameSource, choose_keys
 
 if TYPE_CHECKING:  # numpy and zarr are imported where used: the command line reads the keys alone
     from numpy.typing import NDArray
@@ -107,22 +107,12 @@ DEFAULT_STORE_FILES = ("dn_zarr",)
 def check_store_files(keys: str | Iterable[str]) -> tuple[str, ...]:
     """``keys`` (comma-separated text, or the keys) as a tuple in :data:`STORE_FILES`' order; an
     unknown key (a frame file's among them), one given twice, none, or a set without ``dn_zarr`` is
-    refused with a :class:`~avubench.bench.config.BenchError` (one line) naming the allowed keys."""
-    from avubench.bench.config import BenchError
-
-    given = [k.strip() for k in keys.split(",")] if isinstance(keys, str) else [str(k) for k in keys]
-    allowed = f"with --store zarr the keys are {', '.join(STORE_KEYS)}"
-    if not any(given) or "" in given:
-        raise BenchError(f"files: none given, or an empty key in {','.join(given)!r}; {allowed}")
-    for k in given:
-        if k not in STORE_FILES:
-            raise BenchError(f"files: {k!r} is not an array of the Zarr store; {allowed}")
-    twice = sorted({k for k in given if given.count(k) > 1})
-    if twice:
-        raise BenchError(f"files: {', '.join(twice)} given twice; {allowed}")
-    if "dn_zarr" not in given:
-        raise BenchError(f"files: dn_zarr cannot be left out (the DN frames); {allowed}")
-    return tuple(k for k in STORE_KEYS if k in given)
+    refused with a :class:`~avubench.bench.config.BenchError` (one line) naming the allowed keys
+    (:func:`~avubench.bench.output.frame_files.choose_keys`)."""
+    return choose_keys(
+        keys, STORE_KEYS, "dn_zarr", "the DN frames", "{key} is not an array of the Zarr store",
+        f"with --store zarr the keys are {', '.join(STORE_KEYS)}",
+    )  # fmt: skip
 
 
 def _zarr() -> Any:
