@@ -7,7 +7,9 @@ rendered three times in one run, into fresh folders: 1 worker process with one L
 2 workers with one each (the scaling with workers), and 1 worker with every core (what
 ``--workers 1`` does); the cluster's start is counted. The stage costs are the medians over
 the frames of the times each task measured: scene build, trace (render and diffraction),
-sensor models, file writing. It also times planning 10⁵ frames of each sampling (the target
+sensor models, file writing. The same plan is also rendered into a Zarr store (``store="zarr"``,
+the DN frames as one array) beside a folder of the default files, on one worker: their frames per
+second and bytes on disk. It also times planning 10⁵ frames of each sampling (the target
 is under a second). Each worker
 process renders whole frames, one at a time, with the threads given for drjit's LLVM thread
 pool (``dr.set_thread_count``; by default the cores shared out, ``cores // workers``) and one
@@ -48,8 +50,16 @@ def main() -> int:
     cores = os.cpu_count() or 1
     # (workers, drjit threads a worker): per-core scaling, and the default one worker with both cores.
     configs = ((1, 1), (2, 1), (1, cores))
-    fps, stages = {}, {}
+    fps, stages, sizes = {}, {}, {}
     with tempfile.TemporaryDirectory() as tmp:
+        # The store beside the folder: the same plan on one worker with one LLVM thread, the
+        # default files against the Zarr store's DN array, frames per second and bytes on disk.
+        for store in ("folder", "zarr"):
+            out = Path(tmp) / f"store-{store}"
+            t0 = time.perf_counter()
+            run_dataset(bench, out, specs, workers=1, llvm_threads=1, store=store)
+            fps[store] = len(specs) / (time.perf_counter() - t0)
+            sizes[store] = sum(f.stat().st_size for f in out.rglob("*") if f.is_file())
         for workers, threads in configs:
             out = Path(tmp) / f"w{workers}t{threads}"
             t0 = time.perf_counter()
@@ -73,6 +83,11 @@ def main() -> int:
         f"\nwork split: one frame a task, one task at a time a worker process, one BLAS thread a worker;"
         f" drjit's LLVM pool as the threads column says ({cores} cores)"
     )
+    print("\nstore (1 worker, 1 LLVM thread)   frames/s   MB a frame (all the set's files)")
+    for store in ("folder", "zarr"):
+        print(f"{store:>31} {fps[store]:>10.2f} {sizes[store] / len(specs) / 1e6:>12.3f}")
+    print(f"zarr / folder: {fps['zarr'] / fps['folder']:.2f}× the frames per second, "
+          f"{sizes['zarr'] / sizes['folder']:.2f}× the bytes")  # fmt: skip
     scaling = fps[2, 1] / fps[1, 1]
     print(f"scaling, 2 workers / 1 worker at one LLVM thread each: {scaling:.2f}× (target ≥ 1.8×)")
     print(f"2 workers (one thread each) / 1 worker with {cores} threads: {fps[2, 1] / fps[1, cores]:.2f}×")
