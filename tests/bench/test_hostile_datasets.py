@@ -63,6 +63,13 @@ def _rows(path):
         return list(csv.DictReader(f))
 
 
+def _evaluated(ds_dir, out):
+    """``centroid-eval --dataset ds_dir --methods mle`` into ``out`` (exit 0): its per-frame rows."""
+    argv = ["centroid-eval", "--dataset", str(ds_dir), "--out", str(out), "--json", "--methods", "mle"]
+    assert main(argv) == 0
+    return _rows(out / "score_frames.csv")
+
+
 def test_a_changed_frame_is_a_hash_mismatch_in_centroid_eval_and_score(dataset, tmp_path, capsys):
     ds_dir = tmp_path / "set"
     shutil.copytree(dataset, ds_dir)
@@ -73,22 +80,7 @@ def test_a_changed_frame_is_a_hash_mismatch_in_centroid_eval_and_score(dataset, 
 
     dn = np.roll(ds.image(1, "dn"), 3, axis=1).astype(np.float32)
     write_exr(ds_dir / ds.truth(1)["dn_exr_path"], dn, {"units": "DN"})
-    assert (
-        main(
-            [
-                "centroid-eval",
-                "--dataset",
-                str(ds_dir),
-                "--out",
-                str(tmp_path / "ev"),
-                "--json",
-                "--methods",
-                "mle",
-            ]
-        )
-        == 0
-    )
-    rows = _rows(tmp_path / "ev" / "score_frames.csv")
+    rows = _evaluated(ds_dir, tmp_path / "ev")
     assert [r["reason"] for r in rows] == ["", "hash_mismatch", ""]
     assert json.loads((tmp_path / "ev" / "score.json").read_text())["methods"]["mle"]["failures"] == 1
     # A results CSV with a BOM, spaces after the commas and a last line holding only a stem.
@@ -255,17 +247,6 @@ def test_a_changed_chunk_is_a_hash_mismatch_and_its_neighbours_are_scored(zarr_s
     # Frame 1 shifted by 3 px and written back as a valid chunk; frame 2's chunk garbled.
     write_frame(ds_dir, "dn_zarr", 1, np.roll(ds.image(1, "dn"), 3, axis=1).astype(np.uint16))
     chunk_path(ds_dir, "dn_zarr", 2).write_bytes(b"\x00" * 10)
-    argv = [
-        "centroid-eval",
-        "--dataset",
-        str(ds_dir),
-        "--out",
-        str(tmp_path / "ev"),
-        "--json",
-        "--methods",
-        "mle",
-    ]
-    assert main(argv) == 0
-    rows = _rows(tmp_path / "ev" / "score_frames.csv")
+    rows = _evaluated(ds_dir, tmp_path / "ev")
     assert [r["reason"] for r in rows] == ["", "hash_mismatch", "hash_mismatch"]
     assert load_dataset(ds_dir).verify() == [str(chunk_path(ds_dir, "dn_zarr", i)) for i in (1, 2)]
