@@ -13,10 +13,9 @@ import dataclasses
 import functools
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from avubench.bench.schema import BenchError, param
-from avubench.optics.camera import Camera
-from avubench.optics.geometry import Geometry, GimbalAngles, design_attitude
 from avubench.optics.instrument import (
     SENSOR_MODELS,
     Housing,
@@ -26,10 +25,14 @@ from avubench.optics.instrument import (
     SensorSpec,
     SourceSpec,
 )
-from avubench.optics.lens.prescription import Prescription, load_lens
 from avubench.optics.reticle import Reticle
 from avubench.optics.units import ARCSEC, DEG, MM, NM, NW, UM
 from avubench.scenes.settings import RenderSettings
+
+if TYPE_CHECKING:
+    from avubench.optics.camera import Camera
+    from avubench.optics.geometry import Geometry, GimbalAngles
+    from avubench.optics.lens.prescription import Prescription
 
 __all__ = [
     "ANGLE_DEG",
@@ -67,6 +70,8 @@ def objective_lens(name: str) -> Prescription:
 
 @functools.lru_cache(maxsize=16)
 def _objective_lens(name: str, stamp: int | None) -> Prescription:
+    from avubench.optics.lens.prescription import load_lens  # numpy: only for a prescription
+
     try:
         return load_lens(name)
     except ValueError as e:
@@ -239,6 +244,8 @@ class CameraSection:
 
     def model(self, defocus: bool) -> Camera:
         """The camera geometry in SI units; ``defocus``: whether ``defocus_um`` applies (effects.defocus)."""
+        from avubench.optics.camera import Camera  # numpy: only once the bench is built into SI objects
+
         return Camera(
             focal_length_m=self.focal_length_mm * MM,
             pixel_pitch_m=self.pixel_pitch_um * UM,
@@ -544,6 +551,8 @@ class InstrumentSections:
 
     def geometry(self) -> Geometry:
         """The angles of the chain, rad (truth included)."""
+        from avubench.optics.geometry import Geometry
+
         m, k, g = self.mounting, self.mirror, self.gimbal
         return Geometry(
             nominal_A=m.nominal_A_deg * DEG,
@@ -560,6 +569,8 @@ class InstrumentSections:
 
     def design_gimbal(self) -> GimbalAngles:
         """The design autocollimation attitude of this bench, rad."""
+        from avubench.optics.geometry import design_attitude
+
         return design_attitude(self.geometry())
 
     def gimbal_angles(self) -> GimbalAngles:
@@ -567,6 +578,8 @@ class InstrumentSections:
         return self._readings(self.design_gimbal())
 
     def _readings(self, design: GimbalAngles) -> GimbalAngles:
+        from avubench.optics.geometry import GimbalAngles
+
         g = self.gimbal
         if g.attitude == "absolute":
             return GimbalAngles(g.phi_deg * DEG, g.psi_deg * DEG, g.theta_deg * DEG)

@@ -15,11 +15,13 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from avubench.optics.camera import Camera
-from avubench.optics.geometry import Geometry, GimbalAngles
-from avubench.optics.lens.prescription import Prescription
-from avubench.optics.reticle import Reticle
+if TYPE_CHECKING:  # annotations only: the bench's configuration imports this module without numpy
+    from avubench.optics.camera import Camera
+    from avubench.optics.geometry import Geometry, GimbalAngles
+    from avubench.optics.lens.prescription import Prescription
+    from avubench.optics.reticle import Reticle
 
 __all__ = [
     "SENSOR_MODELS",

@@ -13,13 +13,15 @@ import json
 import math
 import os
 import shutil
+import sys
 import tempfile
 from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
-from numpy.typing import NDArray
+if TYPE_CHECKING:  # numpy is imported where an image is written or read: JSON needs none of it
+    import numpy as np
+    from numpy.typing import NDArray
 
 __all__ = [
     "OutputError",
@@ -122,7 +124,8 @@ def strict(obj: Any) -> Any:
         return {k: strict(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [strict(v) for v in obj]
-    if isinstance(obj, np.generic):
+    np = sys.modules.get("numpy")  # a numpy scalar exists only where numpy was loaded
+    if np is not None and isinstance(obj, np.generic):
         return strict(obj.item())
     return obj
 
@@ -145,6 +148,7 @@ def write_text(path: str | Path, text: str) -> Path:
 
 def write_exr(path: str | Path, image: NDArray[Any], attributes: dict[str, str], channel: str = "Y") -> Path:
     """A single-channel float32 EXR (ZIP-compressed) with string ``attributes`` in its header."""
+    import numpy as np
     import OpenEXR
 
     img = np.ascontiguousarray(image, dtype=np.float32)
@@ -172,6 +176,7 @@ def write_fits(
     ``CONTINUE`` cards (8-character keywords only). ``comments``: ``COMMENT`` cards, after them.
     Nothing time-dependent is written (no ``DATE``, no checksum): the same pixels and cards give
     the same bytes."""
+    import numpy as np
     from astropy.io import fits
 
     header = fits.Header()
@@ -186,6 +191,7 @@ def write_fits(
 
 def read_exr(path: str | Path, channel: str = "Y") -> tuple[NDArray[np.float32], dict[str, Any]]:
     """``(image, header)`` of an EXR written by :func:`write_exr`."""
+    import numpy as np
     import OpenEXR
 
     from avubench.pipeline.images import native_output_captured

@@ -2,7 +2,9 @@
 
 ``--version``, ``--help`` and ``bench show`` build the whole parser and read the bench, and must
 load no fitter (scipy.optimize), no renderer (mitsuba, drjit), no Dask, no plotting, no image
-or table library and no study: each is checked in a fresh interpreter's ``sys.modules``.
+or table library, no study and, for the thin lens's bench, not even numpy (0.12 s of a 0.3 s
+start: the bench's sections build the SI objects of :mod:`avubench.optics` only when asked):
+each is checked in a fresh interpreter's ``sys.modules``.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ HEAVY = (
     # the version is package/_version.py's: importlib.metadata (and the email parser under it)
     # cost 0.2 s of the start-up
     "importlib.metadata", "email",
+    "numpy",
 )  # fmt: skip
 
 PROBE = """
