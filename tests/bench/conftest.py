@@ -13,7 +13,10 @@ from avubench.bench.studies.budget import BudgetResult, error_budget
 #: the segments 300″ off the design attitude (the paper solver's method error in the floor).
 BUDGET_TINY = ["camera.width_px=128", "camera.height_px=128", "render.spp=1369",
                "budget.launches=2", "budget.frames_per_segment=2",
-               "campaign.segment_offset_arcsec=300"]  # fmt: skip
+               "campaign.segment_offset_arcsec=300",
+               # The fewest Airy draws a frame takes: 2¹⁶ rather than 2¹⁹ (a frame's draws and their
+               # deposit are most of its cost here; the tests compare runs frame by frame).
+               "render.diffraction_draws=65536"]  # fmt: skip
 
 _cache: dict[str, Any] = {}
 

@@ -157,9 +157,10 @@ def _check_monte_carlo(seeds, frames):
 
 
 def test_monte_carlo_sigma_matches_scatter():
-    """30 seeds, 9 attitudes × 3 frames: the reported σ match the estimates' scatter (module docstring)."""
-    z = _check_monte_carlo(30, 3)
-    assert np.all(np.abs(z) < 3.0), np.abs(z).max()  # each of the 90 estimates within its 3σ
+    """12 seeds, 9 attitudes × 3 frames: the reported σ match the estimates' scatter (module
+    docstring; the bands scale with the 36 estimates; the slow test below takes 200 seeds)."""
+    z = _check_monte_carlo(12, 3)
+    assert np.all(np.abs(z) < 3.0), np.abs(z).max()  # each of the 36 estimates within its 3σ
 
 
 @pytest.mark.slow
