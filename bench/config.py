@@ -285,6 +285,18 @@ class Bench(InstrumentSections):
             written += overlay(data, {section: {key: value}}, dotted)
         return _from_dict(data, self.origin, {**self.provenance, **dict.fromkeys(written, FROM_SET)})
 
+    def thin_reference_values(self) -> dict[str, Any]:
+        """The values that swap ``camera.objective``'s prescription for its thin reference: the ideal
+        thin lens of the same derived focal length and entrance pupil (mm, :data:`DERIVED`, at
+        ``source.wavelength_nm``); for a thin-lens bench its own values, which change nothing.
+        ``bench.with_values(bench.thin_reference_values())`` is that bench."""
+        return {"camera.objective": THIN, **{key: self.value(key) for key in DERIVED}}
+
+    def thin_reference(self) -> Bench:
+        """This bench with its objective the thin lens of the same focal length and entrance pupil
+        (:meth:`thin_reference_values`); every other key as it is."""
+        return self.with_values(self.thin_reference_values())
+
     def with_overrides(self, overrides: list[str]) -> Bench:
         """A new bench with ``section.key=value`` overrides applied and validated."""
         if not overrides:

@@ -7,7 +7,11 @@ switches every source of :data:`SOURCES` off: what remains is the simulator's ow
 the centroid model on the (defocused, diffracted) spot, and the paper solver's method error at
 the segments' attitudes. The sources are the campaign's draws, each detector model but
 diffraction and the read-out, and the optical effects that are errors of the image (vignetting, reflectance,
-second surface, figure error, stray light; not the defocus, which is the design). Each source
+second surface, figure error, stray light; not the defocus, which is the design), and on a bench
+whose ``camera.objective`` names a prescription, the objective itself: its off state is the thin
+lens of the same derived focal length and entrance pupil (:meth:`bench.config.Bench.thin_reference`),
+so the floor and every other source's run see the thin reference, and the objective's run adds the
+prescription's distortion, aberrations, vignetting and Fresnel loss. Each source
 is then switched on alone at the bench's value, and finally all together. All runs share the
 campaign's seeds, so their frames differ only by the source. A source that the bench already
 sets to zero is not run. Each run is summarised per solver and
@@ -31,6 +35,7 @@ import contextlib
 import dataclasses
 import html
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -54,6 +59,7 @@ from avubench.pipeline.plugins import Plugin
 
 __all__ = [
     "BUDGET_FILES",
+    "OBJECTIVE",
     "SOURCES",
     "BudgetEntry",
     "BudgetProtocol",
@@ -78,7 +84,9 @@ class ErrorSource:
 
     ``linear`` maps sensitivity parameters (:data:`optics.sensitivity.PARAMETERS`) to the key
     whose value is their σ, and ``sigma_factor`` turns that value into a σ (``1/√12`` for a
-    quantisation step), where the source is such an error; else it is empty.
+    quantisation step), where the source is such an error; else it is empty. ``reference`` gives,
+    for a source whose off state is not its keys at 0 (false), the values that switch it off
+    (``section.key`` → value, in the keys' units); the source is on where the bench's values differ.
     """
 
     name: str
@@ -88,6 +96,14 @@ class ErrorSource:
     sigma_factor: float = 1.0
     #: Fixed per instrument: one draw shared by every frame of a run (its label says so too).
     fixed: bool = False
+    #: bench → the values of its off state, where that is not its keys at zero (the objective's thin lens).
+    reference: Callable[[BenchConfig], dict[str, Any]] | None = None
+
+    def off_values(self, bench: BenchConfig) -> dict[str, Any]:
+        """``section.key`` → the value that switches this source off in ``bench`` (keys' units)."""
+        if self.reference is not None:
+            return self.reference(bench)
+        return {k: _off(_value(bench, k)) for k in self.keys}
 
 
 _READINGS = ("reading_phi", "reading_psi", "reading_theta")
@@ -113,6 +129,10 @@ _OPTICS = (
     ("figure_error", "mirror surface-figure error"),
     ("stray_light", "stray light off the housing"),
 )
+
+
+#: The budget's source that is the objective's prescription (on only where ``camera.objective`` names one).
+OBJECTIVE = "objective"
 
 
 def _model_doc(model: str) -> str:
@@ -175,6 +195,12 @@ SOURCES: tuple[ErrorSource, ...] = (
     ErrorSource("flicker", "source flicker", ("campaign.flicker_percent",)),
     *(ErrorSource(f"detector_{m}", f"detector: {_model_doc(m)}", (f"sensor_models.{m}",)) for m in _DETECTOR),
     *(ErrorSource(f"optics_{e}", f"optics: {label}", (f"effects.{e}",)) for e, label in _OPTICS),
+    ErrorSource(
+        OBJECTIVE,
+        "objective aberrations and distortion; reference: the thin lens of the same EFL and entrance pupil",
+        ("camera.objective",),
+        reference=BenchConfig.thin_reference_values,
+    ),
 )
 
 
@@ -188,8 +214,9 @@ def _off(value: Any) -> Any:
 
 
 def _is_on(bench: BenchConfig, source: ErrorSource) -> bool:
-    """Whether any of ``source``'s keys stands for a value other than off (0, false)."""
-    return any(_value(bench, k) != _off(_value(bench, k)) for k in source.keys)
+    """Whether any of ``source``'s keys stands for a value other than its off state (0, false; the
+    objective: the thin lens)."""
+    return any(_value(bench, k) != v for k, v in source.off_values(bench).items())
 
 
 #: The budget's source whose image shift the pipeline can take off (``pipeline.correct_return_shift``).
@@ -205,7 +232,7 @@ def _budget_bench(
     vignetted = any(s.name == VIGNETTING for s in on)
     values = {
         "campaign.frames_per_segment": bench.budget.frames_per_segment,
-        **{k: _off(_value(bench, k)) for s in SOURCES if s not in on for k in s.keys},
+        **{k: v for s in SOURCES if s not in on for k, v in s.off_values(bench).items()},
         "pipeline.correct_return_shift": bench.pipeline.correct_return_shift and vignetted,
         **(extra or {}),
     }
@@ -462,7 +489,8 @@ class BudgetProtocol(Record):
 def _setting(settings: dict[str, Any]) -> str:
     """A source's bench keys in words: ``key = value`` for numbers, the names of switches that are on."""
     switches = [k.split(".")[1] for k, v in settings.items() if isinstance(v, bool) and v]
-    values = [f"{k.split('.')[1]} = {v:g}" for k, v in settings.items() if not isinstance(v, bool)]
+    values = [f"{k.split('.')[1]} = {v if isinstance(v, str) else format(v, 'g')}"
+              for k, v in settings.items() if not isinstance(v, bool)]  # fmt: skip
     return ", ".join(values + ([f"on: {', '.join(switches)}"] if switches else [])) or "—"
 
 

@@ -9,8 +9,15 @@ import numpy as np
 import pytest
 
 from avubench.bench.cli import main
-from avubench.bench.config import load_bench
-from avubench.bench.studies.budget import SOURCES, BudgetResult, _budget_bench, _is_on
+from avubench.bench.config import BenchConfig, load_bench
+from avubench.bench.studies.budget import (
+    OBJECTIVE,
+    SOURCES,
+    BudgetResult,
+    _budget_bench,
+    _is_on,
+    error_budget,
+)
 from avubench.bench.studies.launch import instrument_draw, plan_launch
 from avubench.optics.units import to_arcsec
 from tests.bench.conftest import BUDGET_TINY as TINY
@@ -85,7 +92,9 @@ def test_budget_runs_each_source_that_is_on(budget: BudgetResult) -> None:
         "optics_stray_light",
         "detector_charge_diffusion",  # off in the default bench
         "detector_intra_pixel",
+        "objective",  # the default bench's objective is the thin lens: its own reference
     }
+    assert budget.entry("objective").settings == {"camera.objective": "thin"}
     # The passport error is fixed per instrument: every frame of the run carries the one draw,
     # one to one (A_KE into α, h_KE into γ) and with its sign (the solver believes the passport,
     # so the estimate is off by −d): the mean of the run's paired difference from the floor is −d.
@@ -110,6 +119,57 @@ def test_budget_runs_each_source_that_is_on(budget: BudgetResult) -> None:
     # (METHOD.md §6), far above the exact solver's floor there.
     paper, exact = floor.summary["paper"]["alpha"].rms_arcsec, floor.summary["exact"]["alpha"].rms_arcsec
     assert 0.05 < paper < 2.0 and paper > 2 * exact
+
+
+LENS_BENCH = "benches/star-camera-real-objective.toml"
+_lens_cache: dict[str, BudgetResult] = {}
+
+
+def _objective_only(bench_path: str) -> tuple[BudgetResult, BenchConfig]:
+    """The budget of ``bench_path`` under TINY with every source off but the objective (3 runs of
+    12 frames: the floor, the objective, all together), and that bench; computed once."""
+    objective = next(s for s in SOURCES if s.name == OBJECTIVE)
+    bench = _budget_bench(load_bench(bench_path, TINY), (objective,))
+    if bench_path not in _lens_cache:
+        _lens_cache[bench_path] = error_budget(bench)
+    return _lens_cache[bench_path], bench
+
+
+def test_the_objective_is_a_source_behind_a_prescription_and_its_off_state_is_the_thin_lens() -> None:
+    objective = next(s for s in SOURCES if s.name == OBJECTIVE)
+    assert not _is_on(load_bench(overrides=TINY), objective)  # the thin lens is its own reference
+    lens = load_bench(LENS_BENCH, TINY)
+    assert _is_on(lens, objective)
+    floor = _budget_bench(lens, ())
+    assert floor.camera.objective == "thin" and floor.instrument().objective is None
+    # The thin lens of the prescription's EFL and entrance pupil at 650 nm (LENS.md), not the
+    # thin default's 50 mm and 25 mm.
+    assert floor.camera.focal_length_mm == lens.camera.focal_length_mm == pytest.approx(50.0788, abs=1e-4)
+    assert floor.camera.entrance_pupil_mm == lens.camera.entrance_pupil_mm == pytest.approx(24.9671, abs=1e-4)
+    assert _budget_bench(lens, (objective,)).camera == lens.camera
+    assert _budget_bench(lens, SOURCES).camera == lens.camera
+
+
+def test_the_objective_runs_in_the_budgets_monte_carlo() -> None:
+    budget, bench = _objective_only(LENS_BENCH)
+    assert [e.source for e in budget.sources if e.run] == ["floor", "objective", "all"]
+    entry = budget.entry("objective")
+    assert entry.settings == {"camera.objective": "double-gauss-50"}
+    assert all(e.summary["exact"]["alpha"].lost_frames == 0 for e in budget.sources if e.run)
+    # The floor is the thin reference's own floor, frame for frame (same seeds, same bench values).
+    thin = error_budget(bench.thin_reference())
+    for mine, ref in zip(_run(budget, "floor"), _run(thin, "floor"), strict=True):
+        assert (mine["x_px"], mine["y_px"]) == (ref["x_px"], ref["y_px"])
+    # The objective moves the spot: every frame's centre differs from the floor's (its distortion,
+    # its double pass's spherical aberration and the lens's noisier render at these few samples).
+    moved = [math.hypot(o["x_px"] - f["x_px"], o["y_px"] - f["y_px"])
+             for o, f in zip(_run(budget, "objective"), _run(budget, "floor"), strict=True)]  # fmt: skip
+    assert min(moved) > 1e-4
+    for ang in ("alpha", "gamma"):
+        assert entry.contribution_arcsec["exact"][ang] > 0.0
+        # The only source: all together is the objective's run, frame for frame.
+        assert budget.entry("all").summary["exact"][ang] == entry.summary["exact"][ang]
+    assert "objective = double-gauss-50" in str(budget.table())
 
 
 def test_the_vignetting_row_with_the_return_shift_taken_off_costs_less(budget: BudgetResult) -> None:
