@@ -43,7 +43,7 @@ from avubench.optics.reticle import Reticle
 from avubench.scenes.ccd import ThinLensCCD
 from avubench.scenes.layout import Layout
 
-__all__ = ["LensCCD", "LensReticle", "lens_blur_px", "objective_of"]
+__all__ = ["LensCCD", "LensReticle", "lens_blur_px", "lens_reach_px", "objective_of"]
 
 
 def objective_of(inst: Instrument, lay: Layout | None = None) -> Objective:
@@ -160,16 +160,13 @@ class LensReticle:
         return xp.select(out.alive, L, 0.0)
 
 
-def lens_blur_px(inst: Instrument, spots: dict[str, tuple[float, float]], n_pupil: int = 24) -> float:
-    """How far (px) the prescription's light can land from the thin lens's image of the same direction,
-    at the farthest of ``spots`` (pixel positions): the ROI's allowance for the lens's aberrations
-    and distortion on both passes.
-
-    The way in: a spot diagram (:func:`~avubench.optics.lens.spot.spot`) of ``n_pupil`` rays across
-    the pupil, their farthest from the thin lens's image. The way out: the reticle's centre sends
-    its beam through the lens not quite collimated (the lens's aberrations); the largest angle of
-    its rays to the axis, times the image distance, adds. Each is widened by the spacing of two
-    rays, for those between."""
+def lens_reach_px(inst: Instrument, spots: dict[str, tuple[float, float]], n_pupil: int = 24) -> float:
+    """How far (px) the prescription's light from a distant point can land from the thin lens's image of
+    the same direction, at the farthest of ``spots`` (pixel positions): one pass in through the lens
+    (its distortion, aberrations and the CCD's defocus), a spot diagram
+    (:func:`~avubench.optics.lens.spot.spot`) of ``n_pupil`` rays across the pupil, their farthest
+    from the thin lens's image, widened by the spacing of two rays, for those between. A star's
+    ROI allowance (:func:`avubench.scenes.star.render_star`)."""
     ob, cam = objective_of(inst), inst.camera
     zi = cam.image_distance_m
     reach = 0.0
@@ -179,6 +176,19 @@ def lens_blur_px(inst: Instrument, spots: dict[str, tuple[float, float]], n_pupi
         s = spot(ob.lens, t, ob.wavelength_nm, n_pupil=n_pupil, defocus_m=ob.defocus_m, par=ob.paraxial)
         if len(s.x_m):
             reach = max(reach, float(np.max(np.hypot(s.x_m - zi * t[0], s.y_m - zi * t[1]))))
+    return reach * (1.0 + 2.0 / n_pupil) / cam.pixel_pitch_m
+
+
+def lens_blur_px(inst: Instrument, spots: dict[str, tuple[float, float]], n_pupil: int = 24) -> float:
+    """How far (px) the prescription's light can land from the thin lens's image of the same direction,
+    at the farthest of ``spots`` (pixel positions): the ROI's allowance for the lens's aberrations
+    and distortion on both passes.
+
+    The way in: :func:`lens_reach_px`. The way out: the reticle's centre sends its beam through the
+    lens not quite collimated (the lens's aberrations); the largest angle of its rays to the axis,
+    times the image distance, adds, widened by the spacing of two rays, for those between."""
+    ob, cam = objective_of(inst), inst.camera
+    zi = cam.image_distance_m
     R = ob.sample_radius_m(0.0)
     gx, gy = pupil_grid(n_pupil)
     cx, cy = inst.source.reticle.centre_m
@@ -187,4 +197,4 @@ def lens_blur_px(inst: Instrument, spots: dict[str, tuple[float, float]], n_pupi
     # The beam of the reticle's centre leaves along (−c, f); its rays' slopes about that direction.
     tx, ty = out.dx / out.dz - cx / f, out.dy / out.dz - cy / f
     spread = float(np.max(np.hypot(tx, ty)[out.alive], initial=0.0))
-    return (reach + spread * zi) * (1.0 + 2.0 / n_pupil) / cam.pixel_pitch_m
+    return lens_reach_px(inst, spots, n_pupil) + spread * zi * (1.0 + 2.0 / n_pupil) / cam.pixel_pitch_m

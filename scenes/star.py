@@ -20,6 +20,7 @@ from avubench.optics.instrument import Instrument
 from avubench.optics.units import ARCSEC
 from avubench.scenes.ccd import ROI
 from avubench.scenes.layout import layout
+from avubench.scenes.objective import lens_reach_px
 from avubench.scenes.render import RenderedFrame, auto_roi, trace_image
 from avubench.scenes.settings import RenderSettings
 from avubench.scenes.variant import import_mitsuba
@@ -66,7 +67,10 @@ def render_star(
     cam = inst.camera
     spot = tuple(float(v) for v in cam.direction_to_pixel(s))
     radius_px = radius_arcsec * ARCSEC * cam.image_distance_m / cam.pixel_pitch_m
-    blur_px = lay.pupil_radius_m * abs(cam.defocus_m) / cam.focal_length_m / cam.pixel_pitch_m
+    if inst.objective is None:  # the thin lens: the defocused pupil's blur about the pinhole image
+        blur_px = lay.pupil_radius_m * abs(cam.defocus_m) / cam.focal_length_m / cam.pixel_pitch_m
+    else:  # the prescription: how far its traced light lands from that image (distortion, aberrations)
+        blur_px = lens_reach_px(inst, {"main": spot})
     roi: ROI = auto_roi(cam, settings, {"main": spot}, radius_px + blur_px + 1.0)
     scene = mi.load_dict({"type": "scene"})
     frame, spp, roi = trace_image(mi, dr, inst, settings, scene, lay, source, roi, settings.spp, seed)
