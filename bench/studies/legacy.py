@@ -11,6 +11,13 @@ Carlo trial, as one instrument is for autocollimation's fixed errors). The ПО 
 reads it ``measurements`` times, the pipeline measures each, and the mean directions are fitted
 to the nominal ones by Wahba's problem (SVD): ``C_PO_GSP``, whence ``C_FAK = C_PO_GSP·C_NOMᵀ``
 and α, γ and β. A Monte Carlo over draws of the stand gives its error distribution.
+
+Behind a prescription (``camera.objective``) each star is traced through it, as the bench's
+return is (:func:`scenes.star.render_star`: the lens's distortion, aberrations, vignetting and
+Fresnel loss are on the star images). The stand turns centroids into directions by the camera
+model (a pinhole of the derived EFL, plus the OpenCV distortion coefficients, which stay 0
+behind a prescription): the lens's distortion is not calibrated out. On a ring centred on the line
+of sight it shrinks every ring star's radius alike (barrel), which no rotation fits.
 """
 
 from __future__ import annotations

@@ -12,6 +12,7 @@ from avubench.bench.cli import main
 from avubench.bench.config import load_bench
 from avubench.bench.output.table import interval_text
 from avubench.bench.statistics import sigma_ci95
+from avubench.bench.studies.compare import run_compare
 from avubench.bench.studies.legacy import _small_rotation, nominal_stars, stand_draw, wahba
 from tests.words import misworded
 
@@ -79,3 +80,22 @@ def test_compare_writes_both_methods(tmp_path, capsys):
     assert "the stand&#x27;s 2 draws, 1 dof" in page
     assert "not observable" in page and page.count("data:image/png;base64,") == 1 and "<script" not in page
     assert misworded(page) == [] and "ПО" in page  # the paper, the legacy stand, ПО and КЭ (issue 22)
+
+
+def test_compare_runs_behind_the_real_objective_and_its_stars_go_through_it():
+    # Both methods on the real-objective bench (small): the stand's stars are imaged through the
+    # double Gauss (scenes/star.py; tests/scenes/test_star_objective.py checks where), so its draws,
+    # same seeds, differ from those of the thin reference of the same EFL and pupil.
+    lens = load_bench("benches/star-camera-real-objective.toml", [*TINY, "campaign.frames_per_segment=2"])
+    result = run_compare(lens, launches=2, draws=2)
+    thin = run_compare(lens.thin_reference(), launches=2, draws=2)
+    for r in (result, thin):
+        assert all(np.isfinite(r.errors[a].rms_arcsec) for a in ("alpha", "gamma"))
+        assert all(np.isfinite(r.stand.errors[a].rms_arcsec) for a in ("alpha", "gamma", "beta"))
+    for mine, ref in zip(result.stand.rows, thin.stand.rows, strict=True):
+        assert mine["draw"] == ref["draw"] and mine["alpha_error_arcsec"] != ref["alpha_error_arcsec"]
+    # The stars' light moved by a fraction of a pixel at this 1° ring (53.6″ per px): the stand's
+    # errors stay within a few arcseconds of the thin reference's, draw by draw.
+    for mine, ref in zip(result.stand.rows, thin.stand.rows, strict=True):
+        for ang in ("alpha", "gamma"):
+            assert abs(mine[f"{ang}_error_arcsec"] - ref[f"{ang}_error_arcsec"]) < 10.0
