@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from avubench.bench.config import BenchConfig
+from avubench.bench.config import FROM_DERIVED, BenchConfig
 from avubench.bench.output.table import Column, Table
 from avubench.bench.statistics import Contribution, Expanded, expanded
 from avubench.optics.geometry import GimbalAngles
@@ -62,9 +62,16 @@ _BENCH_KEYS = {
 
 
 def fitted_bench(bench: BenchConfig, model: SelfcalModel, x: np.ndarray) -> BenchConfig:
-    """``bench`` with the fitted values ``x`` of ``model``'s parameters (their units) put in."""
+    """``bench`` with the fitted values ``x`` of ``model``'s parameters (their units) put in.
+
+    A key that the bench derives from its objective's prescription (``camera.focal_length_mm``
+    behind ``camera.objective``: :data:`avubench.bench.config.DERIVED`) keeps the lens's value: a
+    fitted focal length cannot be put into a prescription, and the frame rendered there is the lens's
+    own. The fit's f then differs from the render's by its error (σ a few µm), which moves a spot
+    by ``δf·t`` (t the field slope: a spot 100 px off the axis moves by 0.1 px per 50 µm of f)."""
     v = model.values(x)
-    values = {key: v[n] * scale for n, (key, scale) in _BENCH_KEYS.items() if n in model.names}
+    values = {key: v[n] * scale for n, (key, scale) in _BENCH_KEYS.items()
+              if n in model.names and bench.origin_of(key) != FROM_DERIVED}  # fmt: skip
     cam = bench.camera
     if "cx" in model.names:
         values["camera.principal_offset_x_px"] = v["cx"] - (cam.width_px - 1) / 2.0

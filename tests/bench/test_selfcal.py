@@ -147,3 +147,32 @@ def test_the_whole_error_covers_the_whole_chain_over_seeds(capsys, tmp_path, see
     for key in ("alpha_arcsec", "gamma_arcsec", "beta_f_arcsec"):
         res, truth = rep["result"][key], rep["estimates"][key]["truth"]
         assert abs(res["value"] - truth) <= res["U"], (key, res, truth)
+
+
+def test_selfcal_fits_the_focal_length_behind_the_real_objective():
+    # The real-objective bench derives camera.focal_length_mm from its prescription: the fitted bench
+    # that renders the centroid systematics keeps the lens's (a fitted f cannot go into a
+    # prescription), where it used to set the fit's value and be refused in one line.
+    from avubench.bench.studies.selfcal import run_selfcal, selfcal_model
+    from avubench.bench.studies.selfcal_uncertainty import fitted_bench
+
+    lens = load_bench("benches/star-camera-real-objective.toml").with_values({
+        "selfcal.raster_size": 2, "selfcal.frames_per_attitude": 1, "selfcal.raster_step_arcsec": 2000.0,
+        "selfcal.estimate": ["alpha", "gamma", "beta_f", "focal_length"],
+    })  # fmt: skip
+    model = selfcal_model(lens)
+    x = model.nominal().copy()
+    x[model.names.index("focal_length")] += 40.0  # µm
+    kept = fitted_bench(lens, model, x)
+    assert kept.camera.objective == "double-gauss-50" and kept.camera == lens.camera
+    thin = lens.thin_reference()
+    assert fitted_bench(thin, selfcal_model(thin), x).camera.focal_length_mm == pytest.approx(
+        lens.camera.focal_length_mm + 0.040, abs=1e-9
+    )
+    rep = run_selfcal(lens).to_json()
+    f = rep["estimates"]["focal_length_um"]
+    assert f["truth"] == pytest.approx(lens.camera.focal_length_mm * 1e3, rel=1e-12)  # the derived EFL
+    for key in ("alpha_arcsec", "gamma_arcsec", "focal_length_um"):
+        e = rep["estimates"][key]
+        assert 0 < e["sigma"] and abs(e["value"] - e["truth"]) <= 3.0 * e["sigma"], (key, e)
+    assert not rep["systematic_missing"]
