@@ -174,5 +174,5 @@ def test_selfcal_fits_the_focal_length_behind_the_real_objective():
     assert f["truth"] == pytest.approx(lens.camera.focal_length_mm * 1e3, rel=1e-12)  # the derived EFL
     for key in ("alpha_arcsec", "gamma_arcsec", "focal_length_um"):
         e = rep["estimates"][key]
-        assert 0 < e["sigma"] and abs(e["value"] - e["truth"]) <= 3.0 * e["sigma"], (key, e)
+        assert e["sigma"] > 0 and abs(e["value"] - e["truth"]) <= 3.0 * e["sigma"], (key, e)
     assert not rep["systematic_missing"]
