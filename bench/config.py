@@ -343,7 +343,37 @@ def _from_dict(
     provenance = dict(provenance or {})
     _derive(data, provenance)
     sections = {name: build_section(name, cls, data[name]) for name, cls in SECTIONS.items()}
+    _check_spectrum(sections["source"], sections["sensor"], sections["camera"])
     return Bench(**sections, origin=origin, provenance=provenance)
+
+
+def _check_spectrum(source: Source, sensor: Sensor, camera: CameraSection) -> None:
+    """:class:`BenchError` in one line where the source's spectrum cannot be used: its table unreadable,
+    its range outside the QE curve's (``sensor.quantum_efficiency_csv``) or, with a prescription,
+    outside a glass's Sellmeier fit."""
+    if source.spectrum == "mono" and sensor.quantum_efficiency_csv is None:
+        return
+    spectrum = source.spectral_power()
+    lo, hi = spectrum.range_nm
+    curve = sensor.quantum_efficiency_curve()
+    if curve is not None and (lo < curve.range_nm[0] or hi > curve.range_nm[1]):
+        raise BenchError(
+            f"sensor.quantum_efficiency_csv = {sensor.quantum_efficiency_csv!r} holds "
+            f"{curve.range_nm[0]:g}–{curve.range_nm[1]:g} nm; the source's spectrum spans {lo:g}–{hi:g} nm"
+        )
+    lens = camera.prescription()
+    if lens is None or spectrum.is_mono:
+        return
+    from avubench.optics.lens.glass import AIR, glass
+
+    for g in sorted({s.glass for s in lens.surfaces} - {AIR}):
+        fit = glass(g).range_um
+        if lo < fit[0] * 1e3 or hi > fit[1] * 1e3:
+            raise BenchError(
+                f"source.spectrum = {source.spectrum!r} spans {lo:g}–{hi:g} nm, outside glass {g}'s "
+                f"Sellmeier fit ({fit[0] * 1e3:g}–{fit[1] * 1e3:g} nm) "
+                f"in camera.objective = {camera.objective!r}"
+            )
 
 
 def _derive(data: dict[str, dict[str, Any]], provenance: dict[str, str]) -> None:

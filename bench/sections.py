@@ -14,7 +14,7 @@ import functools
 from dataclasses import dataclass
 from pathlib import Path
 
-from avubench.bench.schema import BenchError, param
+from avubench.bench.schema import BenchError, optional, param
 from avubench.optics.camera import Camera
 from avubench.optics.geometry import Geometry, GimbalAngles, design_attitude
 from avubench.optics.instrument import (
@@ -28,6 +28,7 @@ from avubench.optics.instrument import (
 )
 from avubench.optics.lens.prescription import Prescription, load_lens
 from avubench.optics.reticle import Reticle
+from avubench.optics.spectrum import KINDS, Curve, Spectrum, SpectrumError, read_curve, shipped_spectrum
 from avubench.optics.units import ARCSEC, DEG, MM, NM, NW, UM
 from avubench.scenes.settings import RenderSettings
 
@@ -48,6 +49,7 @@ __all__ = [
     "SensorModels",
     "Source",
     "objective_lens",
+    "spectrum_curve",
 ]
 
 ANGLE_DEG = {"lo": -360.0, "hi": 360.0}
@@ -71,6 +73,22 @@ def _objective_lens(name: str, stamp: int | None) -> Prescription:
         return load_lens(name)
     except ValueError as e:
         raise BenchError(f"camera.objective = {name!r}: {e}") from None
+
+
+def spectrum_curve(key: str, name: str, what: str, at_most: float | None = None) -> Curve:
+    """The CSV table ``key`` names (a path; :func:`~avubench.optics.spectrum.read_curve`), read once per
+    file and modification time; :class:`BenchError` in one line, naming ``key``, where it cannot be."""
+    path = Path(name)
+    stamp = path.stat().st_mtime_ns if path.is_file() else None
+    return _spectrum_curve(key, name, what, at_most, stamp)
+
+
+@functools.lru_cache(maxsize=16)
+def _spectrum_curve(key: str, name: str, what: str, at_most: float | None, stamp: int | None) -> Curve:
+    try:
+        return read_curve(name, what, at_most=at_most)
+    except SpectrumError as e:
+        raise BenchError(f"{key} = {name!r}: {e}") from None
 
 
 @dataclass(frozen=True)
@@ -276,7 +294,27 @@ class Source:
     reticle_sigma_um: float = param(
         10.0, "um", "Gaussian spot: standard deviation of its profile", 0.0, 1e4, lo_open=True
     )
-    wavelength_nm: float = param(650.0, "nm", "source wavelength", 200.0, 2000.0)
+    wavelength_nm: float = param(
+        650.0, "nm", "source wavelength (spectrum = 'mono'), the Gaussian's centre, the design wavelength",
+        200.0, 2000.0,
+    )  # fmt: skip
+    spectrum: str = param(
+        "mono", "", "the source's spectrum: one line at wavelength_nm, a Gaussian about it, or a CSV table",
+        choices=KINDS,
+        note='"mono": one line at wavelength_nm. "gaussian": a Gaussian line about wavelength_nm of '
+        'fwhm_nm. "table": the relative power of spectrum_csv. Each traced path draws its own wavelength '
+        "from it: the diffraction's scale and a prescription's glass indices follow it; the lens's "
+        "figures stay those at wavelength_nm (docs/RENDER.md).",
+    )  # fmt: skip
+    fwhm_nm: float = param(
+        20.0, "nm", "Gaussian spectrum (spectrum = 'gaussian'): full width at half maximum", 0.0, 500.0,
+        lo_open=True,
+    )  # fmt: skip
+    spectrum_csv: str | None = optional(
+        "text", "table spectrum (spectrum = 'table'): a CSV of rows 'nm, relative_power'",
+        absent="the shipped typical red LED (optics/data/spectra/red-led.csv)",
+        described="a CSV file's path (rows 'nm, relative_power', a header allowed)",
+    )  # fmt: skip
     power_nw: float = param(
         0.01, "nW", "beam power leaving the entrance pupil", 0.0, 1e9, lo_open=True,
         note="10 pW leave the pupil: with the [sensor] defaults, about 2.6e5 e⁻ in the spot.",
@@ -311,6 +349,18 @@ class Source:
             bar_width_m=self.crosshair_width_um * UM,
             sigma_m=self.reticle_sigma_um * UM,
         )
+
+    def spectral_power(self) -> Spectrum:
+        """The spectrum :attr:`spectrum` names (nm); :class:`BenchError` in one line where it cannot be."""
+        table = None
+        if self.spectrum == "table":
+            name = self.spectrum_csv if self.spectrum_csv is not None else str(shipped_spectrum())
+            table = spectrum_curve("source.spectrum_csv", name, "relative power")
+        fwhm = self.fwhm_nm if self.spectrum == "gaussian" else 0.0
+        try:
+            return Spectrum(self.spectrum, self.wavelength_nm, fwhm, table)
+        except SpectrumError as e:
+            raise BenchError(f"source.spectrum = {self.spectrum!r}: {e}") from None
 
 
 @dataclass(frozen=True)
@@ -395,6 +445,11 @@ class Sensor:
     quantum_efficiency: float = param(
         0.9, "1", "quantum efficiency at the source wavelength, dimensionless", 0.0, 1.0
     )
+    quantum_efficiency_csv: str | None = optional(
+        "text", "quantum efficiency curve: a CSV of rows 'nm, QE' (0–1), used instead of quantum_efficiency",
+        absent="quantum_efficiency at every wavelength",
+        described="a CSV file's path (rows 'nm, QE', QE 0–1, a header allowed)",
+    )  # fmt: skip
     photometry: str = param(
         "power", "", "signal from the source power, or the spot scaled to spot_electrons",
         choices=("power", "electrons"),
@@ -432,12 +487,21 @@ class Sensor:
         "parabola across each axis, mean 1 (sensor_models.intra_pixel).",
     )  # fmt: skip
 
+    def quantum_efficiency_curve(self) -> Curve | None:
+        """The QE curve :attr:`quantum_efficiency_csv` names (None where it is absent)."""
+        if self.quantum_efficiency_csv is None:
+            return None
+        return spectrum_curve(
+            "sensor.quantum_efficiency_csv", self.quantum_efficiency_csv, "quantum efficiency", at_most=1.0
+        )
+
     def spec(self, models: SensorModels) -> SensorSpec:
         """The CCD as a detector in SI units, with the ``models`` switched on."""
         return SensorSpec(
             supersample=self.supersample,
             exposure_s=self.exposure_ms * 1e-3,
             quantum_efficiency=self.quantum_efficiency,
+            quantum_efficiency_curve=self.quantum_efficiency_curve(),
             photometry=self.photometry,
             spot_electrons_e=self.spot_electrons_e,
             dark_current_e_per_s=self.dark_current_e_per_s,
@@ -621,6 +685,7 @@ class InstrumentSections:
                 s.power_nw * NW,
                 s.reticle_plane,
                 s.objective_transmission * s.beam_splitter_transmission,
+                None if s.spectrum == "mono" else s.spectral_power(),
             ),
             mirror=self.mirror_spec(),
             housing=Housing(c.housing_diameter_mm * MM, c.housing_reflectance),

@@ -15,11 +15,15 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
 
 from avubench.optics.camera import Camera
 from avubench.optics.geometry import Geometry, GimbalAngles
 from avubench.optics.lens.prescription import Prescription
 from avubench.optics.reticle import Reticle
+from avubench.optics.spectrum import Curve, Spectrum
 
 __all__ = [
     "SENSOR_MODELS",
@@ -57,6 +61,8 @@ class SourceSpec:
     it onto the CCD (:func:`avubench.optics.thinlens.conjugate_reticle_distance`).
     ``return_transmission``: the objective's and the beam splitter's transmission on the way
     back (0–1; ``power_W`` leaves the pupil, the way out is in it already).
+    ``spectrum``: its relative spectral power (:class:`~avubench.optics.spectrum.Spectrum`, nm), or
+    None for one line at ``wavelength_m``; ``wavelength_m`` is the design wavelength either way.
     """
 
     reticle: Reticle
@@ -64,6 +70,12 @@ class SourceSpec:
     power_W: float
     reticle_plane: str = "focal"
     return_transmission: float = 1.0
+    spectrum: Spectrum | None = None
+
+    @property
+    def spectral_power(self) -> Spectrum:
+        """:attr:`spectrum`, or the single line at :attr:`wavelength_nm` where it is None."""
+        return self.spectrum if self.spectrum is not None else Spectrum.mono(self.wavelength_nm)
 
     @property
     def wavelength_nm(self) -> float:
@@ -124,6 +136,8 @@ class SensorSpec:
     PRNU, hot pixels). ``supersample`` splits render pixels k × k for diffraction.
     ``charge_diffusion_m``: σ (m) of the charge's Gaussian spread; ``intra_pixel_edge_loss``:
     the share of the sensitivity lost at a pixel's edge (:mod:`avubench.scenes.detector`).
+    ``quantum_efficiency_curve``: QE (0–1) against wavelength (nm), used instead of the scalar
+    ``quantum_efficiency`` where given.
     """
 
     supersample: int
@@ -146,6 +160,13 @@ class SensorSpec:
     models: frozenset[str]
     charge_diffusion_m: float = 0.0
     intra_pixel_edge_loss: float = 0.0
+    quantum_efficiency_curve: Curve | None = None
+
+    def quantum_efficiency_at(self, wavelength_nm: Any) -> Any:
+        """QE (0–1) at ``wavelength_nm`` (nm, a float or a numpy array): the curve's, else the scalar."""
+        if self.quantum_efficiency_curve is None:
+            return self.quantum_efficiency + 0.0 * np.asarray(wavelength_nm, dtype=np.float64)
+        return self.quantum_efficiency_curve.at(wavelength_nm)
 
     def __post_init__(self) -> None:
         unknown = set(self.models) - set(SENSOR_MODELS)

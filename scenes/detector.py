@@ -55,6 +55,7 @@ __all__ = [
     "detect_frame",
     "diffuse_charge",
     "diffusion_kernel",
+    "effective_quantum_efficiency",
     "expected_dn",
     "fixed_patterns",
     "intra_pixel_response",
@@ -89,8 +90,23 @@ def _rng(seed: int, model: str, stream: int) -> np.random.Generator:
     return np.random.default_rng([seed, MODELS.index(model), stream])
 
 
+def effective_quantum_efficiency(inst: Instrument) -> float:
+    """The QE (dimensionless) that, with the photons per joule at the design wavelength ``λ₀``
+    (``source.wavelength_m``), gives the spectrum's electrons per joule:
+    ``∫S(λ)·QE(λ)·λ dλ / (λ₀ ∫S(λ) dλ)`` (:meth:`~avubench.optics.spectrum.Spectrum.average`);
+    for one line at ``λ₀`` and a scalar QE, that QE itself."""
+    s, src = inst.sensor, inst.source
+    if src.spectrum is None and s.quantum_efficiency_curve is None:
+        return s.quantum_efficiency
+    spectrum = src.spectral_power
+    return spectrum.average(lambda nm: s.quantum_efficiency_at(nm) * nm) / spectrum.reference_nm
+
+
 def photo_electrons(inst: Instrument, irradiance_W_m2: NDArray[np.floating]) -> NDArray[np.float64]:
-    """Expected photo-electrons per pixel, ``E · A_pix · t · QE · λ/(hc)``, or scaled to the spot's."""
+    """Expected photo-electrons per pixel, ``E · A_pix · t · QE · λ/(hc)``, or scaled to the spot's.
+
+    With a spectrum or a QE curve, ``QE · λ/(hc)`` is their spectrum-weighted average
+    ``∫S·QE·λ/(hc) dλ / ∫S dλ`` (:func:`effective_quantum_efficiency`); irradiance in W m⁻²."""
     s = inst.sensor
     E = np.asarray(irradiance_W_m2, dtype=np.float64)
     if s.photometry == "electrons":
@@ -98,7 +114,7 @@ def photo_electrons(inst: Instrument, irradiance_W_m2: NDArray[np.floating]) -> 
         return E * (s.spot_electrons_e / total) if total > 0 else np.zeros_like(E)
     pitch = inst.camera.pixel_pitch_m
     photons_per_joule = inst.source.wavelength_m / (_H * _C)
-    return E * pitch * pitch * s.exposure_s * s.quantum_efficiency * photons_per_joule
+    return E * pitch * pitch * s.exposure_s * effective_quantum_efficiency(inst) * photons_per_joule
 
 
 def intra_pixel_response(

@@ -111,6 +111,7 @@ def test_the_wheel_holds_the_avubench_package_alone(tmp_path):
     for layer in LAYERS:
         assert f"avubench/{layer}/__init__.py" in names
     assert "avubench/bench/default.toml" in names
+    assert "avubench/optics/data/spectra/red-led.csv" in names  # the shipped spectrum (package data)
 
 
 def test_avubench_runs_from_a_folder_that_shadows_its_layers(tmp_path):

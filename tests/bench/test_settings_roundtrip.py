@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from avubench.bench.config import SECTIONS, load_bench
 from avubench.bench.schema import Key, format_override, keys_of, parse_override
 from avubench.bench.sections import THIN
+from avubench.optics.spectrum import shipped_spectrum
 
 
 def _number(k: Key) -> st.SearchStrategy[Any]:
@@ -26,8 +27,15 @@ def _number(k: Key) -> st.SearchStrategy[Any]:
 
 
 #: Text keys whose values are checked where they are read, and their valid values: the objective
-#: is the thin lens here (a lens derives keys drawn beside it; tests/bench/test_objective.py).
-CHECKED_TEXT = {"objective": st.just(THIN)}
+#: is the thin lens here (a lens derives keys drawn beside it; tests/bench/test_objective.py); the
+#: spectrum one line or the shipped table (a Gaussian of a random width about a random wavelength
+#: may leave 200–2000 nm, and a QE curve must cover the spectrum: tests/bench/test_spectrum_keys.py).
+CHECKED_TEXT = {
+    "objective": st.just(THIN),
+    "spectrum": st.sampled_from(["mono", "table"]),
+    "spectrum_csv": st.just(str(shipped_spectrum())),
+    "quantum_efficiency_csv": st.none(),
+}
 
 
 def values_of(k: Key) -> st.SearchStrategy[Any]:
