@@ -5,7 +5,8 @@
 Both shipped designs (``double-gauss-50``, ``cooke-triplet-50``) at the default bench's source
 wavelength, at the axis, mid-field and corner of the default CCD: the cases of
 ``tests/optics/test_lens_optiland.py`` (``tests/optics/lens_reference.py``), with their
-tolerances. No timings: accuracy only.
+tolerances; then the spectrum's rows (the shipped red LED in bands: the polychromatic centroid at
+each field point, the corner's lateral colour). No timings: accuracy only.
 """
 
 from __future__ import annotations
@@ -13,16 +14,22 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+# The repository first; this folder out: its coverage.py would shadow the coverage package numba
+# (optiland's) imports.
+_HERE = Path(__file__).resolve().parent
+sys.path[:] = [str(_HERE.parent), *(p for p in sys.path if Path(p or ".").resolve() != _HERE)]
 
-from avubench.bench.output.machine import machine_description
-from tests.optics.lens_reference import DESIGNS, WAVELENGTH_NM, validation_rows
+from avubench.bench.output.machine import machine_description  # noqa: E402 (the path set first)
+from tests.optics.lens_reference import DESIGNS, WAVELENGTH_NM, led_bands, validation_rows  # noqa: E402
 
 
 def main() -> None:
     from importlib.metadata import version
 
+    nm, w = led_bands()
+    bands = ", ".join(f"{a:.1f} nm {b:.3f}" for a, b in zip(nm, w, strict=True))
     print(f"lens validation against optiland {version('optiland')} at {WAVELENGTH_NM:g} nm")
+    print(f"polychromatic rows: the shipped red LED in {len(nm)} bands (wavelength, weight): {bands}")
     print(f"{'design':18s} {'quantity':40s} {'unit':4s} {'ours':>18s} {'optiland':>18s} {'difference':>11s} "
           f"{'tolerance':>9s} ok")  # fmt: skip
     for design in DESIGNS:

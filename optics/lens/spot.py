@@ -13,7 +13,10 @@ BFL + defocus``.
   coordinates (unclipped trace to the stop);
 - spot: the surviving rays' image points, their centroid and RMS radius about it (rays of equal
   weight, as a spot diagram draws them);
-- distortion: ``(r_chief − r_paraxial)/r_paraxial`` with ``r_paraxial = EFL·|t|``.
+- distortion: ``(r_chief − r_paraxial)/r_paraxial`` with ``r_paraxial = EFL·|t|``;
+- polychromatic spot: the spots at several wavelengths on the design wavelength's image plane, the
+  rays launched through its entrance pupil (the glass indices each wavelength's), and their
+  centroids' mean weighted by each wavelength's share of the power (:func:`polychromatic_spot`).
 """
 
 from __future__ import annotations
@@ -31,7 +34,15 @@ from avubench.optics.lens.paraxial import ParaxialFigures, paraxial_figures
 from avubench.optics.lens.prescription import Prescription
 from avubench.optics.lens.trace import Rays, to_plane, trace
 
-__all__ = ["Spot", "chief_ray_pupil", "launch", "pupil_grid", "spot"]
+__all__ = [
+    "PolychromaticSpot",
+    "Spot",
+    "chief_ray_pupil",
+    "launch",
+    "polychromatic_spot",
+    "pupil_grid",
+    "spot",
+]
 
 Array = NDArray[np.float64]
 
@@ -169,3 +180,54 @@ def spot(
         chief_m=(float(c.x[0]), float(c.y[0])),
         paraxial_m=(par.efl_m * field_tan[0], par.efl_m * field_tan[1]),
     )
+
+
+@dataclass(frozen=True)
+class PolychromaticSpot:
+    """A field point's spots at several wavelengths (nm) on one image plane, lens frame, metres:
+    ``spots[i]`` at ``spots[i].wavelength_nm`` with the share ``weights[i]`` of the power (sum 1)."""
+
+    spots: tuple[Spot, ...]
+    weights: tuple[float, ...]
+
+    @property
+    def centroid_m(self) -> tuple[float, float]:
+        """The power-weighted mean of the spots' centroids, m (each spot's rays of equal weight)."""
+        c = np.array([s.centroid_m for s in self.spots])
+        w = np.asarray(self.weights)
+        return float(w @ c[:, 0]), float(w @ c[:, 1])
+
+    @property
+    def lateral_colour_m(self) -> tuple[float, float]:
+        """The longest wavelength's centroid minus the shortest's, m (lateral colour)."""
+        by = sorted(self.spots, key=lambda s: s.wavelength_nm)
+        (x0, y0), (x1, y1) = by[0].centroid_m, by[-1].centroid_m
+        return x1 - x0, y1 - y0
+
+
+def polychromatic_spot(
+    lens: Prescription,
+    field_tan: tuple[float, float],
+    wavelengths_nm: Any,
+    weights: Any,
+    design_nm: float,
+    *,
+    n_pupil: int = 64,
+    defocus_m: float = 0.0,
+    coating: Coating | None = None,
+) -> PolychromaticSpot:
+    """The spots of the plane wave along ``(t_x, t_y, 1)`` at ``wavelengths_nm`` (nm), weighted by
+    ``weights`` (normalised here), on the image plane of ``design_nm`` (nm: its back focal distance
+    plus ``defocus_m``) and launched through its paraxial entrance pupil; the glasses' indices are
+    each wavelength's (:meth:`~avubench.optics.spectrum.Spectrum.bands` gives wavelengths and weights)."""
+    w = np.asarray(weights, dtype=np.float64)
+    if w.ndim != 1 or len(w) != len(wavelengths_nm) or not len(w) or np.any(w < 0.0) or w.sum() <= 0.0:
+        raise ValueError(
+            f"polychromatic_spot: weights {weights!r} must be ≥ 0, one per wavelength, not all 0"
+        )
+    par = paraxial_figures(lens, design_nm)
+    spots = tuple(
+        spot(lens, field_tan, float(nm), n_pupil=n_pupil, defocus_m=defocus_m, coating=coating, par=par)
+        for nm in wavelengths_nm
+    )
+    return PolychromaticSpot(spots, tuple(float(v) for v in w / w.sum()))

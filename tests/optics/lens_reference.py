@@ -22,8 +22,9 @@ import numpy as np
 from avubench.optics.lens.glass import AIR, glass
 from avubench.optics.lens.paraxial import paraxial_figures
 from avubench.optics.lens.prescription import Prescription, load_lens
-from avubench.optics.lens.spot import pupil_grid, spot
+from avubench.optics.lens.spot import polychromatic_spot, pupil_grid, spot
 from avubench.optics.lens.wavefront import wavefront
+from avubench.optics.spectrum import Spectrum, read_curve, shipped_spectrum
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -38,6 +39,18 @@ WAVELENGTH_NM = float(_DEFAULT["source"]["wavelength_nm"])
 DESIGNS = ("double-gauss-50", "cooke-triplet-50")
 FIELDS = {"axis": 0.0, "mid-field": 0.5, "corner": 1.0}
 N_PUPIL = 48
+#: The polychromatic rows' spectrum: the shipped red LED (optics/spectrum.py) cut into this many bands.
+BANDS = 5
+#: The Fraunhofer F and C lines (nm): the corner's lateral colour over the visible, beside the LED's.
+F_C_NM = (486.1327, 656.2725)
+#: The polychromatic centroid's and the lateral colour's tolerance, px (the issue's).
+POLY_TOL_PX = 0.002
+
+
+def led_bands() -> tuple[np.ndarray, np.ndarray]:
+    """The wavelengths (nm) and weights of the shipped red LED's :data:`BANDS` bands."""
+    led = Spectrum("table", WAVELENGTH_NM, table=read_curve(shipped_spectrum(), "relative power"))
+    return led.bands(BANDS)
 
 
 def optiland_model(lens: Prescription, wavelength_nm: float, image_distance_m: float, max_field_deg: float):
@@ -207,7 +220,96 @@ def validation_rows(design: str, wavelength_nm: float = WAVELENGTH_NM) -> list[R
             Row(design, f"{label}: OPD RMS", "waves", w.rms_waves, rms_wo, 0.01, True),
             Row(design, f"{label}: OPD, largest ray difference", "waves", worst, 0.0, 1e-4),
         ]
+    return rows + polychromatic_rows(design, wavelength_nm)
+
+
+def _optiland_centroids(op, hx, hy, px, py) -> tuple[np.ndarray, np.ndarray]:
+    """Optiland's spot centroid (mm) at each wavelength of its list, and the weights it holds."""
+    cs = []
+    for wl_um in op.wavelengths.get_wavelengths():
+        x, y, i = _optiland_trace(op, hx, hy, px, py, wl_um * 1e3)
+        ok = i[-1] > 0.0
+        cs.append((float(x[-1][ok].mean()), float(y[-1][ok].mean())))
+    return np.array(cs), np.asarray(op.wavelengths.weights, dtype=float)
+
+
+def polychromatic_rows(design: str, wavelength_nm: float = WAVELENGTH_NM) -> list[Row]:
+    """The spectrum's rows of one design: at the axis, mid-field and corner the polychromatic centroid
+    (the red LED's bands, :func:`led_bands`, on the image plane of ``wavelength_nm``) against optiland's
+    spots at the same wavelengths weighted by the weights its own wavelength list holds (its
+    ``SpotDiagram`` centroids the primary wavelength only), and at the corner the lateral colour: the
+    longest band's centroid minus the shortest's, and the C line's minus the F line's."""
+    lens = load_lens(design)
+    par = paraxial_figures(lens, wavelength_nm)
+    t_corner = HALF_WIDTH_M / par.efl_m
+    max_deg = math.degrees(math.atan(t_corner))
+    nm, weights = led_bands()
+    op = optiland_model(lens, wavelength_nm, par.bfl_m, max_deg)
+    op.wavelengths[0].weight = 0.0  # the primary (the design wavelength) sets the pupil and image plane
+    for w_nm, g in zip(nm, weights, strict=True):
+        op.wavelengths.add(value=float(w_nm) * 1e-3, weight=float(g))
+    fc = optiland_model(lens, wavelength_nm, par.bfl_m, max_deg)
+    for w_nm in F_C_NM:
+        fc.wavelengths.add(value=w_nm * 1e-3)
+    px, py = pupil_grid(N_PUPIL)
+    k = 1e-3 / PITCH_M  # mm → px
+    rows = []
+    for label, frac in FIELDS.items():
+        t = frac * t_corner
+        hx = hy = math.degrees(math.atan(t)) / max_deg
+        ours = polychromatic_spot(lens, (t, t), nm, weights, wavelength_nm, n_pupil=N_PUPIL)
+        cs, ws = _optiland_centroids(op, hx, hy, px, py)
+        ref = ws @ cs / ws.sum()
+        rows += [
+            Row(
+                design,
+                f"{label}: polychromatic centroid {a}",
+                "px",
+                ours.centroid_m[j] * 1e3 * k,
+                ref[j] * k,
+                POLY_TOL_PX,
+            )
+            for j, a in enumerate("xy")
+        ]
+        if label != "corner":
+            continue
+        lc = ours.lateral_colour_m
+        lc_ref = cs[-1] - cs[1]  # the longest band minus the shortest (index 0: the primary)
+        ours_fc = polychromatic_spot(lens, (t, t), F_C_NM, (1.0, 1.0), wavelength_nm, n_pupil=N_PUPIL)
+        cs_fc, _ = _optiland_centroids(fc, hx, hy, px, py)
+        fc_ref = cs_fc[2] - cs_fc[1]
+        span = f"{nm[0]:.0f}–{nm[-1]:.0f} nm"
+        rows += [
+            Row(
+                design,
+                f"corner: lateral colour {a}, {span}",
+                "px",
+                lc[j] * 1e3 * k,
+                lc_ref[j] * k,
+                POLY_TOL_PX,
+            )
+            for j, a in enumerate("xy")
+        ] + [
+            Row(
+                design,
+                f"corner: lateral colour {a}, C − F line",
+                "px",
+                ours_fc.lateral_colour_m[j] * 1e3 * k,
+                fc_ref[j] * k,
+                POLY_TOL_PX,
+            )
+            for j, a in enumerate("xy")
+        ]
     return rows
 
 
-__all__ = ["DESIGNS", "FIELDS", "Row", "optiland_model", "validation_rows"]
+__all__ = [
+    "BANDS",
+    "DESIGNS",
+    "FIELDS",
+    "Row",
+    "led_bands",
+    "optiland_model",
+    "polychromatic_rows",
+    "validation_rows",
+]

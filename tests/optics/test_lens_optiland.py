@@ -3,7 +3,8 @@ mid-field and corner of the default CCD (tests/optics/lens_reference.py builds t
 
 Tolerances (the issue's): EFL, BFL (and the other paraxial figures) to 1e-6 relative; the real
 chief ray's image to 0.001 px; the spot's centroid to 1 % of its RMS radius, its RMS radius to 1 %;
-the same rays stopped by the same apertures.
+the same rays stopped by the same apertures; with the shipped red LED's spectrum, the polychromatic
+centroid and the corner's lateral colour to 0.002 px.
 """
 
 from __future__ import annotations
@@ -36,3 +37,13 @@ def test_the_corner_is_off_axis_and_vignetted(rows):
     by = {r.quantity: r for r in rows}
     assert by["corner: chief ray x (from the axis)"].ours > 500.0  # px: the CCD's corner
     assert by["corner: rays through"].ours < by["axis: rays through"].ours
+
+
+def test_the_spectrum_rows_see_the_glasses_dispersion(rows):
+    by = {r.quantity: r for r in rows}
+    for axis in "xy":
+        assert by[f"axis: polychromatic centroid {axis}"].holds
+        # Lateral colour at the corner: well above the tolerance, so a trace at one wavelength would fail.
+        assert by[f"corner: lateral colour {axis}, C − F line"].ours > 0.02
+        led = next(r for q, r in by.items() if q.startswith(f"corner: lateral colour {axis}, 6"))
+        assert led.ours > 0.01

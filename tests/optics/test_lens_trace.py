@@ -13,7 +13,7 @@ from avubench.optics.lens.fresnel import MGF2_QUARTER_WAVE, transmittance
 from avubench.optics.lens.glass import refractive_index
 from avubench.optics.lens.paraxial import paraxial_figures
 from avubench.optics.lens.prescription import load_lens, parse_lens
-from avubench.optics.lens.spot import launch, pupil_grid, spot
+from avubench.optics.lens.spot import launch, polychromatic_spot, pupil_grid, spot
 from avubench.optics.lens.trace import Rays, to_plane, trace
 from avubench.scenes.variant import autodiff_backend
 
@@ -143,3 +143,18 @@ def test_the_one_code_runs_on_drjit_arrays_as_on_numpy():
     for k in ("x", "y", "z", "dx", "dy", "dz", "throughput", "opl"):
         assert np.allclose(np.asarray(getattr(rb, k)), getattr(ra, k), rtol=0, atol=1e-15), k
     assert np.array_equal(np.asarray(rb.alive), ra.alive)
+
+
+def test_a_polychromatic_spot_weighs_its_wavelengths_on_the_design_image_plane():
+    lens = load_lens("double-gauss-50")
+    t = (0.0, 0.1)
+    one = polychromatic_spot(lens, t, [650.0], [3.0], 650.0, n_pupil=24)
+    assert one.weights == (1.0,) and one.centroid_m == spot(lens, t, 650.0, n_pupil=24).centroid_m
+    two = polychromatic_spot(lens, t, [600.0, 700.0], [1.0, 3.0], 650.0, n_pupil=24)
+    (s6, s7), (c6, c7) = two.spots, (two.spots[0].centroid_m[1], two.spots[1].centroid_m[1])
+    # Both on the 650 nm image plane, the indices each wavelength's: lateral colour, and the mean 1:3.
+    assert s6.image_z_m == s7.image_z_m == one.spots[0].image_z_m and c6 != c7
+    assert two.centroid_m[1] == pytest.approx(0.25 * c6 + 0.75 * c7, abs=1e-15)
+    assert two.lateral_colour_m[1] == pytest.approx(c7 - c6, abs=1e-15)
+    with pytest.raises(ValueError, match="weights"):
+        polychromatic_spot(lens, t, [600.0, 700.0], [1.0], 650.0)
