@@ -169,22 +169,30 @@ def lens_blur_px(inst: Instrument, spots: dict[str, tuple[float, float]], n_pupi
     the pupil, their farthest from the thin lens's image. The way out: the reticle's centre sends
     its beam through the lens not quite collimated (the lens's aberrations); the largest angle of
     its rays to the axis, times the image distance, adds. Each is widened by the spacing of two
-    rays, for those between."""
-    ob, cam = objective_of(inst), inst.camera
+    rays, for those between. With a spectrum (``inst.source.spectrum``), the largest of these at the
+    design wavelength and the spectrum's shortest and longest (the lens's colour on both passes)."""
+    ob0, cam = objective_of(inst), inst.camera
     zi = cam.image_distance_m
-    reach = 0.0
-    for xy in spots.values():
-        u = cam.pixel_to_direction(np.asarray(xy, dtype=float))
-        t = (-u[0] / u[2], -u[1] / u[2])
-        s = spot(ob.lens, t, ob.wavelength_nm, n_pupil=n_pupil, defocus_m=ob.defocus_m, par=ob.paraxial)
-        if len(s.x_m):
-            reach = max(reach, float(np.max(np.hypot(s.x_m - zi * t[0], s.y_m - zi * t[1]))))
-    R = ob.sample_radius_m(0.0)
-    gx, gy = pupil_grid(n_pupil)
-    cx, cy = inst.source.reticle.centre_m
-    out, _ = ob.reverse(NUMPY, cx, cy, ob.reticle_z_m, gx * R, gy * R)
-    f = ob.paraxial.efl_m
-    # The beam of the reticle's centre leaves along (−c, f); its rays' slopes about that direction.
-    tx, ty = out.dx / out.dz - cx / f, out.dy / out.dz - cy / f
-    spread = float(np.max(np.hypot(tx, ty)[out.alive], initial=0.0))
-    return (reach + spread * zi) * (1.0 + 2.0 / n_pupil) / cam.pixel_pitch_m
+    nm = [ob0.wavelength_nm]
+    if inst.source.spectrum is not None:
+        nm += list(inst.source.spectrum.range_nm)
+    blur = 0.0
+    for wl in nm:
+        ob = dataclasses.replace(ob0, trace_nm=wl)
+        reach = 0.0
+        for xy in spots.values():
+            u = cam.pixel_to_direction(np.asarray(xy, dtype=float))
+            t = (-u[0] / u[2], -u[1] / u[2])
+            s = spot(ob.lens, t, wl, n_pupil=n_pupil, defocus_m=ob.defocus_m, par=ob.paraxial)
+            if len(s.x_m):
+                reach = max(reach, float(np.max(np.hypot(s.x_m - zi * t[0], s.y_m - zi * t[1]))))
+        R = ob.sample_radius_m(0.0)
+        gx, gy = pupil_grid(n_pupil)
+        cx, cy = inst.source.reticle.centre_m
+        out, _ = ob.reverse(NUMPY, cx, cy, ob.reticle_z_m, gx * R, gy * R)
+        f = ob.paraxial.efl_m
+        # The beam of the reticle's centre leaves along (−c, f); its rays' slopes about that direction.
+        tx, ty = out.dx / out.dz - cx / f, out.dy / out.dz - cy / f
+        spread = float(np.max(np.hypot(tx, ty)[out.alive], initial=0.0))
+        blur = max(blur, (reach + spread * zi) * (1.0 + 2.0 / n_pupil) / cam.pixel_pitch_m)
+    return blur

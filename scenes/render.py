@@ -33,6 +33,7 @@ from avubench.optics.camera import Camera
 from avubench.optics.forward import predict_spot, source_direction
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.instrument import Instrument
+from avubench.optics.spectrum import Spectrum
 from avubench.scenes.ccd import ROI, ThinLensCCD
 from avubench.scenes.detector import intra_pixel_response
 from avubench.scenes.diffraction import (
@@ -60,6 +61,7 @@ __all__ = [
     "RenderedFrame",
     "auto_roi",
     "light_centre_px",
+    "path_wavelengths",
     "predicted_spots",
     "render_frame",
     "render_memory_bytes",
@@ -69,8 +71,11 @@ __all__ = [
 
 #: Physical unit of the rendered image.
 IRRADIANCE_UNIT = "W/m^2"
-#: Traced samples: ``(x_px, y_px, L · weight)`` arrays.
-Samples = tuple[np.ndarray, np.ndarray, np.ndarray]
+#: Traced samples: ``(x_px, y_px, L · weight, wavelength_nm)`` arrays (the wavelengths empty where the
+#: trace drew none: one line, or a thin lens, whose lit samples draw theirs afterwards).
+Samples = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+#: The stream of a frame's seed the paths' wavelengths are drawn from (:func:`path_wavelengths`).
+_SPECTRUM_STREAM = 0x5EC7
 #: Samples per drjit launch, to bound memory on full frames.
 _BATCH_SAMPLES = 1 << 22
 
@@ -308,14 +313,33 @@ def _take(corners: Corners, first: int, n: int) -> tuple[np.ndarray, np.ndarray]
     return corners[0][first : first + n], corners[1][first : first + n]
 
 
-def _reduce(x: np.ndarray, y: np.ndarray, L: np.ndarray, spp: int, per_pixel: bool) -> Samples:
-    """One batch's samples as they are kept: the lit ones (``L ≠ 0``), or with ``per_pixel`` each
-    pixel's sum over its ``spp`` samples (``x``, ``y`` then empty). Kept a batch at a time, a
-    full frame holds its lit samples only, not all of them (24 bytes each)."""
+def path_wavelengths(spectrum: Spectrum, seed: int, part: int, n: int) -> np.ndarray:
+    """``n`` wavelengths (nm) drawn from ``spectrum`` (its inverse CDF) for the paths of one part (a
+    wavefront, or the lit samples: ``part`` −1) of the frame of seed ``seed``: the same seed, the
+    same wavelengths."""
+    rng = np.random.default_rng(np.random.SeedSequence([seed, _SPECTRUM_STREAM, part + 1]))
+    return spectrum.sample(rng.random(n))
+
+
+def _reduce(
+    x: np.ndarray, y: np.ndarray, L: np.ndarray, spp: int, per_pixel: bool, wl: np.ndarray | None = None
+) -> Samples:
+    """One batch's samples as they are kept: the lit ones (``L ≠ 0``) with their wavelengths ``wl``
+    (nm, where drawn), or with ``per_pixel`` each pixel's sum over its ``spp`` samples (``x``, ``y``
+    then empty). Kept a batch at a time, a full frame holds its lit samples only, not all of them
+    (24 bytes each)."""
+    none = np.zeros(0)
     if per_pixel:
-        return np.zeros(0), np.zeros(0), L.reshape(-1, spp).sum(axis=1)
+        return none, none, L.reshape(-1, spp).sum(axis=1), none
     lit = L != 0.0
-    return x[lit], y[lit], L[lit]
+    return x[lit], y[lit], L[lit], none if wl is None else wl[lit]
+
+
+def _at_wavelengths(ccd: Any, source: Any, wl: Any) -> tuple[Any, Any]:
+    """The prescription's CCD and reticle tracing their rays at ``wl`` (nm, one per ray;
+    :attr:`~avubench.optics.lens.objective.Objective.trace_nm`)."""
+    ob = dataclasses.replace(ccd.objective, trace_nm=wl)
+    return dataclasses.replace(ccd, objective=ob), dataclasses.replace(source, objective=ob)
 
 
 def _trace_wavefronts(
@@ -332,25 +356,30 @@ def _trace_wavefronts(
     bounces: int,
     wl: float | None,
     per_pixel: bool,
+    spectrum: Spectrum | None = None,
 ) -> Samples:
-    """``(x_px, y_px, L · weight)`` of the lit samples among ``spp`` samples of each pixel of
-    ``corners`` (:data:`Corners`, lower corners ``(col − ½, row − ½)``), traced in drjit wavefronts
-    of ≤ 2²² samples, in order (:func:`_reduce`; with ``per_pixel``, each pixel's sum instead)."""
+    """``(x_px, y_px, L · weight, wavelength_nm)`` of the lit samples among ``spp`` samples of each
+    pixel of ``corners`` (:data:`Corners`, lower corners ``(col − ½, row − ½)``), traced in drjit
+    wavefronts of ≤ 2²² samples, in order (:func:`_reduce`; with ``per_pixel``, each pixel's sum
+    instead). ``spectrum`` (a prescription's only): each sample traced at its own wavelength, drawn
+    per wavefront (:func:`path_wavelengths`)."""
     total = _count(corners)
     if total == 0:  # no pixel of the frame can be lit
-        return np.zeros(0), np.zeros(0), np.zeros(0)
+        return np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0)
     parts = []
     per_batch = max(1, _BATCH_SAMPLES // spp)
     for batch, first in enumerate(range(0, total, per_batch)):
         n_pix = min(per_batch, total - first)
         sampler.set_samples_per_wavefront(spp)
         sampler.seed(_sub_seed(seed, batch), n_pix * spp)
-        x, y, o, d, weight = ccd.rays_at(mi, dr, sampler, *_take(corners, first, n_pix), spp)
-        L = trace(mi, dr, scene, lay, source, o, d, sampler, bounces, wl) * weight
+        nm = None if spectrum is None else path_wavelengths(spectrum, seed, batch, n_pix * spp)
+        ccd_b, source_b = (ccd, source) if nm is None else _at_wavelengths(ccd, source, mi.Float(nm))
+        x, y, o, d, weight = ccd_b.rays_at(mi, dr, sampler, *_take(corners, first, n_pix), spp)
+        L = trace(mi, dr, scene, lay, source_b, o, d, sampler, bounces, wl) * weight
         dr.eval(x, y, L)  # one kernel for the three (read one by one, each would be its own)
-        parts.append(_reduce(*(np.asarray(a, dtype=np.float64) for a in (x, y, L)), spp, per_pixel))
+        parts.append(_reduce(*(np.asarray(a, dtype=np.float64) for a in (x, y, L)), spp, per_pixel, nm))
         del x, y, o, d, weight, L
-    return tuple(np.concatenate([p[i] for p in parts]) for i in range(3))
+    return tuple(np.concatenate([p[i] for p in parts]) for i in range(4))
 
 
 def _trace_scalar(
@@ -367,19 +396,27 @@ def _trace_scalar(
     bounces: int,
     wl: float | None,
     per_pixel: bool,
+    spectrum: Spectrum | None = None,
 ) -> Samples:
-    """The same samples, one at a time: the ``scalar_*`` fallback (slow, but the same physics)."""
+    """The same samples, one at a time: the ``scalar_*`` fallback (slow, but the same physics; with
+    ``spectrum``, each pixel's samples' wavelengths drawn as its part)."""
     out = np.zeros((3, _count(corners) * spp))
+    nm = np.zeros(0) if spectrum is None else np.zeros(_count(corners) * spp)
     for i, (x0, y0) in enumerate(zip(*_take(corners, 0, _count(corners)), strict=True)):
         sampler.seed(_sub_seed(seed, i))
+        pixel_nm = None if spectrum is None else path_wavelengths(spectrum, seed, i, spp)
         for j in range(spp):
             pos = sampler.next_2d()
             x, y = x0 + pos.x, y0 + pos.y
-            o, d, weight = ccd.ray_through(mi, dr, x, y, sampler.next_2d())
-            L = float(trace(mi, dr, scene, lay, source, o, d, sampler, bounces, wl)) * float(weight)
+            ccd_s, source_s = (ccd, source)
+            if pixel_nm is not None:
+                ccd_s, source_s = _at_wavelengths(ccd, source, float(pixel_nm[j]))
+                nm[i * spp + j] = pixel_nm[j]
+            o, d, weight = ccd_s.ray_through(mi, dr, x, y, sampler.next_2d())
+            L = float(trace(mi, dr, scene, lay, source_s, o, d, sampler, bounces, wl)) * float(weight)
             out[:, i * spp + j] = (x, y, L)
             sampler.advance()
-    return _reduce(out[0], out[1], out[2], spp, per_pixel)
+    return _reduce(out[0], out[1], out[2], spp, per_pixel, None if spectrum is None else nm)
 
 
 def footprint_corners(
@@ -487,6 +524,7 @@ def trace_image(
     traced = None if whole_roi else spots
     corners = RasterCorners(roi, k) if traced is None else footprint_corners(roi, traced, radius_px, k)
     bounces = r.max_bounces if whole_roi or lay.front is not None else min(r.max_bounces, 1)
+    spectrum = inst.source.spectrum
     args = (
         mi,
         dr,
@@ -501,8 +539,9 @@ def trace_image(
         bounces,
         inst.source.wavelength_nm,
         whole_roi,
+        None if spectrum is None or inst.objective is None else spectrum,
     )
-    x, y, value = _trace_wavefronts(*args) if dr.is_jit_v(mi.Float) else _trace_scalar(*args)
+    x, y, value, nm = _trace_wavefronts(*args) if dr.is_jit_v(mi.Float) else _trace_scalar(*args)
     shape = (inst.camera.height_px, inst.camera.width_px)
     D, zi = 2 * lay.pupil_radius_m, inst.camera.image_distance_m
     scale = airy_scale_px(inst.camera.pixel_pitch_m, inst.source.wavelength_m, D, zi)
@@ -512,7 +551,7 @@ def trace_image(
         # keeps frames bit-identical (threaded atomic adds would not).
         image = (value / n).reshape(fine.height, fine.width)
         if k > 1:
-            kernel = airy_kernel(cam.pixel_pitch_m, inst.source.wavelength_m, D, zi)
+            kernel = _airy_kernel_over(spectrum, cam.pixel_pitch_m, inst.source.wavelength_m, D, zi)
             image = bin_pixels(diffract(image, kernel), k)
         frame = np.zeros(shape, dtype=np.float32)
         frame[roi.slices()] = image
@@ -533,6 +572,13 @@ def trace_image(
             draws = pupil.deviations(rng, m * len(value))
             reach = pupil.radius_px(DIFFRACTION_ROI_FRACTION)
         dx, dy = (d.reshape(m, len(value)) for d in draws)
+        if spectrum is not None:
+            # Each lit sample's far field at its own wavelength: the pattern scaled by λ/λ₀.
+            if len(nm) != len(value):  # the thin lens traced at one wavelength: draw them now
+                nm = path_wavelengths(spectrum, seed, -1, len(value))
+            ratio = nm / inst.source.wavelength_nm
+            dx, dy = dx * ratio, dy * ratio
+            reach *= spectrum.range_nm[1] / inst.source.wavelength_nm
         # Copy t of draw j of sample i at [t, j, i]: (dx, dy) turned by t quarter turns (the
         # Airy pattern), or by t half turns (a clipped pupil's point-symmetric one).
         turns = ((dx, dy), (-dy, dx), (-dx, -dy), (dy, -dx)) if pupil is None else ((dx, dy), (-dx, -dy))
@@ -546,6 +592,28 @@ def trace_image(
     if inst.sensor.on("intra_pixel"):
         value = value * intra_pixel_response(x, y, inst.sensor.intra_pixel_edge_loss)
     return _deposit(shape, x, y, value).astype(np.float32), n * k * k, roi
+
+
+def _airy_kernel_over(
+    spectrum: Spectrum | None, fine_pitch_m: float, wavelength_m: float, pupil_m: float, image_m: float
+) -> np.ndarray:
+    """The Airy kernel (:func:`~avubench.scenes.diffraction.airy_kernel`, sum 1) at ``wavelength_m``
+    (m), or with ``spectrum`` its power-weighted mean over :data:`_KERNEL_BANDS` of its bands (each
+    at its own wavelength, centred on the largest); pitch, pupil and image distance in metres."""
+    if spectrum is None:
+        return airy_kernel(fine_pitch_m, wavelength_m, pupil_m, image_m)
+    nm, w = spectrum.bands(_KERNEL_BANDS)
+    kernels = [airy_kernel(fine_pitch_m, v * 1e-9, pupil_m, image_m) for v in nm]
+    half = max(len(kk) for kk in kernels) // 2
+    out = np.zeros((2 * half + 1, 2 * half + 1))
+    for kk, g in zip(kernels, w, strict=True):
+        h = len(kk) // 2
+        out[half - h : half + h + 1, half - h : half + h + 1] += g * kk
+    return out / out.sum()
+
+
+#: Bands of the spectrum whose Airy kernels the region-of-interest path averages.
+_KERNEL_BANDS = 8
 
 
 #: Cells across the pupil of the grid whose far field is drawn, each 2 × 2 points
@@ -565,7 +633,8 @@ def clipped_far_field(
 
     Only with diffraction and vignetting on, on the footprint path. The far field is drawn where
     the share lost (above 10⁻³, the grid's resolution) times the diffraction unit
-    ``λ z_i / (D p)`` (px) exceeds ``settings.clipped_pupil_min_px``.
+    ``λ z_i / (D p)`` (px) exceeds ``settings.clipped_pupil_min_px``; with a spectrum, at its longest
+    wavelength (the far field is the design wavelength's, each sample's draw scaled by λ/λ₀).
     """
     if not (inst.sensor.on("diffraction") and inst.effects.vignetting and settings.trace == "footprint"):
         return None, 0.0
@@ -575,8 +644,10 @@ def clipped_far_field(
     unit_px = math.pi * airy_scale_px(cam.pixel_pitch_m, inst.source.wavelength_m, D, cam.image_distance_m)
     mask = lit_pupil(inst, lay, _PUPIL_GRID, subsample=2)
     lost = max(0.0, lost_share(mask))
+    spectrum = inst.source.spectrum
+    longest = 1.0 if spectrum is None else spectrum.range_nm[1] / inst.source.wavelength_nm
     # Nothing back (a dark spot): nothing to diffract.
-    if not mask.any() or lost < _LOST_FLOOR or lost * unit_px <= settings.clipped_pupil_min_px:
+    if not mask.any() or lost < _LOST_FLOOR or lost * unit_px * longest <= settings.clipped_pupil_min_px:
         return None, lost
     return far_field(mask, unit_px, lit_pupil(inst, lay, _PUPIL_GRID, subsample=2, profile=True)), lost
 

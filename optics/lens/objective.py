@@ -63,13 +63,23 @@ def conjugate_reticle_offset(efl_m: float, defocus_m: float, mirror_from_front_f
 class Objective:
     """``lens`` at ``wavelength_nm`` (nm) in the ПО, its CCD ``defocus_m`` (m) behind the rear focal
     plane, its reticle ``reticle_offset_m`` (m) behind it (0: the focal plane; see
-    :func:`conjugate_reticle_offset`); ``coating`` on its glass-to-air surfaces (None: uncoated)."""
+    :func:`conjugate_reticle_offset`); ``coating`` on its glass-to-air surfaces (None: uncoated).
+
+    ``trace_nm``: the wavelengths (nm) :meth:`reverse` and :meth:`forward` trace at, a float or one
+    per ray (an array of the rays' type: a source's spectrum drawn per path); None: ``wavelength_nm``.
+    The planes (CCD, reticle, pupil) stay those of ``wavelength_nm``, the design wavelength."""
 
     lens: Prescription
     wavelength_nm: float
     defocus_m: float = 0.0
     reticle_offset_m: float = 0.0
     coating: Coating | None = None
+    trace_nm: Any = None
+
+    @property
+    def traced_nm(self) -> Any:
+        """The wavelengths the rays are traced at, nm (:attr:`trace_nm`, else :attr:`wavelength_nm`)."""
+        return self.wavelength_nm if self.trace_nm is None else self.trace_nm
 
     @cached_property
     def paraxial(self) -> ParaxialFigures:
@@ -140,16 +150,14 @@ class Objective:
         zero = 0.0 * ex
         start = Rays(px + zero, py + zero, z_from_m + zero, ex * inv, ey * inv, -z_d * inv,
                      zero == zero, 1.0 + zero, zero)  # fmt: skip
-        out = trace(
-            self.lens, start, self.wavelength_nm, xp=xp, reverse=True, coating=self.coating, clip=clip
-        )
+        out = trace(self.lens, start, self.traced_nm, xp=xp, reverse=True, coating=self.coating, clip=clip)
         return out, z_d * z_d / (r2 * r2)
 
     def forward(self, xp: Any, rays: Rays, z_to_m: float, clip: bool = True) -> Rays:
         """``rays`` (object space, lens frame) traced in through every surface to the plane ``z_to_m``
         (lens frame, m); ``clip``: stopped by the semi-diameters and the stop (else only by a missed
         surface or total reflection)."""
-        out = trace(self.lens, rays, self.wavelength_nm, xp=xp, coating=self.coating, clip=clip)
+        out = trace(self.lens, rays, self.traced_nm, xp=xp, coating=self.coating, clip=clip)
         return to_plane(out, z_to_m)
 
     def etendue(

@@ -13,6 +13,7 @@ own Monte Carlo noise (which it returns).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -41,7 +42,8 @@ RENDER_SIGMA_PX_4X, RENDER_SIGMA_POWER_4X = 0.0055, 0.0025
 
 def forward_light(inst, n=1_000_000, seed=0):
     """``(power W, (x, y) px, σ of the centre px, relative σ of the power)`` of the light the CCD of
-    ``inst`` receives, by ``n`` rays traced forward from the reticle (module docstring)."""
+    ``inst`` receives, by ``n`` rays traced forward from the reticle (module docstring); with a
+    spectrum (``inst.source.spectrum``), each ray at its own wavelength drawn from it."""
     lay = layout(inst, inst.gimbal)
     src = LensReticle.of(inst, lay)
     ob, ret, cam = src.objective, inst.source.reticle, inst.camera
@@ -50,6 +52,8 @@ def forward_light(inst, n=1_000_000, seed=0):
     qx, qy = ret.centre_m[0] + rr * np.cos(ph), ret.centre_m[1] + rr * np.sin(ph)
     rs = ob.sample_radius_m(math.hypot(*ret.centre_m) + ret.diameter_m)
     ra, pa = rs * np.sqrt(rng.random(n)), 2.0 * np.pi * rng.random(n)
+    if inst.source.spectrum is not None:
+        ob = dataclasses.replace(ob, trace_nm=inst.source.spectrum.sample(rng.random(n)))
     out, g = ob.reverse(NUMPY, qx, qy, ob.reticle_z_m, ra * np.cos(pa), ra * np.sin(pa),
                         clip=inst.effects.vignetting)  # fmt: skip
     w = np.where(out.alive, math.pi * rs * rs * g * out.throughput, 0.0)
@@ -79,6 +83,13 @@ def forward_light(inst, n=1_000_000, seed=0):
 def _power_W(frame, inst) -> float:
     p = inst.camera.pixel_pitch_m
     return float(frame.irradiance.astype(np.float64).sum()) * p * p
+
+
+def _rms_radius_px(irradiance) -> float:
+    im = irradiance.astype(np.float64)
+    cx, cy = light_centre_px(im)
+    rows, cols = np.indices(im.shape)
+    return float(np.sqrt(np.sum(im * ((cols - cx) ** 2 + (rows - cy) ** 2)) / im.sum()))
 
 
 def _tolerances(render_px, render_power, mc_px, mc_power) -> tuple[float, float]:
@@ -131,3 +142,25 @@ def test_off_axis_the_lens_render_follows_the_trace_not_the_thin_lens():
     thin = load_bench(None, [*over, *same]).render_inputs()
     thin_centre = np.asarray(light_centre_px(render_frame(*thin).irradiance))
     assert np.hypot(*(got - thin_centre)) > 3.0 * tol_px
+
+
+def test_with_a_spectrum_each_path_is_traced_at_its_own_wavelength(tmp_path):
+    # Two narrow lines, 480 and 820 nm, in equal power: the render traces each path at the wavelength
+    # it draws, so its power and centre of light are the forward trace's with the same spectrum, and
+    # the lens's longitudinal colour (each line focused off the CCD) widens the spot: its RMS radius
+    # 5.8 px where the design wavelength's is 2.1 px (at the design attitude, near the axis, the lateral
+    # colour moves the centre by 0.01 px only).
+    table = tmp_path / "two-lines.csv"
+    table.write_text("nm, relative_power\n475, 0\n480, 1\n485, 0\n815, 0\n820, 1\n825, 0\n", encoding="utf-8")
+    both = load_bench(LENS, [*SMALL, 'source.spectrum="table"', f"source.spectrum_csv={str(table)!r}"])
+    inst, settings = both.render_inputs()
+    power, centre, mc_px, mc_power = forward_light(inst)
+    tol_px, tol_power = _tolerances(RENDER_SIGMA_PX, RENDER_SIGMA_POWER, mc_px, mc_power)
+    frame = render_frame(inst, settings)
+    got = np.asarray(light_centre_px(frame.irradiance))
+    assert _power_W(frame, inst) / power - 1.0 == pytest.approx(0.0, abs=tol_power)
+    assert np.allclose(got, centre, rtol=0, atol=tol_px)
+    mono = render_frame(*load_bench(LENS, SMALL).render_inputs())
+    assert _rms_radius_px(frame.irradiance) > 2.0 * _rms_radius_px(mono.irradiance)
+    # The same seed, the same frame.
+    assert np.array_equal(render_frame(inst, settings).irradiance, frame.irradiance)
