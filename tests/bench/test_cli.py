@@ -89,8 +89,15 @@ def test_bench_show_json_holds_no_sentinel(capsys):
         c["sensor_noise_psi_arcsec"] == c["sensor_noise_arcsec"] == 1.0 and c["thermal_gamma_arcsec"] == 2.5
     )
     assert data["replay"]["raw_width_px"] == data["camera"]["width_px"]
+    # The optional keys that take no other key's value: null, their absence said in bench show.
     assert {k: v for k, v in values if v is None} == dict.fromkeys(
-        ("acceptance.serial_number", "acceptance.operator", "acceptance.test_date")
+        (
+            "source.spectrum_csv",
+            "sensor.quantum_efficiency_csv",
+            "acceptance.serial_number",
+            "acceptance.operator",
+            "acceptance.test_date",
+        )
     )
 
 
