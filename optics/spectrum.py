@@ -117,14 +117,16 @@ def read_curve(path: str | Path, what: str, *, at_most: float | None = None) -> 
         raise SpectrumError(f"'{p}' is not UTF-8 text") from None
     nm: list[float] = []
     values: list[float] = []
+    first = True
     for row, line in enumerate(text.splitlines(), start=1):
         body = line.split("#", 1)[0].strip()
         if not body:
             continue
         cells = [c.strip() for c in body.split(",")]
         numbers = [_number(c) for c in cells]
-        if not nm and not values and any(v is None for v in numbers):
-            continue  # a header row
+        header, first = first and any(v is None for v in numbers), False
+        if header:
+            continue  # the first row may name the columns
         where = f"'{p}', row {row}"
         if len(cells) != 2 or numbers[0] is None or numbers[1] is None:
             raise SpectrumError(f"{where}: expected two numbers 'nm, {what}'; got {body!r}")

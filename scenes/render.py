@@ -338,8 +338,10 @@ def _reduce(
 def _at_wavelengths(ccd: Any, source: Any, wl: Any) -> tuple[Any, Any]:
     """The prescription's CCD and reticle tracing their rays at ``wl`` (nm, one per ray;
     :attr:`~avubench.optics.lens.objective.Objective.trace_nm`)."""
-    ob = dataclasses.replace(ccd.objective, trace_nm=wl)
-    return dataclasses.replace(ccd, objective=ob), dataclasses.replace(source, objective=ob)
+    return tuple(  # type: ignore[return-value]
+        dataclasses.replace(part, objective=dataclasses.replace(part.objective, trace_nm=wl))
+        for part in (ccd, source)
+    )
 
 
 def _trace_wavefronts(

@@ -132,6 +132,7 @@ def test_a_csv_with_a_header_and_comments_reads(tmp_path):
         ("nm, p\n600, 1\n650\n", r"row 3: expected two numbers 'nm, relative power'"),
         ("600, 1\n650, 1, 2\n", r"row 2: expected two numbers"),
         ("600, 1\n650, x\n", r"row 2: expected two numbers"),
+        ("nm, p\n6OO, 1\n650, 1\n", r"row 2: expected two numbers"),  # one header row only
         ("nm, p\n600, 1\n", r"1 rows of 'nm, relative power'; a table needs at least 2"),
         ("600, 0\n650, 0\n", r"every relative power is 0"),
     ],
