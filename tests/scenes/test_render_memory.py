@@ -39,11 +39,12 @@ def test_raster_corners_are_the_footprints_corners_in_the_same_order():
         assert np.array_equal(got[0][: len(cx)], cx) and np.array_equal(got[1][: len(cy)], cy)
 
 
-def _all_samples(x, y, L, spp, per_pixel):
-    """The old way: every sample of a wavefront kept, lit or not."""
+def _all_samples(x, y, L, spp, per_pixel, wl=None):
+    """The old way: every sample of a wavefront kept, lit or not (with its wavelength, where drawn)."""
+    none = np.zeros(0)
     if per_pixel:
-        return np.zeros(0), np.zeros(0), L.reshape(-1, spp).sum(axis=1)
-    return x, y, L
+        return none, none, L.reshape(-1, spp).sum(axis=1), none
+    return x, y, L, none if wl is None else wl
 
 
 def _full(inst, s, monkeypatch, keep_all: bool):
