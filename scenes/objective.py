@@ -160,22 +160,41 @@ class LensReticle:
         return xp.select(out.alive, L, 0.0)
 
 
-def lens_reach_px(inst: Instrument, spots: dict[str, tuple[float, float]], n_pupil: int = 24) -> float:
-    """How far (px) the prescription's light from a distant point can land from the thin lens's image of
-    the same direction, at the farthest of ``spots`` (pixel positions): one pass in through the lens
-    (its distortion, aberrations and the CCD's defocus), a spot diagram
-    (:func:`~avubench.optics.lens.spot.spot`) of ``n_pupil`` rays across the pupil, their farthest
-    from the thin lens's image, widened by the spacing of two rays, for those between. A star's
-    ROI allowance (:func:`avubench.scenes.star.render_star`)."""
-    ob, cam = objective_of(inst), inst.camera
+def _wavelengths_nm(inst: Instrument, ob: Objective) -> list[float]:
+    """The wavelengths an ROI allowance is taken at: the design wavelength and, with a spectrum
+    (``inst.source.spectrum``), the spectrum's shortest and longest (the lens's colour), nm."""
+    nm = [ob.wavelength_nm]
+    if inst.source.spectrum is not None:
+        nm += list(inst.source.spectrum.range_nm)
+    return nm
+
+
+def _reach_m(
+    ob: Objective, cam: Camera, spots: dict[str, tuple[float, float]], wl: float, n_pupil: int
+) -> float:
+    """The farthest (m) a spot diagram of ``n_pupil`` rays across the pupil at ``wl`` nm lands from
+    the thin lens's image of the same direction, over ``spots`` (pixel positions)."""
     zi = cam.image_distance_m
     reach = 0.0
     for xy in spots.values():
         u = cam.pixel_to_direction(np.asarray(xy, dtype=float))
         t = (-u[0] / u[2], -u[1] / u[2])
-        s = spot(ob.lens, t, ob.wavelength_nm, n_pupil=n_pupil, defocus_m=ob.defocus_m, par=ob.paraxial)
+        s = spot(ob.lens, t, wl, n_pupil=n_pupil, defocus_m=ob.defocus_m, par=ob.paraxial)
         if len(s.x_m):
             reach = max(reach, float(np.max(np.hypot(s.x_m - zi * t[0], s.y_m - zi * t[1]))))
+    return reach
+
+
+def lens_reach_px(inst: Instrument, spots: dict[str, tuple[float, float]], n_pupil: int = 24) -> float:
+    """How far (px) the prescription's light from a distant point can land from the thin lens's image of
+    the same direction, at the farthest of ``spots`` (pixel positions): one pass in through the lens
+    (its distortion, aberrations and the CCD's defocus), a spot diagram
+    (:func:`~avubench.optics.lens.spot.spot`) of ``n_pupil`` rays across the pupil, their farthest
+    from the thin lens's image, widened by the spacing of two rays, for those between; the largest
+    over the wavelengths of :func:`_wavelengths_nm`. A star's ROI allowance
+    (:func:`avubench.scenes.star.render_star`)."""
+    ob, cam = objective_of(inst), inst.camera
+    reach = max(_reach_m(ob, cam, spots, wl, n_pupil) for wl in _wavelengths_nm(inst, ob))
     return reach * (1.0 + 2.0 / n_pupil) / cam.pixel_pitch_m
 
 
@@ -184,17 +203,24 @@ def lens_blur_px(inst: Instrument, spots: dict[str, tuple[float, float]], n_pupi
     at the farthest of ``spots`` (pixel positions): the ROI's allowance for the lens's aberrations
     and distortion on both passes.
 
-    The way in: :func:`lens_reach_px`. The way out: the reticle's centre sends its beam through the
-    lens not quite collimated (the lens's aberrations); the largest angle of its rays to the axis,
-    times the image distance, adds, widened by the spacing of two rays, for those between."""
-    ob, cam = objective_of(inst), inst.camera
+    The way in: the spot diagram of :func:`lens_reach_px`. The way out: the reticle's centre sends
+    its beam through the lens not quite collimated (the lens's aberrations); the largest angle of
+    its rays to the axis, times the image distance, adds. Each is widened by the spacing of two
+    rays, for those between. With a spectrum, the largest of these over the design wavelength and
+    the spectrum's shortest and longest (the lens's colour on both passes)."""
+    ob0, cam = objective_of(inst), inst.camera
     zi = cam.image_distance_m
-    R = ob.sample_radius_m(0.0)
-    gx, gy = pupil_grid(n_pupil)
-    cx, cy = inst.source.reticle.centre_m
-    out, _ = ob.reverse(NUMPY, cx, cy, ob.reticle_z_m, gx * R, gy * R)
-    f = ob.paraxial.efl_m
-    # The beam of the reticle's centre leaves along (−c, f); its rays' slopes about that direction.
-    tx, ty = out.dx / out.dz - cx / f, out.dy / out.dz - cy / f
-    spread = float(np.max(np.hypot(tx, ty)[out.alive], initial=0.0))
-    return lens_reach_px(inst, spots, n_pupil) + spread * zi * (1.0 + 2.0 / n_pupil) / cam.pixel_pitch_m
+    blur = 0.0
+    for wl in _wavelengths_nm(inst, ob0):
+        ob = dataclasses.replace(ob0, trace_nm=wl)
+        R = ob.sample_radius_m(0.0)
+        gx, gy = pupil_grid(n_pupil)
+        cx, cy = inst.source.reticle.centre_m
+        out, _ = ob.reverse(NUMPY, cx, cy, ob.reticle_z_m, gx * R, gy * R)
+        f = ob.paraxial.efl_m
+        # The beam of the reticle's centre leaves along (−c, f); its rays' slopes about that direction.
+        tx, ty = out.dx / out.dz - cx / f, out.dy / out.dz - cy / f
+        spread = float(np.max(np.hypot(tx, ty)[out.alive], initial=0.0))
+        reach = _reach_m(ob, cam, spots, wl, n_pupil)
+        blur = max(blur, (reach + spread * zi) * (1.0 + 2.0 / n_pupil) / cam.pixel_pitch_m)
+    return blur
