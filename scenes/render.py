@@ -404,7 +404,8 @@ def _trace_scalar(
     ``spectrum``, each pixel's samples' wavelengths drawn as its part)."""
     out = np.zeros((3, _count(corners) * spp))
     nm = np.zeros(0) if spectrum is None else np.zeros(_count(corners) * spp)
-    for i, (x0, y0) in enumerate(zip(*_take(corners, 0, _count(corners)), strict=True)):
+    # Python floats: numpy scalars would make numpy booleans, which drjit's scalar select refuses.
+    for i, (x0, y0) in enumerate(zip(*(c.tolist() for c in _take(corners, 0, _count(corners))), strict=True)):
         sampler.seed(_sub_seed(seed, i))
         pixel_nm = None if spectrum is None else path_wavelengths(spectrum, seed, i, spp)
         for j in range(spp):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from avubench.bench.config import load_bench
 from avubench.scenes.render import render_frame, sampler_spp
 from avubench.scenes.validate import centroid
 from tests.scenes.conftest import small_bench
@@ -73,6 +74,20 @@ def test_the_scalar_fallback_renders_the_same_frame():
     assert scalar.variant == "scalar_rgb" and jit.variant != "scalar_rgb"
     (xs, ys, fs), (xj, yj, fj) = (centroid(f.irradiance) for f in (scalar, jit))
     assert np.hypot(xs - xj, ys - yj) < 0.02 and fs == pytest.approx(fj, rel=0.02)
+
+
+@pytest.mark.slow  # the scalar variant traces the prescription one sample at a time: about 10 s
+def test_the_scalar_fallback_renders_through_a_prescription():
+    # numpy scalars once reached drjit's scalar select (a TypeError behind a lens).
+    bench = load_bench("star-camera-real-objective", [
+        "camera.width_px=64", "camera.height_px=64", 'source.reticle_shape="gaussian"',
+        "effects.vignetting=false", "render.roi_margin_px=0",
+    ])  # fmt: skip
+    scalar = render_frame(*bench.render_inputs(), variant="scalar_rgb", spp=16, seed=3)
+    jit = render_frame(*bench.render_inputs(), spp=16, seed=3)
+    (xs, ys, fs), (xj, yj, fj) = (centroid(f.irradiance) for f in (scalar, jit))
+    # 16 samples a pixel behind the double Gauss: about 0.03 px and 10 % of render noise apart
+    assert np.hypot(xs - xj, ys - yj) < 0.1 and fs == pytest.approx(fj, rel=0.2)
 
 
 @pytest.mark.slow  # an end-to-end job of 15–25 s on 2 cores: run by .ci/run's slow stage
