@@ -34,6 +34,15 @@ untruncated, and the azimuth from the table's outermost ring, where the edges th
 streaks. The rings beyond Θ are smoothed;
 the flux and its fall are kept (``tests/scenes/test_farfield.py``: the full circle's encircled
 energy to the Airy's within 6·10⁻⁴ from 0.3 to 100 units; docs/RENDER.md).
+
+An aberrated pupil (:func:`pupil_far_field`): the pupil function ``P = a·exp(2πiW)`` of a
+prescription's field point (:func:`avubench.optics.lens.pupil.pupil_function`: the amplitude of
+the lit, Fresnel-weighted beam, ``W`` its wavefront in waves) in place of ``√(m·e)``, by the same
+matrix Fourier transform (all K rows: ``I(−r) ≠ I(r)``), normalised by its flux ``∫ a²`` and
+tabulated alike, out to the reach the wavefront's largest transverse aberration needs (cells of
+``1/q`` unit, ``q`` ≤ 8 as :data:`MAX_CELLS` allows). Its cells are means of ``s × s`` points,
+whose comb's transform is divided out in place of the box. The table keeps its own centroid
+(coma's shift of the light): its draws are not paired (:attr:`FarField.point_symmetric`).
 """
 
 from __future__ import annotations
@@ -44,7 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["MAX_CELLS", "FarField", "far_field", "lost_share"]
+__all__ = ["MAX_CELLS", "FarField", "encircled", "far_field", "lost_share", "pupil_far_field"]
 
 #: Widest table, cells along an axis.
 MAX_CELLS = 512
@@ -55,6 +64,8 @@ _REACH = 16
 _GUIDE = 8
 #: Azimuth bins of the wings beyond the table.
 _AZIMUTH_BINS = 360
+#: Points across a cell that the circle crosses, for its share inside (:func:`encircled`).
+_OVERLAP_POINTS = 16
 
 
 @dataclass(frozen=True)
@@ -77,6 +88,9 @@ class FarField:
         (a draw searches then): most draws need no search.
     corner_x_px, corner_y_px
         each cell's lower corner (flattened as ``cdf``; a last entry 0 for the wings), px.
+    point_symmetric
+        True for a real mask's pattern (``I(−r) = I(r)``: the render draws it paired, ``±(dx, dy)``);
+        False for a complex pupil's (:func:`pupil_far_field`), whose draws are taken as they come.
     radial_cdf
         the table's share within ``(i + 1)·cell_px`` of the centre, ``i = 0, 1, …`` (by cell centres).
     """
@@ -89,6 +103,7 @@ class FarField:
     radial_cdf: NDArray[np.float64]
     corner_x_px: NDArray[np.float64]
     corner_y_px: NDArray[np.float64]
+    point_symmetric: bool = True
 
     @property
     def tail_fraction(self) -> float:
@@ -103,6 +118,32 @@ class FarField:
             return max(self.tail_radius_px, wings)
         i = int(np.searchsorted(self.radial_cdf, fraction, side="left"))
         return (i + 1) * self.cell_px
+
+    def _cells(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Each cell's mass and centre ``(x, y)``, px (the wings left out)."""
+        h = 0.5 * self.cell_px
+        return np.diff(self.cdf, prepend=0.0), self.corner_x_px[:-1] + h, self.corner_y_px[:-1] + h
+
+    def centroid_px(self, within_px: float | None = None) -> tuple[float, float]:
+        """The table's centre of light ``(x, y)``, px from the origin, over the cells whose centres
+        lie within ``within_px`` of it (default: the whole table; the wings are left out, their
+        ``1/r`` fall having no mean): 0 for a point-symmetric pattern, coma's shift for an
+        aberrated one."""
+        mass, x, y = self._cells()
+        if within_px is not None:
+            mass = np.where(np.hypot(x, y) <= within_px, mass, 0.0)
+        total = float(mass.sum())
+        return float(mass @ x) / total, float(mass @ y) / total
+
+    def encircled_energy(self, radius_px: float) -> float:
+        """The share of the flux the draws put within ``radius_px`` (px) of the origin (the chief
+        ray's image for a pupil function): the cells' by :func:`encircled` (the draws are uniform
+        in a cell), and beyond :attr:`tail_radius_px` the wings' ``τ (1 − Θ / r)``."""
+        mass, x, y = self._cells()
+        inside = encircled(mass, x, y, self.cell_px, radius_px)
+        if radius_px > self.tail_radius_px:
+            inside += self.tail_fraction * (1.0 - self.tail_radius_px / radius_px)
+        return inside
 
     def deviations(self, rng: np.random.Generator, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``n`` deviations ``(dx, dy)`` (px, along the CCD's columns and rows) drawn from the
@@ -127,6 +168,22 @@ class FarField:
             phi = (np.minimum(b, _AZIMUTH_BINS - 1) + j[1]) * (2.0 * np.pi / _AZIMUTH_BINS)
             dx[wings], dy[wings] = r * np.cos(phi), r * np.sin(phi)
         return dx, dy
+
+
+def encircled(
+    mass: NDArray[np.float64], x: NDArray[np.float64], y: NDArray[np.float64], cell: float, radius: float
+) -> float:
+    """The mass within ``radius`` of the origin of square cells of side ``cell`` centred on ``(x, y)``,
+    each spread uniformly over its square (one unit of length for all): a cell wholly inside counts
+    whole, one the circle crosses by the share of :data:`_OVERLAP_POINTS`² points inside."""
+    r = np.hypot(x, y)
+    half_diagonal = cell / math.sqrt(2.0)
+    inside = float(mass[r <= radius - half_diagonal].sum())
+    crossed = np.flatnonzero(np.abs(r - radius) < half_diagonal)
+    s = (np.arange(_OVERLAP_POINTS) + 0.5) / _OVERLAP_POINTS - 0.5
+    ox, oy = (v.ravel() * cell for v in np.meshgrid(s, s))
+    share = np.mean(np.hypot(x[crossed, None] + ox, y[crossed, None] + oy) <= radius, axis=1)
+    return inside + float(mass[crossed] @ share)
 
 
 def lost_share(mask: NDArray[np.floating]) -> float:
@@ -156,8 +213,7 @@ def far_field(
     while unit_px / q > 0.5:
         q *= 2
     k = min(MAX_CELLS, 2 * q * _REACH)
-    rho = (np.arange(n) - (n - 1) / 2.0) / n  # cell centres, units of D
-    f = (np.arange(k) - (k - 1) / 2.0) / q  # units of 1/D
+    rho, f = _axes(n, k, q)
     # M̂ = A m Aᵀ with A = exp(−2πi f ρ) = cos − i sin: the real mask by two real products first,
     # then only the rows f_y ≥ 0, the pattern being point-symmetric (I(−f) = I(f)).
     phase = 2.0 * np.pi * np.outer(f, rho)
@@ -167,10 +223,81 @@ def far_field(
     power = np.empty((k, k))
     power[k // 2 :] = half.real**2 + half.imag**2
     power[: k // 2] = power[k // 2 :][::-1, ::-1]  # f_y < 0: I(−f_y, −f_x) = I(f_y, f_x)
+    return _tabulate(power, area, n, q, f, unit_px, point_symmetric=True, cell_transform=np.sinc(f / n))
+
+
+def pupil_far_field(
+    pupil: NDArray[np.complexfloating],
+    unit_px: float,
+    flux: float,
+    reach_units: float = _REACH,
+    subsample: int = 2,
+) -> FarField:
+    """The far field of a complex pupil function, tabulated in CCD pixels (its draws unpaired).
+
+    pupil
+        ``P = a·exp(2πiW)`` averaged over each cell of an N × N grid over the pupil's square of
+        side D (rows along the image's y, columns along its x; ``a`` the amplitude, ``W`` the
+        wavefront in waves): :func:`avubench.optics.lens.pupil.pupil_function`.
+    unit_px
+        ``λ z_i / D`` (``λ`` times the working F-number) in px.
+    flux
+        ``∫ a²`` over the pupil in cells (Σ of each cell's mean ``a²``): the power the far field
+        carries, by Parseval; what the cells' averages lose to the grid goes to the wings.
+    reach_units
+        the table's half-width, units of ``λ z_i / D``: wider than the wavefront's largest
+        transverse aberration (its slope, waves per D), so that the table holds the spot.
+    subsample
+        each cell's value is the mean of ``subsample²`` points: that comb's transform,
+        ``sinc(f/N) / sinc(f/(sN))`` per axis, is divided out (as the box for a mask's cells).
+
+    ``I(f) = |∫ P(ρ) exp(−2πi f·ρ) d²ρ|²``: light goes where ``f = ∇W`` (stationary phase). Not
+    point-symmetric: every cell's mass is drawn as it is, and the table's centroid (coma's shift)
+    with it; cells of ``1/q`` unit, ``q`` 8 where :data:`MAX_CELLS` allows the reach, fewer (but at
+    most half a pixel wide where that fits) where it does not.
+    """
+    p = np.asarray(pupil, dtype=np.complex128)
+    n = p.shape[0]
+    if flux <= 0.0:
+        raise ValueError("the pupil is dark: nothing passes to diffract")
+    q = min(8.0, MAX_CELLS / (2.0 * reach_units))
+    if unit_px / q > 0.5:  # cells of half a pixel: the reach shrinks, the rest goes to the wings
+        q = 2.0 * unit_px
+    k = min(MAX_CELLS, 2 * math.ceil(q * reach_units))
+    rho, f = _axes(n, k, q)
+    a = np.exp(-2j * np.pi * np.outer(f, rho))  # (K, N)
+    full = a @ (p @ a.T)  # Σ_y Σ_x P(y, x) e^{−2πi (f_y y + f_x x)}: (K, K), rows f_y
+    power = full.real**2 + full.imag**2
+    comb = np.sinc(f / n) / np.sinc(f / (subsample * n))
+    return _tabulate(power, flux, n, q, f, unit_px, point_symmetric=False, cell_transform=comb)
+
+
+def _axes(n: int, k: int, q: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The pupil's cell centres (N, units of D) and the table's (K, units of 1/D, ``1/q`` apart)."""
+    rho = (np.arange(n) - (n - 1) / 2.0) / n  # cell centres, units of D
+    f = (np.arange(k) - (k - 1) / 2.0) / q  # units of 1/D
+    return rho, f
+
+
+def _tabulate(
+    power: NDArray[np.float64],
+    area: float,
+    n: int,
+    q: float,
+    f: NDArray[np.float64],
+    unit_px: float,
+    *,
+    point_symmetric: bool,
+    cell_transform: NDArray[np.float64],
+) -> FarField:
+    """The table of ``power = |M̂|²`` on the K × K cells ``f`` (units of 1/D, ``1/q`` apart) of an
+    N-cell pupil grid carrying ``area`` (cells), in CCD pixels of ``unit_px`` per unit;
+    ``cell_transform``: along each axis, the transform of the average a cell's value is of the pupil."""
+    k = len(f)
     # |M̂|² dρ⁴ df² / (A dρ²), dρ = 1/N, df = 1/q (in units of D): each cell's share of the flux.
     # A cell's lit share is the mask averaged over the cell: the true mask convolved with the
     # cell's box, whose transform sinc(π f/N) per axis is divided out here.
-    box = np.sinc(f / n) ** 2
+    box = cell_transform**2
     density = power / (n * n * q * q * area) / np.outer(box, box)
     # A draw lands uniformly in its cell: that blurs the pattern by the cell's box, which adds
     # h²∇²I/24 (h the cell). Each cell's mass takes it back beforehand, to second order: its
@@ -210,4 +337,5 @@ def far_field(
         radial_cdf=radial,
         corner_x_px=corner_x,
         corner_y_px=corner_y,
+        point_symmetric=point_symmetric,
     )

@@ -462,7 +462,8 @@ def trace_image(
       four times, turned by quarter turns, so that the draws move no centroid; a sample takes
       several draws where few samples are lit, ``settings.diffraction_draws`` in all at least);
       or, given ``pupil`` (the clipped pupil's far field, :func:`clipped_far_field`), by a draw
-      from that, taken twice, ``±(dx, dy)`` (the pattern is point-symmetric).
+      from that, taken twice, ``±(dx, dy)`` (the pattern is point-symmetric), or once where the
+      pattern is not (an aberrated pupil's, :func:`scenes.farfield.pupil_far_field`).
     - ``"roi"``: the region-of-interest path, every fine pixel of ``roi``, ``settings.max_bounces``, the
       fine image convolved with the Airy kernel and binned back.
 
@@ -523,7 +524,7 @@ def trace_image(
     if diffraction:
         # A sharp point source lights few samples: each takes m draws, so that the pattern
         # is drawn at least settings.diffraction_draws times (each draw used `copies` times).
-        copies = 4 if pupil is None else 2
+        copies = 4 if pupil is None else (2 if pupil.point_symmetric else 1)
         m = max(1, -(-settings.diffraction_draws // (copies * max(1, len(value)))))
         rng = np.random.default_rng(np.random.SeedSequence([seed, 0xD1FF]))
         if pupil is None:
@@ -534,8 +535,12 @@ def trace_image(
             reach = pupil.radius_px(DIFFRACTION_ROI_FRACTION)
         dx, dy = (d.reshape(m, len(value)) for d in draws)
         # Copy t of draw j of sample i at [t, j, i]: (dx, dy) turned by t quarter turns (the
-        # Airy pattern), or by t half turns (a clipped pupil's point-symmetric one).
-        turns = ((dx, dy), (-dy, dx), (-dx, -dy), (dy, -dx)) if pupil is None else ((dx, dy), (-dx, -dy))
+        # Airy pattern), or by t half turns (a clipped pupil's point-symmetric one); an aberrated
+        # pupil's pattern (not symmetric: coma moves its light) is drawn once, as it comes.
+        if pupil is None:
+            turns = ((dx, dy), (-dy, dx), (-dx, -dy), (dy, -dx))
+        else:
+            turns = ((dx, dy), (-dx, -dy)) if pupil.point_symmetric else ((dx, dy),)
         turned = np.empty((2, copies, m, len(value)))
         for t, (ex, ey) in enumerate(turns):
             np.add(x, ex, out=turned[0, t])

@@ -270,3 +270,61 @@ def test_a_sliver_of_a_return_and_none_at_all_both_render():
     dark = render_frame(inst, settings, spp=64)
     assert dark.lit_pupil_lost_share == 1.0 and dark.diffraction_pupil == "full"
     assert float(dark.irradiance.sum()) == 0.0
+
+
+def phase_disk(n: int, phase) -> tuple[np.ndarray, float]:
+    """The full circle's pupil function on an n² grid over its square (2 × 2 points a cell, each
+    ``exp(2πi·phase(x, y))``, x, y in units of D about the centre): ``(cell means, flux in cells)``."""
+    u = ((np.arange(2 * n) + 0.5) / n - 1.0) / 2.0
+    x, y = np.meshgrid(u, u)
+    inside = (x * x + y * y <= 0.25).astype(float)
+    p = inside * np.exp(2j * np.pi * phase(x, y))
+    return p.reshape(n, 2, n, 2).mean(axis=(1, 3)), float(inside.sum()) / 4.0
+
+
+def _cells(ff):
+    """A table's cells: ``(mass, x, y)``, px."""
+    mass = np.diff(np.concatenate([[0.0], ff.cdf]))
+    return mass, ff.corner_x_px[:-1] + ff.cell_px / 2, ff.corner_y_px[:-1] + ff.cell_px / 2
+
+
+@pytest.mark.parametrize("tilt", [(0.0, 0.0), (3.25, -1.5)])
+def test_a_tilted_pupil_function_moves_the_airy_pattern_by_its_tilt(tilt):
+    # P = exp(2πi (a x + b y)) over the full circle: the Airy pattern moved to (a, b) units
+    # (+x for +a: light goes where the phase slope points). Its encircled energy about there, by the
+    # cells' squares (encircled), against 1 − J0² − J1² from the core to 10 units to 6·10⁻⁴ (the
+    # real mask's far field holds the same); the table is not taken as point-symmetric.
+    from avubench.scenes.farfield import encircled, pupil_far_field
+
+    unit = 0.1
+    p, flux = phase_disk(128, lambda x, y: tilt[0] * x + tilt[1] * y)
+    ff = pupil_far_field(p, unit, flux, reach_units=16.0 + math.hypot(*tilt))
+    assert not ff.point_symmetric
+    mass, x, y = _cells(ff)
+    peak = int(np.argmax(mass))
+    assert abs(x[peak] / unit - tilt[0]) <= 0.5 / 8 + 1e-9 and abs(y[peak] / unit - tilt[1]) <= 0.5 / 8 + 1e-9
+    for v in (0.61, 1.0, 2.0, 5.0, 10.0):
+        ee = encircled(mass, x - tilt[0] * unit, y - tilt[1] * unit, ff.cell_px, v * unit)
+        assert ee == pytest.approx(1 - j0(math.pi * v) ** 2 - j1(math.pi * v) ** 2, abs=6e-4), v
+    if tilt == (0.0, 0.0):
+        assert ff.centroid_px() == pytest.approx((0.0, 0.0), abs=1e-12)
+        airy = 1 - j0(2 * math.pi) ** 2 - j1(2 * math.pi) ** 2
+        assert ff.encircled_energy(2.0 * unit) == pytest.approx(airy, abs=6e-4)
+
+
+def test_an_aberrated_pupils_draws_keep_its_centroid():
+    # Coma (W = 0.6 waves · (3r² − 2) y, r in pupil radii) moves the light off the centre along y;
+    # its draws are taken as they come (not paired ±): their mean within 6 units of the centre is
+    # the table's centroid there to the Monte Carlo noise (2²⁰ draws; the shift is 20σ and more).
+    from avubench.scenes.farfield import pupil_far_field
+
+    unit = 0.25
+    p, flux = phase_disk(128, lambda x, y: 0.6 * (3.0 * 4 * (x * x + y * y) - 2.0) * 2 * y)
+    ff = pupil_far_field(p, unit, flux, reach_units=24.0)
+    cx, cy = ff.centroid_px(6 * unit)
+    dx, dy = ff.deviations(np.random.default_rng(7), 1 << 20)
+    near = np.hypot(dx, dy) <= 6 * unit
+    sigma = float(np.std(dy[near])) / math.sqrt(near.sum())
+    assert abs(cy) > 20 * sigma and abs(cx) < 1e-12
+    assert float(dy[near].mean()) == pytest.approx(cy, abs=4 * sigma)
+    assert float(dx[near].mean()) == pytest.approx(0.0, abs=4 * sigma)
