@@ -5,7 +5,7 @@
 Both shipped designs (``double-gauss-50``, ``cooke-triplet-50``) at the default bench's source
 wavelength, at the axis, mid-field and corner of the default CCD: the cases of
 ``tests/optics/test_lens_optiland.py`` (``tests/optics/lens_reference.py``), with their
-tolerances. No timings: accuracy only.
+tolerances, the PSF's rows (encircled energy, centroid) included. No timings: accuracy only.
 """
 
 from __future__ import annotations
@@ -13,10 +13,12 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+# The repository in place of this script's folder, whose coverage.py would shadow the coverage
+# package that numba (optiland's) imports.
+sys.path[0] = str(Path(__file__).resolve().parents[1])
 
-from avubench.bench.output.machine import machine_description
-from tests.optics.lens_reference import DESIGNS, WAVELENGTH_NM, validation_rows
+from avubench.bench.output.machine import machine_description  # noqa: E402
+from tests.optics.lens_reference import DESIGNS, WAVELENGTH_NM, validation_rows  # noqa: E402
 
 
 def main() -> None:

@@ -7,6 +7,7 @@
 - :mod:`.trace`, :mod:`.fresnel`: real rays through every surface, numpy or drjit alike;
 - :mod:`.spot`: chief ray, spot diagram, distortion at a field point;
 - :mod:`.wavefront`: OPD over the exit pupil against the reference sphere;
+- :mod:`.pupil`: the pupil function of a field point, for its far field (the aberrated PSF);
 - :mod:`.drawing`: the lens's profile with a few rays (a matplotlib figure).
 """
 
@@ -22,6 +23,7 @@ _HOMES = {
     "Prescription": "prescription", "Surface": "prescription", "load_lens": "prescription",
     "parse_lens": "prescription", "shipped_lenses": "prescription",
     "Spot": "spot", "Rays": "trace", "Wavefront": "wavefront", "read_zmx": "zemax",
+    "PupilFunction": "pupil", "pupil_function": "pupil",
 }  # fmt: skip
 
 
@@ -34,6 +36,7 @@ def __getattr__(name: str) -> Any:
 __all__ = [
     "ParaxialFigures",
     "Prescription",
+    "PupilFunction",
     "Rays",
     "Spot",
     "Surface",
@@ -41,6 +44,7 @@ __all__ = [
     "load_lens",
     "paraxial_figures",
     "parse_lens",
+    "pupil_function",
     "read_zmx",
     "shipped_lenses",
 ]

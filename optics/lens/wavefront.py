@@ -11,8 +11,9 @@ sphere (image space is air). The OPD, in waves, is
 
 at the sphere (the convention of Zemax and optiland: W > 0 where the ray's path is shorter), over
 the normalised entrance-pupil coordinates of the rays (``p_x, p_y``: the pupil function's
-samples for the diffraction of the aberrated pupil). The chief ray is aimed at the stop's centre
-(``aim_chief``) or is the ray through the paraxial entrance pupil's centre, as lens codes take it.
+samples for the diffraction of the aberrated pupil, :mod:`avubench.optics.lens.pupil`). The chief
+ray is aimed at the stop's centre (``aim_chief``) or is the ray through the paraxial entrance
+pupil's centre, as lens codes take it.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from avubench.optics.arrays import NUMPY
+from avubench.optics.lens.fresnel import Coating
 from avubench.optics.lens.paraxial import ParaxialFigures, paraxial_figures
 from avubench.optics.lens.prescription import Prescription
 from avubench.optics.lens.spot import chief_ray_pupil, launch, pupil_grid
@@ -41,6 +43,8 @@ class Wavefront:
         normalised entrance-pupil coordinates of the rays (dimensionless).
     opd_waves
         OPD in waves at ``wavelength_nm``; NaN where an aperture stops the ray.
+    throughput
+        each ray's Fresnel throughput (0–1; ``coating`` on every glass–air surface), 0 where stopped.
     centre_m, radius_m
         the reference sphere's centre (the chief ray's image point, lens frame) and radius, m.
     """
@@ -51,6 +55,7 @@ class Wavefront:
     px: Array
     py: Array
     opd_waves: Array
+    throughput: Array
     centre_m: tuple[float, float, float]
     radius_m: float
 
@@ -87,10 +92,12 @@ def wavefront(
     aim_chief: bool = True,
     pupil: tuple[Array, Array] | None = None,
     par: ParaxialFigures | None = None,
+    coating: Coating | None = None,
 ) -> Wavefront:
     """The OPD of the plane wave along ``(t_x, t_y, 1)`` at ``wavelength_nm`` (nm), ``n_pupil`` rays across
     the entrance pupil (or the normalised ``pupil`` points given), on the image plane moved by
-    ``defocus_m`` (m) (module docstring)."""
+    ``defocus_m`` (m) (module docstring); ``coating`` on every glass–air surface for the throughput
+    (None: uncoated)."""
     par = par or paraxial_figures(lens, wavelength_nm)
     z_img = lens.track_m + par.bfl_m + defocus_m
     px, py = pupil if pupil is not None else pupil_grid(n_pupil)
@@ -101,7 +108,9 @@ def wavefront(
     centre = (float(chief.x[0]), float(chief.y[0]), float(chief.z[0]))
     xp_z = lens.track_m + par.exit_pupil_z_m
     radius = float(np.sqrt(centre[0] ** 2 + centre[1] ** 2 + (centre[2] - xp_z) ** 2))
-    rays = to_plane(trace(lens, launch(par, field_tan, px, py), wavelength_nm, xp=NUMPY), z_img)
+    rays = to_plane(
+        trace(lens, launch(par, field_tan, px, py), wavelength_nm, xp=NUMPY, coating=coating), z_img
+    )
     ref = _to_sphere(chief, centre, radius)[0]
     opd = (ref - _to_sphere(rays, centre, radius)) / (wavelength_nm * 1e-9)
     return Wavefront(
@@ -111,6 +120,7 @@ def wavefront(
         px=px,
         py=py,
         opd_waves=np.where(rays.alive, opd, np.nan),
+        throughput=np.where(rays.alive, rays.throughput, 0.0),
         centre_m=centre,
         radius_m=radius,
     )

@@ -8,6 +8,16 @@ default CCD (field slopes along the diagonal that put the paraxial image there).
 
 Lengths in the rows: mm for the focal figures, px (the default bench's pitch) for positions,
 µm for spot radii; the wavefront (OPD over the exit pupil) in waves.
+
+The PSF (the far field of the pupil function, :mod:`avubench.optics.lens.pupil` through
+:func:`avubench.scenes.farfield.pupil_far_field`) against optiland's scalar FFT PSF
+(``ScalarFFTPSF``, :data:`OPTILAND_PSF_RAYS` across the pupil zero-padded to
+:data:`OPTILAND_PSF_GRID`: its pixel λF_w/4, 0.025–0.064 px, its encircled energy and centroid
+within 1e-4 of twice the rays and grid), both about the chief ray through the paraxial pupil's
+centre, without Fresnel losses (optiland's scalar PSF has none), each pixel or cell spread over
+its square (:func:`avubench.scenes.farfield.encircled`): the encircled energy at
+:data:`PSF_RADII_PX` about the chief ray's image, and the centroid of the light within
+:data:`PSF_WINDOW_PX` of it (a whole-plane centroid hangs on how far the 1/r³ wings are taken).
 """
 
 from __future__ import annotations
@@ -22,8 +32,10 @@ import numpy as np
 from avubench.optics.lens.glass import AIR, glass
 from avubench.optics.lens.paraxial import paraxial_figures
 from avubench.optics.lens.prescription import Prescription, load_lens
+from avubench.optics.lens.pupil import pupil_function
 from avubench.optics.lens.spot import pupil_grid, spot
 from avubench.optics.lens.wavefront import wavefront
+from avubench.scenes.farfield import encircled, pupil_far_field
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -38,6 +50,12 @@ WAVELENGTH_NM = float(_DEFAULT["source"]["wavelength_nm"])
 DESIGNS = ("double-gauss-50", "cooke-triplet-50")
 FIELDS = {"axis": 0.0, "mid-field": 0.5, "corner": 1.0}
 N_PUPIL = 48
+#: optiland's FFT PSF: rays across the pupil, and the zero-padded grid (pixel λF_w / 4).
+OPTILAND_PSF_RAYS = 512
+OPTILAND_PSF_GRID = 2048
+#: The PSF's encircled energy radii (px) about the chief ray's image, and its centroid's window (px).
+PSF_RADII_PX = (1.0, 2.0, 3.0)
+PSF_WINDOW_PX = 5.0
 
 
 def optiland_model(lens: Prescription, wavelength_nm: float, image_distance_m: float, max_field_deg: float):
@@ -146,6 +164,36 @@ def _optiland_opd_waves(op, hx, hy, px, py, field_tan, epd_mm, wavelength_nm):
     return np.where(alive, (chief - opl) * 1e3 / wl, np.nan)
 
 
+def _optiland_psf(op, hx, hy, wavelength_nm):
+    """optiland's scalar FFT PSF at the field ``(hx, hy)`` (module docstring): ``(encircled energies at
+    PSF_RADII_PX, centroid (x, y) within PSF_WINDOW_PX)``, px about its chief ray's image."""
+    from optiland.psf.fft import ScalarFFTPSF
+    from optiland.utils import get_working_FNO
+
+    wl = wavelength_nm * 1e-3  # µm
+    psf = ScalarFFTPSF(op, (hx, hy), wl, num_rays=OPTILAND_PSF_RAYS, grid_size=OPTILAND_PSF_GRID)
+    image = np.asarray(psf.psf, dtype=float)
+    image /= image.sum()
+    # Its pixel: λ F_w / Q, Q = grid / (rays − 1) (optiland's own _get_psf_units); zero frequency at
+    # grid/2 after fftshift, rows along y.
+    fno = _f(get_working_FNO(op, (hx, hy), wl))
+    step = wl * 1e-6 * fno * (OPTILAND_PSF_RAYS - 1) / OPTILAND_PSF_GRID / PITCH_M
+    k = (np.arange(OPTILAND_PSF_GRID) - OPTILAND_PSF_GRID // 2) * step
+    x, y = (v.ravel() for v in np.meshgrid(k, k))
+    mass = image.ravel()
+    ee = [encircled(mass, x, y, step, r) for r in PSF_RADII_PX]
+    win = np.where(np.hypot(x, y) <= PSF_WINDOW_PX, mass, 0.0)
+    return ee, (float(win @ x) / win.sum(), float(win @ y) / win.sum())
+
+
+def _our_psf(lens, field, wavelength_nm, par):
+    """Ours as :func:`_optiland_psf` gives optiland's: the chief ray through the paraxial pupil's centre,
+    no Fresnel loss."""
+    pf = pupil_function(lens, field, wavelength_nm, aim_chief=False, fresnel=False, par=par)
+    ff = pupil_far_field(pf.field, pf.unit_m / PITCH_M, pf.flux, pf.reach_units, pf.subsample)
+    return [ff.encircled_energy(r) for r in PSF_RADII_PX], ff.centroid_px(PSF_WINDOW_PX)
+
+
 def validation_rows(design: str, wavelength_nm: float = WAVELENGTH_NM) -> list[Row]:
     """Every compared figure of one shipped design (module docstring)."""
     lens = load_lens(design)
@@ -206,6 +254,19 @@ def validation_rows(design: str, wavelength_nm: float = WAVELENGTH_NM) -> list[R
         rows += [
             Row(design, f"{label}: OPD RMS", "waves", w.rms_waves, rms_wo, 0.01, True),
             Row(design, f"{label}: OPD, largest ray difference", "waves", worst, 0.0, 1e-4),
+        ]
+        # The PSF: the far field of the pupil function against optiland's FFT PSF.
+        (ee, c), (ee_o, c_o) = (
+            _our_psf(lens, field, wavelength_nm, par),
+            _optiland_psf(op, hx, hy, wavelength_nm),
+        )
+        rows += [
+            Row(design, f"{label}: PSF encircled energy, {r:g} px", "", e, e_o, 0.01, True)
+            for r, e, e_o in zip(PSF_RADII_PX, ee, ee_o, strict=True)
+        ]
+        rows += [
+            Row(design, f"{label}: PSF centroid {axis}", "px", c[i], c_o[i], 2e-3)
+            for i, axis in enumerate("xy")
         ]
     return rows
 

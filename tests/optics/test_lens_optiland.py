@@ -3,7 +3,9 @@ mid-field and corner of the default CCD (tests/optics/lens_reference.py builds t
 
 Tolerances (the issue's): EFL, BFL (and the other paraxial figures) to 1e-6 relative; the real
 chief ray's image to 0.001 px; the spot's centroid to 1 % of its RMS radius, its RMS radius to 1 %;
-the same rays stopped by the same apertures.
+the same rays stopped by the same apertures; the PSF (the far field of the pupil function) against
+optiland's FFT PSF: its encircled energy at 1, 2, 3 px about the chief ray's image to 1 % and its
+centroid to 0.002 px (within 5 px of the chief ray's image; tests/optics/lens_reference.py).
 """
 
 from __future__ import annotations
@@ -30,6 +32,17 @@ def test_every_figure_matches_optiland(rows):
     assert not bad, "\n".join(bad)
     quantities = {r.quantity for r in rows}
     assert {"EFL", "BFL", "corner: chief ray y (from the axis)", "corner: spot RMS radius"} <= quantities
+    assert {"corner: PSF encircled energy, 1 px", "mid-field: PSF centroid y"} <= quantities
+
+
+def test_coma_moves_the_psf_off_the_chief_ray(rows):
+    # Off the axis the PSF's centroid leaves the chief ray's image by far more than the tolerance
+    # (the comparison can tell a sign or a scale), and the corner's PSF is wider than the axis's.
+    by = {r.quantity: r for r in rows}
+    assert abs(by["mid-field: PSF centroid y"].reference) > 10 * by["mid-field: PSF centroid y"].tolerance
+    assert (
+        by["corner: PSF encircled energy, 1 px"].reference < by["axis: PSF encircled energy, 1 px"].reference
+    )
 
 
 def test_the_corner_is_off_axis_and_vignetted(rows):
