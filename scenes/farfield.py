@@ -119,8 +119,8 @@ class FarField:
         i = int(np.searchsorted(self.radial_cdf, fraction, side="left"))
         return (i + 1) * self.cell_px
 
-    def _cells(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """Each cell's mass and centre ``(x, y)``, px (the wings left out)."""
+    def cells(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Each cell's mass and centre ``(x, y)``, px (flattened as :attr:`cdf`; the wings left out)."""
         h = 0.5 * self.cell_px
         return np.diff(self.cdf, prepend=0.0), self.corner_x_px[:-1] + h, self.corner_y_px[:-1] + h
 
@@ -129,7 +129,7 @@ class FarField:
         lie within ``within_px`` of it (default: the whole table; the wings are left out, their
         ``1/r`` fall having no mean): 0 for a point-symmetric pattern, coma's shift for an
         aberrated one."""
-        mass, x, y = self._cells()
+        mass, x, y = self.cells()
         if within_px is not None:
             mass = np.where(np.hypot(x, y) <= within_px, mass, 0.0)
         total = float(mass.sum())
@@ -139,7 +139,7 @@ class FarField:
         """The share of the flux the draws put within ``radius_px`` (px) of the origin (the chief
         ray's image for a pupil function): the cells' by :func:`encircled` (the draws are uniform
         in a cell), and beyond :attr:`tail_radius_px` the wings' ``τ (1 − Θ / r)``."""
-        mass, x, y = self._cells()
+        mass, x, y = self.cells()
         inside = encircled(mass, x, y, self.cell_px, radius_px)
         if radius_px > self.tail_radius_px:
             inside += self.tail_fraction * (1.0 - self.tail_radius_px / radius_px)

@@ -282,12 +282,6 @@ def phase_disk(n: int, phase) -> tuple[np.ndarray, float]:
     return p.reshape(n, 2, n, 2).mean(axis=(1, 3)), float(inside.sum()) / 4.0
 
 
-def _cells(ff):
-    """A table's cells: ``(mass, x, y)``, px."""
-    mass = np.diff(np.concatenate([[0.0], ff.cdf]))
-    return mass, ff.corner_x_px[:-1] + ff.cell_px / 2, ff.corner_y_px[:-1] + ff.cell_px / 2
-
-
 @pytest.mark.parametrize("tilt", [(0.0, 0.0), (3.25, -1.5)])
 def test_a_tilted_pupil_function_moves_the_airy_pattern_by_its_tilt(tilt):
     # P = exp(2πi (a x + b y)) over the full circle: the Airy pattern moved to (a, b) units
@@ -300,7 +294,7 @@ def test_a_tilted_pupil_function_moves_the_airy_pattern_by_its_tilt(tilt):
     p, flux = phase_disk(128, lambda x, y: tilt[0] * x + tilt[1] * y)
     ff = pupil_far_field(p, unit, flux, reach_units=16.0 + math.hypot(*tilt))
     assert not ff.point_symmetric
-    mass, x, y = _cells(ff)
+    mass, x, y = ff.cells()
     peak = int(np.argmax(mass))
     assert abs(x[peak] / unit - tilt[0]) <= 0.5 / 8 + 1e-9 and abs(y[peak] / unit - tilt[1]) <= 0.5 / 8 + 1e-9
     for v in (0.61, 1.0, 2.0, 5.0, 10.0):
