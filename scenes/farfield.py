@@ -135,6 +135,12 @@ class FarField:
         total = float(mass.sum())
         return float(mass @ x) / total, float(mass @ y) / total
 
+    def mean_px(self) -> tuple[float, float]:
+        """The mean ``(dx, dy)`` (px) of the draws (:meth:`deviations`): the cells' first moment (the
+        wings' azimuth is drawn point-symmetric for a pattern that is not, so they add none)."""
+        mass, x, y = self.cells()
+        return float(mass @ x), float(mass @ y)
+
     def encircled_energy(self, radius_px: float) -> float:
         """The share of the flux the draws put within ``radius_px`` (px) of the origin (the chief
         ray's image for a pupil function): the cells' by :func:`encircled` (the draws are uniform
@@ -147,7 +153,8 @@ class FarField:
 
     def deviations(self, rng: np.random.Generator, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``n`` deviations ``(dx, dy)`` (px, along the CCD's columns and rows) drawn from the
-        pattern: a cell by its mass and a point uniform in it, or in the wings beyond Θ."""
+        pattern: a cell by its mass and a point uniform in it, or in the wings beyond Θ (their
+        azimuth point-symmetric where the table is not, :meth:`mean_px`)."""
         u = rng.random(n)
         jitter = rng.random((2, n))
         cdf = self.cdf
@@ -166,6 +173,10 @@ class FarField:
             b = np.searchsorted(self.azimuth_cdf, j[0] * self.azimuth_cdf[-1], side="right")
             # The bin's own share of the azimuth, by the second jitter (the first chose the bin).
             phi = (np.minimum(b, _AZIMUTH_BINS - 1) + j[1]) * (2.0 * np.pi / _AZIMUTH_BINS)
+            if not self.point_symmetric:
+                # Half the wings turned by a half turn: their 1/r fall has no mean, and an outer
+                # ring's lopsided azimuth would move the draws' centroid by the far wings.
+                phi += np.pi * (rng.random(len(phi)) < 0.5)
             dx[wings], dy[wings] = r * np.cos(phi), r * np.sin(phi)
         return dx, dy
 

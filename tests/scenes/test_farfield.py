@@ -322,3 +322,24 @@ def test_an_aberrated_pupils_draws_keep_its_centroid():
     assert abs(cy) > 20 * sigma and abs(cx) < 1e-12
     assert float(dy[near].mean()) == pytest.approx(cy, abs=4 * sigma)
     assert float(dx[near].mean()) == pytest.approx(0.0, abs=4 * sigma)
+
+
+def test_an_aberrated_pupils_wings_move_no_centroid():
+    # The same coma: its table's outermost ring is lopsided (0.4 of its light's mean azimuth along
+    # y), which would put the 1/r wings' mean 0.03 px (60 σ) off within 100 units; their azimuth is
+    # drawn point-symmetric, so that the draws' first moment within that window, every draw
+    # counted (those beyond it as 0), is the cells' (mean_px): what the render places on the
+    # traced centre of light.
+    from avubench.scenes.farfield import pupil_far_field
+
+    unit = 0.25
+    p, flux = phase_disk(128, lambda x, y: 0.6 * (3.0 * 4 * (x * x + y * y) - 2.0) * 2 * y)
+    ff = pupil_far_field(p, unit, flux, reach_units=24.0)
+    dx, dy = ff.deviations(np.random.default_rng(3), 1 << 22)
+    window = np.hypot(dx, dy) <= 100 * unit
+    assert ff.tail_fraction > 5e-3 and (~window).any()
+    for d, want in zip((dx, dy), ff.mean_px(), strict=True):
+        moment = np.where(window, d, 0.0)
+        sigma = float(moment.std()) / math.sqrt(len(moment))
+        assert float(moment.mean()) == pytest.approx(want, abs=4 * sigma)
+    assert ff.mean_px()[1] == pytest.approx((1.0 - ff.tail_fraction) * ff.centroid_px()[1], rel=1e-12)
