@@ -43,6 +43,7 @@ from avubench.scenes.diffraction import (
     bin_pixels,
     diffract,
 )
+from avubench.scenes.double_pass import double_pass_draws, thin_lens_stand_in
 from avubench.scenes.farfield import FarField, far_field, lost_share
 from avubench.scenes.layout import Layout, layout
 from avubench.scenes.lit import lit_pupil, vignetting_shift_px
@@ -102,6 +103,7 @@ class RenderedFrame:
     diffraction_pupil
         whose far field the diffraction drew from: ``"full"`` (the full pupil's Airy pattern, also
         the region-of-interest path's kernel), ``"lit"`` (the clipped pupil's own, :mod:`scenes.farfield`),
+        ``"double_pass"`` (a prescription's aberrated double pass, :func:`double_pass_drawn`),
         ``"none"`` (diffraction off).
     lit_pupil_lost_share
         the share of the pupil's area that vignetting clips off the main return, to about 10⁻³
@@ -449,6 +451,7 @@ def trace_image(
     spots: dict[str, tuple[float, float]] | None = None,
     radius_px: float | None = None,
     pupil: FarField | None = None,
+    offset_px: tuple[float, float] = (0.0, 0.0),
 ) -> tuple[np.ndarray, int, ROI]:
     """The CCD irradiance (W m⁻², full frame) of ``scene`` lit by ``source``.
 
@@ -463,7 +466,8 @@ def trace_image(
       several draws where few samples are lit, ``settings.diffraction_draws`` in all at least);
       or, given ``pupil`` (the clipped pupil's far field, :func:`clipped_far_field`), by a draw
       from that, taken twice, ``±(dx, dy)`` (the pattern is point-symmetric), or once where the
-      pattern is not (an aberrated pupil's, :func:`scenes.farfield.pupil_far_field`).
+      pattern is not (an aberrated pupil's, :func:`scenes.farfield.pupil_far_field`); every
+      sample first moved by ``offset_px`` (px; the double pass's, :func:`render_frame`).
     - ``"roi"``: the region-of-interest path, every fine pixel of ``roi``, ``settings.max_bounces``, the
       fine image convolved with the Airy kernel and binned back.
 
@@ -521,6 +525,8 @@ def trace_image(
     value = value / (n * k * k)  # the lit samples only (_reduce)
     if k > 1:  # fine pixel positions → CCD pixel positions
         x, y = (x - (k - 1) / 2.0) / k, (y - (k - 1) / 2.0) / k
+    if offset_px != (0.0, 0.0):
+        x, y = x + offset_px[0], y + offset_px[1]
     if diffraction:
         # A sharp point source lights few samples: each takes m draws, so that the pattern
         # is drawn at least settings.diffraction_draws times (each draw used `copies` times).
@@ -532,7 +538,7 @@ def trace_image(
             reach = airy_radius_px(DIFFRACTION_ROI_FRACTION, scale)
         else:
             draws = pupil.deviations(rng, m * len(value))
-            reach = pupil.radius_px(DIFFRACTION_ROI_FRACTION)
+            reach = pupil.radius_px(DIFFRACTION_ROI_FRACTION) + math.hypot(*offset_px)
         dx, dy = (d.reshape(m, len(value)) for d in draws)
         # Copy t of draw j of sample i at [t, j, i]: (dx, dy) turned by t quarter turns (the
         # Airy pattern), or by t half turns (a clipped pupil's point-symmetric one); an aberrated
@@ -584,6 +590,19 @@ def clipped_far_field(
     if not mask.any() or lost < _LOST_FLOOR or lost * unit_px <= settings.clipped_pupil_min_px:
         return None, lost
     return far_field(mask, unit_px, lit_pupil(inst, lay, _PUPIL_GRID, subsample=2, profile=True)), lost
+
+
+def double_pass_drawn(inst: Instrument, settings: RenderSettings) -> bool:
+    """Whether the render of ``inst`` draws a prescription's aberrated double pass
+    (:mod:`scenes.double_pass`) rather than tracing its light through every surface: with a
+    prescription (``inst.objective``), diffraction on, on the footprint path, the reticle in the
+    rear focal plane (a conjugate reticle keeps the full trace)."""
+    return (
+        inst.objective is not None
+        and inst.sensor.on("diffraction")
+        and settings.trace == "footprint"
+        and inst.source.reticle_plane != "ccd_conjugate"
+    )
 
 
 def reticle_source(inst: Instrument, lay: Layout) -> CollimatedSource | LensReticle:
@@ -663,6 +682,12 @@ def render_frame(
     mi = import_mitsuba(variant, spectral=r.spectral)
     import drjit as dr
 
+    # A prescription with diffraction on: the Mitsuba scene traced by the thin lens of the same EFL
+    # and pupil (the reticle's aberration-free image, the mirror's figure, wedge and ghosts), each
+    # sample moved onto the double pass's centre of light and drawn from its far field.
+    double, given = double_pass_drawn(inst, r), inst
+    if double:
+        inst = thin_lens_stand_in(inst)
     lay = layout(inst, g)
     source = reticle_source(inst, lay)
     if inst.effects.stray_light and inst.effects.vignetting and inst.objective is None:
@@ -696,9 +721,17 @@ def render_frame(
     reach = None if full or unit.housing is not None else centres
     tight = spot_radius_px(inst, lay, source, centres) + blur
     pupil, lost = clipped_far_field(inst, r, lay)
-    frame, spp, roi = trace_image(mi, dr, inst, r, scene, lay, unit, roi, spp, seed, reach, tight, pupil)
-    frame *= np.float32(peak * inst.source.return_transmission)
+    offset, power = (0.0, 0.0), 1.0
+    if double:  # the double pass's shape, its traced centre of light and power (scenes.double_pass)
+        drawn_pass = double_pass_draws(given, g)
+        pupil, offset, power = drawn_pass.far_field, drawn_pass.offset_px, drawn_pass.power_scale
+    args = (mi, dr, inst, r, scene, lay, unit, roi, spp, seed, reach, tight, pupil, offset)
+    frame, spp, roi = trace_image(*args)
+    frame *= np.float32(peak * inst.source.return_transmission * power)
     total = time.perf_counter() - t0
     timings = {"scene_s": t_scene, "trace_s": total - t_scene}
     drawn = "none" if not inst.sensor.on("diffraction") else ("full" if pupil is None else "lit")
-    return RenderedFrame(frame, roi, spp, seed, mi.variant(), total, spots, timings, drawn, round(lost, 6))
+    drawn = "double_pass" if double else drawn
+    # The spots the frame reports are the instrument's (the stand-in's CCD is at focus).
+    named = predicted_spots(given, layout(given, g), g) if double else spots
+    return RenderedFrame(frame, roi, spp, seed, mi.variant(), total, named, timings, drawn, round(lost, 6))

@@ -9,6 +9,11 @@ on the CCD side; by reciprocity the two must give the same power and the same ce
 each within its own noise. Tolerances: 4 σ of the render's scatter from seed to seed at the
 samples used (measured over ten seeds: stated beside each), combined with 4 σ of the reference's
 own Monte Carlo noise (which it returns).
+
+With diffraction on, the render draws the double pass's aberrated far field instead
+(:mod:`avubench.scenes.double_pass`: the thin lens of the same EFL and pupil traces the scene, each
+sample moved onto the double pass's centre of light and drawn from its table, the power set to
+its); the same reference checks it, with diffraction off the full trace through every surface.
 """
 
 from __future__ import annotations
@@ -20,8 +25,10 @@ import pytest
 
 from avubench.bench.config import load_bench
 from avubench.optics.arrays import NUMPY
+from avubench.optics.forward import predict_spot
 from avubench.optics.lens.spot import spot
 from avubench.optics.lens.trace import Rays
+from avubench.scenes.double_pass import thin_lens_power_W, thin_lens_stand_in
 from avubench.scenes.layout import layout
 from avubench.scenes.objective import LensReticle, objective_of
 from avubench.scenes.render import light_centre_px, render_frame
@@ -37,6 +44,10 @@ SMALL = ["camera.width_px=160", "camera.height_px=160", *PLAIN]
 RENDER_SIGMA_PX, RENDER_SIGMA_POWER = 0.0072, 0.0034
 #: The same at 134² samples a pixel, 3000″ off on ψ (the return clipped to 69 %): 0.0055 px, 0.25 %.
 RENDER_SIGMA_PX_4X, RENDER_SIGMA_POWER_4X = 0.0055, 0.0025
+#: With diffraction on (the drawn double pass), 67² samples a pixel, ten seeds: the small bench at
+#: the design attitude 0.0028 px, 0.034 %; the default CCD, 3000″ on ψ, 0.0042 px, 0.042 % (the
+#: thin lens's samples of the reticle's sharp image, each moved by one draw from the table).
+DRAWN_SIGMA = {0: (0.0028, 0.00034), 3000: (0.0042, 0.00042)}
 
 
 def forward_light(inst, n=1_000_000, seed=0):
@@ -131,3 +142,33 @@ def test_off_axis_the_lens_render_follows_the_trace_not_the_thin_lens():
     thin = load_bench(None, [*over, *same]).render_inputs()
     thin_centre = np.asarray(light_centre_px(render_frame(*thin).irradiance))
     assert np.hypot(*(got - thin_centre)) > 3.0 * tol_px
+
+
+@pytest.mark.parametrize("psi_arcsec", [0, 3000])
+def test_with_diffraction_the_drawn_double_pass_gives_the_forward_traces_power_and_centre(psi_arcsec):
+    # At 3000″ the return is clipped to 69 % and its table's own centroid lies 0.04 px off the
+    # traced centre of light: the render must place the light by the trace, not by the table.
+    size = ["camera.width_px=160", "camera.height_px=160"] if psi_arcsec == 0 else []
+    over = [*size, "render.spp=4489", "effects.reflectance=false", f"gimbal.offset_psi_arcsec={psi_arcsec}"]
+    inst, settings = load_bench(LENS, over).render_inputs()
+    power, centre, mc_px, mc_power = forward_light(inst)
+    tol_px, tol_power = _tolerances(*DRAWN_SIGMA[psi_arcsec], mc_px, mc_power)
+    frame = render_frame(inst, settings)
+    assert frame.diffraction_pupil == "double_pass"
+    assert _power_W(frame, inst) / power - 1.0 == pytest.approx(0.0, abs=tol_power)
+    assert np.allclose(light_centre_px(frame.irradiance), centre, rtol=0, atol=tol_px)
+
+
+def test_the_stand_ins_power_is_what_its_trace_returns():
+    # 3000″ on ψ: the return's shear moves the thin lens's cos⁴ beam profile, by 3.5 % here; the
+    # closed form the double pass's power is set against must follow the traced frame.
+    over = ["render.spp=4489", "effects.reflectance=false", "sensor_models.diffraction=false",
+            "gimbal.offset_psi_arcsec=3000"]  # fmt: skip
+    lens, settings = load_bench(LENS, over).render_inputs()
+    inst = thin_lens_stand_in(lens)
+    lay = layout(inst, inst.gimbal)
+    image = predict_spot(inst.geometry, inst.gimbal, inst.camera, inst.reticle_m).spot_px
+    expected = thin_lens_power_W(inst, lay, (image[0], image[1]))
+    assert expected / inst.source.power_W < 0.98
+    got = _power_W(render_frame(inst, settings), inst)
+    assert got / expected - 1.0 == pytest.approx(0.0, abs=4.0 * RENDER_SIGMA_POWER)
