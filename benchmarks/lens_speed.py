@@ -4,13 +4,15 @@ lens, at the same render noise, side by side in one run.
 Run: ``.venv/bin/python benchmarks/lens_speed.py [--frames K] [--size N]``
 
 The thin lens is the default bench (f = 50 mm, D = 25 mm) at its default sample count; the lens is
-``star-camera-real-objective`` (the double Gauss, every surface traced on both passes). Each is
+``star-camera-real-objective`` (the double Gauss; diffraction on, so its render draws the double
+pass's far field, :mod:`avubench.scenes.double_pass`, about a thin lens's trace of the scene). Each is
 rendered over K seeds (after a warm-up frame that compiles the kernels), alternating, on an N × N
 CCD (the ROI is what is traced: N changes only the frame's arrays). The render noise is the RMS
 spread of the spot's centroid over the seeds; the lens is then rendered at the sample count that
 the 1/√spp law says brings its noise to the thin lens's; its noise is measured there (stratified
 sampling converges faster, so it comes out lower), and the ratio of the two times is printed as
-measured and scaled to equal noise by (σ/σ_thin)².
+measured and scaled to equal noise by (σ/σ_thin)². The double pass's table is kept per bench
+state: a last row renders the lens with it rebuilt before every frame (a new attitude each frame).
 
 Target (issue 26): an ROI frame with the shipped prescription in at most 2 × the thin lens's time
 at the same render noise.
@@ -29,6 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from avubench.bench.config import load_bench
 from avubench.bench.output.machine import machine_description
+from avubench.scenes.double_pass import double_pass_draws
 from avubench.scenes.render import light_centre_px, render_frame, sampler_spp
 
 
@@ -90,9 +93,18 @@ def main() -> int:
     # lens's. Scaled back to the thin lens's noise by (σ/σ_thin)² (the 1/√spp law: an upper
     # estimate of the samples it needs, a lower one of the time where it converges faster).
     scaled = ratio * (n_eq / n_thin) ** 2
-    print(f"lens / thin time: {ratio:.0f}× at {target} samples (noise {n_eq:.5f} against {n_thin:.5f} px); "
-          f"scaled to equal noise by (σ/σ_thin)²: {scaled:.0f}× (target ≤ 2×: "
+    print(f"lens / thin time: {ratio:.2f}× at {target} samples (noise {n_eq:.5f} against {n_thin:.5f} px); "
+          f"scaled to equal noise by (σ/σ_thin)²: {scaled:.2f}× (target ≤ 2×: "
           f"{'met' if max(ratio, scaled) <= 2.0 else 'NOT met'})")  # fmt: skip
+    cold = []
+    for seed in seeds:  # the table rebuilt, as at a new attitude
+        double_pass_draws.cache_clear()
+        cold.extend(runs(lens, target, range(seed, seed + 1))[0])
+    s_cold = float(np.median(cold))
+    print(
+        f"lens at {target} samples, its double pass's table rebuilt every frame: {s_cold:.3f} s/frame, "
+        f"{s_cold / s_thin:.2f}× the thin lens's"
+    )
     return 0
 
 

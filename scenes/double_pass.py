@@ -44,6 +44,7 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -103,17 +104,56 @@ class DoublePass:
     subsample: int
 
 
-def _mirror(lay: Layout, o: tuple, d: tuple) -> tuple[tuple, tuple, NDArray[np.bool_], NDArray]:
-    """Rays from ``o`` along unit ``d`` (ПО frame, m; component tuples) reflected by the layout's
-    reflector plane: ``(hit point, reflected direction, hit within the aperture, path length m)``."""
+def _mirror(lay: Layout, o: tuple, d: tuple, const: Any = float) -> tuple[tuple, tuple, Any, Any]:
+    """Rays from ``o`` along unit ``d`` (ПО frame, m; component tuples of numpy or drjit arrays)
+    reflected by the layout's reflector plane: ``(hit point, reflected direction, hit within the
+    aperture, path length m)``. ``const`` lifts the mirror's figures into the arrays' type (drjit:
+    opaque, so that one compiled kernel serves every attitude)."""
     C = lay.C_PO_O
-    c, n = C @ (lay.reflector.centre_O - lay.pupil_O), C @ lay.reflector.normal_O
+    c = [const(v) for v in C @ (lay.reflector.centre_O - lay.pupil_O)]
+    n = [const(v) for v in C @ lay.reflector.normal_O]
     dn = d[0] * n[0] + d[1] * n[1] + d[2] * n[2]
     t = ((c[0] - o[0]) * n[0] + (c[1] - o[1]) * n[1] + (c[2] - o[2]) * n[2]) / dn
     hit = tuple(o[i] + t * d[i] for i in range(3))
     rel = tuple(hit[i] - c[i] for i in range(3))
-    on = (t > 0.0) & (rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2] <= lay.mirror_half_size_m**2)
+    on = (t > 0.0) & (rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2] <= const(lay.mirror_half_size_m**2))
     return hit, tuple(d[i] - 2.0 * dn * n[i] for i in range(3)), on, t
+
+
+def _drjit_f64() -> tuple[SimpleNamespace, Any, Any] | None:
+    """drjit's LLVM float64 for the trace: ``(namespace, Float64, const)``, or None without it. Its
+    ``maximum`` a select (this LLVM cannot select ``fmaximum`` on f64)."""
+    try:
+        import drjit as dr
+        from drjit.llvm import Float64
+    except ImportError:  # pragma: no cover - drjit is a dependency
+        return None
+    xp = SimpleNamespace(
+        sqrt=dr.sqrt, select=dr.select, cos=dr.cos, maximum=lambda a, b: dr.select(a > b, a, b)
+    )
+    return xp, Float64, lambda v: dr.opaque(Float64, float(v))
+
+
+def _landing(
+    ob: Any, lay: Layout, cx: float, cy: float, ax: NDArray, ay: NDArray, clip: bool
+) -> tuple[Rays, NDArray]:
+    """The double pass of the rays from the reticle point ``(cx, cy)`` through ``(ax, ay)`` on the
+    sampling plane (lens frame, m; module docstring) to the CCD's plane: ``(rays there, numpy;
+    étendue weight, m⁻²)``. In one drjit kernel where drjit's LLVM backend loads (the same
+    arithmetic, float64), else numpy."""
+    f64 = _drjit_f64()
+    xp, lift, const = (NUMPY, np.asarray, float) if f64 is None else f64
+    out, g = ob.reverse(xp, cx, cy, ob.reticle_z_m, lift(ax), lift(ay), clip=clip)
+    o = ob.po_point(out.x, out.y, out.z)
+    hit, back, on, t = _mirror(lay, o, ob.po_direction(out.dx, out.dy, out.dz), const)
+    rays = Rays(*ob.po_point(*hit), *ob.po_direction(*back), on & out.alive, out.throughput, out.opl + t)
+    land = ob.forward(xp, rays, ob.image_z_m, clip=True)
+    fields = [getattr(land, k) for k in ("x", "y", "z", "dx", "dy", "dz", "alive", "throughput", "opl")]
+    if f64 is not None:
+        import drjit as dr
+
+        dr.eval(*fields, g)
+    return Rays(*(np.asarray(v) for v in fields)), np.asarray(g)
 
 
 def double_pass_pupil(inst: Instrument, lay: Layout, n_grid: int = 256, subsample: int = 2) -> DoublePass:
@@ -128,11 +168,7 @@ def double_pass_pupil(inst: Instrument, lay: Layout, n_grid: int = 256, subsampl
     u = ((np.arange(m) + 0.5) / m * 2.0 - 1.0) * R
     gx, gy = np.meshgrid(u, u)
     ax, ay = gx.ravel(), gy.ravel()
-    out, g = ob.reverse(NUMPY, cx, cy, ob.reticle_z_m, ax, ay, clip=inst.effects.vignetting)
-    o = ob.po_point(out.x, out.y, out.z)
-    hit, back, on, t = _mirror(lay, o, ob.po_direction(out.dx, out.dy, out.dz))
-    rays = Rays(*ob.po_point(*hit), *ob.po_direction(*back), on & out.alive, out.throughput, out.opl + t)
-    land = ob.forward(NUMPY, rays, ob.image_z_m, clip=True)
+    land, g = _landing(ob, lay, cx, cy, ax, ay, inst.effects.vignetting)
     w = np.where(land.alive, g * land.throughput, 0.0)
     lit = w > 0.0
     if not lit.any():

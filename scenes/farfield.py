@@ -42,7 +42,12 @@ matrix Fourier transform (all K rows: ``I(−r) ≠ I(r)``), normalised by its f
 tabulated alike, out to the reach the wavefront's largest transverse aberration needs (cells of
 ``1/q`` unit, ``q`` ≤ 8 as :data:`MAX_CELLS` allows). Its cells are means of ``s × s`` points,
 whose comb's transform is divided out in place of the box. The table keeps its own centroid
-(coma's shift of the light): its draws are not paired (:attr:`FarField.point_symmetric`).
+(coma's shift of the light): its draws are not paired (:attr:`FarField.point_symmetric`). So
+that an unpaired draw's noise stays near a paired one's, the cells are drawn stratified (one
+uniform number in each ``n``-th of ``[0, 1)``, in random order: the rows, and the columns within
+them, each get their share to within one draw), and the wings in ± pairs (each its own ``r`` and
+azimuth, the pair's second the first turned by a half turn: the 1/r wings, whose mean within a
+frame an outer ring's lopsided azimuth would otherwise move, add no first moment).
 """
 
 from __future__ import annotations
@@ -137,7 +142,7 @@ class FarField:
 
     def mean_px(self) -> tuple[float, float]:
         """The mean ``(dx, dy)`` (px) of the draws (:meth:`deviations`): the cells' first moment (the
-        wings' azimuth is drawn point-symmetric for a pattern that is not, so they add none)."""
+        wings are drawn in ± pairs for a pattern that is not point-symmetric, so they add none)."""
         mass, x, y = self.cells()
         return float(mass @ x), float(mass @ y)
 
@@ -153,9 +158,11 @@ class FarField:
 
     def deviations(self, rng: np.random.Generator, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``n`` deviations ``(dx, dy)`` (px, along the CCD's columns and rows) drawn from the
-        pattern: a cell by its mass and a point uniform in it, or in the wings beyond Θ (their
-        azimuth point-symmetric where the table is not, :meth:`mean_px`)."""
-        u = rng.random(n)
+        pattern: a cell by its mass and a point uniform in it, or in the wings beyond Θ. Where the
+        table is not point-symmetric (its draws unpaired), the cells are drawn stratified and the
+        wings in ± pairs (:meth:`mean_px`; module docstring)."""
+        # Unpaired: stratified, one draw in each n-th of the cdf, in random order (module docstring).
+        u = rng.random(n) if self.point_symmetric else (rng.permutation(n) + rng.random(n)) / n
         jitter = rng.random((2, n))
         cdf = self.cdf
         cell = self.guide[(u * (len(self.guide) - 1)).astype(np.int64)]
@@ -173,11 +180,13 @@ class FarField:
             b = np.searchsorted(self.azimuth_cdf, j[0] * self.azimuth_cdf[-1], side="right")
             # The bin's own share of the azimuth, by the second jitter (the first chose the bin).
             phi = (np.minimum(b, _AZIMUTH_BINS - 1) + j[1]) * (2.0 * np.pi / _AZIMUTH_BINS)
+            wx, wy = r * np.cos(phi), r * np.sin(phi)
             if not self.point_symmetric:
-                # Half the wings turned by a half turn: their 1/r fall has no mean, and an outer
-                # ring's lopsided azimuth would move the draws' centroid by the far wings.
-                phi += np.pi * (rng.random(len(phi)) < 0.5)
-            dx[wings], dy[wings] = r * np.cos(phi), r * np.sin(phi)
+                # The wings in ± pairs: their 1/r fall has no mean, and an outer ring's lopsided
+                # azimuth would move the draws' centroid by the far wings (module docstring).
+                h = len(wx) // 2
+                wx[h : 2 * h], wy[h : 2 * h] = -wx[:h], -wy[:h]
+            dx[wings], dy[wings] = wx, wy
         return dx, dy
 
 

@@ -45,9 +45,9 @@ RENDER_SIGMA_PX, RENDER_SIGMA_POWER = 0.0072, 0.0034
 #: The same at 134² samples a pixel, 3000″ off on ψ (the return clipped to 69 %): 0.0055 px, 0.25 %.
 RENDER_SIGMA_PX_4X, RENDER_SIGMA_POWER_4X = 0.0055, 0.0025
 #: With diffraction on (the drawn double pass), 67² samples a pixel, ten seeds: the small bench at
-#: the design attitude 0.0028 px, 0.034 %; the default CCD, 3000″ on ψ, 0.0042 px, 0.042 % (the
-#: thin lens's samples of the reticle's sharp image, each moved by one draw from the table).
-DRAWN_SIGMA = {0: (0.0028, 0.00034), 3000: (0.0042, 0.00042)}
+#: the design attitude 0.00053 px, 0.034 %; the default CCD, 3000″ on ψ, 0.0010 px, 0.042 % (the
+#: thin lens's samples of the reticle's sharp image, each moved by one stratified draw from the table).
+DRAWN_SIGMA = {0: (0.00053, 0.00034), 3000: (0.0010, 0.00042)}
 
 
 def forward_light(inst, n=1_000_000, seed=0):
