@@ -7,7 +7,9 @@ lens (:mod:`scenes.ccd`) to the source at infinity (:mod:`scenes.source`,
 over its own area, in W m⁻². Pixel positions follow METHOD.md §7. Where the instrument names a
 prescription (``inst.objective``), both passes go through every surface of it instead
 (:mod:`scenes.objective`: :class:`~avubench.scenes.objective.LensCCD` and
-:class:`~avubench.scenes.objective.LensReticle`), and the ROI is widened by its blur.
+:class:`~avubench.scenes.objective.LensReticle`), and the ROI is widened by its blur; with
+diffraction on (:func:`double_pass_drawn`), the thin lens of its EFL and pupil traces the scene
+and each sample is drawn from the double pass's aberrated far field (:mod:`scenes.double_pass`).
 
 By default only a region of interest around the analytic spot (and the ghost, when there is
 one) is traced; outside it the returned beam cannot land, and the frame holds zeros. With
