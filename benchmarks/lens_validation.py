@@ -5,8 +5,9 @@
 Both shipped designs (``double-gauss-50``, ``cooke-triplet-50``) at the default bench's source
 wavelength, at the axis, mid-field and corner of the default CCD: the cases of
 ``tests/optics/test_lens_optiland.py`` (``tests/optics/lens_reference.py``), with their
-tolerances; then the spectrum's rows (the shipped red LED in bands: the polychromatic centroid at
-each field point, the corner's lateral colour). No timings: accuracy only.
+tolerances, the PSF's rows (encircled energy, centroid) included; then the spectrum's rows (the
+shipped red LED in bands: the polychromatic centroid at each field point, the corner's lateral
+colour). No timings: accuracy only.
 """
 
 from __future__ import annotations
