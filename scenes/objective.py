@@ -26,6 +26,7 @@ through which the reticle's centre sees object space, Fresnel-weighted
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -116,6 +117,14 @@ class LensCCD:
         return o, d, weight
 
 
+@functools.lru_cache(maxsize=8)
+def _etendue(ob: Objective, z_m: float, x_m: float, y_m: float) -> float:
+    """:meth:`~avubench.optics.lens.objective.Objective.etendue` of the point ``(x_m, y_m)`` of the
+    plane ``z_m`` (lens frame, m), sr, kept: a frame at a new attitude sees the same reticle through
+    the same lens (a quadrature of 0.05 s a frame otherwise)."""
+    return ob.etendue(z_m, x_m, y_m)
+
+
 @dataclass(frozen=True)
 class LensReticle:
     """The lit reticle behind ``objective``, seen through it; peak radiance W m⁻² sr⁻¹.
@@ -137,7 +146,7 @@ class LensReticle:
         the lens carries ``inst.source.power_W`` (module docstring)."""
         ob = objective_of(inst, lay)
         ret = inst.source.reticle
-        G = ob.etendue(ob.reticle_z_m, *ret.centre_m)
+        G = _etendue(ob, ob.reticle_z_m, *ret.centre_m)
         if not G > 0.0:
             raise ValueError(f"lens {ob.lens.name}: no light from the reticle's centre leaves the lens")
         return cls(ret, ob, inst.effects.vignetting, inst.source.power_W / (ret.area_m2 * G))

@@ -171,10 +171,12 @@ def test_with_a_spectrum_each_path_is_traced_at_its_own_wavelength(tmp_path):
     got = np.asarray(light_centre_px(frame.irradiance))
     assert _power_W(frame, inst) / power - 1.0 == pytest.approx(0.0, abs=tol_power)
     assert np.allclose(got, centre, rtol=0, atol=tol_px)
-    mono = render_frame(*load_bench(LENS, SMALL).render_inputs())
+    # The spot's width and the seed's frame need no such precision: 20² samples a pixel.
+    mono = render_frame(*load_bench(LENS, SMALL).render_inputs(), spp=400)
     assert _rms_radius_px(frame.irradiance) > 2.0 * _rms_radius_px(mono.irradiance)
     # The same seed, the same frame.
-    assert np.array_equal(render_frame(inst, settings).irradiance, frame.irradiance)
+    again = render_frame(inst, settings, spp=400)
+    assert np.array_equal(render_frame(inst, settings, spp=400).irradiance, again.irradiance)
 
 
 @pytest.mark.parametrize("psi_arcsec", [0, 3000])
