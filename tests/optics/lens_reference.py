@@ -296,6 +296,14 @@ def _optiland_centroids(op, hx, hy, px, py) -> tuple[np.ndarray, np.ndarray]:
     return np.array(cs), np.asarray(op.wavelengths.weights, dtype=float)
 
 
+def _xy_rows(design: str, quantity: str, ours_px: np.ndarray, reference_px: np.ndarray) -> list[Row]:
+    """The x and y rows of a figure in px (``quantity`` with ``{}`` for the axis), to :data:`POLY_TOL_PX`."""
+    return [
+        Row(design, quantity.format(a), "px", float(ours_px[j]), float(reference_px[j]), POLY_TOL_PX)
+        for j, a in enumerate("xy")
+    ]
+
+
 def polychromatic_rows(design: str, wavelength_nm: float = WAVELENGTH_NM) -> list[Row]:
     """The spectrum's rows of one design: at the axis, mid-field and corner the polychromatic centroid
     (the red LED's bands, :func:`led_bands`, on the image plane of ``wavelength_nm``) against optiland's
@@ -323,46 +331,24 @@ def polychromatic_rows(design: str, wavelength_nm: float = WAVELENGTH_NM) -> lis
         ours = polychromatic_spot(lens, (t, t), nm, weights, wavelength_nm, n_pupil=N_PUPIL)
         cs, ws = _optiland_centroids(op, hx, hy, px, py)
         ref = ws @ cs / ws.sum()
-        rows += [
-            Row(
-                design,
-                f"{label}: polychromatic centroid {a}",
-                "px",
-                ours.centroid_m[j] * 1e3 * k,
-                ref[j] * k,
-                POLY_TOL_PX,
-            )
-            for j, a in enumerate("xy")
-        ]
+        rows += _xy_rows(
+            design, f"{label}: polychromatic centroid {{}}", np.asarray(ours.centroid_m) * 1e3 * k, ref * k
+        )
         if label != "corner":
             continue
-        lc = ours.lateral_colour_m
+        lc = np.asarray(ours.lateral_colour_m)
         lc_ref = cs[-1] - cs[1]  # the longest band minus the shortest (index 0: the primary)
         ours_fc = polychromatic_spot(lens, (t, t), F_C_NM, (1.0, 1.0), wavelength_nm, n_pupil=N_PUPIL)
         cs_fc, _ = _optiland_centroids(fc, hx, hy, px, py)
         fc_ref = cs_fc[2] - cs_fc[1]
         span = f"{nm[0]:.0f}–{nm[-1]:.0f} nm"
-        rows += [
-            Row(
-                design,
-                f"corner: lateral colour {a}, {span}",
-                "px",
-                lc[j] * 1e3 * k,
-                lc_ref[j] * k,
-                POLY_TOL_PX,
-            )
-            for j, a in enumerate("xy")
-        ] + [
-            Row(
-                design,
-                f"corner: lateral colour {a}, C − F line",
-                "px",
-                ours_fc.lateral_colour_m[j] * 1e3 * k,
-                fc_ref[j] * k,
-                POLY_TOL_PX,
-            )
-            for j, a in enumerate("xy")
-        ]
+        rows += _xy_rows(design, f"corner: lateral colour {{}}, {span}", lc * 1e3 * k, lc_ref * k)
+        rows += _xy_rows(
+            design,
+            "corner: lateral colour {}, C − F line",
+            np.asarray(ours_fc.lateral_colour_m) * 1e3 * k,
+            fc_ref * k,
+        )
     return rows
 
 
