@@ -15,13 +15,10 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-# The repository first; this folder out: its coverage.py would shadow the coverage package numba
-# (optiland's) imports.
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [str(_HERE.parent), *(p for p in sys.path if Path(p or ".").resolve() != _HERE)]
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from avubench.bench.output.machine import machine_description  # noqa: E402 (the path set first)
-from tests.optics.lens_reference import DESIGNS, WAVELENGTH_NM, led_bands, validation_rows  # noqa: E402
+from avubench.bench.output.machine import machine_description
+from tests.optics.lens_reference import DESIGNS, WAVELENGTH_NM, led_bands, validation_rows
 
 
 def main() -> None:

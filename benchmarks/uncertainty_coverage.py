@@ -1,7 +1,7 @@
 """Coverage of the result's U (JCGM 101): over many simulated instruments, how often the truth lies
 within α̂ ± U, γ̂ ± U, for the paper solver and the exact solver.
 
-    .venv/bin/python benchmarks/coverage.py [--instruments N] [--launches L] [--workers K]
+    .venv/bin/python benchmarks/uncertainty_coverage.py [--instruments N] [--launches L] [--workers K]
         [--set KEY=VALUE ...]
 
 Each instrument is a campaign of the default bench (shrunk by the ``--set`` defaults below: a
