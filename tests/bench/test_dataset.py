@@ -260,7 +260,17 @@ def test_an_unreachable_scheduler_is_one_line_and_writes_nothing(bench, tmp_path
     assert not out.exists()
 
 
-def test_ctrl_c_ends_in_one_line_with_the_manifest_of_what_was_done(tmp_path):
+def _frames_done(out, store: str) -> int:
+    """Frames a running set has finished: its frames' records (folder), its journal's rows (store)."""
+    if store == "folder":
+        return len(list(out.glob("frame_*.json")))
+    journal = out / "manifest.jsonl"
+    return journal.read_text(encoding="utf-8").count("\n") if journal.exists() else 0
+
+
+# The store's run is the folder's with its journal in place of the records (slow: one more cluster).
+@pytest.mark.parametrize("store", ["folder", pytest.param("zarr", marks=pytest.mark.slow)])
+def test_ctrl_c_ends_in_one_line_with_the_manifest_of_what_was_done(tmp_path, store):
     import os
     import signal
     import subprocess
@@ -281,6 +291,8 @@ def test_ctrl_c_ends_in_one_line_with_the_manifest_of_what_was_done(tmp_path):
         str(out),
         "--workers",
         "2",
+        "--store",
+        store,
     ]
     # As at a terminal: the run starts with SIGINT's default action and the terminal's Ctrl-C goes
     # to its whole process group, the run and its workers. A suite started in the background of a
@@ -294,7 +306,7 @@ def test_ctrl_c_ends_in_one_line_with_the_manifest_of_what_was_done(tmp_path):
     finally:
         signal.signal(signal.SIGINT, previous)
     deadline = time.monotonic() + 120
-    while len(list(out.glob("frame_*.json"))) < 3 and time.monotonic() < deadline and proc.poll() is None:
+    while _frames_done(out, store) < 3 and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.2)
     os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=120)
