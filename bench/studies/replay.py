@@ -520,8 +520,19 @@ def measure_row(
             return bad("missing_frame", f"no file {row.frame}")
         try:
             img = load_image(path, raw)
+            # The protocol signs the bytes measured: the SHA-256 the screen took before, read again
+            # now the pixels are in memory (a file rewritten in between is not measured).
+            digest = sha256_of(path)
         except ImageError as e:
             return bad("unreadable_image", str(e))
+        except OSError as e:
+            return bad("changed_frame", f"{row.frame}: unreadable once read ({e.strerror or e})")
+        if row.sha256 and digest != row.sha256:
+            return bad(
+                "changed_frame",
+                f"{row.frame}: its bytes changed while the replay read it "
+                f"(SHA-256 {row.sha256[:12]}… when screened, {digest[:12]}… once read)",
+            )
         if img.data.shape != (h, w):
             return bad(
                 "unreadable_image",
@@ -534,7 +545,6 @@ def measure_row(
         if meas.solution is None or meas.centroid is None:
             return bad("no_spot", f"no spot measured (flags: {flags or 'none'})")
         sol, spot = meas.solution, (meas.centroid.x, meas.centroid.y)
-        digest = row.sha256 or sha256_of(path)
     else:
         assert row.spot_px is not None
         try:

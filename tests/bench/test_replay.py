@@ -475,3 +475,28 @@ def test_each_frame_is_read_once_and_the_preview_shows_the_pixels_measured(saved
     first = min(result.rows, key=replay._sort_key)
     assert row is first and image.shape == (128, 128)
     assert np.array_equal(image, real(stand / first["frame"]).data)
+
+
+def test_a_frame_rewritten_after_the_screen_is_left_out_as_changed(saved, tmp_path, monkeypatch, no_pdf):
+    # The protocol signs the bytes measured: a frame rewritten between the screen's SHA-256 and its
+    # read (here as the reader opens it) is not measured under the old hash.
+    from avubench.bench.studies import replay
+
+    stand = tmp_path / "stand"
+    rows = _as_stand(saved, stand)
+    target = next(r["frame"] for r in rows if r["frame"].endswith(".npy"))
+    real = replay.load_image
+
+    def rewriting(path, *args, **kwargs):
+        if Path(path).name == Path(target).name:
+            dn = np.load(path)
+            np.save(path, dn + np.uint16(1))  # the same size and kind: only its hash tells
+        return real(path, *args, **kwargs)
+
+    monkeypatch.setattr(replay, "load_image", rewriting)
+    result = ab.replay(stand, load_bench(stand / "bench.toml", PASS))
+    changed = [b for b in result.bad_rows if b.reason == "changed_frame"]
+    assert len(changed) == 1 and "its bytes changed while the replay read it" in changed[0].detail
+    assert target not in {r["frame"] for r in result.rows}
+    # Every measured row's hash is its file's bytes as they are now (untouched since).
+    assert all(r["frame_sha256"] == replay.sha256_of(stand / r["frame"]) for r in result.rows if r["frame"])
