@@ -24,10 +24,18 @@ and dataset manifest row) adds the frame's second truth, the centre of its noise
 CCD, ``light_x_px``, ``light_y_px`` (:func:`avubench.scenes.render.light_centre_px`): the truth an
 algorithm's centroid is judged by, where ``spot_x_px, spot_y_px`` is the one the solver needs
 (their difference is the return's shift, about ``return_shift_x_px, return_shift_y_px``).
+
+What the optics were: ``objective`` (``camera.objective``: ``"thin"``, a shipped lens's name or a
+lens file's path as the bench wrote it), ``spectrum`` (``source.spectrum``), and the SHA-256 of
+the tables the frame was made with, so that a set records the bytes and not only their paths:
+``spectrum_csv_sha256`` (the spectrum's table, the shipped red LED's where ``spectrum = "table"``
+names none; null for a line or a Gaussian) and ``quantum_efficiency_csv_sha256`` (null for the
+scalar QE).
 """
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 from avubench.bench.config import BenchConfig
@@ -39,6 +47,29 @@ from avubench.scenes.lit import returned_fraction_at, vignetting_shift_px
 from avubench.scenes.source import CollimatedSource
 
 __all__ = ["TRUTH_SCHEMA", "truth_record"]
+
+
+def _table_sha256(name: str | Path | None) -> str | None:
+    """The SHA-256 of the table file ``name`` (None for none), read afresh for each record: a table
+    rewritten within a timestamp's granularity must not keep an old hash (the files are small,
+    1 MiB at most)."""
+    if name is None:
+        return None
+    from avubench.bench.output.files import sha256_file
+
+    return sha256_file(name)
+
+
+def _spectrum_table(source: Any) -> str | Path | None:
+    """The table file ``source`` (the bench's ``[source]``) takes its spectrum from, or None."""
+    if source.spectrum != "table":
+        return None
+    if source.spectrum_csv is not None:
+        return source.spectrum_csv
+    from avubench.optics.spectrum import shipped_spectrum
+
+    return shipped_spectrum()
+
 
 #: Version tag of the record's layout.
 TRUTH_SCHEMA = "avubench.truth/1"
@@ -94,6 +125,10 @@ def truth_record(
         "reticle_y_um": s.reticle_y_um,
         "reticle_diameter_um": s.reticle_diameter_um,
         "wavelength_nm": s.wavelength_nm,
+        "objective": c.objective,
+        "spectrum": s.spectrum,
+        "spectrum_csv_sha256": _table_sha256(_spectrum_table(s)),
+        "quantum_efficiency_csv_sha256": _table_sha256(bench.sensor.quantum_efficiency_csv),
         "reticle_plane": s.reticle_plane,
         "reticle_distance_mm": reticle_mm,
         "return_shift_x_px": shift[0],

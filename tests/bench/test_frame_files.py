@@ -36,9 +36,10 @@ def test_the_fits_frame_reads_back_in_astropy_as_the_png_and_the_truth(rendered,
         assert (header["BITPIX"], header["BZERO"], header["BSCALE"], header["BUNIT"]) == (16, 32768, 1, "adu")
         assert (header["NAXIS1"], header["NAXIS2"]) == (64, 64)  # columns first
         truth = rendered.truth
-        # Every scalar of the truth record is a card of its own key; a float to FITS's 20 characters.
+        # Every scalar of the truth record is a card of its own key; a float to FITS's 20 characters;
+        # a list, or a null (a table the frame was not made with), only in AVUTRUTH.
         for key, value in truth.items():
-            if isinstance(value, list):
+            if isinstance(value, list) or value is None:
                 assert key not in header
             elif isinstance(value, float):
                 assert header[key] == pytest.approx(value, rel=1e-14, abs=0), key

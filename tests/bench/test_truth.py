@@ -78,3 +78,24 @@ def test_the_record_says_where_the_reticle_sits():
     # The sharp return's offset k·h is larger than the defocused one's clipping bias k·a.
     assert abs(conj["return_shift_x_px"]) > abs(focal["return_shift_x_px"]) > 0.1
     json.dumps(conj, allow_nan=False)
+
+
+def test_the_record_names_the_objective_and_hashes_the_tables_the_frame_was_made_with(tmp_path):
+    import hashlib
+
+    from avubench.optics.spectrum import shipped_spectrum
+
+    plain = truth_record(load_bench())
+    assert (plain["objective"], plain["spectrum"]) == ("thin", "mono")
+    assert plain["spectrum_csv_sha256"] is None and plain["quantum_efficiency_csv_sha256"] is None
+    led = truth_record(load_bench(overrides=['source.spectrum="table"']))
+    assert led["spectrum_csv_sha256"] == hashlib.sha256(shipped_spectrum().read_bytes()).hexdigest()
+    qe = tmp_path / "qe.csv"
+    qe.write_text("nm, qe\n400, 0.5\n900, 0.7\n", encoding="utf-8")
+    own = truth_record(load_bench(overrides=[f"sensor.quantum_efficiency_csv={str(qe)!r}"]))
+    assert own["quantum_efficiency_csv_sha256"] == hashlib.sha256(qe.read_bytes()).hexdigest()
+    qe.write_text("nm, qe\n400, 0.5\n900, 0.8\n", encoding="utf-8")  # the same path, other bytes
+    again = truth_record(load_bench(overrides=[f"sensor.quantum_efficiency_csv={str(qe)!r}"]))
+    assert again["quantum_efficiency_csv_sha256"] != own["quantum_efficiency_csv_sha256"]
+    lens = truth_record(load_bench("star-camera-real-objective"))
+    assert lens["objective"] == "double-gauss-50"
