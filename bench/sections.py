@@ -362,13 +362,24 @@ class Source:
             sigma_m=self.reticle_sigma_um * UM,
         )
 
+    def spectrum_table(self) -> str | None:
+        """The CSV file a ``"table"`` spectrum reads (:attr:`spectrum_csv`, else the shipped red
+        LED's path), None for a line or a Gaussian."""
+        if self.spectrum != "table":
+            return None
+        if self.spectrum_csv is not None:
+            return self.spectrum_csv
+        from avubench.optics.spectrum import shipped_spectrum
+
+        return str(shipped_spectrum())
+
     def spectral_power(self) -> Spectrum:
         """The spectrum :attr:`spectrum` names (nm); :class:`BenchError` in one line where it cannot be."""
-        from avubench.optics.spectrum import Spectrum, SpectrumError, shipped_spectrum
+        from avubench.optics.spectrum import Spectrum, SpectrumError
 
         table = None
-        if self.spectrum == "table":
-            name = self.spectrum_csv if self.spectrum_csv is not None else str(shipped_spectrum())
+        name = self.spectrum_table()
+        if name is not None:
             table = spectrum_curve("source.spectrum_csv", name, "relative power")
         fwhm = self.fwhm_nm if self.spectrum == "gaussian" else 0.0
         try:

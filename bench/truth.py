@@ -60,17 +60,6 @@ def _table_sha256(name: str | Path | None) -> str | None:
     return sha256_file(name)
 
 
-def _spectrum_table(source: Any) -> str | Path | None:
-    """The table file ``source`` (the bench's ``[source]``) takes its spectrum from, or None."""
-    if source.spectrum != "table":
-        return None
-    if source.spectrum_csv is not None:
-        return source.spectrum_csv
-    from avubench.optics.spectrum import shipped_spectrum
-
-    return shipped_spectrum()
-
-
 #: Version tag of the record's layout.
 TRUTH_SCHEMA = "avubench.truth/1"
 
@@ -127,7 +116,7 @@ def truth_record(
         "wavelength_nm": s.wavelength_nm,
         "objective": c.objective,
         "spectrum": s.spectrum,
-        "spectrum_csv_sha256": _table_sha256(_spectrum_table(s)),
+        "spectrum_csv_sha256": _table_sha256(s.spectrum_table()),
         "quantum_efficiency_csv_sha256": _table_sha256(bench.sensor.quantum_efficiency_csv),
         "reticle_plane": s.reticle_plane,
         "reticle_distance_mm": reticle_mm,
