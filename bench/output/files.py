@@ -29,6 +29,7 @@ __all__ = [
     "ensure_dir",
     "json_text",
     "read_exr",
+    "remove_files",
     "remove_temporaries",
     "sha256_file",
     "strict",
@@ -101,13 +102,17 @@ def temporaries(folder: str | Path) -> list[Path]:
     return sorted(Path(folder).glob(f".*{_TEMP_MARK}*"))
 
 
-def remove_temporaries(folder: str | Path) -> int:
-    """Remove :func:`temporaries`; how many there were."""
-    found = temporaries(folder)
-    for p in found:
+def remove_files(paths: list[Path]) -> int:
+    """Remove ``paths`` (one already gone is no error); how many there were."""
+    for p in paths:
         with contextlib.suppress(FileNotFoundError):
             p.unlink()
-    return len(found)
+    return len(paths)
+
+
+def remove_temporaries(folder: str | Path) -> int:
+    """Remove :func:`temporaries`; how many there were."""
+    return remove_files(temporaries(folder))
 
 
 def _write(path: str | Path, writer: Callable[[Path], None]) -> Path:

@@ -25,7 +25,6 @@ to ``<chunk>.<uuid>.partial`` and renames it into place; a killed writer's parti
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import warnings
 from collections.abc import Callable, Iterable
@@ -242,8 +241,6 @@ def partials(root: str | Path) -> list[Path]:
 
 def remove_partials(root: str | Path) -> int:
     """Remove :func:`partials`; how many there were."""
-    found = partials(root)
-    for p in found:
-        with contextlib.suppress(FileNotFoundError):
-            p.unlink()
-    return len(found)
+    from avubench.bench.output.files import remove_files
+
+    return remove_files(partials(root))
