@@ -53,6 +53,7 @@ from avubench.optics.arrays import NUMPY
 from avubench.optics.forward import predict_spot
 from avubench.optics.geometry import GimbalAngles
 from avubench.optics.instrument import Instrument
+from avubench.optics.lens.pupil import DIFFRACTION_REACH, cell_field, transverse_aberration_units
 from avubench.optics.lens.trace import Rays
 from avubench.optics.thinlens import irradiance_weight, object_slope
 from avubench.scenes.farfield import FarField, pupil_far_field
@@ -68,9 +69,6 @@ __all__ = [
     "thin_lens_power_W",
     "thin_lens_stand_in",
 ]
-
-#: The far field's reach beyond the largest transverse aberration, units of ``λ / (2R√|det J|)``.
-DIFFRACTION_REACH = 16.0
 
 
 @dataclass(frozen=True)
@@ -188,14 +186,9 @@ def double_pass_pupil(inst: Instrument, lay: Layout, n_grid: int = 256, subsampl
     A = np.stack([np.ones(int(lit.sum())), ax[lit], ay[lit]], axis=1)
     J = np.linalg.lstsq(A, np.stack([land.dx[lit], land.dy[lit]], axis=1), rcond=None)[0][1:]
     unit_px = lam / (2.0 * R * math.sqrt(abs(float(np.linalg.det(J))))) / cam.pixel_pitch_m
-    lit2 = lit.reshape(m, m)
-    # The largest transverse aberration, units: the OPD's slope between lit neighbours, waves per D.
-    sx = np.where(lit2[:, 1:] & lit2[:, :-1], np.diff(opd, axis=1), 0.0)
-    sy = np.where(lit2[1:] & lit2[:-1], np.diff(opd, axis=0), 0.0)
-    aberration = float(np.hypot(sx[:-1], sy[:, :-1]).max()) * m
+    aberration = transverse_aberration_units(opd, lit.reshape(m, m))
     peak = float(w.max())
-    amp = np.sqrt(w.reshape(m, m) / peak) * np.exp(-2j * np.pi * opd)
-    field = amp.reshape(n_grid, subsample, n_grid, subsample).mean(axis=(1, 3))
+    field = cell_field(w.reshape(m, m) / peak, opd, n_grid, subsample)
     if np.trace(J) < 0.0:  # the image inverted: the far field of P(−a)
         field = field[::-1, ::-1]
     dA = (2.0 * R / m) ** 2

@@ -37,7 +37,14 @@ from avubench.optics.lens.spot import chief_ray_pupil, launch
 from avubench.optics.lens.trace import trace
 from avubench.optics.lens.wavefront import wavefront
 
-__all__ = ["PupilFunction", "pupil_function", "working_f_number"]
+__all__ = [
+    "DIFFRACTION_REACH",
+    "PupilFunction",
+    "cell_field",
+    "pupil_function",
+    "transverse_aberration_units",
+    "working_f_number",
+]
 
 #: The far field's reach beyond the largest transverse aberration, units of ``λ F_w``.
 DIFFRACTION_REACH = 16.0
@@ -172,10 +179,27 @@ def _cells(
         raise ValueError(f"{lens.name}: no ray passes at field slopes {field_tan}: the pupil is dark")
     t = np.zeros((m, m))
     t[inside] = w.throughput if fresnel else np.isfinite(w.opd_waves).astype(float)
-    # The transverse aberration in units of λ F_w: the OPD's slope, waves per D (m steps a D),
-    # between lit neighbours.
-    sx, sy = np.nan_to_num(np.diff(opd, axis=1)), np.nan_to_num(np.diff(opd, axis=0))
-    slope = float(np.hypot(sx[:-1, :], sy[:, :-1]).max()) * m
-    amplitude = np.sqrt(t) * np.exp(-2j * np.pi * np.nan_to_num(opd))
-    field = amplitude.reshape(n_grid, subsample, n_grid, subsample).mean(axis=(1, 3))
-    return field, float(t.sum()) / subsample**2, slope, w.centre_m
+    lit = np.isfinite(opd)
+    opd = np.nan_to_num(opd)
+    slope = transverse_aberration_units(opd, lit)
+    return cell_field(t, opd, n_grid, subsample), float(t.sum()) / subsample**2, slope, w.centre_m
+
+
+def transverse_aberration_units(opd_waves: NDArray[np.float64], lit: NDArray[np.bool_]) -> float:
+    """The largest transverse aberration of an ``m × m`` grid of rays over a pupil's square, in
+    units of its far field (``λ F_w``, ``λ/D`` in angle): the OPD's slope (waves) between lit
+    neighbours (``lit``), times the ``m`` steps across the square."""
+    m = opd_waves.shape[0]
+    sx = np.where(lit[:, 1:] & lit[:, :-1], np.diff(opd_waves, axis=1), 0.0)
+    sy = np.where(lit[1:] & lit[:-1], np.diff(opd_waves, axis=0), 0.0)
+    return float(np.hypot(sx[:-1], sy[:, :-1]).max()) * m
+
+
+def cell_field(
+    power: NDArray[np.float64], opd_waves: NDArray[np.float64], n_grid: int, subsample: int
+) -> NDArray[np.complex128]:
+    """The pupil function ``√power · exp(−2πi·OPD)`` of an ``m × m`` grid of rays (``m = n_grid ·
+    subsample``; ``power`` 0 where a ray is stopped, ``opd_waves`` there any finite number), as the
+    mean over each cell's ``subsample²`` rays: ``n_grid × n_grid`` complex."""
+    amplitude = np.sqrt(power) * np.exp(-2j * np.pi * opd_waves)
+    return amplitude.reshape(n_grid, subsample, n_grid, subsample).mean(axis=(1, 3))
