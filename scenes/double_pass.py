@@ -26,8 +26,9 @@ The far field of ``P = √(power) · exp(−2πi·OPD)`` over the grid
 (:func:`avubench.scenes.farfield.pupil_far_field`) is the spot about that centre. The grid's
 coordinates are not the image's: the landing directions are linear in the grid point,
 ``(d_x, d_y) ≈ d₀ + J a`` (``J`` fitted over the lit rays), so one unit of the far field is
-``λ / (2R·√|det J|)`` on the CCD, and where ``J``'s diagonal is negative (the image inverted) the
-grid is turned by a half turn (``P(−a)``). What this leaves out: ``J``'s shear and anisotropy (one
+``λ / (2R·√|det J|)`` on the CCD; ``J``'s diagonal is negative for rays converging on the CCD,
+where the far field of ``P`` is the image as it comes (a positive one would turn it by a half turn,
+``P(−a)``). What this leaves out: ``J``'s shear and anisotropy (one
 scale for both axes), the field's variation across the reticle's pinhole (one point, its centre),
 the mirror's figure (the pupil function's mirror is a plane), and a ghost's own path.
 
@@ -189,7 +190,11 @@ def double_pass_pupil(inst: Instrument, lay: Layout, n_grid: int = 256, subsampl
     aberration = transverse_aberration_units(opd, lit.reshape(m, m))
     peak = float(w.max())
     field = cell_field(w.reshape(m, m) / peak, opd, n_grid, subsample)
-    if np.trace(J) < 0.0:  # the image inverted: the far field of P(−a)
+    # Rays converging on the CCD land with directions falling across the grid (J's diagonal
+    # negative, as behind any lens): the far field of P(a) as it comes is then the image, as for a
+    # single pass (:mod:`avubench.optics.lens.pupil`). Only a grid whose directions rise across it
+    # (an image turned by a half turn against that) takes the far field of P(−a).
+    if np.trace(J) > 0.0:
         field = field[::-1, ::-1]
     dA = (2.0 * R / m) ** 2
     return DoublePass(

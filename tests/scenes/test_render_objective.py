@@ -194,6 +194,28 @@ def test_with_diffraction_the_drawn_double_pass_gives_the_forward_traces_power_a
     assert np.allclose(light_centre_px(frame.irradiance), centre, rtol=0, atol=tol_px)
 
 
+@pytest.mark.slow  # three full traces behind the double Gauss: about 10 s
+def test_the_drawn_double_pass_has_the_full_traces_shape_not_only_its_centre(monkeypatch):
+    # 300″ on φ: the double pass's coma makes the spot lopsided. The drawn frame must differ from the
+    # full trace's (every surface traced, Airy draws) by no more than two full traces of other seeds
+    # differ from each other, and a little: a drawn spot turned by a half turn (its coma pointing the
+    # wrong way, its centre still placed right) was 3x that apart.
+    import avubench.scenes.render as render
+
+    over = ["render.spp=4489", "effects.reflectance=false", "gimbal.offset_phi_arcsec=300"]
+    inst, settings = load_bench(LENS, over).render_inputs()
+    drawn = render_frame(inst, settings, seed=1)
+    assert drawn.diffraction_pupil == "double_pass"
+    monkeypatch.setattr(render, "double_pass_drawn", lambda *args: False)
+    full = [render_frame(inst, settings, seed=k).irradiance.astype(float) for k in (1, 2, 3)]
+
+    def apart(a, b):
+        return float(np.abs(a / a.sum() - b / b.sum()).sum())
+
+    floor = apart(full[0], full[1])  # the full trace's own render noise, 0.048 here
+    assert apart(drawn.irradiance.astype(float), full[2]) < 1.5 * floor
+
+
 def test_a_spectrum_keeps_the_full_trace_with_diffraction_on():
     # The drawn double pass's table is one wavelength's: a spectrum's colour needs each path traced.
     on = ["sensor_models.diffraction=true"]
